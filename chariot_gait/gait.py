@@ -1,0 +1,508 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The predictive event-driven free gait of Sec. 2 and its creep baseline, ROS-free.
+
+One controller serves every gait: a gait is its leg groups (a group is a set of legs of
+which at most one swings) plus its restriction policy.  The two-leg-returning free gait is
+{fl, fr} + {hl, hr} restricting only groups with a swinging leg; the creep of ref. [4] is one
+group of four restricting always.  Each call of :meth:`FreeGait.step` is one gait cycle:
+
+1. momentary trajectories of the support legs and target landing points x_d under the
+   command's direction (Eqs. 1, 2 and the landing-point rule, :mod:`chariot_gait.trajectory`);
+2. the velocity restriction before any new lift (Eqs. 8-11, :mod:`chariot_gait.restriction`);
+3. the lift rule per group at the evaluation speed (Eqs. 3-7, :mod:`chariot_gait.timing`):
+   support legs numbered by t_m, leg 1 lifts when t_m(g,i) <= t_r(g,i-1) for some i, at
+   once if the group has no swinging leg, else as soon as the swinging leg lands;
+4. the restriction again with the new lifts, plus the optional workspace guard;
+5. the rectangular swing (lift, horizontal move at v_r, place) and ground-fixed support feet
+   are advanced over ``dt`` under the restricted command.
+
+Time enters only as the ``dt`` argument: the controller never reads a clock.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import enum
+import math
+from typing import Sequence
+
+from chariot_gait.config import GaitParams, LegGeometry, RobotGeometry, SwingParams
+from chariot_gait.odometry import Pose2D
+from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
+from chariot_gait.stability import stability_margin
+from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
+from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
+
+
+class Phase(str, enum.Enum):
+    """Phase of one leg: on the ground, or one of the three parts of the rectangular swing."""
+
+    SUPPORT = 'support'
+    LIFT = 'lift'
+    SWING = 'swing'
+    PLACE = 'place'
+
+
+@dataclass
+class LegState:
+    """Mutable state of one leg; foot in base_link, ``z`` = height above the ground [m]."""
+
+    geometry: LegGeometry
+    phase: Phase
+    x: float
+    y: float
+    z: float = 0.0
+    trajectory: Trajectory | None = None   # support legs: path under the current direction
+    travelled: float = 0.0                 # [m] path length since ``trajectory`` was computed
+    t_m: float = math.inf                  # [s] last Eq. 2 value (support legs)
+    t_r: float = math.inf                  # [s] last Eq. 3 / Eq. 5 value
+
+    @property
+    def supporting(self) -> bool:
+        """Whether the foot is on the ground."""
+        return self.phase is Phase.SUPPORT
+
+    def remaining(self) -> float:
+        """l_max - l [m]: path length left to the movable limit (0 if unknown)."""
+        if self.trajectory is None:
+            return 0.0
+        return max(self.trajectory.l_max - self.trajectory.l - self.travelled, 0.0)
+
+    def l_norm(self) -> float:
+        """l / l_max, the normalised foot position of Fig. 8 (nan without a trajectory)."""
+        traj = self.trajectory
+        if traj is None or traj.l_max <= 0.0:
+            return math.nan if traj is None else 1.0
+        return min((traj.l + self.travelled) / traj.l_max, 1.0)
+
+
+@dataclass(frozen=True)
+class LegOutput:
+    """One leg after a gait cycle; positions [m] and velocities [m/s] in base_link."""
+
+    name: str
+    phase: Phase
+    x: float
+    y: float
+    z: float            # height above the ground, 0 when supporting
+    vx: float
+    vy: float
+    vz: float
+    l_norm: float       # l / l_max (Fig. 8); for a swinging leg, that of its last support
+    t_m: float          # [s] Eq. 2 (inf for swinging legs or at rest)
+    t_r: float          # [s] Eq. 3 (support legs) or Eq. 5 (the swinging leg)
+
+
+@dataclass(frozen=True)
+class GroupOutput:
+    """One leg group after a gait cycle."""
+
+    name: str
+    legs: tuple[str, ...]
+    restricting: bool           # its Eq. 9 bound (or guard) holds the speed below the command
+    swing_leg: str | None
+    speed_limit: float          # [-] its bound on the command scale k (inf: none)
+
+
+@dataclass(frozen=True)
+class GaitOutput:
+    """Result of one gait cycle: the restricted body velocity and every leg."""
+
+    cmd_v: float                # [m/s] the command given
+    cmd_omega: float            # [rad/s]
+    v: float                    # [m/s] restricted straight speed applied over the cycle
+    omega: float                # [rad/s] restricted yaw rate
+    scale: float                # [-] v / cmd_v = omega / cmd_omega (1 when unrestricted)
+    legs: tuple[LegOutput, ...]
+    groups: tuple[GroupOutput, ...]
+    stability_margin: float     # [m] after the cycle
+    swing_count: int
+    guard_active: bool          # the workspace guard lowered the speed this cycle
+
+
+@dataclass
+class _GroupState:
+    name: str
+    members: tuple[int, ...]
+    pending_lift: bool = False
+    limit: float = math.inf
+    restricting: bool = False
+
+
+def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float, float]:
+    """Body displacement over dt in the old body frame: dx, dy, cos(dyaw), sin(dyaw)."""
+    moved = Pose2D().integrate(v, omega, dt)
+    return moved.x, moved.y, math.cos(moved.yaw), math.sin(moved.yaw)
+
+
+@dataclass
+class _Cycle:
+    """Per-cycle scratch values shared by the steps of one :meth:`FreeGait.step`."""
+
+    direction: Direction
+    landing: Sequence[tuple[float, float]]
+    moving: bool
+    dt: float
+    magnitude: float       # the command is magnitude * direction
+    guard_active: bool = False
+    extra: dict[str, float] = field(default_factory=dict)
+
+
+class FreeGait:
+    """Predictive event-driven gait controller for any grouping of legs (Sec. 2)."""
+
+    def __init__(self, robot: RobotGeometry, swing: SwingParams, params: GaitParams,
+                 stance: Sequence[tuple[float, float]] | None = None) -> None:
+        """Stand the robot with every foot at ``stance`` (default: its workspace centre)."""
+        params.check_legs(robot)
+        self.robot = robot
+        self.swing = swing
+        self.params = params
+        if stance is None:
+            stance = [leg.workspace.centre for leg in robot.legs]
+        if len(stance) != len(robot.legs):
+            raise ValueError(f'stance needs {len(robot.legs)} feet, got {len(stance)}')
+        self.legs = [LegState(geometry=leg, phase=Phase.SUPPORT, x=float(x), y=float(y))
+                     for leg, (x, y) in zip(robot.legs, stance)]
+        for leg in self.legs:
+            if not leg.geometry.workspace.contains(leg.x, leg.y):
+                raise ValueError(f'stance foot of leg {leg.geometry.name} is outside its '
+                                 'workspace')
+        index = {name: i for i, name in enumerate(robot.leg_names)}
+        self._groups = [_GroupState(name=' '.join(g), members=tuple(index[n] for n in g))
+                        for g in params.groups]
+        self._direction: Direction | None = None
+        self._landing_cache: dict[Direction, list[tuple[float, float]]] = {}
+        self._scale_prev = 0.0
+        self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
+        self._last_output: GaitOutput | None = None
+
+    # -- queries -------------------------------------------------------------------------
+
+    @property
+    def direction(self) -> Direction | None:
+        """The last nonzero command's direction (None before the first one)."""
+        return self._direction
+
+    def landing_points(self, direction: Direction) -> list[tuple[float, float]]:
+        """Target landing point x_d of every leg under ``direction`` (cached per direction)."""
+        cached = self._landing_cache.get(direction)
+        if cached is None:
+            if len(self._landing_cache) > 64:
+                self._landing_cache.clear()
+            cached = [landing_point(leg.workspace, direction) for leg in self.robot.legs]
+            self._landing_cache[direction] = cached
+        return cached
+
+    def support_margin(self) -> float:
+        """Static stability margin [m] of the current support polygon (Fig. 2)."""
+        points = list(self._wheels) + [(leg.x, leg.y) for leg in self.legs if leg.supporting]
+        return stability_margin(points, (self.robot.cog_x, self.robot.cog_y))
+
+    # -- the cycle -----------------------------------------------------------------------
+
+    def step(self, v: float, omega: float, dt: float) -> GaitOutput:
+        """Run one gait cycle of length ``dt`` [s] under the command (v [m/s], omega [rad/s])."""
+        if not (math.isfinite(v) and math.isfinite(omega)):
+            raise ValueError(f'command must be finite, got v={v}, omega={omega}')
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f'dt must be a positive number of seconds, got {dt}')
+        moving = v != 0.0 or omega != 0.0
+        magnitude = math.hypot(v, omega)
+        if moving:
+            # only the direction shapes the paths: same turning centre, same trajectories
+            direction = Direction(float(v) / magnitude, float(omega) / magnitude)
+            if direction != self._direction:
+                self._direction = direction
+                for leg in self.legs:
+                    leg.trajectory = None
+        if self._direction is None:      # never commanded: stand still
+            return self._stand(v, omega, dt)
+        cycle = _Cycle(direction=self._direction,
+                       landing=self.landing_points(self._direction), moving=moving, dt=dt,
+                       magnitude=magnitude)
+        for leg in self.legs:
+            if leg.supporting and leg.trajectory is None:
+                leg.trajectory = momentary_trajectory(leg.geometry.workspace,
+                                                      cycle.direction, leg.x, leg.y)
+                leg.travelled = 0.0
+        if moving:
+            scale_before = self._limit(cycle)
+            self._lift_rule(cycle, self._evaluation_scale(scale_before))
+            scale = min(self._limit(cycle), 1.0)
+            scale = self._halt_remedy(cycle, scale)
+        else:
+            for group in self._groups:
+                group.pending_lift = False
+                group.limit, group.restricting = math.inf, False
+            scale = 0.0
+        self._advance(cycle, scale * v, scale * omega, scale)
+        self._scale_prev = scale if moving else 0.0
+        return self._output(v, omega, scale, cycle)
+
+    def _evaluation_scale(self, scale_before: float) -> float:
+        """Speed scale at which the lift rule is evaluated (setting ``lift_rule_speed``)."""
+        policy = self.params.lift_rule_speed
+        allowed = min(scale_before, 1.0)
+        if policy == 'command':
+            return 1.0
+        if policy == 'restricted':
+            return allowed
+        return max(self._scale_prev, allowed)
+
+    def _swing_leg(self, group: _GroupState) -> int | None:
+        for i in group.members:
+            if not self.legs[i].supporting:
+                return i
+        return None
+
+    def _support_by_tm(self, group: _GroupState) -> list[int]:
+        """Support legs of ``group`` numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
+        legs = [i for i in group.members if self.legs[i].supporting]
+        return sorted(legs, key=lambda i: self._tm_unit(self.legs[i]))
+
+    @staticmethod
+    def _tm_unit(leg: LegState) -> float:
+        traj = leg.trajectory
+        assert traj is not None
+        return traj.time_to_limit(leg.travelled, 1.0)
+
+    def _limit(self, cycle: _Cycle) -> float:
+        """Eqs. 8-11 (and the workspace guard): the largest admissible command scale."""
+        scale = math.inf
+        for group in self._groups:
+            group.limit, group.restricting = math.inf, False
+            swing_i = self._swing_leg(group)
+            if swing_i is None and not self.params.restrict_always:
+                continue
+            support = self._support_by_tm(group)
+            if not support:
+                continue
+            first = self.legs[support[0]]
+            if swing_i is None:
+                t_rp = t_r_complete('support', 0.0, 0.0, self.swing, self.params.t_cr)
+            else:
+                sw = self.legs[swing_i]
+                xd = cycle.landing[swing_i]
+                t_rp = t_r_complete(sw.phase.value, sw.z, math.hypot(xd[0] - sw.x, xd[1] - sw.y),
+                                    self.swing, self.params.t_cr)
+            assert first.trajectory is not None
+            group.limit = speed_scale_limit(first.remaining(),
+                                             first.trajectory.speed * cycle.magnitude, t_rp)
+            group.restricting = group.limit < 1.0
+            scale = min(scale, group.limit)
+        cycle.guard_active = False
+        if self.params.workspace_guard:
+            for leg in self.legs:
+                bound = self._guard_bound(leg, cycle)
+                if bound < min(scale, 1.0):
+                    scale = bound
+                    cycle.guard_active = True
+        return max(scale, 0.0)
+
+    def _guard_bound(self, leg: LegState, cycle: _Cycle) -> float:
+        """Workspace guard for one leg: support feet, and placing feet landing this cycle."""
+        if leg.supporting:
+            assert leg.trajectory is not None
+            return guard_scale_limit(leg.remaining(), leg.trajectory.speed * cycle.magnitude,
+                                     cycle.dt)
+        if leg.phase is not Phase.PLACE:
+            return math.inf
+        landing_in = leg.z / self.swing.v_down
+        if landing_in >= cycle.dt:
+            return math.inf
+        traj = momentary_trajectory(leg.geometry.workspace, cycle.direction, leg.x, leg.y)
+        return guard_scale_limit(traj.l_max - traj.l, traj.speed * cycle.magnitude,
+                                 cycle.dt - landing_in)
+
+    def _lift_rule(self, cycle: _Cycle, scale: float) -> None:
+        """Eqs. 3-7 per group: decide whether leg number 1 starts to swing."""
+        for group in self._groups:
+            swing_i = self._swing_leg(group)
+            support = self._support_by_tm(group)
+            height = self.legs[swing_i].z if swing_i is not None else 0.0
+            t_r_prev = t_r_swing_leg(swing_i is not None, height, self.swing, self.params.t_cr)
+            if swing_i is not None:
+                self.legs[swing_i].t_r = t_r_prev
+                self.legs[swing_i].t_m = math.inf
+            trigger = False
+            for i in support:
+                leg = self.legs[i]
+                traj = leg.trajectory
+                assert traj is not None
+                leg.t_m = traj.time_to_limit(leg.travelled, scale * cycle.magnitude)
+                if leg.t_m <= t_r_prev:                              # Eq. 7
+                    trigger = True
+                ahead = traj.l + leg.travelled + traj.speed * scale * cycle.magnitude * t_r_prev
+                fx, fy = traj.point_at(ahead)
+                xd = cycle.landing[i]
+                leg.t_r = t_r_support_leg(t_r_prev, math.hypot(xd[0] - fx, xd[1] - fy),
+                                          self.swing)               # Eq. 3
+                t_r_prev = leg.t_r
+            if swing_i is not None:
+                group.pending_lift = group.pending_lift or trigger
+            elif support and (trigger or group.pending_lift):
+                self._lift(support[0])
+                group.pending_lift = False
+
+    def _lift(self, i: int) -> None:
+        leg = self.legs[i]
+        leg.phase = Phase.LIFT
+        leg.t_m = math.inf
+
+    def _halt_remedy(self, cycle: _Cycle, scale: float) -> float:
+        """Setting ``halt_remedy``: land a swinging leg early when its group stops the robot.
+
+        After a command change both legs of a group can sit near the far end of their new
+        paths; the support leg then holds the speed at zero for the other leg's whole swing
+        (up to about 1.6 s with Table 1's values).  With ``land_early`` such a swinging leg,
+        once moving horizontally, places at once where it is if that point still has
+        ``land_early_stroke`` of path ahead, so its partner can lift; and a placing leg whose
+        landing point has less than that ahead under the current command rises again and
+        returns to the new landing point instead of touching down only to lift at once.
+        """
+        params = self.params
+        if params.halt_remedy != 'land_early':
+            return scale
+        changed = False
+        for leg in self.legs:     # a placing foot about to land at the end of its new path
+            if leg.phase is Phase.PLACE:
+                traj = momentary_trajectory(leg.geometry.workspace, cycle.direction,
+                                            leg.x, leg.y)
+                if traj.l_max - traj.l < params.land_early_stroke:
+                    leg.phase = Phase.LIFT      # rise again and return to the new x_d
+                    changed = True
+        if scale >= params.halt_speed_ratio:
+            return min(self._limit(cycle), 1.0) if changed else scale
+        for group in self._groups:
+            swing_i = self._swing_leg(group)
+            if swing_i is None or self.legs[swing_i].phase is not Phase.SWING:
+                continue
+            bound = min([group.limit] + [self._guard_bound(self.legs[i], cycle)
+                                         for i in group.members if i != swing_i])
+            if bound >= params.halt_speed_ratio:
+                continue
+            leg = self.legs[swing_i]
+            traj = momentary_trajectory(leg.geometry.workspace, cycle.direction, leg.x, leg.y)
+            if traj.inside and traj.l_max - traj.l >= params.land_early_stroke:
+                leg.phase = Phase.PLACE
+                changed = True
+        return min(self._limit(cycle), 1.0) if changed else scale
+
+    def _advance(self, cycle: _Cycle, v: float, omega: float, scale: float) -> None:
+        """Move support feet with the ground and swing feet along the rectangular swing."""
+        dx, dy, c, s = _body_delta(v, omega, cycle.dt)
+        for i, leg in enumerate(self.legs):
+            if leg.supporting:
+                self._carry(leg, dx, dy, c, s, scale * cycle.magnitude * cycle.dt)
+                continue
+            left = self._advance_swing(leg, cycle.landing[i], cycle.dt)
+            if left > 0.0:     # landed within the cycle: ride the ground for the rest of it
+                ldx, ldy, lc, ls = _body_delta(v, omega, left)
+                self._carry(leg, ldx, ldy, lc, ls, 0.0)
+
+    @staticmethod
+    def _carry(leg: LegState, dx: float, dy: float, c: float, s: float,
+               scaled_time: float) -> None:
+        """Ground-fixed foot: express its point in the moved body frame."""
+        rx, ry = leg.x - dx, leg.y - dy
+        leg.x, leg.y = c * rx + s * ry, -s * rx + c * ry
+        if leg.trajectory is not None:
+            leg.travelled += leg.trajectory.speed * scaled_time
+
+    def _advance_swing(self, leg: LegState, target: tuple[float, float], dt: float) -> float:
+        """Advance the rectangular swing by ``dt``; return the time left after landing."""
+        sw = self.swing
+        left = dt
+        while left > 0.0 and not leg.supporting:
+            if leg.phase is Phase.LIFT:
+                need = (sw.h_lift - leg.z) / sw.v_up
+                if need <= left:
+                    leg.z, left, leg.phase = sw.h_lift, left - need, Phase.SWING
+                else:
+                    leg.z, left = leg.z + sw.v_up * left, 0.0
+            elif leg.phase is Phase.SWING:
+                ex, ey = target[0] - leg.x, target[1] - leg.y
+                dist = math.hypot(ex, ey)
+                need = dist / sw.v_r
+                if need <= left:
+                    leg.x, leg.y, left, leg.phase = target[0], target[1], left - need, Phase.PLACE
+                else:
+                    step = sw.v_r * left / dist
+                    leg.x, leg.y, left = leg.x + ex * step, leg.y + ey * step, 0.0
+            else:  # PLACE
+                need = leg.z / sw.v_down
+                if need <= left:
+                    leg.z, left, leg.phase = 0.0, left - need, Phase.SUPPORT
+                    leg.trajectory, leg.travelled = None, 0.0
+                else:
+                    leg.z, left = leg.z - sw.v_down * left, 0.0
+        return left if leg.supporting else 0.0
+
+    # -- outputs -------------------------------------------------------------------------
+
+    def _stand(self, v: float, omega: float, dt: float) -> GaitOutput:
+        cycle_groups = tuple(GroupOutput(name=g.name,
+                                         legs=tuple(self.robot.legs[i].name for i in g.members),
+                                         restricting=False, swing_leg=None,
+                                         speed_limit=math.inf) for g in self._groups)
+        legs = tuple(LegOutput(name=leg.geometry.name, phase=leg.phase, x=leg.x, y=leg.y,
+                               z=leg.z, vx=0.0, vy=0.0, vz=0.0, l_norm=math.nan,
+                               t_m=math.inf, t_r=math.inf) for leg in self.legs)
+        return GaitOutput(cmd_v=v, cmd_omega=omega, v=0.0, omega=0.0, scale=0.0, legs=legs,
+                          groups=cycle_groups, stability_margin=self.support_margin(),
+                          swing_count=0, guard_active=False)
+
+    def _output(self, v: float, omega: float, scale: float, cycle: _Cycle) -> GaitOutput:
+        rv, romega = scale * v, scale * omega
+        legs = []
+        for i, leg in enumerate(self.legs):
+            if leg.supporting:
+                vel = (-rv + romega * leg.y, -romega * leg.x, 0.0)
+                if leg.trajectory is None:    # landed this cycle: its path is found next cycle
+                    leg.trajectory = momentary_trajectory(leg.geometry.workspace,
+                                                          cycle.direction, leg.x, leg.y)
+                    leg.travelled = 0.0
+                    leg.t_m = leg.trajectory.time_to_limit(0.0, scale * cycle.magnitude)
+                    leg.t_r = math.inf
+            elif leg.phase is Phase.LIFT:
+                vel = (0.0, 0.0, self.swing.v_up)
+            elif leg.phase is Phase.PLACE:
+                vel = (0.0, 0.0, -self.swing.v_down)
+            else:
+                xd = cycle.landing[i]
+                ex, ey = xd[0] - leg.x, xd[1] - leg.y
+                dist = math.hypot(ex, ey)
+                k = self.swing.v_r / dist if dist > 0.0 else 0.0
+                vel = (ex * k, ey * k, 0.0)
+            legs.append(LegOutput(
+                name=leg.geometry.name, phase=leg.phase, x=leg.x, y=leg.y, z=leg.z,
+                vx=vel[0], vy=vel[1], vz=vel[2],
+                l_norm=leg.l_norm() if leg.supporting else math.nan,
+                t_m=leg.t_m if leg.supporting else math.inf, t_r=leg.t_r))
+        groups = []
+        for g in self._groups:
+            swing_i = self._swing_leg(g)
+            groups.append(GroupOutput(
+                name=g.name, legs=tuple(self.robot.legs[i].name for i in g.members),
+                restricting=g.restricting,
+                swing_leg=None if swing_i is None else self.robot.legs[swing_i].name,
+                speed_limit=g.limit))
+        return GaitOutput(cmd_v=v, cmd_omega=omega, v=rv, omega=romega, scale=scale,
+                          legs=tuple(legs), groups=tuple(groups),
+                          stability_margin=self.support_margin(),
+                          swing_count=sum(1 for leg in self.legs if not leg.supporting),
+                          guard_active=cycle.guard_active)

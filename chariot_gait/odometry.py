@@ -1,0 +1,44 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Planar body pose integrated from the (restricted) body velocity.
+
+Kept apart from the gait controller, as odometry is in ros2_controllers' diff_drive_controller.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """Body pose in the world: position [m] and yaw [rad]."""
+
+    x: float = 0.0
+    y: float = 0.0
+    yaw: float = 0.0
+
+    def integrate(self, v: float, omega: float, dt: float) -> Pose2D:
+        """Pose after moving at (v [m/s], omega [rad/s]) for ``dt`` [s], exactly on the arc."""
+        dyaw = omega * dt
+        if abs(dyaw) < 1e-9:
+            mid = self.yaw + 0.5 * dyaw
+            return Pose2D(self.x + v * dt * math.cos(mid), self.y + v * dt * math.sin(mid),
+                          self.yaw + dyaw)
+        radius = v / omega
+        yaw = self.yaw + dyaw
+        return Pose2D(self.x + radius * (math.sin(yaw) - math.sin(self.yaw)),
+                      self.y - radius * (math.cos(yaw) - math.cos(self.yaw)), yaw)

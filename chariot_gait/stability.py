@@ -1,0 +1,64 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Static stability margin of the support polygon (Sec. 2.1, Fig. 2).
+
+The support polygon is the convex hull of the two wheel contacts and the supporting feet; the
+margin is the distance from the projection of the centre of gravity to the nearest edge,
+negative when the projection lies outside.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable, Sequence
+
+Point = tuple[float, float]
+
+
+def convex_hull(points: Iterable[Point]) -> list[Point]:
+    """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
+    pts = sorted(set(points))
+    if len(pts) <= 2:
+        return pts
+
+    def cross(o: Point, a: Point, b: Point) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[Point] = []
+    for p in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0.0:
+            lower.pop()
+        lower.append(p)
+    upper: list[Point] = []
+    for p in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0.0:
+            upper.pop()
+        upper.append(p)
+    return lower[:-1] + upper[:-1]
+
+
+def stability_margin(support: Sequence[Point], cog: Point) -> float:
+    """Signed distance [m] from ``cog`` to the nearest edge of the hull of ``support``."""
+    hull = convex_hull(support)
+    if len(hull) < 3:
+        return -math.inf
+    margin = math.inf
+    for i, (ax, ay) in enumerate(hull):
+        bx, by = hull[(i + 1) % len(hull)]
+        edge = math.hypot(bx - ax, by - ay)
+        # left of a counter-clockwise edge is inside: positive distance
+        dist = ((bx - ax) * (cog[1] - ay) - (by - ay) * (cog[0] - ax)) / edge
+        margin = min(margin, dist)
+    return margin

@@ -1,0 +1,85 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Simulation engines that carry out the gait's output.
+
+An engine is anything with :class:`Engine`'s ``step``: it advances the gait by one cycle under
+a command and reports the gait output and the body pose in the world.  Engines are created by
+name through :data:`ENGINES` (name -> factory), so a physics engine (e.g. ``pybullet``) can be
+added later without touching the scenario runner.
+
+The ``kinematic`` engine simply applies the gait output: the body follows the restricted
+``(v, omega)`` by exact arc integration and the feet are where the gait says.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+from chariot_gait.config import ChariotConfig
+
+
+@dataclass(frozen=True)
+class EngineStep:
+    """Result of one engine step: the gait output and the body pose after the step."""
+
+    gait: Any   # chariot_gait.gait.GaitOutput
+    x: float    # [m] body pose in the world
+    y: float    # [m]
+    yaw: float  # [rad]
+
+
+class Engine(Protocol):
+    """What the scenario runner needs from a simulation engine."""
+
+    name: str
+
+    def step(self, cmd_v: float, cmd_omega: float, dt: float) -> EngineStep:
+        """Advance by ``dt`` [s] under the command ``(cmd_v, cmd_omega)``."""
+        ...
+
+
+class KinematicEngine:
+    """Ideal kinematics: the body moves exactly as the gait's restricted velocity says."""
+
+    name = 'kinematic'
+
+    def __init__(self, gait: Any, pose: Any) -> None:
+        """Wrap ``gait`` (has ``step(v, omega, dt)``) starting at ``pose`` (a Pose2D)."""
+        self._gait = gait
+        self._pose = pose
+
+    def step(self, cmd_v: float, cmd_omega: float, dt: float) -> EngineStep:
+        """Step the gait, then integrate the body pose with the restricted velocity."""
+        out = self._gait.step(cmd_v, cmd_omega, dt)
+        self._pose = self._pose.integrate(out.v, out.omega, dt)
+        return EngineStep(gait=out, x=self._pose.x, y=self._pose.y, yaw=self._pose.yaw)
+
+
+def make_kinematic(config: ChariotConfig, gait_name: str) -> KinematicEngine:
+    """Build the kinematic engine running gait ``gait_name`` of ``config``."""
+    from chariot_gait.gait import FreeGait
+    from chariot_gait.odometry import Pose2D
+    gait = FreeGait(config.robot, config.swing, config.gait(gait_name))
+    return KinematicEngine(gait, Pose2D(0.0, 0.0, 0.0))
+
+
+EngineFactory = Callable[[ChariotConfig, str], Engine]
+ENGINES: Mapping[str, EngineFactory] = {
+    'kinematic': make_kinematic,
+}

@@ -1,0 +1,66 @@
+# Chariot 3 (Nakajima, Nakano, Takahashi 2008, Table 1) as ROS 2 parameters.
+#
+# One file for every node: the `/**` section is the robot geometry shared by the gait node,
+# the sim node and the hardware bridge (never duplicated per node); `gait:` holds the gait
+# algorithm's settings.  The ROS-free library reads the same file
+# (chariot_gait.config.load_config), so the kinematic scenario runner and the nodes can never
+# disagree about the robot.
+#
+# Frames (REP 103): base_link, x forward, y left, z up, origin at the wheel-axle midpoint.
+# Per-leg values are lists in the order of robot.leg_names.
+/**:
+  ros__parameters:
+    robot:
+      leg_names: [fl, fr, hl, hr]
+      leg_base_x: [0.46, 0.46, -0.46, -0.46]     # [m] yaw-joint axis, 0.92 m front-back
+      leg_base_y: [0.20, -0.20, 0.20, -0.20]     # [m] 0.40 m left-right; sign = side
+      leg_base_z: [0.0, 0.0, 0.0, 0.0]           # [m] hip height above the wheel axle
+      # +1: workspace angle grows toward +x (front legs); -1: toward -x (hind legs)
+      leg_toward: [1, 1, -1, -1]
+      link_lengths: [0.08, 0.30, 0.38]           # [m] 1st (yaw), 2nd, 3rd (pitch) links
+      workspace_r_min: 0.30                      # [m] annular sector, about the yaw axis
+      workspace_r_max: 0.60                      # [m]
+      workspace_angle_min_deg: -20.0             # [deg] from lateral-outward, see leg_toward
+      workspace_angle_max_deg: 60.0              # [deg]
+      wheel_diameter: 0.60                       # [m]
+      tread: 0.58                                # [m] distance between the wheel contacts
+      mass: 65.0                                 # [kg]
+      cog_x: 0.0                                 # [m] centre of gravity in base_link
+      cog_y: 0.0                                 # [m]
+
+gait:
+  ros__parameters:
+    gait_period: 0.03            # [s] the paper's 30 ms gait cycle
+    gait_type: free              # free (two-leg-returning) | creep (baseline of ref. [4])
+    swing:
+      h_lift: 0.15               # [m] lift height of the rectangular swing
+      v_up: 0.5                  # [m/s] lifting speed
+      v_r: 0.5                   # [m/s] horizontal return speed
+      v_down: 0.5                # [m/s] placing speed
+    # T_cr: time margin of Eqs. 5 and 8 (the paper gives none).  Must be >= one gait period
+    # or support feet can pass their limit between two cycles (READING.md, open points).
+    t_cr: 0.06                   # [s]
+    # Groups: each string is one group of leg names, at most one of which swings at a time.
+    free:
+      groups: ["fl fr", "hl hr"]
+      restrict_always: false     # restrict only groups with a swinging leg (Sec. 2.3)
+    creep:
+      groups: ["fl fr hl hr"]
+      restrict_always: true      # ref. [4]: support legs restrict even when all support
+    # Speed at which the lift rule (Eqs. 6-7) is evaluated:
+    #   max_previous_allowed: the larger of the previous cycle's restricted speed and the
+    #                         speed allowed before any new lift (default; never stalls creep)
+    #   restricted:           the speed allowed before any new lift only
+    #   command:              the unrestricted command
+    lift_rule_speed: max_previous_allowed
+    # Keep every supporting foot inside its workspace within the next cycle by slowing the
+    # body (covers a placing leg, which Eq. 9 does not).  false runs the paper's rules alone.
+    workspace_guard: true
+    # Remedy for halts the paper's rules allow (see docs/free-gait.md, "Halts"):
+    #   none:        the paper's rules alone
+    #   land_early:  a horizontally moving swing leg whose group holds the robot below
+    #                halt_speed_ratio of the command places at once where it is, provided
+    #                that point has land_early_stroke of path ahead, so its partner can lift
+    halt_remedy: land_early
+    halt_speed_ratio: 0.05       # [-] fraction of the command
+    land_early_stroke: 0.10      # [m]

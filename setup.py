@@ -1,0 +1,64 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Install script of the chariot ament_python package (colcon build / pip install)."""
+
+from glob import glob
+import os
+
+from setuptools import find_packages, setup
+
+PACKAGE_NAME = 'chariot'
+
+# Every executable of the package, in one place: installed into lib/chariot (ros2 run chariot
+# NAME, see setup.cfg) by colcon, and into the venv's bin/ by pip.  Add gait_node, sim_node,
+# hw_bridge, chariot-hil here as they land.
+CONSOLE_SCRIPTS = [
+    'chariot-scenario = chariot_sim.scenario:main',
+]
+
+
+def _files(pattern):
+    """Return the regular files matching a glob pattern, sorted (relative to this dir)."""
+    return sorted(p for p in glob(pattern) if os.path.isfile(p))
+
+
+DATA_FILES = [
+    ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
+    ('share/' + PACKAGE_NAME, ['package.xml']),
+    ('share/' + PACKAGE_NAME + '/config', _files('config/*')),
+    ('share/' + PACKAGE_NAME + '/launch', _files('launch/*.py')),
+]
+if _files('urdf/*'):
+    DATA_FILES.append(('share/' + PACKAGE_NAME + '/urdf', _files('urdf/*')))
+
+setup(
+    name=PACKAGE_NAME,
+    version='0.1.0',
+    packages=find_packages(
+        include=['chariot_gait', 'chariot_gait.*', 'chariot_hw', 'chariot_hw.*',
+                 'chariot_sim', 'chariot_sim.*'],
+        exclude=['test', 'test.*']),
+    data_files=DATA_FILES,
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='Chariot contributors',
+    maintainer_email='chariot@example.com',
+    description='Free gait for the leg-wheel hybrid robot Chariot 3 (ROS 2 Jazzy).',
+    license='Apache-2.0',
+    python_requires='>=3.10',
+    entry_points={
+        'console_scripts': CONSOLE_SCRIPTS,
+    },
+)

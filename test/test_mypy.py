@@ -1,0 +1,31 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Static typing of the ROS-free gait library (configuration in mypy.ini)."""
+
+from pathlib import Path
+
+from mypy import api
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+@pytest.mark.linter
+@pytest.mark.timeout(300)
+def test_mypy(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(ROOT)
+    stdout, stderr, status = api.run(
+        ['--config-file', str(ROOT / 'mypy.ini'), str(ROOT / 'chariot_gait')])
+    assert status == 0, stdout + stderr
