@@ -3,7 +3,8 @@ VENV ?= .venv
 PY = $(VENV)/bin/python
 PYTHON3 ?= python3
 STAMP = $(VENV)/.chariot-requirements.stamp
-CODE_DIRS = chariot_gait chariot_hw chariot_sim test launch bench setup.py
+PACKAGES = $(sort $(patsubst %/__init__.py,%,$(filter-out test/%,$(wildcard */__init__.py))))
+CODE_DIRS = $(PACKAGES) test launch bench setup.py
 
 # Keep DDS on this machine (shared memory only, localhost discovery) and off other domains.
 export FASTDDS_BUILTIN_TRANSPORTS ?= SHM

@@ -26,6 +26,8 @@ PACKAGE_NAME = 'chariot'
 # hw_bridge, chariot-hil here as they land.
 CONSOLE_SCRIPTS = [
     'chariot-scenario = chariot_sim.scenario:main',
+    'gait_node = chariot_ros.gait_node:main',
+    'chariot-run = chariot_ros.run:main',
 ]
 
 
@@ -46,10 +48,8 @@ if _files('urdf/*'):
 setup(
     name=PACKAGE_NAME,
     version='0.1.0',
-    packages=find_packages(
-        include=['chariot_gait', 'chariot_gait.*', 'chariot_hw', 'chariot_hw.*',
-                 'chariot_sim', 'chariot_sim.*'],
-        exclude=['test', 'test.*']),
+    # every top-level package (chariot_gait, chariot_hw, chariot_sim, ...), never the tests
+    packages=find_packages(exclude=['test', 'test.*']),
     data_files=DATA_FILES,
     install_requires=['setuptools'],
     zip_safe=True,

@@ -47,6 +47,9 @@ from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
 
 
+MIN_COMMAND = 1e-9   # [m/s], [rad/s] command components below this count as zero
+
+
 class Phase(str, enum.Enum):
     """Phase of one leg: on the ground, or one of the three parts of the rectangular swing."""
 
@@ -113,8 +116,9 @@ class GroupOutput:
     name: str
     legs: tuple[str, ...]
     restricting: bool           # its Eq. 9 bound (or guard) holds the speed below the command
-    swing_leg: str | None
-    speed_limit: float          # [-] its bound on the command scale k (inf: none)
+    swing_leg: str | None       # the leg off the ground after the cycle
+    speed_limit: float          # [-] its bound on the command scale k this cycle (inf: none)
+    restricted_by: str | None   # the swinging leg whose return set that bound (Eq. 8)
 
 
 @dataclass(frozen=True)
@@ -140,6 +144,7 @@ class _GroupState:
     pending_lift: bool = False
     limit: float = math.inf
     restricting: bool = False
+    restricted_by: int | None = None
 
 
 def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float, float]:
@@ -220,11 +225,15 @@ class FreeGait:
             raise ValueError(f'command must be finite, got v={v}, omega={omega}')
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f'dt must be a positive number of seconds, got {dt}')
+        if abs(v) < MIN_COMMAND:
+            v = 0.0
+        if abs(omega) < MIN_COMMAND:
+            omega = 0.0
         moving = v != 0.0 or omega != 0.0
         magnitude = math.hypot(v, omega)
         if moving:
             # only the direction shapes the paths: same turning centre, same trajectories
-            direction = Direction(float(v) / magnitude, float(omega) / magnitude)
+            direction = Direction.of(float(v), float(omega))
             if direction != self._direction:
                 self._direction = direction
                 for leg in self.legs:
@@ -247,7 +256,7 @@ class FreeGait:
         else:
             for group in self._groups:
                 group.pending_lift = False
-                group.limit, group.restricting = math.inf, False
+                group.limit, group.restricting, group.restricted_by = math.inf, False, None
             scale = 0.0
         self._advance(cycle, scale * v, scale * omega, scale)
         self._scale_prev = scale if moving else 0.0
@@ -286,6 +295,7 @@ class FreeGait:
         for group in self._groups:
             group.limit, group.restricting = math.inf, False
             swing_i = self._swing_leg(group)
+            group.restricted_by = swing_i
             if swing_i is None and not self.params.restrict_always:
                 continue
             support = self._support_by_tm(group)
@@ -458,7 +468,8 @@ class FreeGait:
         cycle_groups = tuple(GroupOutput(name=g.name,
                                          legs=tuple(self.robot.legs[i].name for i in g.members),
                                          restricting=False, swing_leg=None,
-                                         speed_limit=math.inf) for g in self._groups)
+                                         speed_limit=math.inf, restricted_by=None)
+                             for g in self._groups)
         legs = tuple(LegOutput(name=leg.geometry.name, phase=leg.phase, x=leg.x, y=leg.y,
                                z=leg.z, vx=0.0, vy=0.0, vz=0.0, l_norm=math.nan,
                                t_m=math.inf, t_r=math.inf) for leg in self.legs)
@@ -500,7 +511,9 @@ class FreeGait:
                 name=g.name, legs=tuple(self.robot.legs[i].name for i in g.members),
                 restricting=g.restricting,
                 swing_leg=None if swing_i is None else self.robot.legs[swing_i].name,
-                speed_limit=g.limit))
+                speed_limit=g.limit,
+                restricted_by=(None if g.restricted_by is None
+                               else self.robot.legs[g.restricted_by].name)))
         return GaitOutput(cmd_v=v, cmd_omega=omega, v=rv, omega=romega, scale=scale,
                           legs=tuple(legs), groups=tuple(groups),
                           stability_margin=self.support_margin(),

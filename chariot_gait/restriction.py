@@ -47,9 +47,10 @@ def speed_scale_limit(remaining: float, ldot: float, t_r_prime: float) -> float:
     ``remaining`` = l_max(g,1) - l(g,1) [m], ``ldot`` = l_dot(g,1) [m/s] of Eq. 1 at the full
     command, ``t_r_prime`` = t'_r(g,0) [s] of Eq. 8.  Infinite when nothing restricts.
     """
-    if ldot <= 0.0 or t_r_prime <= 0.0:
+    denom = ldot * t_r_prime
+    if denom <= 0.0:
         return math.inf
-    return max(remaining, 0.0) / (ldot * t_r_prime)
+    return max(remaining, 0.0) / denom
 
 
 def guard_scale_limit(remaining: float, ldot: float, dt: float) -> float:
@@ -58,9 +59,10 @@ def guard_scale_limit(remaining: float, ldot: float, dt: float) -> float:
     Not in the paper (READING.md, open points): Eq. 9 does not cover a placing leg nor a
     command change, so every supporting foot is also held to ``k * ldot * dt <= l_max - l``.
     """
-    if ldot <= 0.0:
+    denom = ldot * dt
+    if denom <= 0.0:
         return math.inf
-    return max(remaining, 0.0) / (ldot * dt)
+    return max(remaining, 0.0) / denom
 
 
 def scale_command(v: float, omega: float, scale: float) -> tuple[float, float]:

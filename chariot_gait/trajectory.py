@@ -42,6 +42,7 @@ from chariot_gait.config import Workspace
 TWO_PI = 2.0 * math.pi
 _LINE_SPAN = 20.0     # [m] half-length of the straight path searched for workspace borders
 _EPS_PARAM = 1e-9     # crossings closer than this to the foot count as the foot itself
+MAX_TURN_RADIUS = 1e4  # [m] a turning centre farther than this is taken as a straight line
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,14 @@ class Direction:
             raise ValueError(f'direction needs a finite command, got ({self.v}, {self.omega})')
         if self.v == 0.0 and self.omega == 0.0:
             raise ValueError('the zero command has no direction')
+
+    @classmethod
+    def of(cls, v: float, omega: float) -> Direction:
+        """Normalised direction of the nonzero command (v, omega); a huge radius is a line."""
+        if abs(omega) * MAX_TURN_RADIUS < abs(v):
+            omega = 0.0
+        norm = math.hypot(v, omega)
+        return cls(v / norm, omega / norm)
 
     @property
     def turning(self) -> bool:

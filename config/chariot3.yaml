@@ -64,3 +64,12 @@ gait:
     halt_remedy: land_early
     halt_speed_ratio: 0.05       # [-] fraction of the command
     land_early_stroke: 0.10      # [m]
+    # ---- gait node (chariot_ros/gait_node.py) ---- owned by the node; keep this block last.
+    cmd_vel_timeout: 0.5         # [s] no fresh valid cmd_vel this long: ramp to zero (> 0)
+    cmd_vel_stamped: false       # true: cmd_vel is geometry_msgs/TwistStamped, else Twist
+    max_linear_speed: 1.0        # [m/s] |linear.x| clamp
+    max_angular_speed: 1.0       # [rad/s] |angular.z| clamp
+    timeout_ramp_time: 0.5       # [s] ramp from the last command to zero after the timeout
+    diagnostics_period: 1.0      # [s] /diagnostics summary period
+    publish_markers: true        # foot_markers (MarkerArray) for RViz
+    # ---- end of the gait node block

@@ -22,7 +22,10 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CHECKED_DIRS = ['chariot_gait', 'chariot_hw', 'chariot_sim', 'test', 'launch', 'bench']
+# The Python packages of the repo (chariot_gait, chariot_hw, chariot_sim, ...).
+PACKAGES = sorted(p.name for p in ROOT.iterdir()
+                  if (p / '__init__.py').is_file() and p.name != 'test')
+CHECKED_DIRS = [*PACKAGES, 'test', 'launch', 'bench']
 CHECKED_FILES = ['setup.py']
 
 

@@ -20,7 +20,10 @@ from ament_flake8.main import main_with_errors
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CHECKED = ['chariot_gait', 'chariot_hw', 'chariot_sim', 'test', 'launch', 'bench', 'setup.py']
+# The Python packages of the repo (chariot_gait, chariot_hw, chariot_sim, ...).
+PACKAGES = sorted(p.name for p in ROOT.iterdir()
+                  if (p / '__init__.py').is_file() and p.name != 'test')
+CHECKED = [*PACKAGES, 'test', 'launch', 'bench', 'setup.py']
 
 
 @pytest.mark.flake8

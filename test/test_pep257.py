@@ -20,7 +20,10 @@ from ament_pep257.main import main
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
-CHECKED = ['chariot_gait', 'chariot_hw', 'chariot_sim']
+# The Python packages of the repo (chariot_gait, chariot_hw, chariot_sim, ...).
+PACKAGES = sorted(p.name for p in ROOT.iterdir()
+                  if (p / '__init__.py').is_file() and p.name != 'test')
+CHECKED = PACKAGES
 
 
 @pytest.mark.linter

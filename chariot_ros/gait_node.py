@@ -1,0 +1,299 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The gait node ``gait``: velocity commands in, foot targets and the restricted velocity out.
+
+Runs :class:`chariot_gait.gait.FreeGait` on a node-clock timer at ``gait_period`` (honours
+``use_sim_time``) and once more whenever a new valid command arrives, each step covering the
+time elapsed since the previous one.  Topics (all relative, so namespaces and remapping apply):
+
+- ``cmd_vel`` (in): geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped: true``
+- ``foot_targets``: trajectory_msgs/MultiDOFJointTrajectory in ``base_link``
+- ``cmd_vel_limited``: geometry_msgs/TwistStamped, the body velocity after the restriction
+- ``gait_state``: diagnostic_msgs/DiagnosticArray, every cycle
+- ``foot_markers``: visualization_msgs/MarkerArray for RViz
+- ``/diagnostics``: the summary, every ``diagnostics_period``
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from typing import Any
+
+from builtin_interfaces.msg import Duration
+from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
+from rcl_interfaces.msg import SetParametersResult
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.time import Time
+from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
+from visualization_msgs.msg import MarkerArray
+
+from chariot_gait.config import ConfigError
+from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_ros import diagnostics
+from chariot_ros.command import CommandFilter, CommandLimits, Verdict
+from chariot_ros.markers import MarkerBuilder
+from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettings, to_python
+
+NODE_NAME = 'gait'
+FRAME = 'base_link'
+# A step never covers more than this many periods (a late timer, a sim-time jump).
+MAX_STEP_PERIODS = 4.0
+# A timer step later than this many periods after the previous step is a cycle overrun.
+OVERRUN_PERIODS = 1.5
+WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
+
+
+def limits_of(settings: NodeSettings) -> CommandLimits:
+    """Return the command limits of the node settings."""
+    return CommandLimits(max_linear=settings.max_linear_speed,
+                         max_angular=settings.max_angular_speed,
+                         timeout=settings.cmd_vel_timeout,
+                         ramp_time=settings.timeout_ramp_time)
+
+
+def output_finite(out: GaitOutput) -> bool:
+    """Whether every published number of ``out`` is finite."""
+    values = [out.v, out.omega]
+    for leg in out.legs:
+        values += [leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz]
+    return all(math.isfinite(v) for v in values)
+
+
+class GaitNode(Node):
+    """The ``gait`` node (see the module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        """
+        Declare and validate the parameters, then start the gait.
+
+        Raises :class:`ConfigError` or an rclpy ``ParameterException`` for bad parameters.
+        ``kwargs`` go to :class:`rclpy.node.Node` (namespace, parameter_overrides, ...).
+        """
+        super().__init__(NODE_NAME, **kwargs)
+        self._values = declare_all(self)
+        self._config: NodeConfig = build_config(self._values)
+        cfg = self._config
+        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
+        self._filter = CommandFilter(limits_of(cfg.settings))
+        self._markers = MarkerBuilder(cfg.robot)
+        self._leg_names = list(cfg.robot.leg_names)
+        self._ground = -cfg.robot.wheel_radius
+        self._cycles = 0
+        self._overruns = 0
+        self._errors = 0
+        self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
+        self._last_out: GaitOutput | None = None
+
+        self._pub_targets = self.create_publisher(MultiDOFJointTrajectory, 'foot_targets', 10)
+        self._pub_limited = self.create_publisher(TwistStamped, 'cmd_vel_limited', 10)
+        self._pub_state = self.create_publisher(DiagnosticArray, 'gait_state', 10)
+        self._pub_markers = self.create_publisher(MarkerArray, 'foot_markers', 10)
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        if cfg.settings.cmd_vel_stamped:
+            self._sub = self.create_subscription(TwistStamped, 'cmd_vel', self._on_stamped, 10)
+        else:
+            self._sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
+
+        self._last_step = self.get_clock().now()
+        self._timer = self.create_timer(cfg.gait.period, self._on_timer)
+        self._diag_timer = self.create_timer(cfg.settings.diagnostics_period,
+                                             self._on_diagnostics)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(
+            f'{cfg.gait.name} gait at {1.0 / cfg.gait.period:.3g} Hz, legs '
+            f'{" ".join(self._leg_names)}, cmd_vel as '
+            f'{"TwistStamped" if cfg.settings.cmd_vel_stamped else "Twist"}')
+
+    # -- parameters ------------------------------------------------------------------------
+
+    def _validate_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """Reject a change that would make the configuration invalid, with the reason."""
+        candidate = dict(self._values)
+        for param in params:
+            if param.name in candidate:
+                candidate[param.name] = to_python(param)
+        try:
+            build_config(candidate)
+        except ConfigError as exc:
+            return SetParametersResult(successful=False, reason=f'rejected: {exc}')
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params: list[Parameter]) -> None:
+        """Take accepted changes into use (read-only ones cannot reach this point)."""
+        changed = False
+        for param in params:
+            if param.name in self._values:
+                self._values[param.name] = to_python(param)
+                changed = True
+        if not changed:
+            return
+        cfg = build_config(self._values)
+        self._config = cfg
+        self._gait.swing = cfg.swing
+        self._gait.params = cfg.gait
+        self._filter.limits = limits_of(cfg.settings)
+        self.get_logger().info('parameters updated: ' + ', '.join(p.name for p in params))
+
+    # -- commands --------------------------------------------------------------------------
+
+    def _on_twist(self, msg: Twist) -> None:
+        self._offer(msg, None)
+
+    def _on_stamped(self, msg: TwistStamped) -> None:
+        stamp = Time.from_msg(msg.header.stamp).nanoseconds * 1e-9
+        self._offer(msg.twist, stamp)
+
+    def _offer(self, twist: Twist, stamp: float | None) -> None:
+        now = self.get_clock().now()
+        lin, ang = twist.linear, twist.angular
+        offer = self._filter.offer(now.nanoseconds * 1e-9, (lin.x, lin.y, lin.z),
+                                   (ang.x, ang.y, ang.z), stamp)
+        log = self.get_logger()
+        if offer.verdict is Verdict.REJECTED:
+            log.warn('cmd_vel with NaN/Inf rejected (%d so far)' % self._filter.stats.rejected,
+                     throttle_duration_sec=WARN_THROTTLE)
+            return
+        if offer.verdict is Verdict.STALE:
+            log.warn('stamped cmd_vel older than cmd_vel_timeout dropped (%d so far)'
+                     % self._filter.stats.stale, throttle_duration_sec=WARN_THROTTLE)
+            return
+        if offer.verdict is Verdict.CLAMPED:
+            limits = self._filter.limits
+            log.warn(f'cmd_vel beyond max_linear_speed {limits.max_linear} m/s / '
+                     f'max_angular_speed {limits.max_angular} rad/s clamped',
+                     throttle_duration_sec=WARN_THROTTLE)
+        if offer.ignored_axes:
+            log.warn('cmd_vel: only linear.x and angular.z are used (non-holonomic robot); '
+                     'other nonzero components ignored', throttle_duration_sec=WARN_THROTTLE)
+        self._step(now, from_timer=False)
+
+    # -- the gait cycle --------------------------------------------------------------------
+
+    def _on_timer(self) -> None:
+        self._step(self.get_clock().now(), from_timer=True)
+
+    def _step(self, now: Time, from_timer: bool) -> None:
+        """Run the gait over the time since the last step and publish the results."""
+        elapsed = (now - self._last_step).nanoseconds * 1e-9
+        if elapsed <= 0.0:
+            if elapsed < 0.0:          # the clock went back: restart the step timing
+                self._last_step = now
+            return
+        period = self._config.gait.period
+        if from_timer and self._cycles > 0 and elapsed > OVERRUN_PERIODS * period:
+            self._overruns += 1
+        self._last_step = now
+        v, omega = self._filter.target(now.nanoseconds * 1e-9)
+        try:
+            out = self._gait.step(v, omega, min(elapsed, MAX_STEP_PERIODS * period))
+        except ValueError as exc:
+            self._fail(now, f'gait step failed: {exc}')
+            return
+        if not output_finite(out):
+            self._fail(now, 'gait step produced non-finite values')
+            return
+        self._cycles += 1
+        self._last_out = out
+        stamp = now.to_msg()
+        self._pub_limited.publish(self._limited(out.v, out.omega, stamp))
+        self._pub_targets.publish(self._targets(out, stamp))
+        self._pub_state.publish(diagnostics.gait_state(out, stamp))
+        if from_timer and self._config.settings.publish_markers:
+            self._pub_markers.publish(self._markers.build(out, stamp))
+
+    def _fail(self, now: Time, message: str) -> None:
+        """Count a failed step, stop the body (zero restricted velocity) and log."""
+        self._errors += 1
+        self._pub_limited.publish(self._limited(0.0, 0.0, now.to_msg()))
+        self.get_logger().error(message, throttle_duration_sec=WARN_THROTTLE)
+
+    @staticmethod
+    def _limited(v: float, omega: float, stamp: Any) -> TwistStamped:
+        msg = TwistStamped()
+        msg.header.stamp = stamp
+        msg.header.frame_id = FRAME
+        msg.twist.linear.x = float(v)
+        msg.twist.angular.z = float(omega)
+        return msg
+
+    def _targets(self, out: GaitOutput, stamp: Any) -> MultiDOFJointTrajectory:
+        msg = MultiDOFJointTrajectory()
+        msg.header.stamp = stamp
+        msg.header.frame_id = FRAME
+        msg.joint_names = self._leg_names
+        point = MultiDOFJointTrajectoryPoint()
+        point.transforms = [
+            Transform(translation=Vector3(x=leg.x, y=leg.y, z=leg.z + self._ground),
+                      rotation=Quaternion(w=1.0)) for leg in out.legs]
+        point.velocities = [Twist(linear=Vector3(x=leg.vx, y=leg.vy, z=leg.vz))
+                            for leg in out.legs]
+        point.time_from_start = Duration(sec=0, nanosec=0)
+        msg.points = [point]
+        return msg
+
+    # -- diagnostics -----------------------------------------------------------------------
+
+    def _on_diagnostics(self) -> None:
+        now = self.get_clock().now()
+        t = now.nanoseconds * 1e-9
+        stats = self._filter.stats
+        prev_rejected, prev_overruns, prev_errors = self._reported
+        out = self._last_out
+        summary = diagnostics.Summary(
+            command_age=self._filter.age(t), timed_out=self._filter.timed_out(t),
+            commanded=stats.accepted > 0, received=stats.received, rejected=stats.rejected,
+            stale=stats.stale, clamped=stats.clamped,
+            restriction_active=out is not None and out.scale < 1.0
+            and (out.cmd_v != 0.0 or out.cmd_omega != 0.0),
+            overruns=self._overruns, errors=self._errors,
+            new_rejected=stats.rejected - prev_rejected,
+            new_overruns=self._overruns - prev_overruns, new_errors=self._errors - prev_errors,
+            gait_type=self._config.gait.name, cycles=self._cycles)
+        self._reported = (stats.rejected, self._overruns, self._errors)
+        status = diagnostics.summary_status(self.get_name(), summary)
+        self._pub_diag.publish(diagnostics.summary_array(status, now.to_msg()))
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the gait node until shut down; exit code 1 for invalid parameters."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    try:
+        node = GaitNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException) as exc:
+        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
+        code = 1
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,117 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+``chariot-run``: several Chariot nodes in one process (no ``ros2 launch`` needed).
+
+Starts the named nodes (default: ``gait``) in one rclpy MultiThreadedExecutor.  Parameters
+come from a Chariot parameter file (default: the installed ``config/chariot3.yaml``): the
+shared ``/**`` section plus each node's own section, passed as parameter overrides, so they
+apply under any ``--namespace``.  Further ``--ros-args`` go to rclpy as usual.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable, Mapping
+from pathlib import Path
+import sys
+from typing import Any
+
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+import yaml
+
+from chariot_gait.config import ConfigError, default_config_path
+from chariot_ros.gait_node import GaitNode
+from chariot_ros.params import flatten
+
+NodeFactory = Callable[..., Node]
+
+
+def node_factories() -> dict[str, NodeFactory]:
+    """Return the nodes ``chariot-run`` can start, by node name (more to come)."""
+    return {'gait': GaitNode}
+
+
+def overrides(doc: Mapping[str, Any], node_name: str) -> list[Parameter]:
+    """Return the parameters of ``node_name`` in a parameter file: ``/**``, then its section."""
+    values: dict[str, Any] = {}
+    for key in ('/**', node_name):
+        block = doc.get(key) or {}
+        params = block.get('ros__parameters') or {} if isinstance(block, Mapping) else {}
+        values.update(flatten(params))
+    return [Parameter(name, value=value) for name, value in values.items()]
+
+
+def parse_args(argv: list[str]) -> argparse.Namespace:
+    """Parse the command line (ROS arguments already removed)."""
+    parser = argparse.ArgumentParser(prog='chariot-run', description=__doc__.split('\n')[1])
+    parser.add_argument('nodes', nargs='*', default=['gait'],
+                        help='nodes to start: ' + ', '.join(node_factories()))
+    parser.add_argument('--params-file', type=Path, default=None,
+                        help='Chariot parameter file (default: installed chariot3.yaml)')
+    parser.add_argument('--namespace', default='', help='namespace of every node')
+    parser.add_argument('--threads', type=int, default=None,
+                        help='executor threads (default: rclpy, one per CPU)')
+    args = parser.parse_args(argv)
+    unknown = [n for n in args.nodes if n not in node_factories()]
+    if unknown:
+        parser.error(f'unknown node(s) {", ".join(unknown)}; known: '
+                     f'{", ".join(node_factories())}')
+    return args
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Run the nodes until Ctrl-C; exit code 1 for bad parameters, 2 for bad arguments."""
+    argv = sys.argv if argv is None else argv
+    args = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
+    path = args.params_file or default_config_path()
+    try:
+        doc = yaml.safe_load(Path(path).read_text(encoding='utf-8')) or {}
+    except (OSError, yaml.YAMLError) as exc:
+        print(f'chariot-run: error: cannot read {path}: {exc}', file=sys.stderr)
+        return 2
+    if not isinstance(doc, Mapping):
+        print(f'chariot-run: error: {path} is not a parameter file', file=sys.stderr)
+        return 2
+    rclpy.init(args=argv)
+    nodes: list[Node] = []
+    code = 0
+    try:
+        executor = MultiThreadedExecutor(num_threads=args.threads)
+        for name in args.nodes:
+            node = node_factories()[name](namespace=args.namespace,
+                                          parameter_overrides=overrides(doc, name))
+            nodes.append(node)
+            executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException) as exc:
+        rclpy.logging.get_logger('chariot_run').error(f'invalid parameters: {exc}')
+        code = 1
+    finally:
+        for node in nodes:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

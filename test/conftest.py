@@ -1,0 +1,73 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""Shared fixtures of the gait-library tests: the Chariot 3 configuration and a runner."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable
+
+import pytest
+
+from chariot_gait.config import ChariotConfig, GaitParams, load_config
+from chariot_gait.gait import FreeGait, GaitOutput, MIN_COMMAND
+
+ROOT = Path(__file__).resolve().parent.parent
+DT = 0.03   # [s] the paper's gait period
+
+
+@pytest.fixture(scope='session')
+def cfg() -> ChariotConfig:
+    """The Chariot 3 configuration shipped in config/chariot3.yaml."""
+    return load_config(ROOT / 'config' / 'chariot3.yaml')
+
+
+@dataclass
+class RunStats:
+    """What a command sequence did to the gait, counted per cycle."""
+
+    outputs: list[GaitOutput] = field(default_factory=list)
+    group_violations: int = 0
+    workspace_violations: int = 0
+    max_swing: int = 0
+    longest_halt: float = 0.0
+
+
+def run_segments(cfg: ChariotConfig, params: GaitParams,
+                 segments: Iterable[tuple[float, float, float]], dt: float = DT,
+                 gait: FreeGait | None = None) -> RunStats:
+    """Run (duration [s], v, omega) segments; count the properties the paper promises."""
+    gait = gait or FreeGait(cfg.robot, cfg.swing, params)
+    stats = RunStats()
+    halt = 0.0
+    for duration, v, omega in segments:
+        for _ in range(int(round(duration / dt))):
+            out = gait.step(v, omega, dt)
+            stats.outputs.append(out)
+            phases = {leg.name: leg.phase.value for leg in out.legs}
+            for group in out.groups:
+                if sum(phases[name] != 'support' for name in group.legs) > 1:
+                    stats.group_violations += 1
+            for leg in out.legs:
+                ws = cfg.robot.leg(leg.name).workspace
+                if leg.phase.value == 'support' and not ws.contains(leg.x, leg.y):
+                    stats.workspace_violations += 1
+            stats.max_swing = max(stats.max_swing, out.swing_count)
+            commanded = abs(v) >= MIN_COMMAND or abs(omega) >= MIN_COMMAND
+            halted = commanded and out.scale < 0.01
+            halt = halt + dt if halted else 0.0
+            stats.longest_halt = max(stats.longest_halt, halt)
+    return stats
