@@ -26,6 +26,7 @@ PACKAGE_NAME = 'chariot'
 # hw_bridge, chariot-hil here as they land.
 CONSOLE_SCRIPTS = [
     'chariot-scenario = chariot_sim.scenario:main',
+    'chariot-paper = chariot_sim.paper:main',
     'gait_node = chariot_ros.gait_node:main',
     'chariot-run = chariot_ros.run:main',
 ]

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Robot geometry and gait settings as frozen, validated dataclasses.
+"""
+Robot geometry and gait settings as frozen, validated dataclasses.
 
 Values come from Table 1 of the paper (Chariot 3) and Sec. 3 (swing parameters), stored in
 ``config/chariot3.yaml`` in the ROS 2 parameter-file layout so that the nodes and the ROS-free
@@ -22,10 +23,11 @@ library read one file.  Every dataclass checks its values on construction and ra
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 import math
 from pathlib import Path
-from typing import Any, Mapping, Sequence
+from typing import Any
 
 import yaml
 
@@ -58,7 +60,8 @@ def _positive(name: str, value: float) -> float:
 
 @dataclass(frozen=True)
 class Workspace:
-    """Annular-sector workspace of one leg in the horizontal plane (Sec. 2.2, Fig. 5).
+    """
+    Annular-sector workspace of one leg in the horizontal plane (Sec. 2.2, Fig. 5).
 
     Centred on the leg's yaw axis ``(base_x, base_y)``.  A body-frame direction ``phi`` maps
     to the workspace angle ``a`` by ``phi = zero_angle + turn * a``.
@@ -194,7 +197,8 @@ class SwingParams:
 
 @dataclass(frozen=True)
 class GaitParams:
-    """Settings of one gait: its leg groups, restriction policy and the open points.
+    """
+    Settings of one gait: its leg groups, restriction policy and the open points.
 
     ``groups`` is data: each group is a tuple of leg names of which at most one swings.
     The free gait is ``(('fl', 'fr'), ('hl', 'hr'))`` and restricts only groups with a
@@ -252,7 +256,7 @@ class ChariotConfig:
     default_gait: str = 'free'
 
     def gait(self, name: str | None = None) -> GaitParams:
-        """The settings of gait ``name`` (default: the file's ``gait_type``)."""
+        """Return the settings of gait ``name`` (default: the file's ``gait_type``)."""
         key = self.default_gait if name is None else name
         if key not in self.gaits:
             raise ConfigError(f'unknown gait {key!r}; known: {sorted(self.gaits)}')
@@ -304,7 +308,7 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotGeometry:
     a_max = math.radians(_finite('robot.workspace_angle_max_deg',
                                  _get(params, 'robot.workspace_angle_max_deg')))
     legs = []
-    for name, x, y, z, tw in zip(names, xs, ys, zs, toward):
+    for name, x, y, z, tw in zip(names, xs, ys, zs, toward, strict=True):
         _require(y != 0.0, f'leg {name}: leg_base_y must be nonzero (its sign is the side)')
         _require(tw in (1.0, -1.0), f'leg {name}: leg_toward must be +1 or -1, got {tw}')
         side = 1.0 if y > 0.0 else -1.0
@@ -335,7 +339,7 @@ def swing_from_params(params: Mapping[str, Any]) -> SwingParams:
 
 
 def _groups(value: Any, key: str) -> tuple[tuple[str, ...], ...]:
-    _require(isinstance(value, Sequence) and not isinstance(value, str) and value,
+    _require(isinstance(value, Sequence) and not isinstance(value, str) and bool(value),
              f'{key} must be a list of groups such as ["fl fr", "hl hr"], got {value!r}')
     groups = []
     for item in value:
@@ -359,7 +363,8 @@ def gait_from_params(params: Mapping[str, Any], name: str,
         t_cr=_finite('t_cr', _get(params, 't_cr')),
         lift_rule_speed=str(_get(params, 'lift_rule_speed', 'max_previous_allowed')),
         workspace_guard=bool(_get(params, 'workspace_guard', True)),
-        halt_remedy=str(_get(params, 'halt_remedy', 'land_early')),
+        halt_remedy=str(_get(params, f'{name}.halt_remedy',
+                             _get(params, 'halt_remedy', 'land_early'))),
         halt_speed_ratio=_finite('halt_speed_ratio', _get(params, 'halt_speed_ratio', 0.05)),
         land_early_stroke=_finite('land_early_stroke',
                                   _get(params, 'land_early_stroke', 0.10)))

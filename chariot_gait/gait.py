@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The predictive event-driven free gait of Sec. 2 and its creep baseline, ROS-free.
+"""
+The predictive event-driven free gait of Sec. 2 and its creep baseline, ROS-free.
 
 One controller serves every gait: a gait is its leg groups (a group is a set of legs of
 which at most one swings) plus its restriction policy.  The two-leg-returning free gait is
@@ -34,10 +35,10 @@ Time enters only as the ``dt`` argument: the controller never reads a clock.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 import enum
 import math
-from typing import Sequence
 
 from chariot_gait.config import GaitParams, LegGeometry, RobotGeometry, SwingParams
 from chariot_gait.odometry import Pose2D
@@ -72,6 +73,8 @@ class LegState:
     travelled: float = 0.0                 # [m] path length since ``trajectory`` was computed
     t_m: float = math.inf                  # [s] last Eq. 2 value (support legs)
     t_r: float = math.inf                  # [s] last Eq. 3 / Eq. 5 value
+    # cache of the trajectory through a lifted foot's point: ((direction, x, y), trajectory)
+    probe: tuple[tuple[Direction, float, float], Trajectory] | None = None
 
     @property
     def supporting(self) -> bool:
@@ -85,7 +88,7 @@ class LegState:
         return max(self.trajectory.l_max - self.trajectory.l - self.travelled, 0.0)
 
     def l_norm(self) -> float:
-        """l / l_max, the normalised foot position of Fig. 8 (nan without a trajectory)."""
+        """Normalised foot position l / l_max of Fig. 8 (nan without a trajectory)."""
         traj = self.trajectory
         if traj is None or traj.l_max <= 0.0:
             return math.nan if traj is None else 1.0
@@ -181,7 +184,7 @@ class FreeGait:
         if len(stance) != len(robot.legs):
             raise ValueError(f'stance needs {len(robot.legs)} feet, got {len(stance)}')
         self.legs = [LegState(geometry=leg, phase=Phase.SUPPORT, x=float(x), y=float(y))
-                     for leg, (x, y) in zip(robot.legs, stance)]
+                     for leg, (x, y) in zip(robot.legs, stance, strict=True)]
         for leg in self.legs:
             if not leg.geometry.workspace.contains(leg.x, leg.y):
                 raise ValueError(f'stance foot of leg {leg.geometry.name} is outside its '
@@ -199,7 +202,7 @@ class FreeGait:
 
     @property
     def direction(self) -> Direction | None:
-        """The last nonzero command's direction (None before the first one)."""
+        """Return the unit vector of the last nonzero command, or None before any."""
         return self._direction
 
     def landing_points(self, direction: Direction) -> list[tuple[float, float]]:
@@ -213,7 +216,7 @@ class FreeGait:
         return cached
 
     def support_margin(self) -> float:
-        """Static stability margin [m] of the current support polygon (Fig. 2)."""
+        """Return the static stability margin [m] of the current support polygon (Fig. 2)."""
         points = list(self._wheels) + [(leg.x, leg.y) for leg in self.legs if leg.supporting]
         return stability_margin(points, (self.robot.cog_x, self.robot.cog_y))
 
@@ -310,8 +313,8 @@ class FreeGait:
                 t_rp = t_r_complete(sw.phase.value, sw.z, math.hypot(xd[0] - sw.x, xd[1] - sw.y),
                                     self.swing, self.params.t_cr)
             assert first.trajectory is not None
-            group.limit = speed_scale_limit(first.remaining(),
-                                             first.trajectory.speed * cycle.magnitude, t_rp)
+            ldot = first.trajectory.speed * cycle.magnitude
+            group.limit = speed_scale_limit(first.remaining(), ldot, t_rp)
             group.restricting = group.limit < 1.0
             scale = min(scale, group.limit)
         cycle.guard_active = False
@@ -334,7 +337,7 @@ class FreeGait:
         landing_in = leg.z / self.swing.v_down
         if landing_in >= cycle.dt:
             return math.inf
-        traj = momentary_trajectory(leg.geometry.workspace, cycle.direction, leg.x, leg.y)
+        traj = self._trajectory_here(leg, cycle.direction)
         return guard_scale_limit(traj.l_max - traj.l, traj.speed * cycle.magnitude,
                                  cycle.dt - landing_in)
 
@@ -368,13 +371,23 @@ class FreeGait:
                 self._lift(support[0])
                 group.pending_lift = False
 
+    @staticmethod
+    def _trajectory_here(leg: LegState, direction: Direction) -> Trajectory:
+        """Momentary trajectory through a lifted foot's point, cached while it stays put."""
+        key = (direction, leg.x, leg.y)
+        if leg.probe is None or leg.probe[0] != key:
+            traj = momentary_trajectory(leg.geometry.workspace, direction, leg.x, leg.y)
+            leg.probe = (key, traj)
+        return leg.probe[1]
+
     def _lift(self, i: int) -> None:
         leg = self.legs[i]
         leg.phase = Phase.LIFT
         leg.t_m = math.inf
 
     def _halt_remedy(self, cycle: _Cycle, scale: float) -> float:
-        """Setting ``halt_remedy``: land a swinging leg early when its group stops the robot.
+        """
+        Apply setting ``halt_remedy``: land a swinging leg early when its group stops the robot.
 
         After a command change both legs of a group can sit near the far end of their new
         paths; the support leg then holds the speed at zero for the other leg's whole swing
@@ -390,8 +403,7 @@ class FreeGait:
         changed = False
         for leg in self.legs:     # a placing foot about to land at the end of its new path
             if leg.phase is Phase.PLACE:
-                traj = momentary_trajectory(leg.geometry.workspace, cycle.direction,
-                                            leg.x, leg.y)
+                traj = self._trajectory_here(leg, cycle.direction)
                 if traj.l_max - traj.l < params.land_early_stroke:
                     leg.phase = Phase.LIFT      # rise again and return to the new x_d
                     changed = True
@@ -406,7 +418,7 @@ class FreeGait:
             if bound >= params.halt_speed_ratio:
                 continue
             leg = self.legs[swing_i]
-            traj = momentary_trajectory(leg.geometry.workspace, cycle.direction, leg.x, leg.y)
+            traj = self._trajectory_here(leg, cycle.direction)
             if traj.inside and traj.l_max - traj.l >= params.land_early_stroke:
                 leg.phase = Phase.PLACE
                 changed = True

@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Planar body pose integrated from the (restricted) body velocity.
+"""
+Planar body pose integrated from the (restricted) body velocity.
 
 Kept apart from the gait controller, as odometry is in ros2_controllers' diff_drive_controller.
 """

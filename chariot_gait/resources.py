@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Locate the package's installed data files (config, launch, URDF) without ROS imports.
+"""
+Locate the package's installed data files (config, launch, URDF) without ROS imports.
 
 Search order: ``$CHARIOT_SHARE_DIR``; ``share/chariot`` under each prefix of
 ``$AMENT_PREFIX_PATH`` (a sourced ROS 2 install or colcon workspace); ``share/chariot`` under

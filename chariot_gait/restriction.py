@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Velocity restriction of Sec. 2.3 (Eqs. 9-11), kept apart from the gait controller.
+"""
+Velocity restriction of Sec. 2.3 (Eqs. 9-11), kept apart from the gait controller.
 
 Eq. 9 requires t_m(g,1) > t'_r(g,0) for every group with a swinging leg: the support leg
 nearest its limit must not reach it before the swing leg has completely returned.  Eqs. 10 and
@@ -42,7 +43,8 @@ def omega_max_turning(remaining: float, rho: float, t_r_prime: float) -> float:
 
 
 def speed_scale_limit(remaining: float, ldot: float, t_r_prime: float) -> float:
-    """Eqs. 10-11 in scale form: the largest k in k * (v, omega) that satisfies Eq. 9.
+    """
+    Eqs. 10-11 in scale form: the largest k in k * (v, omega) that satisfies Eq. 9.
 
     ``remaining`` = l_max(g,1) - l(g,1) [m], ``ldot`` = l_dot(g,1) [m/s] of Eq. 1 at the full
     command, ``t_r_prime`` = t'_r(g,0) [s] of Eq. 8.  Infinite when nothing restricts.
@@ -54,7 +56,8 @@ def speed_scale_limit(remaining: float, ldot: float, t_r_prime: float) -> float:
 
 
 def guard_scale_limit(remaining: float, ldot: float, dt: float) -> float:
-    """Workspace guard: the largest k keeping a supporting foot inside within ``dt`` [s].
+    """
+    Workspace guard: the largest k keeping a supporting foot inside within ``dt`` [s].
 
     Not in the paper (READING.md, open points): Eq. 9 does not cover a placing leg nor a
     command change, so every supporting foot is also held to ``k * ldot * dt <= l_max - l``.

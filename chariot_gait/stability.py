@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Static stability margin of the support polygon (Sec. 2.1, Fig. 2).
+"""
+Static stability margin of the support polygon (Sec. 2.1, Fig. 2).
 
 The support polygon is the convex hull of the two wheel contacts and the supporting feet; the
 margin is the distance from the projection of the centre of gravity to the nearest edge,
@@ -21,8 +22,8 @@ negative when the projection lies outside.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Sequence
 import math
-from typing import Iterable, Sequence
 
 Point = tuple[float, float]
 

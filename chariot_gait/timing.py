@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Swing timing: Eqs. 3, 4, 5 and 8 of the paper (Sec. 2.2, 2.3), as pure functions.
+"""
+Swing timing: Eqs. 3, 4, 5 and 8 of the paper (Sec. 2.2, 2.3), as pure functions.
 
 Leg numbering inside a group: the swinging leg is number 0; support legs are numbered 1, 2, ...
 in order of increasing t_m (1 = nearest its movable limit).
@@ -26,7 +27,7 @@ from chariot_gait.config import SwingParams
 
 
 def t_down(height: float, swing: SwingParams) -> float:
-    """Eq. 4: t_down(g,0) = h(g,0) / v_down, the minimum time for the swing leg to land [s]."""
+    """Eq. 4: the least time [s] for the swing leg to land, h(g,0) / v_down."""
     return max(height, 0.0) / swing.v_down
 
 
@@ -44,7 +45,8 @@ def t_r_swing_leg(swinging: bool, height: float, swing: SwingParams, t_cr: float
 
 def t_r_complete(phase: str, height: float, distance: float, swing: SwingParams,
                  t_cr: float) -> float:
-    """Eq. 8: t'_r(g,0), the complete remaining swing time of the group's swing leg [s].
+    """
+    Eq. 8: t'_r(g,0), the complete remaining swing time of the group's swing leg [s].
 
     ``phase`` is ``'support'`` (no returning leg), ``'lift'``, ``'swing'`` or ``'place'``;
     ``height`` the swing foot's height [m]; ``distance`` = |x_d(g,0) - x(g,0)| [m], the
@@ -59,7 +61,8 @@ def t_r_complete(phase: str, height: float, distance: float, swing: SwingParams,
 
 
 def t_r_support_leg(t_r_previous: float, distance: float, swing: SwingParams) -> float:
-    """Eq. 3: the time t_r(g,i) [s] at which support leg i would finish its swing.
+    """
+    Eq. 3: the time t_r(g,i) [s] at which support leg i would finish its swing.
 
     t_r(g,i) = t_r(g,i-1) + T_up + |x_d(g,i) - x(g,i)(l + l_dot t_r(g,i-1))| / v_r + T_down.
     ``distance`` is the horizontal distance from where leg i will be when leg i-1 has

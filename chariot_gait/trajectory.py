@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Momentary leg trajectory, its workspace piece and the target landing point (Sec. 2.2).
+"""
+Momentary leg trajectory, its workspace piece and the target landing point (Sec. 2.2).
 
 Under a command (v, omega) a ground-fixed foot moves in the body frame along a circle about
 the turning centre O = (0, v / omega) on the wheel-axle line, or along a line (omega = 0).
@@ -34,7 +35,7 @@ computed once per direction and reused while the restriction of Sec. 2.3 changes
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
 
 from chariot_gait.config import Workspace
@@ -47,7 +48,8 @@ MAX_TURN_RADIUS = 1e4  # [m] a turning centre farther than this is taken as a st
 
 @dataclass(frozen=True)
 class Direction:
-    """Direction of the momentary motion: a nonzero command (v, omega) up to a positive scale.
+    """
+    Direction of the momentary motion: a nonzero command (v, omega) up to a positive scale.
 
     ``ldot(x, y)`` of Eq. 1 is evaluated for the full command; a restricted command k * (v,
     omega) moves every foot at k times that speed along the same path.
@@ -78,13 +80,14 @@ class Direction:
 
     @property
     def centre_y(self) -> float:
-        """y [m] of the turning centre O = (0, v / omega) (Fig. 5); turning only."""
+        """Return y [m] of the turning centre O = (0, v / omega) (Fig. 5); turning only."""
         return self.v / self.omega
 
 
 @dataclass(frozen=True)
 class Trajectory:
-    """The momentary leg trajectory through one foot point and its workspace piece.
+    """
+    The momentary leg trajectory through one foot point and its workspace piece.
 
     Path parameter ``u``: arc angle [rad] (circle) or distance [m] (line) downstream of the
     foot point P, so P is at u = 0, Q at ``u_q`` <= 0 and R at ``u_r`` >= 0.
@@ -101,21 +104,16 @@ class Trajectory:
     speed: float         # [m/s] l_dot of Eq. 1 at the full command
     u_q: float
     u_r: float
+    scale: float = field(init=False)   # [m] path length per unit of u
+    l: float = field(init=False)       # [m] path length Q -> P (Fig. 5)  # noqa: E741
+    l_max: float = field(init=False)   # [m] path length Q -> R, the momentary stroke
 
-    @property
-    def scale(self) -> float:
-        """Path length per unit of the parameter u [m]."""
-        return self.rho if self.turning else 1.0
-
-    @property
-    def l(self) -> float:  # noqa: E743 - the paper's symbol
-        """Path length Q -> P [m] (Fig. 5)."""
-        return -self.u_q * self.scale
-
-    @property
-    def l_max(self) -> float:
-        """Path length Q -> R [m], the momentary full stroke (Fig. 5)."""
-        return (self.u_r - self.u_q) * self.scale
+    def __post_init__(self) -> None:
+        """Derive the path lengths of Fig. 5 once (the trajectory is immutable)."""
+        scale = self.rho if self.turning else 1.0
+        object.__setattr__(self, 'scale', scale)
+        object.__setattr__(self, 'l', -self.u_q * scale)
+        object.__setattr__(self, 'l_max', (self.u_r - self.u_q) * scale)
 
     @property
     def inside(self) -> bool:
@@ -150,7 +148,7 @@ def path_speed(direction: Direction, x: float, y: float) -> float:
 
 def _circle_crossings(ws: Workspace, ox: float, oy: float, rho: float) -> list[float]:
     """Angles about O where the circle (O, rho) meets the workspace's border lines."""
-    angles = []
+    angles: list[float] = []
     bx, by = ws.base_x - ox, ws.base_y - oy
     d = math.hypot(bx, by)
     beta = math.atan2(by, bx)
@@ -172,7 +170,7 @@ def _circle_crossings(ws: Workspace, ox: float, oy: float, rho: float) -> list[f
 
 def _line_crossings(ws: Workspace, px: float, py: float, dx: float) -> list[float]:
     """Distances along x = px + dx * s, y = py where the line meets the border lines."""
-    params = []
+    params: list[float] = []
     wx, wy = px - ws.base_x, py - ws.base_y
     for r in (ws.r_min, ws.r_max):
         half_b = wx * dx
@@ -201,7 +199,8 @@ def _walk(breaks: list[float], inside_at) -> float:  # type: ignore[no-untyped-d
 
 def momentary_trajectory(ws: Workspace, direction: Direction,
                          x: float, y: float) -> Trajectory:
-    """The momentary leg trajectory through (x, y) and its workspace piece Q..R (Fig. 5).
+    """
+    Compute the momentary leg trajectory through (x, y) and its piece Q..R (Fig. 5).
 
     A point outside the workspace gets an empty piece (l = l_max = 0, so t_m = 0).
     """
@@ -240,7 +239,8 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
 
 
 def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
-    """Target landing point x_d: the border point whose trajectory passes the workspace centre.
+    """
+    Target landing point x_d: the border point whose trajectory passes the workspace centre.
 
     Implements the landing-point rule of Sec. 2.2: a foot landing at x_d and then supporting
     under the same command passes the centre (mid radius, mid angle) of its workspace.

@@ -47,6 +47,7 @@ gait:
     creep:
       groups: ["fl fr hl hr"]
       restrict_always: true      # ref. [4]: support legs restrict even when all support
+      halt_remedy: none          # the baseline runs the paper's rules (see halt_remedy below)
     # Speed at which the lift rule (Eqs. 6-7) is evaluated:
     #   max_previous_allowed: the larger of the previous cycle's restricted speed and the
     #                         speed allowed before any new lift (default; never stalls creep)

@@ -16,9 +16,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable
 
 import pytest
 
@@ -31,7 +31,7 @@ DT = 0.03   # [s] the paper's gait period
 
 @pytest.fixture(scope='session')
 def cfg() -> ChariotConfig:
-    """The Chariot 3 configuration shipped in config/chariot3.yaml."""
+    """Load the Chariot 3 configuration shipped in config/chariot3.yaml."""
     return load_config(ROOT / 'config' / 'chariot3.yaml')
 
 

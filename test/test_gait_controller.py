@@ -136,7 +136,7 @@ def test_zero_command_finishes_swings_and_stands(cfg: ChariotConfig) -> None:
 
 
 def test_bad_step_arguments_are_rejected(cfg: ChariotConfig) -> None:
-    """NaN commands and non-positive dt raise ValueError; the state is untouched."""
+    """Reject NaN commands and non-positive dt with ValueError; the state is untouched."""
     gait = FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))
     for v, omega, dt in ((math.nan, 0.0, DT), (0.1, math.inf, DT), (0.1, 0.0, 0.0),
                          (0.1, 0.0, -1.0), (0.1, 0.0, math.nan)):

@@ -89,7 +89,7 @@ def test_straight_backward_swaps_ends(cfg: ChariotConfig) -> None:
 
 def _sampled_piece(ws, ox: float, oy: float, rho: float, alpha0: float, sense: float,
                    n: int = 200000) -> tuple[float, float]:
-    """Reference by brute force: walk the circle in small steps both ways from the foot."""
+    """Find the piece by brute force: walk the circle in small steps both ways from the foot."""
     step = 2 * math.pi / n
     ahead = behind = 0
     while ahead < n and ws.contains(ox + rho * math.cos(alpha0 + sense * (ahead + 1) * step),

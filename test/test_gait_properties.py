@@ -12,7 +12,8 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Property tests over random piecewise-constant command sequences (hypothesis).
+"""
+Property tests over random piecewise-constant command sequences (hypothesis).
 
 Both gaits: never two legs of one group off the ground, never more swinging legs than groups,
 no supporting foot outside its workspace (guard on); the free gait never halts (restricted

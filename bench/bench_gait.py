@@ -1,0 +1,99 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Speed of the gait library: one gait step (target p99 <= 100 us) and a 20 s scenario (< 1 s).
+
+Prints median / p99 / max of single free-gait steps on the Fig. 7 profile (constant commands)
+and on a joystick-like command that changes every cycle (every step recomputes the momentary
+trajectories), and the wall time of the 20 s kinematic Fig. 7 scenario, with the machine named.
+"""
+
+import json
+import math
+import os
+from pathlib import Path
+import platform
+import statistics
+import tempfile
+import time
+
+from chariot_gait.config import default_config_path, load_config
+from chariot_gait.gait import FreeGait
+from chariot_sim.scenario import main as scenario_main
+
+DT = 0.03
+
+
+def percentiles(samples: list[float]) -> tuple[float, float, float]:
+    """Return median, p99 and max of ``samples``."""
+    ordered = sorted(samples)
+    p99 = ordered[min(len(ordered) - 1, int(math.ceil(0.99 * len(ordered))) - 1)]
+    return statistics.median(ordered), p99, ordered[-1]
+
+
+def time_steps(gait_name: str, command, cycles: int) -> list[float]:  # noqa: ANN001
+    """Time ``cycles`` gait steps [s each] under ``command(k) -> (v, omega)``."""
+    cfg = load_config(default_config_path())
+    gait = FreeGait(cfg.robot, cfg.swing, cfg.gait(gait_name))
+    clock = time.perf_counter
+    samples = []
+    for k in range(cycles):
+        v, omega = command(k)
+        start = clock()
+        gait.step(v, omega, DT)
+        samples.append(clock() - start)
+    return samples
+
+
+def fig7(k: int) -> tuple[float, float]:
+    """Fig. 7 command at cycle ``k`` (repeats every 20 s)."""
+    t = (k * DT) % 20.0
+    return (0.25, 0.0) if t < 10.0 else (0.10, -math.radians(10.0))
+
+
+def joystick(k: int) -> tuple[float, float]:
+    """Return a command that changes a little every cycle, as a joystick's does."""
+    t = k * DT
+    return 0.3 + 0.1 * math.sin(0.7 * t), 0.3 * math.sin(0.23 * t)
+
+
+def main() -> None:
+    """Run and print the benchmarks."""
+    print(f'machine: {platform.machine()} {platform.processor() or ""} '
+          f'{os.cpu_count()} cpus, Python {platform.python_version()}')
+    for label, gait_name, command in (('free, Fig. 7 profile', 'free', fig7),
+                                      ('free, joystick (new direction each cycle)', 'free',
+                                       joystick),
+                                      ('creep, Fig. 7 profile', 'creep', fig7)):
+        samples = time_steps(gait_name, command, 20000)
+        med, p99, worst = percentiles(samples[200:])
+        print(f'gait step [{label}]: median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us, '
+              f'max {worst * 1e6:.1f} us over {len(samples) - 200} steps (target p99 <= 100 us)')
+    runs, totals = [], []
+    with tempfile.TemporaryDirectory() as out:
+        for _ in range(5):
+            start = time.perf_counter()
+            code = scenario_main(['--gait', 'free', '--profile', 'paper-fig7', '--out', out])
+            totals.append(time.perf_counter() - start)
+            assert code == 0, f'chariot-scenario failed with {code}'
+            summary = json.loads((Path(out) / 'summary.json').read_text())
+            runs.append(summary['wall_time_s'])
+    print(f'20 s Fig. 7 scenario (kinematic): simulation median {statistics.median(runs):.3f} s, '
+          f'max {max(runs):.3f} s wall over {len(runs)} runs (target < 1 s); with files and '
+          f'plots median {statistics.median(totals):.2f} s')
+
+
+if __name__ == '__main__':
+    main()
