@@ -39,9 +39,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 import enum
 import math
+from typing import NamedTuple
 
 from chariot_gait.config import GaitParams, LegGeometry, RobotGeometry, SwingParams
-from chariot_gait.odometry import Pose2D
+from chariot_gait.odometry import arc_delta
 from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
 from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
@@ -58,6 +59,9 @@ class Phase(str, enum.Enum):
     LIFT = 'lift'
     SWING = 'swing'
     PLACE = 'place'
+
+
+_SUPPORT = Phase.SUPPORT
 
 
 @dataclass
@@ -95,8 +99,7 @@ class LegState:
         return min((traj.l + self.travelled) / traj.l_max, 1.0)
 
 
-@dataclass(frozen=True)
-class LegOutput:
+class LegOutput(NamedTuple):
     """One leg after a gait cycle; positions [m] and velocities [m/s] in base_link."""
 
     name: str
@@ -112,8 +115,7 @@ class LegOutput:
     t_r: float          # [s] Eq. 3 (support legs) or Eq. 5 (the swinging leg)
 
 
-@dataclass(frozen=True)
-class GroupOutput:
+class GroupOutput(NamedTuple):
     """One leg group after a gait cycle."""
 
     name: str
@@ -124,8 +126,7 @@ class GroupOutput:
     restricted_by: str | None   # the swinging leg whose return set that bound (Eq. 8)
 
 
-@dataclass(frozen=True)
-class GaitOutput:
+class GaitOutput(NamedTuple):
     """Result of one gait cycle: the restricted body velocity and every leg."""
 
     cmd_v: float                # [m/s] the command given
@@ -144,6 +145,7 @@ class GaitOutput:
 class _GroupState:
     name: str
     members: tuple[int, ...]
+    leg_names: tuple[str, ...]
     pending_lift: bool = False
     limit: float = math.inf
     restricting: bool = False
@@ -152,8 +154,8 @@ class _GroupState:
 
 def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float, float]:
     """Body displacement over dt in the old body frame: dx, dy, cos(dyaw), sin(dyaw)."""
-    moved = Pose2D().integrate(v, omega, dt)
-    return moved.x, moved.y, math.cos(moved.yaw), math.sin(moved.yaw)
+    dx, dy, dyaw = arc_delta(v, omega, dt)
+    return dx, dy, math.cos(dyaw), math.sin(dyaw)
 
 
 @dataclass
@@ -190,9 +192,12 @@ class FreeGait:
                 raise ValueError(f'stance foot of leg {leg.geometry.name} is outside its '
                                  'workspace')
         index = {name: i for i, name in enumerate(robot.leg_names)}
-        self._groups = [_GroupState(name=' '.join(g), members=tuple(index[n] for n in g))
+        self._groups = [_GroupState(name=' '.join(g), members=tuple(index[n] for n in g),
+                                    leg_names=tuple(g))
                         for g in params.groups]
         self._direction: Direction | None = None
+        self._last_command = (0.0, 0.0)
+        self._landing: list[tuple[float, float]] = []
         self._landing_cache: dict[Direction, list[tuple[float, float]]] = {}
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
@@ -217,7 +222,8 @@ class FreeGait:
 
     def support_margin(self) -> float:
         """Return the static stability margin [m] of the current support polygon (Fig. 2)."""
-        points = list(self._wheels) + [(leg.x, leg.y) for leg in self.legs if leg.supporting]
+        points = list(self._wheels)
+        points += [(leg.x, leg.y) for leg in self.legs if leg.phase is _SUPPORT]
         return stability_margin(points, (self.robot.cog_x, self.robot.cog_y))
 
     # -- the cycle -----------------------------------------------------------------------
@@ -234,27 +240,29 @@ class FreeGait:
             omega = 0.0
         moving = v != 0.0 or omega != 0.0
         magnitude = math.hypot(v, omega)
-        if moving:
+        if moving and (v, omega) != self._last_command:
+            self._last_command = (v, omega)
             # only the direction shapes the paths: same turning centre, same trajectories
             direction = Direction.of(float(v), float(omega))
             if direction != self._direction:
                 self._direction = direction
+                self._landing = self.landing_points(direction)
                 for leg in self.legs:
                     leg.trajectory = None
         if self._direction is None:      # never commanded: stand still
             return self._stand(v, omega, dt)
-        cycle = _Cycle(direction=self._direction,
-                       landing=self.landing_points(self._direction), moving=moving, dt=dt,
+        cycle = _Cycle(direction=self._direction, landing=self._landing, moving=moving, dt=dt,
                        magnitude=magnitude)
         for leg in self.legs:
-            if leg.supporting and leg.trajectory is None:
+            if leg.phase is _SUPPORT and leg.trajectory is None:
                 leg.trajectory = momentary_trajectory(leg.geometry.workspace,
                                                       cycle.direction, leg.x, leg.y)
                 leg.travelled = 0.0
         if moving:
             scale_before = self._limit(cycle)
-            self._lift_rule(cycle, self._evaluation_scale(scale_before))
-            scale = min(self._limit(cycle), 1.0)
+            if self._lift_rule(cycle, self._evaluation_scale(scale_before)):
+                scale_before = self._limit(cycle)     # the new swing legs restrict too
+            scale = min(scale_before, 1.0)
             scale = self._halt_remedy(cycle, scale)
         else:
             for group in self._groups:
@@ -277,13 +285,13 @@ class FreeGait:
 
     def _swing_leg(self, group: _GroupState) -> int | None:
         for i in group.members:
-            if not self.legs[i].supporting:
+            if self.legs[i].phase is not _SUPPORT:
                 return i
         return None
 
     def _support_by_tm(self, group: _GroupState) -> list[int]:
         """Support legs of ``group`` numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
-        legs = [i for i in group.members if self.legs[i].supporting]
+        legs = [i for i in group.members if self.legs[i].phase is _SUPPORT]
         return sorted(legs, key=lambda i: self._tm_unit(self.legs[i]))
 
     @staticmethod
@@ -306,7 +314,7 @@ class FreeGait:
                 continue
             first = self.legs[support[0]]
             if swing_i is None:
-                t_rp = t_r_complete('support', 0.0, 0.0, self.swing, self.params.t_cr)
+                t_rp = self.params.t_cr      # Eq. 8, no returning leg
             else:
                 sw = self.legs[swing_i]
                 xd = cycle.landing[swing_i]
@@ -321,14 +329,14 @@ class FreeGait:
         if self.params.workspace_guard:
             for leg in self.legs:
                 bound = self._guard_bound(leg, cycle)
-                if bound < min(scale, 1.0):
+                if bound < scale and bound < 1.0:
                     scale = bound
                     cycle.guard_active = True
         return max(scale, 0.0)
 
     def _guard_bound(self, leg: LegState, cycle: _Cycle) -> float:
         """Workspace guard for one leg: support feet, and placing feet landing this cycle."""
-        if leg.supporting:
+        if leg.phase is _SUPPORT:
             assert leg.trajectory is not None
             return guard_scale_limit(leg.remaining(), leg.trajectory.speed * cycle.magnitude,
                                      cycle.dt)
@@ -341,8 +349,9 @@ class FreeGait:
         return guard_scale_limit(traj.l_max - traj.l, traj.speed * cycle.magnitude,
                                  cycle.dt - landing_in)
 
-    def _lift_rule(self, cycle: _Cycle, scale: float) -> None:
-        """Eqs. 3-7 per group: decide whether leg number 1 starts to swing."""
+    def _lift_rule(self, cycle: _Cycle, scale: float) -> bool:
+        """Eqs. 3-7 per group: decide whether leg number 1 starts to swing; True if any did."""
+        lifted = False
         for group in self._groups:
             swing_i = self._swing_leg(group)
             support = self._support_by_tm(group)
@@ -370,6 +379,8 @@ class FreeGait:
             elif support and (trigger or group.pending_lift):
                 self._lift(support[0])
                 group.pending_lift = False
+                lifted = True
+        return lifted
 
     @staticmethod
     def _trajectory_here(leg: LegState, direction: Direction) -> Trajectory:
@@ -428,7 +439,7 @@ class FreeGait:
         """Move support feet with the ground and swing feet along the rectangular swing."""
         dx, dy, c, s = _body_delta(v, omega, cycle.dt)
         for i, leg in enumerate(self.legs):
-            if leg.supporting:
+            if leg.phase is _SUPPORT:
                 self._carry(leg, dx, dy, c, s, scale * cycle.magnitude * cycle.dt)
                 continue
             left = self._advance_swing(leg, cycle.landing[i], cycle.dt)
@@ -449,7 +460,7 @@ class FreeGait:
         """Advance the rectangular swing by ``dt``; return the time left after landing."""
         sw = self.swing
         left = dt
-        while left > 0.0 and not leg.supporting:
+        while left > 0.0 and leg.phase is not _SUPPORT:
             if leg.phase is Phase.LIFT:
                 need = (sw.h_lift - leg.z) / sw.v_up
                 if need <= left:
@@ -472,13 +483,13 @@ class FreeGait:
                     leg.trajectory, leg.travelled = None, 0.0
                 else:
                     leg.z, left = leg.z - sw.v_down * left, 0.0
-        return left if leg.supporting else 0.0
+        return left if leg.phase is _SUPPORT else 0.0
 
     # -- outputs -------------------------------------------------------------------------
 
     def _stand(self, v: float, omega: float, dt: float) -> GaitOutput:
         cycle_groups = tuple(GroupOutput(name=g.name,
-                                         legs=tuple(self.robot.legs[i].name for i in g.members),
+                                         legs=g.leg_names,
                                          restricting=False, swing_leg=None,
                                          speed_limit=math.inf, restricted_by=None)
                              for g in self._groups)
@@ -493,7 +504,7 @@ class FreeGait:
         rv, romega = scale * v, scale * omega
         legs = []
         for i, leg in enumerate(self.legs):
-            if leg.supporting:
+            if leg.phase is _SUPPORT:
                 vel = (-rv + romega * leg.y, -romega * leg.x, 0.0)
                 if leg.trajectory is None:    # landed this cycle: its path is found next cycle
                     leg.trajectory = momentary_trajectory(leg.geometry.workspace,
@@ -511,16 +522,16 @@ class FreeGait:
                 dist = math.hypot(ex, ey)
                 k = self.swing.v_r / dist if dist > 0.0 else 0.0
                 vel = (ex * k, ey * k, 0.0)
-            legs.append(LegOutput(
-                name=leg.geometry.name, phase=leg.phase, x=leg.x, y=leg.y, z=leg.z,
-                vx=vel[0], vy=vel[1], vz=vel[2],
-                l_norm=leg.l_norm() if leg.supporting else math.nan,
-                t_m=leg.t_m if leg.supporting else math.inf, t_r=leg.t_r))
+            support = leg.phase is _SUPPORT
+            legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
+                                  vel[0], vel[1], vel[2],
+                                  leg.l_norm() if support else math.nan,
+                                  leg.t_m if support else math.inf, leg.t_r))
         groups = []
         for g in self._groups:
             swing_i = self._swing_leg(g)
             groups.append(GroupOutput(
-                name=g.name, legs=tuple(self.robot.legs[i].name for i in g.members),
+                name=g.name, legs=g.leg_names,
                 restricting=g.restricting,
                 swing_leg=None if swing_i is None else self.robot.legs[swing_i].name,
                 speed_limit=g.limit,
@@ -529,5 +540,5 @@ class FreeGait:
         return GaitOutput(cmd_v=v, cmd_omega=omega, v=rv, omega=romega, scale=scale,
                           legs=tuple(legs), groups=tuple(groups),
                           stability_margin=self.support_margin(),
-                          swing_count=sum(1 for leg in self.legs if not leg.supporting),
+                          swing_count=sum(1 for leg in self.legs if leg.phase is not _SUPPORT),
                           guard_active=cycle.guard_active)

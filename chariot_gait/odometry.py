@@ -24,6 +24,20 @@ from dataclasses import dataclass
 import math
 
 
+def arc_delta(v: float, omega: float, dt: float) -> tuple[float, float, float]:
+    """
+    Displacement (dx [m], dy [m], dyaw [rad]) over ``dt`` in the starting body frame.
+
+    Exact for a constant (v [m/s], omega [rad/s]): the body runs on an arc of radius v / omega.
+    """
+    dyaw = omega * dt
+    if abs(dyaw) < 1e-9:
+        half = 0.5 * dyaw
+        return v * dt * math.cos(half), v * dt * math.sin(half), dyaw
+    radius = v / omega
+    return radius * math.sin(dyaw), radius * (1.0 - math.cos(dyaw)), dyaw
+
+
 @dataclass(frozen=True)
 class Pose2D:
     """Body pose in the world: position [m] and yaw [rad]."""
@@ -34,12 +48,6 @@ class Pose2D:
 
     def integrate(self, v: float, omega: float, dt: float) -> Pose2D:
         """Pose after moving at (v [m/s], omega [rad/s]) for ``dt`` [s], exactly on the arc."""
-        dyaw = omega * dt
-        if abs(dyaw) < 1e-9:
-            mid = self.yaw + 0.5 * dyaw
-            return Pose2D(self.x + v * dt * math.cos(mid), self.y + v * dt * math.sin(mid),
-                          self.yaw + dyaw)
-        radius = v / omega
-        yaw = self.yaw + dyaw
-        return Pose2D(self.x + radius * (math.sin(yaw) - math.sin(self.yaw)),
-                      self.y - radius * (math.cos(yaw) - math.cos(self.yaw)), yaw)
+        dx, dy, dyaw = arc_delta(v, omega, dt)
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        return Pose2D(self.x + c * dx - s * dy, self.y + s * dx + c * dy, self.yaw + dyaw)

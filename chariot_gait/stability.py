@@ -30,24 +30,24 @@ Point = tuple[float, float]
 
 def convex_hull(points: Iterable[Point]) -> list[Point]:
     """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
-    pts = sorted(set(points))
+    pts = sorted(points)
     if len(pts) <= 2:
         return pts
 
-    def cross(o: Point, a: Point, b: Point) -> float:
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+    return _chain(pts)[:-1] + _chain(pts[::-1])[:-1]
 
-    lower: list[Point] = []
+
+def _chain(pts: Sequence[Point]) -> list[Point]:
+    """One half of the monotone chain: keep only left turns (duplicates fall out too)."""
+    chain: list[Point] = []
     for p in pts:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], p) <= 0.0:
-            lower.pop()
-        lower.append(p)
-    upper: list[Point] = []
-    for p in reversed(pts):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], p) <= 0.0:
-            upper.pop()
-        upper.append(p)
-    return lower[:-1] + upper[:-1]
+        while len(chain) >= 2:
+            (ox, oy), (ax, ay) = chain[-2], chain[-1]
+            if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > 0.0:
+                break
+            chain.pop()
+        chain.append(p)
+    return chain
 
 
 def stability_margin(support: Sequence[Point], cog: Point) -> float:

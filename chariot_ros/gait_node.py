@@ -23,8 +23,8 @@ time elapsed since the previous one.  Topics (all relative, so namespaces and re
 - ``cmd_vel`` (in): geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped: true``
 - ``foot_targets``: trajectory_msgs/MultiDOFJointTrajectory in ``base_link``
 - ``cmd_vel_limited``: geometry_msgs/TwistStamped, the body velocity after the restriction
-- ``gait_state``: diagnostic_msgs/DiagnosticArray, every cycle
-- ``foot_markers``: visualization_msgs/MarkerArray for RViz
+- ``gait_state``: diagnostic_msgs/DiagnosticArray, every timer cycle
+- ``foot_markers``: visualization_msgs/MarkerArray for RViz, every timer cycle
 - ``/diagnostics``: the summary, every ``diagnostics_period``
 """
 
@@ -218,9 +218,10 @@ class GaitNode(Node):
         stamp = now.to_msg()
         self._pub_limited.publish(self._limited(out.v, out.omega, stamp))
         self._pub_targets.publish(self._targets(out, stamp))
-        self._pub_state.publish(diagnostics.gait_state(out, stamp))
-        if from_timer and self._config.settings.publish_markers:
-            self._pub_markers.publish(self._markers.build(out, stamp))
+        if from_timer:      # the per-cycle state and markers follow the gait period
+            self._pub_state.publish(diagnostics.gait_state(out, stamp))
+            if self._config.settings.publish_markers:
+                self._pub_markers.publish(self._markers.build(out, stamp))
 
     def _fail(self, now: Time, message: str) -> None:
         """Count a failed step, stop the body (zero restricted velocity) and log."""

@@ -63,7 +63,13 @@ class MarkerBuilder:
         """Precompute the static parts for ``robot``."""
         self.robot = robot
         self.ground = -robot.wheel_radius
-        self._sectors = [sector_outline(leg.workspace, self.ground) for leg in robot.legs]
+        self._sectors = []
+        for i, leg in enumerate(robot.legs):
+            sector = self._marker('workspace', i, Marker.LINE_STRIP, Time())
+            sector.scale.x = 0.005
+            sector.color = _colour((0.6, 0.6, 0.6), 0.8)
+            sector.points = sector_outline(leg.workspace, self.ground)
+            self._sectors.append(sector)
         self._wheels = [(0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread)]
 
     def build(self, out: GaitOutput, stamp: Time) -> MarkerArray:
@@ -75,11 +81,8 @@ class MarkerBuilder:
             foot.scale.x = foot.scale.y = foot.scale.z = 0.06
             foot.color = _colour(PHASE_COLOURS[leg.phase])
             markers.append(foot)
-        for i, outline in enumerate(self._sectors):
-            sector = self._marker('workspace', i, Marker.LINE_STRIP, stamp)
-            sector.scale.x = 0.005
-            sector.color = _colour((0.6, 0.6, 0.6), 0.8)
-            sector.points = outline
+        for sector in self._sectors:       # static: built once, only the stamp changes
+            sector.header.stamp = stamp
             markers.append(sector)
         support = list(self._wheels) + [(leg.x, leg.y) for leg in out.legs
                                         if leg.phase is Phase.SUPPORT]

@@ -124,6 +124,8 @@ def _gait_specs() -> tuple[ParamSpec, ...]:
                   'creep gait: leg groups, each a string of leg names', read_only=True),
         ParamSpec('creep.restrict_always', True,
                   'creep gait: restrict also groups without a swinging leg'),
+        ParamSpec('creep.halt_remedy', 'none',
+                  'creep gait: its own halt_remedy (none: the rules of ref. [4] alone)'),
         ParamSpec('lift_rule_speed', 'max_previous_allowed',
                   'speed of the lift rule: max_previous_allowed | restricted | command'),
         ParamSpec('workspace_guard', True,

@@ -1,0 +1,105 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Joint control of the legs: PD plus feed-forward joint torques (ROS-free).
+
+The same law runs in the simulation (:mod:`chariot_sim.physics`, PyBullet torque control) and
+on the future hardware bridge::
+
+    tau = clip(kp * (q_ref - q) + kd * (qd_ref - qd) + tau_ff, -tau_max, tau_max)
+
+``qd_ref`` is the optional velocity feed-forward: the foot target's velocity mapped through
+the leg Jacobian (:meth:`chariot_hw.kinematics.LegKinematics.joint_velocities`).
+Gains and limits are per joint kind (yaw, hip, knee) in :class:`JointGains`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from chariot_hw.kinematics import LegKinematics
+
+
+@dataclass(frozen=True)
+class JointGains:
+    """PD gains and torque limits of the three joints of a leg (yaw, hip, knee)."""
+
+    kp: tuple[float, float, float] = (800.0, 2500.0, 2500.0)       # [N m / rad]
+    kd: tuple[float, float, float] = (20.0, 40.0, 30.0)            # [N m s / rad]
+    tau_max: tuple[float, float, float] = (150.0, 300.0, 300.0)    # [N m]
+    velocity_feedforward: bool = True   # map the foot velocity through the Jacobian
+
+    def __post_init__(self) -> None:
+        """Validate: three finite, non-negative gains and positive limits per joint."""
+        for key in ('kp', 'kd', 'tau_max'):
+            values = getattr(self, key)
+            if len(values) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in values):
+                raise ValueError(f'{key} must be three finite values >= 0, got {values!r}')
+        if not all(v > 0.0 for v in self.tau_max):
+            raise ValueError(f'tau_max must be > 0, got {self.tau_max!r}')
+
+
+@dataclass(frozen=True)
+class JointCommand:
+    """What a leg's joints should do: reference angles and rates, torque feed-forward."""
+
+    q_ref: tuple[float, float, float]                 # [rad]
+    qd_ref: tuple[float, float, float] = (0.0, 0.0, 0.0)   # [rad/s]
+    tau_ff: tuple[float, float, float] = (0.0, 0.0, 0.0)   # [N m]
+
+
+def pd_torque(gains: JointGains, command: JointCommand, q: Sequence[float],
+              qd: Sequence[float]) -> tuple[float, float, float]:
+    """Joint torques [N m] of the PD + feed-forward law, clipped to ``tau_max``."""
+    out = []
+    for i in range(3):
+        tau = (gains.kp[i] * (command.q_ref[i] - q[i]) + gains.kd[i] * (command.qd_ref[i] - qd[i])
+               + command.tau_ff[i])
+        if not math.isfinite(tau):
+            tau = 0.0
+        out.append(min(max(tau, -gains.tau_max[i]), gains.tau_max[i]))
+    return (out[0], out[1], out[2])
+
+
+def leg_command(kin: LegKinematics, gains: JointGains, q: Sequence[float],
+                target: tuple[float, float, float],
+                velocity: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                tau_ff: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[JointCommand,
+                                                                                 bool]:
+    """
+    Joint command for a foot target and its velocity; also whether the target was reachable.
+
+    The IK clamps unreachable targets (:meth:`LegKinematics.inverse`); the rates come from
+    the Jacobian at the measured pose ``q`` when ``gains.velocity_feedforward`` is set.
+    """
+    ik = kin.inverse(*target)
+    qd_ref = (0.0, 0.0, 0.0)
+    if gains.velocity_feedforward and ik.reachable:
+        qd_ref = kin.joint_velocities(q, velocity)
+    return JointCommand(q_ref=ik.q, qd_ref=qd_ref, tau_ff=tau_ff), ik.reachable
+
+
+def gravity_feedforward(kin: LegKinematics, q: Sequence[float],
+                        foot_force: tuple[float, float, float]) -> tuple[float, float, float]:
+    """Joint torques [N m] that make the foot push with ``foot_force`` [N] (J^T F)."""
+    tau = kin.jacobian(q).T @ np.asarray(foot_force, dtype=float)
+    if not np.all(np.isfinite(tau)):
+        return (0.0, 0.0, 0.0)
+    return (float(tau[0]), float(tau[1]), float(tau[2]))

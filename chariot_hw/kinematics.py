@@ -1,0 +1,221 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Leg kinematics of Chariot 3: forward and inverse kinematics, Jacobian (ROS-free).
+
+One implementation shared by the simulation (:mod:`chariot_sim.physics`) and the future
+hardware bridge.  Frames and conventions (REP 103, ``base_link``: x forward, y left, z up,
+origin at the wheel-axle midpoint):
+
+- joint 1, ``<leg>_yaw``: about the vertical axis through the leg base
+  ``(base_x, base_y, base_z)``.  ``q_yaw = 0`` points the leg laterally outward (+y for left
+  legs, -y for right legs); positive is counter-clockwise seen from above.
+- then a horizontal link of ``l0`` (0.08 m) to joint 2, ``<leg>_hip``, then ``l1`` (0.30 m)
+  to joint 3, ``<leg>_knee``, then ``l2`` (0.38 m) to the foot point.  Both pitch joints turn
+  about the horizontal axis perpendicular to the leg plane (``z x outward``): a positive hip
+  angle pitches the thigh down from the horizontal, the knee angle is the shank's angle
+  relative to the thigh, positive downward.
+- knee-bend convention: **knee up** (the spider posture), ``0 < q_knee < pi``: the knee lies
+  above the hip-foot line.  IK always returns this branch.
+
+With ``u`` the horizontal reach from the yaw axis and ``w`` the height from the hip:
+``u = l0 + l1 cos(q_hip) + l2 cos(q_hip + q_knee)``,
+``w = -(l1 sin(q_hip) + l2 sin(q_hip + q_knee))``.
+
+:func:`LegKinematics.inverse` never raises and never returns NaN: a target out of reach (or
+not finite) is clamped to the nearest reachable point (a NaN target gives the neutral pose) and
+the result says so (``reachable = False``, ``target`` = the clamped point).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+import numpy as np
+
+from chariot_gait.config import LegGeometry, RobotGeometry
+
+JOINT_SUFFIXES = ('yaw', 'hip', 'knee')
+# Keep the planar 2-link away from its singular (fully stretched / folded) poses.
+REACH_MARGIN = 1e-4    # [m]
+# Horizontal reach below which the yaw angle is undefined (foot on the yaw axis).
+MIN_HORIZONTAL = 1e-3  # [m]
+# Knee angles kept strictly inside (0, pi) so the knee-up branch is unique.
+KNEE_MIN = 1e-3        # [rad]
+
+
+@dataclass(frozen=True)
+class IKResult:
+    """Joint angles for a foot target, and whether the target itself was reachable."""
+
+    q: tuple[float, float, float]          # [rad] yaw, hip, knee
+    reachable: bool                        # False: ``target`` was clamped (or not finite)
+    target: tuple[float, float, float]     # [m] the foot point the angles reach (base_link)
+
+
+def _wrap(angle: float) -> float:
+    return (angle + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass(frozen=True)
+class LegKinematics:
+    """Kinematics of one 3-joint leg (yaw, pitch, pitch) in ``base_link``."""
+
+    name: str
+    base: tuple[float, float, float]        # [m] yaw-axis point (hip height)
+    links: tuple[float, float, float]       # [m] l0 (yaw link), l1 (thigh), l2 (shank)
+    zero_angle: float                       # [rad] body direction of q_yaw = 0 (outward)
+    yaw_limits: tuple[float, float]         # [rad] joint range of q_yaw
+    hip_limits: tuple[float, float] = (-math.pi / 2.0, math.pi / 2.0)   # [rad]
+    knee_limits: tuple[float, float] = (KNEE_MIN, math.pi - KNEE_MIN)   # [rad]
+
+    @classmethod
+    def from_geometry(cls, leg: LegGeometry, links: tuple[float, float, float],
+                      yaw_margin: float = math.radians(15.0)) -> LegKinematics:
+        """
+        Build the kinematics of ``leg``.
+
+        The yaw range covers the leg's workspace sector with ``yaw_margin`` [rad] to spare.
+        """
+        ws = leg.workspace
+        zero = ws.zero_angle
+        ends = (ws.turn * ws.a_min, ws.turn * ws.a_max)
+        return cls(name=leg.name, base=(leg.base_x, leg.base_y, leg.base_z),
+                   links=(float(links[0]), float(links[1]), float(links[2])),
+                   zero_angle=zero,
+                   yaw_limits=(min(ends) - yaw_margin, max(ends) + yaw_margin))
+
+    @property
+    def joint_names(self) -> tuple[str, str, str]:
+        """Joint names ``<leg>_yaw``, ``<leg>_hip``, ``<leg>_knee``."""
+        return (f'{self.name}_yaw', f'{self.name}_hip', f'{self.name}_knee')
+
+    @property
+    def limits(self) -> tuple[tuple[float, float], ...]:
+        """Joint ranges [rad] of yaw, hip and knee."""
+        return (self.yaw_limits, self.hip_limits, self.knee_limits)
+
+    def forward(self, q: tuple[float, float, float] | list[float]) -> tuple[float, float, float]:
+        """Foot point [m] in base_link for joint angles ``q`` (yaw, hip, knee) [rad]."""
+        l0, l1, l2 = self.links
+        phi = self.zero_angle + q[0]
+        a12 = q[1] + q[2]
+        u = l0 + l1 * math.cos(q[1]) + l2 * math.cos(a12)
+        w = -(l1 * math.sin(q[1]) + l2 * math.sin(a12))
+        return (self.base[0] + u * math.cos(phi), self.base[1] + u * math.sin(phi),
+                self.base[2] + w)
+
+    def jacobian(self, q: tuple[float, float, float] | list[float]) -> np.ndarray:
+        """Return d(foot)/d(q), a 3x3 array (rows x, y, z; columns yaw, hip, knee)."""
+        l0, l1, l2 = self.links
+        phi = self.zero_angle + q[0]
+        c, s = math.cos(phi), math.sin(phi)
+        a12 = q[1] + q[2]
+        u = l0 + l1 * math.cos(q[1]) + l2 * math.cos(a12)
+        du1 = -l1 * math.sin(q[1]) - l2 * math.sin(a12)
+        du2 = -l2 * math.sin(a12)
+        dw1 = -l1 * math.cos(q[1]) - l2 * math.cos(a12)
+        dw2 = -l2 * math.cos(a12)
+        return np.array([[-u * s, du1 * c, du2 * c],
+                         [u * c, du1 * s, du2 * s],
+                         [0.0, dw1, dw2]])
+
+    def neutral(self) -> tuple[float, float, float]:
+        """Return a safe pose (mid yaw, thigh horizontal, knee at 90 deg) for NaN targets."""
+        return (0.5 * (self.yaw_limits[0] + self.yaw_limits[1]), 0.0, 0.5 * math.pi)
+
+    def inverse(self, x: float, y: float, z: float) -> IKResult:
+        """Joint angles (knee up) reaching the foot target (x, y, z) [m], clamped if needed."""
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            q = self.neutral()
+            return IKResult(q=q, reachable=False, target=self.forward(q))
+        l0, l1, l2 = self.links
+        reachable = True
+        dx, dy = x - self.base[0], y - self.base[1]
+        r = math.hypot(dx, dy)
+        if r < MIN_HORIZONTAL:           # on the yaw axis: keep the neutral direction
+            reachable = r > 0.0 and reachable
+            phi = self.zero_angle + self.neutral()[0] if r == 0.0 else math.atan2(dy, dx)
+        else:
+            phi = math.atan2(dy, dx)
+        q0 = _wrap(phi - self.zero_angle)
+        lo, hi = self.yaw_limits
+        if not lo <= q0 <= hi:
+            reachable = False
+            mid = 0.5 * (lo + hi)
+            q0 = lo if _wrap(q0 - mid) < 0.0 else hi
+        phi = self.zero_angle + q0
+        u = r * math.cos(phi - math.atan2(dy, dx)) - l0 if r > 0.0 else -l0
+        s = self.base[2] - z             # depth below the hip, positive down
+        d = math.hypot(u, s)
+        d_min = abs(l1 - l2) + REACH_MARGIN
+        d_max = l1 + l2 - REACH_MARGIN
+        if d < d_min or d > d_max:
+            reachable = False
+            if d < 1e-12:
+                u, s, d = d_min, 0.0, d_min
+            scale = min(max(d, d_min), d_max) / d
+            u, s = u * scale, s * scale
+            d = math.hypot(u, s)
+        cos_knee = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        q2 = math.acos(min(1.0, max(-1.0, cos_knee)))
+        q1 = math.atan2(s, u) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+        q1 = _wrap(q1)
+        q = [q0, q1, q2]
+        for i in (1, 2):
+            low, high = self.limits[i]
+            if not low <= q[i] <= high:
+                reachable = False
+                q[i] = min(max(q[i], low), high)
+        result = (q[0], q[1], q[2])
+        target = (x, y, z) if reachable else self.forward(result)
+        return IKResult(q=result, reachable=reachable, target=target)
+
+    def joint_velocities(self, q: tuple[float, float, float] | list[float],
+                         foot_velocity: tuple[float, float, float],
+                         damping: float = 1e-3) -> tuple[float, float, float]:
+        """Joint rates [rad/s] for a foot velocity [m/s] (damped least squares, never NaN)."""
+        vel = np.asarray(foot_velocity, dtype=float)
+        if not np.all(np.isfinite(vel)):
+            return (0.0, 0.0, 0.0)
+        jac = self.jacobian(q)
+        lhs = jac.T @ jac + damping * damping * np.eye(3)
+        qd = np.linalg.solve(lhs, jac.T @ vel)
+        return (float(qd[0]), float(qd[1]), float(qd[2]))
+
+
+def robot_kinematics(robot: RobotGeometry) -> tuple[LegKinematics, ...]:
+    """Kinematics of every leg of ``robot``, in configuration order."""
+    links = robot.link_lengths
+    return tuple(LegKinematics.from_geometry(leg, links) for leg in robot.legs)
+
+
+def clamp_to_workspace(leg: LegGeometry, x: float, y: float) -> tuple[float, float, bool]:
+    """
+    Clamp a horizontal foot target to the leg's workspace sector.
+
+    Returns ``(x, y, inside)``; ``inside`` is False when the point had to move.
+    """
+    ws = leg.workspace
+    if ws.contains(x, y):
+        return x, y, True
+    r = math.hypot(x - ws.base_x, y - ws.base_y)
+    a = ws.angle_of(x, y) if r > 0.0 else 0.5 * (ws.a_min + ws.a_max)
+    r = min(max(r, ws.r_min), ws.r_max)
+    a = min(max(a, ws.a_min), ws.a_max)
+    phi = ws.zero_angle + ws.turn * a
+    return ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi), False

@@ -1,0 +1,203 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+ROS-free parts of the gait node: parameters vs. the YAML, command filter, markers, launch.
+
+No node process here: these run in the pytest process and need only the message packages.
+"""
+
+from __future__ import annotations
+
+import ast
+import math
+from pathlib import Path
+import py_compile
+
+import pytest
+import yaml
+
+from chariot_gait.config import ConfigError, load_config
+from chariot_gait.gait import FreeGait
+from chariot_ros.command import CommandFilter, CommandLimits, Verdict
+from chariot_ros.diagnostics import gait_state
+from chariot_ros.markers import MarkerBuilder
+from chariot_ros.params import build_config, flatten, param_specs
+from chariot_ros.run import overrides
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / 'config' / 'chariot3.yaml'
+NODE_KEYS = ('cmd_vel_timeout', 'cmd_vel_stamped', 'max_linear_speed', 'max_angular_speed',
+             'timeout_ramp_time', 'diagnostics_period', 'publish_markers')
+
+
+def yaml_values() -> dict[str, object]:
+    """Return the gait node's parameters in config/chariot3.yaml (shared + gait sections)."""
+    doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
+    values = flatten(doc['/**']['ros__parameters'])
+    values.update(flatten(doc['gait']['ros__parameters']))
+    return values
+
+
+def defaults() -> dict[str, object]:
+    """Return the declared defaults by name."""
+    return {spec.name: spec.default for spec in param_specs()}
+
+
+def test_yaml_has_exactly_the_declared_parameters() -> None:
+    """Every YAML key is declared (so the file applies) and the defaults equal the file."""
+    declared, values = defaults(), yaml_values()
+    assert set(values) == set(declared), set(values) ^ set(declared)
+    for name, value in values.items():
+        assert type(value) is type(declared[name]), name       # ROS parameter types
+        assert value == declared[name], name
+    for key in NODE_KEYS:
+        assert key in values
+
+
+def test_descriptors_have_descriptions_and_ranges() -> None:
+    """Each parameter is described; every number has a range containing its default."""
+    for spec in param_specs():
+        desc = spec.descriptor()
+        assert desc.description, spec.name
+        if isinstance(spec.default, float):
+            (rng,) = desc.floating_point_range
+            assert rng.from_value <= spec.default <= rng.to_value, spec.name
+
+
+def test_build_config_matches_the_library_loader() -> None:
+    """The node's validation builds the same objects as chariot_gait.config.load_config."""
+    cfg = build_config(defaults())
+    lib = load_config(CONFIG)
+    assert cfg.robot == lib.robot and cfg.swing == lib.swing and cfg.gait == lib.gait()
+    assert cfg.settings.cmd_vel_timeout == 0.5
+
+
+@pytest.mark.parametrize(('name', 'value', 'needle'), [
+    ('cmd_vel_timeout', 0.0, 'cmd_vel_timeout'),
+    ('max_linear_speed', 0.0, 'max_linear_speed'),
+    ('timeout_ramp_time', -1.0, 'timeout_ramp_time'),
+    ('swing.v_r', -0.5, 'swing.v_r'),
+    ('gait_type', 'trot', 'gait_type'),
+    ('t_cr', 0.01, 't_cr'),
+    ('robot.leg_base_x', [0.46, 0.46, -0.46], 'robot.leg_base_x'),
+])
+def test_build_config_rejects(name: str, value: object, needle: str) -> None:
+    """Bad values raise ConfigError naming the parameter."""
+    values = defaults()
+    values[name] = value
+    with pytest.raises(ConfigError, match=needle.replace('.', r'\.')):
+        build_config(values)
+
+
+def test_command_filter_rejects_clamps_and_times_out() -> None:
+    """NaN/Inf rejected without refreshing; clamping keeps the curvature; ramp to zero."""
+    f = CommandFilter(CommandLimits(max_linear=1.0, max_angular=1.0, timeout=0.5,
+                                    ramp_time=0.5))
+    assert f.target(0.0) == (0.0, 0.0)
+    assert f.offer(0.0, (0.4, 0.0, 0.0), (0.0, 0.0, 0.2)).verdict is Verdict.ACCEPTED
+    assert f.offer(0.4, (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0)).verdict is Verdict.REJECTED
+    assert f.offer(0.45, (0.1, 0.0, 0.0), (0.0, math.inf, 0.0)).verdict is Verdict.REJECTED
+    assert f.target(0.5) == (0.4, 0.2)
+    assert f.target(0.75) == pytest.approx((0.2, 0.1))          # half-way down the ramp
+    assert f.target(1.0) == (0.0, 0.0)
+    assert f.target(-1.0) == (0.0, 0.0)                          # clock went back
+    got = f.offer(2.0, (4.0, 0.0, 0.0), (0.0, 0.0, 2.0))
+    assert got.verdict is Verdict.CLAMPED
+    assert (got.v, got.omega) == pytest.approx((1.0, 0.5))
+    assert f.offer(2.1, (0.1, 0.3, 0.0), (0.0, 0.0, 0.0)).ignored_axes
+    assert f.offer(3.0, (0.1, 0.0, 0.0), (0.0, 0.0, 0.0), stamp=2.0).verdict is Verdict.STALE
+    assert f.offer(3.0, (0.1, 0.0, 0.0), (0.0, 0.0, 0.0), stamp=0.0).verdict is Verdict.ACCEPTED
+    assert (f.stats.rejected, f.stats.stale, f.stats.clamped) == (2, 1, 1)
+
+
+def test_markers_and_gait_state_of_a_walk() -> None:
+    """Markers and gait_state built from real gait outputs have the contract's shape."""
+    lib = load_config(CONFIG)
+    gait = FreeGait(lib.robot, lib.swing, lib.gait())
+    builder = MarkerBuilder(lib.robot)
+    for _ in range(100):
+        out = gait.step(0.25, 0.0, 0.03)
+    markers = builder.build(out, gait_state(out, None).header.stamp).markers
+    assert [m.ns for m in markers].count('feet') == 4
+    polygon = markers[-1]
+    assert polygon.ns == 'support_polygon' and len(polygon.points) >= 4
+    assert all(p.z == pytest.approx(-0.30) for p in polygon.points)
+    names = [s.name for s in gait_state(out, None).status]
+    assert names[:4] == ['leg fl', 'leg fr', 'leg hl', 'leg hr']
+    assert names[4:6] == ['group fl fr', 'group hl hr']
+
+
+def test_chariot_run_overrides_from_the_file() -> None:
+    """chariot-run passes the shared and the node's own section as overrides."""
+    doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
+    params = {p.name: p.value for p in overrides(doc, 'gait')}
+    assert params['robot.leg_names'] == ['fl', 'fr', 'hl', 'hr']
+    assert params['swing.h_lift'] == 0.15 and params['cmd_vel_timeout'] == 0.5
+
+
+def setup_scripts() -> dict[str, str]:
+    """Return setup.py's CONSOLE_SCRIPTS as name -> target."""
+    tree = ast.parse((ROOT / 'setup.py').read_text(encoding='utf-8'))
+    for node in tree.body:
+        if isinstance(node, ast.Assign) and any(
+                isinstance(t, ast.Name) and t.id == 'CONSOLE_SCRIPTS' for t in node.targets):
+            entries = ast.literal_eval(node.value)
+            return dict((part.strip() for part in e.split('=')) for e in entries)
+    raise AssertionError('no CONSOLE_SCRIPTS in setup.py')
+
+
+def test_console_scripts() -> None:
+    """gait_node and chariot-run are console scripts of the package."""
+    scripts = setup_scripts()
+    assert scripts['gait_node'] == 'chariot_ros.gait_node:main'
+    assert scripts['chariot-run'] == 'chariot_ros.run:main'
+
+
+def launch_nodes(path: Path) -> list[dict[str, object]]:
+    """Return the keyword arguments (constants only) of every Node(...) call in a file."""
+    nodes = []
+    for call in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
+        if isinstance(call, ast.Call) and getattr(call.func, 'id', None) == 'Node':
+            kwargs = {}
+            for kw in call.keywords:
+                if isinstance(kw.value, ast.Constant):
+                    kwargs[kw.arg] = kw.value.value
+                elif isinstance(kw.value, ast.Name) and kw.value.id == 'PACKAGE':
+                    kwargs[kw.arg] = 'chariot'
+                else:
+                    kwargs[kw.arg] = ast.unparse(kw.value)
+            nodes.append(kwargs)
+    return nodes
+
+
+@pytest.mark.parametrize(('name', 'partner'), [('sim.launch.py', 'sim_node'),
+                                               ('robot.launch.py', 'hw_bridge')])
+def test_launch_file(name: str, partner: str, tmp_path: Path) -> None:
+    """The launch file compiles and starts the contract's executables with the config."""
+    path = ROOT / 'launch' / name
+    py_compile.compile(str(path), cfile=str(tmp_path / 'x.pyc'), doraise=True)
+    text = path.read_text(encoding='utf-8')
+    assert "'chariot3.yaml'" in text and 'get_package_share_directory' in text
+    assert "DeclareLaunchArgument('namespace'" in text
+    nodes = {(n['package'], n['executable']): n for n in launch_nodes(path)}
+    assert set(nodes) == {('chariot', 'gait_node'), ('chariot', partner), ('joy', 'joy_node'),
+                          ('teleop_twist_joy', 'teleop_node')}
+    assert nodes[('chariot', 'gait_node')]['name'] == 'gait'
+    for node in nodes.values():
+        assert node['namespace'] == 'namespace'
+    assert 'teleop_joy.yaml' in str(nodes[('teleop_twist_joy', 'teleop_node')]['parameters'])
+    assert (ROOT / 'config' / 'teleop_joy.yaml').is_file()
+    yaml.safe_load((ROOT / 'config' / 'teleop_joy.yaml').read_text(encoding='utf-8'))
