@@ -28,6 +28,7 @@ Targets: latency p99 <= 5 ms, CPU <= 10 % of one core, RSS <= 150 MB.
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 import platform
@@ -137,10 +138,13 @@ def main() -> int:
     cpu_share = (cpu1 - cpu0) / (wall1 - wall0)
     missed = len(sent) - len(latencies)
     med, p99 = statistics.median(latencies), percentile(latencies, 0.99)
+    # a command not answered within its period counts as slower than the period
+    p99_all = percentile(latencies + [math.inf] * missed, 0.99)
     print(f'commands: {len(sent)} at {RATE:.0f} Hz over {DURATION:.0f} s, answered '
           f'{len(latencies)}, missed {missed} (no answer within one command period)')
     print(f'latency cmd_vel -> cmd_vel_limited: median {med * 1e3:.2f} ms, '
-          f'p99 {p99 * 1e3:.2f} ms, max {max(latencies) * 1e3:.2f} ms (target p99 <= 5 ms)')
+          f'p99 {p99 * 1e3:.2f} ms, max {max(latencies) * 1e3:.2f} ms over answered commands; '
+          f'p99 over all commands {p99_all * 1e3:.2f} ms (target p99 <= 5 ms)')
     print(f'gait node CPU: {cpu_share * 100:.1f} % of one core (target <= 10 %)')
     print(f'gait node memory: RSS {mem["VmRSS"] / 1024:.1f} MB, peak {mem["VmHWM"] / 1024:.1f} '
           'MB (target <= 150 MB)')

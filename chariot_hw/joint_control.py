@@ -81,8 +81,8 @@ def pd_torque(gains: JointGains, command: JointCommand, q: Sequence[float],
 def leg_command(kin: LegKinematics, gains: JointGains, q: Sequence[float],
                 target: tuple[float, float, float],
                 velocity: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                tau_ff: tuple[float, float, float] = (0.0, 0.0, 0.0)) -> tuple[JointCommand,
-                                                                                 bool]:
+                tau_ff: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                ) -> tuple[JointCommand, bool]:
     """
     Joint command for a foot target and its velocity; also whether the target was reachable.
 

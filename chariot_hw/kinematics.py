@@ -187,15 +187,33 @@ class LegKinematics:
 
     def joint_velocities(self, q: tuple[float, float, float] | list[float],
                          foot_velocity: tuple[float, float, float],
-                         damping: float = 1e-3) -> tuple[float, float, float]:
-        """Joint rates [rad/s] for a foot velocity [m/s] (damped least squares, never NaN)."""
-        vel = np.asarray(foot_velocity, dtype=float)
-        if not np.all(np.isfinite(vel)):
+                         damping: float = 1e-4) -> tuple[float, float, float]:
+        """
+        Joint rates [rad/s] for a foot velocity [m/s] at pose ``q``: the Jacobian's inverse.
+
+        Closed form (the yaw rate from the tangential velocity, the pitch rates from the planar
+        2x2 block); damped near the singular poses and never NaN.
+        """
+        vx, vy, vz = foot_velocity
+        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(vz)):
             return (0.0, 0.0, 0.0)
-        jac = self.jacobian(q)
-        lhs = jac.T @ jac + damping * damping * np.eye(3)
-        qd = np.linalg.solve(lhs, jac.T @ vel)
-        return (float(qd[0]), float(qd[1]), float(qd[2]))
+        l0, l1, l2 = self.links
+        phi = self.zero_angle + q[0]
+        c, s = math.cos(phi), math.sin(phi)
+        a12 = q[1] + q[2]
+        s1, c1, s12, c12 = math.sin(q[1]), math.cos(q[1]), math.sin(a12), math.cos(a12)
+        u = l0 + l1 * c1 + l2 * c12
+        v_radial = vx * c + vy * s
+        v_tangent = -vx * s + vy * c
+        q0d = u * v_tangent / (u * u + damping * damping)
+        # [du/dq1 du/dq2; dw/dq1 dw/dq2] (q1d, q2d) = (v_radial, vz)
+        a, b = -l1 * s1 - l2 * s12, -l2 * s12
+        cc, d = -l1 * c1 - l2 * c12, -l2 * c12
+        det = a * d - b * cc
+        inv = det / (det * det + damping * damping)
+        q1d = (d * v_radial - b * vz) * inv
+        q2d = (-cc * v_radial + a * vz) * inv
+        return (q0d, q1d, q2d)
 
 
 def robot_kinematics(robot: RobotGeometry) -> tuple[LegKinematics, ...]:

@@ -24,7 +24,7 @@ time elapsed since the previous one.  Topics (all relative, so namespaces and re
 - ``foot_targets``: trajectory_msgs/MultiDOFJointTrajectory in ``base_link``
 - ``cmd_vel_limited``: geometry_msgs/TwistStamped, the body velocity after the restriction
 - ``gait_state``: diagnostic_msgs/DiagnosticArray, every timer cycle
-- ``foot_markers``: visualization_msgs/MarkerArray for RViz, every timer cycle
+- ``foot_markers``: visualization_msgs/MarkerArray for RViz, every ``markers_period``
 - ``/diagnostics``: the summary, every ``diagnostics_period``
 """
 
@@ -61,6 +61,7 @@ MAX_STEP_PERIODS = 4.0
 # A timer step later than this many periods after the previous step is a cycle overrun.
 OVERRUN_PERIODS = 1.5
 WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
+MIN_COMMAND_STEP = 1e-6  # [s] step for a command arriving at the instant of the last step
 
 
 def limits_of(settings: NodeSettings) -> CommandLimits:
@@ -118,6 +119,7 @@ class GaitNode(Node):
         self._timer = self.create_timer(cfg.gait.period, self._on_timer)
         self._diag_timer = self.create_timer(cfg.settings.diagnostics_period,
                                              self._on_diagnostics)
+        self._marker_timer = self.create_timer(cfg.settings.markers_period, self._on_markers)
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
@@ -196,10 +198,13 @@ class GaitNode(Node):
     def _step(self, now: Time, from_timer: bool) -> None:
         """Run the gait over the time since the last step and publish the results."""
         elapsed = (now - self._last_step).nanoseconds * 1e-9
-        if elapsed <= 0.0:
-            if elapsed < 0.0:          # the clock went back: restart the step timing
-                self._last_step = now
+        if elapsed < 0.0:              # the clock went back: restart the step timing
+            self._last_step = now
             return
+        if elapsed == 0.0:
+            if from_timer:
+                return
+            elapsed = MIN_COMMAND_STEP  # a new command at the same instant: reflect it now
         period = self._config.gait.period
         if from_timer and self._cycles > 0 and elapsed > OVERRUN_PERIODS * period:
             self._overruns += 1
@@ -218,10 +223,13 @@ class GaitNode(Node):
         stamp = now.to_msg()
         self._pub_limited.publish(self._limited(out.v, out.omega, stamp))
         self._pub_targets.publish(self._targets(out, stamp))
-        if from_timer:      # the per-cycle state and markers follow the gait period
+        if from_timer:      # the per-cycle state follows the gait period
             self._pub_state.publish(diagnostics.gait_state(out, stamp))
-            if self._config.settings.publish_markers:
-                self._pub_markers.publish(self._markers.build(out, stamp))
+
+    def _on_markers(self) -> None:
+        out = self._last_out
+        if out is not None and self._config.settings.publish_markers:
+            self._pub_markers.publish(self._markers.build(out, self.get_clock().now().to_msg()))
 
     def _fail(self, now: Time, message: str) -> None:
         """Count a failed step, stop the body (zero restricted velocity) and log."""

@@ -25,7 +25,7 @@ so the node and the kinematic scenario runner accept and reject the same values.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 import math
 from typing import Any
 
@@ -156,6 +156,9 @@ def _node_specs() -> tuple[ParamSpec, ...]:
         ParamSpec('diagnostics_period', 1.0, '[s] period of the /diagnostics summary',
                   0.01, 60.0, True),
         ParamSpec('publish_markers', True, 'publish foot_markers (MarkerArray) for RViz'),
+        ParamSpec('markers_period', 0.2,
+                  '[s] period of foot_markers (RViz needs a few Hz, not the gait rate)',
+                  0.01, 60.0, True),
     )
 
 
@@ -179,17 +182,21 @@ class NodeSettings:
     timeout_ramp_time: float = 0.5     # [s]
     diagnostics_period: float = 1.0    # [s]
     publish_markers: bool = True
+    markers_period: float = 0.2        # [s]
 
     def __post_init__(self) -> None:
         """Validate the settings; raise :class:`ConfigError` naming the parameter."""
         for key in ('cmd_vel_timeout', 'max_linear_speed', 'max_angular_speed',
-                    'diagnostics_period'):
+                    'diagnostics_period', 'markers_period'):
             value = getattr(self, key)
             if not (_number(value) and math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'{key} must be a finite number > 0, got {value!r}')
         ramp = self.timeout_ramp_time
         if not (_number(ramp) and math.isfinite(ramp) and ramp >= 0.0):
             raise ConfigError(f'timeout_ramp_time must be a finite number >= 0, got {ramp!r}')
+
+
+NODE_SETTING_KEYS = tuple(f.name for f in fields(NodeSettings))
 
 
 @dataclass(frozen=True)
@@ -238,9 +245,7 @@ def build_config(values: Mapping[str, Any]) -> NodeConfig:
     if gait.t_cr < gait.period:
         raise ConfigError(f't_cr ({gait.t_cr} s) must be >= gait_period ({gait.period} s), '
                           'or support feet can pass their limit between two cycles')
-    settings = NodeSettings(**{key: values[key] for key in (
-        'cmd_vel_timeout', 'cmd_vel_stamped', 'max_linear_speed', 'max_angular_speed',
-        'timeout_ramp_time', 'diagnostics_period', 'publish_markers')})
+    settings = NodeSettings(**{key: values[key] for key in NODE_SETTING_KEYS})
     return NodeConfig(robot=robot, swing=swing, gait=gait, settings=settings)
 
 

@@ -79,7 +79,14 @@ def make_kinematic(config: ChariotConfig, gait_name: str) -> KinematicEngine:
     return KinematicEngine(gait, Pose2D(0.0, 0.0, 0.0))
 
 
+def make_pybullet(config: ChariotConfig, gait_name: str) -> Engine:
+    """Build the PyBullet engine (gait + physics, :mod:`chariot_sim.pybullet_engine`)."""
+    from chariot_sim.pybullet_engine import PyBulletEngine
+    return PyBulletEngine(config, gait_name)
+
+
 EngineFactory = Callable[[ChariotConfig, str], Engine]
 ENGINES: Mapping[str, EngineFactory] = {
     'kinematic': make_kinematic,
+    'pybullet': make_pybullet,
 }

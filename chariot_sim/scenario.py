@@ -19,7 +19,7 @@
 Usage::
 
     chariot-scenario --gait {free,creep} --profile {paper-fig7,paper-fig9,PATH.csv}
-                     [--duration S] [--engine kinematic] [--config PATH.yaml] [--dt S]
+                     [--duration S] [--engine {kinematic,pybullet}] [--config PATH.yaml] [--dt S]
                      --out DIR
 
 The run steps the gait every ``dt`` seconds (default: the gait period) for
@@ -295,7 +295,7 @@ def report(summary: dict[str, Any], out: Path, stream: TextIO) -> None:
         f'halted {"yes" if summary["halted"] else "no"} '
         f'(longest {summary["longest_halt_s"]:.2f} s)\n'
         f'  wrote {out}/: summary.json trace.csv velocity.png foot_positions.png '
-        'cog_trace.png\n')
+        f'cog_trace.png{"".join(" " + name for name in summary.get("extra_outputs", []))}\n')
 
 
 def run(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
@@ -311,14 +311,23 @@ def run(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
         raise UsageError(f'bad configuration: {exc}') from None
     progress = Progress(scenario.cycles, stderr)
     start = time.perf_counter()
-    rows = simulate(engine, scenario.profile, scenario.dt, scenario.cycles, progress)
-    wall = time.perf_counter() - start
-    progress.finish()
-    summary = summarize(scenario, rows, wall)
     try:
-        write_outputs(scenario, rows, summary)
-    except OSError as exc:
-        raise UsageError(f'cannot write outputs to {scenario.out}: {exc.strerror}') from None
+        rows = simulate(engine, scenario.profile, scenario.dt, scenario.cycles, progress)
+        wall = time.perf_counter() - start
+        progress.finish()
+        summary = summarize(scenario, rows, wall)
+        try:
+            write_outputs(scenario, rows, summary)
+            extra = getattr(engine, 'write_outputs', None)  # e.g. the pybullet robot.png
+            if extra is not None:
+                summary['extra_outputs'] = [path.name for path in extra(scenario.out)]
+        except OSError as exc:
+            raise UsageError(f'cannot write outputs to {scenario.out}: '
+                             f'{exc.strerror}') from None
+    finally:
+        close = getattr(engine, 'close', None)   # engines holding resources (physics)
+        if close is not None:
+            close()
     return summary
 
 

@@ -73,4 +73,22 @@ gait:
     timeout_ramp_time: 0.5       # [s] ramp from the last command to zero after the timeout
     diagnostics_period: 1.0      # [s] /diagnostics summary period
     publish_markers: true        # foot_markers (MarkerArray) for RViz
+    markers_period: 0.2          # [s] foot_markers period (RViz needs a few Hz)
     # ---- end of the gait node block
+
+# ---- sim node (chariot_sim/sim_node.py, PyBullet); also read by `--engine pybullet`.
+sim:
+  ros__parameters:
+    physics_dt: 0.001            # [s] physics step
+    gui: false                   # true: PyBullet GUI window (needs a display); default DIRECT
+    real_time_factor: 1.0        # [-] 1.0 = wall clock; larger runs faster (use_sim_time)
+    terrain: flat                # flat | rough (heightfield with bumps of rough_height)
+    terrain_seed: 0              # seed of the rough terrain
+    rough_height: 0.03           # [m] highest bump of the rough terrain
+    friction: 1.0                # [-] feet, wheels and ground
+    wheel_torque: 200.0          # [N m] wheel motor torque limit (velocity control)
+    landing_speed: 0.5           # [m/s] lowering speed of a foot searching for contact
+    landing_max_depth: 0.08      # [m] deepest search below the target
+    target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
+    publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
+    diagnostics_period: 1.0      # [s] of sim time between /diagnostics

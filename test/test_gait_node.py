@@ -105,7 +105,8 @@ def test_gait_rate(probe: Probe) -> None:
         assert len(times) >= 2, topic
         rate = (len(times) - 1) / (times[-1] - times[0])
         assert 25.0 <= rate <= 40.0, (topic, rate)
-    assert len(probe.msgs['foot_markers']) >= 30
+    markers = len(probe.msgs['foot_markers'])     # markers_period 0.2 s: about 7 in 1.5 s
+    assert 4 <= markers <= 11, markers
 
 
 def test_command_reaches_output_without_waiting_for_a_tick(probe: Probe) -> None:

@@ -34,13 +34,12 @@ from chariot_gait.gait import FreeGait
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.diagnostics import gait_state
 from chariot_ros.markers import MarkerBuilder
-from chariot_ros.params import build_config, flatten, param_specs
+from chariot_ros.params import build_config, flatten, NODE_SETTING_KEYS, param_specs
 from chariot_ros.run import overrides
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
-NODE_KEYS = ('cmd_vel_timeout', 'cmd_vel_stamped', 'max_linear_speed', 'max_angular_speed',
-             'timeout_ramp_time', 'diagnostics_period', 'publish_markers')
+NODE_KEYS = NODE_SETTING_KEYS
 
 
 def yaml_values() -> dict[str, object]:
