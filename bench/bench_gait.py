@@ -57,6 +57,25 @@ def time_steps(gait_name: str, command, cycles: int) -> list[float]:  # noqa: AN
     return samples
 
 
+def reference_work() -> float:
+    """Fixed Python arithmetic of about the cost of one gait step: the machine's own jitter."""
+    total = 0.0
+    for i in range(900):
+        total += i * 0.5
+    return total
+
+
+def time_reference(cycles: int) -> list[float]:
+    """Time ``cycles`` runs of :func:`reference_work` [s each]."""
+    clock = time.perf_counter
+    samples = []
+    for _ in range(cycles):
+        start = clock()
+        reference_work()
+        samples.append(clock() - start)
+    return samples
+
+
 def fig7(k: int) -> tuple[float, float]:
     """Fig. 7 command at cycle ``k`` (repeats every 20 s)."""
     t = (k * DT) % 20.0
@@ -81,6 +100,10 @@ def main() -> None:
         med, p99, worst = percentiles(samples[200:])
         print(f'gait step [{label}]: median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us, '
               f'max {worst * 1e6:.1f} us over {len(samples) - 200} steps (target p99 <= 100 us)')
+    med, p99, worst = percentiles(time_reference(20000))
+    print(f'reference (fixed arithmetic, no gait): median {med * 1e6:.1f} us, p99 '
+          f'{p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us: p99 / median = {p99 / med:.1f} is '
+          'the jitter of this machine itself')
     runs, totals = [], []
     with tempfile.TemporaryDirectory() as out:
         for _ in range(5):

@@ -55,10 +55,12 @@ class PyBulletEngine:
         self.sim = ChariotSim(config.robot, params or SimParams())
         self.max_tilt = 0.0            # [rad] largest body tilt seen
         self.body_touched = False      # the body box touched the ground
+        self.last_output: GaitOutput | None = None   # the gait's own output (the targets)
 
     def step(self, cmd_v: float, cmd_omega: float, dt: float) -> EngineStep:
         """Run one gait cycle and ``dt`` of physics; report the simulated state."""
         out = self.gait.step(cmd_v, cmd_omega, dt)
+        self.last_output = out
         radius = self.config.robot.wheel_radius
         self.sim.set_targets(foot_targets(out, radius))
         self.sim.set_wheels(out.v, out.omega)
@@ -89,4 +91,3 @@ class PyBulletEngine:
     def close(self) -> None:
         """Disconnect the physics."""
         self.sim.close()
-

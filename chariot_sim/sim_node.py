@@ -1,0 +1,309 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The sim node ``sim``: Chariot 3 in PyBullet, driven by the gait node's outputs.
+
+Topics (relative names, so namespaces and remapping apply):
+
+- ``foot_targets`` (in): trajectory_msgs/MultiDOFJointTrajectory in ``base_link`` (joint
+  names = leg names, one point: ``transforms[i].translation`` the foot target with the ground
+  at ``z = -wheel_radius``, ``velocities[i].linear`` its feed-forward velocity)
+- ``cmd_vel_limited`` (in): geometry_msgs/TwistStamped, the body velocity for the wheels
+- ``joint_states``: sensor_msgs/JointState, ``<leg>_yaw``, ``<leg>_hip``, ``<leg>_knee`` for
+  each leg and ``wheel_left``, ``wheel_right`` (rad, rad/s, N m)
+- ``odom``: nav_msgs/Odometry, ``odom`` -> ``base_link``, ground truth
+- ``robot_description``: std_msgs/String (transient local), the URDF
+- ``/diagnostics``: diagnostic_msgs/DiagnosticArray
+- ``/clock``: rosgraph_msgs/Clock, when ``use_sim_time`` is true (the node is the clock)
+
+The physics runs in the main loop, paced to ``real_time_factor`` times the wall clock; with
+``use_sim_time`` every stamp is the simulated time.  Parameters: the ``sim:`` section of
+``config/chariot3.yaml`` and the shared ``robot.*`` geometry.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from typing import Any
+
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from chariot_gait.config import ConfigError, robot_from_params
+from chariot_ros.params import nest, param_specs, to_python
+from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams, TERRAINS
+
+NODE_NAME = 'sim'
+ODOM_FRAME = 'odom'
+BASE_FRAME = 'base_link'
+WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
+
+# name, default, description, (low, high) for numbers
+SIM_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
+    ('physics_dt', 0.001, '[s] physics step', (1e-4, 0.01)),
+    ('gui', False, 'PyBullet GUI window (needs a display); false: headless DIRECT', None),
+    ('real_time_factor', 1.0, '[-] sim speed over the wall clock (1.0 = real time)',
+     (0.01, 100.0)),
+    ('terrain', 'flat', f'ground: one of {", ".join(TERRAINS)}', None),
+    ('terrain_seed', 0, 'seed of the rough terrain', (0, 2 ** 31 - 1)),
+    ('rough_height', 0.03, '[m] highest bump of the rough terrain', (0.0, 0.2)),
+    ('friction', 1.0, '[-] friction of feet, wheels and ground', (0.0, 5.0)),
+    ('wheel_torque', 200.0, '[N m] wheel motor torque limit', (1.0, 2000.0)),
+    ('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
+     (0.01, 5.0)),
+    ('landing_max_depth', 0.08, '[m] deepest contact search below the target', (0.0, 0.3)),
+    ('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop', (0.01, 60.0)),
+    ('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
+     (0.001, 1.0)),
+    ('diagnostics_period', 1.0, '[s] of sim time between /diagnostics', (0.01, 60.0)),
+)
+
+
+def _descriptor(name: str, default: Any, text: str,
+                bounds: tuple[float, float] | None) -> ParameterDescriptor:
+    desc = ParameterDescriptor(name=name, description=text, read_only=True,
+                               additional_constraints='read-only: set it at start-up')
+    if bounds is not None and isinstance(default, int) and not isinstance(default, bool):
+        desc.integer_range = [IntegerRange(from_value=int(bounds[0]), to_value=int(bounds[1]),
+                                           step=0)]
+    elif bounds is not None and isinstance(default, float):
+        desc.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
+                                                        to_value=float(bounds[1]), step=0.0)]
+    return desc
+
+
+def _stamp(seconds: float) -> TimeMsg:
+    sec, nsec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
+    return TimeMsg(sec=sec, nanosec=nsec)
+
+
+class SimNode(Node):
+    """PyBullet simulation of Chariot 3 as a ROS node (see the module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        """Declare and validate the parameters, build the world, create the topics."""
+        super().__init__(NODE_NAME, **kwargs)
+        shared = {}
+        for spec in param_specs():      # the shared robot.* geometry, as the gait node's
+            if spec.name.startswith('robot.'):
+                param = self.declare_parameter(spec.name, spec.default, spec.descriptor())
+                shared[spec.name] = to_python(param)
+        for name, default, text, bounds in SIM_PARAMETERS:
+            self.declare_parameter(name, default, _descriptor(name, default, text, bounds))
+        values = {name: self.get_parameter(name).value for name, *_ in SIM_PARAMETERS}
+        self.robot = robot_from_params(nest(shared))
+        try:
+            self.params = SimParams(
+                physics_dt=float(values['physics_dt']), gui=bool(values['gui']),
+                terrain=str(values['terrain']), terrain_seed=int(values['terrain_seed']),
+                rough_height=float(values['rough_height']), friction=float(values['friction']),
+                wheel_torque=float(values['wheel_torque']),
+                landing_speed=float(values['landing_speed']),
+                landing_max_depth=float(values['landing_max_depth']),
+                target_timeout=float(values['target_timeout']))
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        self.rtf = float(values['real_time_factor'])
+        self.publish_period = float(values['publish_period'])
+        self.diagnostics_period = float(values['diagnostics_period'])
+        self.sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.sim = ChariotSim(self.robot, self.params)
+        self._leg_names = list(self.robot.leg_names)
+        self._start = self.sim.base().position
+        self._clamped = 0
+        self._ignored = 0
+        self._last_warn: dict[str, float] = {}
+        self._measured_rtf = 0.0
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._pub_description = self.create_publisher(String, 'robot_description', latched)
+        self._pub_description.publish(String(data=self.sim.urdf))
+        self._pub_joints = self.create_publisher(JointState, 'joint_states', 10)
+        self._pub_odom = self.create_publisher(Odometry, 'odom', 10)
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._pub_clock = self.create_publisher(Clock, '/clock', 10) if self.sim_time else None
+        self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
+        self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
+        self.get_logger().info(
+            f'sim up: terrain {self.params.terrain}, physics {self.params.physics_dt * 1e3:g} ms'
+            f', real_time_factor {self.rtf:g}, use_sim_time {self.sim_time}')
+
+    # -- inputs ------------------------------------------------------------------------
+
+    def _warn(self, key: str, message: str) -> None:
+        now = time.monotonic()
+        if now - self._last_warn.get(key, -math.inf) >= WARN_THROTTLE:
+            self._last_warn[key] = now
+            self.get_logger().warning(message)
+
+    def _on_targets(self, msg: MultiDOFJointTrajectory) -> None:
+        if not msg.points:
+            self._warn('empty', 'foot_targets without a point: ignored')
+            return
+        point = msg.points[0]
+        current = self.sim.targets()
+        targets = list(current)
+        radius = self.robot.wheel_radius
+        for i, name in enumerate(msg.joint_names):
+            if name not in self._leg_names or i >= len(point.transforms):
+                continue
+            pos = point.transforms[i].translation
+            vel = point.velocities[i].linear if i < len(point.velocities) else None
+            vx, vy, vz = (vel.x, vel.y, vel.z) if vel is not None else (0.0, 0.0, 0.0)
+            targets[self._leg_names.index(name)] = FootTarget(
+                x=pos.x, y=pos.y, z=pos.z, vx=vx, vy=vy, vz=vz,
+                grounded=infer_grounded(pos.z + radius, vz))
+        report = self.sim.set_targets(targets)
+        if report.clamped:
+            self._clamped += 1
+            self._warn('clamped', 'foot targets out of the workspace or reach, clamped: '
+                       + ', '.join(report.clamped))
+        if report.ignored:
+            self._ignored += 1
+            self._warn('ignored', 'non-finite foot targets ignored (last good target holds): '
+                       + ', '.join(report.ignored))
+
+    def _on_cmd(self, msg: TwistStamped) -> None:
+        if not self.sim.set_wheels(msg.twist.linear.x, msg.twist.angular.z):
+            self._warn('cmd', 'non-finite cmd_vel_limited ignored')
+
+    # -- outputs -----------------------------------------------------------------------
+
+    def stamp(self) -> TimeMsg:
+        """Return the stamp of outputs: sim time with use_sim_time, else the wall clock."""
+        if self.sim_time:
+            return _stamp(self.sim.t)
+        return self.get_clock().now().to_msg()
+
+    def publish_state(self) -> None:
+        """Publish joint_states, odom and (with use_sim_time) /clock."""
+        stamp = self.stamp()
+        if self._pub_clock is not None:
+            self._pub_clock.publish(Clock(clock=stamp))
+        joints = self.sim.joints()
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = list(joints.names)
+        js.position = [float(v) for v in joints.position]
+        js.velocity = [float(v) for v in joints.velocity]
+        js.effort = [float(v) for v in joints.effort]
+        self._pub_joints.publish(js)
+        base = self.sim.base()
+        odom = Odometry()
+        odom.header.stamp = stamp
+        odom.header.frame_id = ODOM_FRAME
+        odom.child_frame_id = BASE_FRAME
+        pose = odom.pose.pose
+        pose.position.x = base.position[0] - self._start[0]
+        pose.position.y = base.position[1] - self._start[1]
+        pose.position.z = base.position[2]
+        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+         pose.orientation.w) = base.orientation
+        twist = odom.twist.twist
+        twist.linear.x, twist.linear.y, twist.linear.z = base.linear
+        twist.angular.x, twist.angular.y, twist.angular.z = base.angular
+        self._pub_odom.publish(odom)
+
+    def publish_diagnostics(self) -> None:
+        """Publish the sim's status on /diagnostics."""
+        status = DiagnosticStatus(name='sim: physics', hardware_id='pybullet')
+        warn = self.sim.holding or self.sim.wheels_stopped()
+        status.level = DiagnosticStatus.WARN if warn else DiagnosticStatus.OK
+        status.message = ('inputs timed out: legs hold, wheels stopped' if warn else 'running')
+        base = self.sim.base()
+        values = {'sim_time': f'{self.sim.t:.3f}', 'real_time_factor': f'{self.rtf:g}',
+                  'measured_real_time_factor': f'{self._measured_rtf:.2f}',
+                  'terrain': self.params.terrain, 'legs_holding': str(self.sim.holding),
+                  'wheels_stopped': str(self.sim.wheels_stopped()),
+                  'clamped_target_messages': str(self._clamped),
+                  'ignored_target_messages': str(self._ignored),
+                  'tilt_deg': f'{math.degrees(base.tilt):.2f}',
+                  'feet_in_contact': str(sum(self.sim.foot_contacts()))}
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.stamp()
+        self._pub_diag.publish(msg)
+
+    # -- the loop ----------------------------------------------------------------------
+
+    def run(self, executor: SingleThreadedExecutor) -> None:
+        """Step the physics, serve callbacks and publish, paced to ``real_time_factor``."""
+        dt = self.params.physics_dt
+        batch = max(1, round(self.publish_period / dt))
+        diag_every = max(1, round(self.diagnostics_period / (batch * dt)))
+        wall0 = time.monotonic()
+        sim0 = self.sim.t
+        k = 0
+        while rclpy.ok(context=self.context):
+            executor.spin_once(timeout_sec=0.0)
+            for _ in range(batch):
+                self.sim.step()
+            self.publish_state()
+            k += 1
+            elapsed = time.monotonic() - wall0
+            if elapsed > 0.0:
+                self._measured_rtf = (self.sim.t - sim0) / elapsed
+            if k % diag_every == 0:
+                self.publish_diagnostics()
+            ahead = (self.sim.t - sim0) / self.rtf - (time.monotonic() - wall0)
+            deadline = time.monotonic() + ahead
+            while ahead > 0.0:   # serve callbacks while waiting for the wall clock
+                executor.spin_once(timeout_sec=min(ahead, 0.005))
+                ahead = deadline - time.monotonic()
+
+    def destroy_node(self) -> None:
+        """Disconnect the physics, then destroy the node."""
+        self.sim.close()
+        super().destroy_node()
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run the sim node until shut down; exit code 1 for invalid parameters."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    executor = SingleThreadedExecutor()
+    try:
+        node = SimNode()
+        executor.add_node(node)
+        node.run(executor)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ConfigError as exc:
+        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
+        code = 1
+    finally:
+        executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
