@@ -32,8 +32,8 @@ install-pkg:
 	$(PY) -m pip install --disable-pip-version-check -q --no-deps --no-build-isolation .
 
 demo: install
-	$(VENV)/bin/chariot-scenario --gait free --profile paper-fig9 --out out/demo
-	@echo "demo output: $(CURDIR)/out/demo (summary.json, trace.csv, *.png)"
+	$(VENV)/bin/chariot-scenario --engine pybullet --gait free --profile paper-fig9 --out out/demo
+	@echo "demo output: $(CURDIR)/out/demo (summary.json, trace.csv, *.png, robot.png)"
 
 test: install
 	$(PY) -m pytest test -q

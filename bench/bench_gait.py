@@ -58,7 +58,7 @@ def time_steps(gait_name: str, command, cycles: int) -> list[float]:  # noqa: AN
 
 
 def reference_work() -> float:
-    """Fixed Python arithmetic of about the cost of one gait step: the machine's own jitter."""
+    """Run fixed Python arithmetic costing about one gait step (the machine's own jitter)."""
     total = 0.0
     for i in range(900):
         total += i * 0.5

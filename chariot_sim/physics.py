@@ -70,8 +70,9 @@ class SimParams:
     terrain: str = 'flat'               # flat | rough
     terrain_seed: int = 0
     rough_height: float = 0.03          # [m] highest bump of the rough terrain
-    rough_cell: float = 0.05            # [m] heightfield cell size
-    rough_size: float = 24.0            # [m] side of the rough square
+    rough_cell: float = 0.1             # [m] heightfield cell size
+    rough_bump: float = 0.4             # [m] spacing of the random bump heights
+    rough_size: float = 16.0            # [m] side of the rough square (centred on the start)
     friction: float = 1.0               # [-] feet, wheels and ground
     wheel_torque: float = 200.0         # [N m] wheel motor limit
     landing_speed: float = 0.5          # [m/s] lowering speed until contact
@@ -85,8 +86,8 @@ class SimParams:
         """Validate the settings."""
         if self.terrain not in TERRAINS:
             raise ValueError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
-        for key in ('physics_dt', 'rough_cell', 'rough_size', 'wheel_torque', 'landing_speed',
-                    'target_timeout'):
+        for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size', 'wheel_torque',
+                    'landing_speed', 'target_timeout'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0.0):
                 raise ValueError(f'{key} must be > 0, got {value!r}')
@@ -177,10 +178,11 @@ class BaseState:
 
 
 def _terrain_heights(params: SimParams) -> np.ndarray:
-    """Smooth random bumps in [0, rough_height], flat near the start (seeded)."""
+    """Return smooth random bumps in [0, rough_height] (bilinear over a seeded grid)."""
     rng = np.random.default_rng(params.terrain_seed)
     n = int(round(params.rough_size / params.rough_cell)) | 1
-    coarse = rng.random((n // 8 + 2, n // 8 + 2))
+    m = int(params.rough_size / params.rough_bump) + 2
+    coarse = rng.random((m, m))
     idx = np.linspace(0.0, coarse.shape[0] - 1.001, n)
     i0 = idx.astype(int)
     f = idx - i0

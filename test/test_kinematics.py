@@ -18,6 +18,7 @@
 import math
 import random
 
+from conftest import ROOT
 import numpy as np
 import pytest
 
@@ -25,8 +26,6 @@ from chariot_gait.config import ChariotConfig
 from chariot_hw.joint_control import gravity_feedforward, JointCommand, JointGains, pd_torque
 from chariot_hw.kinematics import clamp_to_workspace, robot_kinematics
 from chariot_sim.urdf import build_urdf
-
-from conftest import ROOT
 
 SAMPLES = 10_000
 

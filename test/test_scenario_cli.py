@@ -156,7 +156,7 @@ def test_bad_inputs(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
         (base + ['--profile', 'paper-fig7', '--dt', '0'], '--dt'),
         (base + ['--profile', 'paper-fig7', '--dt', 'abc'], '--dt'),
         (base + ['--profile', 'paper-fig7', '--dt', '30'], '--dt'),
-        (base + ['--profile', 'paper-fig7', '--engine', 'pybullet'], '--engine'),
+        (base + ['--profile', 'paper-fig7', '--engine', 'bogus'], '--engine'),
         (['--gait', 'trot', '--profile', 'paper-fig7', '--out', out], '--gait'),
         (['--gait', 'free', '--profile', 'paper-fig7'], '--out'),
         (['--gait', 'free', '--profile', 'paper-fig7', '--out', out,

@@ -1,0 +1,64 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Speed of gait + PyBullet physics, headless (target: >= 3x real time at 1 ms physics).
+
+Runs the ROS-free pybullet engine (free gait every 30 ms, physics every 1 ms) for 20 s of sim
+time on flat ground and 10 s on rough ground; prints the real-time factor and the cost of one
+physics step (including the kinematics and joint control), with the machine named.
+"""
+
+import math
+import os
+import platform
+import time
+
+from chariot_gait.config import default_config_path, load_config
+from chariot_sim.physics import SimParams
+from chariot_sim.pybullet_engine import PyBulletEngine
+
+DT = 0.03
+
+
+def run(terrain: str, seconds: float) -> tuple[float, float]:
+    """Return (real-time factor, us per physics step) of a straight-and-turn drive."""
+    cfg = load_config(default_config_path())
+    engine = PyBulletEngine(cfg, 'free', SimParams(terrain=terrain))
+    cycles = round(seconds / DT)
+    steps = cycles * round(DT / engine.sim.params.physics_dt)
+    start = time.perf_counter()
+    for k in range(cycles):
+        t = k * DT
+        engine.step(0.2, 0.0 if t < 0.5 * seconds else 0.1, DT)
+    wall = time.perf_counter() - start
+    engine.close()
+    return seconds / wall, 1e6 * wall / steps
+
+
+def main() -> None:
+    """Print the figures."""
+    print(f'machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, '
+          f'python {platform.python_version()}')
+    for terrain, seconds in (('flat', 20.0), ('rough', 10.0)):
+        rtf, cost = run(terrain, seconds)
+        verdict = 'ok' if rtf >= 3.0 else 'BELOW TARGET'
+        print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= 3x, '
+              f'{verdict}), {cost:6.1f} us per 1 ms physics step')
+        assert math.isfinite(rtf)
+
+
+if __name__ == '__main__':
+    main()

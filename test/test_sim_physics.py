@@ -1,0 +1,192 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The PyBullet simulation (headless, sim time) through the ROS-free pybullet engine.
+
+Same physics, kinematics and joint control as the sim node; the gait library drives it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from chariot_gait.config import ChariotConfig
+from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams
+from chariot_sim.pybullet_engine import PyBulletEngine
+from chariot_sim.scenario import main as scenario_main
+
+DT = 0.03
+TILT_BOUND = math.radians(5.0)     # [rad] the body never tilts more
+SUPPORT_ERROR = 0.03               # [m] supporting feet stay this close to their targets
+TRACK_TOLERANCE = 0.15             # odometry against the integral of cmd_vel_limited
+
+
+@dataclass
+class Run:
+    """What a constant-command run did."""
+
+    distance: float = 0.0          # [m] straight-line travel of the simulated base
+    yaw: float = 0.0               # [rad] unwrapped heading change
+    v_integral: float = 0.0        # [m] integral of the restricted v
+    omega_integral: float = 0.0    # [rad]
+    max_tilt: float = 0.0
+    body_touched: bool = False
+    max_support_error: float = 0.0
+    errors: list[float] = field(default_factory=list)
+
+
+def drive(cfg: ChariotConfig, v: float, omega: float, seconds: float,
+          terrain: str = 'flat') -> Run:
+    """Run the free gait + physics under a constant command for ``seconds``."""
+    engine = PyBulletEngine(cfg, 'free', SimParams(terrain=terrain))
+    run = Run()
+    try:
+        start = engine.base().position
+        yaw_prev = engine.base().yaw
+        for k in range(round(seconds / DT)):
+            step = engine.step(v, omega, DT)
+            out = engine.last_output
+            assert out is not None
+            run.v_integral += out.v * DT
+            run.omega_integral += out.omega * DT
+            run.yaw += math.remainder(step.yaw - yaw_prev, 2.0 * math.pi)
+            yaw_prev = step.yaw
+            if k * DT > 1.0:   # after settling
+                for target, foot in zip(out.legs, step.gait.legs, strict=True):
+                    if target.phase.value == 'support':
+                        err = math.dist((target.x, target.y, target.z),
+                                        (foot.x, foot.y, foot.z))
+                        run.errors.append(err)
+        end = engine.base().position
+        run.distance = math.hypot(end[0] - start[0], end[1] - start[1])
+        run.max_tilt = engine.max_tilt
+        run.body_touched = engine.body_touched
+        run.max_support_error = max(run.errors, default=0.0)
+    finally:
+        engine.close()
+    return run
+
+
+@pytest.fixture(scope='module')
+def straight(cfg: ChariotConfig) -> Run:
+    return drive(cfg, 0.2, 0.0, 10.0)
+
+
+def test_straight_odometry_follows_cmd_vel_limited(straight: Run) -> None:
+    assert straight.v_integral > 1.5     # the gait let the robot go (0.2 m/s for 10 s)
+    assert straight.distance == pytest.approx(straight.v_integral, rel=TRACK_TOLERANCE)
+
+
+def test_straight_body_stays_level_and_clear(straight: Run) -> None:
+    assert straight.max_tilt < TILT_BOUND
+    assert not straight.body_touched
+
+
+def test_straight_support_feet_track_targets(straight: Run) -> None:
+    assert straight.errors
+    assert straight.max_support_error < SUPPORT_ERROR
+
+
+def test_turn_in_place_yaw_as_commanded(cfg: ChariotConfig) -> None:
+    run = drive(cfg, 0.0, 0.2, 8.0)
+    assert run.omega_integral > 1.0
+    assert run.yaw == pytest.approx(run.omega_integral, rel=TRACK_TOLERANCE)
+    assert run.distance < 0.1
+    assert run.max_tilt < TILT_BOUND and not run.body_touched
+
+
+def test_rough_terrain_keeps_travelling(cfg: ChariotConfig) -> None:
+    run = drive(cfg, 0.2, 0.0, 6.0, terrain='rough')
+    assert run.v_integral > 0.8
+    assert run.distance > 0.7 * run.v_integral
+    assert run.max_tilt < 2.0 * TILT_BOUND and not run.body_touched
+
+
+def settle(sim: ChariotSim, seconds: float = 0.3) -> None:
+    """Step while re-sending the current targets (no timeout)."""
+    for _ in range(round(seconds / 0.03)):
+        sim.set_targets(sim.targets())
+        sim.set_wheels(0.0, 0.0)
+        sim.run(0.03)
+
+
+@pytest.fixture()
+def sim(cfg: ChariotConfig):  # noqa: ANN201
+    world = ChariotSim(cfg.robot, SimParams(target_timeout=0.2))
+    yield world
+    world.close()
+
+
+def test_nan_targets_are_ignored(sim: ChariotSim) -> None:
+    settle(sim)
+    before = sim.targets()
+    bad = [FootTarget(x=math.nan, y=t.y, z=t.z) for t in before]
+    report = sim.set_targets(bad)
+    assert set(report.ignored) == {'fl', 'fr', 'hl', 'hr'}
+    assert sim.targets() == before
+    sim.run(0.1)
+    assert all(math.isfinite(v) for v in sim.joints().position)
+
+
+def test_unreachable_targets_are_clamped(sim: ChariotSim, cfg: ChariotConfig) -> None:
+    settle(sim)
+    far = [FootTarget(x=3.0 * t.x, y=3.0 * t.y, z=t.z) for t in sim.targets()]
+    report = sim.set_targets(far)
+    assert set(report.clamped) == {'fl', 'fr', 'hl', 'hr'}
+    for leg, target in zip(cfg.robot.legs, sim.targets(), strict=True):
+        assert leg.workspace.contains(target.x, target.y, tol=1e-6)
+    sim.run(0.3)
+    assert sim.base().tilt < TILT_BOUND
+
+
+def test_missing_inputs_hold_legs_and_stop_wheels(sim: ChariotSim) -> None:
+    settle(sim)
+    sim.set_targets(sim.targets())
+    sim.set_wheels(0.3, 0.0)
+    sim.run(0.1)
+    assert not sim.holding and not sim.wheels_stopped()
+    sim.run(0.5)     # past the 0.2 s timeout
+    assert sim.holding and sim.wheels_stopped()
+    x0 = sim.base().position[0]
+    sim.run(0.5)
+    assert abs(sim.base().position[0] - x0) < 0.02
+    wheels = sim.joints().velocity[-2:]
+    assert all(abs(w) < 0.1 for w in wheels)
+
+
+def test_infer_grounded_from_targets() -> None:
+    assert infer_grounded(0.0, 0.0)           # support
+    assert infer_grounded(0.1, -0.5)          # place
+    assert not infer_grounded(0.05, 0.5)      # lift
+    assert not infer_grounded(0.15, 0.0)      # swing
+
+
+def test_scenario_cli_pybullet_engine(tmp_path: Path) -> None:
+    out = tmp_path / 'run'
+    code = scenario_main(['--engine', 'pybullet', '--gait', 'free', '--profile', 'paper-fig7',
+                          '--duration', '1.5', '--out', str(out)])
+    assert code == 0
+    for name in ('summary.json', 'trace.csv', 'velocity.png', 'foot_positions.png',
+                 'cog_trace.png', 'robot.png'):
+        assert (out / name).stat().st_size > 0, name
+    summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
+    assert summary['engine'] == 'pybullet'
+    assert summary['final_pose']['x'] > 0.1
