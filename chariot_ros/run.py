@@ -16,7 +16,9 @@
 """
 ``chariot-run``: several Chariot nodes in one process (no ``ros2 launch`` needed).
 
-Starts the named nodes (default: ``gait``) in one rclpy MultiThreadedExecutor.  Parameters
+Starts the named nodes (default: ``gait``) in one rclpy MultiThreadedExecutor; with ``sim``
+the physics loop runs in the main thread and the other nodes in an executor thread beside it
+(``chariot-run gait sim`` is the simulated robot with its gait, in one process).  Parameters
 come from a Chariot parameter file (default: the installed ``config/chariot3.yaml``): the
 shared ``/**`` section plus each node's own section, passed as parameter overrides, so they
 apply under any ``--namespace``.  Further ``--ros-args`` go to rclpy as usual.
@@ -28,11 +30,13 @@ import argparse
 from collections.abc import Callable, Mapping
 from pathlib import Path
 import sys
+import threading
 from typing import Any
 
 import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 import yaml
@@ -44,9 +48,16 @@ from chariot_ros.params import flatten
 NodeFactory = Callable[..., Node]
 
 
-def node_factories() -> dict[str, NodeFactory]:
-    """Return the nodes ``chariot-run`` can start, by node name (more to come)."""
-    return {'gait': GaitNode}
+SIM = 'sim'
+NODE_NAMES = ('gait', SIM)
+
+
+def node_factory(name: str) -> NodeFactory:
+    """Return the class of node ``name`` (one of :data:`NODE_NAMES`)."""
+    if name == SIM:
+        from chariot_sim.sim_node import SimNode    # pybullet is imported only when asked for
+        return SimNode
+    return GaitNode
 
 
 def overrides(doc: Mapping[str, Any], node_name: str) -> list[Parameter]:
@@ -63,17 +74,17 @@ def parse_args(argv: list[str]) -> argparse.Namespace:
     """Parse the command line (ROS arguments already removed)."""
     parser = argparse.ArgumentParser(prog='chariot-run', description=__doc__.split('\n')[1])
     parser.add_argument('nodes', nargs='*', default=['gait'],
-                        help='nodes to start: ' + ', '.join(node_factories()))
+                        help='nodes to start: ' + ', '.join(NODE_NAMES))
     parser.add_argument('--params-file', type=Path, default=None,
                         help='Chariot parameter file (default: installed chariot3.yaml)')
     parser.add_argument('--namespace', default='', help='namespace of every node')
     parser.add_argument('--threads', type=int, default=None,
                         help='executor threads (default: rclpy, one per CPU)')
     args = parser.parse_args(argv)
-    unknown = [n for n in args.nodes if n not in node_factories()]
+    unknown = [n for n in args.nodes if n not in NODE_NAMES]
     if unknown:
         parser.error(f'unknown node(s) {", ".join(unknown)}; known: '
-                     f'{", ".join(node_factories())}')
+                     f'{", ".join(NODE_NAMES)}')
     return args
 
 
@@ -95,12 +106,23 @@ def main(argv: list[str] | None = None) -> int:
     code = 0
     try:
         executor = MultiThreadedExecutor(num_threads=args.threads)
+        sim: Any = None
         for name in args.nodes:
-            node = node_factories()[name](namespace=args.namespace,
-                                          parameter_overrides=overrides(doc, name))
+            node = node_factory(name)(namespace=args.namespace,
+                                      parameter_overrides=overrides(doc, name))
             nodes.append(node)
-            executor.add_node(node)
-        executor.spin()
+            if name == SIM:
+                sim = node
+            else:
+                executor.add_node(node)
+        if sim is None:
+            executor.spin()
+        else:
+            spinner = threading.Thread(target=executor.spin, daemon=True)
+            spinner.start()
+            sim_executor = SingleThreadedExecutor()
+            sim_executor.add_node(sim)
+            sim.run(sim_executor)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except (ConfigError, ParameterException) as exc:

@@ -78,9 +78,13 @@ def node_env(domain_id: int) -> dict[str, str]:
     return env
 
 
-def node_command(*ros_args: str, params_file: Path | None = CONFIG) -> list[str]:
-    """Return the command line of the gait node (``python -m``) with ROS arguments."""
-    args = [sys.executable, '-m', 'chariot_ros.gait_node', '--ros-args']
+GAIT_MODULE = 'chariot_ros.gait_node'
+
+
+def node_command(*ros_args: str, params_file: Path | None = CONFIG,
+                 module: str = GAIT_MODULE) -> list[str]:
+    """Return the command line of a node (``python -m module``, default the gait node)."""
+    args = [sys.executable, '-m', module, '--ros-args']
     if params_file is not None:
         args += ['--params-file', str(params_file)]
     return args + list(ros_args)
@@ -114,10 +118,11 @@ class NodeProcess:
 
 
 def spawn_node(domain_id: int, log: Path, *ros_args: str,
-               params_file: Path | None = CONFIG) -> NodeProcess:
-    """Start the gait node in its own process on ``domain_id``."""
+               params_file: Path | None = CONFIG, module: str = GAIT_MODULE) -> NodeProcess:
+    """Start a node (default: the gait node) in its own process on ``domain_id``."""
     with log.open('wb') as stream:
-        popen = subprocess.Popen(node_command(*ros_args, params_file=params_file), cwd=ROOT,
+        popen = subprocess.Popen(node_command(*ros_args, params_file=params_file,
+                                              module=module), cwd=ROOT,
                                  env=node_env(domain_id), stdout=stream,
                                  stderr=subprocess.STDOUT)
     return NodeProcess(popen=popen, log=log)

@@ -18,14 +18,12 @@
 from __future__ import annotations
 
 from pathlib import Path
-import subprocess
-import sys
 import time
 
 from geometry_msgs.msg import Transform, Twist, TwistStamped, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from ros_helpers import environment, node_env, NodeProcess, Probe, ROOT
+from ros_helpers import environment, NodeProcess, Probe, ROOT, spawn_node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
@@ -40,12 +38,8 @@ JOINTS = [f'{leg}_{j}' for leg in LEGS for j in ('yaw', 'hip', 'knee')] + \
 
 def spawn_sim(log: Path) -> NodeProcess:
     """Start the sim node (python -m, sim time, 2x real time) on our domain."""
-    cmd = [sys.executable, '-m', 'chariot_sim.sim_node', '--ros-args',
-           '-p', 'use_sim_time:=true', '-p', 'real_time_factor:=2.0']
-    with log.open('wb') as stream:
-        popen = subprocess.Popen(cmd, cwd=ROOT, env=node_env(DOMAIN_ID), stdout=stream,
-                                 stderr=subprocess.STDOUT)
-    return NodeProcess(popen=popen, log=log)
+    return spawn_node(DOMAIN_ID, log, '-p', 'use_sim_time:=true', '-p', 'real_time_factor:=2.0',
+                      params_file=None, module='chariot_sim.sim_node')
 
 
 def targets_msg(stance: list[tuple[float, float]], ground: float) -> MultiDOFJointTrajectory:

@@ -1,0 +1,81 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The whole chain over ROS: cmd_vel -> gait node -> foot_targets / cmd_vel_limited -> sim node.
+
+Both nodes run as processes from their modules, on sim time (the sim node publishes /clock at
+3x real time).  0.2 m/s for 10 s of sim time must move the simulated robot as far as the
+integral of the restricted velocity the gait node published (within 15%).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+from ros_helpers import environment, Probe, spawn_node
+
+DOMAIN_ID = 73
+SIM_TIME = 10.0    # [s] of commanded motion
+RATE = 3.0         # sim time over wall time
+
+
+def stamp_s(msg: TwistStamped | Odometry) -> float:
+    """Return a message's header stamp in seconds."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+def test_gait_and_sim_nodes_walk_together(tmp_path: Path) -> None:
+    """The simulated robot follows cmd_vel through the gait node, over DDS."""
+    sim = spawn_node(DOMAIN_ID, tmp_path / 'sim.log', '-p', 'use_sim_time:=true', '-p',
+                     f'real_time_factor:={RATE}', params_file=None,
+                     module='chariot_sim.sim_node')
+    gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
+    probe = Probe(DOMAIN_ID)
+    odom: list[Odometry] = []
+    try:
+        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+            probe.node.create_subscription(Odometry, 'odom', odom.append, 100)
+        up = probe.wait_for(lambda: bool(odom) and bool(probe.msgs['foot_targets'])
+                            or not (sim.alive() and gait.alive()), 40.0)
+        assert up and sim.alive() and gait.alive(), sim.output() + gait.output()
+        probe.spin(0.5)
+        start = odom[-1]
+        probe.clear()
+        t0 = stamp_s(start)
+        while stamp_s(odom[-1]) - t0 < SIM_TIME:
+            probe.drive(0.2, 0.0, 0.1)
+            assert sim.alive() and gait.alive(), sim.output() + gait.output()
+        end = odom[-1]
+        limited = [r.msg for r in probe.msgs['cmd_vel_limited']]
+        limited = [m for m in limited if t0 <= stamp_s(m) <= stamp_s(end)]
+        assert len(limited) > 100, 'too few cmd_vel_limited messages'
+        travelled = 0.0
+        for a, b in zip(limited, limited[1:], strict=False):
+            travelled += a.twist.linear.x * (stamp_s(b) - stamp_s(a))
+        assert 0.7 * 0.2 * SIM_TIME < travelled <= 0.2 * SIM_TIME + 0.05
+        moved = math.hypot(end.pose.pose.position.x - start.pose.pose.position.x,
+                           end.pose.pose.position.y - start.pose.pose.position.y)
+        print(f'moved {moved:.3f} m, integral of cmd_vel_limited {travelled:.3f} m')
+        assert abs(moved - travelled) <= 0.15 * travelled, (moved, travelled)
+        assert all(abs(m.twist.linear.x) <= 0.2 + 1e-9 for m in limited)
+        phases = probe.msgs['gait_state']
+        assert phases, 'no gait_state'
+    finally:
+        probe.close()
+        gait.stop()
+        sim.stop()
