@@ -24,7 +24,7 @@ so the node and the kinematic scenario runner accept and reject the same values.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields
 import math
 from typing import Any
@@ -67,7 +67,8 @@ class ParamSpec:
         return desc
 
 
-def _robot_specs() -> tuple[ParamSpec, ...]:
+def robot_specs() -> tuple[ParamSpec, ...]:
+    """Return the shared ``robot.*`` geometry parameters (the ``/**`` section)."""
     ro = True
     return (
         ParamSpec('robot.leg_names', ['fl', 'fr', 'hl', 'hr'],
@@ -164,7 +165,7 @@ def _node_specs() -> tuple[ParamSpec, ...]:
 
 def param_specs() -> tuple[ParamSpec, ...]:
     """All parameters of the gait node, shared geometry first."""
-    return _robot_specs() + _gait_specs() + _node_specs()
+    return robot_specs() + _gait_specs() + _node_specs()
 
 
 def _number(value: Any) -> bool:
@@ -249,14 +250,15 @@ def build_config(values: Mapping[str, Any]) -> NodeConfig:
     return NodeConfig(robot=robot, swing=swing, gait=gait, settings=settings)
 
 
-def declare_all(node: Node) -> dict[str, Any]:
+def declare_all(node: Node, specs: Sequence[ParamSpec] | None = None) -> dict[str, Any]:
     """
-    Declare every parameter on ``node``; return the values (overrides applied).
+    Declare parameters on ``node`` (default: the gait node's); return their values.
 
-    Raises the rclpy parameter exceptions for overrides of the wrong type or out of range.
+    Overrides are applied.  Raises the rclpy parameter exceptions for overrides of the wrong
+    type or out of range.
     """
     values: dict[str, Any] = {}
-    for spec in param_specs():
+    for spec in param_specs() if specs is None else specs:
         param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
         values[spec.name] = to_python(param)
     return values

@@ -45,7 +45,6 @@ from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
-from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescriptor
 import rclpy
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
@@ -56,7 +55,7 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_gait.config import ConfigError, robot_from_params
-from chariot_ros.params import nest, param_specs, to_python
+from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams, TERRAINS
 
 NODE_NAME = 'sim'
@@ -64,38 +63,29 @@ ODOM_FRAME = 'odom'
 BASE_FRAME = 'base_link'
 WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
 
-# name, default, description, (low, high) for numbers
-SIM_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
-    ('physics_dt', 0.001, '[s] physics step', (1e-4, 0.01)),
-    ('gui', False, 'PyBullet GUI window (needs a display); false: headless DIRECT', None),
-    ('real_time_factor', 1.0, '[-] sim speed over the wall clock (1.0 = real time)',
-     (0.01, 100.0)),
-    ('terrain', 'flat', f'ground: one of {", ".join(TERRAINS)}', None),
-    ('terrain_seed', 0, 'seed of the rough terrain', (0, 2 ** 31 - 1)),
-    ('rough_height', 0.03, '[m] highest bump of the rough terrain', (0.0, 0.2)),
-    ('friction', 1.0, '[-] friction of feet, wheels and ground', (0.0, 5.0)),
-    ('wheel_torque', 200.0, '[N m] wheel motor torque limit', (1.0, 2000.0)),
-    ('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
-     (0.01, 5.0)),
-    ('landing_max_depth', 0.08, '[m] deepest contact search below the target', (0.0, 0.3)),
-    ('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop', (0.01, 60.0)),
-    ('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
-     (0.001, 1.0)),
-    ('diagnostics_period', 1.0, '[s] of sim time between /diagnostics', (0.01, 60.0)),
+RO = True   # every sim parameter is set at start-up
+SIM_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('physics_dt', 0.001, '[s] physics step', 1e-4, 0.01, RO),
+    ParamSpec('gui', False, 'PyBullet GUI window (needs a display); false: headless DIRECT',
+              read_only=RO),
+    ParamSpec('real_time_factor', 1.0, '[-] sim speed over the wall clock (1.0 = real time)',
+              0.01, 100.0, RO),
+    ParamSpec('terrain', 'flat', f'ground: one of {", ".join(TERRAINS)}', read_only=RO),
+    ParamSpec('terrain_seed', 0, 'seed of the rough terrain', 0, 2 ** 31 - 1, RO),
+    ParamSpec('rough_height', 0.03, '[m] highest bump of the rough terrain', 0.0, 0.2, RO),
+    ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
+    ParamSpec('wheel_torque', 200.0, '[N m] wheel motor torque limit', 1.0, 2000.0, RO),
+    ParamSpec('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
+              0.01, 5.0, RO),
+    ParamSpec('landing_max_depth', 0.08, '[m] deepest contact search below the target',
+              0.0, 0.3, RO),
+    ParamSpec('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop',
+              0.01, 60.0, RO),
+    ParamSpec('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
+              0.001, 1.0, RO),
+    ParamSpec('diagnostics_period', 1.0, '[s] of sim time between /diagnostics',
+              0.01, 60.0, RO),
 )
-
-
-def _descriptor(name: str, default: Any, text: str,
-                bounds: tuple[float, float] | None) -> ParameterDescriptor:
-    desc = ParameterDescriptor(name=name, description=text, read_only=True,
-                               additional_constraints='read-only: set it at start-up')
-    if bounds is not None and isinstance(default, int) and not isinstance(default, bool):
-        desc.integer_range = [IntegerRange(from_value=int(bounds[0]), to_value=int(bounds[1]),
-                                           step=0)]
-    elif bounds is not None and isinstance(default, float):
-        desc.floating_point_range = [FloatingPointRange(from_value=float(bounds[0]),
-                                                        to_value=float(bounds[1]), step=0.0)]
-    return desc
 
 
 def _stamp(seconds: float) -> TimeMsg:
@@ -109,14 +99,8 @@ class SimNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         """Declare and validate the parameters, build the world, create the topics."""
         super().__init__(NODE_NAME, **kwargs)
-        shared = {}
-        for spec in param_specs():      # the shared robot.* geometry, as the gait node's
-            if spec.name.startswith('robot.'):
-                param = self.declare_parameter(spec.name, spec.default, spec.descriptor())
-                shared[spec.name] = to_python(param)
-        for name, default, text, bounds in SIM_PARAMETERS:
-            self.declare_parameter(name, default, _descriptor(name, default, text, bounds))
-        values = {name: self.get_parameter(name).value for name, *_ in SIM_PARAMETERS}
+        shared = declare_all(self, robot_specs())   # the shared geometry, as the gait node's
+        values = declare_all(self, SIM_PARAMETERS)
         self.robot = robot_from_params(nest(shared))
         try:
             self.params = SimParams(
