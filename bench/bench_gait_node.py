@@ -23,11 +23,13 @@ process and, from this one, publishes cmd_vel at 33 Hz for ~10 s, flipping betwe
 never restricts and cmd_vel_limited equals the command: the latency of a command is the time
 from its publication to the first cmd_vel_limited with its value.  Meanwhile the node's CPU
 time and resident memory are read from /proc/<pid>/stat and /proc/<pid>/status.
-Targets: latency p99 <= 5 ms, CPU <= 10 % of one core, RSS <= 150 MB.
+Targets: latency p99 <= 5 ms, CPU <= 10 % of one core, RSS <= 150 MB.  The same measurement
+of a trivial echo node (bench/echo_node.py) shows the floor of rclpy and Fast DDS here.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import math
 import os
 from pathlib import Path
@@ -69,21 +71,27 @@ def percentile(samples: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, max(0, round(q * (len(ordered) - 1))))]
 
 
-def main() -> int:
-    """Run the benchmark and print its figures; exit code 1 if it could not run."""
-    os.environ.update(DDS)
+@dataclass
+class Figures:
+    """What one measured node did."""
+
+    sent: int
+    latencies: list[float]
+    cpu_share: float
+    rss_mb: float
+    peak_mb: float
+
+
+def measure(command: list[str], name: str) -> Figures | None:
+    """Start ``command`` as the node under test and measure it (None if it did not come up)."""
     import rclpy
     from geometry_msgs.msg import Twist, TwistStamped
     from rclpy.executors import SingleThreadedExecutor
 
-    print(f'machine: {platform.machine()} {platform.processor() or "?"}, nproc '
-          f'{os.cpu_count()}, Python {platform.python_version()}')
     env = dict(os.environ, **DDS)
-    node = subprocess.Popen(
-        [sys.executable, '-m', 'chariot_ros.gait_node', '--ros-args', '--params-file',
-         str(ROOT / 'config' / 'chariot3.yaml'), '--log-level', 'warn'], cwd=ROOT, env=env)
+    node = subprocess.Popen(command, cwd=ROOT, env=env)
     rclpy.init()
-    probe = rclpy.create_node('bench_gait_node')
+    probe = rclpy.create_node(f'bench_{name}')
     executor = SingleThreadedExecutor()
     executor.add_node(probe)
     received: list[tuple[float, float]] = []
@@ -96,25 +104,22 @@ def main() -> int:
         while not received and time.monotonic() < end and node.poll() is None:
             executor.spin_once(timeout_sec=0.05)
         if not received:
-            print('gait node did not come up')
-            return 1
+            return None
         while pub.get_subscription_count() < 1:
             executor.spin_once(timeout_sec=0.05)
-        sent: list[tuple[float, float]] = []
+        sent = 0
         latencies: list[float] = []
         period = 1.0 / RATE
         cpu0, wall0 = cpu_seconds(node.pid), time.monotonic()
         start = time.perf_counter()
-        k = 0
         while time.perf_counter() - start < DURATION:
-            v = SPEED if k % 2 == 0 else -SPEED
+            v = SPEED if sent % 2 == 0 else -SPEED
             msg = Twist()
             msg.linear.x = v
             t_pub = time.perf_counter()
             mark = len(received)
             pub.publish(msg)
-            sent.append((t_pub, v))
-            deadline = start + (k + 1) * period
+            deadline = start + (sent + 1) * period
             answered = False
             while time.perf_counter() < deadline:
                 executor.spin_once(timeout_sec=max(0.0, deadline - time.perf_counter()))
@@ -124,7 +129,7 @@ def main() -> int:
                             latencies.append(t_rx - t_pub)
                             answered = True
                             break
-            k += 1
+            sent += 1
         cpu1, wall1 = cpu_seconds(node.pid), time.monotonic()
         mem = memory_kib(node.pid)
     finally:
@@ -135,19 +140,44 @@ def main() -> int:
             node.wait(10)
         except subprocess.TimeoutExpired:
             node.kill()
-    cpu_share = (cpu1 - cpu0) / (wall1 - wall0)
-    missed = len(sent) - len(latencies)
-    med, p99 = statistics.median(latencies), percentile(latencies, 0.99)
+    return Figures(sent, latencies, (cpu1 - cpu0) / (wall1 - wall0), mem['VmRSS'] / 1024,
+                   mem['VmHWM'] / 1024)
+
+
+def report(label: str, figures: Figures) -> None:
+    """Print the figures of one node."""
+    lat = figures.latencies
+    missed = figures.sent - len(lat)
+    med, p99 = statistics.median(lat), percentile(lat, 0.99)
     # a command not answered within its period counts as slower than the period
-    p99_all = percentile(latencies + [math.inf] * missed, 0.99)
-    print(f'commands: {len(sent)} at {RATE:.0f} Hz over {DURATION:.0f} s, answered '
-          f'{len(latencies)}, missed {missed} (no answer within one command period)')
-    print(f'latency cmd_vel -> cmd_vel_limited: median {med * 1e3:.2f} ms, '
-          f'p99 {p99 * 1e3:.2f} ms, max {max(latencies) * 1e3:.2f} ms over answered commands; '
-          f'p99 over all commands {p99_all * 1e3:.2f} ms (target p99 <= 5 ms)')
-    print(f'gait node CPU: {cpu_share * 100:.1f} % of one core (target <= 10 %)')
-    print(f'gait node memory: RSS {mem["VmRSS"] / 1024:.1f} MB, peak {mem["VmHWM"] / 1024:.1f} '
-          'MB (target <= 150 MB)')
+    p99_all = percentile(lat + [math.inf] * missed, 0.99)
+    print(f'{label}: {figures.sent} commands at {RATE:.0f} Hz over {DURATION:.0f} s, '
+          f'answered {len(lat)}, missed {missed} (no answer within one command period)')
+    print(f'  latency cmd_vel -> cmd_vel_limited: median {med * 1e3:.2f} ms, p99 '
+          f'{p99 * 1e3:.2f} ms, max {max(lat) * 1e3:.2f} ms over answered commands; p99 over '
+          f'all commands {p99_all * 1e3:.2f} ms (target p99 <= 5 ms)')
+    print(f'  CPU {figures.cpu_share * 100:.1f} % of one core (target <= 10 %), RSS '
+          f'{figures.rss_mb:.1f} MB, peak {figures.peak_mb:.1f} MB (target <= 150 MB)')
+
+
+def main() -> int:
+    """Run the benchmark and print its figures; exit code 1 if it could not run."""
+    os.environ.update(DDS)
+    print(f'machine: {platform.machine()} {platform.processor() or "?"}, nproc '
+          f'{os.cpu_count()}, Python {platform.python_version()}, load average '
+          f'{os.getloadavg()[0]:.2f}')
+    gait = measure([sys.executable, '-m', 'chariot_ros.gait_node', '--ros-args',
+                    '--params-file', str(ROOT / 'config' / 'chariot3.yaml'), '--log-level',
+                    'warn'], 'gait_node')
+    if gait is None:
+        print('gait node did not come up')
+        return 1
+    report('gait node', gait)
+    echo = measure([sys.executable, str(ROOT / 'bench' / 'echo_node.py')], 'echo')
+    if echo is None:
+        print('echo node did not come up')
+        return 1
+    report('baseline: trivial rclpy echo node (the floor of rclpy + Fast DDS here)', echo)
     return 0
 
 
