@@ -35,8 +35,9 @@ computed once per direction and reused while the restriction of Sec. 2.3 changes
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 from chariot_gait.config import Workspace
 
@@ -84,13 +85,13 @@ class Direction:
         return self.v / self.omega
 
 
-@dataclass(frozen=True)
-class Trajectory:
+class Trajectory(NamedTuple):
     """
     The momentary leg trajectory through one foot point and its workspace piece.
 
     Path parameter ``u``: arc angle [rad] (circle) or distance [m] (line) downstream of the
-    foot point P, so P is at u = 0, Q at ``u_q`` <= 0 and R at ``u_r`` >= 0.
+    foot point P, so P is at u = 0, Q at ``u_q`` <= 0 and R at ``u_r`` >= 0.  Build it with
+    :func:`make_trajectory`, which derives the path lengths of Fig. 5.
     """
 
     px: float            # [m] the point the trajectory was computed for
@@ -104,16 +105,9 @@ class Trajectory:
     speed: float         # [m/s] l_dot of Eq. 1 at the full command
     u_q: float
     u_r: float
-    scale: float = field(init=False)   # [m] path length per unit of u
-    l: float = field(init=False)       # [m] path length Q -> P (Fig. 5)  # noqa: E741
-    l_max: float = field(init=False)   # [m] path length Q -> R, the momentary stroke
-
-    def __post_init__(self) -> None:
-        """Derive the path lengths of Fig. 5 once (the trajectory is immutable)."""
-        scale = self.rho if self.turning else 1.0
-        object.__setattr__(self, 'scale', scale)
-        object.__setattr__(self, 'l', -self.u_q * scale)
-        object.__setattr__(self, 'l_max', (self.u_r - self.u_q) * scale)
+    scale: float         # [m] path length per unit of u
+    l: float             # [m] path length Q -> P (Fig. 5)  # noqa: E741
+    l_max: float         # [m] path length Q -> R, the momentary full stroke
 
     @property
     def inside(self) -> bool:
@@ -137,6 +131,15 @@ class Trajectory:
         if ldot <= 0.0:
             return math.inf
         return remaining / ldot
+
+
+def make_trajectory(px: float, py: float, turning: bool, ox: float, oy: float, rho: float,
+                    alpha0: float, sense: float, speed: float, u_q: float,
+                    u_r: float) -> Trajectory:
+    """Build a :class:`Trajectory`, deriving l and l_max (Fig. 5) from the parameters."""
+    scale = rho if turning else 1.0
+    return Trajectory(px, py, turning, ox, oy, rho, alpha0, sense, speed, u_q, u_r, scale,
+                      -u_q * scale, (u_r - u_q) * scale)
 
 
 def path_speed(direction: Direction, x: float, y: float) -> float:
@@ -210,7 +213,7 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
         rho = math.hypot(x - ox, y - oy)
         sense = -1.0 if direction.omega > 0.0 else 1.0   # ground turns against the body
         if rho <= 1e-12:
-            return Trajectory(x, y, True, ox, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
+            return make_trajectory(x, y, True, ox, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
         alpha0 = math.atan2(y - oy, x - ox)
         cross = sorted({(sense * (a - alpha0)) % TWO_PI
                         for a in _circle_crossings(ws, ox, oy, rho)})
@@ -224,7 +227,7 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
         backward = [u - TWO_PI for u in reversed(cross)] + [-TWO_PI]
         u_r = _walk(forward, inside_at)
         u_q = 0.0 if u_r >= TWO_PI else _walk(backward, inside_at)
-        return Trajectory(x, y, True, ox, oy, rho, alpha0, sense, speed, u_q, u_r)
+        return make_trajectory(x, y, True, ox, oy, rho, alpha0, sense, speed, u_q, u_r)
     sense = -1.0 if direction.v > 0.0 else 1.0            # ground runs against the body
     params = sorted(_line_crossings(ws, x, y, sense))
 
@@ -235,7 +238,7 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
     backward = [s for s in reversed(params) if -_LINE_SPAN < s < -_EPS_PARAM] + [-_LINE_SPAN]
     u_r = _walk(forward, inside_line)
     u_q = _walk(backward, inside_line)
-    return Trajectory(x, y, False, 0.0, 0.0, 0.0, 0.0, sense, speed, u_q, u_r)
+    return make_trajectory(x, y, False, 0.0, 0.0, 0.0, 0.0, sense, speed, u_q, u_r)
 
 
 def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
