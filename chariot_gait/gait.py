@@ -36,7 +36,7 @@ Time enters only as the ``dt`` argument: the controller never reads a clock.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import enum
 import math
 from typing import NamedTuple
@@ -61,9 +61,6 @@ class Phase(str, enum.Enum):
     PLACE = 'place'
 
 
-_SUPPORT = Phase.SUPPORT
-
-
 @dataclass
 class LegState:
     """Mutable state of one leg; foot in base_link, ``z`` = height above the ground [m]."""
@@ -79,11 +76,6 @@ class LegState:
     t_r: float = math.inf                  # [s] last Eq. 3 / Eq. 5 value
     # cache of the trajectory through a lifted foot's point: ((direction, x, y), trajectory)
     probe: tuple[tuple[Direction, float, float], Trajectory] | None = None
-
-    @property
-    def supporting(self) -> bool:
-        """Whether the foot is on the ground."""
-        return self.phase is Phase.SUPPORT
 
     def remaining(self) -> float:
         """l_max - l [m]: path length left to the movable limit (0 if unknown)."""
@@ -168,7 +160,6 @@ class _Cycle:
     dt: float
     magnitude: float       # the command is magnitude * direction
     guard_active: bool = False
-    extra: dict[str, float] = field(default_factory=dict)
 
 
 class FreeGait:
@@ -223,7 +214,7 @@ class FreeGait:
     def support_margin(self) -> float:
         """Return the static stability margin [m] of the current support polygon (Fig. 2)."""
         points = list(self._wheels)
-        points += [(leg.x, leg.y) for leg in self.legs if leg.phase is _SUPPORT]
+        points += [(leg.x, leg.y) for leg in self.legs if leg.phase is Phase.SUPPORT]
         return stability_margin(points, (self.robot.cog_x, self.robot.cog_y))
 
     # -- the cycle -----------------------------------------------------------------------
@@ -254,7 +245,7 @@ class FreeGait:
         cycle = _Cycle(direction=self._direction, landing=self._landing, moving=moving, dt=dt,
                        magnitude=magnitude)
         for leg in self.legs:
-            if leg.phase is _SUPPORT and leg.trajectory is None:
+            if leg.phase is Phase.SUPPORT and leg.trajectory is None:
                 leg.trajectory = momentary_trajectory(leg.geometry.workspace,
                                                       cycle.direction, leg.x, leg.y)
                 leg.travelled = 0.0
@@ -285,13 +276,13 @@ class FreeGait:
 
     def _swing_leg(self, group: _GroupState) -> int | None:
         for i in group.members:
-            if self.legs[i].phase is not _SUPPORT:
+            if self.legs[i].phase is not Phase.SUPPORT:
                 return i
         return None
 
     def _support_by_tm(self, group: _GroupState) -> list[int]:
         """Support legs of ``group`` numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
-        legs = [i for i in group.members if self.legs[i].phase is _SUPPORT]
+        legs = [i for i in group.members if self.legs[i].phase is Phase.SUPPORT]
         return sorted(legs, key=lambda i: self._tm_unit(self.legs[i]))
 
     @staticmethod
@@ -336,7 +327,7 @@ class FreeGait:
 
     def _guard_bound(self, leg: LegState, cycle: _Cycle) -> float:
         """Workspace guard for one leg: support feet, and placing feet landing this cycle."""
-        if leg.phase is _SUPPORT:
+        if leg.phase is Phase.SUPPORT:
             assert leg.trajectory is not None
             return guard_scale_limit(leg.remaining(), leg.trajectory.speed * cycle.magnitude,
                                      cycle.dt)
@@ -439,7 +430,7 @@ class FreeGait:
         """Move support feet with the ground and swing feet along the rectangular swing."""
         dx, dy, c, s = _body_delta(v, omega, cycle.dt)
         for i, leg in enumerate(self.legs):
-            if leg.phase is _SUPPORT:
+            if leg.phase is Phase.SUPPORT:
                 self._carry(leg, dx, dy, c, s, scale * cycle.magnitude * cycle.dt)
                 continue
             left = self._advance_swing(leg, cycle.landing[i], cycle.dt)
@@ -460,7 +451,7 @@ class FreeGait:
         """Advance the rectangular swing by ``dt``; return the time left after landing."""
         sw = self.swing
         left = dt
-        while left > 0.0 and leg.phase is not _SUPPORT:
+        while left > 0.0 and leg.phase is not Phase.SUPPORT:
             if leg.phase is Phase.LIFT:
                 need = (sw.h_lift - leg.z) / sw.v_up
                 if need <= left:
@@ -483,7 +474,7 @@ class FreeGait:
                     leg.trajectory, leg.travelled = None, 0.0
                 else:
                     leg.z, left = leg.z - sw.v_down * left, 0.0
-        return left if leg.phase is _SUPPORT else 0.0
+        return left if leg.phase is Phase.SUPPORT else 0.0
 
     # -- outputs -------------------------------------------------------------------------
 
@@ -504,7 +495,7 @@ class FreeGait:
         rv, romega = scale * v, scale * omega
         legs = []
         for i, leg in enumerate(self.legs):
-            if leg.phase is _SUPPORT:
+            if leg.phase is Phase.SUPPORT:
                 vel = (-rv + romega * leg.y, -romega * leg.x, 0.0)
                 if leg.trajectory is None:    # landed this cycle: its path is found next cycle
                     leg.trajectory = momentary_trajectory(leg.geometry.workspace,
@@ -522,7 +513,7 @@ class FreeGait:
                 dist = math.hypot(ex, ey)
                 k = self.swing.v_r / dist if dist > 0.0 else 0.0
                 vel = (ex * k, ey * k, 0.0)
-            support = leg.phase is _SUPPORT
+            support = leg.phase is Phase.SUPPORT
             legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
                                   vel[0], vel[1], vel[2],
                                   leg.l_norm() if support else math.nan,
@@ -540,5 +531,5 @@ class FreeGait:
         return GaitOutput(cmd_v=v, cmd_omega=omega, v=rv, omega=romega, scale=scale,
                           legs=tuple(legs), groups=tuple(groups),
                           stability_margin=self.support_margin(),
-                          swing_count=sum(1 for leg in self.legs if leg.phase is not _SUPPORT),
+                          swing_count=sum(leg.phase is not Phase.SUPPORT for leg in self.legs),
                           guard_active=cycle.guard_active)
