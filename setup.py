@@ -29,6 +29,7 @@ CONSOLE_SCRIPTS = [
     'chariot-paper = chariot_sim.paper:main',
     'gait_node = chariot_ros.gait_node:main',
     'chariot-run = chariot_ros.run:main',
+    'hw_bridge = chariot_hw.bridge_node:main',
     'sim_node = chariot_sim.sim_node:main',
     'chariot-urdf = chariot_sim.urdf:main',
 ]

@@ -92,3 +92,35 @@ sim:
     target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
+
+# ---- hardware bridge (chariot_hw/bridge_node.py, chariot-hil); see docs/hardware.md.
+# Per-joint-kind lists: [yaw, hip, knee, wheel].  Frame IDs: config/chariot3_can.dbc + board ID.
+hw_bridge:
+  ros__parameters:
+    can_interface: socketcan     # python-can interface: socketcan on the robot, virtual in tests
+    can_channel: can0
+    can_bitrate: 1000000         # [bit/s] set on the interface (ip link); for the load figure
+    dbc_file: ''                 # '' = the installed config/chariot3_can.dbc
+    autostart: false             # configure + activate at start-up (chariot-hil: true)
+    control_period: 0.005        # [s] control loop (own thread, absolute deadlines)
+    sched_priority: 80           # SCHED_FIFO priority of the control thread (0: do not ask)
+    board_names: [fl, fr, hl, hr, wheels]   # one board per leg, one for the two wheels
+    board_ids: [1, 2, 3, 4, 5]
+    board_timeout: 0.02          # [s] firmware: zero torque without valid commands this long
+    heartbeat_period: 0.1        # [s] firmware: board heartbeat period
+    configure_timeout: 0.5       # [s] configure fails unless every board's heartbeat arrives
+    torque_lsb: 0.001            # [N m] motor torque per command count (int16, saturated)
+    encoder_cpr: [4096.0, 4096.0, 4096.0, 4096.0]   # [counts/rev] motor encoders
+    gear_ratio: [50.0, 100.0, 100.0, 30.0]          # [-] motor to joint
+    tau_max: [150.0, 300.0, 300.0, 200.0]           # [N m] joint torque limits
+    kp: [800.0, 2500.0, 2500.0]  # [N m/rad] leg PD (same law and gains as the sim)
+    kd: [20.0, 40.0, 30.0]       # [N m s/rad]
+    damping: [20.0, 40.0, 30.0, 50.0]   # [N m s/rad] safe state: tau = -damping * qd
+    wheel_kp: 100.0              # [N m s/rad] wheel velocity loop
+    foot_radius: 0.025           # [m] foot sphere (the IK reaches its centre)
+    target_timeout: 0.2          # [s] foot targets older: latched damping (ERROR)
+    feedback_timeout_cycles: 3   # cycles without feedback: board lost (ERROR)
+    max_joint_speed: 20.0        # [rad/s] faster encoder changes are jumps (ERROR)
+    send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
+    publish_period: 0.01         # [s] joint_states / odom
+    diagnostics_period: 1.0      # [s] /diagnostics

@@ -12,11 +12,18 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""flake8 with the ament style (ament_flake8, our setup.cfg: 99 columns, google imports)."""
+"""
+flake8 with the ament style (ament_flake8, our setup.cfg: 99 columns, google imports).
+
+ament_flake8 checks files in a multiprocessing pool, whose forked workers can deadlock in a
+process that earlier tests filled with DDS and PyBullet threads, so it runs in a fresh
+interpreter.
+"""
 
 from pathlib import Path
+import subprocess
+import sys
 
-from ament_flake8.main import main_with_errors
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -24,13 +31,19 @@ ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = sorted(p.name for p in ROOT.iterdir()
                   if (p / '__init__.py').is_file() and p.name != 'test')
 CHECKED = [*PACKAGES, 'test', 'launch', 'bench', 'setup.py']
+RUN = ('import sys\n'
+       'from ament_flake8.main import main_with_errors\n'
+       'rc, errors = main_with_errors(argv=sys.argv[1:])\n'
+       'print("\\n".join(errors))\n'
+       'sys.exit(rc)\n')
 
 
 @pytest.mark.flake8
 @pytest.mark.linter
-def test_flake8(monkeypatch: pytest.MonkeyPatch) -> None:
+def test_flake8() -> None:
     # ament_flake8 walks the working directory to exclude dot- and underscore-directories.
-    monkeypatch.chdir(ROOT)
     paths = [str(ROOT / p) for p in CHECKED if (ROOT / p).exists()]
-    rc, errors = main_with_errors(argv=['--config', str(ROOT / 'setup.cfg'), *paths])
-    assert rc == 0, 'Found %d code style errors / warnings:\n' % len(errors) + '\n'.join(errors)
+    result = subprocess.run([sys.executable, '-c', RUN, '--config', str(ROOT / 'setup.cfg'),
+                             *paths], cwd=ROOT, capture_output=True, text=True, timeout=300,
+                            check=False)
+    assert result.returncode == 0, f'code style errors:\n{result.stdout}\n{result.stderr}'

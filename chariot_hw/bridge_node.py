@@ -1,0 +1,370 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The hardware bridge ``hw_bridge``: the sim node's topics, served by the real joint boards.
+
+A lifecycle node (managed like ros2/demos ``lifecycle_py/talker.py``); the control loop and
+all fault logic live in the ROS-free :class:`chariot_hw.controller.Controller`, run every
+``control_period`` by :class:`chariot_hw.loop.ControlLoop` in a thread of its own.
+
+- configure: open the bus (``can_interface``, ``can_channel``) and wait for every board's
+  heartbeat (failure names the silent boards)
+- activate: enable the drivers and start the control thread
+- deactivate: stop the thread, send zero torque once with the drivers disabled
+- cleanup / shutdown: close the bus
+
+Topics, as :mod:`chariot_sim.sim_node`: ``foot_targets`` (trajectory_msgs/
+MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in;
+``joint_states`` (sensor_msgs/JointState, rad, rad/s, N m), ``odom`` (nav_msgs/Odometry from
+the wheel encoders, ``odom`` -> ``base_link``) and ``/diagnostics`` out.  ``~/reset``
+(std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
+at start-up.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+import math
+import sys
+import time
+from typing import Any
+
+import can
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry as OdometryMsg
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import Node as LifecycleNode
+from rclpy.lifecycle import State, TransitionCallbackReturn
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from chariot_gait.config import ConfigError, robot_from_params, RobotGeometry
+from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
+from chariot_hw.controller import Controller, Mode, Snapshot, Verdict
+from chariot_hw.loop import ControlLoop
+from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+
+NODE_NAME = 'hw_bridge'
+ODOM_FRAME = 'odom'
+BASE_FRAME = 'base_link'
+WARN_THROTTLE = 2.0     # [s]
+SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
+BusFactory = Callable[[HwConfig], can.BusABC]
+
+
+def open_bus(config: HwConfig) -> can.BusABC:
+    """Open the configured python-can bus (socketcan on the robot, virtual in tests)."""
+    return can.Bus(interface=config.can_interface, channel=config.can_channel,
+                   receive_own_messages=False)
+
+
+def hw_specs() -> tuple[ParamSpec, ...]:
+    """Return the bridge's own parameters (set at start-up) as declarable specs."""
+    return tuple(ParamSpec(name, default, text, *(bounds or (None, None)), read_only=True)
+                 for name, default, text, bounds in HW_PARAMETERS)
+
+
+def _quaternion(yaw: float) -> tuple[float, float, float, float]:
+    return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
+
+
+class BridgeNode(LifecycleNode):
+    """The ``hw_bridge`` lifecycle node (see the module docstring)."""
+
+    def __init__(self, bus_factory: BusFactory = open_bus, **kwargs: Any) -> None:
+        """Declare and validate the parameters; configure + activate with ``autostart``."""
+        super().__init__(NODE_NAME, **kwargs)
+        shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
+        values = declare_all(self, hw_specs())
+        self.robot: RobotGeometry = robot_from_params(nest(shared))
+        self.config: HwConfig = hw_from_params(values, self.robot)
+        self._bus_factory = bus_factory
+        self.bus: can.BusABC | None = None
+        self.controller: Controller | None = None
+        self.loop: ControlLoop | None = None
+        self._active = False
+        self._pub_joints: Any = None
+        self._pub_odom: Any = None
+        self._timer: Any = None
+        self._switch_interval: float | None = None   # to restore when the loop is gone
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._diag_timer = self.create_timer(self.config.diagnostics_period, self._diagnostics)
+        self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
+        self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
+        self.create_service(Trigger, '~/reset', self._on_reset)
+        self._status = 'unconfigured'
+        if self.config.autostart:
+            if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
+                self.trigger_activate()
+
+    # -- lifecycle -------------------------------------------------------------------------
+
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        """Open the bus and check that every board answers."""
+        cfg = self.config
+        log = self.get_logger()
+        try:
+            self.bus = self._bus_factory(cfg)
+            self.controller = Controller(self.bus, time.monotonic, cfg, self.robot)
+        except (can.CanError, OSError, ValueError) as exc:
+            log.error(f'cannot open CAN {cfg.can_interface}:{cfg.can_channel}: {exc}')
+            self._close_bus()
+            self._status = f'configure failed: {exc}'
+            return TransitionCallbackReturn.FAILURE
+        missing = self.controller.wait_for_boards(cfg.configure_timeout, time.sleep)
+        if missing:
+            log.error(f'boards not answering within {cfg.configure_timeout} s on '
+                      f'{cfg.can_interface}:{cfg.can_channel}: {", ".join(missing)}')
+            self._close_bus()
+            self._status = f'configure failed: no heartbeat from {", ".join(missing)}'
+            return TransitionCallbackReturn.FAILURE
+        # The control thread needs the GIL within a fraction of its period (default 5 ms).
+        self._switch_interval = sys.getswitchinterval()
+        sys.setswitchinterval(min(self._switch_interval, SWITCH_INTERVAL))
+        self.loop = ControlLoop(self.controller.step, cfg.control_period, cfg.sched_priority,
+                                log=log.info)
+        self._pub_joints = self.create_lifecycle_publisher(JointState, 'joint_states', 10)
+        self._pub_odom = self.create_lifecycle_publisher(OdometryMsg, 'odom', 10)
+        self._timer = self.create_timer(cfg.publish_period, self._publish)
+        log.info(f'configured: {len(cfg.boards)} boards on {cfg.can_interface}:'
+                 f'{cfg.can_channel} ({self.controller.protocol.path.name})')
+        self._status = 'configured'
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        """Enable the drivers and start the control thread."""
+        assert self.controller is not None and self.loop is not None
+        self.controller.enable()
+        self.loop.start()
+        self._active = True
+        self._status = 'active'
+        self.get_logger().info('active: motors enabled')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        """Stop the control thread, send zero torque once and disable the drivers."""
+        self._stop_driving()
+        self._status = 'inactive'
+        self.get_logger().info('inactive: zero torque sent, motors disabled')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        """Close the bus."""
+        self._teardown()
+        self._status = 'unconfigured'
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """Stop driving and close the bus."""
+        self._stop_driving()
+        self._teardown()
+        self._status = 'finalized'
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state: State) -> TransitionCallbackReturn:
+        """Stop driving and close the bus after a failed transition."""
+        self._stop_driving()
+        self._teardown()
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_driving(self) -> None:
+        self._active = False
+        if self.loop is not None:
+            self.loop.stop()
+        if self.controller is not None and self.controller.mode is not Mode.DISABLED:
+            self.controller.disable()
+
+    def _teardown(self) -> None:
+        if self._timer is not None:
+            self.destroy_timer(self._timer)
+            self._timer = None
+        for pub in (self._pub_joints, self._pub_odom):
+            if pub is not None:
+                self.destroy_lifecycle_publisher(pub)
+        self._pub_joints = self._pub_odom = None
+        self.controller = None
+        self.loop = None
+        if self._switch_interval is not None:    # the control thread is gone
+            sys.setswitchinterval(self._switch_interval)
+            self._switch_interval = None
+        self._close_bus()
+
+    def _close_bus(self) -> None:
+        if self.bus is not None:
+            self.bus.shutdown()
+            self.bus = None
+
+    def shutdown_bridge(self) -> None:
+        """Leave the hardware safe whatever the state (process exit)."""
+        self._stop_driving()
+        self._teardown()
+
+    # -- inputs ----------------------------------------------------------------------------
+
+    def _on_targets(self, msg: MultiDOFJointTrajectory) -> None:
+        ctrl = self.controller
+        if ctrl is None:
+            return
+        if not msg.points:
+            ctrl.counters.targets_rejected += 1
+            return
+        point = msg.points[0]
+        positions = [(t.translation.x, t.translation.y, t.translation.z)
+                     for t in point.transforms]
+        velocities = [(v.linear.x, v.linear.y, v.linear.z) for v in point.velocities]
+        verdict = ctrl.offer_targets(list(msg.joint_names), positions, velocities)
+        if verdict is Verdict.REJECTED:
+            self.get_logger().warn('foot_targets rejected (NaN/Inf or not every leg once)',
+                                   throttle_duration_sec=WARN_THROTTLE)
+        elif verdict is Verdict.CLAMPED:
+            self.get_logger().warn('foot targets out of the workspace or reach: clamped',
+                                   throttle_duration_sec=WARN_THROTTLE)
+
+    def _on_cmd(self, msg: TwistStamped) -> None:
+        ctrl = self.controller
+        if ctrl is not None and not ctrl.offer_wheels(msg.twist.linear.x, msg.twist.angular.z):
+            self.get_logger().warn('non-finite cmd_vel_limited ignored',
+                                   throttle_duration_sec=WARN_THROTTLE)
+
+    def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        ctrl = self.controller
+        if ctrl is None or not self._active:
+            response.success, response.message = False, f'not active ({self._status})'
+            return response
+        was = ctrl.reason if ctrl.mode is Mode.SAFE else ''
+        done = ctrl.request_reset(timeout=20 * self.config.control_period)
+        response.success = done
+        response.message = (f'reset; was: {was}' if was else 'reset (no latched fault)') \
+            if done else 'control loop did not take the reset'
+        self.get_logger().info(f'~/reset: {response.message}')
+        return response
+
+    # -- outputs ---------------------------------------------------------------------------
+
+    def _publish(self) -> None:
+        ctrl = self.controller
+        if ctrl is None or not self._active or self._pub_joints is None:
+            return
+        snap = ctrl.snapshot
+        if snap.t == 0.0:
+            return
+        stamp = self.get_clock().now().to_msg()
+        js = JointState()
+        js.header.stamp = stamp
+        js.name = list(snap.names)
+        js.position = [float(v) for v in snap.position]
+        js.velocity = [float(v) for v in snap.velocity]
+        js.effort = [float(v) for v in snap.effort]
+        self._pub_joints.publish(js)
+        odom = OdometryMsg()
+        odom.header.stamp = stamp
+        odom.header.frame_id = ODOM_FRAME
+        odom.child_frame_id = BASE_FRAME
+        pose = odom.pose.pose
+        pose.position.x, pose.position.y = snap.odom.x, snap.odom.y
+        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+         pose.orientation.w) = _quaternion(snap.odom.yaw)
+        odom.twist.twist.linear.x = snap.odom.v
+        odom.twist.twist.angular.z = snap.odom.omega
+        self._pub_odom.publish(odom)
+
+    def _diagnostics(self) -> None:
+        msg = DiagnosticArray()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        ctrl = self.controller
+        if ctrl is None:
+            status = DiagnosticStatus(name=f'{NODE_NAME}: bridge', hardware_id='can',
+                                      level=DiagnosticStatus.WARN, message=self._status)
+            msg.status = [status]
+            self._pub_diag.publish(msg)
+            return
+        snap = ctrl.snapshot
+        msg.status = [self._bridge_status(snap)] + self._board_statuses(snap)
+        self._pub_diag.publish(msg)
+
+    def _bridge_status(self, snap: Snapshot) -> DiagnosticStatus:
+        cfg = self.config
+        status = DiagnosticStatus(name=f'{NODE_NAME}: bridge',
+                                  hardware_id=f'{cfg.can_interface}:{cfg.can_channel}')
+        status.level = bytes([snap.level])
+        if snap.mode is Mode.SAFE:
+            status.message = f'SAFE STATE (damping, latched; ~/reset): {snap.reason}'
+        elif not self._active:
+            status.message = self._status
+        elif snap.waiting_for_targets:
+            status.message = 'active, holding: waiting for foot_targets'
+        else:
+            status.message = 'active'
+        stats = self.loop.stats if self.loop is not None else None
+        values = {'mode': snap.mode.value, 'reason': snap.reason, 'bus_state': snap.bus_state,
+                  'lifecycle': self._status}
+        values.update({k: str(v) for k, v in snap.counters.items()})
+        if stats is not None:
+            values.update({'loop_cycles': str(stats.cycles), 'loop_overruns': str(stats.overruns),
+                           'loop_late_max_ms': f'{stats.late_max * 1e3:.3f}',
+                           'loop_late_mean_ms': f'{stats.late_mean * 1e3:.3f}',
+                           'sched_fifo': str(stats.realtime)})
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return status
+
+    def _board_statuses(self, snap: Snapshot) -> list[DiagnosticStatus]:
+        out = []
+        for board in snap.boards:
+            status = DiagnosticStatus(name=f'{NODE_NAME}: board {board.name}',
+                                      hardware_id=f'board 0x{board.board_id:02x}',
+                                      level=bytes([board.level]), message=board.message)
+            values = {'feedback_rate_hz': f'{board.feedback_rate:.1f}',
+                      'feedback_frames': str(board.feedback_frames),
+                      'heartbeat_frames': str(board.heartbeat_frames),
+                      'malformed_frames': str(board.malformed),
+                      'missed_cycles': str(board.missed_cycles), 'lost': str(board.lost),
+                      'encoder_jumps': str(board.jumps), 'fault_bits': board.fault_bits,
+                      'bus_state': snap.bus_state}
+            status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+            out.append(status)
+        return out
+
+
+def main(args: list[str] | None = None, bus_factory: BusFactory = open_bus) -> int:
+    """Run the bridge until shut down; exit code 1 for invalid parameters."""
+    rclpy.init(args=args)
+    node = None
+    code = 0
+    executor = SingleThreadedExecutor()
+    try:
+        node = BridgeNode(bus_factory=bus_factory)
+        executor.add_node(node)
+        executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException) as exc:
+        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
+        code = 1
+    finally:
+        if node is not None:
+            node.shutdown_bridge()
+            node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())
