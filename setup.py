@@ -30,6 +30,7 @@ CONSOLE_SCRIPTS = [
     'gait_node = chariot_ros.gait_node:main',
     'chariot-run = chariot_ros.run:main',
     'hw_bridge = chariot_hw.bridge_node:main',
+    'chariot-hil = chariot_hw.hil:main',
     'sim_node = chariot_sim.sim_node:main',
     'chariot-urdf = chariot_sim.urdf:main',
 ]

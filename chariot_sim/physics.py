@@ -34,6 +34,10 @@ Every physics step (``physics_dt``, 1 ms by default):
   ``landing_speed`` (at most ``landing_max_depth``) until contact; at contact the foot holds
   that height (``landing_preload`` lower, to keep it pressed) until it lifts again.
 
+Joint torques from outside (:meth:`ChariotSim.step_torques`, the emulated boards of
+``chariot-hil``): every actuated joint, wheels included, in ``TORQUE_CONTROL`` with the given
+torques; the sim's own IK, PD, landing and wheel velocity control are bypassed for that step.
+
 Bad input: a non-finite target is ignored (the leg keeps its last good target); a target
 outside the workspace is clamped to it (reported by :meth:`ChariotSim.set_targets`); with no
 targets for ``target_timeout`` of sim time the legs hold their current pose, and with no
@@ -42,7 +46,7 @@ wheel command for that long the wheels stop.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 import math
 from pathlib import Path
@@ -248,6 +252,7 @@ class ChariotSim:
         self._holding = False
         self._tau = [0.0] * len(self._all_joints)
         self._contacts: set[int] = set()
+        self._external = False    # the last step took its torques from step_torques()
 
     # -- world -------------------------------------------------------------------------
 
@@ -377,6 +382,32 @@ class ChariotSim:
                                     physicsClientId=cid)
         p.stepSimulation(physicsClientId=cid)
         self._tau = torques + [0.0, 0.0]
+        self._external = False
+        self.t += self.params.physics_dt
+
+    def step_torques(self, torques: Mapping[str, float]) -> None:
+        """
+        Advance one ``physics_dt`` with joint torques [N m] given from outside.
+
+        Every name of :attr:`joint_names` (legs and wheels) gets its torque with
+        ``TORQUE_CONTROL`` (a missing name or a non-finite value: zero torque); the wheel
+        velocity motors are released for this step (a later :meth:`step` takes them back).
+        No IK, PD, landing, target timeout or torque limit of the sim applies: the caller (the
+        emulated boards of ``chariot-hil``) is the joint controller.
+        """
+        p, cid = self._p, self._cid
+        taus = [float(torques.get(name, 0.0)) for name in self.joint_names]
+        taus = [tau if math.isfinite(tau) else 0.0 for tau in taus]
+        wheels = list(self._wheels)
+        p.setJointMotorControlArray(self.body, wheels, p.VELOCITY_CONTROL,
+                                    forces=[0.0] * len(wheels), physicsClientId=cid)
+        p.setJointMotorControlArray(self.body, self._all_joints, p.TORQUE_CONTROL,
+                                    forces=taus, physicsClientId=cid)
+        p.stepSimulation(physicsClientId=cid)
+        self._contacts = {c[3] for c in p.getContactPoints(self.body, self.ground,
+                                                           physicsClientId=cid)}
+        self._tau = taus
+        self._external = True
         self.t += self.params.physics_dt
 
     def run(self, seconds: float) -> None:
@@ -398,7 +429,7 @@ class ChariotSim:
     def joints(self) -> JointSample:
         """Angles, rates and torques of the 12 leg joints and the 2 wheels."""
         states = self._p.getJointStates(self.body, self._all_joints, physicsClientId=self._cid)
-        wheel_tau = [s[3] for s in states[-2:]]
+        wheel_tau = self._tau[-2:] if self._external else [s[3] for s in states[-2:]]
         return JointSample(names=self.joint_names,
                            position=tuple(s[0] for s in states),
                            velocity=tuple(s[1] for s in states),

@@ -36,6 +36,7 @@ The physics runs in the main loop, paced to ``real_time_factor`` times the wall 
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 import math
 import sys
 import time
@@ -56,7 +57,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_gait.config import ConfigError, robot_from_params
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
-from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams, TERRAINS
+from chariot_sim.physics import (BaseState, ChariotSim, FootTarget, infer_grounded, SimParams,
+                                 TERRAINS)
 
 NODE_NAME = 'sim'
 ODOM_FRAME = 'odom'
@@ -88,9 +90,28 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 
-def _stamp(seconds: float) -> TimeMsg:
+def stamp_msg(seconds: float) -> TimeMsg:
+    """Return ``seconds`` as a builtin_interfaces/Time."""
     sec, nsec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
     return TimeMsg(sec=sec, nanosec=nsec)
+
+
+def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
+    """Return the simulated body as nav_msgs/Odometry, ``odom`` (the start) -> ``base_link``."""
+    odom = Odometry()
+    odom.header.stamp = stamp
+    odom.header.frame_id = ODOM_FRAME
+    odom.child_frame_id = BASE_FRAME
+    pose = odom.pose.pose
+    pose.position.x = base.position[0] - start[0]
+    pose.position.y = base.position[1] - start[1]
+    pose.position.z = base.position[2]
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+     pose.orientation.w) = base.orientation
+    twist = odom.twist.twist
+    twist.linear.x, twist.linear.y, twist.linear.z = base.linear
+    twist.angular.x, twist.angular.y, twist.angular.z = base.angular
+    return odom
 
 
 class SimNode(Node):
@@ -181,7 +202,7 @@ class SimNode(Node):
     def stamp(self) -> TimeMsg:
         """Return the stamp of outputs: sim time with use_sim_time, else the wall clock."""
         if self.sim_time:
-            return _stamp(self.sim.t)
+            return stamp_msg(self.sim.t)
         return self.get_clock().now().to_msg()
 
     def publish_state(self) -> None:
@@ -197,21 +218,7 @@ class SimNode(Node):
         js.velocity = [float(v) for v in joints.velocity]
         js.effort = [float(v) for v in joints.effort]
         self._pub_joints.publish(js)
-        base = self.sim.base()
-        odom = Odometry()
-        odom.header.stamp = stamp
-        odom.header.frame_id = ODOM_FRAME
-        odom.child_frame_id = BASE_FRAME
-        pose = odom.pose.pose
-        pose.position.x = base.position[0] - self._start[0]
-        pose.position.y = base.position[1] - self._start[1]
-        pose.position.z = base.position[2]
-        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-         pose.orientation.w) = base.orientation
-        twist = odom.twist.twist
-        twist.linear.x, twist.linear.y, twist.linear.z = base.linear
-        twist.angular.x, twist.angular.y, twist.angular.z = base.angular
-        self._pub_odom.publish(odom)
+        self._pub_odom.publish(ground_truth_odometry(self.sim.base(), self._start, stamp))
 
     def publish_diagnostics(self) -> None:
         """Publish the sim's status on /diagnostics."""

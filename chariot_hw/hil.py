@@ -1,0 +1,424 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+``chariot-hil``: the PyBullet robot behind emulated boards and ``hw_bridge``, in one process.
+
+The whole chain of the robot runs here: gait node -> ``hw_bridge`` -> CAN (a python-can
+``virtual`` bus) -> emulated boards (:mod:`chariot_hw.emulator`) -> PyBullet
+(:meth:`chariot_sim.physics.ChariotSim.step_torques`).  Two nodes, together exposing the
+topics of :mod:`chariot_sim.sim_node`:
+
+- ``hw_bridge`` (:class:`chariot_hw.bridge_node.BridgeNode`, as on the robot): subscribes
+  ``foot_targets`` and ``cmd_vel_limited``, publishes ``joint_states`` (from the encoder
+  counts on the bus) and its ``/diagnostics``; its wheel odometry goes to ``wheel_odom``
+  (remapped), so that ``odom`` means what it means with the sim node;
+- ``sim`` (:class:`HilNode`, the physics and the boards): publishes ``odom`` (ground truth,
+  ``odom`` -> ``base_link``), ``robot_description`` (transient local), ``/diagnostics`` and,
+  with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published from the
+  executor (woken by a guard condition).
+
+Physics and boards step in lockstep in a thread of their own (:class:`Hil`): every
+``physics_dt`` of the HIL clock the physics advances one step under the torques the boards
+apply, then the boards answer the commands received (feedback with the encoder counts of the
+simulated joints), run their watchdog and send their heartbeats, all on the HIL clock.  The
+thread is paced to ``real_time_factor`` (at most 1) times the wall clock, because the bridge's
+control loop runs on the wall clock; when it falls behind by more than a control period it
+drops the lag instead of catching up in a burst (``lag_resets`` on /diagnostics).
+
+The robot powers up in the home pose (the boards count from zero there, docs/hardware.md):
+the physics is held in that pose until the bridge first enables a driver.  All nodes exist
+before the bridge is configured and activated (``autostart``, true by default here), since
+creating a node stalls the other threads of the interpreter.  Parameters: the ``sim:`` and
+``hw_bridge:`` sections of ``config/chariot3.yaml`` and the shared ``robot.*`` geometry;
+``can_interface`` / ``can_channel`` are forced to the virtual bus.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
+import math
+import sys
+import threading
+import time
+from typing import Any
+
+from builtin_interfaces.msg import Time as TimeMsg
+import can
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+import rclpy
+from rclpy.exceptions import ParameterException
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.lifecycle import TransitionCallbackReturn
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from chariot_gait.config import ConfigError, robot_from_params
+from chariot_hw.bridge_node import BridgeNode
+from chariot_hw.config import HwConfig
+from chariot_hw.controller import Controller
+from chariot_hw.emulator import BoardEmulator, STATE_FAULT
+from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_sim.physics import BaseState, ChariotSim, SimParams
+from chariot_sim.sim_node import ground_truth_odometry, SIM_PARAMETERS, stamp_msg
+
+NODE_NAME = 'sim'
+ODOM_FRAME = 'odom'
+BASE_FRAME = 'base_link'
+CAN_CHANNEL = 'chariot-hil'
+WHEEL_ODOM = 'wheel_odom'        # the bridge's wheel odometry; odom is the ground truth
+HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home pose
+
+# The sim node's parameters that mean the same here (the others are its own joint control).
+SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
+                         'publish_period', 'diagnostics_period')
+HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
+    s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (
+    ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1 (the '
+              "bridge's control loop runs on the wall clock)", 0.05, 1.0, True),
+    ParamSpec('autostart', True, 'configure and activate hw_bridge at start-up', read_only=True),
+    ParamSpec('board_timeout', 0.1, '[s] watchdog of the emulated boards on the HIL clock '
+              '(firmware: hw_bridge.board_timeout, 0.02; more here because physics, boards, '
+              'bridge and executor share one interpreter)', 0.005, 1.0, True),
+)
+
+
+@dataclass
+class HilClock:
+    """The HIL time [s]: the physics and the boards (watchdog, heartbeats) run on it."""
+
+    t: float = 0.0
+
+    def __call__(self) -> float:
+        """Return the HIL time [s]."""
+        return self.t
+
+
+@dataclass
+class PyBulletPlant:
+    """The emulator's plant: the PyBullet robot, torque-driven, held until ``released``."""
+
+    sim: ChariotSim
+    released: bool = False
+    _q: dict[str, float] = field(init=False, default_factory=dict)
+
+    def __post_init__(self) -> None:
+        """Read the power-up pose."""
+        self._read()
+
+    def _read(self) -> None:
+        joints = self.sim.joints()
+        self._q = dict(zip(joints.names, joints.position, strict=True))
+
+    def positions(self) -> Mapping[str, float]:
+        """Return every joint angle [rad] (as of the last physics step)."""
+        return self._q
+
+    def advance(self, torques: Mapping[str, float], dt: float) -> None:
+        """Step the physics ``dt`` [s] with the joint torques (nothing while held)."""
+        if not self.released:
+            return
+        for _ in range(max(1, round(dt / self.sim.params.physics_dt))):
+            self.sim.step_torques(torques)
+        self._read()
+
+
+class Hil:
+    """The physics and the emulated boards in lockstep on the HIL clock (ROS-free)."""
+
+    def __init__(self, sim: ChariotSim, config: HwConfig, bus: can.BusABC,
+                 real_time_factor: float = 1.0,
+                 after_step: Callable[[int], None] | None = None) -> None:
+        """Boards on ``bus`` around the robot; encoder counts zero at its power-up pose."""
+        self.sim = sim
+        self.config = config
+        self.clock = HilClock()
+        self.plant = PyBulletPlant(sim)
+        self.home = dict(self.plant.positions())
+        self.emulator = BoardEmulator(bus, self.clock, config, self.plant, self.home)
+        self.real_time_factor = real_time_factor
+        self.after_step = after_step
+        self.steps = 0
+        self.lag_resets = 0
+        self.measured_rtf = 0.0
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+
+    def step(self) -> None:
+        """Advance one ``physics_dt``: physics, then the boards answer, watchdog, heartbeats."""
+        self.steps += 1
+        self.clock.t = self.steps * self.sim.params.physics_dt
+        self.emulator.step()
+        if not self.plant.released and any(b.enabled for b in self.emulator.boards.values()):
+            self.plant.released = True
+        if self.after_step is not None:
+            self.after_step(self.steps)
+
+    def board_summary(self) -> tuple[list[str], list[str]]:
+        """Return the enabled boards and the faulted ones (with their fault bits)."""
+        enabled, faulted = [], []
+        for name, board in self.emulator.boards.items():
+            if board.enabled:
+                enabled.append(name)
+            if board.state == STATE_FAULT:
+                faulted.append(f'{name} (fault bits {board.fault_bits})')
+        return enabled, faulted
+
+    # -- the paced thread ------------------------------------------------------------------
+
+    def start(self) -> None:
+        """Step in a thread of its own, paced to ``real_time_factor`` x the wall clock."""
+        self._stop.clear()
+        self._thread = threading.Thread(target=self._run, daemon=True, name='hil-physics')
+        self._thread.start()
+
+    def _run(self) -> None:
+        max_lag = self.config.control_period
+        wall0, t0 = time.monotonic(), self.clock.t
+        run_wall, run_t = wall0, t0
+        while not self._stop.is_set():
+            self.step()
+            now = time.monotonic()
+            if now > run_wall:
+                self.measured_rtf = (self.clock.t - run_t) / (now - run_wall)
+            ahead = (self.clock.t - t0) / self.real_time_factor - (now - wall0)
+            if ahead > 0.0:
+                time.sleep(ahead)
+            elif ahead < -max_lag:      # fell behind: no burst of steps without commands
+                self.lag_resets += 1
+                wall0, t0 = now, self.clock.t
+
+    def stop(self) -> None:
+        """Stop the thread."""
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=5.0)
+            self._thread = None
+
+
+@dataclass(frozen=True)
+class HilSample:
+    """What the node publishes, read in the HIL thread (PyBullet is not thread-safe)."""
+
+    t: float                          # [s] HIL time
+    physics_t: float                  # [s] physics time (held before the first enable)
+    base: BaseState
+    feet_in_contact: int
+    enabled: tuple[str, ...]
+    faulted: tuple[str, ...]
+    released: bool
+    commands: int
+    measured_rtf: float
+    lag_resets: int
+
+
+class HilNode(Node):
+    """The node ``sim`` of chariot-hil: physics and boards (see the module docstring)."""
+
+    def __init__(self, **kwargs: Any) -> None:
+        """Declare and validate the parameters, build the world, create the topics."""
+        super().__init__(NODE_NAME, **kwargs)
+        shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
+        values = declare_all(self, HIL_PARAMETERS)
+        self.robot = robot_from_params(nest(shared))
+        try:
+            self.params = SimParams(
+                physics_dt=float(values['physics_dt']), terrain=str(values['terrain']),
+                terrain_seed=int(values['terrain_seed']),
+                rough_height=float(values['rough_height']), friction=float(values['friction']))
+        except ValueError as exc:
+            raise ConfigError(str(exc)) from None
+        self.rtf = float(values['real_time_factor'])
+        self.autostart = bool(values['autostart'])
+        self.board_timeout = float(values['board_timeout'])
+        self.publish_every = max(1, round(float(values['publish_period'])
+                                          / self.params.physics_dt))
+        self.diagnostics_every = max(1, round(float(values['diagnostics_period'])
+                                              / self.params.physics_dt))
+        self.sim_time = bool(self.get_parameter('use_sim_time').value)
+        self.sim = ChariotSim(self.robot, self.params)
+        self._start = self.sim.base().position
+        self.hil: Hil | None = None
+        self._bus: can.BusABC | None = None
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._pub_description = self.create_publisher(String, 'robot_description', latched)
+        self._pub_description.publish(String(data=self.sim.urdf))
+        self._pub_odom = self.create_publisher(Odometry, 'odom', 10)
+        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._pub_clock = self.create_publisher(Clock, '/clock', 10) if self.sim_time else None
+        self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
+        self._diagnostics_due = False
+        self._wake = self.create_guard_condition(self._publish_sample)
+
+    def attach(self, bridge: BridgeNode) -> Hil:
+        """Put the emulated boards of the bridge's configuration on its (virtual) bus."""
+        cfg = replace(bridge.config, board_timeout=self.board_timeout)
+        self._bus = can.Bus(interface='virtual', channel=cfg.can_channel)
+        self.hil = Hil(self.sim, cfg, self._bus, self.rtf, self._after_step)
+        expected = Controller(self._bus, time.monotonic, cfg, bridge.robot).home_pose()
+        worst = max(abs(self.hil.home[name] - q) for name, q in expected.items())
+        if worst > HOME_TOLERANCE:
+            self.get_logger().warning(f'the power-up pose differs from the bridge home pose by '
+                                      f'{worst:.4f} rad (foot_radius?): encoders offset')
+        self.get_logger().info(
+            f'chariot-hil: {len(cfg.boards)} emulated boards on virtual:{cfg.can_channel}, '
+            f'physics {self.params.physics_dt * 1e3:g} ms, board_timeout '
+            f'{cfg.board_timeout * 1e3:g} ms, real_time_factor {self.rtf:g}, '
+            f'use_sim_time {self.sim_time}')
+        return self.hil
+
+    # -- outputs: sampled in the HIL thread, published by the executor --------------------
+
+    def _after_step(self, steps: int) -> None:
+        diagnostics = steps % self.diagnostics_every == 0
+        if steps % self.publish_every == 0 or diagnostics:
+            self._sample = self.take_sample()
+            self._diagnostics_due = self._diagnostics_due or diagnostics
+            self._wake.trigger()
+
+    def take_sample(self) -> HilSample:
+        """Read what is published from the physics and the boards (the HIL thread)."""
+        hil = self.hil
+        assert hil is not None
+        enabled, faulted = hil.board_summary()
+        return HilSample(t=hil.clock.t, physics_t=self.sim.t, base=self.sim.base(),
+                         feet_in_contact=sum(self.sim.foot_contacts()),
+                         enabled=tuple(enabled), faulted=tuple(faulted),
+                         released=hil.plant.released,
+                         commands=sum(b.commands for b in hil.emulator.boards.values()),
+                         measured_rtf=hil.measured_rtf, lag_resets=hil.lag_resets)
+
+    def _publish_sample(self) -> None:
+        sample = self._sample
+        if sample is None:
+            return
+        self.publish_state(sample)
+        if self._diagnostics_due:
+            self._diagnostics_due = False
+            self.publish_diagnostics(sample)
+
+    def stamp(self, sample: HilSample) -> TimeMsg:
+        """Return the stamp of outputs: HIL time with use_sim_time, else the wall clock."""
+        if self.sim_time:
+            return stamp_msg(sample.t)
+        return self.get_clock().now().to_msg()
+
+    def publish_state(self, sample: HilSample) -> None:
+        """Publish the ground-truth odom and (with use_sim_time) /clock."""
+        stamp = self.stamp(sample)
+        if self._pub_clock is not None:
+            self._pub_clock.publish(Clock(clock=stamp))
+        self._pub_odom.publish(ground_truth_odometry(sample.base, self._start, stamp))
+
+    def publish_diagnostics(self, sample: HilSample) -> None:
+        """Publish the physics' and the emulated boards' status on /diagnostics."""
+        status = DiagnosticStatus(name=f'{NODE_NAME}: physics',
+                                  hardware_id='pybullet + emulated boards (chariot-hil)')
+        if sample.faulted:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'boards in fault: ' + ', '.join(sample.faulted)
+        elif not sample.released:
+            status.level = DiagnosticStatus.WARN
+            status.message = 'held in the power-up pose until the drivers are enabled'
+        else:
+            status.level = DiagnosticStatus.OK
+            status.message = 'running'
+        values = {'hil_time': f'{sample.t:.3f}', 'physics_time': f'{sample.physics_t:.3f}',
+                  'real_time_factor': f'{self.rtf:g}',
+                  'measured_real_time_factor': f'{sample.measured_rtf:.2f}',
+                  'lag_resets': str(sample.lag_resets), 'terrain': self.params.terrain,
+                  'tilt_deg': f'{math.degrees(sample.base.tilt):.2f}',
+                  'feet_in_contact': str(sample.feet_in_contact),
+                  'boards_enabled': ' '.join(sample.enabled) or 'none',
+                  'board_timeout_ms': f'{self.board_timeout * 1e3:g}',
+                  'board_commands': str(sample.commands)}
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.stamp(sample)
+        self._pub_diag.publish(msg)
+
+    def stop(self) -> None:
+        """Stop the HIL thread (the bridge first: it leaves the boards disabled)."""
+        if self.hil is not None:
+            self.hil.stop()
+
+    def destroy_node(self) -> None:
+        """Stop the thread, close the bus and the physics, then destroy the node."""
+        self.stop()
+        if self._bus is not None:
+            self._bus.shutdown()
+            self._bus = None
+        self.sim.close()
+        super().destroy_node()
+
+
+def bridge_overrides(channel: str = CAN_CHANNEL) -> list[Parameter]:
+    """Return the bridge parameters chariot-hil forces: the virtual bus, no autostart yet."""
+    return [Parameter('can_interface', value='virtual'), Parameter('can_channel', value=channel),
+            Parameter('autostart', value=False)]
+
+
+def start_bridge(bridge: BridgeNode) -> bool:
+    """Configure and activate the bridge; tell whether it is active."""
+    if bridge.trigger_configure() != TransitionCallbackReturn.SUCCESS:
+        return False
+    return bridge.trigger_activate() == TransitionCallbackReturn.SUCCESS
+
+
+def main(args: list[str] | None = None) -> int:
+    """Run chariot-hil until shut down; exit code 1 for invalid parameters or no bridge."""
+    rclpy.init(args=args)
+    hil_node: HilNode | None = None
+    bridge: BridgeNode | None = None
+    code = 0
+    executor = SingleThreadedExecutor()
+    try:
+        hil_node = HilNode()
+        bridge = BridgeNode(parameter_overrides=bridge_overrides(),
+                            cli_args=['--ros-args', '-r', f'odom:={WHEEL_ODOM}'])
+        hil = hil_node.attach(bridge)
+        executor.add_node(hil_node)
+        executor.add_node(bridge)
+        hil.start()                 # every node exists: nothing stalls the boards from here
+        if hil_node.autostart and not start_bridge(bridge):
+            code = 1
+        else:
+            executor.spin()
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ConfigError, ParameterException) as exc:
+        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
+        code = 1
+    finally:
+        if bridge is not None:
+            bridge.shutdown_bridge()
+        if hil_node is not None:
+            hil_node.stop()
+        if bridge is not None:
+            bridge.destroy_node()
+        if hil_node is not None:
+            hil_node.destroy_node()
+        executor.shutdown()
+        rclpy.try_shutdown()
+    return code
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,315 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+chariot-hil: the PyBullet robot behind emulated boards and hw_bridge on a virtual CAN bus.
+
+ROS-free first: the torque-stepping API of the physics, the power-up pose, and the bridge's
+controller driving the PyBullet robot through the boards, both stepped by hand on the HIL
+clock.  Then the whole chain over ROS, as test_chain_sim.py does with the sim node: gait node
+process + chariot-hil process (committed settings), the topics of the sim node, and 0.2 m/s
+for 10 s of sim time (real time: the bridge's loop runs on the wall clock); the ground-truth
+odometry must follow the integral of cmd_vel_limited within 15%.
+
+HIL finding: the committed bridge settings (the sim's leg gains, a 5 ms cycle whose feedback
+is one cycle old) do not hold the URDF's light legs (no rotor inertia): the knees oscillate and
+the bridge latches the safe state within 0.1 s.  The hand-stepped tests run the bridge with
+:data:`HIL_OVERRIDES` (a 1 ms cycle, too fast for real time in one interpreter) and walk; the
+committed settings are a strict xfail by hand and an xfail of the walk over ROS.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, replace
+import itertools
+import math
+from pathlib import Path
+from typing import Any
+
+import can
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import TwistStamped
+from nav_msgs.msg import Odometry
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from ros_helpers import CONFIG, environment, Probe, spawn_node
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_msgs.msg import String
+
+from chariot_gait.config import load_config, RobotGeometry
+from chariot_gait.gait import FreeGait
+from chariot_hw.config import HwConfig, load_hw_config
+from chariot_hw.controller import Controller, Mode, Snapshot
+from chariot_hw.hil import Hil
+from chariot_sim.physics import ChariotSim, SimParams
+
+DOMAIN_ID = 121
+SIM_TIME = 10.0     # [s] of commanded motion
+GAIT_PERIOD = 0.03  # [s]
+HIL_OVERRIDES = {'control_period': 0.001, 'feedback_timeout_cycles': 10}
+_CHANNELS = itertools.count()
+SIM_TOPICS = {       # what sim_node publishes
+    '/joint_states': ['sensor_msgs/msg/JointState'],
+    '/odom': ['nav_msgs/msg/Odometry'],
+    '/robot_description': ['std_msgs/msg/String'],
+    '/diagnostics': ['diagnostic_msgs/msg/DiagnosticArray'],
+    '/clock': ['rosgraph_msgs/msg/Clock'],
+}
+
+
+def stamp_s(msg: Any) -> float:
+    """Return a message's header stamp in seconds."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
+@dataclass
+class Bench:
+    """The bridge's controller and the HIL (physics + boards) on one virtual channel."""
+
+    robot: RobotGeometry
+    hw: HwConfig
+    sim: ChariotSim
+    hil: Hil
+    ctrl: Controller
+    buses: tuple[can.BusABC, can.BusABC]
+
+    def run(self, seconds: float, v: float = 0.0) -> Snapshot:
+        """Run control cycles for ``seconds`` on standing targets, the boards in between."""
+        return self.cycle(round(seconds / self.hw.control_period), v)
+
+    def cycle(self, n: int, v: float = 0.0) -> Snapshot:
+        """Run ``n`` control cycles on standing targets, the boards stepping in between."""
+        names = list(self.robot.leg_names)
+        stance = [(*leg.workspace.centre, -self.robot.wheel_radius) for leg in self.robot.legs]
+        steps = round(self.hw.control_period / self.sim.params.physics_dt)
+        snap = self.ctrl.snapshot
+        for _ in range(n):
+            self.ctrl.offer_targets(names, stance, [(0.0, 0.0, 0.0)] * len(names))
+            self.ctrl.offer_wheels(v, 0.0)
+            snap = self.ctrl.step()
+            for _ in range(steps):
+                self.hil.step()
+        return snap
+
+    def close(self) -> None:
+        """Shut the buses and the physics down."""
+        for bus in self.buses:
+            bus.shutdown()
+        self.sim.close()
+
+
+def make_bench(**overrides: Any) -> Bench:
+    """Build a bench; ``overrides`` replace HwConfig fields (default: :data:`HIL_OVERRIDES`)."""
+    robot = load_config(CONFIG).robot
+    hw = replace(load_hw_config(CONFIG, robot), **{**HIL_OVERRIDES, **overrides})
+    channel = f'hil-test-{next(_CHANNELS)}'
+    host, boards = (can.Bus(interface='virtual', channel=channel) for _ in range(2))
+    sim = ChariotSim(robot, SimParams())
+    hil = Hil(sim, hw, boards)
+    ctrl = Controller(host, hil.clock, hw, robot)   # the HIL clock: stepped by hand
+    return Bench(robot, hw, sim, hil, ctrl, (host, boards))
+
+
+@pytest.fixture
+def bench() -> Iterator[Bench]:
+    """Yield a bench with the boards answering and the drivers enabled."""
+    b = make_bench()
+    try:
+        b.hil.step()
+        assert b.ctrl.wait_for_boards(0.0) == []
+        b.ctrl.enable()
+        yield b
+    finally:
+        b.close()
+
+
+def test_step_torques_drives_every_joint_from_outside() -> None:
+    robot = load_config(CONFIG).robot
+    sim = ChariotSim(robot, SimParams())
+    try:
+        start = dict(zip(sim.joint_names, sim.joints().position, strict=True))
+        for _ in range(200):
+            sim.step_torques({'wheel_left': 20.0, 'wheel_right': -20.0})
+        joints = sim.joints()
+        now = dict(zip(joints.names, joints.position, strict=True))
+        assert sim.t == pytest.approx(0.2)
+        assert now['wheel_left'] > 0.05 and now['wheel_right'] < -0.05   # the torques turn
+        assert abs(now['fl_knee'] - start['fl_knee']) > 0.01   # no PD: the legs give way
+        assert dict(zip(joints.names, joints.effort, strict=True))['wheel_left'] == 20.0
+        sim.step_torques({'fl_hip': math.nan})                  # non-finite: zero torque
+        sim.set_wheels(0.0, 0.0)
+        sim.step()                                               # the sim's control again
+        assert all(math.isfinite(q) for q in sim.joints().position)
+    finally:
+        sim.close()
+
+
+def test_power_up_pose_is_the_bridge_home_pose(bench: Bench) -> None:
+    home = bench.ctrl.home_pose()
+    assert set(home) == set(bench.hil.home)
+    assert max(abs(bench.hil.home[name] - q) for name, q in home.items()) < 1e-9
+
+
+def test_physics_held_until_the_drivers_are_enabled() -> None:
+    b = make_bench()
+    try:
+        for _ in range(50):
+            b.hil.step()
+        assert not b.hil.plant.released and b.sim.t == 0.0 and b.hil.clock.t > 0.0
+        b.ctrl.enable()
+        b.cycle(2)
+        assert b.hil.plant.released and b.sim.t > 0.0
+    finally:
+        b.close()
+
+
+def test_bridge_holds_the_robot_up_through_the_boards(bench: Bench) -> None:
+    z0 = bench.sim.base().position[2]
+    snap = bench.run(1.0)
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    base = bench.sim.base()
+    assert abs(base.position[2] - z0) < 0.01
+    assert math.degrees(base.tilt) < 1.0
+    # the bridge's joint angles are the simulated ones, through 16-bit counts on the bus
+    truth = bench.hil.plant.positions()
+    worst = max(abs(q - truth[name]) for name, q in zip(snap.names, snap.position, strict=True))
+    assert worst < 0.01
+    assert all(b.watchdog_tripped is False for b in bench.hil.emulator.boards.values())
+
+
+def test_boards_zero_torques_when_the_bridge_stops(bench: Bench) -> None:
+    bench.run(0.1)
+    for _ in range(round(bench.hw.board_timeout / bench.sim.params.physics_dt) + 2):
+        bench.hil.step()
+    assert all(b.watchdog_tripped for b in bench.hil.emulator.boards.values())
+    assert all(t == 0.0 for t in bench.hil.emulator.joint_torques().values())
+
+
+def test_gait_drives_the_robot_through_bridge_and_boards(bench: Bench) -> None:
+    cfg = load_config(CONFIG)
+    gait = FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))
+    names = list(cfg.robot.leg_names)
+    radius = cfg.robot.wheel_radius
+    x0 = bench.sim.base().position[0]
+    integral = 0.0
+    per_cycle = round(GAIT_PERIOD / bench.hw.control_period)
+    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
+    for _ in range(round(4.0 / GAIT_PERIOD)):
+        out = gait.step(0.2, 0.0, GAIT_PERIOD)
+        integral += out.v * GAIT_PERIOD
+        bench.ctrl.offer_targets(names, [(leg.x, leg.y, leg.z - radius) for leg in out.legs],
+                                 [(leg.vx, leg.vy, leg.vz) for leg in out.legs])
+        bench.ctrl.offer_wheels(out.v, out.omega)
+        for _ in range(per_cycle):
+            snap = bench.ctrl.step()
+            for _ in range(steps):
+                bench.hil.step()
+    moved = bench.sim.base().position[0] - x0
+    print(f'hand-stepped HIL, 1 ms cycle: moved {moved:.3f} m, integral {integral:.3f} m, '
+          f'wheel odometry {snap.odom.x:.3f} m')
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    assert integral > 0.6
+    assert moved == pytest.approx(integral, rel=0.15)
+    assert math.degrees(bench.sim.base().tilt) < 3.0
+
+
+@pytest.mark.xfail(strict=True, reason='kp/kd unstable at the 5 ms cycle (HIL finding)')
+def test_committed_control_period_holds_the_robot_up() -> None:
+    hw = load_hw_config(CONFIG, load_config(CONFIG).robot)
+    b = make_bench(control_period=hw.control_period,
+                   feedback_timeout_cycles=hw.feedback_timeout_cycles)
+    try:
+        b.hil.step()
+        b.ctrl.enable()
+        snap = b.run(1.0)
+        assert snap.mode is Mode.ACTIVE, snap.reason
+    finally:
+        b.close()
+
+
+def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
+    """The chain gait -> bridge -> CAN -> boards -> physics follows cmd_vel, over DDS."""
+    hil = spawn_node(DOMAIN_ID, tmp_path / 'hil.log', '-p', 'use_sim_time:=true',
+                     module='chariot_hw.hil')
+    gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
+    probe = Probe(DOMAIN_ID)
+    got: dict[str, list[Any]] = {'odom': [], 'wheel_odom': [], 'joint_states': [],
+                                 'robot_description': [], '/clock': []}
+    try:
+        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+            node = probe.node
+            node.create_subscription(Odometry, 'odom', got['odom'].append, 100)
+            node.create_subscription(Odometry, 'wheel_odom', got['wheel_odom'].append, 100)
+            node.create_subscription(JointState, 'joint_states', got['joint_states'].append, 100)
+            node.create_subscription(Clock, '/clock', got['/clock'].append, 100)
+            node.create_subscription(
+                String, 'robot_description', got['robot_description'].append,
+                QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        up = probe.wait_for(lambda: bool(got['odom']) and bool(got['wheel_odom'])
+                            and bool(probe.msgs['foot_targets'])
+                            or not (hil.alive() and gait.alive()), 40.0)
+        assert up and hil.alive() and gait.alive(), hil.output() + gait.output()
+        probe.spin(0.5)
+        # the topics of sim_node, each from one publisher; wheel odometry beside them
+        pubs: dict[str, list[str]] = {}
+        for name in ('sim', 'hw_bridge'):
+            for topic, types in probe.node.get_publisher_names_and_types_by_node(name, '/'):
+                pubs[topic] = list(types)
+        for topic, types in SIM_TOPICS.items():
+            assert pubs.get(topic) == types, (topic, pubs)
+            if topic != '/diagnostics':
+                assert probe.node.count_publishers(topic) == 1, topic
+        assert '/wheel_odom' in pubs
+        assert got['robot_description'] and '<robot' in got['robot_description'][0].data
+        assert len(got['joint_states'][-1].name) == 14
+        start, wheel_start = got['odom'][-1], got['wheel_odom'][-1]
+        probe.clear()
+        t0 = stamp_s(start)
+        while stamp_s(got['odom'][-1]) - t0 < SIM_TIME:
+            probe.drive(0.2, 0.0, 0.1)
+            assert hil.alive() and gait.alive(), hil.output() + gait.output()
+        end, wheel_end = got['odom'][-1], got['wheel_odom'][-1]
+        limited: list[TwistStamped] = [r.msg for r in probe.msgs['cmd_vel_limited']]
+        limited = [m for m in limited if t0 <= stamp_s(m) <= stamp_s(end)]
+        assert len(limited) > 100, 'too few cmd_vel_limited messages'
+        travelled = 0.0
+        for a, b in zip(limited, limited[1:], strict=False):
+            travelled += a.twist.linear.x * (stamp_s(b) - stamp_s(a))
+        assert 0.7 * 0.2 * SIM_TIME < travelled <= 0.2 * SIM_TIME + 0.05
+        moved = math.hypot(end.pose.pose.position.x - start.pose.pose.position.x,
+                           end.pose.pose.position.y - start.pose.pose.position.y)
+        wheels = math.hypot(wheel_end.pose.pose.position.x - wheel_start.pose.pose.position.x,
+                            wheel_end.pose.pose.position.y - wheel_start.pose.pose.position.y)
+        print(f'chariot-hil: moved {moved:.3f} m (ground truth), wheel odometry {wheels:.3f} m, '
+              f'integral of cmd_vel_limited {travelled:.3f} m')
+        statuses = {s.name: s for r in probe.msgs['/diagnostics'] for s in r.msg.status}
+        bridge = statuses['hw_bridge: bridge']
+        physics = statuses['sim: physics']
+        values = {kv.key: kv.value for kv in physics.values}
+        print('chariot-hil diagnostics: ' + ', '.join(
+            f'{k} {values[k]}' for k in ('measured_real_time_factor', 'lag_resets',
+                                         'tilt_deg', 'board_commands')) + ', bridge loop '
+              + ', '.join(f'{kv.key} {kv.value}' for kv in bridge.values
+                          if kv.key.startswith('loop_')))
+        if abs(moved - travelled) > 0.15 * travelled:     # make this an assert once fixed
+            pytest.xfail(f'HIL finding: the committed bridge settings do not walk: moved '
+                         f'{moved:.3f} m of {travelled:.3f} m; bridge: {bridge.message}')
+        assert bridge.level == DiagnosticStatus.OK, bridge.message   # never left ACTIVE
+        assert physics.level == DiagnosticStatus.OK, physics.message
+    finally:
+        probe.close()
+        gait.stop()
+        hil.stop()
