@@ -67,7 +67,8 @@ def test_gait_and_sim_nodes_walk_together(tmp_path: Path) -> None:
         travelled = 0.0
         for a, b in zip(limited, limited[1:], strict=False):
             travelled += a.twist.linear.x * (stamp_s(b) - stamp_s(a))
-        assert 0.7 * 0.2 * SIM_TIME < travelled <= 0.2 * SIM_TIME + 0.05
+        span = stamp_s(limited[-1]) - stamp_s(limited[0])
+        assert 0.7 * 0.2 * SIM_TIME < travelled <= 0.2 * span + 1e-9   # never above the command
         moved = math.hypot(end.pose.pose.position.x - start.pose.pose.position.x,
                            end.pose.pose.position.y - start.pose.pose.position.y)
         print(f'moved {moved:.3f} m, integral of cmd_vel_limited {travelled:.3f} m')

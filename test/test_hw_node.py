@@ -79,9 +79,12 @@ class Harness:
             self.emu = BoardEmulator(self.emu_bus, time.monotonic, hw,
                                      SimplePlant(dict(home)), home)
             self.emu.start()
+        # More slack for the bridge's feedback watchdog (5 cycles = 25 ms, the most that keeps
+        # the 16-bit wrap unambiguous at max_joint_speed): here it shares the GIL with the
+        # emulator and ROS; its 3-cycle default is tested in test_hw_faults.py.
         values = {'can_interface': 'virtual', 'can_channel': self.channel,
                   'configure_timeout': 0.3, 'sched_priority': 0, 'autostart': False,
-                  'diagnostics_period': 0.1, **params}
+                  'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, **params}
         self.node = BridgeNode(context=self.context, parameter_overrides=[
             Parameter(k, value=v) for k, v in values.items()])
         self.probe = rclpy.create_node('hw_probe', context=self.context)
