@@ -59,11 +59,10 @@ from chariot_gait.config import ConfigError, robot_from_params, RobotGeometry
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
 from chariot_hw.controller import Controller, Mode, Snapshot, Verdict
 from chariot_hw.loop import ControlLoop
+from chariot_ros.messages import joint_state_msg, odometry_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 
 NODE_NAME = 'hw_bridge'
-ODOM_FRAME = 'odom'
-BASE_FRAME = 'base_link'
 WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
 BusFactory = Callable[[HwConfig], can.BusABC]
@@ -266,24 +265,12 @@ class BridgeNode(LifecycleNode):
         if snap.t == 0.0:
             return
         stamp = self.get_clock().now().to_msg()
-        js = JointState()
-        js.header.stamp = stamp
-        js.name = list(snap.names)
-        js.position = [float(v) for v in snap.position]
-        js.velocity = [float(v) for v in snap.velocity]
-        js.effort = [float(v) for v in snap.effort]
-        self._pub_joints.publish(js)
-        odom = OdometryMsg()
-        odom.header.stamp = stamp
-        odom.header.frame_id = ODOM_FRAME
-        odom.child_frame_id = BASE_FRAME
-        pose = odom.pose.pose
-        pose.position.x, pose.position.y = snap.odom.x, snap.odom.y
-        (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-         pose.orientation.w) = _quaternion(snap.odom.yaw)
-        odom.twist.twist.linear.x = snap.odom.v
-        odom.twist.twist.angular.z = snap.odom.omega
-        self._pub_odom.publish(odom)
+        self._pub_joints.publish(joint_state_msg(stamp, snap.names, snap.position,
+                                                 snap.velocity, snap.effort))
+        wheels = snap.odom
+        self._pub_odom.publish(odometry_msg(stamp, (wheels.x, wheels.y, 0.0),
+                                            _quaternion(wheels.yaw), (wheels.v, 0.0, 0.0),
+                                            (0.0, 0.0, wheels.omega)))
 
     def _diagnostics(self) -> None:
         msg = DiagnosticArray()

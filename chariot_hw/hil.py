@@ -75,13 +75,12 @@ from chariot_hw.bridge_node import BridgeNode
 from chariot_hw.config import HwConfig
 from chariot_hw.controller import Controller
 from chariot_hw.emulator import BoardEmulator, STATE_FAULT
+from chariot_ros.messages import stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_sim.physics import BaseState, ChariotSim, SimParams
-from chariot_sim.sim_node import ground_truth_odometry, SIM_PARAMETERS, stamp_msg
+from chariot_sim.sim_node import ground_truth_odometry, SIM_PARAMETERS
 
 NODE_NAME = 'sim'
-ODOM_FRAME = 'odom'
-BASE_FRAME = 'base_link'
 CAN_CHANNEL = 'chariot-hil'
 WHEEL_ODOM = 'wheel_odom'        # the bridge's wheel odometry; odom is the ground truth
 HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home pose

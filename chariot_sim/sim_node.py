@@ -56,13 +56,12 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_gait.config import ConfigError, robot_from_params
+from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_sim.physics import (BaseState, ChariotSim, FootTarget, infer_grounded, SimParams,
                                  TERRAINS)
 
 NODE_NAME = 'sim'
-ODOM_FRAME = 'odom'
-BASE_FRAME = 'base_link'
 WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
 
 RO = True   # every sim parameter is set at start-up
@@ -90,28 +89,10 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 
-def stamp_msg(seconds: float) -> TimeMsg:
-    """Return ``seconds`` as a builtin_interfaces/Time."""
-    sec, nsec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
-    return TimeMsg(sec=sec, nanosec=nsec)
-
-
 def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
     """Return the simulated body as nav_msgs/Odometry, ``odom`` (the start) -> ``base_link``."""
-    odom = Odometry()
-    odom.header.stamp = stamp
-    odom.header.frame_id = ODOM_FRAME
-    odom.child_frame_id = BASE_FRAME
-    pose = odom.pose.pose
-    pose.position.x = base.position[0] - start[0]
-    pose.position.y = base.position[1] - start[1]
-    pose.position.z = base.position[2]
-    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
-     pose.orientation.w) = base.orientation
-    twist = odom.twist.twist
-    twist.linear.x, twist.linear.y, twist.linear.z = base.linear
-    twist.angular.x, twist.angular.y, twist.angular.z = base.angular
-    return odom
+    position = (base.position[0] - start[0], base.position[1] - start[1], base.position[2])
+    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular)
 
 
 class SimNode(Node):
@@ -211,13 +192,8 @@ class SimNode(Node):
         if self._pub_clock is not None:
             self._pub_clock.publish(Clock(clock=stamp))
         joints = self.sim.joints()
-        js = JointState()
-        js.header.stamp = stamp
-        js.name = list(joints.names)
-        js.position = [float(v) for v in joints.position]
-        js.velocity = [float(v) for v in joints.velocity]
-        js.effort = [float(v) for v in joints.effort]
-        self._pub_joints.publish(js)
+        self._pub_joints.publish(joint_state_msg(stamp, joints.names, joints.position,
+                                                 joints.velocity, joints.effort))
         self._pub_odom.publish(ground_truth_odometry(self.sim.base(), self._start, stamp))
 
     def publish_diagnostics(self) -> None:

@@ -1,0 +1,66 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Message builders shared by the nodes that stand for the robot (sim, HIL, hardware bridge).
+
+``sim_node``, ``chariot-hil`` and ``hw_bridge`` publish the same ``joint_states`` and
+``odom`` contract; building the messages in one place keeps them identical.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from builtin_interfaces.msg import Time as TimeMsg
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+ODOM_FRAME = 'odom'
+BASE_FRAME = 'base_link'
+
+
+def stamp_msg(seconds: float) -> TimeMsg:
+    """Return ``seconds`` as a builtin_interfaces/Time."""
+    sec, nsec = divmod(int(round(seconds * 1e9)), 1_000_000_000)
+    return TimeMsg(sec=sec, nanosec=nsec)
+
+
+def joint_state_msg(stamp: TimeMsg, names: Sequence[str], position: Sequence[float],
+                    velocity: Sequence[float], effort: Sequence[float]) -> JointState:
+    """Return sensor_msgs/JointState (rad, rad/s, N m) with plain float lists."""
+    msg = JointState()
+    msg.header.stamp = stamp
+    msg.name = list(names)
+    msg.position = [float(v) for v in position]
+    msg.velocity = [float(v) for v in velocity]
+    msg.effort = [float(v) for v in effort]
+    return msg
+
+
+def odometry_msg(stamp: TimeMsg, position: Sequence[float], orientation: Sequence[float],
+                 linear: Sequence[float], angular: Sequence[float]) -> Odometry:
+    """Return nav_msgs/Odometry ``odom`` -> ``base_link``: pose in odom, twist in base_link."""
+    msg = Odometry()
+    msg.header.stamp = stamp
+    msg.header.frame_id = ODOM_FRAME
+    msg.child_frame_id = BASE_FRAME
+    pose = msg.pose.pose
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
+    (pose.orientation.x, pose.orientation.y, pose.orientation.z,
+     pose.orientation.w) = (float(v) for v in orientation)
+    twist = msg.twist.twist
+    twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
+    twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
+    return msg
