@@ -68,14 +68,16 @@ class ControlLoop:
 
     def __init__(self, step: Callable[[], object], period: float, priority: int = 0,
                  log: Callable[[str], None] = print, record: bool = False,
-                 clock: Callable[[], float] = time.monotonic) -> None:
-        """Prepare the loop (nothing runs before :meth:`start`)."""
+                 clock: Callable[[], float] = time.monotonic,
+                 sleep: Callable[[float], None] = time.sleep) -> None:
+        """Prepare the loop (nothing runs before :meth:`start`); ``clock``/``sleep`` injectable."""
         self.step = step
         self.period = period
         self.priority = priority
         self.log = log
         self.record = record
         self.clock = clock
+        self.sleep = sleep
         self.stats = LoopStats()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -110,7 +112,7 @@ class ControlLoop:
         while not self._stop.is_set() and (cycles is None or stats.cycles < cycles):
             delay = deadline - self.clock()
             if delay > 0.0:
-                time.sleep(delay)
+                self.sleep(delay)
             late = max(0.0, self.clock() - deadline)
             stats.cycles += 1
             stats.late_sum += late

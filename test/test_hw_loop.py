@@ -17,6 +17,7 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 import os
 import time
 
@@ -26,26 +27,57 @@ from chariot_hw.controller import Mode
 from chariot_hw.loop import ControlLoop, request_fifo
 
 
+@dataclass
+class FakeTime:
+    """A clock that only sleeping and slow steps advance."""
+
+    t: float = 50.0
+
+    def __call__(self) -> float:
+        """Return the time [s]."""
+        return self.t
+
+    def sleep(self, seconds: float) -> None:
+        """Let ``seconds`` pass."""
+        self.t += seconds
+
+
 def test_cadence_and_overruns() -> None:
+    clock = FakeTime()
+    start = clock.t
     calls: list[float] = []
 
     def step() -> None:
-        calls.append(time.monotonic())
+        calls.append(clock.t)
         if len(calls) == 10:
-            time.sleep(0.012)          # one slow cycle: an overrun, deadlines skipped
+            clock.t += 0.012           # one slow cycle: an overrun, deadlines skipped
 
     lines: list[str] = []
-    loop = ControlLoop(step, 0.005, priority=0, log=lines.append)
+    loop = ControlLoop(step, 0.005, priority=0, log=lines.append, clock=clock,
+                       sleep=clock.sleep)
+    stats = loop.run(cycles=100)
+    assert 'not requested' in lines[0]
+    assert stats.cycles == 100 and stats.overruns == 1
+    # every cycle on the absolute grid start + k * period: no drift ...
+    ticks = [(t - start) / 0.005 for t in calls]
+    assert all(abs(k - round(k)) < 1e-6 for k in ticks)
+    assert [round(k) for k in ticks[:10]] == list(range(1, 11))
+    # ... and no burst after the slow cycle: its two missed deadlines are skipped
+    assert round(ticks[10]) == 13
+    assert all(round(b) - round(a) == 1 for a, b in zip(ticks[10:], ticks[11:], strict=False))
+
+
+def test_thread_starts_and_stops() -> None:
+    lines: list[str] = []
+    loop = ControlLoop(lambda: None, 0.005, priority=0, log=lines.append)
     loop.start()
-    time.sleep(0.5)
+    deadline = time.monotonic() + 5.0
+    while loop.stats.cycles < 3 and time.monotonic() < deadline:
+        time.sleep(0.01)
     loop.stop()
     assert not loop.running
+    assert loop.stats.cycles >= 3
     assert 'not requested' in lines[0]
-    # no burst after the slow cycle, no drift: about 0.5 s / 5 ms cycles
-    assert 80 <= loop.stats.cycles <= 101
-    assert loop.stats.overruns >= 1
-    gaps = [b - a for a, b in zip(calls[10:], calls[11:], strict=False)]
-    assert min(gaps[:3]) > 0.002
 
 
 def test_fifo_request_says_what_it_got() -> None:

@@ -79,12 +79,14 @@ class Harness:
             self.emu = BoardEmulator(self.emu_bus, time.monotonic, hw,
                                      SimplePlant(dict(home)), home)
             self.emu.start()
-        # More slack for the bridge's feedback watchdog (5 cycles = 25 ms, the most that keeps
-        # the 16-bit wrap unambiguous at max_joint_speed): here it shares the GIL with the
-        # emulator and ROS; its 3-cycle default is tested in test_hw_faults.py.
+        # More slack for the bridge's watchdogs: here it shares the GIL with the emulator and
+        # ROS.  Feedback: 5 cycles = 25 ms, the most that keeps the 16-bit wrap unambiguous at
+        # max_joint_speed; foot targets: 0.4 s.  The defaults (3 cycles, 0.2 s) are tested
+        # hand-stepped in test_hw_faults.py.
         values = {'can_interface': 'virtual', 'can_channel': self.channel,
                   'configure_timeout': 0.3, 'sched_priority': 0, 'autostart': False,
-                  'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, **params}
+                  'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, 'target_timeout': 0.4,
+                  **params}
         self.node = BridgeNode(context=self.context, parameter_overrides=[
             Parameter(k, value=v) for k, v in values.items()])
         self.probe = rclpy.create_node('hw_probe', context=self.context)
@@ -193,7 +195,7 @@ def test_publishes_the_sim_topics(harness: Harness) -> None:
 
 def test_stale_targets_error_then_reset(harness: Harness) -> None:
     harness.spin(0.5, publish=True)
-    harness.spin(0.6)                       # the gait node dies
+    harness.spin(0.8)                       # the gait node dies (target_timeout 0.4 s)
     status = harness.bridge_status()
     assert status is not None and status.level == DiagnosticStatus.ERROR
     assert 'stale' in status.message
