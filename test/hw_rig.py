@@ -52,6 +52,10 @@ class FakeClock:
         """Return the time [s]."""
         return self.t
 
+    def sleep(self, seconds: float) -> None:
+        """Let ``seconds`` pass (a stand-in for time.sleep)."""
+        self.t += seconds
+
 
 class FlakyBus(can.BusABC):
     """A bus that delegates to ``inner`` and raises CanOperationError on send when told."""

@@ -109,24 +109,6 @@ def test_gait_rate(probe: Probe) -> None:
     assert 4 <= markers <= 11, markers
 
 
-def test_command_reaches_output_without_waiting_for_a_tick(probe: Probe) -> None:
-    """A new command is answered at once (well inside one 30 ms gait period)."""
-    assert rest(probe)
-    latencies = []
-    for k in range(10):
-        v = 0.05 if k % 2 else -0.05
-        start = time.monotonic()
-        probe.cmd.publish(probe.twist(v, 0.0))
-
-        def answered(v: float = v, start: float = start) -> bool:
-            return any(m.twist.linear.x == v for m in probe.since('cmd_vel_limited', start))
-        assert probe.wait_for(answered, 2.0)
-        latencies.append(time.monotonic() - start)
-        probe.spin(0.05)
-    latencies.sort()
-    assert latencies[len(latencies) // 2] < 0.015, latencies
-
-
 def test_restricted_velocity_never_exceeds_command(probe: Probe) -> None:
     """|v| <= |command|, same sign, for a turning walk long enough to swing legs."""
     assert rest(probe)

@@ -17,33 +17,18 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import os
 import time
 
-from hw_rig import active_rig
+from hw_rig import active_rig, FakeClock
+import pytest
 
 from chariot_hw.controller import Mode
 from chariot_hw.loop import ControlLoop, request_fifo
 
 
-@dataclass
-class FakeTime:
-    """A clock that only sleeping and slow steps advance."""
-
-    t: float = 50.0
-
-    def __call__(self) -> float:
-        """Return the time [s]."""
-        return self.t
-
-    def sleep(self, seconds: float) -> None:
-        """Let ``seconds`` pass."""
-        self.t += seconds
-
-
 def test_cadence_and_overruns() -> None:
-    clock = FakeTime()
+    clock = FakeClock()
     start = clock.t
     calls: list[float] = []
 
@@ -94,8 +79,10 @@ def test_loop_keeps_its_cadence_while_sends_fail() -> None:
     for rig in active_rig():
         rig.bus.fail = True
         loop = ControlLoop(rig.ctrl.step, rig.hw.control_period, priority=0,
-                           log=lambda _: None, clock=time.monotonic)
-        loop.run(cycles=40)
-        assert loop.stats.overruns <= 2
+                           log=lambda _: None, clock=rig.clock, sleep=rig.clock.sleep)
+        start = rig.clock.t
+        loop.run(cycles=40)                 # the failing sends never stop or delay the loop
+        assert loop.stats.cycles == 40 and loop.stats.overruns == 0
+        assert rig.clock.t - start == pytest.approx(40 * rig.hw.control_period)
         assert rig.ctrl.mode is Mode.SAFE and 'send failures' in rig.ctrl.reason
         assert rig.ctrl.counters.send_errors == 40 * len(rig.hw.boards)
