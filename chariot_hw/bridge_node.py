@@ -87,9 +87,18 @@ def _quaternion(yaw: float) -> tuple[float, float, float, float]:
 class BridgeNode(LifecycleNode):
     """The ``hw_bridge`` lifecycle node (see the module docstring)."""
 
-    def __init__(self, bus_factory: BusFactory = open_bus, **kwargs: Any) -> None:
-        """Declare and validate the parameters; configure + activate with ``autostart``."""
+    def __init__(self, bus_factory: BusFactory = open_bus,
+                 clock: Callable[[], float] = time.monotonic,
+                 loop_sleep: Callable[[float], None] = time.sleep, **kwargs: Any) -> None:
+        """
+        Declare and validate the parameters; configure + activate with ``autostart``.
+
+        ``clock`` [s] times the controller (feedback, timeouts) and its loop, which sleeps
+        with ``loop_sleep``; both are the wall clock on the robot (chariot-hil: HIL time).
+        """
         super().__init__(NODE_NAME, **kwargs)
+        self._hw_clock = clock
+        self._loop_sleep = loop_sleep
         shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
         values = declare_all(self, hw_specs())
         self.robot: RobotGeometry = robot_from_params(nest(shared))
@@ -113,6 +122,14 @@ class BridgeNode(LifecycleNode):
             if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
                 self.trigger_activate()
 
+    def set_timebase(self, clock: Callable[[], float],
+                     loop_sleep: Callable[[float], None]) -> None:
+        """Replace the clock and the loop's sleep (see ``__init__``); only before configure."""
+        if self.controller is not None:
+            raise RuntimeError('set_timebase: the bridge is already configured')
+        self._hw_clock = clock
+        self._loop_sleep = loop_sleep
+
     # -- lifecycle -------------------------------------------------------------------------
 
     def on_configure(self, state: State) -> TransitionCallbackReturn:
@@ -121,7 +138,7 @@ class BridgeNode(LifecycleNode):
         log = self.get_logger()
         try:
             self.bus = self._bus_factory(cfg)
-            self.controller = Controller(self.bus, time.monotonic, cfg, self.robot)
+            self.controller = Controller(self.bus, self._hw_clock, cfg, self.robot)
         except (can.CanError, OSError, ValueError) as exc:
             log.error(f'cannot open CAN {cfg.can_interface}:{cfg.can_channel}: {exc}')
             self._close_bus()
@@ -138,7 +155,7 @@ class BridgeNode(LifecycleNode):
         self._switch_interval = sys.getswitchinterval()
         sys.setswitchinterval(min(self._switch_interval, SWITCH_INTERVAL))
         self.loop = ControlLoop(self.controller.step, cfg.control_period, cfg.sched_priority,
-                                log=log.info)
+                                log=log.info, clock=self._hw_clock, sleep=self._loop_sleep)
         self._pub_joints = self.create_lifecycle_publisher(JointState, 'joint_states', 10)
         self._pub_odom = self.create_lifecycle_publisher(OdometryMsg, 'odom', 10)
         self._timer = self.create_timer(cfg.publish_period, self._publish)

@@ -70,11 +70,11 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
      None),
     ('tau_max', [150.0, 300.0, 300.0, 200.0],
      '[N m] joint torque limits: yaw, hip, knee, wheel', None),
-    ('kp', [800.0, 2500.0, 2500.0], '[N m/rad] leg PD: yaw, hip, knee', None),
-    ('kd', [20.0, 40.0, 30.0], '[N m s/rad] leg PD: yaw, hip, knee', None),
-    ('damping', [20.0, 40.0, 30.0, 50.0],
+    ('kp', [200.0, 300.0, 200.0], '[N m/rad] leg PD: yaw, hip, knee', None),
+    ('kd', [4.0, 4.0, 2.0], '[N m s/rad] leg PD: yaw, hip, knee', None),
+    ('damping', [8.0, 8.0, 4.0, 10.0],
      '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', None),
-    ('wheel_kp', 100.0, '[N m s/rad] wheel velocity gain', (0.0, 1e5)),
+    ('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', (0.0, 1e5)),
     ('foot_radius', 0.025, '[m] foot sphere; the IK reaches its centre', (0.0, 0.2)),
     ('target_timeout', 0.2, '[s] foot targets older than this: latched damping', (0.01, 10.0)),
     ('feedback_timeout_cycles', 3, 'cycles without feedback before a board counts as lost',
@@ -133,10 +133,10 @@ class HwConfig:
     encoder_cpr: tuple[float, ...] = (4096.0, 4096.0, 4096.0, 4096.0)
     gear_ratio: tuple[float, ...] = (50.0, 100.0, 100.0, 30.0)
     tau_max: tuple[float, ...] = (150.0, 300.0, 300.0, 200.0)
-    kp: tuple[float, ...] = (800.0, 2500.0, 2500.0)
-    kd: tuple[float, ...] = (20.0, 40.0, 30.0)
-    damping: tuple[float, ...] = (20.0, 40.0, 30.0, 50.0)
-    wheel_kp: float = 100.0
+    kp: tuple[float, ...] = (200.0, 300.0, 200.0)
+    kd: tuple[float, ...] = (4.0, 4.0, 2.0)
+    damping: tuple[float, ...] = (8.0, 8.0, 4.0, 10.0)
+    wheel_kp: float = 20.0
     foot_radius: float = 0.025
     target_timeout: float = 0.2
     feedback_timeout_cycles: int = 3

@@ -34,9 +34,12 @@ Physics and boards step in lockstep in a thread of their own (:class:`Hil`): eve
 ``physics_dt`` of the HIL clock the physics advances one step under the torques the boards
 apply, then the boards answer the commands received (feedback with the encoder counts of the
 simulated joints), run their watchdog and send their heartbeats, all on the HIL clock.  The
-thread is paced to ``real_time_factor`` (at most 1) times the wall clock, because the bridge's
-control loop runs on the wall clock; when it falls behind by more than a control period it
-drops the lag instead of catching up in a burst (``lag_resets`` on /diagnostics).
+thread is paced to ``real_time_factor`` (at most 1) times the wall clock; when it falls behind
+by more than a control period it drops the lag instead of catching up in a burst
+(``lag_resets`` on /diagnostics).  With ``lockstep`` (default) the bridge's controller and
+control loop run on the HIL clock as well (:meth:`Hil.loop_sleep`): the physics waits at each
+control deadline until the loop has run that cycle, so every ``control_period`` of physics
+gets one cycle, as on the robot's real-time computer, whatever this machine's scheduling.
 
 The robot powers up in the home pose (the boards count from zero there, docs/hardware.md):
 the physics is held in that pose until the bridge first enables a driver.  All nodes exist
@@ -84,14 +87,19 @@ NODE_NAME = 'sim'
 CAN_CHANNEL = 'chariot-hil'
 WHEEL_ODOM = 'wheel_odom'        # the bridge's wheel odometry; odom is the ground truth
 HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home pose
+LOCKSTEP_TIMEOUT = 0.5           # [s] wall time the physics waits for a control cycle
+TIME_EPS = 1e-9                  # [s] HIL time comparisons
 
 # The sim node's parameters that mean the same here (the others are its own joint control).
 SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
                          'publish_period', 'diagnostics_period')
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
     s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (
-    ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1 (the '
-              "bridge's control loop runs on the wall clock)", 0.05, 1.0, True),
+    ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1',
+              0.05, 1.0, True),
+    ParamSpec('lockstep', True, "run the bridge's controller and control loop on the HIL "
+              'clock, one cycle per control_period of physics (false: on the wall clock, as '
+              "on the robot, exposed to this machine's scheduling)", read_only=True),
     ParamSpec('autostart', True, 'configure and activate hw_bridge at start-up', read_only=True),
     ParamSpec('board_timeout', 0.1, '[s] watchdog of the emulated boards on the HIL clock '
               '(firmware: hw_bridge.board_timeout, 0.02; more here because physics, boards, '
@@ -156,7 +164,10 @@ class Hil:
         self.after_step = after_step
         self.steps = 0
         self.lag_resets = 0
+        self.lockstep_timeouts = 0
         self.measured_rtf = 0.0
+        self._cv = threading.Condition()
+        self._loop_deadline: float | None = None    # [s] HIL time the control loop waits for
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -193,7 +204,10 @@ class Hil:
         wall0, t0 = time.monotonic(), self.clock.t
         run_wall, run_t = wall0, t0
         while not self._stop.is_set():
+            self._hold_for_the_loop()
             self.step()
+            with self._cv:
+                self._cv.notify_all()
             now = time.monotonic()
             if now > run_wall:
                 self.measured_rtf = (self.clock.t - run_t) / (now - run_wall)
@@ -204,9 +218,40 @@ class Hil:
                 self.lag_resets += 1
                 wall0, t0 = now, self.clock.t
 
+    def _hold_for_the_loop(self) -> None:
+        """Wait at the lockstepped loop's deadline until it has run that cycle (bounded)."""
+        with self._cv:
+            give_up = time.monotonic() + LOCKSTEP_TIMEOUT
+            while (self._loop_deadline is not None and not self._stop.is_set()
+                   and self.clock.t >= self._loop_deadline - TIME_EPS):
+                self._cv.notify_all()
+                left = give_up - time.monotonic()
+                if left <= 0.0:             # the loop stopped or stalls: run free meanwhile
+                    self._loop_deadline = None
+                    self.lockstep_timeouts += 1
+                    break
+                self._cv.wait(timeout=left)
+
+    def loop_sleep(self, delay: float) -> None:
+        """
+        Sleep of the bridge's control loop in lockstep: wake when the HIL clock is ``delay`` on.
+
+        Calling it tells the physics thread that this cycle's commands are on the bus; the
+        thread then steps up to the next deadline and waits there for the next cycle (at most
+        :data:`LOCKSTEP_TIMEOUT` of wall time, so a stopped loop does not freeze the physics).
+        """
+        with self._cv:
+            self._loop_deadline = self.clock.t + delay
+            self._cv.notify_all()
+            while (self.clock.t < self._loop_deadline - TIME_EPS and not self._stop.is_set()
+                   and self._thread is not None and self._thread.is_alive()):
+                self._cv.wait(timeout=0.1)
+
     def stop(self) -> None:
         """Stop the thread."""
         self._stop.set()
+        with self._cv:
+            self._cv.notify_all()
         if self._thread is not None:
             self._thread.join(timeout=5.0)
             self._thread = None
@@ -226,6 +271,7 @@ class HilSample:
     commands: int
     measured_rtf: float
     lag_resets: int
+    lockstep_timeouts: int
 
 
 class HilNode(Node):
@@ -245,6 +291,7 @@ class HilNode(Node):
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
         self.rtf = float(values['real_time_factor'])
+        self.lockstep = bool(values['lockstep'])
         self.autostart = bool(values['autostart'])
         self.board_timeout = float(values['board_timeout'])
         self.publish_every = max(1, round(float(values['publish_period'])
@@ -271,6 +318,8 @@ class HilNode(Node):
         cfg = replace(bridge.config, board_timeout=self.board_timeout)
         self._bus = can.Bus(interface='virtual', channel=cfg.can_channel)
         self.hil = Hil(self.sim, cfg, self._bus, self.rtf, self._after_step)
+        if self.lockstep:
+            bridge.set_timebase(self.hil.clock, self.hil.loop_sleep)
         expected = Controller(self._bus, time.monotonic, cfg, bridge.robot).home_pose()
         worst = max(abs(self.hil.home[name] - q) for name, q in expected.items())
         if worst > HOME_TOLERANCE:
@@ -280,7 +329,7 @@ class HilNode(Node):
             f'chariot-hil: {len(cfg.boards)} emulated boards on virtual:{cfg.can_channel}, '
             f'physics {self.params.physics_dt * 1e3:g} ms, board_timeout '
             f'{cfg.board_timeout * 1e3:g} ms, real_time_factor {self.rtf:g}, '
-            f'use_sim_time {self.sim_time}')
+            f'lockstep {self.lockstep}, use_sim_time {self.sim_time}')
         return self.hil
 
     # -- outputs: sampled in the HIL thread, published by the executor --------------------
@@ -302,7 +351,8 @@ class HilNode(Node):
                          enabled=tuple(enabled), faulted=tuple(faulted),
                          released=hil.plant.released,
                          commands=sum(b.commands for b in hil.emulator.boards.values()),
-                         measured_rtf=hil.measured_rtf, lag_resets=hil.lag_resets)
+                         measured_rtf=hil.measured_rtf, lag_resets=hil.lag_resets,
+                         lockstep_timeouts=hil.lockstep_timeouts)
 
     def _publish_sample(self) -> None:
         sample = self._sample
@@ -342,7 +392,9 @@ class HilNode(Node):
         values = {'hil_time': f'{sample.t:.3f}', 'physics_time': f'{sample.physics_t:.3f}',
                   'real_time_factor': f'{self.rtf:g}',
                   'measured_real_time_factor': f'{sample.measured_rtf:.2f}',
-                  'lag_resets': str(sample.lag_resets), 'terrain': self.params.terrain,
+                  'lag_resets': str(sample.lag_resets), 'lockstep': str(self.lockstep),
+                  'lockstep_timeouts': str(sample.lockstep_timeouts),
+                  'terrain': self.params.terrain,
                   'tilt_deg': f'{math.degrees(sample.base.tilt):.2f}',
                   'feet_in_contact': str(sample.feet_in_contact),
                   'boards_enabled': ' '.join(sample.enabled) or 'none',

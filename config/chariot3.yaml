@@ -113,10 +113,12 @@ hw_bridge:
     encoder_cpr: [4096.0, 4096.0, 4096.0, 4096.0]   # [counts/rev] motor encoders
     gear_ratio: [50.0, 100.0, 100.0, 30.0]          # [-] motor to joint
     tau_max: [150.0, 300.0, 300.0, 200.0]           # [N m] joint torque limits
-    kp: [800.0, 2500.0, 2500.0]  # [N m/rad] leg PD (same law and gains as the sim)
-    kd: [20.0, 40.0, 30.0]       # [N m s/rad]
-    damping: [20.0, 40.0, 30.0, 50.0]   # [N m s/rad] safe state: tau = -damping * qd
-    wheel_kp: 100.0              # [N m s/rad] wheel velocity loop
+    # Gains for the 5 ms cycle with one-cycle-old feedback (docs/hardware.md, "Gains"): the
+    # sim's 1 kHz gains (kp 800/2500/2500, kd 20/40/30) whip the legs at this period.
+    kp: [200.0, 300.0, 200.0]    # [N m/rad] leg PD: yaw, hip, knee (same law as the sim)
+    kd: [4.0, 4.0, 2.0]          # [N m s/rad] leg PD: yaw, hip, knee
+    damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] safe state: tau = -damping * qd
+    wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
     foot_radius: 0.025           # [m] foot sphere (the IK reaches its centre)
     target_timeout: 0.2          # [s] foot targets older: latched damping (ERROR)
     feedback_timeout_cycles: 3   # cycles without feedback: board lost (ERROR)

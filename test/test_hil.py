@@ -22,11 +22,9 @@ process + chariot-hil process (committed settings), the topics of the sim node, 
 for 10 s of sim time (real time: the bridge's loop runs on the wall clock); the ground-truth
 odometry must follow the integral of cmd_vel_limited within 15%.
 
-HIL finding: the committed bridge settings (the sim's leg gains, a 5 ms cycle whose feedback
-is one cycle old) do not hold the URDF's light legs (no rotor inertia): the knees oscillate and
-the bridge latches the safe state within 0.1 s.  The hand-stepped tests run the bridge with
-:data:`HIL_OVERRIDES` (a 1 ms cycle, too fast for real time in one interpreter) and walk; the
-committed settings are a strict xfail by hand and an xfail of the walk over ROS.
+The committed bridge gains are designed for its 5 ms cycle, whose feedback is one cycle old
+(docs/hardware.md, "Gains"); the sim's 1 kHz gains whip the legs at that period, which the
+bridge must catch (encoder jumps -> safe state) and its safe-state damping must calm.
 """
 
 from __future__ import annotations
@@ -36,6 +34,7 @@ from dataclasses import dataclass, replace
 import itertools
 import math
 from pathlib import Path
+import time
 from typing import Any
 
 import can
@@ -54,12 +53,13 @@ from chariot_gait.gait import FreeGait
 from chariot_hw.config import HwConfig, load_hw_config
 from chariot_hw.controller import Controller, Mode, Snapshot
 from chariot_hw.hil import Hil
+from chariot_hw.joint_control import JointGains
+from chariot_hw.loop import ControlLoop
 from chariot_sim.physics import ChariotSim, SimParams
 
 DOMAIN_ID = 121
 SIM_TIME = 10.0     # [s] of commanded motion
 GAIT_PERIOD = 0.03  # [s]
-HIL_OVERRIDES = {'control_period': 0.001, 'feedback_timeout_cycles': 10}
 _CHANNELS = itertools.count()
 SIM_TOPICS = {       # what sim_node publishes
     '/joint_states': ['sensor_msgs/msg/JointState'],
@@ -104,6 +104,39 @@ class Bench:
                 self.hil.step()
         return snap
 
+    def walk(self, seconds: float, v: float, omega: float = 0.0,
+             gait: FreeGait | None = None) -> tuple[Snapshot, float, float]:
+        """
+        Drive the free gait's targets for ``seconds``, the bridge and the boards in between.
+
+        Return the last snapshot and the integrals of the restricted v [m] and omega [rad].
+        """
+        cfg = load_config(CONFIG)
+        gait = gait or FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))
+        names = list(self.robot.leg_names)
+        radius = self.robot.wheel_radius
+        per_cycle = round(GAIT_PERIOD / self.hw.control_period)
+        steps = round(self.hw.control_period / self.sim.params.physics_dt)
+        snap, distance, turned = self.ctrl.snapshot, 0.0, 0.0
+        for _ in range(round(seconds / GAIT_PERIOD)):
+            out = gait.step(v, omega, GAIT_PERIOD)
+            distance += out.v * GAIT_PERIOD
+            turned += out.omega * GAIT_PERIOD
+            self.ctrl.offer_targets(names, [(leg.x, leg.y, leg.z - radius) for leg in out.legs],
+                                    [(leg.vx, leg.vy, leg.vz) for leg in out.legs])
+            self.ctrl.offer_wheels(out.v, out.omega)
+            for _ in range(per_cycle):
+                snap = self.ctrl.step()
+                for _ in range(steps):
+                    self.hil.step()
+        return snap, distance, turned
+
+    def leg_speed(self) -> float:
+        """Return the fastest leg joint's speed [rad/s] in the physics."""
+        joints = self.sim.joints()
+        return max(abs(qd) for name, qd in zip(joints.names, joints.velocity, strict=True)
+                   if not name.startswith('wheel'))
+
     def close(self) -> None:
         """Shut the buses and the physics down."""
         for bus in self.buses:
@@ -112,9 +145,9 @@ class Bench:
 
 
 def make_bench(**overrides: Any) -> Bench:
-    """Build a bench; ``overrides`` replace HwConfig fields (default: :data:`HIL_OVERRIDES`)."""
+    """Build a bench on the committed settings; ``overrides`` replace HwConfig fields."""
     robot = load_config(CONFIG).robot
-    hw = replace(load_hw_config(CONFIG, robot), **{**HIL_OVERRIDES, **overrides})
+    hw = replace(load_hw_config(CONFIG, robot), **overrides)
     channel = f'hil-test-{next(_CHANNELS)}'
     host, boards = (can.Bus(interface='virtual', channel=channel) for _ in range(2))
     sim = ChariotSim(robot, SimParams())
@@ -199,45 +232,112 @@ def test_boards_zero_torques_when_the_bridge_stops(bench: Bench) -> None:
 
 
 def test_gait_drives_the_robot_through_bridge_and_boards(bench: Bench) -> None:
-    cfg = load_config(CONFIG)
-    gait = FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))
-    names = list(cfg.robot.leg_names)
-    radius = cfg.robot.wheel_radius
+    assert bench.hw.control_period == pytest.approx(0.005)    # the committed 5 ms cycle
     x0 = bench.sim.base().position[0]
-    integral = 0.0
-    per_cycle = round(GAIT_PERIOD / bench.hw.control_period)
-    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
-    for _ in range(round(4.0 / GAIT_PERIOD)):
-        out = gait.step(0.2, 0.0, GAIT_PERIOD)
-        integral += out.v * GAIT_PERIOD
-        bench.ctrl.offer_targets(names, [(leg.x, leg.y, leg.z - radius) for leg in out.legs],
-                                 [(leg.vx, leg.vy, leg.vz) for leg in out.legs])
-        bench.ctrl.offer_wheels(out.v, out.omega)
-        for _ in range(per_cycle):
-            snap = bench.ctrl.step()
-            for _ in range(steps):
-                bench.hil.step()
+    snap, integral, _ = bench.walk(4.0, 0.2)
     moved = bench.sim.base().position[0] - x0
-    print(f'hand-stepped HIL, 1 ms cycle: moved {moved:.3f} m, integral {integral:.3f} m, '
+    print(f'hand-stepped HIL, 5 ms cycle: moved {moved:.3f} m, integral {integral:.3f} m, '
           f'wheel odometry {snap.odom.x:.3f} m')
     assert snap.mode is Mode.ACTIVE, snap.reason
     assert integral > 0.6
     assert moved == pytest.approx(integral, rel=0.15)
     assert math.degrees(bench.sim.base().tilt) < 3.0
+    assert bench.ctrl.counters.torques_clamped == 0
 
 
-@pytest.mark.xfail(strict=True, reason='kp/kd unstable at the 5 ms cycle (HIL finding)')
-def test_committed_control_period_holds_the_robot_up() -> None:
-    hw = load_hw_config(CONFIG, load_config(CONFIG).robot)
-    b = make_bench(control_period=hw.control_period,
-                   feedback_timeout_cycles=hw.feedback_timeout_cycles)
+def test_gait_turns_the_robot_through_bridge_and_boards(bench: Bench) -> None:
+    yaw0 = bench.sim.base().yaw
+    snap, _, turned = bench.walk(4.0, 0.1, 0.3)
+    heading = math.remainder(bench.sim.base().yaw - yaw0, math.tau)
+    print(f'hand-stepped HIL turn: {math.degrees(heading):.1f} deg, integral '
+          f'{math.degrees(turned):.1f} deg')
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    assert turned > 0.5
+    assert heading == pytest.approx(turned, rel=0.15)
+    assert math.degrees(bench.sim.base().tilt) < 3.0
+
+
+def test_safe_state_mid_stride_is_calm(bench: Bench) -> None:
+    """Targets stop while a leg swings: the latched damping brings every joint to rest."""
+    bench.run(0.5)
+    snap, _, _ = bench.walk(1.65, 0.2)          # ends with legs lifting and swinging
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
+    worst_speed, worst_torque = 0.0, 0.0
+    for k in range(round(1.5 / bench.hw.control_period)):       # no more targets
+        snap = bench.ctrl.step()
+        for _ in range(steps):
+            bench.hil.step()
+        if k * bench.hw.control_period > bench.hw.target_timeout + 0.5:
+            worst_speed = max(worst_speed, bench.leg_speed())
+            worst_torque = max(abs(t) for t in bench.hil.emulator.joint_torques().values())
+    print(f'safe state after 0.5 s: fastest leg joint {worst_speed:.3f} rad/s, '
+          f'largest torque {worst_torque:.2f} N m')
+    assert snap.mode is Mode.SAFE and 'stale' in snap.reason
+    assert bench.ctrl.counters.encoder_jumps == 0
+    assert worst_speed < 0.5
+    assert worst_torque < 5.0
+
+
+def test_sim_gains_at_5_ms_are_caught_and_calmed() -> None:
+    """
+    The sim's 1 kHz gains are unstable at 5 ms: the bridge latches SAFE and damps the whip.
+
+    This is the HIL finding that set the committed gains; it also checks that a bad tuning
+    ends in the documented safe state rather than in a leg thrashing at the torque limit.
+    """
+    sim_gains = JointGains()
+    b = make_bench(kp=sim_gains.kp, kd=sim_gains.kd)
     try:
         b.hil.step()
         b.ctrl.enable()
-        snap = b.run(1.0)
-        assert snap.mode is Mode.ACTIVE, snap.reason
+        snap = b.run(0.3)
+        assert snap.mode is Mode.SAFE and 'encoder jump' in snap.reason, snap.reason
+        b.run(1.0)
+        speed = b.leg_speed()
+        print(f'sim gains at 5 ms: {snap.reason}; fastest leg joint 1 s later {speed:.3f} rad/s')
+        assert speed < 0.5
     finally:
         b.close()
+
+
+def test_lockstep_runs_one_control_cycle_per_period(bench: Bench) -> None:
+    """chariot-hil's lockstep: the loop on the HIL clock, the physics thread waiting for it."""
+    period = bench.hw.control_period
+    loop = ControlLoop(bench.ctrl.step, period, clock=bench.hil.clock,
+                       sleep=bench.hil.loop_sleep, log=lambda line: None)
+    bench.hil.real_time_factor = 1.0
+    bench.hil.start()
+    t0 = bench.hil.clock.t
+    try:
+        stats = loop.run(cycles=400)               # 2 s of HIL time, in this thread
+    finally:
+        t1 = bench.hil.clock.t
+        bench.hil.stop()
+    snap = bench.ctrl.snapshot
+    print(f'lockstep: {stats.cycles} cycles in {t1 - t0:.3f} s of HIL time, '
+          f'{bench.hil.lockstep_timeouts} lockstep timeouts')
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    assert stats.overruns == 0 and stats.late_max < 1e-9     # never late on the HIL clock
+    assert t1 - t0 == pytest.approx(400 * period, abs=2 * period)
+    assert bench.hil.lockstep_timeouts == 0
+    assert all(not r.lost and r.jumps == 0 for r in bench.ctrl.board_reports(t1))
+
+
+def test_lockstep_physics_runs_on_when_the_loop_stops(bench: Bench) -> None:
+    loop = ControlLoop(bench.ctrl.step, bench.hw.control_period, clock=bench.hil.clock,
+                       sleep=bench.hil.loop_sleep, log=lambda line: None)
+    bench.hil.start()
+    try:
+        loop.run(cycles=20)
+        t_stop = bench.hil.clock.t
+        deadline = time.monotonic() + 10.0
+        while bench.hil.clock.t < t_stop + 0.2 and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        bench.hil.stop()
+    assert bench.hil.lockstep_timeouts == 1          # waited once, then ran free
+    assert bench.hil.clock.t >= t_stop + 0.2
 
 
 def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
@@ -301,12 +401,11 @@ def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
         values = {kv.key: kv.value for kv in physics.values}
         print('chariot-hil diagnostics: ' + ', '.join(
             f'{k} {values[k]}' for k in ('measured_real_time_factor', 'lag_resets',
-                                         'tilt_deg', 'board_commands')) + ', bridge loop '
+                                         'lockstep_timeouts', 'tilt_deg', 'board_commands'))
+              + ', bridge loop '
               + ', '.join(f'{kv.key} {kv.value}' for kv in bridge.values
                           if kv.key.startswith('loop_')))
-        if abs(moved - travelled) > 0.15 * travelled:     # make this an assert once fixed
-            pytest.xfail(f'HIL finding: the committed bridge settings do not walk: moved '
-                         f'{moved:.3f} m of {travelled:.3f} m; bridge: {bridge.message}')
+        assert moved == pytest.approx(travelled, rel=0.15), bridge.message
         assert bridge.level == DiagnosticStatus.OK, bridge.message   # never left ACTIVE
         assert physics.level == DiagnosticStatus.OK, physics.message
     finally:

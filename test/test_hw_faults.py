@@ -35,9 +35,9 @@ from chariot_hw.protocol import Feedback
 
 
 @pytest.fixture
-def rig() -> Iterator[Rig]:
-    """Yield an active rig standing on fresh targets."""
-    yield from active_rig()
+def rig(request: pytest.FixtureRequest) -> Iterator[Rig]:
+    """Yield an active rig standing on fresh targets (HwConfig overrides: indirect param)."""
+    yield from active_rig(**getattr(request, 'param', {}))
 
 
 def board_report(rig: Rig, name: str):  # noqa: ANN201 (BoardReport)
@@ -128,6 +128,7 @@ def test_unreachable_targets_clamped(rig: Rig) -> None:
     assert all(math.isfinite(v) for v in snap.effort)
 
 
+@pytest.mark.parametrize('rig', [{'kp': (800.0, 2500.0, 2500.0)}], indirect=True)  # stiff
 def test_torques_clamped_to_limits_before_encoding(rig: Rig) -> None:
     deep = [(*leg.workspace.centre, -0.45) for leg in rig.robot.legs]   # 0.15 m into the floor
     rig.sent.clear()
