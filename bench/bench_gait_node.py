@@ -42,7 +42,7 @@ import time
 
 DOMAIN_ID = 88
 RATE = 33.0          # [Hz] command rate
-DURATION = 10.0      # [s]
+DURATION = 30.0      # [s]
 SPEED = 0.02         # [m/s]
 ROOT = Path(__file__).resolve().parent.parent
 DDS = {'FASTDDS_BUILTIN_TRANSPORTS': 'SHM', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',

@@ -16,14 +16,17 @@
 """
 The gait node ``gait``: velocity commands in, foot targets and the restricted velocity out.
 
-Runs :class:`chariot_gait.gait.FreeGait` on a node-clock timer at ``gait_period`` (honours
-``use_sim_time``) and once more whenever a new valid command arrives, each step covering the
-time elapsed since the previous one.  Topics (all relative, so namespaces and remapping apply):
+Runs :class:`chariot_gait.gait.FreeGait` whenever a new valid command arrives and otherwise
+``gait_period`` after the previous step, on a node-clock timer (honours ``use_sim_time``);
+each step covers the time elapsed since the previous one.  A command step restarts the timer,
+so a joystick publishing at the gait rate or faster costs one step per command, not two.
+Topics (all relative, so namespaces and remapping apply):
 
 - ``cmd_vel`` (in): geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped: true``
 - ``foot_targets``: trajectory_msgs/MultiDOFJointTrajectory in ``base_link``
 - ``cmd_vel_limited``: geometry_msgs/TwistStamped, the body velocity after the restriction
-- ``gait_state``: diagnostic_msgs/DiagnosticArray, every timer cycle
+- ``gait_state``: diagnostic_msgs/DiagnosticArray, every cycle (at most once per
+  ``gait_period``)
 - ``foot_markers``: visualization_msgs/MarkerArray for RViz, every ``markers_period``
 - ``/diagnostics``: the summary, every ``diagnostics_period``
 """
@@ -58,6 +61,8 @@ NODE_NAME = 'gait'
 FRAME = 'base_link'
 # A step never covers more than this many periods (a late timer, a sim-time jump).
 MAX_STEP_PERIODS = 4.0
+# gait_state after a command step once this fraction of a period passed since the last one.
+STATE_PERIOD_FRACTION = 0.9
 # A timer step later than this many periods after the previous step is a cycle overrun.
 OVERRUN_PERIODS = 1.5
 WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
@@ -116,6 +121,7 @@ class GaitNode(Node):
             self._sub = self.create_subscription(Twist, 'cmd_vel', self._on_twist, 10)
 
         self._last_step = self.get_clock().now()
+        self._last_state = self._last_step      # the last gait_state
         self._timer = self.create_timer(cfg.gait.period, self._on_timer)
         self._diag_timer = self.create_timer(cfg.settings.diagnostics_period,
                                              self._on_diagnostics)
@@ -223,7 +229,12 @@ class GaitNode(Node):
         stamp = now.to_msg()
         self._pub_limited.publish(self._limited(out.v, out.omega, stamp))
         self._pub_targets.publish(self._targets(out, stamp))
-        if from_timer:      # the per-cycle state follows the gait period
+        if not from_timer:  # the next periodic step is a full period after this one
+            self._timer.reset()
+        # the per-cycle state, at most once per period however often commands arrive
+        since_state = (now - self._last_state).nanoseconds * 1e-9
+        if from_timer or since_state >= STATE_PERIOD_FRACTION * period:
+            self._last_state = now
             self._pub_state.publish(diagnostics.gait_state(out, stamp))
 
     def _on_markers(self) -> None:
