@@ -144,13 +144,13 @@ class Bench:
         self.sim.close()
 
 
-def make_bench(**overrides: Any) -> Bench:
+def make_bench(params: SimParams | None = None, **overrides: Any) -> Bench:
     """Build a bench on the committed settings; ``overrides`` replace HwConfig fields."""
     robot = load_config(CONFIG).robot
     hw = replace(load_hw_config(CONFIG, robot), **overrides)
     channel = f'hil-test-{next(_CHANNELS)}'
     host, boards = (can.Bus(interface='virtual', channel=channel) for _ in range(2))
-    sim = ChariotSim(robot, SimParams())
+    sim = ChariotSim(robot, params or SimParams())
     hil = Hil(sim, hw, boards)
     ctrl = Controller(host, hil.clock, hw, robot)   # the HIL clock: stepped by hand
     return Bench(robot, hw, sim, hil, ctrl, (host, boards))
@@ -255,6 +255,23 @@ def test_gait_turns_the_robot_through_bridge_and_boards(bench: Bench) -> None:
     assert turned > 0.5
     assert heading == pytest.approx(turned, rel=0.15)
     assert math.degrees(bench.sim.base().tilt) < 3.0
+
+
+def test_gait_walks_rough_terrain_through_bridge_and_boards() -> None:
+    b = make_bench(SimParams(terrain='rough', terrain_seed=1))
+    try:
+        b.hil.step()
+        b.ctrl.enable()
+        b.run(0.5)
+        x0 = b.sim.base().position[0]
+        snap, integral, _ = b.walk(4.0, 0.2)
+        moved = b.sim.base().position[0] - x0
+        print(f'hand-stepped HIL, rough terrain: moved {moved:.3f} m, integral {integral:.3f} m')
+        assert snap.mode is Mode.ACTIVE, snap.reason
+        assert moved == pytest.approx(integral, rel=0.15)
+        assert math.degrees(b.sim.base().tilt) < 5.0
+    finally:
+        b.close()
 
 
 def test_safe_state_mid_stride_is_calm(bench: Bench) -> None:
