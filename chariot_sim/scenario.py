@@ -55,6 +55,9 @@ PROG = 'chariot-scenario'
 GAITS = ('free', 'creep')
 PROGRESS_WALL_PERIOD = 2.0  # [s] wall time between progress updates
 PROGRESS_AFTER = 2.0        # [s] wall time before the first progress update
+# [m] slack of the workspace check per engine: the kinematic feet are the gait's own; the
+# PyBullet feet are measured and track their targets within about a centimetre.
+WORKSPACE_TOLERANCE = {'kinematic': 1e-6, 'pybullet': 0.01}
 
 
 class UsageError(Exception):
@@ -206,6 +209,12 @@ def simulate(engine: Engine, profile: CommandProfile, dt: float, cycles: int,
     return rows
 
 
+def _tolerance_note(tolerance: float) -> str:
+    if tolerance <= WORKSPACE_TOLERANCE['kinematic']:
+        return ''
+    return f' (feet measured, {tolerance * 1e3:g} mm tolerance)'
+
+
 def _finite_or_none(value: float) -> float | None:
     return value if math.isfinite(value) else None
 
@@ -216,8 +225,10 @@ def summarize(scenario: Scenario, rows: Sequence[TraceRow], wall_time: float) ->
     gait_params = scenario.config.gait(scenario.gait)
     end = scenario.cycles * scenario.dt
 
+    tolerance = WORKSPACE_TOLERANCE.get(scenario.engine, WORKSPACE_TOLERANCE['kinematic'])
+
     def contains(leg: str, x: float, y: float) -> bool:
-        return robot.leg(leg).workspace.contains(x, y)
+        return robot.leg(leg).workspace.contains(x, y, tolerance)
 
     windows = []
     for start, stop, seg in scenario.profile.windows(end):
@@ -239,6 +250,7 @@ def summarize(scenario: Scenario, rows: Sequence[TraceRow], wall_time: float) ->
         'max_swing_legs': metrics.max_swing_legs(rows),
         'group_violations': metrics.group_violations(rows, gait_params.groups),
         'workspace_violations': metrics.workspace_violations(rows, contains),
+        'workspace_tolerance_m': tolerance,
         'halted': longest > metrics.HALT_MIN_TIME,
         'wall_time_s': round(wall_time, 3),
         'engine': scenario.engine,
@@ -291,7 +303,8 @@ def report(summary: dict[str, Any], out: Path, stream: TextIO) -> None:
         f'  min stability margin {fmt(summary["min_stability_margin_m"])} m, '
         f'max swing legs {summary["max_swing_legs"]}, '
         f'group violations {summary["group_violations"]}, '
-        f'workspace violations {summary["workspace_violations"]}, '
+        f'workspace violations {summary["workspace_violations"]}'
+        f'{_tolerance_note(summary["workspace_tolerance_m"])}, '
         f'halted {"yes" if summary["halted"] else "no"} '
         f'(longest {summary["longest_halt_s"]:.2f} s)\n'
         f'  wrote {out}/: summary.json trace.csv velocity.png foot_positions.png '

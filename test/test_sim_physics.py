@@ -190,3 +190,5 @@ def test_scenario_cli_pybullet_engine(tmp_path: Path) -> None:
     summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
     assert summary['engine'] == 'pybullet'
     assert summary['final_pose']['x'] > 0.1
+    assert summary['workspace_tolerance_m'] == 0.01      # measured feet
+    assert summary['workspace_violations'] == 0
