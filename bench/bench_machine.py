@@ -20,6 +20,8 @@ Every latency and jitter target of the other benchmarks sits on top of this.  Tw
 - 1 ms sleeps for ``--seconds``: oversleep p50 / p99 / p99.9 / max, and the share of wall
   time lost in stalls longer than 5 ms (a stall that long spoils any 5 ms latency target
   whose samples fall in it);
+- two processes doing the same at once: how many of one's stalls overlap the other's (on an
+  otherwise idle 2-core machine, overlapping stalls mean the whole machine was paused);
 - the bridge's own :class:`chariot_hw.loop.ControlLoop` at 5 ms with an empty step, without
   and with SCHED_FIFO: lateness after the absolute deadline, p50 / p99 / max.
 
@@ -30,9 +32,13 @@ microseconds; a virtual machine that steals its vCPUs shows milliseconds.
 from __future__ import annotations
 
 import argparse
+import json
 import os
+from pathlib import Path
 import platform
+import subprocess
 import sys
+import tempfile
 import time
 
 from chariot_hw.loop import ControlLoop
@@ -67,6 +73,35 @@ def sleeps(seconds: float, nap: float = 0.001) -> None:
           f'{lost / wall * 100:.1f} % of wall time lost in them')
 
 
+def record_stalls(seconds: float, path: Path, nap: float = 0.001) -> None:
+    """Sleep ``nap`` over and over for ``seconds``; write the stalls (start, end) as JSON."""
+    stalls = []
+    last = time.monotonic()
+    end = last + seconds
+    while last < end:
+        time.sleep(nap)
+        now = time.monotonic()
+        if now - last > nap + STALL:
+            stalls.append((last, now))
+        last = now
+    path.write_text(json.dumps(stalls), encoding='utf-8')
+
+
+def shared_stalls(seconds: float) -> None:
+    """Record stalls in two processes at once; print how many coincide."""
+    with tempfile.TemporaryDirectory() as tmp:
+        paths = [Path(tmp) / f'stalls{k}.json' for k in range(2)]
+        procs = [subprocess.Popen([sys.executable, __file__, '--seconds', str(seconds),
+                                   '--record-stalls', str(path)]) for path in paths]
+        for proc in procs:
+            proc.wait()
+        first, second = (json.loads(path.read_text(encoding='utf-8')) for path in paths)
+    both = sum(1 for a in first if any(min(a[1], b[1]) > max(a[0], b[0]) for b in second))
+    print(f'  two processes sleeping side by side: {len(first)} and {len(second)} stalls > '
+          f'{STALL * 1e3:g} ms; {both} of the first {len(first)} overlap one of the second '
+          '(the whole machine paused)')
+
+
 def empty_loop(cycles: int, priority: int) -> None:
     """Run the control loop with an empty step; print its lateness figures."""
     lines: list[str] = []
@@ -86,11 +121,16 @@ def main() -> int:
     parser.add_argument('--seconds', type=float, default=10.0)
     parser.add_argument('--cycles', type=int, default=2000)
     parser.add_argument('--priority', type=int, default=80)
+    parser.add_argument('--record-stalls', type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
+    if args.record_stalls is not None:          # one side of shared_stalls
+        record_stalls(args.seconds, args.record_stalls)
+        return 0
     print(f'machine: {platform.machine()}, nproc {os.cpu_count()}, '
           f'{platform.platform()}, Python {platform.python_version()}, load average '
           f'{os.getloadavg()[0]:.2f}')
     sleeps(args.seconds)
+    shared_stalls(args.seconds)
     empty_loop(args.cycles, 0)
     empty_loop(args.cycles, args.priority)
     return 0
