@@ -70,8 +70,10 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
      None),
     ('tau_max', [150.0, 300.0, 300.0, 200.0],
      '[N m] joint torque limits: yaw, hip, knee, wheel', None),
-    ('kp', [200.0, 300.0, 200.0], '[N m/rad] leg PD: yaw, hip, knee', None),
-    ('kd', [4.0, 4.0, 2.0], '[N m s/rad] leg PD: yaw, hip, knee', None),
+    ('kp', [200.0, 300.0, 200.0], '[N m/rad] leg PD: yaw, hip, knee (for the 5 ms cycle; '
+     'the 1 kHz gains of the sim are unstable here)', None),
+    ('kd', [4.0, 4.0, 2.0], '[N m s/rad] leg PD: yaw, hip, knee (kd T / I well below 1)',
+     None),
     ('damping', [8.0, 8.0, 4.0, 10.0],
      '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', None),
     ('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', (0.0, 1e5)),

@@ -16,14 +16,17 @@
 """
 Joint control of the legs: PD plus feed-forward joint torques (ROS-free).
 
-The same law runs in the simulation (:mod:`chariot_sim.physics`, PyBullet torque control) and
-on the future hardware bridge::
+The same law runs in the simulation (:mod:`chariot_sim.physics`, PyBullet torque control, every
+1 ms) and in the hardware bridge (:mod:`chariot_hw.controller`, every 5 ms on feedback one
+cycle old)::
 
     tau = clip(kp * (q_ref - q) + kd * (qd_ref - qd) + tau_ff, -tau_max, tau_max)
 
 ``qd_ref`` is the optional velocity feed-forward: the foot target's velocity mapped through
 the leg Jacobian (:meth:`chariot_hw.kinematics.LegKinematics.joint_velocities`).
-Gains and limits are per joint kind (yaw, hip, knee) in :class:`JointGains`.
+Gains and limits are per joint kind (yaw, hip, knee) in :class:`JointGains`; the defaults are
+the sim's, for its 1 kHz loop.  The bridge has its own (``hw_bridge.kp`` / ``kd``): these
+would whip the legs at 5 ms (docs/hardware.md, "Gains for the 5 ms cycle").
 """
 
 from __future__ import annotations
