@@ -80,13 +80,21 @@ class Figures:
     cpu_share: float
     rss_mb: float
     peak_mb: float
+    watched: int = 0              # gait_state / foot_markers messages received
 
 
-def measure(command: list[str], name: str) -> Figures | None:
-    """Start ``command`` as the node under test and measure it (None if it did not come up)."""
+def measure(command: list[str], name: str, watch: bool = False) -> Figures | None:
+    """
+    Start ``command`` as the node under test and measure it (None if it did not come up).
+
+    ``watch``: also subscribe to ``gait_state`` and ``foot_markers``, as ``ros2 topic echo``
+    and RViz would (the node builds them only while watched).
+    """
     import rclpy
+    from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Twist, TwistStamped
     from rclpy.executors import SingleThreadedExecutor
+    from visualization_msgs.msg import MarkerArray
 
     env = dict(os.environ, **DDS)
     node = subprocess.Popen(command, cwd=ROOT, env=env)
@@ -99,6 +107,10 @@ def measure(command: list[str], name: str) -> Figures | None:
         TwistStamped, 'cmd_vel_limited',
         lambda msg: received.append((time.perf_counter(), msg.twist.linear.x)), 100)
     pub = probe.create_publisher(Twist, 'cmd_vel', 10)
+    watched: list[object] = []
+    if watch:
+        probe.create_subscription(DiagnosticArray, 'gait_state', watched.append, 10)
+        probe.create_subscription(MarkerArray, 'foot_markers', watched.append, 10)
     try:
         end = time.monotonic() + 20.0
         while not received and time.monotonic() < end and node.poll() is None:
@@ -141,7 +153,7 @@ def measure(command: list[str], name: str) -> Figures | None:
         except subprocess.TimeoutExpired:
             node.kill()
     return Figures(sent, latencies, (cpu1 - cpu0) / (wall1 - wall0), mem['VmRSS'] / 1024,
-                   mem['VmHWM'] / 1024)
+                   mem['VmHWM'] / 1024, len(watched))
 
 
 def report(label: str, figures: Figures) -> None:
@@ -158,6 +170,8 @@ def report(label: str, figures: Figures) -> None:
           f'all commands {p99_all * 1e3:.2f} ms (target p99 <= 5 ms)')
     print(f'  CPU {figures.cpu_share * 100:.1f} % of one core (target <= 10 %), RSS '
           f'{figures.rss_mb:.1f} MB, peak {figures.peak_mb:.1f} MB (target <= 150 MB)')
+    if figures.watched:
+        print(f'  {figures.watched} gait_state / foot_markers messages received meanwhile')
 
 
 def main() -> int:
@@ -166,13 +180,18 @@ def main() -> int:
     print(f'machine: {platform.machine()} {platform.processor() or "?"}, nproc '
           f'{os.cpu_count()}, Python {platform.python_version()}, load average '
           f'{os.getloadavg()[0]:.2f}')
-    gait = measure([sys.executable, '-m', 'chariot_ros.gait_node', '--ros-args',
-                    '--params-file', str(ROOT / 'config' / 'chariot3.yaml'), '--log-level',
-                    'warn'], 'gait_node')
+    command = [sys.executable, '-m', 'chariot_ros.gait_node', '--ros-args',
+               '--params-file', str(ROOT / 'config' / 'chariot3.yaml'), '--log-level', 'warn']
+    gait = measure(command, 'gait_node')
     if gait is None:
         print('gait node did not come up')
         return 1
-    report('gait node', gait)
+    report('gait node (nobody on gait_state / foot_markers)', gait)
+    watched = measure(command, 'gait_node_watched', watch=True)
+    if watched is None:
+        print('gait node did not come up')
+        return 1
+    report('gait node with gait_state and foot_markers watched', watched)
     echo = measure([sys.executable, str(ROOT / 'bench' / 'echo_node.py')], 'echo')
     if echo is None:
         print('echo node did not come up')

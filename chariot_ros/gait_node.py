@@ -29,6 +29,8 @@ Topics (all relative, so namespaces and remapping apply):
   ``gait_period``)
 - ``foot_markers``: visualization_msgs/MarkerArray for RViz, every ``markers_period``
 - ``/diagnostics``: the summary, every ``diagnostics_period``
+
+``gait_state`` and ``foot_markers`` are built only while something subscribes to them.
 """
 
 from __future__ import annotations
@@ -235,11 +237,13 @@ class GaitNode(Node):
         since_state = (now - self._last_state).nanoseconds * 1e-9
         if from_timer or since_state >= STATE_PERIOD_FRACTION * period:
             self._last_state = now
-            self._pub_state.publish(diagnostics.gait_state(out, stamp))
+            if self._pub_state.get_subscription_count() > 0:   # built only when watched
+                self._pub_state.publish(diagnostics.gait_state(out, stamp))
 
     def _on_markers(self) -> None:
         out = self._last_out
-        if out is not None and self._config.settings.publish_markers:
+        if out is not None and self._config.settings.publish_markers and \
+                self._pub_markers.get_subscription_count() > 0:
             self._pub_markers.publish(self._markers.build(out, self.get_clock().now().to_msg()))
 
     def _fail(self, now: Time, message: str) -> None:
