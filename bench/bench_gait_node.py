@@ -18,18 +18,25 @@
 Gait node across processes: command-to-output latency, CPU share and memory.
 
 Starts the gait node (``python -m chariot_ros.gait_node``, config/chariot3.yaml) in its own
-process and, from this one, publishes cmd_vel at 33 Hz for ~10 s, flipping between
+process and, from this one, publishes cmd_vel at 33 Hz for 30 s, flipping between
 +0.02 m/s and -0.02 m/s.  At that speed no foot reaches its workspace limit, so the free gait
 never restricts and cmd_vel_limited equals the command: the latency of a command is the time
 from its publication to the first cmd_vel_limited with its value.  Meanwhile the node's CPU
 time and resident memory are read from /proc/<pid>/stat and /proc/<pid>/status.
 Targets: latency p99 <= 5 ms, CPU <= 10 % of one core, RSS <= 150 MB.  The same measurement
 of a trivial echo node (bench/echo_node.py) shows the floor of rclpy and Fast DDS here.
+
+A sentinel process (``bench_machine.py --record-stalls``) sleeps 1 ms at a time meanwhile,
+free to run on any CPU; a command during which it woke more than 2 ms late overlapped a
+moment when no CPU was free for it (on an idle VM: the host stopping the vCPUs).  Besides the
+figures over all commands, the report gives them over the commands that no such pause
+touched.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+import json
 import math
 import os
 from pathlib import Path
@@ -38,6 +45,7 @@ import signal
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 
 DOMAIN_ID = 88
@@ -45,6 +53,7 @@ RATE = 33.0          # [Hz] command rate
 DURATION = 30.0      # [s]
 SPEED = 0.02         # [m/s]
 ROOT = Path(__file__).resolve().parent.parent
+SENTINEL_STALL = 0.002  # [s] a sentinel wake-up this late marks a machine pause
 DDS = {'FASTDDS_BUILTIN_TRANSPORTS': 'SHM', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
        'ROS_DOMAIN_ID': str(DOMAIN_ID)}
 
@@ -77,6 +86,8 @@ class Figures:
 
     sent: int
     latencies: list[float]
+    paused: list[bool]            # per command: the sentinel saw the machine pause meanwhile
+    answered: list[bool]          # per command
     cpu_share: float
     rss_mb: float
     peak_mb: float
@@ -98,6 +109,8 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
 
     env = dict(os.environ, **DDS)
     node = subprocess.Popen(command, cwd=ROOT, env=env)
+    stall_log = Path(tempfile.mkdtemp()) / 'stalls.json'
+    sentinel = None
     rclpy.init()
     probe = rclpy.create_node(f'bench_{name}')
     executor = SingleThreadedExecutor()
@@ -105,7 +118,7 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
     received: list[tuple[float, float]] = []
     probe.create_subscription(
         TwistStamped, 'cmd_vel_limited',
-        lambda msg: received.append((time.perf_counter(), msg.twist.linear.x)), 100)
+        lambda msg: received.append((time.monotonic(), msg.twist.linear.x)), 100)
     pub = probe.create_publisher(Twist, 'cmd_vel', 10)
     watched: list[object] = []
     if watch:
@@ -119,32 +132,44 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
             return None
         while pub.get_subscription_count() < 1:
             executor.spin_once(timeout_sec=0.05)
+        sentinel = subprocess.Popen(
+            [sys.executable, str(ROOT / 'bench' / 'bench_machine.py'), '--record-stalls',
+             str(stall_log), '--seconds', str(DURATION + 1.0), '--stall-ms',
+             str(SENTINEL_STALL * 1e3)])
         sent = 0
         latencies: list[float] = []
+        windows: list[tuple[float, float]] = []      # per command: publish .. answer/deadline
+        answers: list[bool] = []
         period = 1.0 / RATE
         cpu0, wall0 = cpu_seconds(node.pid), time.monotonic()
-        start = time.perf_counter()
-        while time.perf_counter() - start < DURATION:
+        start = time.monotonic()
+        while time.monotonic() - start < DURATION:
             v = SPEED if sent % 2 == 0 else -SPEED
             msg = Twist()
             msg.linear.x = v
-            t_pub = time.perf_counter()
+            t_pub = time.monotonic()
             mark = len(received)
             pub.publish(msg)
             deadline = start + (sent + 1) * period
-            answered = False
-            while time.perf_counter() < deadline:
-                executor.spin_once(timeout_sec=max(0.0, deadline - time.perf_counter()))
-                if not answered:
-                    for t_rx, value in received[mark:]:
-                        if value == v:
-                            latencies.append(t_rx - t_pub)
-                            answered = True
-                            break
+            answered_at = None
+            while time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=max(0.0, deadline - time.monotonic()))
+                if answered_at is None:
+                    answered_at = next((t_rx for t_rx, value in received[mark:] if value == v),
+                                       None)
+            if answered_at is not None:
+                latencies.append(answered_at - t_pub)
+            windows.append((t_pub, deadline if answered_at is None else answered_at))
+            answers.append(answered_at is not None)
             sent += 1
         cpu1, wall1 = cpu_seconds(node.pid), time.monotonic()
         mem = memory_kib(node.pid)
+        sentinel.wait(10.0)
+        stalls = json.loads(stall_log.read_text(encoding='utf-8'))
+        paused = [any(min(b, s1) > max(a, s0) for s0, s1 in stalls) for a, b in windows]
     finally:
+        if sentinel is not None and sentinel.poll() is None:
+            sentinel.kill()
         probe.destroy_node()
         rclpy.try_shutdown()
         node.send_signal(signal.SIGINT)
@@ -152,8 +177,14 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
             node.wait(10)
         except subprocess.TimeoutExpired:
             node.kill()
-    return Figures(sent, latencies, (cpu1 - cpu0) / (wall1 - wall0), mem['VmRSS'] / 1024,
-                   mem['VmHWM'] / 1024, len(watched))
+    return Figures(sent, latencies, paused, answers, (cpu1 - cpu0) / (wall1 - wall0),
+                   mem['VmRSS'] / 1024, mem['VmHWM'] / 1024, len(watched))
+
+
+def lat_all(figures: Figures) -> list[float]:
+    """Return the latency [s] of every command, unanswered ones as infinite."""
+    answered = iter(figures.latencies)
+    return [next(answered) if ok else math.inf for ok in figures.answered]
 
 
 def report(label: str, figures: Figures) -> None:
@@ -168,6 +199,12 @@ def report(label: str, figures: Figures) -> None:
     print(f'  latency cmd_vel -> cmd_vel_limited: median {med * 1e3:.2f} ms, p99 '
           f'{p99 * 1e3:.2f} ms, max {max(lat) * 1e3:.2f} ms over answered commands; p99 over '
           f'all commands {p99_all * 1e3:.2f} ms (target p99 <= 5 ms)')
+    clear = [lat for lat, hit in zip(lat_all(figures), figures.paused, strict=True) if not hit]
+    hits = sum(figures.paused)
+    print(f'  the machine paused (sentinel woke > {SENTINEL_STALL * 1e3:g} ms late) during '
+          f'{hits} of {figures.sent} commands; over the other {len(clear)}: median '
+          f'{statistics.median(clear) * 1e3:.2f} ms, p99 {percentile(clear, 0.99) * 1e3:.2f} ms '
+          f'(unanswered counted as infinite)')
     print(f'  CPU {figures.cpu_share * 100:.1f} % of one core (target <= 10 %), RSS '
           f'{figures.rss_mb:.1f} MB, peak {figures.peak_mb:.1f} MB (target <= 150 MB)')
     if figures.watched:

@@ -73,15 +73,20 @@ def sleeps(seconds: float, nap: float = 0.001) -> None:
           f'{lost / wall * 100:.1f} % of wall time lost in them')
 
 
-def record_stalls(seconds: float, path: Path, nap: float = 0.001) -> None:
-    """Sleep ``nap`` over and over for ``seconds``; write the stalls (start, end) as JSON."""
+def record_stalls(seconds: float, path: Path, nap: float = 0.001, stall: float = STALL) -> None:
+    """
+    Sleep ``nap`` over and over for ``seconds``; write the stalls as JSON.
+
+    A stall is a wake-up more than ``stall`` [s] late, written as its (start, end) on
+    ``time.monotonic``, which other processes of this machine share.
+    """
     stalls = []
     last = time.monotonic()
     end = last + seconds
     while last < end:
         time.sleep(nap)
         now = time.monotonic()
-        if now - last > nap + STALL:
+        if now - last > nap + stall:
             stalls.append((last, now))
         last = now
     path.write_text(json.dumps(stalls), encoding='utf-8')
@@ -122,9 +127,10 @@ def main() -> int:
     parser.add_argument('--cycles', type=int, default=2000)
     parser.add_argument('--priority', type=int, default=80)
     parser.add_argument('--record-stalls', type=Path, help=argparse.SUPPRESS)
+    parser.add_argument('--stall-ms', type=float, default=STALL * 1e3, help=argparse.SUPPRESS)
     args = parser.parse_args()
-    if args.record_stalls is not None:          # one side of shared_stalls
-        record_stalls(args.seconds, args.record_stalls)
+    if args.record_stalls is not None:          # a sentinel (shared_stalls, bench_gait_node)
+        record_stalls(args.seconds, args.record_stalls, stall=args.stall_ms * 1e-3)
         return 0
     print(f'machine: {platform.machine()}, nproc {os.cpu_count()}, '
           f'{platform.platform()}, Python {platform.python_version()}, load average '
