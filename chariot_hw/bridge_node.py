@@ -46,21 +46,20 @@ import can
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry as OdometryMsg
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from chariot_gait.config import ConfigError, robot_from_params, RobotGeometry
+from chariot_gait.config import robot_from_params, RobotGeometry
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
 from chariot_hw.controller import Controller, Mode, Snapshot, Verdict
 from chariot_hw.loop import ControlLoop
 from chariot_ros.messages import joint_state_msg, odometry_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.process import ros_process
 
 NODE_NAME = 'hw_bridge'
 WARN_THROTTLE = 2.0     # [s]
@@ -348,26 +347,19 @@ class BridgeNode(LifecycleNode):
 
 def main(args: list[str] | None = None, bus_factory: BusFactory = open_bus) -> int:
     """Run the bridge until shut down; exit code 1 for invalid parameters."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    executor = SingleThreadedExecutor()
-    try:
-        node = BridgeNode(bus_factory=bus_factory)
-        executor.add_node(node)
-        executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ConfigError, ParameterException) as exc:
-        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
-        code = 1
-    finally:
-        if node is not None:
-            node.shutdown_bridge()
-            node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown()
-    return code
+    with ros_process(NODE_NAME, args) as status:
+        node = None
+        executor = SingleThreadedExecutor()
+        try:
+            node = BridgeNode(bus_factory=bus_factory)
+            executor.add_node(node)
+            executor.spin()
+        finally:
+            if node is not None:
+                node.shutdown_bridge()
+                node.destroy_node()
+            executor.shutdown()
+    return status.code
 
 
 if __name__ == '__main__':

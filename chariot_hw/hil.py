@@ -63,9 +63,7 @@ from builtin_interfaces.msg import Time as TimeMsg
 import can
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
-import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
@@ -80,6 +78,7 @@ from chariot_hw.controller import Controller
 from chariot_hw.emulator import BoardEmulator, STATE_FAULT
 from chariot_ros.messages import stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.process import ros_process
 from chariot_sim.physics import BaseState, ChariotSim, SimParams
 from chariot_sim.sim_node import ground_truth_odometry, SIM_PARAMETERS
 
@@ -435,40 +434,33 @@ def start_bridge(bridge: BridgeNode) -> bool:
 
 def main(args: list[str] | None = None) -> int:
     """Run chariot-hil until shut down; exit code 1 for invalid parameters or no bridge."""
-    rclpy.init(args=args)
-    hil_node: HilNode | None = None
-    bridge: BridgeNode | None = None
-    code = 0
-    executor = SingleThreadedExecutor()
-    try:
-        hil_node = HilNode()
-        bridge = BridgeNode(parameter_overrides=bridge_overrides(),
-                            cli_args=['--ros-args', '-r', f'odom:={WHEEL_ODOM}'])
-        hil = hil_node.attach(bridge)
-        executor.add_node(hil_node)
-        executor.add_node(bridge)
-        hil.start()                 # every node exists: nothing stalls the boards from here
-        if hil_node.autostart and not start_bridge(bridge):
-            code = 1
-        else:
-            executor.spin()
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ConfigError, ParameterException) as exc:
-        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
-        code = 1
-    finally:
-        if bridge is not None:
-            bridge.shutdown_bridge()
-        if hil_node is not None:
-            hil_node.stop()
-        if bridge is not None:
-            bridge.destroy_node()
-        if hil_node is not None:
-            hil_node.destroy_node()
-        executor.shutdown()
-        rclpy.try_shutdown()
-    return code
+    with ros_process(NODE_NAME, args) as status:
+        hil_node: HilNode | None = None
+        bridge: BridgeNode | None = None
+        executor = SingleThreadedExecutor()
+        try:
+            hil_node = HilNode()
+            bridge = BridgeNode(parameter_overrides=bridge_overrides(),
+                                cli_args=['--ros-args', '-r', f'odom:={WHEEL_ODOM}'])
+            hil = hil_node.attach(bridge)
+            executor.add_node(hil_node)
+            executor.add_node(bridge)
+            hil.start()             # every node exists: nothing stalls the boards from here
+            if hil_node.autostart and not start_bridge(bridge):
+                status.code = 1
+            else:
+                executor.spin()
+        finally:
+            if bridge is not None:
+                bridge.shutdown_bridge()
+            if hil_node is not None:
+                hil_node.stop()
+            if bridge is not None:
+                bridge.destroy_node()
+            if hil_node is not None:
+                hil_node.destroy_node()
+            executor.shutdown()
+    return status.code
 
 
 if __name__ == '__main__':

@@ -44,8 +44,6 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.time import Time
@@ -58,6 +56,7 @@ from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.markers import MarkerBuilder
 from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettings, to_python
+from chariot_ros.process import ros_process
 
 NODE_NAME = 'gait'
 FRAME = 'base_link'
@@ -301,22 +300,15 @@ class GaitNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the gait node until shut down; exit code 1 for invalid parameters."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    try:
-        node = GaitNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ConfigError, ParameterException) as exc:
-        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
-        code = 1
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    with ros_process(NODE_NAME, args) as status:
+        node = None
+        try:
+            node = GaitNode()
+            rclpy.spin(node)
+        finally:
+            if node is not None:
+                node.destroy_node()
+    return status.code
 
 
 if __name__ == '__main__':

@@ -34,16 +34,16 @@ import threading
 from typing import Any
 
 import rclpy
-from rclpy.exceptions import ParameterException
-from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor
+from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 import yaml
 
-from chariot_gait.config import ConfigError, default_config_path
+from chariot_gait.config import default_config_path
 from chariot_ros.gait_node import GaitNode
 from chariot_ros.params import flatten
+from chariot_ros.process import ros_process
 
 NodeFactory = Callable[..., Node]
 
@@ -101,38 +101,31 @@ def main(argv: list[str] | None = None) -> int:
     if not isinstance(doc, Mapping):
         print(f'chariot-run: error: {path} is not a parameter file', file=sys.stderr)
         return 2
-    rclpy.init(args=argv)
-    nodes: list[Node] = []
-    code = 0
-    try:
-        executor = MultiThreadedExecutor(num_threads=args.threads)
-        sim: Any = None
-        for name in args.nodes:
-            node = node_factory(name)(namespace=args.namespace,
-                                      parameter_overrides=overrides(doc, name))
-            nodes.append(node)
-            if name == SIM:
-                sim = node
+    with ros_process('chariot_run', argv) as status:
+        nodes: list[Node] = []
+        try:
+            executor = MultiThreadedExecutor(num_threads=args.threads)
+            sim: Any = None
+            for name in args.nodes:
+                node = node_factory(name)(namespace=args.namespace,
+                                          parameter_overrides=overrides(doc, name))
+                nodes.append(node)
+                if name == SIM:
+                    sim = node
+                else:
+                    executor.add_node(node)
+            if sim is None:
+                executor.spin()
             else:
-                executor.add_node(node)
-        if sim is None:
-            executor.spin()
-        else:
-            spinner = threading.Thread(target=executor.spin, daemon=True)
-            spinner.start()
-            sim_executor = SingleThreadedExecutor()
-            sim_executor.add_node(sim)
-            sim.run(sim_executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ConfigError, ParameterException) as exc:
-        rclpy.logging.get_logger('chariot_run').error(f'invalid parameters: {exc}')
-        code = 1
-    finally:
-        for node in nodes:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+                spinner = threading.Thread(target=executor.spin, daemon=True)
+                spinner.start()
+                sim_executor = SingleThreadedExecutor()
+                sim_executor.add_node(sim)
+                sim.run(sim_executor)
+        finally:
+            for node in nodes:
+                node.destroy_node()
+    return status.code
 
 
 if __name__ == '__main__':

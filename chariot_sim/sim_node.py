@@ -47,7 +47,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
@@ -58,6 +58,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from chariot_gait.config import ConfigError, robot_from_params
 from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.process import ros_process
 from chariot_sim.physics import (BaseState, ChariotSim, FootTarget, infer_grounded, SimParams,
                                  TERRAINS)
 
@@ -251,25 +252,18 @@ class SimNode(Node):
 
 def main(args: list[str] | None = None) -> int:
     """Run the sim node until shut down; exit code 1 for invalid parameters."""
-    rclpy.init(args=args)
-    node = None
-    code = 0
-    executor = SingleThreadedExecutor()
-    try:
-        node = SimNode()
-        executor.add_node(node)
-        node.run(executor)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ConfigError as exc:
-        rclpy.logging.get_logger(NODE_NAME).error(f'invalid parameters: {exc}')
-        code = 1
-    finally:
-        executor.shutdown()
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return code
+    with ros_process(NODE_NAME, args) as status:
+        node = None
+        executor = SingleThreadedExecutor()
+        try:
+            node = SimNode()
+            executor.add_node(node)
+            node.run(executor)
+        finally:
+            executor.shutdown()
+            if node is not None:
+                node.destroy_node()
+    return status.code
 
 
 if __name__ == '__main__':
