@@ -86,18 +86,11 @@ def _quaternion(yaw: float) -> tuple[float, float, float, float]:
 class BridgeNode(LifecycleNode):
     """The ``hw_bridge`` lifecycle node (see the module docstring)."""
 
-    def __init__(self, bus_factory: BusFactory = open_bus,
-                 clock: Callable[[], float] = time.monotonic,
-                 loop_sleep: Callable[[float], None] = time.sleep, **kwargs: Any) -> None:
-        """
-        Declare and validate the parameters; configure + activate with ``autostart``.
-
-        ``clock`` [s] times the controller (feedback, timeouts) and its loop, which sleeps
-        with ``loop_sleep``; both are the wall clock on the robot (chariot-hil: HIL time).
-        """
+    def __init__(self, bus_factory: BusFactory = open_bus, **kwargs: Any) -> None:
+        """Declare and validate the parameters; configure + activate with ``autostart``."""
         super().__init__(NODE_NAME, **kwargs)
-        self._hw_clock = clock
-        self._loop_sleep = loop_sleep
+        self._hw_clock: Callable[[], float] = time.monotonic      # see set_timebase
+        self._loop_sleep: Callable[[float], None] = time.sleep
         shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
         values = declare_all(self, hw_specs())
         self.robot: RobotGeometry = robot_from_params(nest(shared))
@@ -123,7 +116,12 @@ class BridgeNode(LifecycleNode):
 
     def set_timebase(self, clock: Callable[[], float],
                      loop_sleep: Callable[[float], None]) -> None:
-        """Replace the clock and the loop's sleep (see ``__init__``); only before configure."""
+        """
+        Replace the wall clock [s] of the controller and its loop, and the loop's sleep.
+
+        Only before configure (so not with ``autostart``); chariot-hil runs the bridge on the
+        HIL time this way.
+        """
         if self.controller is not None:
             raise RuntimeError('set_timebase: the bridge is already configured')
         self._hw_clock = clock
