@@ -84,10 +84,8 @@ def percentile(samples: list[float], q: float) -> float:
 class Figures:
     """What one measured node did."""
 
-    sent: int
-    latencies: list[float]
+    latencies: list[float]        # [s] per command; inf: no answer within its period
     paused: list[bool]            # per command: the sentinel saw the machine pause meanwhile
-    answered: list[bool]          # per command
     cpu_share: float
     rss_mb: float
     peak_mb: float
@@ -139,7 +137,6 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
         sent = 0
         latencies: list[float] = []
         windows: list[tuple[float, float]] = []      # per command: publish .. answer/deadline
-        answers: list[bool] = []
         period = 1.0 / RATE
         cpu0, wall0 = cpu_seconds(node.pid), time.monotonic()
         start = time.monotonic()
@@ -157,10 +154,8 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
                 if answered_at is None:
                     answered_at = next((t_rx for t_rx, value in received[mark:] if value == v),
                                        None)
-            if answered_at is not None:
-                latencies.append(answered_at - t_pub)
+            latencies.append(math.inf if answered_at is None else answered_at - t_pub)
             windows.append((t_pub, deadline if answered_at is None else answered_at))
-            answers.append(answered_at is not None)
             sent += 1
         cpu1, wall1 = cpu_seconds(node.pid), time.monotonic()
         mem = memory_kib(node.pid)
@@ -177,32 +172,27 @@ def measure(command: list[str], name: str, watch: bool = False) -> Figures | Non
             node.wait(10)
         except subprocess.TimeoutExpired:
             node.kill()
-    return Figures(sent, latencies, paused, answers, (cpu1 - cpu0) / (wall1 - wall0),
+    return Figures(latencies, paused, (cpu1 - cpu0) / (wall1 - wall0),
                    mem['VmRSS'] / 1024, mem['VmHWM'] / 1024, len(watched))
-
-
-def lat_all(figures: Figures) -> list[float]:
-    """Return the latency [s] of every command, unanswered ones as infinite."""
-    answered = iter(figures.latencies)
-    return [next(answered) if ok else math.inf for ok in figures.answered]
 
 
 def report(label: str, figures: Figures) -> None:
     """Print the figures of one node."""
-    lat = figures.latencies
-    missed = figures.sent - len(lat)
+    sent = len(figures.latencies)
+    lat = [x for x in figures.latencies if math.isfinite(x)]
+    missed = sent - len(lat)
     med, p99 = statistics.median(lat), percentile(lat, 0.99)
     # a command not answered within its period counts as slower than the period
-    p99_all = percentile(lat + [math.inf] * missed, 0.99)
-    print(f'{label}: {figures.sent} commands at {RATE:.0f} Hz over {DURATION:.0f} s, '
+    p99_all = percentile(figures.latencies, 0.99)
+    print(f'{label}: {sent} commands at {RATE:.0f} Hz over {DURATION:.0f} s, '
           f'answered {len(lat)}, missed {missed} (no answer within one command period)')
     print(f'  latency cmd_vel -> cmd_vel_limited: median {med * 1e3:.2f} ms, p99 '
           f'{p99 * 1e3:.2f} ms, max {max(lat) * 1e3:.2f} ms over answered commands; p99 over '
           f'all commands {p99_all * 1e3:.2f} ms (target p99 <= 5 ms)')
-    clear = [lat for lat, hit in zip(lat_all(figures), figures.paused, strict=True) if not hit]
+    clear = [x for x, hit in zip(figures.latencies, figures.paused, strict=True) if not hit]
     hits = sum(figures.paused)
     print(f'  the machine paused (sentinel woke > {SENTINEL_STALL * 1e3:g} ms late) during '
-          f'{hits} of {figures.sent} commands; over the other {len(clear)}: median '
+          f'{hits} of {sent} commands; over the other {len(clear)}: median '
           f'{statistics.median(clear) * 1e3:.2f} ms, p99 {percentile(clear, 0.99) * 1e3:.2f} ms '
           f'(unanswered counted as infinite)')
     print(f'  CPU {figures.cpu_share * 100:.1f} % of one core (target <= 10 %), RSS '
