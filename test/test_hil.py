@@ -157,9 +157,13 @@ def make_bench(params: SimParams | None = None, **overrides: Any) -> Bench:
 
 
 @pytest.fixture
-def bench() -> Iterator[Bench]:
-    """Yield a bench with the boards answering and the drivers enabled."""
-    b = make_bench()
+def bench(request: pytest.FixtureRequest) -> Iterator[Bench]:
+    """
+    Yield a bench with the boards answering and the drivers enabled.
+
+    An indirect parameter gives the keyword arguments of :func:`make_bench`.
+    """
+    b = make_bench(**getattr(request, 'param', {}))
     try:
         b.hil.step()
         assert b.ctrl.wait_for_boards(0.0) == []
@@ -257,21 +261,17 @@ def test_gait_turns_the_robot_through_bridge_and_boards(bench: Bench) -> None:
     assert math.degrees(bench.sim.base().tilt) < 3.0
 
 
-def test_gait_walks_rough_terrain_through_bridge_and_boards() -> None:
-    b = make_bench(SimParams(terrain='rough', terrain_seed=1))
-    try:
-        b.hil.step()
-        b.ctrl.enable()
-        b.run(0.5)
-        x0 = b.sim.base().position[0]
-        snap, integral, _ = b.walk(4.0, 0.2)
-        moved = b.sim.base().position[0] - x0
-        print(f'hand-stepped HIL, rough terrain: moved {moved:.3f} m, integral {integral:.3f} m')
-        assert snap.mode is Mode.ACTIVE, snap.reason
-        assert moved == pytest.approx(integral, rel=0.15)
-        assert math.degrees(b.sim.base().tilt) < 5.0
-    finally:
-        b.close()
+@pytest.mark.parametrize('bench', [{'params': SimParams(terrain='rough', terrain_seed=1)}],
+                         indirect=True)
+def test_gait_walks_rough_terrain_through_bridge_and_boards(bench: Bench) -> None:
+    bench.run(0.5)
+    x0 = bench.sim.base().position[0]
+    snap, integral, _ = bench.walk(4.0, 0.2)
+    moved = bench.sim.base().position[0] - x0
+    print(f'hand-stepped HIL, rough terrain: moved {moved:.3f} m, integral {integral:.3f} m')
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    assert moved == pytest.approx(integral, rel=0.15)
+    assert math.degrees(bench.sim.base().tilt) < 5.0
 
 
 def test_safe_state_mid_stride_is_calm(bench: Bench) -> None:
@@ -296,26 +296,21 @@ def test_safe_state_mid_stride_is_calm(bench: Bench) -> None:
     assert worst_torque < 5.0
 
 
-def test_sim_gains_at_5_ms_are_caught_and_calmed() -> None:
+@pytest.mark.parametrize('bench', [{'kp': JointGains().kp, 'kd': JointGains().kd}],
+                         indirect=True)
+def test_sim_gains_at_5_ms_are_caught_and_calmed(bench: Bench) -> None:
     """
     The sim's 1 kHz gains are unstable at 5 ms: the bridge latches SAFE and damps the whip.
 
     This is the HIL finding that set the committed gains; it also checks that a bad tuning
     ends in the documented safe state rather than in a leg thrashing at the torque limit.
     """
-    sim_gains = JointGains()
-    b = make_bench(kp=sim_gains.kp, kd=sim_gains.kd)
-    try:
-        b.hil.step()
-        b.ctrl.enable()
-        snap = b.run(0.3)
-        assert snap.mode is Mode.SAFE and 'encoder jump' in snap.reason, snap.reason
-        b.run(1.0)
-        speed = b.leg_speed()
-        print(f'sim gains at 5 ms: {snap.reason}; fastest leg joint 1 s later {speed:.3f} rad/s')
-        assert speed < 0.5
-    finally:
-        b.close()
+    snap = bench.run(0.3)
+    assert snap.mode is Mode.SAFE and 'encoder jump' in snap.reason, snap.reason
+    bench.run(1.0)
+    speed = bench.leg_speed()
+    print(f'sim gains at 5 ms: {snap.reason}; fastest leg joint 1 s later {speed:.3f} rad/s')
+    assert speed < 0.5
 
 
 def test_lockstep_runs_one_control_cycle_per_period(bench: Bench) -> None:
