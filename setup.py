@@ -22,17 +22,16 @@ from setuptools import find_packages, setup
 PACKAGE_NAME = 'chariot'
 
 # Every executable of the package, in one place: installed into lib/chariot (ros2 run chariot
-# NAME, see setup.cfg) by colcon, and into the venv's bin/ by pip.  Add gait_node, sim_node,
-# hw_bridge, chariot-hil here as they land.
+# NAME, see setup.cfg) by colcon, and into the venv's bin/ by pip.
 CONSOLE_SCRIPTS = [
     'chariot-scenario = chariot_sim.scenario:main',
     'chariot-paper = chariot_sim.paper:main',
     'gait_node = chariot_ros.gait_node:main',
     'chariot-run = chariot_ros.run:main',
-    'hw_bridge = chariot_hw.bridge_node:main',
-    'chariot-hil = chariot_hw.hil:main',
-    'sim_node = chariot_sim.sim_node:main',
-    'chariot-urdf = chariot_sim.urdf:main',
+    'hw_bridge = chariot_ros.bridge_node:main',
+    'chariot-hil = chariot_ros.hil_node:main',
+    'sim_node = chariot_ros.sim_node:main',
+    'chariot-urdf = chariot_model.urdf:main',
 ]
 
 

@@ -29,8 +29,9 @@ import statistics
 import tempfile
 import time
 
-from chariot_gait.config import default_config_path, load_config
+from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
+from chariot_model.resources import default_config_path
 from chariot_sim.scenario import main as scenario_main
 
 DT = 0.03

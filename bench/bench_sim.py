@@ -26,7 +26,8 @@ import os
 import platform
 import time
 
-from chariot_gait.config import default_config_path, load_config
+from chariot_gait.config import load_config
+from chariot_model.resources import default_config_path
 from chariot_sim.physics import SimParams
 from chariot_sim.pybullet_engine import PyBulletEngine
 

@@ -12,4 +12,14 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""ROS-free core of Chariot: the two-leg-returning free gait and its creep baseline."""
+
+"""
+The two-leg-returning free gait of Sec. 2 and its creep baseline, ROS-free.
+
+Gait settings (:mod:`.config`), the gait controller (:mod:`.gait`) and its equations
+(:mod:`.trajectory`, :mod:`.timing`, :mod:`.restriction`, :mod:`.stability`).  Time and
+parameters are passed in; nothing here reads a clock.
+
+May import: the standard library and :mod:`chariot_model` (the robot geometry).  Never
+chariot_sim, chariot_hw, chariot_hil, chariot_ros or rclpy.
+"""

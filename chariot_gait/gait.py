@@ -41,12 +41,13 @@ import enum
 import math
 from typing import NamedTuple
 
-from chariot_gait.config import GaitParams, LegGeometry, RobotGeometry, SwingParams
-from chariot_gait.odometry import arc_delta
+from chariot_gait.config import GaitParams, SwingParams
 from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
 from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
+from chariot_model.geometry import LegGeometry, RobotGeometry
+from chariot_model.odometry import arc_delta
 
 
 MIN_COMMAND = 1e-9   # [m/s], [rad/s] command components below this count as zero

@@ -39,7 +39,7 @@ from dataclasses import dataclass
 import math
 from typing import NamedTuple
 
-from chariot_gait.config import Workspace
+from chariot_model.geometry import Workspace
 
 TWO_PI = 2.0 * math.pi
 _LINE_SPAN = 20.0     # [m] half-length of the straight path searched for workspace borders

@@ -30,10 +30,10 @@ import math
 from pathlib import Path
 from typing import Any
 
-import yaml
-
-from chariot_gait.config import ConfigError, RobotGeometry
 from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
+from chariot_model.geometry import RobotGeometry
+from chariot_model.params_file import node_section, read_parameter_file
+from chariot_model.validation import ConfigError
 
 JOINT_KINDS = ('yaw', 'hip', 'knee', 'wheel')
 LEG_JOINTS = ('yaw', 'hip', 'knee')
@@ -256,12 +256,7 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
 
 def load_hw_config(path: str | Path, robot: RobotGeometry) -> HwConfig:
     """Read the ``hw_bridge`` section of a parameter file (defaults where it is absent)."""
-    path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text(encoding='utf-8')) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        raise ConfigError(f'cannot read {path}: {exc}') from exc
-    section = (doc.get(SECTION) or {}).get('ros__parameters') or {}
-    if not isinstance(section, Mapping):
-        raise ConfigError(f'{path}: {SECTION}.ros__parameters must be a mapping')
-    return hw_from_params(section, robot)
+        return hw_from_params(node_section(read_parameter_file(path), SECTION), robot)
+    except ConfigError as exc:
+        raise ConfigError(f'{path}: {exc}') from exc

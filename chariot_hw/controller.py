@@ -26,7 +26,7 @@ configuration; :meth:`Controller.step` is one control cycle (the thread of
    is an encoder jump) and the wheel odometry;
 3. check the faults, latching the safe state (:attr:`Mode.SAFE`) on any of them;
 4. compute the joint torques: in :attr:`Mode.ACTIVE` the shared IK + PD law
-   (:mod:`chariot_hw.kinematics`, :mod:`chariot_hw.joint_control`) towards the latest foot
+   (:mod:`chariot_model.kinematics`, :mod:`chariot_model.joint_control`) towards the latest foot
    targets and a velocity loop on the wheels; in :attr:`Mode.SAFE` pure damping
    (``-damping * qd``, no position held); clamped to ``tau_max``, never NaN;
 5. encode (:mod:`chariot_hw.codec`, saturating) and send one command frame per board.
@@ -46,12 +46,12 @@ import threading
 
 import can
 
-from chariot_gait.config import RobotGeometry
 from chariot_hw import codec
 from chariot_hw.config import HwConfig, JOINT_KINDS, WHEEL_BOARD
-from chariot_hw.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_hw.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
 from chariot_hw.protocol import Command, Feedback, Protocol
+from chariot_model.geometry import RobotGeometry
+from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
+from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
 
 CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence

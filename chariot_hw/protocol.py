@@ -37,8 +37,8 @@ from pathlib import Path
 import can
 import cantools
 
-from chariot_gait.resources import share_file
 from chariot_hw.codec import checksum
+from chariot_model.resources import share_file
 
 DBC_FILE = 'config/chariot3_can.dbc'
 ID_SPAN = 0x80                   # board IDs 0..127 per frame kind

@@ -14,7 +14,10 @@
 
 
 """
-ROS 2 adapters of the ROS-free gait library: the gait node and its helpers.
+The ROS 2 nodes of Chariot: thin adapters around the ROS-free layers below.
 
-Only this package imports rclpy; :mod:`chariot_gait` stays ROS-free.
+The gait node, the sim node, the hardware bridge, chariot-hil's node, the process entry and
+the launch helper, with their messages, diagnostics and parameter declarations.  Only this
+package imports rclpy and the ROS message packages; it may import every other chariot_*
+package.
 """

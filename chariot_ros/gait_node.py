@@ -50,8 +50,8 @@ from rclpy.time import Time
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
-from chariot_gait.config import ConfigError
 from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.markers import MarkerBuilder

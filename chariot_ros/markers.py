@@ -24,9 +24,9 @@ from geometry_msgs.msg import Point
 from std_msgs.msg import ColorRGBA
 from visualization_msgs.msg import Marker, MarkerArray
 
-from chariot_gait.config import RobotGeometry, Workspace
 from chariot_gait.gait import GaitOutput, Phase
 from chariot_gait.stability import convex_hull
+from chariot_model.geometry import RobotGeometry, Workspace
 
 FRAME = 'base_link'
 PHASE_COLOURS = {

@@ -33,9 +33,10 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from chariot_gait.config import (ConfigError, gait_from_params, GAIT_TYPES, GaitParams,
-                                 robot_from_params, RobotGeometry, swing_from_params,
+from chariot_gait.config import (gait_from_params, GAIT_TYPES, GaitParams, swing_from_params,
                                  SwingParams)
+from chariot_model.geometry import robot_from_params, RobotGeometry
+from chariot_model.validation import ConfigError
 
 
 @dataclass(frozen=True)

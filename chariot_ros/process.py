@@ -24,7 +24,7 @@ import rclpy
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
-from chariot_gait.config import ConfigError
+from chariot_model.validation import ConfigError
 
 
 @dataclass

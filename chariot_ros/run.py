@@ -40,7 +40,7 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 import yaml
 
-from chariot_gait.config import default_config_path
+from chariot_model.resources import default_config_path
 from chariot_ros.gait_node import GaitNode
 from chariot_ros.params import flatten
 from chariot_ros.process import ros_process
@@ -55,7 +55,7 @@ NODE_NAMES = ('gait', SIM)
 def node_factory(name: str) -> NodeFactory:
     """Return the class of node ``name`` (one of :data:`NODE_NAMES`)."""
     if name == SIM:
-        from chariot_sim.sim_node import SimNode    # pybullet is imported only when asked for
+        from chariot_ros.sim_node import SimNode    # pybullet is imported only when asked for
         return SimNode
     return GaitNode
 

@@ -13,4 +13,10 @@
 # limitations under the License.
 
 
-"""ROS-free scenario runner: drive the Chariot gait with command profiles and record the run."""
+"""
+The simulated Chariot 3, ROS-free: PyBullet physics, terrain, the scenario runner and plots.
+
+May import: the standard library, numpy, pybullet, matplotlib, :mod:`chariot_model` and
+:mod:`chariot_gait` (the scenario runner runs the gait).  Never chariot_hw, chariot_hil,
+chariot_ros or rclpy.
+"""

@@ -18,8 +18,8 @@ Simulation engines that carry out the gait's output.
 
 An engine is anything with :class:`Engine`'s ``step``: it advances the gait by one cycle under
 a command and reports the gait output and the body pose in the world.  Engines are created by
-name through :data:`ENGINES` (name -> factory), so a physics engine (e.g. ``pybullet``) can be
-added later without touching the scenario runner.
+name through :data:`chariot_sim.engines.ENGINES` (name -> factory), so a physics engine can be
+added without touching the scenario runner.
 
 The ``kinematic`` engine simply applies the gait output: the body follows the restricted
 ``(v, omega)`` by exact arc integration and the feet are where the gait says.
@@ -27,11 +27,8 @@ The ``kinematic`` engine simply applies the gait output: the body follows the re
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any, Protocol
-
-from chariot_gait.config import ChariotConfig
 
 
 @dataclass(frozen=True)
@@ -69,24 +66,3 @@ class KinematicEngine:
         out = self._gait.step(cmd_v, cmd_omega, dt)
         self._pose = self._pose.integrate(out.v, out.omega, dt)
         return EngineStep(gait=out, x=self._pose.x, y=self._pose.y, yaw=self._pose.yaw)
-
-
-def make_kinematic(config: ChariotConfig, gait_name: str) -> KinematicEngine:
-    """Build the kinematic engine running gait ``gait_name`` of ``config``."""
-    from chariot_gait.gait import FreeGait
-    from chariot_gait.odometry import Pose2D
-    gait = FreeGait(config.robot, config.swing, config.gait(gait_name))
-    return KinematicEngine(gait, Pose2D(0.0, 0.0, 0.0))
-
-
-def make_pybullet(config: ChariotConfig, gait_name: str) -> Engine:
-    """Build the PyBullet engine (gait + physics, :mod:`chariot_sim.pybullet_engine`)."""
-    from chariot_sim.pybullet_engine import PyBulletEngine
-    return PyBulletEngine(config, gait_name)
-
-
-EngineFactory = Callable[[ChariotConfig, str], Engine]
-ENGINES: Mapping[str, EngineFactory] = {
-    'kinematic': make_kinematic,
-    'pybullet': make_pybullet,
-}

@@ -34,8 +34,9 @@ import math
 from pathlib import Path
 from typing import Any
 
-from chariot_gait.config import ChariotConfig, default_config_path, GaitParams, load_config
+from chariot_gait.config import ChariotConfig, GaitParams, load_config
 from chariot_gait.gait import FreeGait
+from chariot_model.resources import default_config_path
 
 
 def run(cfg: ChariotConfig, params: GaitParams, segments: Sequence[tuple[float, float, float]],

@@ -17,14 +17,14 @@
 PyBullet physics of Chariot 3 (ROS-free): the world, the robot and its joint control.
 
 Used by the pybullet scenario engine (:mod:`chariot_sim.pybullet_engine`) and by the ROS node
-(:mod:`chariot_sim.sim_node`).  Headless (``DIRECT``) unless ``gui`` is set.
+(:mod:`chariot_ros.sim_node`).  Headless (``DIRECT``) unless ``gui`` is set.
 
 Every physics step (``physics_dt``, 1 ms by default):
 
 - each leg's foot target (``base_link``, ground at ``z = -wheel_radius``) is advanced by its
   feed-forward velocity since it was set, turned into joint angles by the shared inverse
-  kinematics (:mod:`chariot_hw.kinematics`) and into joint torques by the shared PD +
-  feed-forward law (:mod:`chariot_hw.joint_control`); the default velocity motors of the leg
+  kinematics (:mod:`chariot_model.kinematics`) and into joint torques by the shared PD +
+  feed-forward law (:mod:`chariot_model.joint_control`); the default velocity motors of the leg
   joints are disabled (``VELOCITY_CONTROL, force=0``) and the torques sent with
   ``TORQUE_CONTROL`` every step;
 - the wheels follow ``(v, omega)`` through the tread and wheel radius (velocity control with
@@ -56,10 +56,10 @@ from typing import Any
 import numpy as np
 import pybullet
 
-from chariot_gait.config import RobotGeometry
-from chariot_hw.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_hw.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
-from chariot_sim.urdf import build_urdf, FOOT_RADIUS, WHEEL_NAMES
+from chariot_model.geometry import RobotGeometry
+from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
+from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
+from chariot_model.urdf import build_urdf, FOOT_RADIUS, WHEEL_NAMES
 
 TERRAINS = ('flat', 'rough')
 Vec3 = tuple[float, float, float]

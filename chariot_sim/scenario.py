@@ -45,9 +45,12 @@ import sys
 import time
 from typing import Any, NoReturn, TextIO
 
-from chariot_gait.config import ChariotConfig, ConfigError, default_config_path, load_config
+from chariot_gait.config import ChariotConfig, load_config
+from chariot_model.resources import default_config_path
+from chariot_model.validation import ConfigError
 from chariot_sim import metrics
-from chariot_sim.engine import Engine, ENGINES
+from chariot_sim.engine import Engine
+from chariot_sim.engines import ENGINES
 from chariot_sim.profiles import BUILTIN_NAMES, CommandProfile, load_profile, ProfileError
 from chariot_sim.trace import LegSample, TraceRow, write_trace
 

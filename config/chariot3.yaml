@@ -76,7 +76,7 @@ gait:
     markers_period: 0.2          # [s] foot_markers period (RViz needs a few Hz)
     # ---- end of the gait node block
 
-# ---- sim node (chariot_sim/sim_node.py, PyBullet); also read by `--engine pybullet`.
+# ---- sim node (chariot_ros/sim_node.py, PyBullet); also read by `--engine pybullet`.
 sim:
   ros__parameters:
     physics_dt: 0.001            # [s] physics step
@@ -93,7 +93,7 @@ sim:
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
 
-# ---- hardware bridge (chariot_hw/bridge_node.py, chariot-hil); see docs/hardware.md.
+# ---- hardware bridge (chariot_ros/bridge_node.py, chariot-hil); see docs/hardware.md.
 # Per-joint-kind lists: [yaw, hip, knee, wheel].  Frame IDs: config/chariot3_can.dbc + board ID.
 hw_bridge:
   ros__parameters:

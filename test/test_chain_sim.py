@@ -43,7 +43,7 @@ def test_gait_and_sim_nodes_walk_together(tmp_path: Path) -> None:
     """The simulated robot follows cmd_vel through the gait node, over DDS."""
     sim = spawn_node(DOMAIN_ID, tmp_path / 'sim.log', '-p', 'use_sim_time:=true', '-p',
                      f'real_time_factor:={RATE}', params_file=None,
-                     module='chariot_sim.sim_node')
+                     module='chariot_ros.sim_node')
     gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
     probe = Probe(DOMAIN_ID)
     odom: list[Odometry] = []

@@ -23,9 +23,10 @@ from pathlib import Path
 from conftest import DT, run_segments
 import pytest
 
-from chariot_gait.config import ChariotConfig, ConfigError, load_config
+from chariot_gait.config import ChariotConfig, load_config
 from chariot_gait.gait import FreeGait, Phase
 from chariot_gait.trajectory import Direction, momentary_trajectory
+from chariot_model.validation import ConfigError
 
 DATA = Path(__file__).resolve().parent / 'data'
 

@@ -21,7 +21,6 @@ import math
 import pytest
 
 from chariot_gait.config import ChariotConfig, SwingParams
-from chariot_gait.odometry import Pose2D
 from chariot_gait.restriction import (guard_scale_limit, omega_max_turning, scale_command,
                                       speed_scale_limit, v_max_straight)
 from chariot_gait.stability import stability_margin
@@ -29,6 +28,7 @@ from chariot_gait.timing import (t_down, t_r_complete, t_r_support_leg, t_r_swin
                                  t_up_remaining)
 from chariot_gait.trajectory import (Direction, landing_point, momentary_trajectory,
                                      path_speed)
+from chariot_model.odometry import Pose2D
 
 SWING = SwingParams(h_lift=0.15, v_up=0.5, v_r=0.5, v_down=0.5)
 

@@ -29,8 +29,9 @@ import py_compile
 import pytest
 import yaml
 
-from chariot_gait.config import ConfigError, load_config
+from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
+from chariot_model.validation import ConfigError
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.diagnostics import gait_state
 from chariot_ros.markers import MarkerBuilder

@@ -48,13 +48,14 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 
-from chariot_gait.config import load_config, RobotGeometry
+from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
+from chariot_hil.lockstep import Hil
 from chariot_hw.config import HwConfig, load_hw_config
 from chariot_hw.controller import Controller, Mode, Snapshot
-from chariot_hw.hil import Hil
-from chariot_hw.joint_control import JointGains
 from chariot_hw.loop import ControlLoop
+from chariot_model.geometry import RobotGeometry
+from chariot_model.joint_control import JointGains
 from chariot_sim.physics import ChariotSim, SimParams
 
 DOMAIN_ID = 121
@@ -355,7 +356,7 @@ def test_lockstep_physics_runs_on_when_the_loop_stops(bench: Bench) -> None:
 def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
     """The chain gait -> bridge -> CAN -> boards -> physics follows cmd_vel, over DDS."""
     hil = spawn_node(DOMAIN_ID, tmp_path / 'hil.log', '-p', 'use_sim_time:=true',
-                     module='chariot_hw.hil')
+                     module='chariot_ros.hil_node')
     gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
     probe = Probe(DOMAIN_ID)
     got: dict[str, list[Any]] = {'odom': [], 'wheel_odom': [], 'joint_states': [],

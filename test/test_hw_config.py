@@ -22,9 +22,10 @@ from pathlib import Path
 import pytest
 import yaml
 
-from chariot_gait.config import ConfigError, load_config
+from chariot_gait.config import load_config
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig, load_hw_config
-from chariot_hw.joint_control import JointGains
+from chariot_model.joint_control import JointGains
+from chariot_model.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
@@ -53,7 +54,7 @@ def test_yaml_section_is_valid() -> None:
 
 
 def test_same_limits_and_foot_as_the_sim_own_gains_for_5_ms() -> None:
-    from chariot_sim.urdf import FOOT_RADIUS
+    from chariot_model.urdf import FOOT_RADIUS
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
     gains = JointGains()                 # the sim's, for its 1 kHz loop

@@ -43,10 +43,10 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from chariot_gait.config import load_config
-from chariot_hw.bridge_node import BridgeNode
 from chariot_hw.config import load_hw_config
 from chariot_hw.controller import Controller
 from chariot_hw.emulator import BoardEmulator, SimplePlant
+from chariot_ros.bridge_node import BridgeNode
 
 DOMAINS = itertools.count(100)
 _CHANNELS = itertools.count()
@@ -236,7 +236,7 @@ def test_deactivate_zeroes_and_reactivate(harness: Harness) -> None:
 
 
 def test_same_topics_as_the_sim_node(harness: Harness) -> None:
-    from chariot_sim.sim_node import SimNode
+    from chariot_ros.sim_node import SimNode
     sim = SimNode(context=harness.context)
     try:
         harness.executor.add_node(sim)

@@ -23,9 +23,9 @@ import numpy as np
 import pytest
 
 from chariot_gait.config import ChariotConfig
-from chariot_hw.joint_control import gravity_feedforward, JointCommand, JointGains, pd_torque
-from chariot_hw.kinematics import clamp_to_workspace, robot_kinematics
-from chariot_sim.urdf import build_urdf
+from chariot_model.joint_control import gravity_feedforward, JointCommand, JointGains, pd_torque
+from chariot_model.kinematics import clamp_to_workspace, robot_kinematics
+from chariot_model.urdf import build_urdf
 
 SAMPLES = 10_000
 
@@ -126,7 +126,7 @@ def test_clamp_to_workspace(cfg: ChariotConfig) -> None:
 def test_committed_urdf_is_generated(cfg: ChariotConfig) -> None:
     text = build_urdf(cfg.robot)
     assert (ROOT / 'urdf' / 'chariot3.urdf').read_text(encoding='utf-8') == text, \
-        'urdf/chariot3.urdf is stale: run python -m chariot_sim.urdf'
+        'urdf/chariot3.urdf is stale: run python -m chariot_model.urdf'
     for leg in cfg.robot.leg_names:
         for joint in ('yaw', 'hip', 'knee'):
             assert f'<joint name="{leg}_{joint}" type="revolute">' in text

@@ -39,7 +39,7 @@ JOINTS = [f'{leg}_{j}' for leg in LEGS for j in ('yaw', 'hip', 'knee')] + \
 def spawn_sim(log: Path) -> NodeProcess:
     """Start the sim node (python -m, sim time, 2x real time) on our domain."""
     return spawn_node(DOMAIN_ID, log, '-p', 'use_sim_time:=true', '-p', 'real_time_factor:=2.0',
-                      params_file=None, module='chariot_sim.sim_node')
+                      params_file=None, module='chariot_ros.sim_node')
 
 
 def targets_msg(stance: list[tuple[float, float]], ground: float) -> MultiDOFJointTrajectory:

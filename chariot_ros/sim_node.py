@@ -55,7 +55,8 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from chariot_gait.config import ConfigError, robot_from_params
+from chariot_model.geometry import robot_from_params
+from chariot_model.validation import ConfigError
 from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_ros.process import ros_process

@@ -19,9 +19,9 @@
 The whole chain of the robot runs here: gait node -> ``hw_bridge`` -> CAN (a python-can
 ``virtual`` bus) -> emulated boards (:mod:`chariot_hw.emulator`) -> PyBullet
 (:meth:`chariot_sim.physics.ChariotSim.step_torques`).  Two nodes, together exposing the
-topics of :mod:`chariot_sim.sim_node`:
+topics of :mod:`chariot_ros.sim_node`:
 
-- ``hw_bridge`` (:class:`chariot_hw.bridge_node.BridgeNode`, as on the robot): subscribes
+- ``hw_bridge`` (:class:`chariot_ros.bridge_node.BridgeNode`, as on the robot): subscribes
   ``foot_targets`` and ``cmd_vel_limited``, publishes ``joint_states`` (from the encoder
   counts on the bus) and its ``/diagnostics``; its wheel odometry goes to ``wheel_odom``
   (remapped), so that ``odom`` means what it means with the sim node;
@@ -51,11 +51,9 @@ creating a node stalls the other threads of the interpreter.  Parameters: the ``
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 import math
 import sys
-import threading
 import time
 from typing import Any
 
@@ -71,23 +69,21 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
-from chariot_gait.config import ConfigError, robot_from_params
-from chariot_hw.bridge_node import BridgeNode
-from chariot_hw.config import HwConfig
+from chariot_hil.lockstep import Hil
 from chariot_hw.controller import Controller
-from chariot_hw.emulator import BoardEmulator, STATE_FAULT
+from chariot_model.geometry import robot_from_params
+from chariot_model.validation import ConfigError
+from chariot_ros.bridge_node import BridgeNode
 from chariot_ros.messages import stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_ros.process import ros_process
+from chariot_ros.sim_node import ground_truth_odometry, SIM_PARAMETERS
 from chariot_sim.physics import BaseState, ChariotSim, SimParams
-from chariot_sim.sim_node import ground_truth_odometry, SIM_PARAMETERS
 
 NODE_NAME = 'sim'
 CAN_CHANNEL = 'chariot-hil'
 WHEEL_ODOM = 'wheel_odom'        # the bridge's wheel odometry; odom is the ground truth
 HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home pose
-LOCKSTEP_TIMEOUT = 0.5           # [s] wall time the physics waits for a control cycle
-TIME_EPS = 1e-9                  # [s] HIL time comparisons
 
 # The sim node's parameters that mean the same here (the others are its own joint control).
 SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
@@ -104,156 +100,6 @@ HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
               '(firmware: hw_bridge.board_timeout, 0.02; more here because physics, boards, '
               'bridge and executor share one interpreter)', 0.005, 1.0, True),
 )
-
-
-@dataclass
-class HilClock:
-    """The HIL time [s]: the physics and the boards (watchdog, heartbeats) run on it."""
-
-    t: float = 0.0
-
-    def __call__(self) -> float:
-        """Return the HIL time [s]."""
-        return self.t
-
-
-@dataclass
-class PyBulletPlant:
-    """The emulator's plant: the PyBullet robot, torque-driven, held until ``released``."""
-
-    sim: ChariotSim
-    released: bool = False
-    _q: dict[str, float] = field(init=False, default_factory=dict)
-
-    def __post_init__(self) -> None:
-        """Read the power-up pose."""
-        self._read()
-
-    def _read(self) -> None:
-        joints = self.sim.joints()
-        self._q = dict(zip(joints.names, joints.position, strict=True))
-
-    def positions(self) -> Mapping[str, float]:
-        """Return every joint angle [rad] (as of the last physics step)."""
-        return self._q
-
-    def advance(self, torques: Mapping[str, float], dt: float) -> None:
-        """Step the physics ``dt`` [s] with the joint torques (nothing while held)."""
-        if not self.released:
-            return
-        for _ in range(max(1, round(dt / self.sim.params.physics_dt))):
-            self.sim.step_torques(torques)
-        self._read()
-
-
-class Hil:
-    """The physics and the emulated boards in lockstep on the HIL clock (ROS-free)."""
-
-    def __init__(self, sim: ChariotSim, config: HwConfig, bus: can.BusABC,
-                 real_time_factor: float = 1.0,
-                 after_step: Callable[[int], None] | None = None) -> None:
-        """Boards on ``bus`` around the robot; encoder counts zero at its power-up pose."""
-        self.sim = sim
-        self.config = config
-        self.clock = HilClock()
-        self.plant = PyBulletPlant(sim)
-        self.home = dict(self.plant.positions())
-        self.emulator = BoardEmulator(bus, self.clock, config, self.plant, self.home)
-        self.real_time_factor = real_time_factor
-        self.after_step = after_step
-        self.steps = 0
-        self.lag_resets = 0
-        self.lockstep_timeouts = 0
-        self.measured_rtf = 0.0
-        self._cv = threading.Condition()
-        self._loop_deadline: float | None = None    # [s] HIL time the control loop waits for
-        self._stop = threading.Event()
-        self._thread: threading.Thread | None = None
-
-    def step(self) -> None:
-        """Advance one ``physics_dt``: physics, then the boards answer, watchdog, heartbeats."""
-        self.steps += 1
-        self.clock.t = self.steps * self.sim.params.physics_dt
-        self.emulator.step()
-        if not self.plant.released and any(b.enabled for b in self.emulator.boards.values()):
-            self.plant.released = True
-        if self.after_step is not None:
-            self.after_step(self.steps)
-
-    def board_summary(self) -> tuple[list[str], list[str]]:
-        """Return the enabled boards and the faulted ones (with their fault bits)."""
-        enabled, faulted = [], []
-        for name, board in self.emulator.boards.items():
-            if board.enabled:
-                enabled.append(name)
-            if board.state == STATE_FAULT:
-                faulted.append(f'{name} (fault bits {board.fault_bits})')
-        return enabled, faulted
-
-    # -- the paced thread ------------------------------------------------------------------
-
-    def start(self) -> None:
-        """Step in a thread of its own, paced to ``real_time_factor`` x the wall clock."""
-        self._stop.clear()
-        self._thread = threading.Thread(target=self._run, daemon=True, name='hil-physics')
-        self._thread.start()
-
-    def _run(self) -> None:
-        max_lag = self.config.control_period
-        wall0, t0 = time.monotonic(), self.clock.t
-        run_wall, run_t = wall0, t0
-        while not self._stop.is_set():
-            self._hold_for_the_loop()
-            self.step()
-            with self._cv:
-                self._cv.notify_all()
-            now = time.monotonic()
-            if now > run_wall:
-                self.measured_rtf = (self.clock.t - run_t) / (now - run_wall)
-            ahead = (self.clock.t - t0) / self.real_time_factor - (now - wall0)
-            if ahead > 0.0:
-                time.sleep(ahead)
-            elif ahead < -max_lag:      # fell behind: no burst of steps without commands
-                self.lag_resets += 1
-                wall0, t0 = now, self.clock.t
-
-    def _hold_for_the_loop(self) -> None:
-        """Wait at the lockstepped loop's deadline until it has run that cycle (bounded)."""
-        with self._cv:
-            give_up = time.monotonic() + LOCKSTEP_TIMEOUT
-            while (self._loop_deadline is not None and not self._stop.is_set()
-                   and self.clock.t >= self._loop_deadline - TIME_EPS):
-                self._cv.notify_all()
-                left = give_up - time.monotonic()
-                if left <= 0.0:             # the loop stopped or stalls: run free meanwhile
-                    self._loop_deadline = None
-                    self.lockstep_timeouts += 1
-                    break
-                self._cv.wait(timeout=left)
-
-    def loop_sleep(self, delay: float) -> None:
-        """
-        Sleep of the bridge's control loop in lockstep: wake when the HIL clock is ``delay`` on.
-
-        Calling it tells the physics thread that this cycle's commands are on the bus; the
-        thread then steps up to the next deadline and waits there for the next cycle (at most
-        :data:`LOCKSTEP_TIMEOUT` of wall time, so a stopped loop does not freeze the physics).
-        """
-        with self._cv:
-            self._loop_deadline = self.clock.t + delay
-            self._cv.notify_all()
-            while (self.clock.t < self._loop_deadline - TIME_EPS and not self._stop.is_set()
-                   and self._thread is not None and self._thread.is_alive()):
-                self._cv.wait(timeout=0.1)
-
-    def stop(self) -> None:
-        """Stop the thread."""
-        self._stop.set()
-        with self._cv:
-            self._cv.notify_all()
-        if self._thread is not None:
-            self._thread.join(timeout=5.0)
-            self._thread = None
 
 
 @dataclass(frozen=True)

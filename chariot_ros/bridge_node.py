@@ -26,7 +26,7 @@ all fault logic live in the ROS-free :class:`chariot_hw.controller.Controller`, 
 - deactivate: stop the thread, send zero torque once with the drivers disabled
 - cleanup / shutdown: close the bus
 
-Topics, as :mod:`chariot_sim.sim_node`: ``foot_targets`` (trajectory_msgs/
+Topics, as :mod:`chariot_ros.sim_node`: ``foot_targets`` (trajectory_msgs/
 MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in;
 ``joint_states`` (sensor_msgs/JointState, rad, rad/s, N m), ``odom`` (nav_msgs/Odometry from
 the wheel encoders, ``odom`` -> ``base_link``) and ``/diagnostics`` out.  ``~/reset``
@@ -53,10 +53,10 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from chariot_gait.config import robot_from_params, RobotGeometry
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
 from chariot_hw.controller import Controller, Mode, Snapshot, Verdict
 from chariot_hw.loop import ControlLoop
+from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_ros.messages import joint_state_msg, odometry_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_ros.process import ros_process

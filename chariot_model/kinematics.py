@@ -47,7 +47,7 @@ import math
 
 import numpy as np
 
-from chariot_gait.config import LegGeometry, RobotGeometry
+from chariot_model.geometry import LegGeometry, RobotGeometry
 
 JOINT_SUFFIXES = ('yaw', 'hip', 'knee')
 # Keep the planar 2-link away from its singular (fully stretched / folded) poses.

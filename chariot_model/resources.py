@@ -50,3 +50,8 @@ def share_file(relative: str) -> Path:
             return candidate
         tried.append(str(candidate))
     raise FileNotFoundError(f'{relative} not found; looked in: {", ".join(tried)}')
+
+
+def default_config_path() -> Path:
+    """Path of the installed (or source-tree) ``config/chariot3.yaml``."""
+    return share_file('config/chariot3.yaml')

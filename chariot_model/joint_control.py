@@ -23,7 +23,7 @@ cycle old)::
     tau = clip(kp * (q_ref - q) + kd * (qd_ref - qd) + tau_ff, -tau_max, tau_max)
 
 ``qd_ref`` is the optional velocity feed-forward: the foot target's velocity mapped through
-the leg Jacobian (:meth:`chariot_hw.kinematics.LegKinematics.joint_velocities`).
+the leg Jacobian (:meth:`chariot_model.kinematics.LegKinematics.joint_velocities`).
 Gains and limits are per joint kind (yaw, hip, knee) in :class:`JointGains`; the defaults are
 the sim's, for its 1 kHz loop.  The bridge has its own (``hw_bridge.kp`` / ``kd``): these
 would whip the legs at 5 ms (docs/hardware.md, "Gains for the 5 ms cycle").
@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from chariot_hw.kinematics import LegKinematics
+from chariot_model.kinematics import LegKinematics
 
 
 @dataclass(frozen=True)
