@@ -63,6 +63,20 @@ TOPICS = {
 }
 
 
+DOMAIN_OFFSET_VARIABLE = 'CHARIOT_TEST_DOMAIN_OFFSET'
+
+
+def shifted_domain(domain_id: int) -> int:
+    """
+    Return the ROS_DOMAIN_ID a test module uses for its nominal ``domain_id``.
+
+    ``$CHARIOT_TEST_DOMAIN_OFFSET`` shifts every test domain (wrapping within 1..232), so two
+    checkouts can run the ROS tests side by side on one machine without hearing each other.
+    """
+    offset = int(os.environ.get(DOMAIN_OFFSET_VARIABLE, '0') or '0')
+    return (domain_id + offset - 1) % 232 + 1
+
+
 def dds_env(domain_id: int) -> dict[str, str]:
     """Return the DDS variables of a test process on ``domain_id``."""
     return {'FASTDDS_BUILTIN_TRANSPORTS': 'SHM', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',

@@ -27,9 +27,9 @@ from pathlib import Path
 
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
-from ros_helpers import environment, Probe, spawn_node
+from ros_helpers import environment, Probe, shifted_domain, spawn_node
 
-DOMAIN_ID = 73
+DOMAIN_ID = shifted_domain(73)
 SIM_TIME = 10.0    # [s] of commanded motion
 RATE = 3.0         # sim time over wall time
 

@@ -28,10 +28,10 @@ from pathlib import Path
 import time
 
 import pytest
-from ros_helpers import (leg_phases, LEGS, NodeProcess, Probe, spawn_node, status_values,
-                         targets_finite, wait_until_up, WHEEL_RADIUS)
+from ros_helpers import (leg_phases, LEGS, NodeProcess, Probe, shifted_domain, spawn_node,
+                         status_values, targets_finite, wait_until_up, WHEEL_RADIUS)
 
-DOMAIN_ID = 71
+DOMAIN_ID = shifted_domain(71)
 TIMEOUT = 0.5      # cmd_vel_timeout of config/chariot3.yaml
 RAMP = 0.5         # timeout_ramp_time
 

@@ -30,11 +30,11 @@ from pathlib import Path
 import time
 from typing import Any
 
-from ros_helpers import environment, Probe, spawn_node
+from ros_helpers import environment, Probe, shifted_domain, spawn_node
 from rosgraph_msgs.msg import Clock
 
-DOMAIN_ID = 74
-SECOND_DOMAIN_ID = 75
+DOMAIN_ID = shifted_domain(74)
+SECOND_DOMAIN_ID = shifted_domain(75)
 FROZEN = 100     # [s] of sim time at the start (the first test never advances it)
 COMMAND_PERIOD_NS = 20_000_000   # [ns] of sim time between commands (gait period 30 ms)
 

@@ -28,9 +28,10 @@ from pathlib import Path
 import time
 
 import pytest
-from ros_helpers import CONFIG, NodeProcess, Probe, run_node, spawn_node, wait_until_up
+from ros_helpers import (CONFIG, NodeProcess, Probe, run_node, shifted_domain, spawn_node,
+                         wait_until_up)
 
-DOMAIN_ID = 72
+DOMAIN_ID = shifted_domain(72)
 
 
 @pytest.fixture(scope='module')

@@ -43,7 +43,7 @@ from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from ros_helpers import CONFIG, environment, Probe, spawn_node
+from ros_helpers import CONFIG, environment, Probe, shifted_domain, spawn_node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -58,7 +58,7 @@ from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointGains
 from chariot_sim.physics import ChariotSim, SimParams
 
-DOMAIN_ID = 121
+DOMAIN_ID = shifted_domain(121)
 SIM_TIME = 10.0     # [s] of commanded motion
 GAIT_PERIOD = 0.03  # [s]
 _CHANNELS = itertools.count()

@@ -37,7 +37,7 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
-from ros_helpers import dds_env, environment, LEGS, WHEEL_RADIUS
+from ros_helpers import dds_env, environment, LEGS, shifted_domain, WHEEL_RADIUS
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
@@ -48,7 +48,7 @@ from chariot_hw.controller import Controller
 from chariot_hw.emulator import BoardEmulator, SimplePlant
 from chariot_ros.bridge_node import BridgeNode
 
-DOMAINS = itertools.count(100)
+DOMAINS = itertools.count(shifted_domain(100))
 _CHANNELS = itertools.count()
 
 

@@ -23,14 +23,14 @@ import time
 from geometry_msgs.msg import Transform, Twist, TwistStamped, Vector3
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from ros_helpers import environment, NodeProcess, Probe, ROOT, spawn_node
+from ros_helpers import environment, NodeProcess, Probe, ROOT, shifted_domain, spawn_node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from chariot_gait.config import load_config
 
-DOMAIN_ID = 94
+DOMAIN_ID = shifted_domain(94)
 LEGS = ['fl', 'fr', 'hl', 'hr']
 JOINTS = [f'{leg}_{j}' for leg in LEGS for j in ('yaw', 'hip', 'knee')] + \
     ['wheel_left', 'wheel_right']
