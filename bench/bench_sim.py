@@ -28,7 +28,7 @@ import time
 
 from chariot_gait.config import load_config
 from chariot_model.resources import default_config_path
-from chariot_sim.physics import SimParams
+from chariot_sim.params import SimParams
 from chariot_sim.pybullet_engine import PyBulletEngine
 
 DT = 0.03

@@ -34,10 +34,10 @@ from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
 from chariot_model.geometry import RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file
 from chariot_model.validation import ConfigError
+from chariot_model.wheels import WHEEL_NAMES
 
 JOINT_KINDS = ('yaw', 'hip', 'knee', 'wheel')
 LEG_JOINTS = ('yaw', 'hip', 'knee')
-WHEEL_JOINTS = ('wheel_left', 'wheel_right')
 WHEEL_BOARD = 'wheels'
 SECTION = 'hw_bridge'
 
@@ -77,7 +77,6 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
     ('damping', [8.0, 8.0, 4.0, 10.0],
      '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', None),
     ('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', (0.0, 1e5)),
-    ('foot_radius', 0.025, '[m] foot sphere; the IK reaches its centre', (0.0, 0.2)),
     ('target_timeout', 0.2, '[s] foot targets older than this: latched damping', (0.01, 10.0)),
     ('feedback_timeout_cycles', 3, 'cycles without feedback before a board counts as lost',
      (1, 100)),
@@ -139,7 +138,6 @@ class HwConfig:
     kd: tuple[float, ...] = (4.0, 4.0, 2.0)
     damping: tuple[float, ...] = (8.0, 8.0, 4.0, 10.0)
     wheel_kp: float = 20.0
-    foot_radius: float = 0.025
     target_timeout: float = 0.2
     feedback_timeout_cycles: int = 3
     max_joint_speed: float = 20.0
@@ -199,7 +197,7 @@ def boards_from(names: Any, ids: Any, robot: RobotGeometry) -> tuple[BoardSpec, 
     boards = []
     for name, board_id in zip(names, ids, strict=True):
         if name == WHEEL_BOARD:
-            boards.append(BoardSpec(name, int(board_id), WHEEL_JOINTS, (3, 3)))
+            boards.append(BoardSpec(name, int(board_id), WHEEL_NAMES, (3, 3)))
         else:
             boards.append(BoardSpec(name, int(board_id),
                                     tuple(f'{name}_{j}' for j in LEG_JOINTS), (0, 1, 2)))
@@ -245,7 +243,7 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
         kp=_numbers('kp', values['kp'], 3, False),
         kd=_numbers('kd', values['kd'], 3, False),
         damping=_numbers('damping', values['damping'], 4, False),
-        wheel_kp=float(values['wheel_kp']), foot_radius=float(values['foot_radius']),
+        wheel_kp=float(values['wheel_kp']),
         target_timeout=float(values['target_timeout']),
         feedback_timeout_cycles=int(values['feedback_timeout_cycles']),
         max_joint_speed=float(values['max_joint_speed']),

@@ -14,51 +14,51 @@
 
 
 """
-The bridge's control cycle and fault logic, ROS-free: foot targets in, CAN frames out.
+The bridge's control cycle, ROS-free: foot targets in, CAN frames out.
 
 :class:`Controller` takes an injected python-can bus, a clock function (seconds) and the
-configuration; :meth:`Controller.step` is one control cycle (the thread of
-:mod:`chariot_hw.loop` calls it every ``control_period``; tests call it by hand):
+configuration, and wires the units of one cycle together; :meth:`Controller.step` is one
+control cycle (the thread of :mod:`chariot_hw.loop` calls it every ``control_period``; tests
+call it by hand):
 
-1. read every pending frame: feedback (encoder counts, status bits), heartbeats, error frames,
-   malformed or unknown frames (counted and dropped);
-2. update the joint states (16-bit counts unwrapped; a change faster than ``max_joint_speed``
-   is an encoder jump) and the wheel odometry;
-3. check the faults, latching the safe state (:attr:`Mode.SAFE`) on any of them;
-4. compute the joint torques: in :attr:`Mode.ACTIVE` the shared IK + PD law
-   (:mod:`chariot_model.kinematics`, :mod:`chariot_model.joint_control`) towards the latest foot
-   targets and a velocity loop on the wheels; in :attr:`Mode.SAFE` pure damping
-   (``-damping * qd``, no position held); clamped to ``tau_max``, never NaN;
+1. read every pending frame (bounded): feedback, heartbeats, error frames; malformed or unknown
+   frames are counted and dropped;
+2. update the joint states from the 16-bit counts (:mod:`chariot_hw.joints`) and the wheel
+   odometry (:mod:`chariot_model.wheels`);
+3. check the faults (:mod:`chariot_hw.faults`), latching the safe state (:attr:`Mode.SAFE`);
+4. compute the torques (:mod:`chariot_hw.control_law`);
 5. encode (:mod:`chariot_hw.codec`, saturating) and send one command frame per board.
 
-ROS callbacks only hand over immutable values (:meth:`offer_targets`, :meth:`offer_wheels`),
-swapped in at the start of the next cycle; the cycle publishes an immutable
-:class:`Snapshot`.  The fault list and the safe state are documented in docs/hardware.md.
+ROS callbacks only hand over validated, immutable inputs (:mod:`chariot_hw.intake`), picked
+up at the start of the next cycle; the cycle publishes an immutable :class:`Snapshot`.  The
+fault list and the safe state are documented in docs/hardware.md.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 import enum
-import math
 import threading
 
 import can
 
 from chariot_hw import codec
-from chariot_hw.config import HwConfig, JOINT_KINDS, WHEEL_BOARD
+from chariot_hw.boards import Board, BoardReport, ERROR, OK
+from chariot_hw.config import HwConfig
+from chariot_hw.control_law import ControlLaw
+from chariot_hw.counters import Counters
+from chariot_hw.faults import BusHealth, check_faults
+from chariot_hw.intake import Intake, Verdict
+from chariot_hw.joints import Joint
 from chariot_hw.protocol import Command, Feedback, Protocol
+from chariot_model.feet import home_pose
 from chariot_model.geometry import RobotGeometry
-from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
+from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.wheels import WHEEL_NAMES, WheelOdometry, WheelOdometryState
 
-CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
-WORKSPACE_TOLERANCE = 0.02       # [m] a target moved further by the clamp counts as clamped
-MAX_EXTRAPOLATION = 0.1          # [s] a target is advanced by its velocity at most this long
-JUMP_MARGIN = 1.5                # allowed change = margin * max_joint_speed * elapsed + 2
-OK, WARN, ERROR = 0, 1, 2        # the levels of diagnostic_msgs/DiagnosticStatus
+SEND_TIMEOUT = 0.001             # [s] a full transmit queue fails the send, never blocks
 
 
 class Mode(enum.Enum):
@@ -67,59 +67,6 @@ class Mode(enum.Enum):
     DISABLED = 'disabled'        # drivers off, nothing sent
     ACTIVE = 'active'            # tracking the foot targets
     SAFE = 'safe'                # latched damping; left by reset() or enable()
-
-
-class Verdict(enum.Enum):
-    """What :meth:`Controller.offer_targets` did with a message."""
-
-    ACCEPTED = 'accepted'
-    CLAMPED = 'clamped'          # accepted after clamping to the workspace / reach
-    REJECTED = 'rejected'        # not used, the target watchdog not refreshed
-
-
-@dataclass(frozen=True)
-class LegTarget:
-    """One foot target in base_link (ground at z = -wheel_radius) and its velocity."""
-
-    position: tuple[float, float, float]
-    velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class TargetSet:
-    """Accepted foot targets of every leg (configuration order) and their arrival time."""
-
-    t: float
-    legs: tuple[LegTarget, ...]
-
-
-@dataclass(frozen=True)
-class BoardReport:
-    """Health of one board as published on /diagnostics."""
-
-    name: str
-    board_id: int
-    level: int
-    message: str
-    feedback_frames: int
-    heartbeat_frames: int
-    feedback_rate: float          # [Hz] since the last report
-    malformed: int
-    missed_cycles: int
-    lost: bool
-    jumps: int
-    fault_bits: str
-
-
-@dataclass(frozen=True)
-class Odometry:
-    """Wheel odometry: pose in odom, twist in base_link."""
-
-    x: float = 0.0
-    y: float = 0.0
-    yaw: float = 0.0
-    v: float = 0.0
-    omega: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -133,7 +80,7 @@ class Snapshot:
     position: tuple[float, ...]
     velocity: tuple[float, ...]
     effort: tuple[float, ...]
-    odom: Odometry
+    odom: WheelOdometryState
     boards: tuple[BoardReport, ...]
     counters: dict[str, int]
     bus_state: str
@@ -145,60 +92,6 @@ class Snapshot:
         if self.mode is Mode.SAFE:
             return ERROR
         return max([b.level for b in self.boards] + [OK])
-
-
-@dataclass
-class _Joint:
-    kind: int
-    home: float
-    per_rad: float               # encoder counts per joint radian
-    gear: float
-    raw_limit: int               # largest raw torque within tau_max
-    raw: int | None = None       # last 16-bit count
-    unwrapped: int = 0
-    q: float = 0.0
-    qd: float = 0.0
-    effort: float = 0.0
-    t: float = 0.0
-
-
-@dataclass
-class _Board:
-    name: str
-    board_id: int
-    joints: list[int]            # indices into Controller._joints
-    feedback_frames: int = 0
-    heartbeat_frames: int = 0
-    heartbeat_t: float = -math.inf
-    fresh: bool = False          # feedback since the last cycle
-    expect: bool = False         # a command went out last cycle
-    missed: int = 0
-    lost: bool = False
-    malformed: int = 0
-    jumps: int = 0
-    feedback: Feedback | None = None
-    reported_frames: int = 0
-    reported_t: float = 0.0
-    rate: float = 0.0
-    fault: str = ''
-
-
-@dataclass
-class _Counters:
-    cycles: int = 0
-    targets_accepted: int = 0
-    targets_clamped: int = 0
-    targets_rejected: int = 0
-    wheel_rejected: int = 0
-    torques_clamped: int = 0
-    torques_nonfinite: int = 0
-    send_errors: int = 0
-    error_frames: int = 0
-    unknown_frames: int = 0
-    malformed_frames: int = 0
-    encoder_jumps: int = 0
-    faults: int = 0
-    extra: dict[str, int] = field(default_factory=dict)
 
 
 class Controller:
@@ -213,117 +106,55 @@ class Controller:
         self.robot = robot
         self.protocol = protocol or Protocol(config.dbc_file)
         self.kinematics: tuple[LegKinematics, ...] = robot_kinematics(robot)
-        self.gains = JointGains(kp=config.kp[:3], kd=config.kd[:3], tau_max=config.tau_max[:3])
-        self._legs = {kin.name: i for i, kin in enumerate(self.kinematics)}
-        self._joints: list[_Joint] = []
-        self._boards: list[_Board] = []
-        self._by_feedback: dict[int, _Board] = {}
-        self._by_heartbeat: dict[int, _Board] = {}
-        homes = self.home_pose()
-        names = []
+        self.counters = Counters()
+        self.intake = Intake(robot, self.kinematics, clock, self.counters)
+        self._joints: list[Joint] = []
+        self._boards: list[Board] = []
+        self._by_feedback: dict[int, Board] = {}
+        self._by_heartbeat: dict[int, Board] = {}
+        homes = home_pose(robot, self.kinematics)
         for spec in config.boards:
-            board = _Board(spec.name, spec.board_id, [])
+            board = Board(spec.name, spec.board_id, [])
             for joint, kind in zip(spec.joints, spec.kinds, strict=True):
                 board.joints.append(len(self._joints))
-                self._joints.append(_Joint(
-                    kind=kind, home=homes[joint],
+                self._joints.append(Joint(
+                    name=joint, kind=kind, home=homes[joint],
                     per_rad=codec.counts_per_radian(config.encoder_cpr[kind],
                                                     config.gear_ratio[kind]),
                     gear=config.gear_ratio[kind],
                     raw_limit=codec.raw_limit(config.tau_max[kind] / config.gear_ratio[kind],
                                               config.torque_lsb)))
-                names.append(joint)
             self._boards.append(board)
             self._by_feedback[self.protocol.feedback_id(spec.board_id)] = board
             self._by_heartbeat[self.protocol.heartbeat_id(spec.board_id)] = board
-        self.names = tuple(names)
-        self._leg_joints = {kin.name: [names.index(j) for j in kin.joint_names]
-                            for kin in self.kinematics}
-        self._wheel_joints = [names.index('wheel_left'), names.index('wheel_right')]
+        self.names = tuple(j.name for j in self._joints)
+        leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
+        self._wheel_joints = [self.names.index(name) for name in WHEEL_NAMES]
+        self.law = ControlLaw(robot, self.kinematics, config, self.counters, leg_joints,
+                              self._wheel_joints)
+        self.odometry = WheelOdometry(robot)
+        self.health = BusHealth()
         self.mode = Mode.DISABLED
         self.reason = ''
-        self.counters = _Counters()
-        self._targets: TargetSet | None = None       # latest accepted (swapped in by ROS)
-        self._wheels: tuple[float, float, float] | None = None   # t, v, omega
-        self._armed_at = 0.0                          # targets before this are not ours
+        self._armed_at = 0.0                          # inputs before this are not ours
         self._hold: list[float] | None = None
         self._counter = 0
         self._clear_cycles = 0
-        self._send_failures = 0
-        self._error_cycles = 0
-        self._error_this_cycle = False
-        self._bus_off = False
-        self._odom = Odometry()
-        self._wheel_angles: tuple[float, float] | None = None
         self._reset_request = threading.Event()
         self._reset_done = threading.Event()
         self.snapshot = self._snapshot(0.0)
-
-    # -- configuration-derived values ------------------------------------------------------
-
-    def home_pose(self) -> dict[str, float]:
-        """
-        Joint angles of the power-up pose, where the boards zero their encoder counts.
-
-        Every foot on the ground at its workspace centre (knee up), wheels at zero.
-        """
-        homes = {'wheel_left': 0.0, 'wheel_right': 0.0}
-        z = -self.robot.wheel_radius + self.config.foot_radius
-        for kin, leg in zip(self.kinematics, self.robot.legs, strict=True):
-            x, y = leg.workspace.centre
-            for name, q in zip(kin.joint_names, kin.inverse(x, y, z).q, strict=True):
-                homes[name] = q
-        return homes
 
     # -- inputs (any thread) ---------------------------------------------------------------
 
     def offer_targets(self, names: Sequence[str],
                       positions: Sequence[tuple[float, float, float]],
                       velocities: Sequence[tuple[float, float, float]]) -> Verdict:
-        """
-        Validate foot targets of a foot_targets message and hand them to the next cycle.
-
-        Rejected (watchdog not refreshed): not every leg exactly once, or any NaN/Inf.
-        Clamped: outside the workspace or the reach of the leg (velocity dropped).
-        """
-        if sorted(names) != sorted(self._legs) or len(positions) != len(names):
-            self.counters.targets_rejected += 1
-            return Verdict.REJECTED
-        vels = list(velocities) + [(0.0, 0.0, 0.0)] * (len(names) - len(velocities))
-        values = [c for p in positions for c in p] + [c for v in vels for c in v]
-        if not all(math.isfinite(c) for c in values):
-            self.counters.targets_rejected += 1
-            return Verdict.REJECTED
-        legs: list[LegTarget | None] = [None] * len(self._legs)
-        clamped = False
-        for name, pos, vel in zip(names, positions, vels, strict=False):
-            i = self._legs[name]
-            x, y, _ = clamp_to_workspace(self.robot.legs[i], pos[0], pos[1])
-            moved = math.hypot(x - pos[0], y - pos[1]) > WORKSPACE_TOLERANCE
-            if not moved:
-                x, y = pos[0], pos[1]
-            ik = self.kinematics[i].inverse(x, y, pos[2] + self.config.foot_radius)
-            if moved or not ik.reachable:
-                clamped = True
-                tx, ty, tz = ik.target
-                legs[i] = LegTarget((tx, ty, tz - self.config.foot_radius))
-            else:
-                legs[i] = LegTarget((pos[0], pos[1], pos[2]),
-                                    (float(vel[0]), float(vel[1]), float(vel[2])))
-        self._targets = TargetSet(self.clock(), tuple(leg for leg in legs if leg is not None))
-        if clamped:
-            self.counters.targets_clamped += 1
-            return Verdict.CLAMPED
-        self.counters.targets_accepted += 1
-        return Verdict.ACCEPTED
+        """Validate the foot targets of a foot_targets message (:meth:`Intake.offer_targets`)."""
+        return self.intake.offer_targets(names, positions, velocities)
 
     def offer_wheels(self, v: float, omega: float) -> bool:
         """Hand the body velocity for the wheels to the next cycle; False if not finite."""
-        if not (math.isfinite(v) and math.isfinite(omega)):
-            self.counters.wheel_rejected += 1
-            return False
-        self._wheels = (self.clock(), float(v), float(omega))
-        return True
+        return self.intake.offer_wheels(v, omega)
 
     def request_reset(self, timeout: float = 0.0) -> bool:
         """Ask the next cycle to leave the safe state; wait up to ``timeout`` [s] for it."""
@@ -332,6 +163,18 @@ class Controller:
         return self._reset_done.wait(timeout) if timeout > 0.0 else True
 
     # -- life cycle (control thread stopped) -----------------------------------------------
+
+    def home_pose(self) -> dict[str, float]:
+        """Joint angles of the power-up pose (:func:`chariot_model.feet.home_pose`)."""
+        return home_pose(self.robot, self.kinematics)
+
+    def rehome(self, joint_names: Sequence[str]) -> None:
+        """Read the next count of these joints as a power-up reading (a board restarted)."""
+        for joint in self._joints:
+            if joint.name in joint_names:
+                joint.raw = None
+        if any(name in joint_names for name in WHEEL_NAMES):
+            self.odometry = WheelOdometry(self.robot)
 
     def wait_for_boards(self, timeout: float,
                         sleep: Callable[[float], None] | None = None) -> list[str]:
@@ -359,17 +202,14 @@ class Controller:
         self.snapshot = self._snapshot(self.clock())
 
     def _restart(self, reason: str) -> None:
-        now = self.clock()
         self.mode = Mode.ACTIVE
         self.reason = reason
-        self._armed_at = now
+        self._armed_at = self.clock()
         self._hold = None
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
-        self._send_failures = 0
-        self._error_cycles = 0
-        self._bus_off = False
+        self.health.clear()
         for board in self._boards:
-            board.missed, board.lost, board.fault, board.expect = 0, False, '', False
+            board.clear_fault()
 
     # -- the cycle (control thread) --------------------------------------------------------
 
@@ -386,9 +226,15 @@ class Controller:
         if self.mode is Mode.DISABLED:
             self.snapshot = self._snapshot(now)
             return self.snapshot
-        self._check_faults(now)
-        torques = self._torques(now)
         clearing = self._clear_cycles > 0
+        reasons = check_faults(self.config, self._boards, self.health, self.bus, clearing,
+                               self.intake.targets, self._armed_at,
+                               self.mode is Mode.ACTIVE, now)
+        if reasons and self.mode is Mode.ACTIVE:
+            self.mode = Mode.SAFE
+            self.reason = '; '.join(reasons)
+            self.counters.faults += 1
+        torques = self._torques(now)
         for board in self._boards:
             enable = self.mode is Mode.ACTIVE or not board.lost
             taus = [torques[j] for j in board.joints] if enable else [0.0] * len(board.joints)
@@ -399,8 +245,26 @@ class Controller:
         self.snapshot = self._snapshot(now)
         return self.snapshot
 
+    def _torques(self, now: float) -> list[float]:
+        joints = self._joints
+        if self.mode is Mode.SAFE:
+            return self.law.safe(joints)
+        if not all(joint.raw is not None for joint in joints):
+            return [0.0] * len(joints)          # the first feedback gives the pose to hold
+        if self._hold is None:
+            self._hold = [joint.q for joint in joints]
+        targets, wheels = self.intake.targets, self.intake.wheels
+        if targets is not None and targets.t < self._armed_at:
+            targets = None
+        if wheels is not None and (wheels.t < self._armed_at
+                                   or now - wheels.t > self.config.target_timeout):
+            wheels = None
+        return self.law.active(joints, self._hold, targets, wheels, now)
+
+    # -- frames ----------------------------------------------------------------------------
+
     def _read(self) -> None:
-        self._error_this_cycle = False
+        self.health.error_this_cycle = False
         for board in self._boards:
             board.fresh = False
         for _ in range(MAX_FRAMES_PER_CYCLE):
@@ -412,246 +276,84 @@ class Controller:
     def _frame(self, msg: can.Message) -> None:
         if msg.is_error_frame:
             self.counters.error_frames += 1
-            self._error_this_cycle = True
-            if msg.arbitration_id & CAN_ERR_BUSOFF:
-                self._bus_off = True
+            self.health.error_frame(msg.arbitration_id)
             return
+        plain = not msg.is_extended_id and not msg.is_remote_frame
         board = self._by_feedback.get(msg.arbitration_id)
-        if board is not None and not msg.is_extended_id and not msg.is_remote_frame:
+        if board is not None and plain:
             fb = self.protocol.decode_feedback(msg)
             if fb is None:
-                board.malformed += 1
-                self.counters.malformed_frames += 1
+                self._malformed(board)
             else:
                 self._feedback(board, fb)
             return
         board = self._by_heartbeat.get(msg.arbitration_id)
-        if board is not None and not msg.is_extended_id and not msg.is_remote_frame:
-            hb = self.protocol.decode_heartbeat(msg)
-            if hb is None:
-                board.malformed += 1
-                self.counters.malformed_frames += 1
+        if board is not None and plain:
+            if self.protocol.decode_heartbeat(msg) is None:
+                self._malformed(board)
             else:
                 board.heartbeat_frames += 1
                 board.heartbeat_t = self.clock()
             return
         self.counters.unknown_frames += 1
 
-    def _feedback(self, board: _Board, fb: Feedback) -> None:
+    def _malformed(self, board: Board) -> None:
+        board.malformed += 1
+        self.counters.malformed_frames += 1
+
+    def _feedback(self, board: Board, fb: Feedback) -> None:
         now = self.clock()
         board.feedback_frames += 1
         board.fresh = True
         board.feedback = fb
         for j, raw in zip(board.joints, fb.counts, strict=False):
             joint = self._joints[j]
-            if joint.raw is None:
-                joint.raw, joint.unwrapped, joint.t = raw, codec.counts_signed(raw), now
-                joint.q = joint.home + joint.unwrapped / joint.per_rad
-                continue
-            delta = codec.counts_delta(raw, joint.raw)
-            elapsed = max(now - joint.t, self.config.control_period)
-            allowed = JUMP_MARGIN * self.config.max_joint_speed * elapsed * joint.per_rad + 2
-            joint.raw, joint.unwrapped = raw, joint.unwrapped + delta
-            joint.q = joint.home + joint.unwrapped / joint.per_rad
-            if abs(delta) > allowed:
+            jump = joint.read(raw, now, self.config.control_period, self.config.max_joint_speed)
+            if jump is not None:
                 board.jumps += 1
                 self.counters.encoder_jumps += 1
-                joint.qd = 0.0
-                board.fault = board.fault or (f'encoder jump of {delta} counts on '
-                                              f'{self.names[j]}')
-            elif now > joint.t:
-                joint.qd = delta / joint.per_rad / (now - joint.t)
-            joint.t = now
+                board.fault = board.fault or f'encoder jump of {jump} counts on {joint.name}'
 
-    def _check_faults(self, now: float) -> None:
-        reasons = []
-        clearing = self._clear_cycles > 0
-        for board in self._boards:
-            if board.fresh:
-                board.missed = 0
-            elif board.expect:
-                board.missed += 1
-            if board.missed >= self.config.feedback_timeout_cycles and not board.lost:
-                board.lost = True
-                board.fault = board.fault or f'no feedback for {board.missed} cycles'
-            fb = board.feedback
-            if fb is not None and board.fresh and fb.faulted and not clearing:
-                bits = self._fault_bits(fb)
-                board.fault = board.fault or f'board reports {bits}'
-            if board.fault:
-                reasons.append(f'{board.name}: {board.fault}')
-        self._error_cycles = self._error_cycles + 1 if self._error_this_cycle else 0
-        state = getattr(self.bus, 'state', can.BusState.ACTIVE)
-        if self._bus_off or state is can.BusState.ERROR:
-            reasons.append('bus off')
-        elif self._error_cycles >= self.config.feedback_timeout_cycles:
-            reasons.append(f'error frames in {self._error_cycles} consecutive cycles')
-        if self._send_failures >= self.config.send_error_limit:
-            reasons.append(f'{self._send_failures} consecutive send failures')
-        targets = self._targets
-        if (self.mode is Mode.ACTIVE and targets is not None and targets.t >= self._armed_at
-                and now - targets.t > self.config.target_timeout):
-            reasons.append(f'foot targets stale for {now - targets.t:.3f} s')
-        if reasons and self.mode is Mode.ACTIVE:
-            self.mode = Mode.SAFE
-            self.reason = '; '.join(reasons)
-            self.counters.faults += 1
-
-    @staticmethod
-    def _fault_bits(fb: Feedback) -> str:
-        bits = [name for name, on in (('watchdog', fb.watchdog_tripped),
-                                      ('driver', fb.driver_fault),
-                                      ('encoder', fb.encoder_fault)) if on]
-        return '+'.join(bits)
-
-    def _torques(self, now: float) -> list[float]:
-        joints = self._joints
-        cfg = self.config
-        out = [0.0] * len(joints)
-        if self.mode is Mode.SAFE:
-            for j, joint in enumerate(joints):
-                out[j] = -cfg.damping[joint.kind] * joint.qd
-            return self._clamp(out)
-        known = all(joint.raw is not None for joint in joints)
-        if not known:
-            return out                      # the first feedback gives the pose to hold
-        if self._hold is None:
-            self._hold = [joint.q for joint in joints]
-        targets = self._targets
-        use_targets = targets is not None and targets.t >= self._armed_at
-        for i, kin in enumerate(self.kinematics):
-            idx = self._leg_joints[kin.name]
-            q = [joints[j].q for j in idx]
-            qd = [joints[j].qd for j in idx]
-            if use_targets and targets is not None:
-                leg = targets.legs[i]
-                age = min(max(now - targets.t, 0.0), MAX_EXTRAPOLATION)
-                goal = (leg.position[0] + leg.velocity[0] * age,
-                        leg.position[1] + leg.velocity[1] * age,
-                        leg.position[2] + leg.velocity[2] * age + cfg.foot_radius)
-                command, _ = leg_command(kin, self.gains, q, goal, leg.velocity)
-            else:
-                command = JointCommand(q_ref=(self._hold[idx[0]], self._hold[idx[1]],
-                                              self._hold[idx[2]]))
-            for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):
-                out[j] = tau
-        v, omega = 0.0, 0.0
-        wheels = self._wheels
-        if wheels is not None and wheels[0] >= self._armed_at and \
-                now - wheels[0] <= cfg.target_timeout:
-            v, omega = wheels[1], wheels[2]
-        radius, half = self.robot.wheel_radius, 0.5 * self.robot.tread
-        for j, rate in zip(self._wheel_joints, ((v - omega * half) / radius,
-                                                (v + omega * half) / radius), strict=True):
-            out[j] = cfg.wheel_kp * (rate - joints[j].qd)
-        return self._clamp(out)
-
-    def _clamp(self, torques: list[float]) -> list[float]:
-        for j, tau in enumerate(torques):
-            limit = self.config.tau_max[self._joints[j].kind]
-            if not math.isfinite(tau):
-                self.counters.torques_nonfinite += 1
-                tau = 0.0
-            if abs(tau) > limit:
-                self.counters.torques_clamped += 1
-                tau = math.copysign(limit, tau)
-            torques[j] = tau
-        return torques
-
-    def _send(self, board: _Board, torques: Sequence[float], enable: bool,
+    def _send(self, board: Board, torques: Sequence[float], enable: bool,
               clear: bool = False) -> bool:
         raws = [0, 0, 0]
+        lsb = self.config.torque_lsb
         for c, (j, tau) in enumerate(zip(board.joints, torques, strict=True)):
             joint = self._joints[j]
-            raws[c] = codec.torque_to_raw(codec.joint_to_motor_torque(tau, joint.gear),
-                                          self.config.torque_lsb, joint.raw_limit)
-            joint.effort = codec.motor_to_joint_torque(
-                codec.raw_to_torque(raws[c], self.config.torque_lsb), joint.gear)
+            raws[c] = codec.torque_to_raw(codec.joint_to_motor_torque(tau, joint.gear), lsb,
+                                          joint.raw_limit)
+            joint.effort = codec.motor_to_joint_torque(codec.raw_to_torque(raws[c], lsb),
+                                                       joint.gear)
         mask = (1 << len(board.joints)) - 1 if enable else 0
         msg = self.protocol.encode_command(board.board_id, Command(
             torques=(raws[0], raws[1], raws[2]), enable=mask, clear_faults=clear,
             counter=self._counter))
         try:
-            self.bus.send(msg, timeout=0.001)
+            self.bus.send(msg, timeout=SEND_TIMEOUT)
         except can.CanError:
             self.counters.send_errors += 1
-            self._send_failures += 1
+            self.health.send_failures += 1
             return False
-        self._send_failures = 0
+        self.health.send_failures = 0
         return True
 
     # -- outputs ---------------------------------------------------------------------------
 
-    def _update_odometry(self, now: float) -> None:
-        left, right = (self._joints[j] for j in self._wheel_joints)
-        if left.raw is None or right.raw is None:
-            return
-        angles = (left.q, right.q)
-        prev = self._wheel_angles
-        self._wheel_angles = angles
-        if prev is None:
-            return
-        radius, tread = self.robot.wheel_radius, self.robot.tread
-        d_left = (angles[0] - prev[0]) * radius
-        d_right = (angles[1] - prev[1]) * radius
-        ds = 0.5 * (d_left + d_right)
-        dyaw = (d_right - d_left) / tread
-        odom = self._odom
-        mid = odom.yaw + 0.5 * dyaw
-        self._odom = Odometry(x=odom.x + ds * math.cos(mid), y=odom.y + ds * math.sin(mid),
-                              yaw=math.atan2(math.sin(odom.yaw + dyaw),
-                                             math.cos(odom.yaw + dyaw)),
-                              v=0.5 * (left.qd + right.qd) * radius,
-                              omega=(right.qd - left.qd) * radius / tread)
-
     def board_reports(self, now: float) -> tuple[BoardReport, ...]:
         """Health of every board (frame rates since the previous call)."""
-        out = []
-        for board in self._boards:
-            dt = now - board.reported_t
-            if dt >= 0.5 * self.config.diagnostics_period or board.reported_t == 0.0:
-                if dt > 0.0:
-                    board.rate = (board.feedback_frames - board.reported_frames) / dt
-                board.reported_frames, board.reported_t = board.feedback_frames, now
-            fb = board.feedback
-            bits = self._fault_bits(fb) if fb is not None else ''
-            hb_age = now - board.heartbeat_t
-            if board.fault or board.lost:
-                level, message = ERROR, board.fault or 'lost'
-            elif board.malformed or hb_age > 3.0 * self.config.heartbeat_period:
-                level = WARN
-                message = (f'{board.malformed} malformed frames' if board.malformed else
-                           f'no heartbeat for {hb_age:.2f} s')
-            else:
-                level, message = OK, 'ok'
-            out.append(BoardReport(
-                name=board.name, board_id=board.board_id, level=level, message=message,
-                feedback_frames=board.feedback_frames, heartbeat_frames=board.heartbeat_frames,
-                feedback_rate=board.rate, malformed=board.malformed, missed_cycles=board.missed,
-                lost=board.lost, jumps=board.jumps, fault_bits=bits))
-        return tuple(out)
+        return tuple(board.report(now, self.config.diagnostics_period,
+                                  self.config.heartbeat_period) for board in self._boards)
 
     def _snapshot(self, now: float) -> Snapshot:
-        self._update_odometry(now)
+        left, right = (self._joints[j] for j in self._wheel_joints)
+        if left.raw is not None and right.raw is not None:
+            self.odometry.update(left.q, right.q, left.qd, right.qd)
         joints = self._joints
-        state = getattr(self.bus, 'state', can.BusState.ACTIVE)
-        targets = self._targets
-        c = self.counters
-        counters = {k: v for k, v in vars(c).items() if isinstance(v, int)}
+        targets = self.intake.targets
         return Snapshot(
             t=now, mode=self.mode, reason=self.reason, names=self.names,
             position=tuple(j.q for j in joints), velocity=tuple(j.qd for j in joints),
-            effort=tuple(j.effort for j in joints), odom=self._odom,
-            boards=self.board_reports(now) if now > 0.0 else (), counters=counters,
-            bus_state='bus-off' if self._bus_off else state.name.lower(),
+            effort=tuple(j.effort for j in joints), odom=self.odometry.state,
+            boards=self.board_reports(now) if now > 0.0 else (),
+            counters=self.counters.as_dict(), bus_state=self.health.state_name(self.bus),
             waiting_for_targets=targets is None or targets.t < self._armed_at)
-
-    @property
-    def joint_kinds(self) -> tuple[str, ...]:
-        """Kind (yaw, hip, knee, wheel) of every joint, in :attr:`names` order."""
-        return tuple(JOINT_KINDS[j.kind] for j in self._joints)
-
-    @property
-    def wheel_board(self) -> str:
-        """Name of the wheel board."""
-        return WHEEL_BOARD

@@ -114,6 +114,7 @@ class RobotGeometry:
     mass: float                                 # [kg]
     cog_x: float = 0.0                          # [m]
     cog_y: float = 0.0                          # [m]
+    foot_radius: float = 0.025                  # [m] contact sphere of each foot
 
     def __post_init__(self) -> None:
         """Validate the robot."""
@@ -125,6 +126,14 @@ class RobotGeometry:
         positive('robot.wheel_diameter', self.wheel_diameter)
         positive('robot.tread', self.tread)
         positive('robot.mass', self.mass)
+        finite('robot.foot_radius', self.foot_radius)
+        require(0.0 <= self.foot_radius < 0.5 * min(self.link_lengths[1:]),
+                f'robot.foot_radius must be in [0, half a link), got {self.foot_radius}')
+
+    @property
+    def ground_z(self) -> float:
+        """Height [m] of flat ground in base_link (the foot-target convention)."""
+        return -0.5 * self.wheel_diameter
 
     @property
     def wheel_radius(self) -> float:
@@ -183,7 +192,8 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotGeometry:
         tread=positive('robot.tread', get(params, 'robot.tread')),
         mass=positive('robot.mass', get(params, 'robot.mass')),
         cog_x=finite('robot.cog_x', get(params, 'robot.cog_x', 0.0)),
-        cog_y=finite('robot.cog_y', get(params, 'robot.cog_y', 0.0)))
+        cog_y=finite('robot.cog_y', get(params, 'robot.cog_y', 0.0)),
+        foot_radius=finite('robot.foot_radius', get(params, 'robot.foot_radius', 0.025)))
 
 
 def load_robot(path: str | Path) -> RobotGeometry:

@@ -220,20 +220,3 @@ def robot_kinematics(robot: RobotGeometry) -> tuple[LegKinematics, ...]:
     """Kinematics of every leg of ``robot``, in configuration order."""
     links = robot.link_lengths
     return tuple(LegKinematics.from_geometry(leg, links) for leg in robot.legs)
-
-
-def clamp_to_workspace(leg: LegGeometry, x: float, y: float) -> tuple[float, float, bool]:
-    """
-    Clamp a horizontal foot target to the leg's workspace sector.
-
-    Returns ``(x, y, inside)``; ``inside`` is False when the point had to move.
-    """
-    ws = leg.workspace
-    if ws.contains(x, y):
-        return x, y, True
-    r = math.hypot(x - ws.base_x, y - ws.base_y)
-    a = ws.angle_of(x, y) if r > 0.0 else 0.5 * (ws.a_min + ws.a_max)
-    r = min(max(r, ws.r_min), ws.r_max)
-    a = min(max(a, ws.a_min), ws.a_max)
-    phi = ws.zero_angle + ws.turn * a
-    return ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi), False

@@ -29,8 +29,8 @@ Links and joints (all names are part of the interface):
 - per leg ``<leg>`` in ``fl, fr, hl, hr``: revolute ``<leg>_yaw`` (about z at the leg base;
   0 = laterally outward), ``<leg>_hip`` and ``<leg>_knee`` (pitch, positive down; see
   :mod:`chariot_model.kinematics`), then the fixed ``<leg>_foot_joint`` to the link
-  ``<leg>_foot`` whose origin is the foot point (a sphere of :data:`FOOT_RADIUS` makes the
-  contact; the ground touches it :data:`FOOT_RADIUS` below that point)
+  ``<leg>_foot`` whose origin is the foot point (a sphere of ``robot.foot_radius`` makes the
+  contact; the ground touches it ``foot_radius`` below that point)
 - links ``<leg>_coxa`` (0.08 m), ``<leg>_thigh`` (0.30 m), ``<leg>_shank`` (0.38 m)
 
 The masses add up to the robot's total mass (65 kg): each leg and wheel a fixed share, the
@@ -49,11 +49,10 @@ from chariot_model.geometry import load_robot, RobotGeometry
 from chariot_model.joint_control import JointGains
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.resources import default_config_path
+from chariot_model.wheels import WHEEL_NAMES
 
-FOOT_RADIUS = 0.025     # [m] contact sphere of each foot
 WHEEL_WIDTH = 0.05      # [m]
 LINK_RADIUS = 0.025     # [m] leg links drawn as cylinders
-WHEEL_NAMES = ('wheel_left', 'wheel_right')
 
 
 @dataclass(frozen=True)
@@ -168,8 +167,8 @@ def build_urdf(robot: RobotGeometry, masses: MassModel | None = None,
         parts.append(_rod_link(f'{leg}_coxa', l0, masses.coxa))
         parts.append(_rod_link(f'{leg}_thigh', l1, masses.thigh))
         parts.append(_rod_link(f'{leg}_shank', l2, masses.shank))
-        sphere = f'<sphere radius="{_f(FOOT_RADIUS)}"/>'
-        inertia = 0.4 * masses.foot * FOOT_RADIUS ** 2
+        sphere = f'<sphere radius="{_f(robot.foot_radius)}"/>'
+        inertia = 0.4 * masses.foot * robot.foot_radius ** 2
         parts.append(f'  <link name="{leg}_foot">\n'
                      f'    <inertial><mass value="{_f(masses.foot)}"/><inertia ixx="{_f(inertia)}"'
                      f' ixy="0" ixz="0" iyy="{_f(inertia)}" iyz="0" izz="{_f(inertia)}"/>'

@@ -54,7 +54,8 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
-from chariot_hw.controller import Controller, Mode, Snapshot, Verdict
+from chariot_hw.controller import Controller, Mode, Snapshot
+from chariot_hw.intake import Verdict
 from chariot_hw.loop import ControlLoop
 from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_ros.messages import joint_state_msg, odometry_msg

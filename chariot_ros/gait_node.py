@@ -51,6 +51,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_model.feet import FootTarget
 from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
@@ -104,7 +105,7 @@ class GaitNode(Node):
         self._filter = CommandFilter(limits_of(cfg.settings))
         self._markers = MarkerBuilder(cfg.robot)
         self._leg_names = list(cfg.robot.leg_names)
-        self._ground = -cfg.robot.wheel_radius
+        self._robot = cfg.robot
         self._cycles = 0
         self._overruns = 0
         self._errors = 0
@@ -266,11 +267,11 @@ class GaitNode(Node):
         msg.header.frame_id = FRAME
         msg.joint_names = self._leg_names
         point = MultiDOFJointTrajectoryPoint()
-        point.transforms = [
-            Transform(translation=Vector3(x=leg.x, y=leg.y, z=leg.z + self._ground),
-                      rotation=Quaternion(w=1.0)) for leg in out.legs]
-        point.velocities = [Twist(linear=Vector3(x=leg.vx, y=leg.vy, z=leg.vz))
-                            for leg in out.legs]
+        feet = [FootTarget.from_height(leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz, self._robot)
+                for leg in out.legs]
+        point.transforms = [Transform(translation=Vector3(x=f.x, y=f.y, z=f.z),
+                                      rotation=Quaternion(w=1.0)) for f in feet]
+        point.velocities = [Twist(linear=Vector3(x=f.vx, y=f.vy, z=f.vz)) for f in feet]
         point.time_from_start = Duration(sec=0, nanosec=0)
         msg.points = [point]
         return msg

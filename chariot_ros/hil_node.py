@@ -54,7 +54,6 @@ from __future__ import annotations
 from dataclasses import dataclass, replace
 import math
 import sys
-import time
 from typing import Any
 
 from builtin_interfaces.msg import Time as TimeMsg
@@ -70,7 +69,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from chariot_hil.lockstep import Hil
-from chariot_hw.controller import Controller
+from chariot_model.feet import home_pose
 from chariot_model.geometry import robot_from_params
 from chariot_model.validation import ConfigError
 from chariot_ros.bridge_node import BridgeNode
@@ -78,7 +77,8 @@ from chariot_ros.messages import stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_ros.process import ros_process
 from chariot_ros.sim_node import ground_truth_odometry, SIM_PARAMETERS
-from chariot_sim.physics import BaseState, ChariotSim, SimParams
+from chariot_sim.params import SimParams
+from chariot_sim.physics import BaseState, ChariotSim
 
 NODE_NAME = 'sim'
 CAN_CHANNEL = 'chariot-hil'
@@ -165,11 +165,11 @@ class HilNode(Node):
         self.hil = Hil(self.sim, cfg, self._bus, self.rtf, self._after_step)
         if self.lockstep:
             bridge.set_timebase(self.hil.clock, self.hil.loop_sleep)
-        expected = Controller(self._bus, time.monotonic, cfg, bridge.robot).home_pose()
+        expected = home_pose(bridge.robot)
         worst = max(abs(self.hil.home[name] - q) for name, q in expected.items())
         if worst > HOME_TOLERANCE:
             self.get_logger().warning(f'the power-up pose differs from the bridge home pose by '
-                                      f'{worst:.4f} rad (foot_radius?): encoders offset')
+                                      f'{worst:.4f} rad (robot.foot_radius?): encoders offset')
         self.get_logger().info(
             f'chariot-hil: {len(cfg.boards)} emulated boards on virtual:{cfg.can_channel}, '
             f'physics {self.params.physics_dt * 1e3:g} ms, board_timeout '

@@ -103,6 +103,8 @@ def robot_specs() -> tuple[ParamSpec, ...]:
         ParamSpec('robot.mass', 65.0, '[kg] robot mass', 0.1, 10000.0, ro),
         ParamSpec('robot.cog_x', 0.0, '[m] centre of gravity x in base_link', -5.0, 5.0, ro),
         ParamSpec('robot.cog_y', 0.0, '[m] centre of gravity y in base_link', -5.0, 5.0, ro),
+        ParamSpec('robot.foot_radius', 0.025, '[m] contact sphere of each foot; foot targets '
+                  'are its bottom, the IK reaches its centre', 0.0, 0.2, ro),
     )
 
 

@@ -55,13 +55,14 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from chariot_model.feet import FootTarget
 from chariot_model.geometry import robot_from_params
 from chariot_model.validation import ConfigError
 from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_ros.process import ros_process
-from chariot_sim.physics import (BaseState, ChariotSim, FootTarget, infer_grounded, SimParams,
-                                 TERRAINS)
+from chariot_sim.params import SimParams, TERRAINS
+from chariot_sim.physics import BaseState, ChariotSim
 
 NODE_NAME = 'sim'
 WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
@@ -156,16 +157,13 @@ class SimNode(Node):
         point = msg.points[0]
         current = self.sim.targets()
         targets = list(current)
-        radius = self.robot.wheel_radius
         for i, name in enumerate(msg.joint_names):
             if name not in self._leg_names or i >= len(point.transforms):
                 continue
             pos = point.transforms[i].translation
             vel = point.velocities[i].linear if i < len(point.velocities) else None
             vx, vy, vz = (vel.x, vel.y, vel.z) if vel is not None else (0.0, 0.0, 0.0)
-            targets[self._leg_names.index(name)] = FootTarget(
-                x=pos.x, y=pos.y, z=pos.z, vx=vx, vy=vy, vz=vz,
-                grounded=infer_grounded(pos.z + radius, vz))
+            targets[self._leg_names.index(name)] = FootTarget(pos.x, pos.y, pos.z, vx, vy, vz)
         report = self.sim.set_targets(targets)
         if report.clamped:
             self._clamped += 1

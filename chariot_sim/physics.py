@@ -14,34 +14,32 @@
 
 
 """
-PyBullet physics of Chariot 3 (ROS-free): the world, the robot and its joint control.
+PyBullet physics of Chariot 3 (ROS-free): the world, the robot and its two control modes.
 
-Used by the pybullet scenario engine (:mod:`chariot_sim.pybullet_engine`) and by the ROS node
-(:mod:`chariot_ros.sim_node`).  Headless (``DIRECT``) unless ``gui`` is set.
+Used by the pybullet scenario engine (:mod:`chariot_sim.pybullet_engine`), by the sim node
+(:mod:`chariot_ros.sim_node`) and by the HIL lockstep (:mod:`chariot_hil.lockstep`).  Headless
+(``DIRECT``) unless ``gui`` is set.  The ground is :mod:`chariot_sim.terrain`'s.
 
-Every physics step (``physics_dt``, 1 ms by default):
+Foot targets follow the contract of :mod:`chariot_model.feet` (contact point in base_link,
+ground at ``z = -wheel_radius``).  Every physics step (``physics_dt``, 1 ms by default) of
+the sim's own control (:meth:`ChariotSim.step`):
 
-- each leg's foot target (``base_link``, ground at ``z = -wheel_radius``) is advanced by its
-  feed-forward velocity since it was set, turned into joint angles by the shared inverse
-  kinematics (:mod:`chariot_model.kinematics`) and into joint torques by the shared PD +
-  feed-forward law (:mod:`chariot_model.joint_control`); the default velocity motors of the leg
-  joints are disabled (``VELOCITY_CONTROL, force=0``) and the torques sent with
-  ``TORQUE_CONTROL`` every step;
-- the wheels follow ``(v, omega)`` through the tread and wheel radius (velocity control with
-  a torque limit);
-- landing on contact: while a leg's target is placing or supporting (``grounded``) and its
-  foot has not touched the ground, the foot is lowered below the target at
-  ``landing_speed`` (at most ``landing_max_depth``) until contact; at contact the foot holds
-  that height (``landing_preload`` lower, to keep it pressed) until it lifts again.
+- each leg's target is advanced by its velocity since it was set and, while grounded, lowered
+  until contact (:mod:`chariot_sim.landing`), turned into joint angles by the shared inverse
+  kinematics and into torques by the shared PD + feed-forward law
+  (:mod:`chariot_model.joint_control`); the leg joints' default velocity motors are disabled
+  (``VELOCITY_CONTROL, force=0``) and the torques sent with ``TORQUE_CONTROL`` every step;
+- the wheels follow ``(v, omega)`` (:func:`chariot_model.wheels.wheel_rates`, velocity
+  control with a torque limit).
 
 Joint torques from outside (:meth:`ChariotSim.step_torques`, the emulated boards of
 ``chariot-hil``): every actuated joint, wheels included, in ``TORQUE_CONTROL`` with the given
 torques; the sim's own IK, PD, landing and wheel velocity control are bypassed for that step.
 
 Bad input: a non-finite target is ignored (the leg keeps its last good target); a target
-outside the workspace is clamped to it (reported by :meth:`ChariotSim.set_targets`); with no
-targets for ``target_timeout`` of sim time the legs hold their current pose, and with no
-wheel command for that long the wheels stop.
+outside the workspace or reach is clamped (:func:`chariot_model.feet.bound_target`, reported
+by :meth:`ChariotSim.set_targets`); with no targets for ``target_timeout`` of sim time the legs
+hold their current pose, and with no wheel command for that long the wheels stop.
 """
 
 from __future__ import annotations
@@ -56,76 +54,16 @@ from typing import Any
 import numpy as np
 import pybullet
 
-from chariot_model.geometry import RobotGeometry
-from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
-from chariot_model.urdf import build_urdf, FOOT_RADIUS, WHEEL_NAMES
-
-TERRAINS = ('flat', 'rough')
-Vec3 = tuple[float, float, float]
-
-
-@dataclass(frozen=True)
-class SimParams:
-    """Settings of the simulation (the ``sim:`` section of config/chariot3.yaml)."""
-
-    physics_dt: float = 0.001           # [s]
-    gui: bool = False
-    terrain: str = 'flat'               # flat | rough
-    terrain_seed: int = 0
-    rough_height: float = 0.03          # [m] highest bump of the rough terrain
-    rough_cell: float = 0.1             # [m] heightfield cell size
-    rough_bump: float = 0.4             # [m] spacing of the random bump heights
-    rough_size: float = 16.0            # [m] side of the rough square (centred on the start)
-    friction: float = 1.0               # [-] feet, wheels and ground
-    wheel_torque: float = 200.0         # [N m] wheel motor limit
-    landing_speed: float = 0.5          # [m/s] lowering speed until contact
-    landing_max_depth: float = 0.08     # [m] deepest search below the target
-    landing_preload: float = 0.005      # [m] held below the touchdown height
-    workspace_tolerance: float = 0.02   # [m] slack before a target counts as outside
-    target_timeout: float = 0.5         # [s] of sim time without targets: hold, stop wheels
-    gains: JointGains = field(default_factory=JointGains)
-
-    def __post_init__(self) -> None:
-        """Validate the settings."""
-        if self.terrain not in TERRAINS:
-            raise ValueError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
-        for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size', 'wheel_torque',
-                    'landing_speed', 'target_timeout'):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f'{key} must be > 0, got {value!r}')
-        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload',
-                    'workspace_tolerance'):
-            value = getattr(self, key)
-            if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f'{key} must be >= 0, got {value!r}')
-
-
-@dataclass(frozen=True)
-class FootTarget:
-    """A foot target in base_link (ground at z = -wheel_radius) and its velocity."""
-
-    x: float
-    y: float
-    z: float
-    vx: float = 0.0
-    vy: float = 0.0
-    vz: float = 0.0
-    grounded: bool = True   # placing or supporting: land on contact
-
-    def finite(self) -> bool:
-        """Tell whether every number is finite."""
-        return all(math.isfinite(v) for v in (self.x, self.y, self.z, self.vx, self.vy, self.vz))
-
-
-def infer_grounded(z_above_ground: float, vz: float, tol: float = 1e-3) -> bool:
-    """
-    Tell from a target alone whether the leg places or supports (the ROS message has no phase).
-
-    Placing: moving down; supporting: on the ground and not rising.
-    """
-    return vz < -tol or (z_above_ground <= tol and vz <= tol)
+from chariot_model.feet import bound_target, FootTarget, grounded, ik_point, stance
+from chariot_model.geometry import LegGeometry, RobotGeometry
+from chariot_model.joint_control import JointCommand, leg_command, pd_torque
+from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.urdf import build_urdf
+from chariot_model.wheels import WHEEL_NAMES, wheel_rates
+from chariot_sim.landing import LandingSearch
+from chariot_sim.params import SimParams
+from chariot_sim.render import render
+from chariot_sim.terrain import make_ground
 
 
 @dataclass(frozen=True)
@@ -139,13 +77,13 @@ class TargetReport:
 @dataclass
 class _Leg:
     kin: LegKinematics
+    geometry: LegGeometry
     joints: tuple[int, int, int]
     foot: int
     target: FootTarget
+    grounded: bool = True            # placing or supporting: land on contact
     t_set: float = 0.0
-    touched: bool = False
-    depth: float = 0.0               # [m] lowered below the target while searching
-    hold_z: float | None = None      # [m] base_link z held since touchdown
+    landing: LandingSearch = field(default_factory=LandingSearch)
     command: JointCommand | None = None
 
 
@@ -181,26 +119,11 @@ class BaseState:
         return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (x * x + y * y))))
 
 
-def _terrain_heights(params: SimParams) -> np.ndarray:
-    """Return smooth random bumps in [0, rough_height] (bilinear over a seeded grid)."""
-    rng = np.random.default_rng(params.terrain_seed)
-    n = int(round(params.rough_size / params.rough_cell)) | 1
-    m = int(params.rough_size / params.rough_bump) + 2
-    coarse = rng.random((m, m))
-    idx = np.linspace(0.0, coarse.shape[0] - 1.001, n)
-    i0 = idx.astype(int)
-    f = idx - i0
-    rows = coarse[i0] * (1 - f)[:, None] + coarse[i0 + 1] * f[:, None]
-    grid = rows[:, i0] * (1 - f)[None, :] + rows[:, i0 + 1] * f[None, :]
-    grid = (grid - grid.min()) / max(float(np.ptp(grid)), 1e-9)
-    return grid * params.rough_height
-
-
 class ChariotSim:
     """The PyBullet world with the robot standing at the origin, feet at ``stance``."""
 
     def __init__(self, robot: RobotGeometry, params: SimParams,
-                 stance: Sequence[tuple[float, float]] | None = None) -> None:
+                 feet: Sequence[tuple[float, float]] | None = None) -> None:
         """Connect (DIRECT, or GUI with ``params.gui``), build the terrain and the robot."""
         self.robot = robot
         self.params = params
@@ -211,27 +134,26 @@ class ChariotSim:
         p = self._p
         p.setGravity(0.0, 0.0, -9.81, physicsClientId=self._cid)
         p.setTimeStep(params.physics_dt, physicsClientId=self._cid)
-        self.ground, ground_top = self._make_ground()
+        self.ground, ground_top = make_ground(p, self._cid, params)
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / 'chariot3.urdf'
             path.write_text(self.urdf, encoding='utf-8')
-            radius = robot.wheel_radius
-            self.body = p.loadURDF(str(path), [0.0, 0.0, ground_top + radius + 0.002],
+            self.body = p.loadURDF(str(path), [0.0, 0.0, ground_top + robot.wheel_radius + 0.002],
                                    flags=p.URDF_USE_INERTIA_FROM_FILE,
                                    physicsClientId=self._cid)
         index = {p.getJointInfo(self.body, i, physicsClientId=self._cid)[1].decode(): i
                  for i in range(p.getNumJoints(self.body, physicsClientId=self._cid))}
         self._wheels = tuple(index[name] for name in WHEEL_NAMES)
-        if stance is None:
-            stance = [leg.workspace.centre for leg in robot.legs]
+        targets = stance(robot) if feet is None else \
+            [FootTarget(x, y, robot.ground_z) for x, y in feet]
         self._legs: list[_Leg] = []
-        for kin, (x, y) in zip(robot_kinematics(robot), stance, strict=True):
+        for kin, geometry, target in zip(robot_kinematics(robot), robot.legs, targets,
+                                         strict=True):
             joints = tuple(index[name] for name in kin.joint_names)
-            target = FootTarget(x=x, y=y, z=-radius)
-            leg = _Leg(kin=kin, joints=(joints[0], joints[1], joints[2]),
+            leg = _Leg(kin=kin, geometry=geometry, joints=(joints[0], joints[1], joints[2]),
                        foot=index[f'{kin.name}_foot_joint'], target=target)
-            q = kin.inverse(x, y, -radius + FOOT_RADIUS).q
-            for j, angle in zip(leg.joints, q, strict=True):
+            for j, angle in zip(leg.joints, kin.inverse(*ik_point(target, robot)).q,
+                                strict=True):
                 p.resetJointState(self.body, j, angle, 0.0, physicsClientId=self._cid)
             self._legs.append(leg)
         self._leg_joints = [j for leg in self._legs for j in leg.joints]
@@ -254,26 +176,6 @@ class ChariotSim:
         self._contacts: set[int] = set()
         self._external = False    # the last step took its torques from step_torques()
 
-    # -- world -------------------------------------------------------------------------
-
-    def _make_ground(self) -> tuple[int, float]:
-        """Create the ground; return its body id and its height at the origin."""
-        p, cid = self._p, self._cid
-        if self.params.terrain == 'flat':
-            shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
-            return p.createMultiBody(0, shape, physicsClientId=cid), 0.0
-        heights = _terrain_heights(self.params)
-        n = heights.shape[0]
-        cell = self.params.rough_cell
-        shape = p.createCollisionShape(
-            p.GEOM_HEIGHTFIELD, meshScale=[cell, cell, 1.0],
-            heightfieldData=heights.ravel().tolist(), numHeightfieldRows=n,
-            numHeightfieldColumns=n, physicsClientId=cid)
-        # PyBullet centres the heightfield's height range on the body origin.
-        mid = 0.5 * (float(heights.max()) + float(heights.min()))
-        body = p.createMultiBody(0, shape, basePosition=[0.0, 0.0, mid], physicsClientId=cid)
-        return body, float(heights.max())
-
     def close(self) -> None:
         """Disconnect from PyBullet."""
         if self._cid >= 0:
@@ -285,28 +187,18 @@ class ChariotSim:
     def set_targets(self, targets: Sequence[FootTarget]) -> TargetReport:
         """Set every leg's foot target (config order); clamp or ignore bad ones."""
         clamped, ignored = [], []
-        tol = self.params.workspace_tolerance
         for leg, target in zip(self._legs, targets, strict=True):
             if not target.finite():
                 ignored.append(leg.kin.name)
                 continue
-            geom = self.robot.leg(leg.kin.name)
-            x, y, inside = clamp_to_workspace(geom, target.x, target.y)
-            if not inside and math.hypot(x - target.x, y - target.y) > tol:
+            bounded = bound_target(leg.kin, leg.geometry, self.robot, target,
+                                   self.params.workspace_tolerance)
+            if bounded.clamped:
                 clamped.append(leg.kin.name)
-                target = FootTarget(x=x, y=y, z=target.z, grounded=target.grounded)
-            else:
-                x, y = target.x, target.y
-            if not leg.kin.inverse(x, y, target.z + FOOT_RADIUS).reachable:
-                ik = leg.kin.inverse(x, y, target.z + FOOT_RADIUS)
-                if leg.kin.name not in clamped:
-                    clamped.append(leg.kin.name)
-                target = FootTarget(x=ik.target[0], y=ik.target[1],
-                                    z=ik.target[2] - FOOT_RADIUS, grounded=target.grounded)
-            if not target.grounded and leg.target.grounded:
-                leg.touched, leg.depth, leg.hold_z = False, 0.0, None
-            leg.target = target
-            leg.t_set = self.t
+            down = grounded(target, self.robot)
+            if not down and leg.grounded:
+                leg.landing.restart()
+            leg.target, leg.grounded, leg.t_set = bounded.target, down, self.t
         self._t_targets = self.t
         self._holding = False
         return TargetReport(clamped=tuple(clamped), ignored=tuple(ignored))
@@ -321,32 +213,11 @@ class ChariotSim:
 
     # -- stepping ----------------------------------------------------------------------
 
-    def _foot_goal(self, leg: _Leg, touching: bool) -> tuple[Vec3, Vec3]:
-        """Return the foot point (contact sphere centre) to command now, and its velocity."""
-        target = leg.target
-        age = min(self.t - leg.t_set, 0.1)
-        x = target.x + target.vx * age
-        y = target.y + target.vy * age
-        z = target.z + target.vz * age
-        vel = (target.vx, target.vy, target.vz)
-        if target.grounded:
-            if leg.hold_z is None and touching:
-                leg.hold_z = min(z, self._foot_z(leg)) - self.params.landing_preload
-            if leg.hold_z is not None:
-                z = leg.hold_z
-                vel = (target.vx, target.vy, 0.0)
-            elif age > 0.0 and z <= target.z + 1e-9 and target.vz >= 0.0:
-                leg.depth = min(leg.depth + self.params.landing_speed * self.params.physics_dt,
-                                self.params.landing_max_depth)
-                z -= leg.depth
-                vel = (target.vx, target.vy, -self.params.landing_speed)
-        return (x, y, z + FOOT_RADIUS), vel
-
     def _foot_z(self, leg: _Leg) -> float:
         return self.foot_positions()[self._legs.index(leg)][2]
 
     def step(self) -> None:
-        """Advance the physics by one ``physics_dt``."""
+        """Advance the physics by one ``physics_dt`` under the sim's own control."""
         p, cid = self._p, self._cid
         states = p.getJointStates(self.body, self._leg_joints, physicsClientId=cid)
         points = p.getContactPoints(self.body, self.ground, physicsClientId=cid)
@@ -364,7 +235,10 @@ class ChariotSim:
             q = [states[3 * k + i][0] for i in range(3)]
             qd = [states[3 * k + i][1] for i in range(3)]
             if not self._holding:
-                goal, vel = self._foot_goal(leg, leg.foot in contacts)
+                point, vel = leg.landing.goal(
+                    leg.target, leg.grounded, self.t - leg.t_set, leg.foot in contacts,
+                    lambda leg=leg: self._foot_z(leg), self.params)
+                goal = ik_point(FootTarget(*point), self.robot)
                 leg.command, _ = leg_command(leg.kin, gains, q, goal, vel)
             assert leg.command is not None
             torques.extend(pd_torque(gains, leg.command, q, qd))
@@ -373,11 +247,8 @@ class ChariotSim:
         v, omega = self._wheel_cmd
         if self.t - self._t_wheels > timeout:
             v, omega = 0.0, 0.0
-        radius = self.robot.wheel_radius
-        half = 0.5 * self.robot.tread
-        rates = [(v - omega * half) / radius, (v + omega * half) / radius]
         p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
-                                    targetVelocities=rates,
+                                    targetVelocities=list(wheel_rates(self.robot, v, omega)),
                                     forces=[self.params.wheel_torque] * 2,
                                     physicsClientId=cid)
         p.stepSimulation(physicsClientId=cid)
@@ -457,7 +328,7 @@ class ChariotSim:
                                  physicsClientId=cid)
         for state in states:
             local, _ = p.multiplyTransforms(inv_pos, inv_orn, state[4], (0, 0, 0, 1))
-            out.append((local[0], local[1], local[2] - FOOT_RADIUS))
+            out.append((local[0], local[1], local[2] - self.robot.foot_radius))
         return out
 
     def foot_contacts(self) -> list[bool]:
@@ -473,15 +344,5 @@ class ChariotSim:
         return -1 in self._contacts
 
     def render(self, width: int = 640, height: int = 480) -> Any:
-        """Return an RGB image (height x width x 3, uint8) of the robot (TinyRenderer)."""
-        p, cid = self._p, self._cid
-        pos, _ = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
-        view = p.computeViewMatrixFromYawPitchRoll(cameraTargetPosition=pos, distance=2.6,
-                                                   yaw=35.0, pitch=-30.0, roll=0.0,
-                                                   upAxisIndex=2, physicsClientId=cid)
-        proj = p.computeProjectionMatrixFOV(fov=50.0, aspect=width / height, nearVal=0.05,
-                                            farVal=30.0, physicsClientId=cid)
-        img = p.getCameraImage(width, height, view, proj, renderer=p.ER_TINY_RENDERER,
-                               physicsClientId=cid)
-        rgba = np.reshape(np.asarray(img[2], dtype=np.uint8), (height, width, 4))
-        return rgba[:, :, :3]
+        """Return an RGB image of the robot now (:func:`chariot_sim.render.render`)."""
+        return render(self._p, self._cid, self.body, width, height)

@@ -28,17 +28,17 @@ from __future__ import annotations
 from pathlib import Path
 
 from chariot_gait.config import ChariotConfig
-from chariot_gait.gait import FreeGait, GaitOutput, Phase
+from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_model.feet import FootTarget
+from chariot_model.geometry import RobotGeometry
 from chariot_sim.engine import EngineStep
-from chariot_sim.physics import BaseState, ChariotSim, FootTarget, SimParams
+from chariot_sim.params import SimParams
+from chariot_sim.physics import BaseState, ChariotSim
 
-GROUNDED = (Phase.PLACE, Phase.SUPPORT)
 
-
-def foot_targets(out: GaitOutput, wheel_radius: float) -> list[FootTarget]:
-    """Turn a gait output into the sim's foot targets (what foot_targets carries)."""
-    return [FootTarget(x=leg.x, y=leg.y, z=leg.z - wheel_radius, vx=leg.vx, vy=leg.vy,
-                       vz=leg.vz, grounded=leg.phase in GROUNDED)
+def foot_targets(out: GaitOutput, robot: RobotGeometry) -> list[FootTarget]:
+    """Turn a gait output into foot targets: exactly what the gait node's foot_targets carry."""
+    return [FootTarget.from_height(leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz, robot)
             for leg in out.legs]
 
 
@@ -61,8 +61,8 @@ class PyBulletEngine:
         """Run one gait cycle and ``dt`` of physics; report the simulated state."""
         out = self.gait.step(cmd_v, cmd_omega, dt)
         self.last_output = out
-        radius = self.config.robot.wheel_radius
-        self.sim.set_targets(foot_targets(out, radius))
+        robot = self.config.robot
+        self.sim.set_targets(foot_targets(out, robot))
         self.sim.set_wheels(out.v, out.omega)
         for _ in range(max(1, round(dt / self.sim.params.physics_dt))):
             self.sim.step()
@@ -70,7 +70,7 @@ class PyBulletEngine:
         base = self.sim.base()
         self.max_tilt = max(self.max_tilt, base.tilt)
         feet = self.sim.foot_positions()
-        legs = tuple(leg._replace(x=fx, y=fy, z=fz + radius)
+        legs = tuple(leg._replace(x=fx, y=fy, z=fz - robot.ground_z)
                      for leg, (fx, fy, fz) in zip(out.legs, feet, strict=True))
         return EngineStep(gait=out._replace(legs=legs), x=base.position[0],
                           y=base.position[1], yaw=base.yaw)

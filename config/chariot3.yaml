@@ -27,6 +27,8 @@
       mass: 65.0                                 # [kg]
       cog_x: 0.0                                 # [m] centre of gravity in base_link
       cog_y: 0.0                                 # [m]
+      foot_radius: 0.025                         # [m] contact sphere of each foot; foot targets
+                                                 # are its bottom, the IK reaches its centre
 
 gait:
   ros__parameters:
@@ -119,7 +121,6 @@ hw_bridge:
     kd: [4.0, 4.0, 2.0]          # [N m s/rad] leg PD: yaw, hip, knee
     damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
-    foot_radius: 0.025           # [m] foot sphere (the IK reaches its centre)
     target_timeout: 0.2          # [s] foot targets older: latched damping (ERROR)
     feedback_timeout_cycles: 3   # cycles without feedback: board lost (ERROR)
     max_joint_speed: 20.0        # [rad/s] faster encoder changes are jumps (ERROR)

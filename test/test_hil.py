@@ -56,7 +56,8 @@ from chariot_hw.controller import Controller, Mode, Snapshot
 from chariot_hw.loop import ControlLoop
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointGains
-from chariot_sim.physics import ChariotSim, SimParams
+from chariot_sim.params import SimParams
+from chariot_sim.physics import ChariotSim
 
 DOMAIN_ID = shifted_domain(121)
 SIM_TIME = 10.0     # [s] of commanded motion

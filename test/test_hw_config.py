@@ -53,13 +53,11 @@ def test_yaml_section_is_valid() -> None:
     assert len(hw.joint_names) == 14
 
 
-def test_same_limits_and_foot_as_the_sim_own_gains_for_5_ms() -> None:
-    from chariot_model.urdf import FOOT_RADIUS
+def test_same_limits_as_the_sim_own_gains_for_5_ms() -> None:
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
     gains = JointGains()                 # the sim's, for its 1 kHz loop
     assert hw.tau_max[:3] == gains.tau_max
-    assert hw.foot_radius == FOOT_RADIUS
     # the bridge's 5 ms loop needs softer gains (docs/hardware.md, "Gains")
     assert all(h < s for h, s in zip(hw.kp + hw.kd, gains.kp + gains.kd, strict=True))
 

@@ -30,7 +30,10 @@ from hw_rig import active_rig, make_rig, Rig
 import pytest
 
 from chariot_hw import codec
-from chariot_hw.controller import CAN_ERR_BUSOFF, ERROR, Mode, OK, Verdict, WARN
+from chariot_hw.boards import ERROR, OK, WARN
+from chariot_hw.controller import Mode
+from chariot_hw.faults import CAN_ERR_BUSOFF
+from chariot_hw.intake import Verdict
 from chariot_hw.protocol import Feedback
 
 
@@ -170,9 +173,7 @@ def test_counter_wrap_around_is_not_a_jump(rig: Rig) -> None:
     rig.emu.boards['wheels'].count_offset[:] = [65000, 65000, 0]   # near the top: wraps soon
     rig.ctrl.disable()
     rig.ctrl.enable()
-    rig.ctrl._joints[-1].raw = None       # noqa: SLF001  (re-home after the offset change)
-    rig.ctrl._joints[-2].raw = None       # noqa: SLF001
-    rig.ctrl._wheel_angles = None         # noqa: SLF001
+    rig.ctrl.rehome(wheels.joints)        # the offset change is a board restart
     start = rig.feed(5).odom.x
     snap = rig.feed(600, v=1.0)           # 3 s at 1 m/s: the wheel counts wrap 2.5 times
     assert wheels.joints == ('wheel_left', 'wheel_right')

@@ -23,8 +23,9 @@ import numpy as np
 import pytest
 
 from chariot_gait.config import ChariotConfig
+from chariot_model.feet import clamp_to_workspace
 from chariot_model.joint_control import gravity_feedforward, JointCommand, JointGains, pd_torque
-from chariot_model.kinematics import clamp_to_workspace, robot_kinematics
+from chariot_model.kinematics import robot_kinematics
 from chariot_model.urdf import build_urdf
 
 SAMPLES = 10_000

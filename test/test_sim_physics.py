@@ -29,7 +29,9 @@ from pathlib import Path
 import pytest
 
 from chariot_gait.config import ChariotConfig
-from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams
+from chariot_model.feet import FootTarget, grounded
+from chariot_sim.params import SimParams
+from chariot_sim.physics import ChariotSim
 from chariot_sim.pybullet_engine import PyBulletEngine
 from chariot_sim.scenario import main as scenario_main
 
@@ -172,11 +174,16 @@ def test_missing_inputs_hold_legs_and_stop_wheels(sim: ChariotSim) -> None:
     assert all(abs(w) < 0.1 for w in wheels)
 
 
-def test_infer_grounded_from_targets() -> None:
-    assert infer_grounded(0.0, 0.0)           # support
-    assert infer_grounded(0.1, -0.5)          # place
-    assert not infer_grounded(0.05, 0.5)      # lift
-    assert not infer_grounded(0.15, 0.0)      # swing
+def test_grounded_from_targets(cfg: ChariotConfig) -> None:
+    robot = cfg.robot
+
+    def at(height: float, vz: float) -> FootTarget:
+        return FootTarget.from_height(0.5, 0.5, height, 0.0, 0.0, vz, robot)
+
+    assert grounded(at(0.0, 0.0), robot)           # support
+    assert grounded(at(0.1, -0.5), robot)          # place
+    assert not grounded(at(0.05, 0.5), robot)      # lift
+    assert not grounded(at(0.15, 0.0), robot)      # swing
 
 
 def test_scenario_cli_pybullet_engine(tmp_path: Path) -> None:

@@ -1,0 +1,104 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""What the bridge knows of each joint board, and its health report (ROS-free)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+import math
+
+from chariot_hw.protocol import Feedback
+
+OK, WARN, ERROR = 0, 1, 2        # the levels of diagnostic_msgs/DiagnosticStatus
+HEARTBEAT_MISSED_PERIODS = 3.0   # heartbeats older than this many periods: WARN
+
+
+@dataclass(frozen=True)
+class BoardReport:
+    """Health of one board as published on /diagnostics."""
+
+    name: str
+    board_id: int
+    level: int
+    message: str
+    feedback_frames: int
+    heartbeat_frames: int
+    feedback_rate: float          # [Hz] since the last report
+    malformed: int
+    missed_cycles: int
+    lost: bool
+    jumps: int
+    fault_bits: str
+
+
+def fault_bits(fb: Feedback | None) -> str:
+    """Return the fault bits of a feedback frame as ``watchdog+driver+encoder`` text."""
+    if fb is None:
+        return ''
+    bits = [name for name, on in (('watchdog', fb.watchdog_tripped),
+                                  ('driver', fb.driver_fault),
+                                  ('encoder', fb.encoder_fault)) if on]
+    return '+'.join(bits)
+
+
+@dataclass
+class Board:
+    """One joint board: its frames, liveness and first fault (the control thread's view)."""
+
+    name: str
+    board_id: int
+    joints: list[int]            # indices into the controller's joints
+    feedback_frames: int = 0
+    heartbeat_frames: int = 0
+    heartbeat_t: float = -math.inf
+    fresh: bool = False          # feedback since the last cycle
+    expect: bool = False         # a command went out last cycle
+    missed: int = 0
+    lost: bool = False
+    malformed: int = 0
+    jumps: int = 0
+    feedback: Feedback | None = None
+    reported_frames: int = 0
+    reported_t: float = 0.0
+    rate: float = 0.0
+    fault: str = ''
+
+    def clear_fault(self) -> None:
+        """Forget liveness and the latched fault (activation, reset)."""
+        self.missed, self.lost, self.fault, self.expect = 0, False, '', False
+
+    def report(self, now: float, diagnostics_period: float,
+               heartbeat_period: float) -> BoardReport:
+        """Health of the board now (the feedback rate since the previous report)."""
+        dt = now - self.reported_t
+        if dt >= 0.5 * diagnostics_period or self.reported_t == 0.0:
+            if dt > 0.0:
+                self.rate = (self.feedback_frames - self.reported_frames) / dt
+            self.reported_frames, self.reported_t = self.feedback_frames, now
+        hb_age = now - self.heartbeat_t
+        if self.fault or self.lost:
+            level, message = ERROR, self.fault or 'lost'
+        elif self.malformed or hb_age > HEARTBEAT_MISSED_PERIODS * heartbeat_period:
+            level = WARN
+            message = (f'{self.malformed} malformed frames' if self.malformed else
+                       f'no heartbeat for {hb_age:.2f} s')
+        else:
+            level, message = OK, 'ok'
+        return BoardReport(
+            name=self.name, board_id=self.board_id, level=level, message=message,
+            feedback_frames=self.feedback_frames, heartbeat_frames=self.heartbeat_frames,
+            feedback_rate=self.rate, malformed=self.malformed, missed_cycles=self.missed,
+            lost=self.lost, jumps=self.jumps, fault_bits=fault_bits(self.feedback))

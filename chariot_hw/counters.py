@@ -1,0 +1,43 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The bridge's event counters, one object shared by the units of the control cycle."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+
+@dataclass
+class Counters:
+    """Events since start-up (published on /diagnostics under these names)."""
+
+    cycles: int = 0
+    targets_accepted: int = 0
+    targets_clamped: int = 0
+    targets_rejected: int = 0
+    wheel_rejected: int = 0
+    torques_clamped: int = 0
+    torques_nonfinite: int = 0
+    send_errors: int = 0
+    error_frames: int = 0
+    unknown_frames: int = 0
+    malformed_frames: int = 0
+    encoder_jumps: int = 0
+    faults: int = 0
+
+    def as_dict(self) -> dict[str, int]:
+        """Return every counter by name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}

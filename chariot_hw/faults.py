@@ -1,0 +1,99 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The bridge's fault checks, run once per control cycle (ROS-free); docs/hardware.md lists them.
+
+:class:`BusHealth` collects what the frame reader and the sender see of the bus (error
+frames, bus-off, failed sends); :func:`check_faults` turns that, the boards' liveness and
+fault bits, and the age of the foot targets into the reasons that latch the safe state.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import can
+
+from chariot_hw.boards import Board, fault_bits
+from chariot_hw.config import HwConfig
+from chariot_hw.intake import TargetSet
+
+CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
+
+
+@dataclass
+class BusHealth:
+    """What the cycle saw of the bus itself."""
+
+    error_this_cycle: bool = False
+    error_cycles: int = 0        # consecutive cycles with error frames
+    bus_off: bool = False
+    send_failures: int = 0       # consecutive failed sends
+
+    def clear(self) -> None:
+        """Forget the bus faults (activation, reset)."""
+        self.error_cycles, self.bus_off, self.send_failures = 0, False, 0
+
+    def error_frame(self, arbitration_id: int) -> None:
+        """Note an error frame (bus-off by its SocketCAN error class)."""
+        self.error_this_cycle = True
+        if arbitration_id & CAN_ERR_BUSOFF:
+            self.bus_off = True
+
+    def state_name(self, bus: can.BusABC) -> str:
+        """Return the bus state as published (``bus-off``, ``active``, ...)."""
+        if self.bus_off:
+            return 'bus-off'
+        return getattr(bus, 'state', can.BusState.ACTIVE).name.lower()
+
+
+def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
+                 bus: can.BusABC, clearing: bool, targets: TargetSet | None,
+                 armed_at: float, active: bool, now: float) -> list[str]:
+    """
+    Return the reasons for the safe state found this cycle (empty: no fault).
+
+    Boards without feedback for ``feedback_timeout_cycles`` are lost; fault bits count once
+    the clear-faults cycles after an activation are over; the targets are stale only once
+    some arrived since the activation (the legs hold until then).
+    """
+    reasons = []
+    for board in boards:
+        if board.fresh:
+            board.missed = 0
+        elif board.expect:
+            board.missed += 1
+        if board.missed >= config.feedback_timeout_cycles and not board.lost:
+            board.lost = True
+            board.fault = board.fault or f'no feedback for {board.missed} cycles'
+        fb = board.feedback
+        if fb is not None and board.fresh and fb.faulted and not clearing:
+            board.fault = board.fault or f'board reports {fault_bits(fb)}'
+        if board.fault:
+            reasons.append(f'{board.name}: {board.fault}')
+    health.error_cycles = health.error_cycles + 1 if health.error_this_cycle else 0
+    state = getattr(bus, 'state', can.BusState.ACTIVE)
+    if health.bus_off or state is can.BusState.ERROR:
+        reasons.append('bus off')
+    elif health.error_cycles >= config.feedback_timeout_cycles:
+        reasons.append(f'error frames in {health.error_cycles} consecutive cycles')
+    if health.send_failures >= config.send_error_limit:
+        reasons.append(f'{health.send_failures} consecutive send failures')
+    if (active and targets is not None and targets.t >= armed_at
+            and now - targets.t > config.target_timeout):
+        reasons.append(f'foot targets stale for {now - targets.t:.3f} s')
+    return reasons

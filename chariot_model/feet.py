@@ -1,0 +1,172 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The foot-target contract: one type, one height convention, shared by the sim and the bridge.
+
+A :class:`FootTarget` is where a foot's **contact point** (the bottom of its sphere) should be,
+in ``base_link`` (x forward, y left, z up, origin at the wheel-axle midpoint), with its
+velocity; flat ground lies at ``z = robot.ground_z = -wheel_radius``.  This is what the gait
+node's ``foot_targets`` carries (``transforms[i].translation``, ``velocities[i].linear``), what
+the sim (:mod:`chariot_sim.physics`) and the bridge (:mod:`chariot_hw.controller`) accept, and
+what the ROS-free pybullet engine hands over.  The gait's own output uses the height above the
+ground (:meth:`FootTarget.from_height` converts); the inverse kinematics reaches the sphere's
+centre, ``foot_radius`` above the contact point (:func:`ik_point`).
+
+Also here, so that no layer has its own copy: whether a target places or supports
+(:func:`grounded`: the message has no phase), the workspace and reach clamp
+(:func:`bound_target`), the extrapolation of a target by its velocity (:func:`extrapolate`),
+and the power-up (home) pose (:func:`home_pose`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+
+from chariot_model.geometry import LegGeometry, RobotGeometry
+from chariot_model.kinematics import IKResult, LegKinematics, robot_kinematics
+
+GROUNDED_TOLERANCE = 1e-3    # [m], [m/s] of height and vertical speed
+MAX_EXTRAPOLATION = 0.1      # [s] a target is advanced by its velocity at most this long
+WORKSPACE_TOLERANCE = 0.02   # [m] a target moved further by the workspace clamp is clamped
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class FootTarget:
+    """A foot's contact point [m] in base_link (ground at ``robot.ground_z``), velocity [m/s]."""
+
+    x: float
+    y: float
+    z: float
+    vx: float = 0.0
+    vy: float = 0.0
+    vz: float = 0.0
+
+    @classmethod
+    def from_height(cls, x: float, y: float, height: float, vx: float, vy: float, vz: float,
+                    robot: RobotGeometry) -> FootTarget:
+        """Build a target from a height above flat ground (the gait's convention)."""
+        return cls(x, y, height + robot.ground_z, vx, vy, vz)
+
+    @property
+    def position(self) -> Vec3:
+        """Return the contact point x, y, z [m]."""
+        return (self.x, self.y, self.z)
+
+    @property
+    def velocity(self) -> Vec3:
+        """Return vx, vy, vz [m/s]."""
+        return (self.vx, self.vy, self.vz)
+
+    def finite(self) -> bool:
+        """Tell whether every number is finite."""
+        return all(math.isfinite(v) for v in (self.x, self.y, self.z, self.vx, self.vy, self.vz))
+
+    def still(self) -> FootTarget:
+        """Return the same point with zero velocity."""
+        return FootTarget(self.x, self.y, self.z)
+
+
+def grounded(target: FootTarget, robot: RobotGeometry,
+             tol: float = GROUNDED_TOLERANCE) -> bool:
+    """
+    Tell from a target alone whether the leg places or supports (the message has no phase).
+
+    Placing: moving down; supporting: on the ground and not rising.  For the gait's output
+    this is exactly its phase PLACE or SUPPORT (LIFT rises, SWING is ``h_lift`` up).
+    """
+    above = target.z - robot.ground_z
+    return target.vz < -tol or (above <= tol and target.vz <= tol)
+
+
+def extrapolate(target: FootTarget, age: float, limit: float = MAX_EXTRAPOLATION) -> FootTarget:
+    """Advance ``target`` by its velocity for ``age`` [s], clipped to ``[0, limit]``."""
+    age = min(max(age, 0.0), limit)
+    return FootTarget(target.x + target.vx * age, target.y + target.vy * age,
+                      target.z + target.vz * age, target.vx, target.vy, target.vz)
+
+
+def ik_point(target: FootTarget, robot: RobotGeometry) -> Vec3:
+    """Return the foot sphere's centre [m] for a contact point: what the IK reaches."""
+    return (target.x, target.y, target.z + robot.foot_radius)
+
+
+def clamp_to_workspace(leg: LegGeometry, x: float, y: float) -> tuple[float, float, bool]:
+    """
+    Clamp a horizontal foot point to the leg's workspace sector.
+
+    Returns ``(x, y, inside)``; ``inside`` is False when the point had to move.
+    """
+    ws = leg.workspace
+    if ws.contains(x, y):
+        return x, y, True
+    r = math.hypot(x - ws.base_x, y - ws.base_y)
+    a = ws.angle_of(x, y) if r > 0.0 else 0.5 * (ws.a_min + ws.a_max)
+    r = min(max(r, ws.r_min), ws.r_max)
+    a = min(max(a, ws.a_min), ws.a_max)
+    phi = ws.zero_angle + ws.turn * a
+    return ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi), False
+
+
+@dataclass(frozen=True)
+class BoundedTarget:
+    """A target after :func:`bound_target`: the point to follow and its joint angles."""
+
+    target: FootTarget
+    clamped: bool          # moved into the workspace (beyond the tolerance) or into reach
+    ik: IKResult           # of the bounded target (reused by the joint control)
+
+
+def bound_target(kin: LegKinematics, leg: LegGeometry, robot: RobotGeometry,
+                 target: FootTarget, tolerance: float = WORKSPACE_TOLERANCE) -> BoundedTarget:
+    """
+    Clamp a finite target into its leg's workspace (beyond ``tolerance``) and into reach.
+
+    A clamped target loses its velocity (it would carry the foot out again).  One inverse
+    kinematics call; its result comes along for the joint control.
+    """
+    x, y, _ = clamp_to_workspace(leg, target.x, target.y)
+    moved = math.hypot(x - target.x, y - target.y) > tolerance
+    if not moved:
+        x, y = target.x, target.y
+    ik = kin.inverse(x, y, target.z + robot.foot_radius)
+    if moved or not ik.reachable:
+        tx, ty, tz = ik.target
+        return BoundedTarget(FootTarget(tx, ty, tz - robot.foot_radius), True, ik)
+    return BoundedTarget(target, False, ik)
+
+
+def stance(robot: RobotGeometry) -> list[FootTarget]:
+    """Every foot on flat ground at its workspace centre (the home stance)."""
+    return [FootTarget(*leg.workspace.centre, robot.ground_z) for leg in robot.legs]
+
+
+def home_pose(robot: RobotGeometry,
+              kinematics: Sequence[LegKinematics] | None = None) -> dict[str, float]:
+    """
+    Joint angles of the power-up pose, where the boards zero their encoder counts.
+
+    Every foot on the ground at its workspace centre (knee up), wheels at zero.
+    """
+    kins = robot_kinematics(robot) if kinematics is None else kinematics
+    homes = {'wheel_left': 0.0, 'wheel_right': 0.0}
+    for kin, target in zip(kins, stance(robot), strict=True):
+        for name, q in zip(kin.joint_names, kin.inverse(*ik_point(target, robot)).q,
+                           strict=True):
+            homes[name] = q
+    return homes
