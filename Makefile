@@ -44,7 +44,7 @@ bench: install
 lint: venv
 	$(VENV)/bin/ruff check $(CODE_DIRS)
 	$(VENV)/bin/flake8 $(CODE_DIRS)
-	$(VENV)/bin/mypy chariot_gait
+	$(VENV)/bin/mypy --config-file mypy.ini
 
 clean:
 	rm -rf build install log out *.egg-info .pytest_cache .mypy_cache .ruff_cache .hypothesis

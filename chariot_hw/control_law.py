@@ -40,6 +40,11 @@ from chariot_model.kinematics import LegKinematics
 from chariot_model.wheels import wheel_rates
 
 
+def _three(values: Sequence[float]) -> tuple[float, float, float]:
+    """The leg joints' (yaw, hip, knee) entries of a per-joint-kind list."""
+    return (values[0], values[1], values[2])
+
+
 class ControlLaw:
     """Torques of the legs and wheels from the joint states and the inputs."""
 
@@ -51,7 +56,8 @@ class ControlLaw:
         self.kinematics = tuple(kinematics)
         self.config = config
         self.counters = counters
-        self.gains = JointGains(kp=config.kp[:3], kd=config.kd[:3], tau_max=config.tau_max[:3])
+        self.gains = JointGains(kp=_three(config.kp), kd=_three(config.kd),
+                                tau_max=_three(config.tau_max))
         self.leg_joints = [tuple(idx) for idx in leg_joints]
         self.wheel_joints = tuple(wheel_joints)
 

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import can
 import cantools
@@ -42,6 +43,12 @@ from chariot_model.resources import share_file
 
 DBC_FILE = 'config/chariot3_can.dbc'
 ID_SPAN = 0x80                   # board IDs 0..127 per frame kind
+
+
+def _raw_signals(message: Any, data: bytes | bytearray) -> dict[str, int]:
+    """Decode a frame's raw (unscaled, integer) signals with cantools."""
+    signals = message.decode(bytes(data), scaling=False, decode_choices=False)
+    return {name: int(value) for name, value in signals.items()}
 
 
 @dataclass(frozen=True)
@@ -87,7 +94,10 @@ class Protocol:
     def __init__(self, dbc_file: str | Path = '') -> None:
         """Load the DBC file (default: the installed ``config/chariot3_can.dbc``)."""
         path = Path(dbc_file) if dbc_file else share_file(DBC_FILE)
-        self.db = cantools.database.load_file(str(path))
+        db = cantools.database.load_file(str(path))
+        if not isinstance(db, cantools.database.can.Database):
+            raise ValueError(f'{path} is not a CAN database (DBC)')
+        self.db = db
         self._cmd = self.db.get_message_by_name('BOARD_CMD')
         self._fb = self.db.get_message_by_name('BOARD_FB')
         self._hb = self.db.get_message_by_name('BOARD_HB')
@@ -146,7 +156,7 @@ class Protocol:
         """Parse a command frame; None if malformed."""
         if not self._intact(msg.arbitration_id, msg.data, self._cmd.length):
             return None
-        s = self._cmd.decode(bytes(msg.data), scaling=False, decode_choices=False)
+        s = _raw_signals(self._cmd, msg.data)
         return Command(torques=(int(s['Torque0']), int(s['Torque1']), int(s['Torque2'])),
                        enable=int(s['Enable']), clear_faults=bool(s['ClearFaults']),
                        counter=int(s['Counter']))
@@ -166,7 +176,7 @@ class Protocol:
         """Parse a feedback frame; None if malformed."""
         if not self._intact(msg.arbitration_id, msg.data, self._fb.length):
             return None
-        s = self._fb.decode(bytes(msg.data), scaling=False, decode_choices=False)
+        s = _raw_signals(self._fb, msg.data)
         return Feedback(counts=(int(s['Encoder0']), int(s['Encoder1']), int(s['Encoder2'])),
                         enabled=bool(s['Enabled']), watchdog_tripped=bool(s['WatchdogTripped']),
                         driver_fault=bool(s['DriverFault']),
@@ -185,7 +195,7 @@ class Protocol:
         """Parse a heartbeat frame; None if malformed."""
         if len(msg.data) != self._hb.length:
             return None
-        s = self._hb.decode(bytes(msg.data), scaling=False, decode_choices=False)
+        s = _raw_signals(self._hb, msg.data)
         if int(s['State']) > 3:
             return None
         return Heartbeat(state=int(s['State']), faults=int(s['Faults']),

@@ -42,6 +42,7 @@ the result says so (``reachable = False``, ``target`` = the clamped point).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 import math
 
@@ -109,7 +110,7 @@ class LegKinematics:
         """Joint ranges [rad] of yaw, hip and knee."""
         return (self.yaw_limits, self.hip_limits, self.knee_limits)
 
-    def forward(self, q: tuple[float, float, float] | list[float]) -> tuple[float, float, float]:
+    def forward(self, q: Sequence[float]) -> tuple[float, float, float]:
         """Foot point [m] in base_link for joint angles ``q`` (yaw, hip, knee) [rad]."""
         l0, l1, l2 = self.links
         phi = self.zero_angle + q[0]
@@ -119,7 +120,7 @@ class LegKinematics:
         return (self.base[0] + u * math.cos(phi), self.base[1] + u * math.sin(phi),
                 self.base[2] + w)
 
-    def jacobian(self, q: tuple[float, float, float] | list[float]) -> np.ndarray:
+    def jacobian(self, q: Sequence[float]) -> np.ndarray:
         """Return d(foot)/d(q), a 3x3 array (rows x, y, z; columns yaw, hip, knee)."""
         l0, l1, l2 = self.links
         phi = self.zero_angle + q[0]
@@ -141,8 +142,8 @@ class LegKinematics:
     def inverse(self, x: float, y: float, z: float) -> IKResult:
         """Joint angles (knee up) reaching the foot target (x, y, z) [m], clamped if needed."""
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
-            q = self.neutral()
-            return IKResult(q=q, reachable=False, target=self.forward(q))
+            neutral = self.neutral()
+            return IKResult(q=neutral, reachable=False, target=self.forward(neutral))
         l0, l1, l2 = self.links
         reachable = True
         dx, dy = x - self.base[0], y - self.base[1]
@@ -175,7 +176,7 @@ class LegKinematics:
         q2 = math.acos(min(1.0, max(-1.0, cos_knee)))
         q1 = math.atan2(s, u) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
         q1 = _wrap(q1)
-        q = [q0, q1, q2]
+        q: list[float] = [q0, q1, q2]
         for i in (1, 2):
             low, high = self.limits[i]
             if not low <= q[i] <= high:
@@ -185,7 +186,7 @@ class LegKinematics:
         target = (x, y, z) if reachable else self.forward(result)
         return IKResult(q=result, reachable=reachable, target=target)
 
-    def joint_velocities(self, q: tuple[float, float, float] | list[float],
+    def joint_velocities(self, q: Sequence[float],
                          foot_velocity: tuple[float, float, float],
                          damping: float = 1e-4) -> tuple[float, float, float]:
         """

@@ -92,12 +92,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument('--config', type=Path, default=None, help='parameter file')
     args = parser.parse_args(argv)
     cfg = load_config(args.config or default_config_path())
-    paper_rules = {'halt_remedy': 'none'}   # the creep runs these by default as well
+    # the paper's rules alone (the creep runs them by default as well)
     report = {
         'paper': {'fig7_ratio_v': 3.59, 'fig7_ratio_omega': 4.40, 'sustained_ratio_theory': 3.0},
         'defaults': compare(cfg, cfg.gait('creep'), cfg.gait('free')),
-        'paper_rules_alone': compare(cfg, dataclasses.replace(cfg.gait('creep'), **paper_rules),
-                                     dataclasses.replace(cfg.gait('free'), **paper_rules)),
+        'paper_rules_alone': compare(cfg, dataclasses.replace(cfg.gait('creep'), halt_remedy='none'),
+                                     dataclasses.replace(cfg.gait('free'), halt_remedy='none')),
     }
     print(json.dumps(report, indent=2, sort_keys=True))
     return 0

@@ -46,6 +46,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 import math
 from pathlib import Path
 import tempfile
@@ -227,17 +228,17 @@ class ChariotSim:
         if not self._holding and self.t - self._t_targets > timeout:
             self._holding = True
             for k, leg in enumerate(self._legs):
-                q = tuple(states[3 * k + i][0] for i in range(3))
-                leg.command = JointCommand(q_ref=(q[0], q[1], q[2]))
+                held = [states[3 * k + i][0] for i in range(3)]
+                leg.command = JointCommand(q_ref=(held[0], held[1], held[2]))
         gains = self.params.gains
-        torques = []
+        torques: list[float] = []
         for k, leg in enumerate(self._legs):
             q = [states[3 * k + i][0] for i in range(3)]
             qd = [states[3 * k + i][1] for i in range(3)]
             if not self._holding:
                 point, vel = leg.landing.goal(
                     leg.target, leg.grounded, self.t - leg.t_set, leg.foot in contacts,
-                    lambda leg=leg: self._foot_z(leg), self.params)
+                    partial(self._foot_z, leg), self.params)
                 goal = ik_point(FootTarget(*point), self.robot)
                 leg.command, _ = leg_command(leg.kin, gains, q, goal, vel)
             assert leg.command is not None

@@ -42,7 +42,8 @@ def terrain_heights(params: SimParams) -> np.ndarray:
     rows = coarse[i0] * (1 - f)[:, None] + coarse[i0 + 1] * f[:, None]
     grid = rows[:, i0] * (1 - f)[None, :] + rows[:, i0 + 1] * f[None, :]
     grid = (grid - grid.min()) / max(float(np.ptp(grid)), 1e-9)
-    return grid * params.rough_height
+    heights: np.ndarray = grid * params.rough_height
+    return heights
 
 
 def make_ground(p: Any, cid: int, params: SimParams) -> tuple[int, float]:

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Static typing of the ROS-free gait library (configuration in mypy.ini)."""
+"""Static typing of every ROS-free package (all but chariot_ros; configuration in mypy.ini)."""
 
 from pathlib import Path
 
@@ -20,12 +20,15 @@ from mypy import api
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
+ROS_FREE = sorted(p.name for p in ROOT.iterdir() if (p / '__init__.py').is_file()
+                  and p.name.startswith('chariot_') and p.name != 'chariot_ros')
 
 
 @pytest.mark.linter
 @pytest.mark.timeout(300)
 def test_mypy(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.chdir(ROOT)
+    assert 'chariot_model' in ROS_FREE and 'chariot_hw' in ROS_FREE
     stdout, stderr, status = api.run(
-        ['--config-file', str(ROOT / 'mypy.ini'), str(ROOT / 'chariot_gait')])
+        ['--config-file', str(ROOT / 'mypy.ini'), *(str(ROOT / p) for p in ROS_FREE)])
     assert status == 0, stdout + stderr
