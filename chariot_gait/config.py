@@ -31,23 +31,64 @@ from typing import Any
 
 from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
+from chariot_model.schema import default_of, ParamSpec
 from chariot_model.validation import ConfigError, finite, get, positive, require
 
 GAIT_TYPES = ('free', 'creep')
 LIFT_RULE_SPEEDS = ('max_previous_allowed', 'restricted', 'command')
 HALT_REMEDIES = ('none', 'land_early')
 
-__all__ = ['ChariotConfig', 'ConfigError', 'GaitParams', 'SwingParams', 'load_config']
+# The gait's parameters (the ``gait:`` section); the gait node adds its own
+# (chariot_ros.params.NODE_PARAMETERS).  Per-gait keys are ``<gait>.<key>``.
+GAIT_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('gait_period', 0.03, '[s] gait cycle (timer period of the node)',
+              0.001, 1.0, True),
+    ParamSpec('gait_type', 'free', 'gait to run: ' + ' | '.join(GAIT_TYPES),
+              read_only=True, choices=GAIT_TYPES),
+    ParamSpec('swing.h_lift', 0.15, '[m] lift height of the rectangular swing', 0.001, 2.0),
+    ParamSpec('swing.v_up', 0.5, '[m/s] lifting speed', 0.001, 10.0),
+    ParamSpec('swing.v_r', 0.5, '[m/s] horizontal return speed', 0.001, 10.0),
+    ParamSpec('swing.v_down', 0.5, '[m/s] placing speed', 0.001, 10.0),
+    ParamSpec('t_cr', 0.06, '[s] time margin of Eqs. 5 and 8 (>= one gait period)',
+              0.0, 10.0),
+    ParamSpec('free.groups', ['fl fr', 'hl hr'],
+              'free gait: leg groups, each a string of leg names', read_only=True),
+    ParamSpec('free.restrict_always', False,
+              'free gait: restrict also groups without a swinging leg'),
+    ParamSpec('creep.groups', ['fl fr hl hr'],
+              'creep gait: leg groups, each a string of leg names', read_only=True),
+    ParamSpec('creep.restrict_always', True,
+              'creep gait: restrict also groups without a swinging leg'),
+    ParamSpec('creep.halt_remedy', 'none',
+              'creep gait: its own halt_remedy (none: the rules of ref. [4] alone)',
+              choices=HALT_REMEDIES),
+    ParamSpec('lift_rule_speed', 'max_previous_allowed',
+              'speed of the lift rule: ' + ' | '.join(LIFT_RULE_SPEEDS),
+              choices=LIFT_RULE_SPEEDS),
+    ParamSpec('workspace_guard', True,
+              'slow the body so that no support foot leaves its workspace in a cycle'),
+    ParamSpec('halt_remedy', 'land_early', 'remedy for halts: ' + ' | '.join(HALT_REMEDIES),
+              choices=HALT_REMEDIES),
+    ParamSpec('halt_speed_ratio', 0.05, '[-] halt threshold as a fraction of the command',
+              0.0, 1.0),
+    ParamSpec('land_early_stroke', 0.10, '[m] path a foot landing early must have ahead',
+              0.001, 2.0),
+)
+_SPECS = {spec.name: spec for spec in GAIT_PARAMETERS}
+
+
+def _default(name: str) -> Any:
+    return default_of(GAIT_PARAMETERS, name)
 
 
 @dataclass(frozen=True)
 class SwingParams:
     """Rectangular swing of Sec. 2.2: lift, horizontal return, place (Eq. 3)."""
 
-    h_lift: float = 0.15   # [m]
-    v_up: float = 0.5      # [m/s]
-    v_r: float = 0.5       # [m/s]
-    v_down: float = 0.5    # [m/s]
+    h_lift: float = _default('swing.h_lift')   # [m]
+    v_up: float = _default('swing.v_up')       # [m/s]
+    v_r: float = _default('swing.v_r')         # [m/s]
+    v_down: float = _default('swing.v_down')   # [m/s]
 
     def __post_init__(self) -> None:
         """Validate the swing."""
@@ -78,13 +119,13 @@ class GaitParams:
     name: str
     groups: tuple[tuple[str, ...], ...]
     restrict_always: bool
-    period: float = 0.03            # [s] gait cycle
-    t_cr: float = 0.06              # [s] time margin of Eqs. 5, 8
-    lift_rule_speed: str = 'max_previous_allowed'
-    workspace_guard: bool = True
-    halt_remedy: str = 'land_early'
-    halt_speed_ratio: float = 0.05  # [-]
-    land_early_stroke: float = 0.10  # [m]
+    period: float = _default('gait_period')                # [s] gait cycle
+    t_cr: float = _default('t_cr')                         # [s] time margin of Eqs. 5, 8
+    lift_rule_speed: str = _default('lift_rule_speed')
+    workspace_guard: bool = _default('workspace_guard')
+    halt_remedy: str = _default('halt_remedy')
+    halt_speed_ratio: float = _default('halt_speed_ratio')    # [-]
+    land_early_stroke: float = _default('land_early_stroke')  # [m]
 
     def __post_init__(self) -> None:
         """Validate the gait settings."""
@@ -133,9 +174,25 @@ class ChariotConfig:
         return self.gaits[key]
 
 
+def _value(params: Mapping[str, Any], name: str, spec_name: str | None = None) -> Any:
+    """Return gait parameter ``name`` of ``params`` checked by its spec (default if absent)."""
+    spec = _SPECS[spec_name or name]
+    value = get(params, name, None) if _present(params, name) else spec.default
+    return spec.check(value)
+
+
+def _present(params: Mapping[str, Any], dotted: str) -> bool:
+    node: Any = params
+    for part in dotted.split('.'):
+        if not isinstance(node, Mapping) or part not in node:
+            return False
+        node = node[part]
+    return True
+
+
 def swing_from_params(params: Mapping[str, Any]) -> SwingParams:
     """Build the :class:`SwingParams` from the gait node's ``swing.*`` parameters."""
-    return SwingParams(**{key: positive(f'swing.{key}', get(params, f'swing.{key}'))
+    return SwingParams(**{key: _value(params, f'swing.{key}')
                           for key in ('h_lift', 'v_up', 'v_r', 'v_down')})
 
 
@@ -156,19 +213,24 @@ def _groups(value: Any, key: str) -> tuple[tuple[str, ...], ...]:
 def gait_from_params(params: Mapping[str, Any], name: str,
                      robot: RobotGeometry) -> GaitParams:
     """Build the :class:`GaitParams` of gait ``name`` from the ``gait`` node parameters."""
+    spec_of = {key: f'{name}.{key}' if f'{name}.{key}' in _SPECS else f'free.{key}'
+               for key in ('groups', 'restrict_always')}
+    require(_present(params, f'{name}.groups') or f'{name}.groups' in _SPECS,
+            f'missing parameter {name}.groups')
+    halt = (_value(params, f'{name}.halt_remedy', 'halt_remedy')
+            if _present(params, f'{name}.halt_remedy') else _value(params, 'halt_remedy'))
     gait = GaitParams(
         name=name,
-        groups=_groups(get(params, f'{name}.groups'), f'{name}.groups'),
-        restrict_always=bool(get(params, f'{name}.restrict_always', False)),
-        period=positive('gait_period', get(params, 'gait_period')),
-        t_cr=finite('t_cr', get(params, 't_cr')),
-        lift_rule_speed=str(get(params, 'lift_rule_speed', 'max_previous_allowed')),
-        workspace_guard=bool(get(params, 'workspace_guard', True)),
-        halt_remedy=str(get(params, f'{name}.halt_remedy',
-                            get(params, 'halt_remedy', 'land_early'))),
-        halt_speed_ratio=finite('halt_speed_ratio', get(params, 'halt_speed_ratio', 0.05)),
-        land_early_stroke=finite('land_early_stroke',
-                                 get(params, 'land_early_stroke', 0.10)))
+        groups=_groups(_value(params, f'{name}.groups', spec_of['groups']), f'{name}.groups'),
+        restrict_always=_value(params, f'{name}.restrict_always', spec_of['restrict_always'])
+        if _present(params, f'{name}.restrict_always') else False,
+        period=_value(params, 'gait_period'),
+        t_cr=_value(params, 't_cr'),
+        lift_rule_speed=_value(params, 'lift_rule_speed'),
+        workspace_guard=_value(params, 'workspace_guard'),
+        halt_remedy=halt,
+        halt_speed_ratio=_value(params, 'halt_speed_ratio'),
+        land_early_stroke=_value(params, 'land_early_stroke'))
     gait.check_legs(robot)
     return gait
 
@@ -183,7 +245,7 @@ def config_from_document(doc: Mapping[str, Any]) -> ChariotConfig:
     gaits = {name: gait_from_params(gait_params, name, robot)
              for name in GAIT_TYPES if name in gait_params}
     require(bool(gaits), f'the gait section defines none of the gaits {GAIT_TYPES}')
-    default = str(get(gait_params, 'gait_type', 'free'))
+    default = str(get(gait_params, 'gait_type', _default('gait_type')))
     require(default in gaits, f'gait_type {default!r} is not defined; known: {sorted(gaits)}')
     return ChariotConfig(robot=robot, swing=swing, gaits=gaits, default_gait=default)
 

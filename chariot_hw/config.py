@@ -16,23 +16,24 @@
 """
 Settings of the hardware bridge and of the board emulator (ROS-free, validated).
 
-The ``hw_bridge:`` section of ``config/chariot3.yaml`` holds them; the node declares the same
-names as ROS parameters (:data:`HW_PARAMETERS`), the emulator, ``chariot-hil`` and the bench
-read the file directly (:func:`load_hw_config`).  Per-joint-kind lists are in the order of
-:data:`JOINT_KINDS`.
+The ``hw_bridge:`` section of ``config/chariot3.yaml`` holds them; :data:`HW_PARAMETERS` is
+their one schema: the node declares it as ROS parameters, :func:`hw_from_params` checks values
+against it, :class:`HwConfig` takes its defaults from it; the emulator, ``chariot-hil`` and
+the bench read the file directly (:func:`load_hw_config`).  Per-joint-kind lists are in the
+order of :data:`JOINT_KINDS`.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-import math
 from pathlib import Path
 from typing import Any
 
 from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
-from chariot_model.geometry import RobotGeometry
+from chariot_model.geometry import ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file
+from chariot_model.schema import check_values, default_of, ParamSpec
 from chariot_model.validation import ConfigError
 from chariot_model.wheels import WHEEL_NAMES
 
@@ -41,68 +42,64 @@ LEG_JOINTS = ('yaw', 'hip', 'knee')
 WHEEL_BOARD = 'wheels'
 SECTION = 'hw_bridge'
 
-# name, default, description, (low, high) for numbers; the yaml section lists the same.
-HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
-    ('can_interface', 'socketcan', 'python-can interface: socketcan on the robot, virtual in '
-     'tests and chariot-hil', None),
-    ('can_channel', 'can0', 'CAN channel (socketcan: the network interface)', None),
-    ('can_bitrate', 1000000, '[bit/s] bus bit rate (for the bus-load figure)', (10000, 1000000)),
-    ('dbc_file', '', 'DBC file of the protocol; empty: the installed config/chariot3_can.dbc',
-     None),
-    ('autostart', False, 'configure and activate at start-up (no lifecycle tools needed)', None),
-    ('control_period', 0.005, '[s] period of the control loop', (0.001, 0.05)),
-    ('sched_priority', 80, 'SCHED_FIFO priority of the control thread (0: do not ask)',
-     (0, 99)),
-    ('board_names', ['fl', 'fr', 'hl', 'hr', WHEEL_BOARD],
-     'one board per leg (named like the leg) and one named "wheels"', None),
-    ('board_ids', [1, 2, 3, 4, 5], 'board IDs (frame ID = DBC ID + board ID), as board_names',
-     None),
-    ('board_timeout', 0.02, '[s] boards zero their torques without valid commands this long '
-     '(firmware setting; the emulator uses it)', (0.005, 1.0)),
-    ('heartbeat_period', 0.1, '[s] board heartbeat period (firmware; the emulator uses it)',
-     (0.01, 10.0)),
-    ('configure_timeout', 0.5, '[s] configure fails unless every board sends a heartbeat '
-     'within this', (0.01, 60.0)),
-    ('torque_lsb', 0.001, '[N m] motor torque per command count', (1e-6, 1.0)),
-    ('encoder_cpr', [4096.0, 4096.0, 4096.0, 4096.0],
-     '[counts/rev] motor encoder resolution: yaw, hip, knee, wheel', None),
-    ('gear_ratio', [50.0, 100.0, 100.0, 30.0], '[-] motor to joint: yaw, hip, knee, wheel',
-     None),
-    ('tau_max', [150.0, 300.0, 300.0, 200.0],
-     '[N m] joint torque limits: yaw, hip, knee, wheel', None),
-    ('kp', [200.0, 300.0, 200.0], '[N m/rad] leg PD: yaw, hip, knee (for the 5 ms cycle; '
-     'the 1 kHz gains of the sim are unstable here)', None),
-    ('kd', [4.0, 4.0, 2.0], '[N m s/rad] leg PD: yaw, hip, knee (kd T / I well below 1)',
-     None),
-    ('damping', [8.0, 8.0, 4.0, 10.0],
-     '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', None),
-    ('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', (0.0, 1e5)),
-    ('target_timeout', 0.2, '[s] foot targets older than this: latched damping', (0.01, 10.0)),
-    ('feedback_timeout_cycles', 3, 'cycles without feedback before a board counts as lost',
-     (1, 100)),
-    ('max_joint_speed', 20.0, '[rad/s] faster encoder changes are jumps (faults)',
-     (0.1, 1000.0)),
-    ('send_error_limit', 3, 'consecutive failed sends before the safe state', (1, 1000)),
-    ('publish_period', 0.01, '[s] between joint_states / odom', (0.001, 1.0)),
-    ('diagnostics_period', 1.0, '[s] between /diagnostics', (0.01, 60.0)),
+RO = True
+# The bridge's parameters (the ``hw_bridge:`` section); every one is set at start-up.
+HW_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('can_interface', 'socketcan',
+              'python-can interface: socketcan on the robot, virtual in tests and chariot-hil',
+              read_only=RO),
+    ParamSpec('can_channel', 'can0',
+              'CAN channel (socketcan: the network interface)', read_only=RO),
+    ParamSpec('can_bitrate', 1000000,
+              '[bit/s] bus bit rate (for the bus-load figure)', 10000, 1000000, RO),
+    ParamSpec('dbc_file', '',
+              'DBC file of the protocol; empty: the installed config/chariot3_can.dbc',
+              read_only=RO),
+    ParamSpec('autostart', False,
+              'configure and activate at start-up (no lifecycle tools needed)', read_only=RO),
+    ParamSpec('control_period', 0.005, '[s] period of the control loop', 0.001, 0.05, RO),
+    ParamSpec('sched_priority', 80,
+              'SCHED_FIFO priority of the control thread (0: do not ask)', 0, 99, RO),
+    ParamSpec('board_names', ['fl', 'fr', 'hl', 'hr', WHEEL_BOARD],
+              'one board per leg (named like the leg) and one named "wheels"', read_only=RO),
+    ParamSpec('board_ids', [1, 2, 3, 4, 5],
+              'board IDs (frame ID = DBC ID + board ID), as board_names', read_only=RO),
+    ParamSpec('board_timeout', 0.02,
+              '[s] boards zero their torques without valid commands this long (firmware '
+              'setting; the emulator uses it)', 0.005, 1.0, RO),
+    ParamSpec('heartbeat_period', 0.1,
+              '[s] board heartbeat period (firmware; the emulator uses it)', 0.01, 10.0, RO),
+    ParamSpec('configure_timeout', 0.5,
+              '[s] configure fails unless every board sends a heartbeat within this',
+              0.01, 60.0, RO),
+    ParamSpec('torque_lsb', 0.001, '[N m] motor torque per command count', 1e-06, 1.0, RO),
+    ParamSpec('encoder_cpr', [4096.0, 4096.0, 4096.0, 4096.0],
+              '[counts/rev] motor encoder resolution: yaw, hip, knee, wheel', 1.0, 1e7, RO),
+    ParamSpec('gear_ratio', [50.0, 100.0, 100.0, 30.0],
+              '[-] motor to joint: yaw, hip, knee, wheel', 1e-3, 1e4, RO),
+    ParamSpec('kp', [200.0, 300.0, 200.0],
+              '[N m/rad] leg PD: yaw, hip, knee (for the 5 ms cycle; the 1 kHz gains of the sim '
+              'are unstable here)', 0.0, 1e5, RO),
+    ParamSpec('kd', [4.0, 4.0, 2.0],
+              '[N m s/rad] leg PD: yaw, hip, knee (kd T / I well below 1)', 0.0, 1e4, RO),
+    ParamSpec('damping', [8.0, 8.0, 4.0, 10.0],
+              '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', 0.0, 1e4, RO),
+    ParamSpec('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', 0.0, 100000.0, RO),
+    ParamSpec('target_timeout', 0.2,
+              '[s] foot targets older than this: latched damping', 0.01, 10.0, RO),
+    ParamSpec('feedback_timeout_cycles', 3,
+              'cycles without feedback before a board counts as lost', 1, 100, RO),
+    ParamSpec('max_joint_speed', 20.0,
+              '[rad/s] faster encoder changes are jumps (faults)', 0.1, 1000.0, RO),
+    ParamSpec('send_error_limit', 3,
+              'consecutive failed sends before the safe state', 1, 1000, RO),
+    ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
+    ParamSpec('diagnostics_period', 1.0, '[s] between /diagnostics', 0.01, 60.0, RO),
 )
 
 
-def _number(name: str, value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or \
-            not math.isfinite(value):
-        raise ConfigError(f'{SECTION}.{name} must be a finite number, got {value!r}')
-    return float(value)
-
-
-def _numbers(name: str, value: Any, count: int, positive: bool) -> tuple[float, ...]:
-    if isinstance(value, str) or not isinstance(value, Sequence) or len(value) != count:
-        raise ConfigError(f'{SECTION}.{name} must be a list of {count} numbers, got {value!r}')
-    out = tuple(_number(f'{name}[{i}]', v) for i, v in enumerate(value))
-    if any(v < 0.0 or (positive and v == 0.0) for v in out):
-        raise ConfigError(f'{SECTION}.{name} must be {"> 0" if positive else ">= 0"}, '
-                          f'got {list(value)}')
-    return out
+def _default(name: str) -> Any:
+    return default_of(HW_PARAMETERS, name)
 
 
 @dataclass(frozen=True)
@@ -120,30 +117,30 @@ class HwConfig:
     """Everything the bridge and the emulator need besides the robot geometry."""
 
     boards: tuple[BoardSpec, ...]
-    can_interface: str = 'socketcan'
-    can_channel: str = 'can0'
-    can_bitrate: int = 1000000
-    dbc_file: str = ''
-    autostart: bool = False
-    control_period: float = 0.005
-    sched_priority: int = 80
-    board_timeout: float = 0.02
-    heartbeat_period: float = 0.1
-    configure_timeout: float = 0.5
-    torque_lsb: float = 0.001
-    encoder_cpr: tuple[float, ...] = (4096.0, 4096.0, 4096.0, 4096.0)
-    gear_ratio: tuple[float, ...] = (50.0, 100.0, 100.0, 30.0)
-    tau_max: tuple[float, ...] = (150.0, 300.0, 300.0, 200.0)
-    kp: tuple[float, ...] = (200.0, 300.0, 200.0)
-    kd: tuple[float, ...] = (4.0, 4.0, 2.0)
-    damping: tuple[float, ...] = (8.0, 8.0, 4.0, 10.0)
-    wheel_kp: float = 20.0
-    target_timeout: float = 0.2
-    feedback_timeout_cycles: int = 3
-    max_joint_speed: float = 20.0
-    send_error_limit: int = 3
-    publish_period: float = 0.01
-    diagnostics_period: float = 1.0
+    can_interface: str = _default('can_interface')
+    can_channel: str = _default('can_channel')
+    can_bitrate: int = _default('can_bitrate')
+    dbc_file: str = _default('dbc_file')
+    autostart: bool = _default('autostart')
+    control_period: float = _default('control_period')
+    sched_priority: int = _default('sched_priority')
+    board_timeout: float = _default('board_timeout')
+    heartbeat_period: float = _default('heartbeat_period')
+    configure_timeout: float = _default('configure_timeout')
+    torque_lsb: float = _default('torque_lsb')
+    encoder_cpr: tuple[float, ...] = _default('encoder_cpr')
+    gear_ratio: tuple[float, ...] = _default('gear_ratio')
+    tau_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_torque_max')
+    kp: tuple[float, ...] = _default('kp')
+    kd: tuple[float, ...] = _default('kd')
+    damping: tuple[float, ...] = _default('damping')
+    wheel_kp: float = _default('wheel_kp')
+    target_timeout: float = _default('target_timeout')
+    feedback_timeout_cycles: int = _default('feedback_timeout_cycles')
+    max_joint_speed: float = _default('max_joint_speed')
+    send_error_limit: int = _default('send_error_limit')
+    publish_period: float = _default('publish_period')
+    diagnostics_period: float = _default('diagnostics_period')
 
     def __post_init__(self) -> None:
         """Check the combinations a single value cannot (ranges, encodings)."""
@@ -208,48 +205,23 @@ def boards_from(names: Any, ids: Any, robot: RobotGeometry) -> tuple[BoardSpec, 
 
 
 def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
-    """Build the :class:`HwConfig` from ``hw_bridge`` parameter values (defaults filled)."""
-    values = {name: params.get(name, default) for name, default, _, _ in HW_PARAMETERS}
-    for name, default, _, bounds in HW_PARAMETERS:
-        value = values[name]
-        if bounds is None:
-            continue
-        if isinstance(default, int) and not isinstance(default, bool):
-            if isinstance(value, bool) or not isinstance(value, int):
-                raise ConfigError(f'{SECTION}.{name} must be an integer, got {value!r}')
-        number = _number(name, value)
-        if not bounds[0] <= number <= bounds[1]:
-            raise ConfigError(f'{SECTION}.{name} must be in [{bounds[0]}, {bounds[1]}], '
-                              f'got {value!r}')
-    for name in ('can_interface', 'can_channel', 'dbc_file'):
-        if not isinstance(values[name], str):
-            raise ConfigError(f'{SECTION}.{name} must be a string, got {values[name]!r}')
-    if not isinstance(values['autostart'], bool):
-        raise ConfigError(f'{SECTION}.autostart must be true or false')
-    return HwConfig(
-        boards=boards_from(values['board_names'], values['board_ids'], robot),
-        can_interface=values['can_interface'], can_channel=values['can_channel'],
-        can_bitrate=int(values['can_bitrate']), dbc_file=values['dbc_file'],
-        autostart=values['autostart'],
-        control_period=float(values['control_period']),
-        sched_priority=int(values['sched_priority']),
-        board_timeout=float(values['board_timeout']),
-        heartbeat_period=float(values['heartbeat_period']),
-        configure_timeout=float(values['configure_timeout']),
-        torque_lsb=float(values['torque_lsb']),
-        encoder_cpr=_numbers('encoder_cpr', values['encoder_cpr'], 4, True),
-        gear_ratio=_numbers('gear_ratio', values['gear_ratio'], 4, True),
-        tau_max=_numbers('tau_max', values['tau_max'], 4, True),
-        kp=_numbers('kp', values['kp'], 3, False),
-        kd=_numbers('kd', values['kd'], 3, False),
-        damping=_numbers('damping', values['damping'], 4, False),
-        wheel_kp=float(values['wheel_kp']),
-        target_timeout=float(values['target_timeout']),
-        feedback_timeout_cycles=int(values['feedback_timeout_cycles']),
-        max_joint_speed=float(values['max_joint_speed']),
-        send_error_limit=int(values['send_error_limit']),
-        publish_period=float(values['publish_period']),
-        diagnostics_period=float(values['diagnostics_period']))
+    """
+    Build the :class:`HwConfig` from ``hw_bridge`` parameter values (defaults filled).
+
+    The joint torque limits are the robot's (``robot.joint_torque_max``).
+    """
+    v = check_values(HW_PARAMETERS, params, SECTION)
+    lengths = {'encoder_cpr': 4, 'gear_ratio': 4, 'kp': 3, 'kd': 3, 'damping': 4}
+    for name, count in lengths.items():
+        if len(v[name]) != count:
+            raise ConfigError(f'{SECTION}.{name} must be a list of {count} numbers, '
+                              f'got {v[name]!r}')
+    lists: dict[str, Any] = {name: tuple(v[name]) for name in lengths}
+    boards = ('board_names', 'board_ids')
+    scalars: dict[str, Any] = {name: v[name] for name in v
+                               if name not in lengths and name not in boards}
+    return HwConfig(boards=boards_from(v['board_names'], v['board_ids'], robot),
+                    tau_max=robot.joint_torque_max, **lists, **scalars)
 
 
 def load_hw_config(path: str | Path, robot: RobotGeometry) -> HwConfig:

@@ -41,7 +41,7 @@ from chariot_model.wheels import wheel_rates
 
 
 def _three(values: Sequence[float]) -> tuple[float, float, float]:
-    """The leg joints' (yaw, hip, knee) entries of a per-joint-kind list."""
+    """Return the leg joints' (yaw, hip, knee) entries of a per-joint-kind list."""
     return (values[0], values[1], values[2])
 
 

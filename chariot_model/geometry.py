@@ -22,14 +22,58 @@ The shared ``robot.*`` parameters (the ``/**`` section of ``config/chariot3.yaml
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass
 import math
 from pathlib import Path
 from typing import Any
 
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
-from chariot_model.validation import ConfigError, finite, get, per_leg, positive, require
+from chariot_model.schema import check_values, default_of, flatten, ParamSpec
+from chariot_model.validation import ConfigError, finite, positive, require
+
+
+# The shared ``robot.*`` parameters: the ``/**`` section every node reads (Table 1).
+ROBOT_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('robot.leg_names', ['fl', 'fr', 'hl', 'hr'],
+              'leg names; per-leg lists follow this order', read_only=True),
+    ParamSpec('robot.leg_base_x', [0.46, 0.46, -0.46, -0.46],
+              '[m] x of each leg yaw axis in base_link', -5.0, 5.0, True),
+    ParamSpec('robot.leg_base_y', [0.20, -0.20, 0.20, -0.20],
+              '[m] y of each leg yaw axis in base_link; the sign is the side', -5.0, 5.0, True),
+    ParamSpec('robot.leg_base_z', [0.0, 0.0, 0.0, 0.0],
+              '[m] hip height of each leg above the wheel axle', -5.0, 5.0, True),
+    ParamSpec('robot.leg_toward', [1, 1, -1, -1],
+              '+1: workspace angle grows toward +x (front legs), -1: toward -x',
+              -1, 1, True),
+    ParamSpec('robot.link_lengths', [0.08, 0.30, 0.38],
+              '[m] lengths of the 1st (yaw), 2nd and 3rd (pitch) links', 1e-3, 5.0, True),
+    ParamSpec('robot.workspace_r_min', 0.30, '[m] inner radius of the workspace sector',
+              0.0, 5.0, True),
+    ParamSpec('robot.workspace_r_max', 0.60, '[m] outer radius of the workspace sector',
+              0.0, 5.0, True),
+    ParamSpec('robot.workspace_angle_min_deg', -20.0,
+              '[deg] start angle of the workspace sector from lateral-outward',
+              -180.0, 180.0, True),
+    ParamSpec('robot.workspace_angle_max_deg', 60.0,
+              '[deg] end angle of the workspace sector from lateral-outward',
+              -180.0, 180.0, True),
+    ParamSpec('robot.wheel_diameter', 0.60,
+              '[m] wheel diameter; the ground is at z = -diameter / 2 in base_link',
+              0.01, 5.0, True),
+    ParamSpec('robot.tread', 0.58, '[m] distance between the wheel contacts',
+              0.01, 5.0, True),
+    ParamSpec('robot.mass', 65.0, '[kg] robot mass', 0.1, 10000.0, True),
+    ParamSpec('robot.cog_x', 0.0, '[m] centre of gravity x in base_link', -5.0, 5.0, True),
+    ParamSpec('robot.cog_y', 0.0, '[m] centre of gravity y in base_link', -5.0, 5.0, True),
+    ParamSpec('robot.joint_torque_max', [150.0, 300.0, 300.0, 200.0],
+              '[N m] joint torque limits: yaw, hip, knee, wheel (the sim and the bridge)',
+              1e-3, 1e4, True),
+    ParamSpec('robot.joint_speed_max', [10.0, 10.0, 10.0, 20.0],
+              '[rad/s] joint speed limits: yaw, hip, knee, wheel', 1e-3, 1e3, True),
+    ParamSpec('robot.foot_radius', 0.025, '[m] contact sphere of each foot; foot targets '
+              'are its bottom, the IK reaches its centre', 0.0, 0.2, True),
+)
 
 
 @dataclass(frozen=True)
@@ -112,9 +156,13 @@ class RobotGeometry:
     wheel_diameter: float                       # [m]
     tread: float                                # [m]
     mass: float                                 # [kg]
-    cog_x: float = 0.0                          # [m]
-    cog_y: float = 0.0                          # [m]
-    foot_radius: float = 0.025                  # [m] contact sphere of each foot
+    cog_x: float = default_of(ROBOT_PARAMETERS, 'robot.cog_x')                # [m]
+    cog_y: float = default_of(ROBOT_PARAMETERS, 'robot.cog_y')                # [m]
+    foot_radius: float = default_of(ROBOT_PARAMETERS, 'robot.foot_radius')    # [m]
+    # [N m] yaw, hip, knee, wheel
+    joint_torque_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_torque_max')
+    # [rad/s] yaw, hip, knee, wheel
+    joint_speed_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_speed_max')
 
     def __post_init__(self) -> None:
         """Validate the robot."""
@@ -126,6 +174,12 @@ class RobotGeometry:
         positive('robot.wheel_diameter', self.wheel_diameter)
         positive('robot.tread', self.tread)
         positive('robot.mass', self.mass)
+        require(len(self.joint_torque_max) == 4 and all(t > 0 for t in self.joint_torque_max),
+                'robot.joint_torque_max must be four limits > 0 (yaw, hip, knee, wheel), got '
+                f'{self.joint_torque_max}')
+        require(len(self.joint_speed_max) == 4 and all(w > 0 for w in self.joint_speed_max),
+                'robot.joint_speed_max must be four limits > 0 (yaw, hip, knee, wheel), got '
+                f'{self.joint_speed_max}')
         finite('robot.foot_radius', self.foot_radius)
         require(0.0 <= self.foot_radius < 0.5 * min(self.link_lengths[1:]),
                 f'robot.foot_radius must be in [0, half a link), got {self.foot_radius}')
@@ -154,46 +208,48 @@ class RobotGeometry:
 
 
 def robot_from_params(params: Mapping[str, Any]) -> RobotGeometry:
-    """Build the :class:`RobotGeometry` from the shared ``robot.*`` parameters."""
-    names = get(params, 'robot.leg_names')
-    require(isinstance(names, Sequence) and not isinstance(names, str)
-            and all(isinstance(n, str) and n for n in names),
-            f'robot.leg_names must be a list of names, got {names!r}')
+    """
+    Build the :class:`RobotGeometry` from the shared ``robot.*`` parameters.
+
+    ``params`` is a nested mapping (a YAML section, or :func:`chariot_model.schema.nest` of
+    declared values) whose ``robot`` entry holds them; the defaults of
+    :data:`ROBOT_PARAMETERS` fill in what is absent, other keys are not looked at.
+    """
+    robot = params.get('robot', {})
+    require(isinstance(robot, Mapping), f'robot must be a mapping, got {robot!r}')
+    v = check_values(ROBOT_PARAMETERS, flatten(robot, 'robot.'), 'robot')
+    names = v['robot.leg_names']
+    require(bool(names) and all(names), f'robot.leg_names must be names, got {names!r}')
     count = len(names)
-    xs = per_leg(params, 'robot.leg_base_x', count)
-    ys = per_leg(params, 'robot.leg_base_y', count)
-    zs = per_leg(params, 'robot.leg_base_z', count)
-    toward = per_leg(params, 'robot.leg_toward', count)
-    r_min = finite('robot.workspace_r_min', get(params, 'robot.workspace_r_min'))
-    r_max = finite('robot.workspace_r_max', get(params, 'robot.workspace_r_max'))
-    a_min = math.radians(finite('robot.workspace_angle_min_deg',
-                                get(params, 'robot.workspace_angle_min_deg')))
-    a_max = math.radians(finite('robot.workspace_angle_max_deg',
-                                get(params, 'robot.workspace_angle_max_deg')))
+    per_leg_values = {key: v[key] for key in ('robot.leg_base_x', 'robot.leg_base_y',
+                                              'robot.leg_base_z', 'robot.leg_toward')}
+    for key, values in per_leg_values.items():
+        require(len(values) == count,
+                f'{key} must be a list of {count} values (one per leg), got {values!r}')
+    a_min = math.radians(v['robot.workspace_angle_min_deg'])
+    a_max = math.radians(v['robot.workspace_angle_max_deg'])
     legs = []
-    for name, x, y, z, tw in zip(names, xs, ys, zs, toward, strict=True):
+    for name, x, y, z, tw in zip(names, *per_leg_values.values(), strict=True):
         require(y != 0.0, f'leg {name}: leg_base_y must be nonzero (its sign is the side)')
-        require(tw in (1.0, -1.0), f'leg {name}: leg_toward must be +1 or -1, got {tw}')
+        require(tw in (1, -1), f'leg {name}: leg_toward must be +1 or -1, got {tw}')
         side = 1.0 if y > 0.0 else -1.0
         legs.append(LegGeometry(
             name=name, base_z=z,
-            workspace=Workspace(base_x=x, base_y=y, r_min=r_min, r_max=r_max,
+            workspace=Workspace(base_x=x, base_y=y, r_min=v['robot.workspace_r_min'],
+                                r_max=v['robot.workspace_r_max'],
                                 zero_angle=side * math.pi / 2.0, turn=-side * tw,
                                 a_min=a_min, a_max=a_max)))
-    links = get(params, 'robot.link_lengths')
-    require(isinstance(links, Sequence) and len(links) == 3,
-            f'robot.link_lengths must be three lengths, got {links!r}')
+    links = v['robot.link_lengths']
+    require(len(links) == 3, f'robot.link_lengths must be three lengths, got {links!r}')
     return RobotGeometry(
         legs=tuple(legs),
         link_lengths=(positive('robot.link_lengths[0]', links[0]),
                       positive('robot.link_lengths[1]', links[1]),
                       positive('robot.link_lengths[2]', links[2])),
-        wheel_diameter=positive('robot.wheel_diameter', get(params, 'robot.wheel_diameter')),
-        tread=positive('robot.tread', get(params, 'robot.tread')),
-        mass=positive('robot.mass', get(params, 'robot.mass')),
-        cog_x=finite('robot.cog_x', get(params, 'robot.cog_x', 0.0)),
-        cog_y=finite('robot.cog_y', get(params, 'robot.cog_y', 0.0)),
-        foot_radius=finite('robot.foot_radius', get(params, 'robot.foot_radius', 0.025)))
+        wheel_diameter=v['robot.wheel_diameter'], tread=v['robot.tread'], mass=v['robot.mass'],
+        cog_x=v['robot.cog_x'], cog_y=v['robot.cog_y'], foot_radius=v['robot.foot_radius'],
+        joint_torque_max=tuple(v['robot.joint_torque_max']),
+        joint_speed_max=tuple(v['robot.joint_speed_max']))
 
 
 def load_robot(path: str | Path) -> RobotGeometry:

@@ -24,9 +24,10 @@ cycle old)::
 
 ``qd_ref`` is the optional velocity feed-forward: the foot target's velocity mapped through
 the leg Jacobian (:meth:`chariot_model.kinematics.LegKinematics.joint_velocities`).
-Gains and limits are per joint kind (yaw, hip, knee) in :class:`JointGains`; the defaults are
-the sim's, for its 1 kHz loop.  The bridge has its own (``hw_bridge.kp`` / ``kd``): these
-would whip the legs at 5 ms (docs/hardware.md, "Gains for the 5 ms cycle").
+Gains and limits are per joint kind (yaw, hip, knee) in :class:`JointGains`: the sim has its
+own for its 1 kHz loop (``sim.kp`` / ``kd``), the bridge its own for 5 ms (``hw_bridge.kp`` /
+``kd``; the sim's would whip the legs there, docs/hardware.md, "Gains for the 5 ms cycle");
+the torque limits are the robot's (``robot.joint_torque_max``).
 """
 
 from __future__ import annotations
@@ -44,9 +45,9 @@ from chariot_model.kinematics import LegKinematics
 class JointGains:
     """PD gains and torque limits of the three joints of a leg (yaw, hip, knee)."""
 
-    kp: tuple[float, float, float] = (800.0, 2500.0, 2500.0)       # [N m / rad]
-    kd: tuple[float, float, float] = (20.0, 40.0, 30.0)            # [N m s / rad]
-    tau_max: tuple[float, float, float] = (150.0, 300.0, 300.0)    # [N m]
+    kp: tuple[float, float, float]          # [N m / rad]
+    kd: tuple[float, float, float]          # [N m s / rad]
+    tau_max: tuple[float, float, float]     # [N m]
     velocity_feedforward: bool = True   # map the foot velocity through the Jacobian
 
     def __post_init__(self) -> None:

@@ -46,7 +46,6 @@ from pathlib import Path
 import sys
 
 from chariot_model.geometry import load_robot, RobotGeometry
-from chariot_model.joint_control import JointGains
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.resources import default_config_path
 from chariot_model.wheels import WHEEL_NAMES
@@ -106,7 +105,8 @@ def _rod_link(name: str, length: float, mass: float) -> str:
 def _joint(name: str, kind: str, parent: str, child: str, xyz: tuple[float, float, float],
            rpy: tuple[float, float, float] = (0.0, 0.0, 0.0),
            axis: tuple[float, float, float] | None = None,
-           limits: tuple[float, float, float, float] | None = None) -> str:
+           limits: tuple[float, float, float, float] | None = None,
+           effort: tuple[float, float] | None = None) -> str:
     text = (f'  <joint name="{name}" type="{kind}">\n'
             f'    <parent link="{parent}"/><child link="{child}"/>\n'
             f'    <origin xyz="{" ".join(_f(v) for v in xyz)}" '
@@ -114,19 +114,18 @@ def _joint(name: str, kind: str, parent: str, child: str, xyz: tuple[float, floa
     if axis is not None:
         text += f'    <axis xyz="{" ".join(_f(v) for v in axis)}"/>\n'
     if limits is not None:
-        low, high, effort, velocity = limits
-        text += (f'    <limit lower="{_f(low)}" upper="{_f(high)}" effort="{_f(effort)}" '
+        low, high, tau, velocity = limits
+        text += (f'    <limit lower="{_f(low)}" upper="{_f(high)}" effort="{_f(tau)}" '
                  f'velocity="{_f(velocity)}"/>\n')
-    elif kind == 'continuous':
-        text += '    <limit effort="200" velocity="20"/>\n'
+    elif effort is not None:
+        text += f'    <limit effort="{_f(effort[0])}" velocity="{_f(effort[1])}"/>\n'
     return text + '  </joint>\n'
 
 
-def build_urdf(robot: RobotGeometry, masses: MassModel | None = None,
-               gains: JointGains | None = None, joint_speed: float = 10.0) -> str:
+def build_urdf(robot: RobotGeometry, masses: MassModel | None = None) -> str:
     """Return the URDF text of the robot (joint ranges cover each leg's workspace)."""
     masses = masses or MassModel()
-    gains = gains or JointGains()
+    tau, speed = robot.joint_torque_max, robot.joint_speed_max
     bx, by, bz = masses.body_size
     body = masses.body(robot)
     radius = robot.wheel_radius
@@ -159,7 +158,8 @@ def build_urdf(robot: RobotGeometry, masses: MassModel | None = None,
                      '</geometry></collision>\n'
                      '  </link>\n')
         parts.append(_joint(name, 'continuous', 'base_link', f'{name}_link',
-                            (0.0, side * 0.5 * robot.tread, 0.0), axis=(0.0, 1.0, 0.0)))
+                            (0.0, side * 0.5 * robot.tread, 0.0), axis=(0.0, 1.0, 0.0),
+                            effort=(robot.joint_torque_max[3], robot.joint_speed_max[3])))
     l0, l1, l2 = robot.link_lengths
     for kin in robot_kinematics(robot):
         leg = kin.name
@@ -180,13 +180,13 @@ def build_urdf(robot: RobotGeometry, masses: MassModel | None = None,
         limits = kin.limits
         parts.append(_joint(yaw, 'revolute', 'base_link', f'{leg}_coxa', kin.base,
                             rpy=(0.0, 0.0, kin.zero_angle), axis=(0.0, 0.0, 1.0),
-                            limits=(*limits[0], gains.tau_max[0], joint_speed)))
+                            limits=(*limits[0], tau[0], speed[0])))
         parts.append(_joint(hip, 'revolute', f'{leg}_coxa', f'{leg}_thigh', (l0, 0.0, 0.0),
                             axis=(0.0, 1.0, 0.0),
-                            limits=(*limits[1], gains.tau_max[1], joint_speed)))
+                            limits=(*limits[1], tau[1], speed[1])))
         parts.append(_joint(knee, 'revolute', f'{leg}_thigh', f'{leg}_shank', (l1, 0.0, 0.0),
                             axis=(0.0, 1.0, 0.0),
-                            limits=(*limits[2], gains.tau_max[2], joint_speed)))
+                            limits=(*limits[2], tau[2], speed[2])))
         parts.append(_joint(f'{leg}_foot_joint', 'fixed', f'{leg}_shank', f'{leg}_foot',
                             (l2, 0.0, 0.0)))
     parts.append('</robot>\n')

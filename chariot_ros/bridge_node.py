@@ -57,9 +57,10 @@ from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
 from chariot_hw.controller import Controller, Mode, Snapshot
 from chariot_hw.intake import Verdict
 from chariot_hw.loop import ControlLoop
-from chariot_model.geometry import robot_from_params, RobotGeometry
+from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
+from chariot_model.schema import nest
 from chariot_ros.messages import joint_state_msg, odometry_msg
-from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
 
 NODE_NAME = 'hw_bridge'
@@ -74,12 +75,6 @@ def open_bus(config: HwConfig) -> can.BusABC:
                    receive_own_messages=False)
 
 
-def hw_specs() -> tuple[ParamSpec, ...]:
-    """Return the bridge's own parameters (set at start-up) as declarable specs."""
-    return tuple(ParamSpec(name, default, text, *(bounds or (None, None)), read_only=True)
-                 for name, default, text, bounds in HW_PARAMETERS)
-
-
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(0.5 * yaw), math.cos(0.5 * yaw))
 
@@ -92,8 +87,8 @@ class BridgeNode(LifecycleNode):
         super().__init__(NODE_NAME, **kwargs)
         self._hw_clock: Callable[[], float] = time.monotonic      # see set_timebase
         self._loop_sleep: Callable[[float], None] = time.sleep
-        shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
-        values = declare_all(self, hw_specs())
+        shared = declare_all(self, ROBOT_PARAMETERS)   # the shared geometry, as the other nodes
+        values = declare_all(self, HW_PARAMETERS)
         self.robot: RobotGeometry = robot_from_params(nest(shared))
         self.config: HwConfig = hw_from_params(values, self.robot)
         self._bus_factory = bus_factory

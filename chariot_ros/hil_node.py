@@ -70,14 +70,14 @@ from std_msgs.msg import String
 
 from chariot_hil.lockstep import Hil
 from chariot_model.feet import home_pose
-from chariot_model.geometry import robot_from_params
-from chariot_model.validation import ConfigError
+from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
+from chariot_model.schema import nest, ParamSpec
 from chariot_ros.bridge_node import BridgeNode
 from chariot_ros.messages import stamp_msg
-from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
-from chariot_ros.sim_node import ground_truth_odometry, SIM_PARAMETERS
-from chariot_sim.params import SimParams
+from chariot_ros.sim_node import ground_truth_odometry
+from chariot_sim.params import sim_from_params, SIM_PARAMETERS
 from chariot_sim.physics import BaseState, ChariotSim
 
 NODE_NAME = 'sim'
@@ -125,16 +125,10 @@ class HilNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         """Declare and validate the parameters, build the world, create the topics."""
         super().__init__(NODE_NAME, **kwargs)
-        shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
+        shared = declare_all(self, ROBOT_PARAMETERS)   # the shared geometry, as the other nodes
         values = declare_all(self, HIL_PARAMETERS)
         self.robot = robot_from_params(nest(shared))
-        try:
-            self.params = SimParams(
-                physics_dt=float(values['physics_dt']), terrain=str(values['terrain']),
-                terrain_seed=int(values['terrain_seed']),
-                rough_height=float(values['rough_height']), friction=float(values['friction']))
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
+        self.params = sim_from_params({k: values[k] for k in SHARED_SIM_PARAMETERS})
         self.rtf = float(values['real_time_factor'])
         self.lockstep = bool(values['lockstep'])
         self.autostart = bool(values['autostart'])

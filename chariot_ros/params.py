@@ -14,12 +14,13 @@
 
 
 """
-Parameters of the gait node: declaration with descriptors, validation, conversion.
+ROS parameters from the ROS-free schema: descriptors, declaration, the gait node's settings.
 
-Every parameter is declared with a default (Table 1 of the paper, the values of
-``config/chariot3.yaml``), a description and, for numbers, a range.  The whole set is
-validated by building the ROS-free configuration objects of :mod:`chariot_gait.config` from it,
-so the node and the kinematic scenario runner accept and reject the same values.
+Every node declares the :class:`chariot_model.schema.ParamSpec` tuples of the layers it runs
+(:data:`chariot_model.geometry.ROBOT_PARAMETERS` for all, then its own) with
+:func:`declare_all`: a default, a description and, for numbers, a range.  The values are then
+validated by the same ROS-free builders as a YAML file read without ROS, so the nodes and the
+ROS-free runners accept and reject the same values.
 """
 
 from __future__ import annotations
@@ -33,142 +34,62 @@ from rcl_interfaces.msg import FloatingPointRange, IntegerRange, ParameterDescri
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 
-from chariot_gait.config import (gait_from_params, GAIT_TYPES, GaitParams, swing_from_params,
-                                 SwingParams)
-from chariot_model.geometry import robot_from_params, RobotGeometry
+from chariot_gait.config import (gait_from_params, GAIT_PARAMETERS, GAIT_TYPES, GaitParams,
+                                 swing_from_params, SwingParams)
+from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
+from chariot_model.schema import default_of, nest, ParamSpec
 from chariot_model.validation import ConfigError
 
 
-@dataclass(frozen=True)
-class ParamSpec:
-    """One declared parameter: name, default, description and admissible range."""
-
-    name: str
-    default: Any
-    description: str
-    low: float | None = None        # inclusive range of a number parameter
-    high: float | None = None
-    read_only: bool = False         # needs a restart (geometry, topic types, timer periods)
-
-    def descriptor(self) -> ParameterDescriptor:
-        """Build the ROS parameter descriptor: description, range, read-only flag."""
-        desc = ParameterDescriptor(name=self.name, description=self.description,
-                                   read_only=self.read_only)
-        if self.low is not None and self.high is not None:
-            if isinstance(self.default, bool):
-                pass
-            elif isinstance(self.default, int):
-                desc.integer_range = [IntegerRange(from_value=int(self.low),
-                                                   to_value=int(self.high), step=0)]
-            elif isinstance(self.default, float):
-                desc.floating_point_range = [FloatingPointRange(
-                    from_value=float(self.low), to_value=float(self.high), step=0.0)]
-        if self.read_only:
-            desc.additional_constraints = 'read-only: set it at start-up (restart to change)'
-        return desc
+def descriptor(spec: ParamSpec) -> ParameterDescriptor:
+    """Build the ROS parameter descriptor of a spec: description, range, read-only flag."""
+    desc = ParameterDescriptor(name=spec.name, description=spec.description,
+                               read_only=spec.read_only)
+    if spec.low is not None and spec.high is not None and not spec.is_list:
+        if spec.kind is int:
+            desc.integer_range = [IntegerRange(from_value=int(spec.low),
+                                               to_value=int(spec.high), step=0)]
+        elif spec.kind is float:
+            desc.floating_point_range = [FloatingPointRange(
+                from_value=float(spec.low), to_value=float(spec.high), step=0.0)]
+    constraints = []
+    if spec.choices:
+        constraints.append('one of: ' + ', '.join(spec.choices))
+    if spec.low is not None and spec.high is not None and spec.is_list:
+        constraints.append(f'each element in [{spec.low:g}, {spec.high:g}]')
+    if spec.read_only:
+        constraints.append('read-only: set it at start-up (restart to change)')
+    desc.additional_constraints = '; '.join(constraints)
+    return desc
 
 
-def robot_specs() -> tuple[ParamSpec, ...]:
-    """Return the shared ``robot.*`` geometry parameters (the ``/**`` section)."""
-    ro = True
-    return (
-        ParamSpec('robot.leg_names', ['fl', 'fr', 'hl', 'hr'],
-                  'leg names; per-leg lists follow this order', read_only=ro),
-        ParamSpec('robot.leg_base_x', [0.46, 0.46, -0.46, -0.46],
-                  '[m] x of each leg yaw axis in base_link', read_only=ro),
-        ParamSpec('robot.leg_base_y', [0.20, -0.20, 0.20, -0.20],
-                  '[m] y of each leg yaw axis in base_link; the sign is the side', read_only=ro),
-        ParamSpec('robot.leg_base_z', [0.0, 0.0, 0.0, 0.0],
-                  '[m] hip height of each leg above the wheel axle', read_only=ro),
-        ParamSpec('robot.leg_toward', [1, 1, -1, -1],
-                  '+1: workspace angle grows toward +x (front legs), -1: toward -x',
-                  read_only=ro),
-        ParamSpec('robot.link_lengths', [0.08, 0.30, 0.38],
-                  '[m] lengths of the 1st (yaw), 2nd and 3rd (pitch) links', read_only=ro),
-        ParamSpec('robot.workspace_r_min', 0.30, '[m] inner radius of the workspace sector',
-                  0.0, 5.0, ro),
-        ParamSpec('robot.workspace_r_max', 0.60, '[m] outer radius of the workspace sector',
-                  0.0, 5.0, ro),
-        ParamSpec('robot.workspace_angle_min_deg', -20.0,
-                  '[deg] start angle of the workspace sector from lateral-outward',
-                  -180.0, 180.0, ro),
-        ParamSpec('robot.workspace_angle_max_deg', 60.0,
-                  '[deg] end angle of the workspace sector from lateral-outward',
-                  -180.0, 180.0, ro),
-        ParamSpec('robot.wheel_diameter', 0.60,
-                  '[m] wheel diameter; the ground is at z = -diameter / 2 in base_link',
-                  0.01, 5.0, ro),
-        ParamSpec('robot.tread', 0.58, '[m] distance between the wheel contacts',
-                  0.01, 5.0, ro),
-        ParamSpec('robot.mass', 65.0, '[kg] robot mass', 0.1, 10000.0, ro),
-        ParamSpec('robot.cog_x', 0.0, '[m] centre of gravity x in base_link', -5.0, 5.0, ro),
-        ParamSpec('robot.cog_y', 0.0, '[m] centre of gravity y in base_link', -5.0, 5.0, ro),
-        ParamSpec('robot.foot_radius', 0.025, '[m] contact sphere of each foot; foot targets '
-                  'are its bottom, the IK reaches its centre', 0.0, 0.2, ro),
-    )
-
-
-def _gait_specs() -> tuple[ParamSpec, ...]:
-    return (
-        ParamSpec('gait_period', 0.03, '[s] gait cycle (timer period of the node)',
-                  0.001, 1.0, True),
-        ParamSpec('gait_type', 'free', 'gait to run: ' + ' | '.join(GAIT_TYPES),
-                  read_only=True),
-        ParamSpec('swing.h_lift', 0.15, '[m] lift height of the rectangular swing', 0.001, 2.0),
-        ParamSpec('swing.v_up', 0.5, '[m/s] lifting speed', 0.001, 10.0),
-        ParamSpec('swing.v_r', 0.5, '[m/s] horizontal return speed', 0.001, 10.0),
-        ParamSpec('swing.v_down', 0.5, '[m/s] placing speed', 0.001, 10.0),
-        ParamSpec('t_cr', 0.06, '[s] time margin of Eqs. 5 and 8 (>= one gait period)',
-                  0.0, 10.0),
-        ParamSpec('free.groups', ['fl fr', 'hl hr'],
-                  'free gait: leg groups, each a string of leg names', read_only=True),
-        ParamSpec('free.restrict_always', False,
-                  'free gait: restrict also groups without a swinging leg'),
-        ParamSpec('creep.groups', ['fl fr hl hr'],
-                  'creep gait: leg groups, each a string of leg names', read_only=True),
-        ParamSpec('creep.restrict_always', True,
-                  'creep gait: restrict also groups without a swinging leg'),
-        ParamSpec('creep.halt_remedy', 'none',
-                  'creep gait: its own halt_remedy (none: the rules of ref. [4] alone)'),
-        ParamSpec('lift_rule_speed', 'max_previous_allowed',
-                  'speed of the lift rule: max_previous_allowed | restricted | command'),
-        ParamSpec('workspace_guard', True,
-                  'slow the body so that no support foot leaves its workspace in a cycle'),
-        ParamSpec('halt_remedy', 'land_early', 'remedy for halts: none | land_early'),
-        ParamSpec('halt_speed_ratio', 0.05, '[-] halt threshold as a fraction of the command',
-                  0.0, 1.0),
-        ParamSpec('land_early_stroke', 0.10, '[m] path a foot landing early must have ahead',
-                  0.001, 2.0),
-    )
-
-
-def _node_specs() -> tuple[ParamSpec, ...]:
-    return (
-        ParamSpec('cmd_vel_timeout', 0.5,
-                  '[s] without a fresh valid command for this long the target ramps to zero '
-                  '(must be > 0)', 0.0, 60.0),
-        ParamSpec('cmd_vel_stamped', False,
-                  'subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist',
-                  read_only=True),
-        ParamSpec('max_linear_speed', 1.0, '[m/s] commands are clamped to this |linear.x|',
-                  0.0, 10.0),
-        ParamSpec('max_angular_speed', 1.0, '[rad/s] commands are clamped to this |angular.z|',
-                  0.0, 10.0),
-        ParamSpec('timeout_ramp_time', 0.5,
-                  '[s] ramp of the target to zero after the command timeout (0: at once)',
-                  0.0, 60.0),
-        ParamSpec('diagnostics_period', 1.0, '[s] period of the /diagnostics summary',
-                  0.01, 60.0, True),
-        ParamSpec('publish_markers', True, 'publish foot_markers (MarkerArray) for RViz'),
-        ParamSpec('markers_period', 0.2,
-                  '[s] period of foot_markers (RViz needs a few Hz, not the gait rate)',
-                  0.01, 60.0, True),
-    )
+# The gait node's own settings (the rest of the ``gait:`` section, after the gait's).
+NODE_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('cmd_vel_timeout', 0.5,
+              '[s] without a fresh valid command for this long the target ramps to zero '
+              '(must be > 0)', 0.0, 60.0),
+    ParamSpec('cmd_vel_stamped', False,
+              'subscribe cmd_vel as geometry_msgs/TwistStamped instead of Twist',
+              read_only=True),
+    ParamSpec('max_linear_speed', 1.0, '[m/s] commands are clamped to this |linear.x|',
+              0.0, 10.0),
+    ParamSpec('max_angular_speed', 1.0, '[rad/s] commands are clamped to this |angular.z|',
+              0.0, 10.0),
+    ParamSpec('timeout_ramp_time', 0.5,
+              '[s] ramp of the target to zero after the command timeout (0: at once)',
+              0.0, 60.0),
+    ParamSpec('diagnostics_period', 1.0, '[s] period of the /diagnostics summary',
+              0.01, 60.0, True),
+    ParamSpec('publish_markers', True, 'publish foot_markers (MarkerArray) for RViz'),
+    ParamSpec('markers_period', 0.2,
+              '[s] period of foot_markers (RViz needs a few Hz, not the gait rate)',
+              0.01, 60.0, True),
+)
 
 
 def param_specs() -> tuple[ParamSpec, ...]:
     """All parameters of the gait node, shared geometry first."""
-    return robot_specs() + _gait_specs() + _node_specs()
+    return ROBOT_PARAMETERS + GAIT_PARAMETERS + NODE_PARAMETERS
 
 
 def _number(value: Any) -> bool:
@@ -179,14 +100,14 @@ def _number(value: Any) -> bool:
 class NodeSettings:
     """The gait node's own settings (not part of the gait library)."""
 
-    cmd_vel_timeout: float = 0.5       # [s]
-    cmd_vel_stamped: bool = False
-    max_linear_speed: float = 1.0      # [m/s]
-    max_angular_speed: float = 1.0     # [rad/s]
-    timeout_ramp_time: float = 0.5     # [s]
-    diagnostics_period: float = 1.0    # [s]
-    publish_markers: bool = True
-    markers_period: float = 0.2        # [s]
+    cmd_vel_timeout: float = default_of(NODE_PARAMETERS, 'cmd_vel_timeout')         # [s]
+    cmd_vel_stamped: bool = default_of(NODE_PARAMETERS, 'cmd_vel_stamped')
+    max_linear_speed: float = default_of(NODE_PARAMETERS, 'max_linear_speed')       # [m/s]
+    max_angular_speed: float = default_of(NODE_PARAMETERS, 'max_angular_speed')     # [rad/s]
+    timeout_ramp_time: float = default_of(NODE_PARAMETERS, 'timeout_ramp_time')     # [s]
+    diagnostics_period: float = default_of(NODE_PARAMETERS, 'diagnostics_period')   # [s]
+    publish_markers: bool = default_of(NODE_PARAMETERS, 'publish_markers')
+    markers_period: float = default_of(NODE_PARAMETERS, 'markers_period')           # [s]
 
     def __post_init__(self) -> None:
         """Validate the settings; raise :class:`ConfigError` naming the parameter."""
@@ -211,30 +132,6 @@ class NodeConfig:
     swing: SwingParams
     gait: GaitParams
     settings: NodeSettings
-
-
-def nest(flat: Mapping[str, Any]) -> dict[str, Any]:
-    """Turn dotted names ``{'a.b': 1}`` into nested mappings ``{'a': {'b': 1}}``."""
-    tree: dict[str, Any] = {}
-    for name, value in flat.items():
-        node = tree
-        parts = name.split('.')
-        for part in parts[:-1]:
-            node = node.setdefault(part, {})
-        node[parts[-1]] = value
-    return tree
-
-
-def flatten(tree: Mapping[str, Any], prefix: str = '') -> dict[str, Any]:
-    """Inverse of :func:`nest`: nested mappings (a YAML section) to dotted names."""
-    flat: dict[str, Any] = {}
-    for key, value in tree.items():
-        name = f'{prefix}{key}'
-        if isinstance(value, Mapping):
-            flat.update(flatten(value, name + '.'))
-        else:
-            flat[name] = value
-    return flat
 
 
 def build_config(values: Mapping[str, Any]) -> NodeConfig:
@@ -262,7 +159,7 @@ def declare_all(node: Node, specs: Sequence[ParamSpec] | None = None) -> dict[st
     """
     values: dict[str, Any] = {}
     for spec in param_specs() if specs is None else specs:
-        param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
+        param = node.declare_parameter(spec.name, spec.default, descriptor(spec))
         values[spec.name] = to_python(param)
     return values
 

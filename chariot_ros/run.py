@@ -41,8 +41,8 @@ from rclpy.parameter import Parameter
 import yaml
 
 from chariot_model.resources import default_config_path
+from chariot_model.schema import flatten
 from chariot_ros.gait_node import GaitNode
-from chariot_ros.params import flatten
 from chariot_ros.process import ros_process
 
 NodeFactory = Callable[..., Node]

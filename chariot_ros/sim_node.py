@@ -56,40 +56,16 @@ from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_model.feet import FootTarget
-from chariot_model.geometry import robot_from_params
-from chariot_model.validation import ConfigError
+from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
+from chariot_model.schema import nest
 from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
-from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
-from chariot_sim.params import SimParams, TERRAINS
+from chariot_sim.params import sim_from_params, SIM_PARAMETERS
 from chariot_sim.physics import BaseState, ChariotSim
 
 NODE_NAME = 'sim'
 WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
-
-RO = True   # every sim parameter is set at start-up
-SIM_PARAMETERS: tuple[ParamSpec, ...] = (
-    ParamSpec('physics_dt', 0.001, '[s] physics step', 1e-4, 0.01, RO),
-    ParamSpec('gui', False, 'PyBullet GUI window (needs a display); false: headless DIRECT',
-              read_only=RO),
-    ParamSpec('real_time_factor', 1.0, '[-] sim speed over the wall clock (1.0 = real time)',
-              0.01, 100.0, RO),
-    ParamSpec('terrain', 'flat', f'ground: one of {", ".join(TERRAINS)}', read_only=RO),
-    ParamSpec('terrain_seed', 0, 'seed of the rough terrain', 0, 2 ** 31 - 1, RO),
-    ParamSpec('rough_height', 0.03, '[m] highest bump of the rough terrain', 0.0, 0.2, RO),
-    ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
-    ParamSpec('wheel_torque', 200.0, '[N m] wheel motor torque limit', 1.0, 2000.0, RO),
-    ParamSpec('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
-              0.01, 5.0, RO),
-    ParamSpec('landing_max_depth', 0.08, '[m] deepest contact search below the target',
-              0.0, 0.3, RO),
-    ParamSpec('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop',
-              0.01, 60.0, RO),
-    ParamSpec('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
-              0.001, 1.0, RO),
-    ParamSpec('diagnostics_period', 1.0, '[s] of sim time between /diagnostics',
-              0.01, 60.0, RO),
-)
 
 
 def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
@@ -104,20 +80,10 @@ class SimNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         """Declare and validate the parameters, build the world, create the topics."""
         super().__init__(NODE_NAME, **kwargs)
-        shared = declare_all(self, robot_specs())   # the shared geometry, as the gait node's
+        shared = declare_all(self, ROBOT_PARAMETERS)   # the shared geometry, as the gait node's
         values = declare_all(self, SIM_PARAMETERS)
         self.robot = robot_from_params(nest(shared))
-        try:
-            self.params = SimParams(
-                physics_dt=float(values['physics_dt']), gui=bool(values['gui']),
-                terrain=str(values['terrain']), terrain_seed=int(values['terrain_seed']),
-                rough_height=float(values['rough_height']), friction=float(values['friction']),
-                wheel_torque=float(values['wheel_torque']),
-                landing_speed=float(values['landing_speed']),
-                landing_max_depth=float(values['landing_max_depth']),
-                target_timeout=float(values['target_timeout']))
-        except ValueError as exc:
-            raise ConfigError(str(exc)) from None
+        self.params = sim_from_params(values)
         self.rtf = float(values['real_time_factor'])
         self.publish_period = float(values['publish_period'])
         self.diagnostics_period = float(values['diagnostics_period'])

@@ -96,8 +96,9 @@ def main(argv: list[str] | None = None) -> int:
     report = {
         'paper': {'fig7_ratio_v': 3.59, 'fig7_ratio_omega': 4.40, 'sustained_ratio_theory': 3.0},
         'defaults': compare(cfg, cfg.gait('creep'), cfg.gait('free')),
-        'paper_rules_alone': compare(cfg, dataclasses.replace(cfg.gait('creep'), halt_remedy='none'),
-                                     dataclasses.replace(cfg.gait('free'), halt_remedy='none')),
+        'paper_rules_alone': compare(
+            cfg, dataclasses.replace(cfg.gait('creep'), halt_remedy='none'),
+            dataclasses.replace(cfg.gait('free'), halt_remedy='none')),
     }
     print(json.dumps(report, indent=2, sort_keys=True))
     return 0

@@ -14,53 +14,119 @@
 
 
 """
-Settings of the simulation: the ``sim:`` section of config/chariot3.yaml, validated.
+Settings of the simulation: the ``sim:`` section of config/chariot3.yaml, and its schema.
 
-Used by the physics (:mod:`chariot_sim.physics`), its terrain and its landing search.
+:data:`SIM_PARAMETERS` is the one definition of every sim setting (default, range,
+description); :class:`SimParams` takes its defaults from there, and :func:`sim_from_params`
+builds it from checked values (a YAML section read without ROS, or the sim node's declared
+parameters).  The joint torque limits are the robot's (``robot.joint_torque_max``).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
 import math
+from typing import Any
 
-from chariot_model.joint_control import JointGains
+from chariot_model.schema import check_values, default_of, ParamSpec
+from chariot_model.validation import ConfigError
 
 TERRAINS = ('flat', 'rough')
+RO = True   # every sim parameter is set at start-up
+
+SIM_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('physics_dt', 0.001, '[s] physics step', 1e-4, 0.01, RO),
+    ParamSpec('gui', False, 'PyBullet GUI window (needs a display); false: headless DIRECT',
+              read_only=RO),
+    ParamSpec('real_time_factor', 1.0, '[-] sim speed over the wall clock (1.0 = real time)',
+              0.01, 100.0, RO),
+    ParamSpec('terrain', 'flat', f'ground: one of {", ".join(TERRAINS)}', read_only=RO,
+              choices=TERRAINS),
+    ParamSpec('terrain_seed', 0, 'seed of the rough terrain', 0, 2 ** 31 - 1, RO),
+    ParamSpec('rough_height', 0.03, '[m] highest bump of the rough terrain', 0.0, 0.2, RO),
+    ParamSpec('rough_cell', 0.1, '[m] cell size of the rough heightfield', 0.01, 1.0, RO),
+    ParamSpec('rough_bump', 0.4, '[m] spacing of the random bump heights of the rough terrain',
+              0.05, 5.0, RO),
+    ParamSpec('rough_size', 16.0, '[m] side of the rough square, centred on the start',
+              1.0, 200.0, RO),
+    ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
+    ParamSpec('kp', [800.0, 2500.0, 2500.0],
+              "[N m/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e5, RO),
+    ParamSpec('kd', [20.0, 40.0, 30.0],
+              "[N m s/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e4, RO),
+    ParamSpec('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
+              0.01, 5.0, RO),
+    ParamSpec('landing_max_depth', 0.08, '[m] deepest contact search below the target',
+              0.0, 0.3, RO),
+    ParamSpec('landing_preload', 0.005, '[m] a landed foot is held this far below its '
+              'touchdown height (keeps it pressed)', 0.0, 0.05, RO),
+    ParamSpec('workspace_tolerance', 0.02, '[m] a target further outside its workspace is '
+              'clamped (and reported)', 0.0, 0.2, RO),
+    ParamSpec('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop',
+              0.01, 60.0, RO),
+    ParamSpec('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
+              0.001, 1.0, RO),
+    ParamSpec('diagnostics_period', 1.0, '[s] of sim time between /diagnostics',
+              0.01, 60.0, RO),
+)
+
+
+def _default(name: str) -> Any:
+    return default_of(SIM_PARAMETERS, name)
 
 
 @dataclass(frozen=True)
 class SimParams:
-    """Settings of the simulation (the ``sim:`` section of config/chariot3.yaml)."""
+    """The physics' settings (the node's own: ``real_time_factor``, periods, stay there)."""
 
-    physics_dt: float = 0.001           # [s]
-    gui: bool = False
-    terrain: str = 'flat'               # flat | rough
-    terrain_seed: int = 0
-    rough_height: float = 0.03          # [m] highest bump of the rough terrain
-    rough_cell: float = 0.1             # [m] heightfield cell size
-    rough_bump: float = 0.4             # [m] spacing of the random bump heights
-    rough_size: float = 16.0            # [m] side of the rough square (centred on the start)
-    friction: float = 1.0               # [-] feet, wheels and ground
-    wheel_torque: float = 200.0         # [N m] wheel motor limit
-    landing_speed: float = 0.5          # [m/s] lowering speed until contact
-    landing_max_depth: float = 0.08     # [m] deepest search below the target
-    landing_preload: float = 0.005      # [m] held below the touchdown height
-    workspace_tolerance: float = 0.02   # [m] slack before a target counts as outside
-    target_timeout: float = 0.5         # [s] of sim time without targets: hold, stop wheels
-    gains: JointGains = field(default_factory=JointGains)
+    physics_dt: float = _default('physics_dt')                    # [s]
+    gui: bool = _default('gui')
+    terrain: str = _default('terrain')                            # flat | rough
+    terrain_seed: int = _default('terrain_seed')
+    rough_height: float = _default('rough_height')                # [m]
+    rough_cell: float = _default('rough_cell')                    # [m]
+    rough_bump: float = _default('rough_bump')                    # [m]
+    rough_size: float = _default('rough_size')                    # [m]
+    friction: float = _default('friction')                        # [-]
+    kp: tuple[float, float, float] = _default('kp')               # [N m/rad]
+    kd: tuple[float, float, float] = _default('kd')               # [N m s/rad]
+    landing_speed: float = _default('landing_speed')              # [m/s]
+    landing_max_depth: float = _default('landing_max_depth')      # [m]
+    landing_preload: float = _default('landing_preload')          # [m]
+    workspace_tolerance: float = _default('workspace_tolerance')  # [m]
+    target_timeout: float = _default('target_timeout')            # [s]
 
     def __post_init__(self) -> None:
         """Validate the settings."""
         if self.terrain not in TERRAINS:
-            raise ValueError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
-        for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size', 'wheel_torque',
+            raise ConfigError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
+        for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size',
                     'landing_speed', 'target_timeout'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f'{key} must be > 0, got {value!r}')
+                raise ConfigError(f'{key} must be > 0, got {value!r}')
         for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload',
                     'workspace_tolerance'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
-                raise ValueError(f'{key} must be >= 0, got {value!r}')
+                raise ConfigError(f'{key} must be >= 0, got {value!r}')
+        for key in ('kp', 'kd'):
+            values = getattr(self, key)
+            if len(values) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in values):
+                raise ConfigError(f'{key} must be three finite values >= 0, got {values!r}')
+
+
+SIM_FIELDS = tuple(f.name for f in fields(SimParams))
+
+
+def sim_from_params(values: Mapping[str, Any], section: str = 'sim') -> SimParams:
+    """
+    Build :class:`SimParams` from sim parameter values (dotted names; defaults fill in).
+
+    Every name must be a sim parameter; the node's own settings are checked but not kept.
+    """
+    checked = check_values(SIM_PARAMETERS, values, section)
+    kwargs: dict[str, Any] = {name: tuple(checked[name]) if isinstance(checked[name], list)
+                              else checked[name] for name in SIM_FIELDS}
+    return SimParams(**kwargs)

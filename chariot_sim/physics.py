@@ -57,7 +57,7 @@ import pybullet
 
 from chariot_model.feet import bound_target, FootTarget, grounded, ik_point, stance
 from chariot_model.geometry import LegGeometry, RobotGeometry
-from chariot_model.joint_control import JointCommand, leg_command, pd_torque
+from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.urdf import build_urdf
 from chariot_model.wheels import WHEEL_NAMES, wheel_rates
@@ -129,7 +129,9 @@ class ChariotSim:
         self.robot = robot
         self.params = params
         self.t = 0.0
-        self.urdf = build_urdf(robot, gains=params.gains)
+        self.urdf = build_urdf(robot)
+        self.gains = JointGains(kp=params.kp, kd=params.kd, tau_max=(
+            robot.joint_torque_max[0], robot.joint_torque_max[1], robot.joint_torque_max[2]))
         self._p = pybullet
         self._cid = pybullet.connect(pybullet.GUI if params.gui else pybullet.DIRECT)
         p = self._p
@@ -230,7 +232,7 @@ class ChariotSim:
             for k, leg in enumerate(self._legs):
                 held = [states[3 * k + i][0] for i in range(3)]
                 leg.command = JointCommand(q_ref=(held[0], held[1], held[2]))
-        gains = self.params.gains
+        gains = self.gains
         torques: list[float] = []
         for k, leg in enumerate(self._legs):
             q = [states[3 * k + i][0] for i in range(3)]
@@ -250,7 +252,7 @@ class ChariotSim:
             v, omega = 0.0, 0.0
         p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
                                     targetVelocities=list(wheel_rates(self.robot, v, omega)),
-                                    forces=[self.params.wheel_torque] * 2,
+                                    forces=[self.robot.joint_torque_max[3]] * 2,
                                     physicsClientId=cid)
         p.stepSimulation(physicsClientId=cid)
         self._tau = torques + [0.0, 0.0]

@@ -27,6 +27,9 @@
       mass: 65.0                                 # [kg]
       cog_x: 0.0                                 # [m] centre of gravity in base_link
       cog_y: 0.0                                 # [m]
+      # [N m] joint torque limits and [rad/s] joint speed limits: yaw, hip, knee, wheel
+      joint_torque_max: [150.0, 300.0, 300.0, 200.0]
+      joint_speed_max: [10.0, 10.0, 10.0, 20.0]
       foot_radius: 0.025                         # [m] contact sphere of each foot; foot targets
                                                  # are its bottom, the IK reaches its centre
 
@@ -87,10 +90,17 @@ sim:
     terrain: flat                # flat | rough (heightfield with bumps of rough_height)
     terrain_seed: 0              # seed of the rough terrain
     rough_height: 0.03           # [m] highest bump of the rough terrain
+    rough_cell: 0.1              # [m] cell size of the rough heightfield
+    rough_bump: 0.4              # [m] spacing of the random bump heights
+    rough_size: 16.0             # [m] side of the rough square, centred on the start
     friction: 1.0                # [-] feet, wheels and ground
-    wheel_torque: 200.0          # [N m] wheel motor torque limit (velocity control)
+    # The sim's leg PD for its 1 kHz loop (the bridge has its own for 5 ms): yaw, hip, knee
+    kp: [800.0, 2500.0, 2500.0]  # [N m/rad]
+    kd: [20.0, 40.0, 30.0]       # [N m s/rad]
     landing_speed: 0.5           # [m/s] lowering speed of a foot searching for contact
     landing_max_depth: 0.08      # [m] deepest search below the target
+    landing_preload: 0.005       # [m] a landed foot is held this far below its touchdown
+    workspace_tolerance: 0.02    # [m] a target further outside its workspace is clamped
     target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
@@ -114,7 +124,7 @@ hw_bridge:
     torque_lsb: 0.001            # [N m] motor torque per command count (int16, saturated)
     encoder_cpr: [4096.0, 4096.0, 4096.0, 4096.0]   # [counts/rev] motor encoders
     gear_ratio: [50.0, 100.0, 100.0, 30.0]          # [-] motor to joint
-    tau_max: [150.0, 300.0, 300.0, 200.0]           # [N m] joint torque limits
+    # joint torque limits: robot.joint_torque_max (shared with the sim)
     # Gains for the 5 ms cycle with one-cycle-old feedback (docs/hardware.md, "Gains"): the
     # sim's 1 kHz gains (kp 800/2500/2500, kd 20/40/30) whip the legs at this period.
     kp: [200.0, 300.0, 200.0]    # [N m/rad] leg PD: yaw, hip, knee (same law as the sim)

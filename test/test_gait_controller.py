@@ -204,7 +204,7 @@ def test_config_file_errors_name_the_key(tmp_path: Path) -> None:
                                                         'workspace_r_max: -0.60')
     bad = tmp_path / 'bad.yaml'
     bad.write_text(text)
-    with pytest.raises(ConfigError, match='bad.yaml: workspace needs 0 <= r_min < r_max'):
+    with pytest.raises(ConfigError, match='bad.yaml: robot: robot.workspace_r_max must be in'):
         load_config(bad)
     with pytest.raises(ConfigError, match='cannot read configuration'):
         load_config(tmp_path / 'missing.yaml')

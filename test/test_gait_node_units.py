@@ -31,11 +31,12 @@ import yaml
 
 from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
+from chariot_model.schema import flatten
 from chariot_model.validation import ConfigError
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.diagnostics import gait_state
 from chariot_ros.markers import MarkerBuilder
-from chariot_ros.params import build_config, flatten, NODE_SETTING_KEYS, param_specs
+from chariot_ros.params import build_config, descriptor, NODE_SETTING_KEYS, param_specs
 from chariot_ros.run import overrides
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -70,7 +71,7 @@ def test_yaml_has_exactly_the_declared_parameters() -> None:
 def test_descriptors_have_descriptions_and_ranges() -> None:
     """Each parameter is described; every number has a range containing its default."""
     for spec in param_specs():
-        desc = spec.descriptor()
+        desc = descriptor(spec)
         assert desc.description, spec.name
         if isinstance(spec.default, float):
             (rng,) = desc.floating_point_range

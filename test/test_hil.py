@@ -55,7 +55,6 @@ from chariot_hw.config import HwConfig, load_hw_config
 from chariot_hw.controller import Controller, Mode, Snapshot
 from chariot_hw.loop import ControlLoop
 from chariot_model.geometry import RobotGeometry
-from chariot_model.joint_control import JointGains
 from chariot_sim.params import SimParams
 from chariot_sim.physics import ChariotSim
 
@@ -298,7 +297,7 @@ def test_safe_state_mid_stride_is_calm(bench: Bench) -> None:
     assert worst_torque < 5.0
 
 
-@pytest.mark.parametrize('bench', [{'kp': JointGains().kp, 'kd': JointGains().kd}],
+@pytest.mark.parametrize('bench', [{'kp': SimParams().kp, 'kd': SimParams().kd}],
                          indirect=True)
 def test_sim_gains_at_5_ms_are_caught_and_calmed(bench: Bench) -> None:
     """

@@ -24,8 +24,8 @@ import yaml
 
 from chariot_gait.config import load_config
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig, load_hw_config
-from chariot_model.joint_control import JointGains
 from chariot_model.validation import ConfigError
+from chariot_sim.params import SimParams
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
@@ -39,7 +39,7 @@ def section() -> dict[str, object]:
 
 def test_yaml_lists_exactly_the_declared_parameters_with_their_defaults() -> None:
     values = section()
-    declared = {name: default for name, default, _, _ in HW_PARAMETERS}
+    declared = {spec.name: spec.default for spec in HW_PARAMETERS}
     assert set(values) == set(declared)
     for name, default in declared.items():
         assert values[name] == default, name
@@ -56,10 +56,10 @@ def test_yaml_section_is_valid() -> None:
 def test_same_limits_as_the_sim_own_gains_for_5_ms() -> None:
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
-    gains = JointGains()                 # the sim's, for its 1 kHz loop
-    assert hw.tau_max[:3] == gains.tau_max
+    sim = SimParams()                    # the sim's gains, for its 1 kHz loop
+    assert hw.tau_max == robot.joint_torque_max
     # the bridge's 5 ms loop needs softer gains (docs/hardware.md, "Gains")
-    assert all(h < s for h, s in zip(hw.kp + hw.kd, gains.kp + gains.kd, strict=True))
+    assert all(h < s for h, s in zip(hw.kp + hw.kd, sim.kp + sim.kd, strict=True))
 
 
 @pytest.mark.parametrize('change, words', [
@@ -69,7 +69,7 @@ def test_same_limits_as_the_sim_own_gains_for_5_ms() -> None:
     ({'torque_lsb': 0.00001}, '16-bit range'),
     ({'max_joint_speed': 500.0}, 'wrap ambiguous'),
     ({'board_timeout': 0.005}, 'must exceed'),
-    ({'gear_ratio': [50.0, 0.0, 100.0, 30.0]}, '> 0'),
+    ({'gear_ratio': [50.0, 0.0, 100.0, 30.0]}, 'gear_ratio must be in'),
     ({'control_period': 0.5}, 'control_period'),
     ({'sched_priority': 1.5}, 'integer'),
 ])

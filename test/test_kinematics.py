@@ -99,14 +99,15 @@ def test_jacobian_and_rates(cfg: ChariotConfig) -> None:
 
 
 def test_pd_torque_limits() -> None:
-    gains = JointGains()
+    gains = JointGains(kp=(800.0, 2500.0, 2500.0), kd=(20.0, 40.0, 30.0),
+                       tau_max=(150.0, 300.0, 300.0))
     cmd = JointCommand(q_ref=(1.0, -1.0, 0.001), qd_ref=(0.0, 0.0, 0.0))
     tau = pd_torque(gains, cmd, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0))
     assert tau[0] == gains.tau_max[0] and tau[1] == -gains.tau_max[1]
     assert abs(tau[2] - gains.kp[2] * 0.001) < 1e-9
     assert pd_torque(gains, cmd, (math.nan, 0.0, 0.0), (0.0, 0.0, 0.0))[0] == 0.0
     with pytest.raises(ValueError):
-        JointGains(kp=(1.0, -1.0, 1.0))
+        JointGains(kp=(1.0, -1.0, 1.0), kd=gains.kd, tau_max=gains.tau_max)
 
 
 def test_gravity_feedforward_is_jacobian_transpose(cfg: ChariotConfig) -> None:
