@@ -56,27 +56,21 @@ import math
 import sys
 from typing import Any
 
-from builtin_interfaces.msg import Time as TimeMsg
 import can
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from nav_msgs.msg import Odometry
+from diagnostic_msgs.msg import DiagnosticStatus
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-from rclpy.qos import DurabilityPolicy, QoSProfile
-from rosgraph_msgs.msg import Clock
-from std_msgs.msg import String
 
 from chariot_hil.lockstep import Hil
 from chariot_model.feet import home_pose
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.schema import nest, ParamSpec
 from chariot_ros.bridge_node import BridgeNode
-from chariot_ros.messages import stamp_msg
 from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
-from chariot_ros.sim_node import ground_truth_odometry
+from chariot_ros.sim_outputs import SimOutputs
 from chariot_sim.params import sim_from_params, SIM_PARAMETERS
 from chariot_sim.physics import BaseState, ChariotSim
 
@@ -137,17 +131,10 @@ class HilNode(Node):
                                           / self.params.physics_dt))
         self.diagnostics_every = max(1, round(float(values['diagnostics_period'])
                                               / self.params.physics_dt))
-        self.sim_time = bool(self.get_parameter('use_sim_time').value)
         self.sim = ChariotSim(self.robot, self.params)
-        self._start = self.sim.base().position
         self.hil: Hil | None = None
         self._bus: can.BusABC | None = None
-        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._pub_description = self.create_publisher(String, 'robot_description', latched)
-        self._pub_description.publish(String(data=self.sim.urdf))
-        self._pub_odom = self.create_publisher(Odometry, 'odom', 10)
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._pub_clock = self.create_publisher(Clock, '/clock', 10) if self.sim_time else None
+        self.outputs = SimOutputs(self, self.sim.urdf, self.sim.base().position)
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
         self._diagnostics_due = False
         self._wake = self.create_guard_condition(self._publish_sample)
@@ -168,7 +155,7 @@ class HilNode(Node):
             f'chariot-hil: {len(cfg.boards)} emulated boards on virtual:{cfg.can_channel}, '
             f'physics {self.params.physics_dt * 1e3:g} ms, board_timeout '
             f'{cfg.board_timeout * 1e3:g} ms, real_time_factor {self.rtf:g}, '
-            f'lockstep {self.lockstep}, use_sim_time {self.sim_time}')
+            f'lockstep {self.lockstep}, use_sim_time {self.outputs.sim_time}')
         return self.hil
 
     # -- outputs: sampled in the HIL thread, published by the executor --------------------
@@ -197,23 +184,10 @@ class HilNode(Node):
         sample = self._sample
         if sample is None:
             return
-        self.publish_state(sample)
+        self.outputs.publish_state(sample.t, sample.base)
         if self._diagnostics_due:
             self._diagnostics_due = False
             self.publish_diagnostics(sample)
-
-    def stamp(self, sample: HilSample) -> TimeMsg:
-        """Return the stamp of outputs: HIL time with use_sim_time, else the wall clock."""
-        if self.sim_time:
-            return stamp_msg(sample.t)
-        return self.get_clock().now().to_msg()
-
-    def publish_state(self, sample: HilSample) -> None:
-        """Publish the ground-truth odom and (with use_sim_time) /clock."""
-        stamp = self.stamp(sample)
-        if self._pub_clock is not None:
-            self._pub_clock.publish(Clock(clock=stamp))
-        self._pub_odom.publish(ground_truth_odometry(sample.base, self._start, stamp))
 
     def publish_diagnostics(self, sample: HilSample) -> None:
         """Publish the physics' and the emulated boards' status on /diagnostics."""
@@ -239,10 +213,7 @@ class HilNode(Node):
                   'boards_enabled': ' '.join(sample.enabled) or 'none',
                   'board_timeout_ms': f'{self.board_timeout * 1e3:g}',
                   'board_commands': str(sample.commands)}
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.stamp(sample)
-        self._pub_diag.publish(msg)
+        self.outputs.publish_status(sample.t, status, values)
 
     def stop(self) -> None:
         """Stop the HIL thread (the bridge first: it leaves the boards disabled)."""

@@ -36,42 +36,31 @@ The physics runs in the main loop, paced to ``real_time_factor`` times the wall 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 import math
 import sys
 import time
 from typing import Any
 
-from builtin_interfaces.msg import Time as TimeMsg
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import TwistStamped
-from nav_msgs.msg import Odometry
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
-from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.schema import nest
-from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
+from chariot_ros.messages import joint_state_msg
 from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
+from chariot_ros.sim_outputs import SimOutputs
 from chariot_sim.params import sim_from_params, SIM_PARAMETERS
-from chariot_sim.physics import BaseState, ChariotSim
+from chariot_sim.physics import ChariotSim
 
 NODE_NAME = 'sim'
 WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
-
-
-def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
-    """Return the simulated body as nav_msgs/Odometry, ``odom`` (the start) -> ``base_link``."""
-    position = (base.position[0] - start[0], base.position[1] - start[1], base.position[2])
-    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular)
 
 
 class SimNode(Node):
@@ -87,26 +76,19 @@ class SimNode(Node):
         self.rtf = float(values['real_time_factor'])
         self.publish_period = float(values['publish_period'])
         self.diagnostics_period = float(values['diagnostics_period'])
-        self.sim_time = bool(self.get_parameter('use_sim_time').value)
         self.sim = ChariotSim(self.robot, self.params)
         self._leg_names = list(self.robot.leg_names)
-        self._start = self.sim.base().position
         self._clamped = 0
         self._ignored = 0
         self._last_warn: dict[str, float] = {}
         self._measured_rtf = 0.0
-        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self._pub_description = self.create_publisher(String, 'robot_description', latched)
-        self._pub_description.publish(String(data=self.sim.urdf))
+        self.outputs = SimOutputs(self, self.sim.urdf, self.sim.base().position)
         self._pub_joints = self.create_publisher(JointState, 'joint_states', 10)
-        self._pub_odom = self.create_publisher(Odometry, 'odom', 10)
-        self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
-        self._pub_clock = self.create_publisher(Clock, '/clock', 10) if self.sim_time else None
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.get_logger().info(
             f'sim up: terrain {self.params.terrain}, physics {self.params.physics_dt * 1e3:g} ms'
-            f', real_time_factor {self.rtf:g}, use_sim_time {self.sim_time}')
+            f', real_time_factor {self.rtf:g}, use_sim_time {self.outputs.sim_time}')
 
     # -- inputs ------------------------------------------------------------------------
 
@@ -146,21 +128,12 @@ class SimNode(Node):
 
     # -- outputs -----------------------------------------------------------------------
 
-    def stamp(self) -> TimeMsg:
-        """Return the stamp of outputs: sim time with use_sim_time, else the wall clock."""
-        if self.sim_time:
-            return stamp_msg(self.sim.t)
-        return self.get_clock().now().to_msg()
-
     def publish_state(self) -> None:
         """Publish joint_states, odom and (with use_sim_time) /clock."""
-        stamp = self.stamp()
-        if self._pub_clock is not None:
-            self._pub_clock.publish(Clock(clock=stamp))
+        stamp = self.outputs.publish_state(self.sim.t, self.sim.base())
         joints = self.sim.joints()
         self._pub_joints.publish(joint_state_msg(stamp, joints.names, joints.position,
                                                  joints.velocity, joints.effort))
-        self._pub_odom.publish(ground_truth_odometry(self.sim.base(), self._start, stamp))
 
     def publish_diagnostics(self) -> None:
         """Publish the sim's status on /diagnostics."""
@@ -177,10 +150,7 @@ class SimNode(Node):
                   'ignored_target_messages': str(self._ignored),
                   'tilt_deg': f'{math.degrees(base.tilt):.2f}',
                   'feet_in_contact': str(sum(self.sim.foot_contacts()))}
-        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
-        msg = DiagnosticArray(status=[status])
-        msg.header.stamp = self.stamp()
-        self._pub_diag.publish(msg)
+        self.outputs.publish_status(self.sim.t, status, values)
 
     # -- the loop ----------------------------------------------------------------------
 

@@ -1,0 +1,83 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+What a simulated robot publishes besides its joints, for the sim node and chariot-hil alike.
+
+``robot_description`` (std_msgs/String, transient local: the URDF), ``odom``
+(nav_msgs/Odometry, the ground truth from the start pose, ``odom`` -> ``base_link``),
+``/clock`` (rosgraph_msgs/Clock, only with ``use_sim_time``: the simulation is the clock) and
+``/diagnostics``, all stamped with the simulated time under ``use_sim_time``, else the node's
+clock.  One class, so the two nodes that stand for the robot in simulation cannot drift apart.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+from builtin_interfaces.msg import Time as TimeMsg
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile
+from rosgraph_msgs.msg import Clock
+from std_msgs.msg import String
+
+from chariot_ros.messages import odometry_msg, stamp_msg
+from chariot_sim.physics import BaseState
+
+
+def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
+    """Return the simulated body as nav_msgs/Odometry, ``odom`` (the start) -> ``base_link``."""
+    position = (base.position[0] - start[0], base.position[1] - start[1], base.position[2])
+    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular)
+
+
+class SimOutputs:
+    """The publishers of a simulated robot (see the module docstring)."""
+
+    def __init__(self, node: Node, urdf: str, start: Sequence[float]) -> None:
+        """Create the publishers on ``node``; publish the URDF once (latched)."""
+        self.node = node
+        self.sim_time = bool(node.get_parameter('use_sim_time').value)
+        self.start = tuple(start)
+        latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+        self._description = node.create_publisher(String, 'robot_description', latched)
+        self._description.publish(String(data=urdf))
+        self._odom = node.create_publisher(Odometry, 'odom', 10)
+        self._diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
+        self._clock = node.create_publisher(Clock, '/clock', 10) if self.sim_time else None
+
+    def stamp(self, sim_t: float) -> TimeMsg:
+        """Return the stamp of outputs: ``sim_t`` [s] with use_sim_time, else the node clock."""
+        if self.sim_time:
+            return stamp_msg(sim_t)
+        return self.node.get_clock().now().to_msg()
+
+    def publish_state(self, sim_t: float, base: BaseState) -> TimeMsg:
+        """Publish /clock (with use_sim_time) and the ground-truth odom; return the stamp."""
+        stamp = self.stamp(sim_t)
+        if self._clock is not None:
+            self._clock.publish(Clock(clock=stamp))
+        self._odom.publish(ground_truth_odometry(base, self.start, stamp))
+        return stamp
+
+    def publish_status(self, sim_t: float, status: DiagnosticStatus,
+                       values: Mapping[str, str]) -> None:
+        """Publish one status on /diagnostics with its key/values."""
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.stamp(sim_t)
+        self._diag.publish(msg)
