@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
+from chariot_model.frames import ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file
 from chariot_model.validation import ConfigError
@@ -86,7 +87,7 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
     ('send_error_limit', 3, 'consecutive failed sends before the safe state', (1, 1000)),
     ('publish_period', 0.01, '[s] between joint_states / odom', (0.001, 1.0)),
     ('diagnostics_period', 1.0, '[s] between /diagnostics', (0.01, 60.0)),
-)
+) + ODOM_FRAME_PARAMETERS     # the node's frames and /tf (chariot_model.frames validates them)
 
 
 def _number(name: str, value: Any) -> float:

@@ -29,7 +29,8 @@ all fault logic live in the ROS-free :class:`chariot_hw.controller.Controller`, 
 Topics, as :mod:`chariot_ros.sim_node`: ``foot_targets`` (trajectory_msgs/
 MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in;
 ``joint_states`` (sensor_msgs/JointState, rad, rad/s, N m), ``odom`` (nav_msgs/Odometry from
-the wheel encoders, ``odom`` -> ``base_link``) and ``/diagnostics`` out.  ``~/reset``
+the wheel encoders, ``odom`` -> ``base_link``; the same transform on ``/tf`` with
+``enable_odom_tf``) and ``/diagnostics`` out.  ``~/reset``
 (std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
 at start-up.
 """
@@ -56,9 +57,11 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
 from chariot_hw.controller import Controller, Mode, Snapshot, Verdict
 from chariot_hw.loop import ControlLoop
+from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_ros.messages import joint_state_msg, odometry_msg
-from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.odom_tf import OdomTf
+from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs, specs_of
 from chariot_ros.process import ros_process
 
 NODE_NAME = 'hw_bridge'
@@ -75,8 +78,7 @@ def open_bus(config: HwConfig) -> can.BusABC:
 
 def hw_specs() -> tuple[ParamSpec, ...]:
     """Return the bridge's own parameters (set at start-up) as declarable specs."""
-    return tuple(ParamSpec(name, default, text, *(bounds or (None, None)), read_only=True)
-                 for name, default, text, bounds in HW_PARAMETERS)
+    return specs_of(HW_PARAMETERS)
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -95,6 +97,7 @@ class BridgeNode(LifecycleNode):
         values = declare_all(self, hw_specs())
         self.robot: RobotGeometry = robot_from_params(nest(shared))
         self.config: HwConfig = hw_from_params(values, self.robot)
+        self.frames = frames_from_params(values)
         self._bus_factory = bus_factory
         self.bus: can.BusABC | None = None
         self.controller: Controller | None = None
@@ -102,6 +105,7 @@ class BridgeNode(LifecycleNode):
         self._active = False
         self._pub_joints: Any = None
         self._pub_odom: Any = None
+        self._tf: OdomTf | None = None
         self._timer: Any = None
         self._switch_interval: float | None = None   # to restore when the loop is gone
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
@@ -155,6 +159,7 @@ class BridgeNode(LifecycleNode):
                                 log=log.info, clock=self._hw_clock, sleep=self._loop_sleep)
         self._pub_joints = self.create_lifecycle_publisher(JointState, 'joint_states', 10)
         self._pub_odom = self.create_lifecycle_publisher(OdometryMsg, 'odom', 10)
+        self._tf = OdomTf(self, self.frames, self.create_lifecycle_publisher)
         self._timer = self.create_timer(cfg.publish_period, self._publish)
         log.info(f'configured: {len(cfg.boards)} boards on {cfg.can_interface}:'
                  f'{cfg.can_channel} ({self.controller.protocol.path.name})')
@@ -208,10 +213,11 @@ class BridgeNode(LifecycleNode):
         if self._timer is not None:
             self.destroy_timer(self._timer)
             self._timer = None
-        for pub in (self._pub_joints, self._pub_odom):
+        tf_pub = self._tf.publisher if self._tf is not None else None
+        for pub in (self._pub_joints, self._pub_odom, tf_pub):
             if pub is not None:
                 self.destroy_lifecycle_publisher(pub)
-        self._pub_joints = self._pub_odom = None
+        self._pub_joints = self._pub_odom = self._tf = None
         self.controller = None
         self.loop = None
         if self._switch_interval is not None:    # the control thread is gone
@@ -282,9 +288,11 @@ class BridgeNode(LifecycleNode):
         self._pub_joints.publish(joint_state_msg(stamp, snap.names, snap.position,
                                                  snap.velocity, snap.effort))
         wheels = snap.odom
-        self._pub_odom.publish(odometry_msg(stamp, (wheels.x, wheels.y, 0.0),
-                                            _quaternion(wheels.yaw), (wheels.v, 0.0, 0.0),
-                                            (0.0, 0.0, wheels.omega)))
+        odom = odometry_msg(stamp, (wheels.x, wheels.y, 0.0), _quaternion(wheels.yaw),
+                            (wheels.v, 0.0, 0.0), (0.0, 0.0, wheels.omega), self.frames)
+        self._pub_odom.publish(odom)
+        if self._tf is not None:
+            self._tf.publish(odom)
 
     def _diagnostics(self) -> None:
         msg = DiagnosticArray()

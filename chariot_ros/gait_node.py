@@ -23,7 +23,8 @@ so a joystick publishing at the gait rate or faster costs one step per command, 
 Topics (all relative, so namespaces and remapping apply):
 
 - ``cmd_vel`` (in): geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped: true``
-- ``foot_targets``: trajectory_msgs/MultiDOFJointTrajectory in ``base_link``
+- ``foot_targets``: trajectory_msgs/MultiDOFJointTrajectory in ``base_link`` (the frame ID is
+  ``tf_prefix`` + ``base_frame_id``, as on every output)
 - ``cmd_vel_limited``: geometry_msgs/TwistStamped, the body velocity after the restriction
 - ``gait_state``: diagnostic_msgs/DiagnosticArray, every cycle (at most once per
   ``gait_period``)
@@ -59,7 +60,6 @@ from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettin
 from chariot_ros.process import ros_process
 
 NODE_NAME = 'gait'
-FRAME = 'base_link'
 # A step never covers more than this many periods (a late timer, a sim-time jump).
 MAX_STEP_PERIODS = 4.0
 # gait_state after a command step once this fraction of a period passed since the last one.
@@ -102,7 +102,8 @@ class GaitNode(Node):
         cfg = self._config
         self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
         self._filter = CommandFilter(limits_of(cfg.settings))
-        self._markers = MarkerBuilder(cfg.robot)
+        self._frame = cfg.settings.frames().base      # read-only: fixed for the node's life
+        self._markers = MarkerBuilder(cfg.robot, self._frame)
         self._leg_names = list(cfg.robot.leg_names)
         self._ground = -cfg.robot.wheel_radius
         self._cycles = 0
@@ -251,11 +252,10 @@ class GaitNode(Node):
         self._pub_limited.publish(self._limited(0.0, 0.0, now.to_msg()))
         self.get_logger().error(message, throttle_duration_sec=WARN_THROTTLE)
 
-    @staticmethod
-    def _limited(v: float, omega: float, stamp: Any) -> TwistStamped:
+    def _limited(self, v: float, omega: float, stamp: Any) -> TwistStamped:
         msg = TwistStamped()
         msg.header.stamp = stamp
-        msg.header.frame_id = FRAME
+        msg.header.frame_id = self._frame
         msg.twist.linear.x = float(v)
         msg.twist.angular.z = float(omega)
         return msg
@@ -263,7 +263,7 @@ class GaitNode(Node):
     def _targets(self, out: GaitOutput, stamp: Any) -> MultiDOFJointTrajectory:
         msg = MultiDOFJointTrajectory()
         msg.header.stamp = stamp
-        msg.header.frame_id = FRAME
+        msg.header.frame_id = self._frame
         msg.joint_names = self._leg_names
         point = MultiDOFJointTrajectoryPoint()
         point.transforms = [

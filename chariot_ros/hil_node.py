@@ -26,7 +26,8 @@ topics of :mod:`chariot_ros.sim_node`:
   counts on the bus) and its ``/diagnostics``; its wheel odometry goes to ``wheel_odom``
   (remapped), so that ``odom`` means what it means with the sim node;
 - ``sim`` (:class:`HilNode`, the physics and the boards): publishes ``odom`` (ground truth,
-  ``odom`` -> ``base_link``), ``robot_description`` (transient local), ``/diagnostics`` and,
+  ``odom`` -> ``base_link``, also on ``/tf`` as the sim node; the bridge's TF is off here),
+  ``robot_description`` (transient local), ``/diagnostics`` and,
   with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published from the
   executor (woken by a guard condition).
 
@@ -71,10 +72,12 @@ from std_msgs.msg import String
 
 from chariot_hil.lockstep import Hil
 from chariot_hw.controller import Controller
+from chariot_model.frames import frames_from_params, ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import robot_from_params
 from chariot_model.validation import ConfigError
 from chariot_ros.bridge_node import BridgeNode
 from chariot_ros.messages import stamp_msg
+from chariot_ros.odom_tf import OdomTf
 from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
 from chariot_ros.process import ros_process
 from chariot_ros.sim_node import ground_truth_odometry, SIM_PARAMETERS
@@ -87,7 +90,8 @@ HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home
 
 # The sim node's parameters that mean the same here (the others are its own joint control).
 SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
-                         'publish_period', 'diagnostics_period')
+                         'publish_period', 'diagnostics_period') + tuple(
+                             name for name, _, _, _ in ODOM_FRAME_PARAMETERS)
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
     s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (
     ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1',
@@ -128,6 +132,7 @@ class HilNode(Node):
         shared = declare_all(self, robot_specs())   # the shared geometry, as the other nodes
         values = declare_all(self, HIL_PARAMETERS)
         self.robot = robot_from_params(nest(shared))
+        self.frames = frames_from_params(values)
         try:
             self.params = SimParams(
                 physics_dt=float(values['physics_dt']), terrain=str(values['terrain']),
@@ -152,6 +157,7 @@ class HilNode(Node):
         self._pub_description = self.create_publisher(String, 'robot_description', latched)
         self._pub_description.publish(String(data=self.sim.urdf))
         self._pub_odom = self.create_publisher(Odometry, 'odom', 10)
+        self._tf = OdomTf(self, self.frames)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._pub_clock = self.create_publisher(Clock, '/clock', 10) if self.sim_time else None
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
@@ -219,7 +225,9 @@ class HilNode(Node):
         stamp = self.stamp(sample)
         if self._pub_clock is not None:
             self._pub_clock.publish(Clock(clock=stamp))
-        self._pub_odom.publish(ground_truth_odometry(sample.base, self._start, stamp))
+        odom = ground_truth_odometry(sample.base, self._start, stamp, self.frames)
+        self._pub_odom.publish(odom)
+        self._tf.publish(odom)
 
     def publish_diagnostics(self, sample: HilSample) -> None:
         """Publish the physics' and the emulated boards' status on /diagnostics."""
@@ -266,9 +274,14 @@ class HilNode(Node):
 
 
 def bridge_overrides(channel: str = CAN_CHANNEL) -> list[Parameter]:
-    """Return the bridge parameters chariot-hil forces: the virtual bus, no autostart yet."""
+    """
+    Return the bridge parameters chariot-hil forces: the virtual bus, no autostart yet.
+
+    The bridge's TF is off: its wheel odometry goes to ``wheel_odom``, and ``sim`` broadcasts
+    the ground truth as ``odom`` -> ``base_link`` (one parent per frame on /tf).
+    """
     return [Parameter('can_interface', value='virtual'), Parameter('can_channel', value=channel),
-            Parameter('autostart', value=False)]
+            Parameter('autostart', value=False), Parameter('enable_odom_tf', value=False)]
 
 
 def start_bridge(bridge: BridgeNode) -> bool:

@@ -26,9 +26,9 @@ from visualization_msgs.msg import Marker, MarkerArray
 
 from chariot_gait.gait import GaitOutput, Phase
 from chariot_gait.stability import convex_hull
+from chariot_model.frames import BASE_FRAME
 from chariot_model.geometry import RobotGeometry, Workspace
 
-FRAME = 'base_link'
 PHASE_COLOURS = {
     Phase.SUPPORT: (0.1, 0.8, 0.1),
     Phase.LIFT: (1.0, 0.8, 0.0),
@@ -59,9 +59,10 @@ def sector_outline(ws: Workspace, z: float) -> list[Point]:
 class MarkerBuilder:
     """Build the MarkerArray of one gait cycle; the sector outlines are computed once."""
 
-    def __init__(self, robot: RobotGeometry) -> None:
-        """Precompute the static parts for ``robot``."""
+    def __init__(self, robot: RobotGeometry, frame: str = BASE_FRAME) -> None:
+        """Precompute the static parts for ``robot``; every marker is in ``frame``."""
         self.robot = robot
+        self.frame = frame
         self.ground = -robot.wheel_radius
         self._sectors = []
         for i, leg in enumerate(robot.legs):
@@ -96,10 +97,9 @@ class MarkerBuilder:
         markers.append(polygon)
         return MarkerArray(markers=markers)
 
-    @staticmethod
-    def _marker(ns: str, marker_id: int, kind: int, stamp: Time) -> Marker:
+    def _marker(self, ns: str, marker_id: int, kind: int, stamp: Time) -> Marker:
         marker = Marker()
-        marker.header.frame_id = FRAME
+        marker.header.frame_id = self.frame
         marker.header.stamp = stamp
         marker.ns = ns
         marker.id = marker_id

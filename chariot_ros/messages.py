@@ -27,8 +27,7 @@ from builtin_interfaces.msg import Time as TimeMsg
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-ODOM_FRAME = 'odom'
-BASE_FRAME = 'base_link'
+from chariot_model.frames import Frames
 
 
 def stamp_msg(seconds: float) -> TimeMsg:
@@ -50,12 +49,13 @@ def joint_state_msg(stamp: TimeMsg, names: Sequence[str], position: Sequence[flo
 
 
 def odometry_msg(stamp: TimeMsg, position: Sequence[float], orientation: Sequence[float],
-                 linear: Sequence[float], angular: Sequence[float]) -> Odometry:
-    """Return nav_msgs/Odometry ``odom`` -> ``base_link``: pose in odom, twist in base_link."""
+                 linear: Sequence[float], angular: Sequence[float],
+                 frames: Frames) -> Odometry:
+    """Return nav_msgs/Odometry ``frames.odom`` -> ``frames.base``: pose in odom, twist in base."""
     msg = Odometry()
     msg.header.stamp = stamp
-    msg.header.frame_id = ODOM_FRAME
-    msg.child_frame_id = BASE_FRAME
+    msg.header.frame_id = frames.odom
+    msg.child_frame_id = frames.base
     pose = msg.pose.pose
     pose.position.x, pose.position.y, pose.position.z = (float(v) for v in position)
     (pose.orientation.x, pose.orientation.y, pose.orientation.z,

@@ -35,6 +35,7 @@ from rclpy.parameter import Parameter
 
 from chariot_gait.config import (gait_from_params, GAIT_TYPES, GaitParams, swing_from_params,
                                  SwingParams)
+from chariot_model.frames import BASE_FRAME, BASE_FRAME_PARAMETERS, frames_from_params, Frames
 from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_model.validation import ConfigError
 
@@ -66,6 +67,13 @@ class ParamSpec:
         if self.read_only:
             desc.additional_constraints = 'read-only: set it at start-up (restart to change)'
         return desc
+
+
+def specs_of(rows: Sequence[tuple[str, Any, str, tuple[float, float] | None]],
+             read_only: bool = True) -> tuple[ParamSpec, ...]:
+    """Return ROS-free parameter rows ``(name, default, description, bounds)`` as specs."""
+    return tuple(ParamSpec(name, default, text, *(bounds or (None, None)), read_only=read_only)
+                 for name, default, text, bounds in rows)
 
 
 def robot_specs() -> tuple[ParamSpec, ...]:
@@ -161,7 +169,7 @@ def _node_specs() -> tuple[ParamSpec, ...]:
         ParamSpec('markers_period', 0.2,
                   '[s] period of foot_markers (RViz needs a few Hz, not the gait rate)',
                   0.01, 60.0, True),
-    )
+    ) + specs_of(BASE_FRAME_PARAMETERS)   # frame of foot_targets, cmd_vel_limited, markers
 
 
 def param_specs() -> tuple[ParamSpec, ...]:
@@ -185,9 +193,12 @@ class NodeSettings:
     diagnostics_period: float = 1.0    # [s]
     publish_markers: bool = True
     markers_period: float = 0.2        # [s]
+    base_frame_id: str = BASE_FRAME
+    tf_prefix: str = ''
 
     def __post_init__(self) -> None:
         """Validate the settings; raise :class:`ConfigError` naming the parameter."""
+        self.frames()
         for key in ('cmd_vel_timeout', 'max_linear_speed', 'max_angular_speed',
                     'diagnostics_period', 'markers_period'):
             value = getattr(self, key)
@@ -196,6 +207,12 @@ class NodeSettings:
         ramp = self.timeout_ramp_time
         if not (_number(ramp) and math.isfinite(ramp) and ramp >= 0.0):
             raise ConfigError(f'timeout_ramp_time must be a finite number >= 0, got {ramp!r}')
+
+
+    def frames(self) -> Frames:
+        """Return the frames the node writes (only the base frame is used)."""
+        return frames_from_params({'base_frame_id': self.base_frame_id,
+                                   'tf_prefix': self.tf_prefix})
 
 
 NODE_SETTING_KEYS = tuple(f.name for f in fields(NodeSettings))

@@ -20,14 +20,15 @@ Starts the named nodes (default: ``gait``) in one rclpy MultiThreadedExecutor; w
 the physics loop runs in the main thread and the other nodes in an executor thread beside it
 (``chariot-run gait sim`` is the simulated robot with its gait, in one process).  Parameters
 come from a Chariot parameter file (default: the installed ``config/chariot3.yaml``): the
-shared ``/**`` section plus each node's own section, passed as parameter overrides, so they
-apply under any ``--namespace``.  Further ``--ros-args`` go to rclpy as usual.
+shared ``/**`` section plus each node's own sections (``/**/gait``, ``/gait``, ``gait``, the
+narrower winning), read by rclpy's ``parameter_dict_from_yaml_file`` and passed as parameter
+overrides, so they apply under any ``--namespace``.  Further ``--ros-args`` go to rclpy.
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from pathlib import Path
 import sys
 import threading
@@ -37,12 +38,12 @@ import rclpy
 from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.parameter import Parameter
-import yaml
+from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
 
+from chariot_model.params_file import read_parameter_file, section_keys
 from chariot_model.resources import default_config_path
+from chariot_model.validation import ConfigError
 from chariot_ros.gait_node import GaitNode
-from chariot_ros.params import flatten
 from chariot_ros.process import ros_process
 
 NodeFactory = Callable[..., Node]
@@ -60,14 +61,23 @@ def node_factory(name: str) -> NodeFactory:
     return GaitNode
 
 
-def overrides(doc: Mapping[str, Any], node_name: str) -> list[Parameter]:
-    """Return the parameters of ``node_name`` in a parameter file: ``/**``, then its section."""
-    values: dict[str, Any] = {}
-    for key in ('/**', node_name):
-        block = doc.get(key) or {}
-        params = block.get('ros__parameters') or {} if isinstance(block, Mapping) else {}
-        values.update(flatten(params))
-    return [Parameter(name, value=value) for name, value in values.items()]
+def overrides(path: str | Path, node_name: str) -> list[Parameter]:
+    """
+    Return the parameters of ``node_name`` in a parameter file, for any namespace.
+
+    The file is checked by the strict reader first (duplicate keys, UTF-8: ``ConfigError``);
+    the sections that address the node (``/**``, ``/**/node``, ``/node``, ``node``, the
+    narrower winning) then go through rclpy's own YAML-to-parameters conversion.
+    """
+    doc = read_parameter_file(path)
+    keys = [key for key in section_keys(node_name) if key in doc]
+    if not keys:       # rclpy would read every section for an empty list
+        return []
+    try:
+        messages = parameter_dict_from_yaml_file(str(path), target_nodes=keys)
+    except RuntimeError as exc:         # a section without ros__parameters
+        raise ConfigError(f'{path}: {exc}') from None
+    return [Parameter.from_parameter_msg(msg) for msg in messages.values()]
 
 
 def parse_args(argv: list[str]) -> argparse.Namespace:
@@ -94,12 +104,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     path = args.params_file or default_config_path()
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding='utf-8')) or {}
-    except (OSError, yaml.YAMLError) as exc:
+        params = {name: overrides(path, name) for name in args.nodes}
+    except (OSError, ConfigError) as exc:
         print(f'chariot-run: error: cannot read {path}: {exc}', file=sys.stderr)
-        return 2
-    if not isinstance(doc, Mapping):
-        print(f'chariot-run: error: {path} is not a parameter file', file=sys.stderr)
         return 2
     with ros_process('chariot_run', argv) as status:
         nodes: list[Node] = []
@@ -108,7 +115,7 @@ def main(argv: list[str] | None = None) -> int:
             sim: Any = None
             for name in args.nodes:
                 node = node_factory(name)(namespace=args.namespace,
-                                          parameter_overrides=overrides(doc, name))
+                                          parameter_overrides=params[name])
                 nodes.append(node)
                 if name == SIM:
                     sim = node

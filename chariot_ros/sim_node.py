@@ -25,6 +25,8 @@ Topics (relative names, so namespaces and remapping apply):
 - ``joint_states``: sensor_msgs/JointState, ``<leg>_yaw``, ``<leg>_hip``, ``<leg>_knee`` for
   each leg and ``wheel_left``, ``wheel_right`` (rad, rad/s, N m)
 - ``odom``: nav_msgs/Odometry, ``odom`` -> ``base_link``, ground truth
+- ``/tf``: the same ``odom`` -> ``base_link`` with the same stamp (``enable_odom_tf``; frame
+  IDs ``tf_prefix`` + ``odom_frame_id`` / ``base_frame_id``; off where tf2_msgs is missing)
 - ``robot_description``: std_msgs/String (transient local), the URDF
 - ``/diagnostics``: diagnostic_msgs/DiagnosticArray
 - ``/clock``: rosgraph_msgs/Clock, when ``use_sim_time`` is true (the node is the clock)
@@ -55,10 +57,12 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from chariot_model.frames import Frames, frames_from_params, ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import robot_from_params
 from chariot_model.validation import ConfigError
 from chariot_ros.messages import joint_state_msg, odometry_msg, stamp_msg
-from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs
+from chariot_ros.odom_tf import OdomTf
+from chariot_ros.params import declare_all, nest, ParamSpec, robot_specs, specs_of
 from chariot_ros.process import ros_process
 from chariot_sim.physics import (BaseState, ChariotSim, FootTarget, infer_grounded, SimParams,
                                  TERRAINS)
@@ -88,13 +92,14 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               0.001, 1.0, RO),
     ParamSpec('diagnostics_period', 1.0, '[s] of sim time between /diagnostics',
               0.01, 60.0, RO),
-)
+) + specs_of(ODOM_FRAME_PARAMETERS)
 
 
-def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
+def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg,
+                          frames: Frames) -> Odometry:
     """Return the simulated body as nav_msgs/Odometry, ``odom`` (the start) -> ``base_link``."""
     position = (base.position[0] - start[0], base.position[1] - start[1], base.position[2])
-    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular)
+    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular, frames)
 
 
 class SimNode(Node):
@@ -106,6 +111,7 @@ class SimNode(Node):
         shared = declare_all(self, robot_specs())   # the shared geometry, as the gait node's
         values = declare_all(self, SIM_PARAMETERS)
         self.robot = robot_from_params(nest(shared))
+        self.frames = frames_from_params(values)
         try:
             self.params = SimParams(
                 physics_dt=float(values['physics_dt']), gui=bool(values['gui']),
@@ -133,6 +139,7 @@ class SimNode(Node):
         self._pub_description.publish(String(data=self.sim.urdf))
         self._pub_joints = self.create_publisher(JointState, 'joint_states', 10)
         self._pub_odom = self.create_publisher(Odometry, 'odom', 10)
+        self._tf = OdomTf(self, self.frames)
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._pub_clock = self.create_publisher(Clock, '/clock', 10) if self.sim_time else None
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
@@ -196,7 +203,9 @@ class SimNode(Node):
         joints = self.sim.joints()
         self._pub_joints.publish(joint_state_msg(stamp, joints.names, joints.position,
                                                  joints.velocity, joints.effort))
-        self._pub_odom.publish(ground_truth_odometry(self.sim.base(), self._start, stamp))
+        odom = ground_truth_odometry(self.sim.base(), self._start, stamp, self.frames)
+        self._pub_odom.publish(odom)
+        self._tf.publish(odom)
 
     def publish_diagnostics(self) -> None:
         """Publish the sim's status on /diagnostics."""

@@ -1,10 +1,11 @@
 # Chariot 3 (Nakajima, Nakano, Takahashi 2008, Table 1) as ROS 2 parameters.
 #
 # One file for every node: the `/**` section is the robot geometry shared by the gait node,
-# the sim node and the hardware bridge (never duplicated per node); `gait:` holds the gait
-# algorithm's settings.  The ROS-free library reads the same file
-# (chariot_gait.config.load_config), so the kinematic scenario runner and the nodes can never
-# disagree about the robot.
+# the sim node and the hardware bridge (never duplicated per node); `/**/gait` holds the gait
+# algorithm's settings.  Node sections are keyed `/**/<node>` so that they apply under any
+# namespace (`--ros-args -r __ns:=/r1 --params-file <this file>`).  The ROS-free library
+# reads the same file (chariot_gait.config.load_config), so the kinematic scenario runner and
+# the nodes can never disagree about the robot.
 #
 # Frames (REP 103): base_link, x forward, y left, z up, origin at the wheel-axle midpoint.
 # Per-leg values are lists in the order of robot.leg_names.
@@ -28,7 +29,7 @@
       cog_x: 0.0                                 # [m] centre of gravity in base_link
       cog_y: 0.0                                 # [m]
 
-gait:
+/**/gait:
   ros__parameters:
     gait_period: 0.03            # [s] the paper's 30 ms gait cycle
     gait_type: free              # free (two-leg-returning) | creep (baseline of ref. [4])
@@ -74,10 +75,12 @@ gait:
     diagnostics_period: 1.0      # [s] /diagnostics summary period
     publish_markers: true        # foot_markers (MarkerArray) for RViz
     markers_period: 0.2          # [s] foot_markers period (RViz needs a few Hz)
+    base_frame_id: base_link     # frame of foot_targets, cmd_vel_limited, foot_markers
+    tf_prefix: ''                # put before every frame ID (e.g. r1/, as on the robot side)
     # ---- end of the gait node block
 
 # ---- sim node (chariot_ros/sim_node.py, PyBullet); also read by `--engine pybullet`.
-sim:
+/**/sim:
   ros__parameters:
     physics_dt: 0.001            # [s] physics step
     gui: false                   # true: PyBullet GUI window (needs a display); default DIRECT
@@ -92,10 +95,15 @@ sim:
     target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
+    # Frames (REP 105), as on hw_bridge: odom -> base_link on /tf with the stamp of odom.
+    odom_frame_id: odom
+    base_frame_id: base_link
+    tf_prefix: ''                # e.g. r1/ (as robot_state_publisher's frame_prefix)
+    enable_odom_tf: true         # false: odom topic only (as diff_drive_controller)
 
 # ---- hardware bridge (chariot_ros/bridge_node.py, chariot-hil); see docs/hardware.md.
 # Per-joint-kind lists: [yaw, hip, knee, wheel].  Frame IDs: config/chariot3_can.dbc + board ID.
-hw_bridge:
+/**/hw_bridge:
   ros__parameters:
     can_interface: socketcan     # python-can interface: socketcan on the robot, virtual in tests
     can_channel: can0
@@ -126,3 +134,8 @@ hw_bridge:
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics
+    # Frames (REP 105), as on the sim node: odom -> base_link on /tf with the stamp of odom.
+    odom_frame_id: odom
+    base_frame_id: base_link
+    tf_prefix: ''                # e.g. r1/ (as robot_state_publisher's frame_prefix)
+    enable_odom_tf: true         # false: odom topic only (as diff_drive_controller)

@@ -47,7 +47,7 @@ def yaml_values() -> dict[str, object]:
     """Return the gait node's parameters in config/chariot3.yaml (shared + gait sections)."""
     doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
     values = flatten(doc['/**']['ros__parameters'])
-    values.update(flatten(doc['gait']['ros__parameters']))
+    values.update(flatten(doc['/**/gait']['ros__parameters']))   # any namespace
     return values
 
 
@@ -142,10 +142,28 @@ def test_markers_and_gait_state_of_a_walk() -> None:
 
 def test_chariot_run_overrides_from_the_file() -> None:
     """chariot-run passes the shared and the node's own section as overrides."""
-    doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
-    params = {p.name: p.value for p in overrides(doc, 'gait')}
-    assert params['robot.leg_names'] == ['fl', 'fr', 'hl', 'hr']
+    params = {p.name: p.value for p in overrides(CONFIG, 'gait')}
+    assert list(params['robot.leg_names']) == ['fl', 'fr', 'hl', 'hr']
     assert params['swing.h_lift'] == 0.15 and params['cmd_vel_timeout'] == 0.5
+    assert params['tf_prefix'] == '' and 'physics_dt' not in params    # not the sim's
+
+
+def test_chariot_run_overrides_narrower_section_wins(tmp_path: Path) -> None:
+    """``/**``, ``/**/gait``, ``/gait``, ``gait``: each narrower key overrides the wider."""
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters: {t_cr: 0.1, gait_period: 0.02, swing: {v_up: 1.0}}\n'
+                    '/**/gait:\n  ros__parameters: {t_cr: 0.2, markers_period: 0.3}\n'
+                    'gait:\n  ros__parameters: {t_cr: 0.3}\n'
+                    '/**/sim:\n  ros__parameters: {physics_dt: 0.002}\n', encoding='utf-8')
+    params = {p.name: p.value for p in overrides(path, 'gait')}
+    assert params == {'t_cr': 0.3, 'gait_period': 0.02, 'swing.v_up': 1.0,
+                      'markers_period': 0.3}
+    assert {p.name: p.value for p in overrides(path, 'hw_bridge')} == {
+        't_cr': 0.1, 'gait_period': 0.02, 'swing.v_up': 1.0}
+    path.write_text('gait:\n  ros__parameters: {t_cr: 0.1}\ngait:\n  ros__parameters: {}\n',
+                    encoding='utf-8')
+    with pytest.raises(ConfigError, match='twice'):
+        overrides(path, 'gait')
 
 
 def setup_scripts() -> dict[str, str]:

@@ -34,7 +34,7 @@ CONFIG = ROOT / 'config' / 'chariot3.yaml'
 def section() -> dict[str, object]:
     """Return the hw_bridge parameters of the YAML file."""
     doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
-    return doc['hw_bridge']['ros__parameters']
+    return doc['/**/hw_bridge']['ros__parameters']
 
 
 def test_yaml_lists_exactly_the_declared_parameters_with_their_defaults() -> None:
