@@ -14,52 +14,19 @@
 
 
 """
-Launch the gait node and the simulation node (sim_node).
+Launch the simulated Chariot 3: the gait node, the PyBullet sim node and robot_state_publisher.
 
-Arguments: ``namespace`` (default: none) and ``joystick`` (true: also ``joy`` and
-``teleop_twist_joy`` with config/teleop_joy.yaml).  Parameters come from
-config/chariot3.yaml: the shared ``/**`` section and each node's own section, passed as
-dictionaries so that they apply under any namespace.
+``ros2 launch chariot sim.launch.py [rviz:=true] [joystick:=true] [namespace:=r1]
+[params_file:=FILE] [use_sim_time:=true] [cmd_vel_stamped:=false]``; ``use_sim_time``
+defaults to true here (every node follows the sim's ``/clock``).  The description is built by
+:func:`chariot_ros.bringup.chariot_launch`, shared with robot.launch.py.
 """
 
-import os
-
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
-from launch.conditions import IfCondition
-from launch.substitutions import LaunchConfiguration
-from launch_ros.actions import Node
-import yaml
 
-PACKAGE = 'chariot'
-
-
-def _section(doc: dict, name: str) -> dict:
-    """Return the ros__parameters of section ``name`` of a parameter file (or {})."""
-    return (doc.get(name) or {}).get('ros__parameters') or {}
+from chariot_ros.bringup import chariot_launch, SIM
 
 
 def generate_launch_description() -> LaunchDescription:
     """Build the launch description."""
-    share = get_package_share_directory(PACKAGE)
-    with open(os.path.join(share, 'config', 'chariot3.yaml'), encoding='utf-8') as stream:
-        doc = yaml.safe_load(stream)
-    shared = _section(doc, '/**')
-    namespace = LaunchConfiguration('namespace')
-    joystick = IfCondition(LaunchConfiguration('joystick'))
-    return LaunchDescription([
-        DeclareLaunchArgument('namespace', default_value='',
-                              description='namespace of every node'),
-        DeclareLaunchArgument('joystick', default_value='false',
-                              description='true: drive with a joystick (joy + teleop_twist_joy)'),
-        Node(package=PACKAGE, executable='gait_node', name='gait', namespace=namespace,
-             parameters=[shared, _section(doc, 'gait')], output='screen'),
-        Node(package=PACKAGE, executable='sim_node', name='sim', namespace=namespace,
-             parameters=[shared, _section(doc, 'sim')], output='screen'),
-        Node(package='joy', executable='joy_node', name='joy', namespace=namespace,
-             condition=joystick),
-        Node(package='teleop_twist_joy', executable='teleop_node',
-             name='teleop_twist_joy_node', namespace=namespace, condition=joystick,
-             parameters=[os.path.join(share, 'config', 'teleop_joy.yaml')]),
-    ])
+    return chariot_launch(SIM)
