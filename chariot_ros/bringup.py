@@ -96,18 +96,21 @@ def _config(name: str) -> LaunchConfiguration:
     return LaunchConfiguration(name)
 
 
+def _flag(name: str) -> ParameterValue:
+    """Return launch argument ``name`` as a boolean parameter value."""
+    return ParameterValue(_config(name), value_type=bool)
+
+
 def _common_parameters() -> list[Any]:
     """Return the parameters of every Chariot node: the file, then use_sim_time."""
-    return [_config('params_file'),
-            {'use_sim_time': ParameterValue(_config('use_sim_time'), value_type=bool)}]
+    return [_config('params_file'), {'use_sim_time': _flag('use_sim_time')}]
 
 
 def gait_node() -> Node:
     """Return the gait node (cmd_vel in, foot targets out)."""
     return Node(package=PACKAGE, executable='gait_node', name='gait',
                 namespace=_config('namespace'), output='screen',
-                parameters=_common_parameters() + [{'cmd_vel_stamped': ParameterValue(
-                    _config('cmd_vel_stamped'), value_type=bool)}])
+                parameters=_common_parameters() + [{'cmd_vel_stamped': _flag('cmd_vel_stamped')}])
 
 
 def joystick_nodes() -> list[Node]:
@@ -115,16 +118,12 @@ def joystick_nodes() -> list[Node]:
     joystick = IfCondition(_config('joystick'))
     return [
         Node(package='joy', executable='joy_node', name='joy', namespace=_config('namespace'),
-             condition=joystick,
-             parameters=[{'use_sim_time': ParameterValue(_config('use_sim_time'),
-                                                          value_type=bool)}]),
+             condition=joystick, parameters=[{'use_sim_time': _flag('use_sim_time')}]),
         Node(package='teleop_twist_joy', executable='teleop_node',
              name='teleop_twist_joy_node', namespace=_config('namespace'), condition=joystick,
              parameters=[share_path('config', 'teleop_joy.yaml'),
-                         {'publish_stamped_twist': ParameterValue(_config('cmd_vel_stamped'),
-                                                                  value_type=bool),
-                          'use_sim_time': ParameterValue(_config('use_sim_time'),
-                                                         value_type=bool)}]),
+                         {'publish_stamped_twist': _flag('cmd_vel_stamped'),
+                          'use_sim_time': _flag('use_sim_time')}]),
     ]
 
 
@@ -152,8 +151,7 @@ def rviz_node() -> Node:
     return Node(package='rviz2', executable='rviz2', name='rviz2',
                 arguments=['-d', share_path('config', 'chariot.rviz')],
                 condition=IfCondition(_config('rviz')),
-                parameters=[{'use_sim_time': ParameterValue(_config('use_sim_time'),
-                                                             value_type=bool)}])
+                parameters=[{'use_sim_time': _flag('use_sim_time')}])
 
 
 def sim_node() -> Node:

@@ -35,7 +35,7 @@ from rclpy.parameter import Parameter
 
 from chariot_gait.config import (gait_from_params, GAIT_TYPES, GaitParams, swing_from_params,
                                  SwingParams)
-from chariot_model.frames import BASE_FRAME, BASE_FRAME_PARAMETERS, frames_from_params, Frames
+from chariot_model.frames import BASE_FRAME, BASE_FRAME_PARAMETERS, Frames, frames_from_params
 from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_model.validation import ConfigError
 
@@ -207,7 +207,6 @@ class NodeSettings:
         ramp = self.timeout_ramp_time
         if not (_number(ramp) and math.isfinite(ramp) and ramp >= 0.0):
             raise ConfigError(f'timeout_ramp_time must be a finite number >= 0, got {ramp!r}')
-
 
     def frames(self) -> Frames:
         """Return the frames the node writes (only the base frame is used)."""

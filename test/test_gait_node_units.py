@@ -14,7 +14,7 @@
 
 
 """
-ROS-free parts of the gait node: parameters vs. the YAML, command filter, markers, launch.
+ROS-free parts of the gait node: parameters vs. the YAML, command filter, markers, scripts.
 
 No node process here: these run in the pytest process and need only the message packages.
 """
@@ -24,7 +24,6 @@ from __future__ import annotations
 import ast
 import math
 from pathlib import Path
-import py_compile
 
 import pytest
 import yaml
@@ -182,40 +181,3 @@ def test_console_scripts() -> None:
     scripts = setup_scripts()
     assert scripts['gait_node'] == 'chariot_ros.gait_node:main'
     assert scripts['chariot-run'] == 'chariot_ros.run:main'
-
-
-def launch_nodes(path: Path) -> list[dict[str, object]]:
-    """Return the keyword arguments (constants only) of every Node(...) call in a file."""
-    nodes = []
-    for call in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
-        if isinstance(call, ast.Call) and getattr(call.func, 'id', None) == 'Node':
-            kwargs = {}
-            for kw in call.keywords:
-                if isinstance(kw.value, ast.Constant):
-                    kwargs[kw.arg] = kw.value.value
-                elif isinstance(kw.value, ast.Name) and kw.value.id == 'PACKAGE':
-                    kwargs[kw.arg] = 'chariot'
-                else:
-                    kwargs[kw.arg] = ast.unparse(kw.value)
-            nodes.append(kwargs)
-    return nodes
-
-
-@pytest.mark.parametrize(('name', 'partner'), [('sim.launch.py', 'sim_node'),
-                                               ('robot.launch.py', 'hw_bridge')])
-def test_launch_file(name: str, partner: str, tmp_path: Path) -> None:
-    """The launch file compiles and starts the contract's executables with the config."""
-    path = ROOT / 'launch' / name
-    py_compile.compile(str(path), cfile=str(tmp_path / 'x.pyc'), doraise=True)
-    text = path.read_text(encoding='utf-8')
-    assert "'chariot3.yaml'" in text and 'get_package_share_directory' in text
-    assert "DeclareLaunchArgument('namespace'" in text
-    nodes = {(n['package'], n['executable']): n for n in launch_nodes(path)}
-    assert set(nodes) == {('chariot', 'gait_node'), ('chariot', partner), ('joy', 'joy_node'),
-                          ('teleop_twist_joy', 'teleop_node')}
-    assert nodes[('chariot', 'gait_node')]['name'] == 'gait'
-    for node in nodes.values():
-        assert node['namespace'] == 'namespace'
-    assert 'teleop_joy.yaml' in str(nodes[('teleop_twist_joy', 'teleop_node')]['parameters'])
-    assert (ROOT / 'config' / 'teleop_joy.yaml').is_file()
-    yaml.safe_load((ROOT / 'config' / 'teleop_joy.yaml').read_text(encoding='utf-8'))

@@ -28,9 +28,8 @@ from pathlib import Path
 
 from rcl_interfaces.srv import GetParameters
 from rclpy.parameter import parameter_value_to_python
-from trajectory_msgs.msg import MultiDOFJointTrajectory
-
 from ros_helpers import CONFIG, environment, Probe, shifted_domain, spawn_node
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 DOMAIN_ID = shifted_domain(141)
 NAMESPACE = '/r1'

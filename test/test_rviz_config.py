@@ -31,6 +31,7 @@ from typing import Any
 
 from nav_msgs.msg import Odometry
 from rclpy.qos import DurabilityPolicy, QoSProfile
+from ros_helpers import environment, node_env, NodeProcess, Probe, ROOT, shifted_domain
 from std_msgs.msg import String
 from visualization_msgs.msg import MarkerArray
 import yaml
@@ -40,7 +41,6 @@ from chariot_gait.gait import FreeGait
 from chariot_model.frames import BASE_FRAME, ODOM_FRAME
 from chariot_ros.diagnostics import gait_state
 from chariot_ros.markers import MarkerBuilder
-from ros_helpers import environment, node_env, NodeProcess, Probe, ROOT, shifted_domain
 
 RVIZ = ROOT / 'config' / 'chariot.rviz'
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
