@@ -70,6 +70,9 @@ def test_colcon_build(tmp_path: Path) -> None:
     expected = [
         share / 'chariot' / 'package.xml',
         share / 'chariot' / 'config' / 'chariot3.yaml',
+        share / 'chariot' / 'config' / 'chariot.rviz',           # rviz:=true of the launches
+        share / 'chariot' / 'launch' / 'sim.launch.py',
+        share / 'chariot' / 'launch' / 'robot.launch.py',
         share / 'ament_index' / 'resource_index' / 'packages' / 'chariot',
     ]
     expected += [share / 'chariot' / 'config' / p.name
@@ -80,3 +83,6 @@ def test_colcon_build(tmp_path: Path) -> None:
                      for p in (ROOT / 'urdf').iterdir() if p.is_file()]
     missing = [str(p.relative_to(install)) for p in expected if not p.is_file()]
     assert not missing, 'not installed: ' + ', '.join(missing)
+    # the launch files import the shared description from the installed package
+    site = list((install / 'chariot' / 'lib').glob('python3*/site-packages'))
+    assert site and (site[0] / 'chariot_ros' / 'bringup.py').is_file(), site
