@@ -42,7 +42,7 @@ from ament_index_python.packages import get_package_share_directory
 from launch import LaunchContext, LaunchDescription
 from launch.actions import (DeclareLaunchArgument, EmitEvent, LogInfo, OpaqueFunction,
                             RegisterEventHandler)
-from launch.conditions import IfCondition
+from launch.conditions import IfCondition, UnlessCondition
 from launch.events import matches_action
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import LifecycleNode, Node
@@ -175,6 +175,12 @@ def _configure_failed(context: LaunchContext) -> list[LogInfo]:
                     f'{bridge} activate')]
 
 
+def _by_hand(context: LaunchContext) -> list[LogInfo]:
+    bridge = node_path(context, BRIDGE)
+    return [LogInfo(msg=f'{bridge} left unconfigured (activate:=false): bring it up with ros2 '
+                    f'lifecycle set {bridge} configure && ros2 lifecycle set {bridge} activate')]
+
+
 def bridge_actions() -> list[Any]:
     """
     Return hw_bridge as a managed node and the actions that bring it up.
@@ -208,6 +214,7 @@ def bridge_actions() -> list[Any]:
         EmitEvent(event=ChangeState(lifecycle_node_matcher=matches_action(bridge),
                                     transition_id=Transition.TRANSITION_CONFIGURE),
                   condition=activate),
+        OpaqueFunction(function=_by_hand, condition=UnlessCondition(_config(ACTIVATE[0]))),
     ]
 
 

@@ -209,7 +209,7 @@ def test_sim_description(share_index: Path) -> None:
 def test_robot_description_walks_hw_bridge_through_its_lifecycle(share_index: Path) -> None:
     """robot.launch.py: hw_bridge managed, configure requested, activate once inactive."""
     pytest.importorskip('launch_ros')
-    from launch.actions import EmitEvent, RegisterEventHandler
+    from launch.actions import EmitEvent, OpaqueFunction, RegisterEventHandler
     from launch_ros.actions import LifecycleNode
 
     from chariot_ros.bringup import chariot_launch, ROBOT
@@ -226,8 +226,11 @@ def test_robot_description_walks_hw_bridge_through_its_lifecycle(share_index: Pa
     (configure,) = [e for e in entities if isinstance(e, EmitEvent)]
     assert configure.event.transition_id == 1                   # TRANSITION_CONFIGURE
     assert configure.condition.evaluate(context)
+    (by_hand,) = [e for e in entities if isinstance(e, OpaqueFunction) and e.condition]
+    assert not by_hand.condition.evaluate(context)
     context.launch_configurations['activate'] = 'false'
     assert not configure.condition.evaluate(context)
+    assert by_hand.condition.evaluate(context)        # says how to bring it up by hand
     handlers = [e for e in entities if isinstance(e, RegisterEventHandler)]
     described = [str(h.event_handler.describe()) for h in handlers]
     assert len(handlers) == 3, described
