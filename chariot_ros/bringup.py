@@ -191,7 +191,8 @@ def bridge_actions() -> list[Any]:
     """
     bridge = LifecycleNode(package=PACKAGE, executable=BRIDGE, name=BRIDGE,
                            namespace=_config('namespace'), output='screen',
-                           parameters=_common_parameters())
+                           # the launch drives the lifecycle: a file's autostart would race it
+                           parameters=_common_parameters() + [{'autostart': False}])
     activate = IfCondition(_config(ACTIVATE[0]))
 
     def change(transition: int) -> EmitEvent:

@@ -223,6 +223,7 @@ def test_robot_description_walks_hw_bridge_through_its_lifecycle(share_index: Pa
     assert bridge.node_executable == 'hw_bridge'
     params = _parameters(bridge, context)
     assert params['use_sim_time'] is False and params['can_interface'] == 'socketcan'
+    assert params['autostart'] is False                        # the launch drives it
     (configure,) = [e for e in entities if isinstance(e, EmitEvent)]
     assert configure.event.transition_id == 1                   # TRANSITION_CONFIGURE
     assert configure.condition.evaluate(context)
