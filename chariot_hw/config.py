@@ -26,11 +26,12 @@ order of :data:`JOINT_KINDS`.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
 from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
+from chariot_model.frames import ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file
 from chariot_model.schema import check_values, default_of, ParamSpec
@@ -95,7 +96,7 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'consecutive failed sends before the safe state', 1, 1000, RO),
     ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
     ParamSpec('diagnostics_period', 1.0, '[s] between /diagnostics', 0.01, 60.0, RO),
-)
+) + ODOM_FRAME_PARAMETERS     # the node's frames and /tf (chariot_model.frames validates them)
 
 
 def _default(name: str) -> Any:
@@ -217,9 +218,9 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
             raise ConfigError(f'{SECTION}.{name} must be a list of {count} numbers, '
                               f'got {v[name]!r}')
     lists: dict[str, Any] = {name: tuple(v[name]) for name in lengths}
-    boards = ('board_names', 'board_ids')
+    own = {f.name for f in fields(HwConfig)}       # the frames are the node's (frames.py)
     scalars: dict[str, Any] = {name: v[name] for name in v
-                               if name not in lengths and name not in boards}
+                               if name in own and name not in lengths}
     return HwConfig(boards=boards_from(v['board_names'], v['board_ids'], robot),
                     tau_max=robot.joint_torque_max, **lists, **scalars)
 

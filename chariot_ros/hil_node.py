@@ -26,7 +26,8 @@ topics of :mod:`chariot_ros.sim_node`:
   counts on the bus) and its ``/diagnostics``; its wheel odometry goes to ``wheel_odom``
   (remapped), so that ``odom`` means what it means with the sim node;
 - ``sim`` (:class:`HilNode`, the physics and the boards): publishes ``odom`` (ground truth,
-  ``odom`` -> ``base_link``), ``robot_description`` (transient local), ``/diagnostics`` and,
+  ``odom`` -> ``base_link``, also on ``/tf`` as the sim node; the bridge's TF is off here),
+  ``robot_description`` (transient local), ``/diagnostics`` and,
   with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published from the
   executor (woken by a guard condition).
 
@@ -65,6 +66,7 @@ from rclpy.parameter import Parameter
 
 from chariot_hil.lockstep import Hil
 from chariot_model.feet import home_pose
+from chariot_model.frames import frames_from_params, ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.schema import nest, ParamSpec
 from chariot_ros.bridge_node import BridgeNode
@@ -81,7 +83,8 @@ HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home
 
 # The sim node's parameters that mean the same here (the others are its own joint control).
 SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
-                         'publish_period', 'diagnostics_period')
+                         'publish_period', 'diagnostics_period') + tuple(
+                             spec.name for spec in ODOM_FRAME_PARAMETERS)
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
     s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (
     ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1',
@@ -134,7 +137,8 @@ class HilNode(Node):
         self.sim = ChariotSim(self.robot, self.params)
         self.hil: Hil | None = None
         self._bus: can.BusABC | None = None
-        self.outputs = SimOutputs(self, self.sim.urdf, self.sim.base().position)
+        self.outputs = SimOutputs(self, self.sim.urdf, self.sim.base().position,
+                                  frames_from_params(values))
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
         self._diagnostics_due = False
         self._wake = self.create_guard_condition(self._publish_sample)
@@ -231,9 +235,14 @@ class HilNode(Node):
 
 
 def bridge_overrides(channel: str = CAN_CHANNEL) -> list[Parameter]:
-    """Return the bridge parameters chariot-hil forces: the virtual bus, no autostart yet."""
+    """
+    Return the bridge parameters chariot-hil forces: the virtual bus, no autostart yet.
+
+    The bridge's TF is off: its wheel odometry goes to ``wheel_odom``, and ``sim`` broadcasts
+    the ground truth as ``odom`` -> ``base_link`` (one parent per frame on /tf).
+    """
     return [Parameter('can_interface', value='virtual'), Parameter('can_channel', value=channel),
-            Parameter('autostart', value=False)]
+            Parameter('autostart', value=False), Parameter('enable_odom_tf', value=False)]
 
 
 def start_bridge(bridge: BridgeNode) -> bool:

@@ -36,6 +36,7 @@ from rclpy.parameter import Parameter
 
 from chariot_gait.config import (gait_from_params, GAIT_PARAMETERS, GAIT_TYPES, GaitParams,
                                  swing_from_params, SwingParams)
+from chariot_model.frames import BASE_FRAME_PARAMETERS, Frames, frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.schema import default_of, nest, ParamSpec
 from chariot_model.validation import ConfigError
@@ -84,7 +85,7 @@ NODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('markers_period', 0.2,
               '[s] period of foot_markers (RViz needs a few Hz, not the gait rate)',
               0.01, 60.0, True),
-)
+) + BASE_FRAME_PARAMETERS   # frame of foot_targets, cmd_vel_limited, markers
 
 
 def param_specs() -> tuple[ParamSpec, ...]:
@@ -108,9 +109,12 @@ class NodeSettings:
     diagnostics_period: float = default_of(NODE_PARAMETERS, 'diagnostics_period')   # [s]
     publish_markers: bool = default_of(NODE_PARAMETERS, 'publish_markers')
     markers_period: float = default_of(NODE_PARAMETERS, 'markers_period')           # [s]
+    base_frame_id: str = default_of(NODE_PARAMETERS, 'base_frame_id')
+    tf_prefix: str = default_of(NODE_PARAMETERS, 'tf_prefix')
 
     def __post_init__(self) -> None:
         """Validate the settings; raise :class:`ConfigError` naming the parameter."""
+        self.frames()
         for key in ('cmd_vel_timeout', 'max_linear_speed', 'max_angular_speed',
                     'diagnostics_period', 'markers_period'):
             value = getattr(self, key)
@@ -119,6 +123,11 @@ class NodeSettings:
         ramp = self.timeout_ramp_time
         if not (_number(ramp) and math.isfinite(ramp) and ramp >= 0.0):
             raise ConfigError(f'timeout_ramp_time must be a finite number >= 0, got {ramp!r}')
+
+    def frames(self) -> Frames:
+        """Return the frames the node writes (only the base frame is used)."""
+        return frames_from_params({'base_frame_id': self.base_frame_id,
+                                   'tf_prefix': self.tf_prefix})
 
 
 NODE_SETTING_KEYS = tuple(f.name for f in fields(NodeSettings))

@@ -25,6 +25,8 @@ Topics (relative names, so namespaces and remapping apply):
 - ``joint_states``: sensor_msgs/JointState, ``<leg>_yaw``, ``<leg>_hip``, ``<leg>_knee`` for
   each leg and ``wheel_left``, ``wheel_right`` (rad, rad/s, N m)
 - ``odom``: nav_msgs/Odometry, ``odom`` -> ``base_link``, ground truth
+- ``/tf``: the same ``odom`` -> ``base_link`` with the same stamp (``enable_odom_tf``; frame
+  IDs ``tf_prefix`` + ``odom_frame_id`` / ``base_frame_id``; off where tf2_msgs is missing)
 - ``robot_description``: std_msgs/String (transient local), the URDF
 - ``/diagnostics``: diagnostic_msgs/DiagnosticArray
 - ``/clock``: rosgraph_msgs/Clock, when ``use_sim_time`` is true (the node is the clock)
@@ -50,6 +52,7 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_model.feet import FootTarget
+from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.schema import nest
 from chariot_ros.messages import joint_state_msg
@@ -82,7 +85,8 @@ class SimNode(Node):
         self._ignored = 0
         self._last_warn: dict[str, float] = {}
         self._measured_rtf = 0.0
-        self.outputs = SimOutputs(self, self.sim.urdf, self.sim.base().position)
+        self.outputs = SimOutputs(self, self.sim.urdf, self.sim.base().position,
+                                  frames_from_params(values))
         self._pub_joints = self.create_publisher(JointState, 'joint_states', 10)
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)

@@ -18,9 +18,10 @@ What a simulated robot publishes besides its joints, for the sim node and chario
 
 ``robot_description`` (std_msgs/String, transient local: the URDF), ``odom``
 (nav_msgs/Odometry, the ground truth from the start pose, ``odom`` -> ``base_link``),
-``/clock`` (rosgraph_msgs/Clock, only with ``use_sim_time``: the simulation is the clock) and
-``/diagnostics``, all stamped with the simulated time under ``use_sim_time``, else the node's
-clock.  One class, so the two nodes that stand for the robot in simulation cannot drift apart.
+``/clock`` (rosgraph_msgs/Clock, only with ``use_sim_time``: the simulation is the clock),
+``/diagnostics``, and ``odom`` again on ``/tf`` (:mod:`chariot_ros.odom_tf`), all stamped
+with the simulated time under ``use_sim_time``, else the node's clock.  One class, so the two
+nodes that stand for the robot in simulation cannot drift apart.
 """
 
 from __future__ import annotations
@@ -35,28 +36,33 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
+from chariot_model.frames import Frames
 from chariot_ros.messages import odometry_msg, stamp_msg
+from chariot_ros.odom_tf import OdomTf
 from chariot_sim.physics import BaseState
 
 
-def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg) -> Odometry:
+def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg,
+                          frames: Frames) -> Odometry:
     """Return the simulated body as nav_msgs/Odometry, ``odom`` (the start) -> ``base_link``."""
     position = (base.position[0] - start[0], base.position[1] - start[1], base.position[2])
-    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular)
+    return odometry_msg(stamp, position, base.orientation, base.linear, base.angular, frames)
 
 
 class SimOutputs:
     """The publishers of a simulated robot (see the module docstring)."""
 
-    def __init__(self, node: Node, urdf: str, start: Sequence[float]) -> None:
+    def __init__(self, node: Node, urdf: str, start: Sequence[float], frames: Frames) -> None:
         """Create the publishers on ``node``; publish the URDF once (latched)."""
         self.node = node
+        self.frames = frames
         self.sim_time = bool(node.get_parameter('use_sim_time').value)
         self.start = tuple(start)
         latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
         self._description = node.create_publisher(String, 'robot_description', latched)
         self._description.publish(String(data=urdf))
         self._odom = node.create_publisher(Odometry, 'odom', 10)
+        self._tf = OdomTf(node, frames)
         self._diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._clock = node.create_publisher(Clock, '/clock', 10) if self.sim_time else None
 
@@ -71,7 +77,9 @@ class SimOutputs:
         stamp = self.stamp(sim_t)
         if self._clock is not None:
             self._clock.publish(Clock(clock=stamp))
-        self._odom.publish(ground_truth_odometry(base, self.start, stamp))
+        odom = ground_truth_odometry(base, self.start, stamp, self.frames)
+        self._odom.publish(odom)
+        self._tf.publish(odom)
         return stamp
 
     def publish_status(self, sim_t: float, status: DiagnosticStatus,

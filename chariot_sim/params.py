@@ -29,6 +29,7 @@ from dataclasses import dataclass, fields
 import math
 from typing import Any
 
+from chariot_model.frames import ODOM_FRAME_PARAMETERS
 from chariot_model.schema import check_values, default_of, ParamSpec
 from chariot_model.validation import ConfigError
 
@@ -69,7 +70,7 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               0.001, 1.0, RO),
     ParamSpec('diagnostics_period', 1.0, '[s] of sim time between /diagnostics',
               0.01, 60.0, RO),
-)
+) + ODOM_FRAME_PARAMETERS     # the node's frames and /tf (chariot_model.frames validates them)
 
 
 def _default(name: str) -> Any:

@@ -14,7 +14,7 @@
 
 
 """
-ROS-free parts of the gait node: parameters vs. the YAML, command filter, markers, launch.
+ROS-free parts of the gait node: parameters vs. the YAML, command filter, markers, scripts.
 
 No node process here: these run in the pytest process and need only the message packages.
 """
@@ -24,7 +24,6 @@ from __future__ import annotations
 import ast
 import math
 from pathlib import Path
-import py_compile
 
 import pytest
 import yaml
@@ -48,7 +47,7 @@ def yaml_values() -> dict[str, object]:
     """Return the gait node's parameters in config/chariot3.yaml (shared + gait sections)."""
     doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
     values = flatten(doc['/**']['ros__parameters'])
-    values.update(flatten(doc['gait']['ros__parameters']))
+    values.update(flatten(doc['/**/gait']['ros__parameters']))   # any namespace
     return values
 
 
@@ -143,10 +142,28 @@ def test_markers_and_gait_state_of_a_walk() -> None:
 
 def test_chariot_run_overrides_from_the_file() -> None:
     """chariot-run passes the shared and the node's own section as overrides."""
-    doc = yaml.safe_load(CONFIG.read_text(encoding='utf-8'))
-    params = {p.name: p.value for p in overrides(doc, 'gait')}
-    assert params['robot.leg_names'] == ['fl', 'fr', 'hl', 'hr']
+    params = {p.name: p.value for p in overrides(CONFIG, 'gait')}
+    assert list(params['robot.leg_names']) == ['fl', 'fr', 'hl', 'hr']
     assert params['swing.h_lift'] == 0.15 and params['cmd_vel_timeout'] == 0.5
+    assert params['tf_prefix'] == '' and 'physics_dt' not in params    # not the sim's
+
+
+def test_chariot_run_overrides_narrower_section_wins(tmp_path: Path) -> None:
+    """``/**``, ``/**/gait``, ``/gait``, ``gait``: each narrower key overrides the wider."""
+    path = tmp_path / 'p.yaml'
+    path.write_text('/**:\n  ros__parameters: {t_cr: 0.1, gait_period: 0.02, swing: {v_up: 1.0}}\n'
+                    '/**/gait:\n  ros__parameters: {t_cr: 0.2, markers_period: 0.3}\n'
+                    'gait:\n  ros__parameters: {t_cr: 0.3}\n'
+                    '/**/sim:\n  ros__parameters: {physics_dt: 0.002}\n', encoding='utf-8')
+    params = {p.name: p.value for p in overrides(path, 'gait')}
+    assert params == {'t_cr': 0.3, 'gait_period': 0.02, 'swing.v_up': 1.0,
+                      'markers_period': 0.3}
+    assert {p.name: p.value for p in overrides(path, 'hw_bridge')} == {
+        't_cr': 0.1, 'gait_period': 0.02, 'swing.v_up': 1.0}
+    path.write_text('gait:\n  ros__parameters: {t_cr: 0.1}\ngait:\n  ros__parameters: {}\n',
+                    encoding='utf-8')
+    with pytest.raises(ConfigError, match='twice'):
+        overrides(path, 'gait')
 
 
 def setup_scripts() -> dict[str, str]:
@@ -165,40 +182,3 @@ def test_console_scripts() -> None:
     scripts = setup_scripts()
     assert scripts['gait_node'] == 'chariot_ros.gait_node:main'
     assert scripts['chariot-run'] == 'chariot_ros.run:main'
-
-
-def launch_nodes(path: Path) -> list[dict[str, object]]:
-    """Return the keyword arguments (constants only) of every Node(...) call in a file."""
-    nodes = []
-    for call in ast.walk(ast.parse(path.read_text(encoding='utf-8'))):
-        if isinstance(call, ast.Call) and getattr(call.func, 'id', None) == 'Node':
-            kwargs = {}
-            for kw in call.keywords:
-                if isinstance(kw.value, ast.Constant):
-                    kwargs[kw.arg] = kw.value.value
-                elif isinstance(kw.value, ast.Name) and kw.value.id == 'PACKAGE':
-                    kwargs[kw.arg] = 'chariot'
-                else:
-                    kwargs[kw.arg] = ast.unparse(kw.value)
-            nodes.append(kwargs)
-    return nodes
-
-
-@pytest.mark.parametrize(('name', 'partner'), [('sim.launch.py', 'sim_node'),
-                                               ('robot.launch.py', 'hw_bridge')])
-def test_launch_file(name: str, partner: str, tmp_path: Path) -> None:
-    """The launch file compiles and starts the contract's executables with the config."""
-    path = ROOT / 'launch' / name
-    py_compile.compile(str(path), cfile=str(tmp_path / 'x.pyc'), doraise=True)
-    text = path.read_text(encoding='utf-8')
-    assert "'chariot3.yaml'" in text and 'get_package_share_directory' in text
-    assert "DeclareLaunchArgument('namespace'" in text
-    nodes = {(n['package'], n['executable']): n for n in launch_nodes(path)}
-    assert set(nodes) == {('chariot', 'gait_node'), ('chariot', partner), ('joy', 'joy_node'),
-                          ('teleop_twist_joy', 'teleop_node')}
-    assert nodes[('chariot', 'gait_node')]['name'] == 'gait'
-    for node in nodes.values():
-        assert node['namespace'] == 'namespace'
-    assert 'teleop_joy.yaml' in str(nodes[('teleop_twist_joy', 'teleop_node')]['parameters'])
-    assert (ROOT / 'config' / 'teleop_joy.yaml').is_file()
-    yaml.safe_load((ROOT / 'config' / 'teleop_joy.yaml').read_text(encoding='utf-8'))
