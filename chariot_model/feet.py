@@ -77,10 +77,6 @@ class FootTarget:
         """Tell whether every number is finite."""
         return all(math.isfinite(v) for v in (self.x, self.y, self.z, self.vx, self.vy, self.vz))
 
-    def still(self) -> FootTarget:
-        """Return the same point with zero velocity."""
-        return FootTarget(self.x, self.y, self.z)
-
 
 def grounded(target: FootTarget, robot: RobotGeometry,
              tol: float = GROUNDED_TOLERANCE) -> bool:

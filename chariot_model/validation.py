@@ -22,7 +22,7 @@ Imports nothing of Chariot (the bottom of :mod:`chariot_model`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 import math
 from typing import Any
 
@@ -58,11 +58,3 @@ def get(params: Mapping[str, Any], dotted: str, default: Any = None) -> Any:
             return default
         node = node[part]
     return node
-
-
-def per_leg(params: Mapping[str, Any], key: str, count: int) -> list[float]:
-    values = get(params, key)
-    require(isinstance(values, Sequence) and not isinstance(values, str)
-            and len(values) == count,
-            f'{key} must be a list of {count} values (one per leg), got {values!r}')
-    return [finite(f'{key}[{i}]', v) for i, v in enumerate(values)]
