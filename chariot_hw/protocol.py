@@ -27,6 +27,10 @@ signals of the three frames (IDs of board 0 in the DBC; board ``b`` adds ``b``):
 
 Physical scaling is not here but in :mod:`chariot_hw.codec`.  Decoding never raises on bad
 input: a frame of the wrong length or with a bad checksum decodes to ``None``.
+
+The frames are packed by layouts compiled from the loaded DBC messages once
+(:mod:`chariot_hw.layout`), bit-identical to cantools' strict raw encoding and with its range
+rejections (test/test_hw_layout.py), at a fraction of its per-call cost.
 """
 
 from __future__ import annotations
@@ -38,10 +42,16 @@ import can
 import cantools
 
 from chariot_hw.codec import checksum
+from chariot_hw.layout import FrameLayout
 from chariot_model.resources import share_file
 
 DBC_FILE = 'config/chariot3_can.dbc'
 ID_SPAN = 0x80                   # board IDs 0..127 per frame kind
+# The signals of each frame in the order the code packs them (must be the DBC's, all of them).
+CMD_SIGNALS = ('Torque0', 'Torque1', 'Torque2', 'Enable', 'ClearFaults', 'Counter', 'Checksum')
+FB_SIGNALS = ('Encoder0', 'Encoder1', 'Encoder2', 'Enabled', 'WatchdogTripped', 'DriverFault',
+              'EncoderFault', 'CounterEcho', 'Checksum')
+HB_SIGNALS = ('State', 'Faults', 'RejectedFrames', 'Alive')
 
 
 @dataclass(frozen=True)
@@ -91,6 +101,12 @@ class Protocol:
         self._cmd = self.db.get_message_by_name('BOARD_CMD')
         self._fb = self.db.get_message_by_name('BOARD_FB')
         self._hb = self.db.get_message_by_name('BOARD_HB')
+        self.layouts = {'cmd': FrameLayout.from_message(self._cmd, CMD_SIGNALS),
+                        'fb': FrameLayout.from_message(self._fb, FB_SIGNALS),
+                        'hb': FrameLayout.from_message(self._hb, HB_SIGNALS)}
+        self._cmd_layout = self.layouts['cmd']
+        self._fb_layout = self.layouts['fb']
+        self._hb_layout = self.layouts['hb']
         self.path = path
 
     # -- IDs -------------------------------------------------------------------------------
@@ -135,10 +151,8 @@ class Protocol:
     def encode_command(self, board_id: int, cmd: Command) -> can.Message:
         """Build the command frame of ``board_id``."""
         frame_id = self.command_id(board_id)
-        data = self._cmd.encode({
-            'Torque0': cmd.torques[0], 'Torque1': cmd.torques[1], 'Torque2': cmd.torques[2],
-            'Enable': cmd.enable, 'ClearFaults': int(cmd.clear_faults),
-            'Counter': cmd.counter, 'Checksum': 0}, scaling=False)
+        data = self._cmd_layout.encode((cmd.torques[0], cmd.torques[1], cmd.torques[2],
+                                        cmd.enable, int(cmd.clear_faults), cmd.counter, 0))
         return can.Message(arbitration_id=frame_id, data=self._seal(frame_id, data),
                            is_extended_id=False)
 
@@ -146,19 +160,16 @@ class Protocol:
         """Parse a command frame; None if malformed."""
         if not self._intact(msg.arbitration_id, msg.data, self._cmd.length):
             return None
-        s = self._cmd.decode(bytes(msg.data), scaling=False, decode_choices=False)
-        return Command(torques=(int(s['Torque0']), int(s['Torque1']), int(s['Torque2'])),
-                       enable=int(s['Enable']), clear_faults=bool(s['ClearFaults']),
-                       counter=int(s['Counter']))
+        t0, t1, t2, enable, clear, counter, _ = self._cmd_layout.decode(msg.data)
+        return Command(torques=(t0, t1, t2), enable=enable, clear_faults=bool(clear),
+                       counter=counter)
 
     def encode_feedback(self, board_id: int, fb: Feedback) -> can.Message:
         """Build the feedback frame of ``board_id``."""
         frame_id = self.feedback_id(board_id)
-        data = self._fb.encode({
-            'Encoder0': fb.counts[0], 'Encoder1': fb.counts[1], 'Encoder2': fb.counts[2],
-            'Enabled': int(fb.enabled), 'WatchdogTripped': int(fb.watchdog_tripped),
-            'DriverFault': int(fb.driver_fault), 'EncoderFault': int(fb.encoder_fault),
-            'CounterEcho': fb.counter_echo, 'Checksum': 0}, scaling=False)
+        data = self._fb_layout.encode((
+            fb.counts[0], fb.counts[1], fb.counts[2], int(fb.enabled), int(fb.watchdog_tripped),
+            int(fb.driver_fault), int(fb.encoder_fault), fb.counter_echo, 0))
         return can.Message(arbitration_id=frame_id, data=self._seal(frame_id, data),
                            is_extended_id=False)
 
@@ -166,18 +177,16 @@ class Protocol:
         """Parse a feedback frame; None if malformed."""
         if not self._intact(msg.arbitration_id, msg.data, self._fb.length):
             return None
-        s = self._fb.decode(bytes(msg.data), scaling=False, decode_choices=False)
-        return Feedback(counts=(int(s['Encoder0']), int(s['Encoder1']), int(s['Encoder2'])),
-                        enabled=bool(s['Enabled']), watchdog_tripped=bool(s['WatchdogTripped']),
-                        driver_fault=bool(s['DriverFault']),
-                        encoder_fault=bool(s['EncoderFault']),
-                        counter_echo=int(s['CounterEcho']))
+        c0, c1, c2, enabled, watchdog, driver, encoder, echo, _ = \
+            self._fb_layout.decode(msg.data)
+        return Feedback(counts=(c0, c1, c2), enabled=bool(enabled),
+                        watchdog_tripped=bool(watchdog), driver_fault=bool(driver),
+                        encoder_fault=bool(encoder), counter_echo=echo)
 
     def encode_heartbeat(self, board_id: int, hb: Heartbeat) -> can.Message:
         """Build the heartbeat frame of ``board_id``."""
-        data = self._hb.encode({'State': hb.state, 'Faults': hb.faults & 0xFF,
-                                'RejectedFrames': min(hb.rejected, 0xFF),
-                                'Alive': hb.alive & 0xFF}, scaling=False)
+        data = self._hb_layout.encode((hb.state, hb.faults & 0xFF, min(hb.rejected, 0xFF),
+                                       hb.alive & 0xFF))
         return can.Message(arbitration_id=self.heartbeat_id(board_id), data=data,
                            is_extended_id=False)
 
@@ -185,8 +194,7 @@ class Protocol:
         """Parse a heartbeat frame; None if malformed."""
         if len(msg.data) != self._hb.length:
             return None
-        s = self._hb.decode(bytes(msg.data), scaling=False, decode_choices=False)
-        if int(s['State']) > 3:
+        state, faults, rejected, alive = self._hb_layout.decode(msg.data)
+        if state > 3:
             return None
-        return Heartbeat(state=int(s['State']), faults=int(s['Faults']),
-                         rejected=int(s['RejectedFrames']), alive=int(s['Alive']))
+        return Heartbeat(state=state, faults=faults, rejected=rejected, alive=alive)
