@@ -14,23 +14,35 @@
 
 
 """
-Hardware-bridge benchmark: control-loop jitter, codec cost per cycle, worst-case bus load.
+Hardware-bridge benchmark: control-loop jitter, control-step cost, codec cost, bus load.
 
 Jitter: the real control cycle (controller + emulated boards on a virtual bus) run by the
 control thread for ``--cycles`` cycles (>= 10,000) at 5 ms, without and with SCHED_FIFO;
 lateness of each wake-up after its absolute deadline, p50 / p99 / max.
 Targets: p99 <= 1 ms without, <= 0.2 ms with SCHED_FIFO.
+
+Step cost (target median <= 150 us, p99 <= 300 us): ``controller.step`` timed in those cycles,
+split into the time spent inside python-can's virtual bus (its ``send`` deep-copies every
+frame; SocketCAN on the robot does not) and the rest, and timed again on an in-process bus that
+hands the frame objects over without copying, with targets standing still (re-offered every
+cycle, as the bench always did) and moving (new targets with a velocity every 30 ms, as the gait
+node sends them).  Every figure is printed beside a reference workload (fixed Python
+arithmetic, bench_gait's) timed in the same cycles, so the ratio travels to other machines.
 """
 
 from __future__ import annotations
 
 import argparse
+from collections import deque
+import math
 import os
 from pathlib import Path
 import statistics
 import sys
 import time
+from typing import Any
 
+from bench_gait import reference_work
 import can
 
 from chariot_gait.config import load_config
@@ -42,6 +54,7 @@ from chariot_hw.loop import ControlLoop
 from chariot_hw.protocol import Command, Feedback, Protocol
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
+GAIT_PERIOD = 6                  # [cycles] new moving targets every 30 ms
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -50,13 +63,102 @@ def percentile(values: list[float], q: float) -> float:
     return ordered[min(len(ordered) - 1, int(q * len(ordered)))]
 
 
-def jitter(cycles: int, priority: int, channel: str) -> None:
-    """Run the loop and print its lateness figures."""
+class TimedBus:
+    """The controller's end of a bus, adding the time spent in its send / recv to ``spent``."""
+
+    def __init__(self, bus: can.BusABC) -> None:
+        """Wrap ``bus``."""
+        self.bus = bus
+        self.spent = 0.0
+
+    @property
+    def state(self) -> can.BusState:
+        """Return the wrapped bus' state."""
+        return self.bus.state
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Send through the wrapped bus, timed."""
+        t0 = time.perf_counter()
+        try:
+            self.bus.send(msg, timeout)
+        finally:
+            self.spent += time.perf_counter() - t0
+
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        """Receive from the wrapped bus, timed."""
+        t0 = time.perf_counter()
+        try:
+            return self.bus.recv(timeout)
+        finally:
+            self.spent += time.perf_counter() - t0
+
+
+class DirectBus(can.BusABC):
+    """One end of an in-process bus: ``send`` hands the frame object itself to the peer."""
+
+    def __init__(self) -> None:
+        """Open an end; :func:`direct_pair` connects two."""
+        super().__init__(channel='direct')
+        self.inbox: deque[can.Message] = deque()
+        self.peer: DirectBus | None = None
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Queue ``msg`` (not a copy) at the peer."""
+        assert self.peer is not None
+        self.peer.inbox.append(msg)
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        return (self.inbox.popleft() if self.inbox else None), False
+
+
+def direct_pair() -> tuple[DirectBus, DirectBus]:
+    """Return two connected ends of an in-process bus."""
+    a, b = DirectBus(), DirectBus()
+    a.peer, b.peer = b, a
+    return a, b
+
+
+def virtual_pair(channel: str) -> tuple[can.BusABC, can.BusABC]:
+    """Return two ends of python-can's virtual bus on ``channel``."""
+    return (can.Bus(interface='virtual', channel=channel),
+            can.Bus(interface='virtual', channel=channel))
+
+
+def moving_targets(robot: Any, k: int) -> tuple[list, list]:
+    """Foot targets swaying around the stance with a velocity, as a walking gait's."""
+    t = k * 0.005
+    positions, velocities = [], []
+    for i, leg in enumerate(robot.legs):
+        x, y = leg.workspace.centre
+        phase = 2.0 * math.pi * 0.5 * t + i
+        positions.append((x + 0.05 * math.sin(phase), y, -robot.wheel_radius
+                          + 0.02 * max(0.0, math.sin(phase))))
+        velocities.append((0.05 * math.pi * math.cos(phase), 0.0,
+                           0.02 * math.pi * math.cos(phase) if math.sin(phase) > 0 else 0.0))
+    return positions, velocities
+
+
+def describe(label: str, samples: list[float], reference: list[float]) -> str:
+    """Return ``label: median / p99`` [us] and their ratio to the reference's median."""
+    med, p99 = statistics.median(samples), percentile(samples, 0.99)
+    ref = statistics.median(reference)
+    return (f'{label}: median {med * 1e6:.0f} us, p99 {p99 * 1e6:.0f} us '
+            f'({med / ref:.1f} / {p99 / ref:.1f} references)')
+
+
+def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
+               moving: bool) -> tuple[list[str], Any, dict[str, list[float]], Controller]:
+    """
+    Run the control cycle with the emulated boards in the control thread for ``cycles``.
+
+    Returns the loop's log lines, its stats, the per-cycle samples [s] (``step``, ``bus``:
+    the step's time inside the bus, ``reference``) and the controller.
+    """
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
-    bus = can.Bus(interface='virtual', channel=channel)
-    board_bus = can.Bus(interface='virtual', channel=channel)
-    ctrl = Controller(bus, time.monotonic, hw, robot)
+    bus, board_bus = pair
+    timed = TimedBus(bus)
+    ctrl = Controller(timed, time.monotonic, hw, robot)  # type: ignore[arg-type]
     home = ctrl.home_pose()
     emu = BoardEmulator(board_bus, time.monotonic, hw, SimplePlant(dict(home)), home)
     emu.step()
@@ -64,34 +166,74 @@ def jitter(cycles: int, priority: int, channel: str) -> None:
     ctrl.enable()
     names = list(robot.leg_names)
     stance = [(*leg.workspace.centre, -robot.wheel_radius) for leg in robot.legs]
-    step_times: list[float] = []
+    still = [(0.0, 0.0, 0.0)] * len(names)
+    samples: dict[str, list[float]] = {'step': [], 'bus': [], 'reference': []}
+    count = [0]
 
     def step() -> None:
+        k = count[0]
+        count[0] += 1
+        offer: tuple[list, list] | None = (stance, still)
+        if moving:   # the gait's work, not timed
+            offer = moving_targets(robot, k) if k % GAIT_PERIOD == 0 else None
+        spent = timed.spent
         t0 = time.perf_counter()
-        ctrl.offer_targets(names, stance, [(0.0, 0.0, 0.0)] * len(names))
+        if offer is not None:
+            ctrl.offer_targets(names, *offer)
         ctrl.step()
-        step_times.append(time.perf_counter() - t0)
+        t1 = time.perf_counter()
+        samples['step'].append(t1 - t0)
+        samples['bus'].append(timed.spent - spent)
         emu.step()
+        t2 = time.perf_counter()
+        reference_work()
+        samples['reference'].append(time.perf_counter() - t2)
 
     lines: list[str] = []
     loop = ControlLoop(step, hw.control_period, priority, log=lines.append, record=True)
     stats = loop.run(cycles)
     if stats.realtime:
         os.sched_setscheduler(0, os.SCHED_OTHER, os.sched_param(0))
+    bus.shutdown()
+    board_bus.shutdown()
+    return lines, stats, samples, ctrl
+
+
+def jitter(cycles: int, priority: int, channel: str) -> None:
+    """Run the loop on the virtual bus and print its lateness and step-cost figures."""
+    lines, stats, samples, ctrl = run_cycles(virtual_pair(channel), cycles, priority, False)
     late = [v * 1e3 for v in stats.lateness]
     label = 'SCHED_FIFO %d' % priority if stats.realtime else 'default scheduler'
     target = 0.2 if stats.realtime else 1.0
     p99 = percentile(late, 0.99)
+    ref = samples['reference']
     print(f'  {lines[0]}')
-    print(f'  jitter ({label}, {stats.cycles} cycles of {hw.control_period * 1e3:g} ms): '
-          f'p50 {percentile(late, 0.5):.3f} ms, p99 {p99:.3f} ms, max {max(late):.3f} ms, '
+    print(f'  jitter ({label}, {stats.cycles} cycles of {ctrl.config.control_period * 1e3:g} ms):'
+          f' p50 {percentile(late, 0.5):.3f} ms, p99 {p99:.3f} ms, max {max(late):.3f} ms, '
           f'overruns {stats.overruns}; target p99 <= {target} ms: '
           f'{"met" if p99 <= target else "NOT met"}')
     print(f'  controller.step (read + control + encode + send): median '
-          f'{statistics.median(step_times) * 1e6:.0f} us, p99 '
-          f'{percentile(step_times, 0.99) * 1e6:.0f} us; final mode {ctrl.mode.value}')
-    bus.shutdown()
-    board_bus.shutdown()
+          f'{statistics.median(samples["step"]) * 1e6:.0f} us, p99 '
+          f'{percentile(samples["step"], 0.99) * 1e6:.0f} us; final mode {ctrl.mode.value}')
+    print('    ' + describe('of it inside the virtual bus (send + recv, deep copies)',
+                            samples['bus'], ref))
+    rest = [s - b for s, b in zip(samples['step'], samples['bus'], strict=True)]
+    print('    ' + describe('of it outside the bus (control + codec)', rest, ref))
+    print('    ' + describe('reference workload (fixed arithmetic, same cycles)', ref, ref))
+
+
+def step_cost(cycles: int, moving: bool) -> None:
+    """Run the loop on the non-copying in-process bus; print the step-cost figures."""
+    _, _, samples, ctrl = run_cycles(direct_pair(), cycles, 0, moving)
+    what = ('moving targets, new every 30 ms' if moving else
+            'standing targets, re-offered every cycle')
+    med, p99 = statistics.median(samples['step']), percentile(samples['step'], 0.99)
+    verdict = 'met' if med <= 150e-6 and p99 <= 300e-6 else 'NOT met'
+    print('  ' + describe(f'controller.step on a non-copying bus ({what})', samples['step'],
+                          samples['reference'])
+          + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
+    print('    ' + describe('reference workload (fixed arithmetic, same cycles)',
+                            samples['reference'], samples['reference']))
 
 
 def codec_cost(boards: int, repeat: int = 2000) -> None:
@@ -132,6 +274,8 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--cycles', type=int, default=10000)
     parser.add_argument('--priority', type=int, default=80)
+    parser.add_argument('--step-cycles', type=int, default=4000,
+                        help='cycles of each non-copying-bus step-cost run')
     args = parser.parse_args()
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
@@ -139,6 +283,8 @@ def main() -> int:
     codec_cost(len(hw.boards))
     jitter(args.cycles, 0, 'bench-hw-0')
     jitter(args.cycles, args.priority, 'bench-hw-1')
+    step_cost(args.step_cycles, moving=False)
+    step_cost(args.step_cycles, moving=True)
     return 0
 
 

@@ -51,7 +51,8 @@ from chariot_hw.config import HwConfig, JOINT_KINDS, WHEEL_BOARD
 from chariot_hw.protocol import Command, Feedback, Protocol
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
+from chariot_model.kinematics import (clamp_to_workspace, IKResult, LegKinematics,
+                                      robot_kinematics)
 
 CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
@@ -83,6 +84,10 @@ class LegTarget:
 
     position: tuple[float, float, float]
     velocity: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    # IK cache (computed once per offered target set): the IK of the contact-sphere point the
+    # cycle steers to while this target is not extrapolated (zero velocity, or age 0).
+    ik_goal: tuple[float, float, float] | None = None
+    ik: IKResult | None = None
 
 
 @dataclass(frozen=True)
@@ -306,10 +311,14 @@ class Controller:
             if moved or not ik.reachable:
                 clamped = True
                 tx, ty, tz = ik.target
-                legs[i] = LegTarget((tx, ty, tz - self.config.foot_radius))
-            else:
+                z = tz - self.config.foot_radius
+                goal = (tx, ty, z + self.config.foot_radius)     # what the cycle steers to
+                legs[i] = LegTarget((tx, ty, z), ik_goal=goal,
+                                    ik=self.kinematics[i].inverse(*goal))
+            else:   # the reach check's IK is the cycle's own at the target's point
                 legs[i] = LegTarget((pos[0], pos[1], pos[2]),
-                                    (float(vel[0]), float(vel[1]), float(vel[2])))
+                                    (float(vel[0]), float(vel[1]), float(vel[2])),
+                                    ik_goal=ik.target, ik=ik)
         self._targets = TargetSet(self.clock(), tuple(leg for leg in legs if leg is not None))
         if clamped:
             self.counters.targets_clamped += 1
@@ -529,7 +538,8 @@ class Controller:
                 goal = (leg.position[0] + leg.velocity[0] * age,
                         leg.position[1] + leg.velocity[1] * age,
                         leg.position[2] + leg.velocity[2] * age + cfg.foot_radius)
-                command, _ = leg_command(kin, self.gains, q, goal, leg.velocity)
+                cached = leg.ik if goal == leg.ik_goal else None     # IK cache hit
+                command, _ = leg_command(kin, self.gains, q, goal, leg.velocity, ik=cached)
             else:
                 command = JointCommand(q_ref=(self._hold[idx[0]], self._hold[idx[1]],
                                               self._hold[idx[2]]))

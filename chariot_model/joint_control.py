@@ -37,7 +37,7 @@ import math
 
 import numpy as np
 
-from chariot_model.kinematics import LegKinematics
+from chariot_model.kinematics import IKResult, LegKinematics
 
 
 @dataclass(frozen=True)
@@ -71,13 +71,15 @@ class JointCommand:
 def pd_torque(gains: JointGains, command: JointCommand, q: Sequence[float],
               qd: Sequence[float]) -> tuple[float, float, float]:
     """Joint torques [N m] of the PD + feed-forward law, clipped to ``tau_max``."""
-    out = []
-    for i in range(3):
-        tau = (gains.kp[i] * (command.q_ref[i] - q[i]) + gains.kd[i] * (command.qd_ref[i] - qd[i])
-               + command.tau_ff[i])
+    kp, kd, limit = gains.kp, gains.kd, gains.tau_max
+    q_ref, qd_ref, tau_ff = command.q_ref, command.qd_ref, command.tau_ff
+    out = [kp[i] * (q_ref[i] - q[i]) + kd[i] * (qd_ref[i] - qd[i]) + tau_ff[i]
+           for i in (0, 1, 2)]
+    for i in (0, 1, 2):
+        tau = out[i]
         if not math.isfinite(tau):
             tau = 0.0
-        out.append(min(max(tau, -gains.tau_max[i]), gains.tau_max[i]))
+        out[i] = min(max(tau, -limit[i]), limit[i])
     return (out[0], out[1], out[2])
 
 
@@ -85,16 +87,19 @@ def leg_command(kin: LegKinematics, gains: JointGains, q: Sequence[float],
                 target: tuple[float, float, float],
                 velocity: tuple[float, float, float] = (0.0, 0.0, 0.0),
                 tau_ff: tuple[float, float, float] = (0.0, 0.0, 0.0),
-                ) -> tuple[JointCommand, bool]:
+                ik: IKResult | None = None) -> tuple[JointCommand, bool]:
     """
     Joint command for a foot target and its velocity; also whether the target was reachable.
 
-    The IK clamps unreachable targets (:meth:`LegKinematics.inverse`); the rates come from
-    the Jacobian at the measured pose ``q`` when ``gains.velocity_feedforward`` is set.
+    The IK clamps unreachable targets (:meth:`LegKinematics.inverse`); ``ik``, when given, is
+    the IK of exactly ``target`` computed before (a cache: not computed again).  The rates come
+    from the Jacobian at the measured pose ``q`` when ``gains.velocity_feedforward`` is set and
+    the velocity is not zero (zero rates then, without the Jacobian).
     """
-    ik = kin.inverse(*target)
+    if ik is None:
+        ik = kin.inverse(*target)
     qd_ref = (0.0, 0.0, 0.0)
-    if gains.velocity_feedforward and ik.reachable:
+    if gains.velocity_feedforward and ik.reachable and velocity != (0.0, 0.0, 0.0):
         qd_ref = kin.joint_velocities(q, velocity)
     return JointCommand(q_ref=ik.q, qd_ref=qd_ref, tau_ff=tau_ff), ik.reachable
 

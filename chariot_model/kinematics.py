@@ -42,8 +42,9 @@ the result says so (``reachable = False``, ``target`` = the clamped point).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -58,17 +59,17 @@ MIN_HORIZONTAL = 1e-3  # [m]
 KNEE_MIN = 1e-3        # [rad]
 
 
-@dataclass(frozen=True)
-class IKResult:
-    """Joint angles for a foot target, and whether the target itself was reachable."""
+class IKResult(NamedTuple):
+    """
+    Joint angles for a foot target, and whether the target itself was reachable.
+
+    An immutable named tuple rather than a dataclass: the control loops build one per leg and
+    cycle, and a tuple is several times cheaper to make.
+    """
 
     q: tuple[float, float, float]          # [rad] yaw, hip, knee
     reachable: bool                        # False: ``target`` was clamped (or not finite)
     target: tuple[float, float, float]     # [m] the foot point the angles reach (base_link)
-
-
-def _wrap(angle: float) -> float:
-    return (angle + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,19 @@ class LegKinematics:
     yaw_limits: tuple[float, float]         # [rad] joint range of q_yaw
     hip_limits: tuple[float, float] = (-math.pi / 2.0, math.pi / 2.0)   # [rad]
     knee_limits: tuple[float, float] = (KNEE_MIN, math.pi - KNEE_MIN)   # [rad]
+    # constants of :meth:`inverse`, derived from the fields above once (see __post_init__)
+    _ik: tuple[float, ...] = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        """Precompute the constants of :meth:`inverse` (same values, computed once)."""
+        l0, l1, l2 = self.links
+        object.__setattr__(self, '_ik', (
+            l0, l1, l2, l1 * l1, l2 * l2, 2.0 * l1 * l2,
+            abs(l1 - l2) + REACH_MARGIN, l1 + l2 - REACH_MARGIN,
+            self.base[0], self.base[1], self.base[2], self.zero_angle,
+            self.yaw_limits[0], self.yaw_limits[1],
+            0.5 * (self.yaw_limits[0] + self.yaw_limits[1]),
+            self.hip_limits[0], self.hip_limits[1], self.knee_limits[0], self.knee_limits[1]))
 
     @classmethod
     def from_geometry(cls, leg: LegGeometry, links: tuple[float, float, float],
@@ -143,27 +157,26 @@ class LegKinematics:
         if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
             q = self.neutral()
             return IKResult(q=q, reachable=False, target=self.forward(q))
-        l0, l1, l2 = self.links
+        (l0, l1, l2, l1_sq, l2_sq, two_l1_l2, d_min, d_max, bx, by, bz, zero, lo, hi, mid,
+         hip_lo, hip_hi, knee_lo, knee_hi) = self._ik
+        pi, two_pi = math.pi, 2.0 * math.pi
         reachable = True
-        dx, dy = x - self.base[0], y - self.base[1]
+        dx, dy = x - bx, y - by
         r = math.hypot(dx, dy)
+        heading = math.atan2(dy, dx)
         if r < MIN_HORIZONTAL:           # on the yaw axis: keep the neutral direction
             reachable = r > 0.0 and reachable
-            phi = self.zero_angle + self.neutral()[0] if r == 0.0 else math.atan2(dy, dx)
+            phi = zero + mid if r == 0.0 else heading
         else:
-            phi = math.atan2(dy, dx)
-        q0 = _wrap(phi - self.zero_angle)
-        lo, hi = self.yaw_limits
+            phi = heading
+        q0 = (phi - zero + pi) % two_pi - pi
         if not lo <= q0 <= hi:
             reachable = False
-            mid = 0.5 * (lo + hi)
-            q0 = lo if _wrap(q0 - mid) < 0.0 else hi
-        phi = self.zero_angle + q0
-        u = r * math.cos(phi - math.atan2(dy, dx)) - l0 if r > 0.0 else -l0
-        s = self.base[2] - z             # depth below the hip, positive down
+            q0 = lo if (q0 - mid + pi) % two_pi - pi < 0.0 else hi
+        phi = zero + q0
+        u = r * math.cos(phi - heading) - l0 if r > 0.0 else -l0
+        s = bz - z                       # depth below the hip, positive down
         d = math.hypot(u, s)
-        d_min = abs(l1 - l2) + REACH_MARGIN
-        d_max = l1 + l2 - REACH_MARGIN
         if d < d_min or d > d_max:
             reachable = False
             if d < 1e-12:
@@ -171,19 +184,19 @@ class LegKinematics:
             scale = min(max(d, d_min), d_max) / d
             u, s = u * scale, s * scale
             d = math.hypot(u, s)
-        cos_knee = (d * d - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        cos_knee = (d * d - l1_sq - l2_sq) / two_l1_l2
         q2 = math.acos(min(1.0, max(-1.0, cos_knee)))
         q1 = math.atan2(s, u) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
-        q1 = _wrap(q1)
-        q = [q0, q1, q2]
-        for i in (1, 2):
-            low, high = self.limits[i]
-            if not low <= q[i] <= high:
-                reachable = False
-                q[i] = min(max(q[i], low), high)
-        result = (q[0], q[1], q[2])
-        target = (x, y, z) if reachable else self.forward(result)
-        return IKResult(q=result, reachable=reachable, target=target)
+        q1 = (q1 + pi) % two_pi - pi
+        if not hip_lo <= q1 <= hip_hi:
+            reachable = False
+            q1 = min(max(q1, hip_lo), hip_hi)
+        if not knee_lo <= q2 <= knee_hi:
+            reachable = False
+            q2 = min(max(q2, knee_lo), knee_hi)
+        result = (q0, q1, q2)
+        return IKResult(q=result, reachable=reachable,
+                        target=(x, y, z) if reachable else self.forward(result))
 
     def joint_velocities(self, q: tuple[float, float, float] | list[float],
                          foot_velocity: tuple[float, float, float],
