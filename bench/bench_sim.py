@@ -14,17 +14,22 @@
 
 
 """
-Speed of gait + PyBullet physics, headless (target: >= 3x real time at 1 ms physics).
+Speed of gait + PyBullet physics, headless (target: >= 5x real time at 1 ms physics).
 
 Runs the ROS-free pybullet engine (free gait every 30 ms, physics every 1 ms) for 20 s of sim
 time on flat ground and 10 s on rough ground; prints the real-time factor and the cost of one
-physics step (including the kinematics and joint control), with the machine named.
+physics step (including the kinematics and joint control), with the machine named, beside a
+reference workload (bench_gait's fixed Python arithmetic) timed in the same run, so the ratio
+travels to other machines.
 """
 
 import math
 import os
 import platform
+import statistics
 import time
+
+from bench_gait import reference_work
 
 from chariot_gait.config import load_config
 from chariot_model.resources import default_config_path
@@ -49,16 +54,31 @@ def run(terrain: str, seconds: float) -> tuple[float, float]:
     return seconds / wall, 1e6 * wall / steps
 
 
+def reference(runs: int = 2000) -> float:
+    """Return the median time [us] of bench_gait's reference workload."""
+    samples = []
+    for _ in range(runs):
+        start = time.perf_counter()
+        reference_work()
+        samples.append(time.perf_counter() - start)
+    return 1e6 * statistics.median(samples)
+
+
 def main() -> None:
     """Print the figures."""
     print(f'machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cpus, '
           f'python {platform.python_version()}')
+    refs = [reference()]
     for terrain, seconds in (('flat', 20.0), ('rough', 10.0)):
         rtf, cost = run(terrain, seconds)
-        verdict = 'ok' if rtf >= 3.0 else 'BELOW TARGET'
-        print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= 3x, '
-              f'{verdict}), {cost:6.1f} us per 1 ms physics step')
+        refs.append(reference())
+        verdict = 'ok' if rtf >= 5.0 else 'BELOW TARGET'
+        print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= 5x, '
+              f'{verdict}), {cost:6.1f} us per 1 ms physics step '
+              f'({cost / statistics.median(refs):.1f} references)')
         assert math.isfinite(rtf)
+    print(f'reference workload (fixed arithmetic, before and after each run): median '
+          f'{statistics.median(refs):.1f} us (runs {", ".join(f"{r:.1f}" for r in refs)})')
 
 
 if __name__ == '__main__':

@@ -86,8 +86,9 @@ WHEEL_ODOM = 'wheel_odom'        # the bridge's wheel odometry; odom is the grou
 HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home pose
 
 # The sim node's parameters that mean the same here (the others are its own joint control).
-SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
-                         'publish_period', 'diagnostics_period')
+SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'rough_cell',
+                         'solver_iterations', 'friction', 'publish_period',
+                         'diagnostics_period')
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
     s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (
     ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1',
@@ -132,7 +133,9 @@ class HilNode(Node):
             self.params = SimParams(
                 physics_dt=float(values['physics_dt']), terrain=str(values['terrain']),
                 terrain_seed=int(values['terrain_seed']),
-                rough_height=float(values['rough_height']), friction=float(values['friction']))
+                rough_height=float(values['rough_height']), friction=float(values['friction']),
+                rough_cell=float(values['rough_cell']),
+                solver_iterations=int(values['solver_iterations']))
         except ValueError as exc:
             raise ConfigError(str(exc)) from None
         self.rtf = float(values['real_time_factor'])

@@ -76,6 +76,11 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('terrain', 'flat', f'ground: one of {", ".join(TERRAINS)}', read_only=RO),
     ParamSpec('terrain_seed', 0, 'seed of the rough terrain', 0, 2 ** 31 - 1, RO),
     ParamSpec('rough_height', 0.03, '[m] highest bump of the rough terrain', 0.0, 0.2, RO),
+    ParamSpec('rough_cell', 0.2, '[m] collision heightfield cell of the rough terrain, snapped '
+              'to a whole fraction of the bump spacing (every bump height is a vertex)',
+              0.01, 1.0, RO),
+    ParamSpec('solver_iterations', 20, 'PyBullet constraint-solver iterations per physics step '
+              '(numSolverIterations; PyBullet default 50)', 1, 1000, RO),
     ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
     ParamSpec('wheel_torque', 200.0, '[N m] wheel motor torque limit', 1.0, 2000.0, RO),
     ParamSpec('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
@@ -111,6 +116,8 @@ class SimNode(Node):
                 physics_dt=float(values['physics_dt']), gui=bool(values['gui']),
                 terrain=str(values['terrain']), terrain_seed=int(values['terrain_seed']),
                 rough_height=float(values['rough_height']), friction=float(values['friction']),
+                rough_cell=float(values['rough_cell']),
+                solver_iterations=int(values['solver_iterations']),
                 wheel_torque=float(values['wheel_torque']),
                 landing_speed=float(values['landing_speed']),
                 landing_max_depth=float(values['landing_max_depth']),

@@ -74,7 +74,7 @@ class SimParams:
     terrain: str = 'flat'               # flat | rough
     terrain_seed: int = 0
     rough_height: float = 0.03          # [m] highest bump of the rough terrain
-    rough_cell: float = 0.1             # [m] heightfield cell size
+    rough_cell: float = 0.2             # [m] collision heightfield cell (see _terrain_heights)
     rough_bump: float = 0.4             # [m] spacing of the random bump heights
     rough_size: float = 16.0            # [m] side of the rough square (centred on the start)
     friction: float = 1.0               # [-] feet, wheels and ground
@@ -84,6 +84,7 @@ class SimParams:
     landing_preload: float = 0.005      # [m] held below the touchdown height
     workspace_tolerance: float = 0.02   # [m] slack before a target counts as outside
     target_timeout: float = 0.5         # [s] of sim time without targets: hold, stop wheels
+    solver_iterations: int = 20         # PyBullet numSolverIterations (its default: 50)
     gains: JointGains = field(default_factory=JointGains)
 
     def __post_init__(self) -> None:
@@ -100,6 +101,8 @@ class SimParams:
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ValueError(f'{key} must be >= 0, got {value!r}')
+        if not 1 <= self.solver_iterations <= 1000:
+            raise ValueError(f'solver_iterations must be 1..1000, got {self.solver_iterations!r}')
 
 
 @dataclass(frozen=True)
@@ -181,19 +184,30 @@ class BaseState:
         return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (x * x + y * y))))
 
 
-def _terrain_heights(params: SimParams) -> np.ndarray:
-    """Return smooth random bumps in [0, rough_height] (bilinear over a seeded grid)."""
+def _terrain_heights(params: SimParams) -> tuple[np.ndarray, float]:
+    """
+    Return the rough terrain's heightfield (heights in [0, rough_height]) and its cell [m].
+
+    The relief: seeded random heights on a grid of nodes about ``rough_bump`` apart across
+    the ``rough_size`` square, bilinear in between.  The heightfield samples it with a whole
+    number of cells per node spacing (the one nearest to ``rough_cell``), so every node is a
+    vertex: a coarser collision cell keeps every bump's height and place (the relief and its
+    statistics) and only leaves out interpolated vertices in between, which the collision
+    triangles interpolate again.  The cell sets the collision cost: the wheels' contact tests
+    run over every triangle under them.
+    """
     rng = np.random.default_rng(params.terrain_seed)
-    n = int(round(params.rough_size / params.rough_cell)) | 1
     m = int(params.rough_size / params.rough_bump) + 2
     coarse = rng.random((m, m))
-    idx = np.linspace(0.0, coarse.shape[0] - 1.001, n)
-    i0 = idx.astype(int)
+    spacing = params.rough_size / (m - 1)
+    per_node = max(1, round(spacing / params.rough_cell))
+    idx = np.arange(per_node * (m - 1) + 1) / per_node
+    i0 = np.minimum(idx.astype(int), m - 2)
     f = idx - i0
     rows = coarse[i0] * (1 - f)[:, None] + coarse[i0 + 1] * f[:, None]
     grid = rows[:, i0] * (1 - f)[None, :] + rows[:, i0 + 1] * f[None, :]
     grid = (grid - grid.min()) / max(float(np.ptp(grid)), 1e-9)
-    return grid * params.rough_height
+    return grid * params.rough_height, spacing / per_node
 
 
 class ChariotSim:
@@ -211,6 +225,8 @@ class ChariotSim:
         p = self._p
         p.setGravity(0.0, 0.0, -9.81, physicsClientId=self._cid)
         p.setTimeStep(params.physics_dt, physicsClientId=self._cid)
+        p.setPhysicsEngineParameter(numSolverIterations=params.solver_iterations,
+                                    physicsClientId=self._cid)
         self.ground, ground_top = self._make_ground()
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / 'chariot3.urdf'
@@ -251,7 +267,8 @@ class ChariotSim:
         self._t_targets = 0.0
         self._holding = False
         self._tau = [0.0] * len(self._all_joints)
-        self._contacts: set[int] = set()
+        self._contacts: set[int] | None = None    # links touching the ground (None: not read)
+        self._wheel_rates: list[float] | None = None   # last velocity-motor setting sent
         self._external = False    # the last step took its torques from step_torques()
 
     # -- world -------------------------------------------------------------------------
@@ -262,9 +279,8 @@ class ChariotSim:
         if self.params.terrain == 'flat':
             shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
             return p.createMultiBody(0, shape, physicsClientId=cid), 0.0
-        heights = _terrain_heights(self.params)
+        heights, cell = _terrain_heights(self.params)
         n = heights.shape[0]
-        cell = self.params.rough_cell
         shape = p.createCollisionShape(
             p.GEOM_HEIGHTFIELD, meshScale=[cell, cell, 1.0],
             heightfieldData=heights.ravel().tolist(), numHeightfieldRows=n,
@@ -349,9 +365,6 @@ class ChariotSim:
         """Advance the physics by one ``physics_dt``."""
         p, cid = self._p, self._cid
         states = p.getJointStates(self.body, self._leg_joints, physicsClientId=cid)
-        points = p.getContactPoints(self.body, self.ground, physicsClientId=cid)
-        contacts = {c[3] for c in points}
-        self._contacts = contacts
         timeout = self.params.target_timeout
         if not self._holding and self.t - self._t_targets > timeout:
             self._holding = True
@@ -359,6 +372,10 @@ class ChariotSim:
                 q = tuple(states[3 * k + i][0] for i in range(3))
                 leg.command = JointCommand(q_ref=(q[0], q[1], q[2]))
         gains = self.params.gains
+        # contacts only when a landing leg needs them (a grounded target not yet touched down)
+        searching = not self._holding and any(
+            leg.target.grounded and leg.hold_z is None for leg in self._legs)
+        contacts = self.touching() if searching else set()
         torques = []
         for k, leg in enumerate(self._legs):
             q = [states[3 * k + i][0] for i in range(3)]
@@ -376,11 +393,14 @@ class ChariotSim:
         radius = self.robot.wheel_radius
         half = 0.5 * self.robot.tread
         rates = [(v - omega * half) / radius, (v + omega * half) / radius]
-        p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
-                                    targetVelocities=rates,
-                                    forces=[self.params.wheel_torque] * 2,
-                                    physicsClientId=cid)
+        if self._external or rates != self._wheel_rates:    # the motors keep their setting
+            p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
+                                        targetVelocities=rates,
+                                        forces=[self.params.wheel_torque] * 2,
+                                        physicsClientId=cid)
+            self._wheel_rates = rates
         p.stepSimulation(physicsClientId=cid)
+        self._contacts = None
         self._tau = torques + [0.0, 0.0]
         self._external = False
         self.t += self.params.physics_dt
@@ -404,8 +424,7 @@ class ChariotSim:
         p.setJointMotorControlArray(self.body, self._all_joints, p.TORQUE_CONTROL,
                                     forces=taus, physicsClientId=cid)
         p.stepSimulation(physicsClientId=cid)
-        self._contacts = {c[3] for c in p.getContactPoints(self.body, self.ground,
-                                                           physicsClientId=cid)}
+        self._contacts = None
         self._tau = taus
         self._external = True
         self.t += self.params.physics_dt
@@ -460,9 +479,17 @@ class ChariotSim:
             out.append((local[0], local[1], local[2] - FOOT_RADIUS))
         return out
 
+    def touching(self) -> set[int]:
+        """Links of the robot touching the ground after the last step (read once per step)."""
+        if self._contacts is None:
+            self._contacts = {c[3] for c in self._p.getContactPoints(
+                self.body, self.ground, physicsClientId=self._cid)}
+        return self._contacts
+
     def foot_contacts(self) -> list[bool]:
         """Whether each foot touched the ground in the last step."""
-        return [leg.foot in self._contacts for leg in self._legs]
+        contacts = self.touching()
+        return [leg.foot in contacts for leg in self._legs]
 
     def targets(self) -> list[FootTarget]:
         """Return the current (clamped) target of each leg."""
@@ -470,7 +497,7 @@ class ChariotSim:
 
     def body_ground_contact(self) -> bool:
         """Tell whether the body box touches the ground (it never should)."""
-        return -1 in self._contacts
+        return -1 in self.touching()
 
     def render(self, width: int = 640, height: int = 480) -> Any:
         """Return an RGB image (height x width x 3, uint8) of the robot (TinyRenderer)."""

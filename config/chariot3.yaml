@@ -85,6 +85,11 @@ sim:
     terrain: flat                # flat | rough (heightfield with bumps of rough_height)
     terrain_seed: 0              # seed of the rough terrain
     rough_height: 0.03           # [m] highest bump of the rough terrain
+    rough_cell: 0.2              # [m] collision heightfield cell, snapped to a whole fraction of
+                                 # the bump spacing (every bump a vertex: same relief, ~2x
+                                 # cheaper contacts than 0.1)
+    solver_iterations: 20        # PyBullet numSolverIterations (its default 50; walking results
+                                 # the same, bench/bench_sim.py)
     friction: 1.0                # [-] feet, wheels and ground
     wheel_torque: 200.0          # [N m] wheel motor torque limit (velocity control)
     landing_speed: 0.5           # [m/s] lowering speed of a foot searching for contact
