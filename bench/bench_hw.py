@@ -26,8 +26,10 @@ split into the time spent inside python-can's virtual bus (its ``send`` deep-cop
 frame; SocketCAN on the robot does not) and the rest, and timed again on an in-process bus that
 hands the frame objects over without copying, with targets standing still (re-offered every
 cycle, as the bench always did) and moving (new targets with a velocity every 30 ms, as the gait
-node sends them).  Every figure is printed beside a reference workload (fixed Python
-arithmetic, bench_gait's) timed in the same cycles, so the ratio travels to other machines.
+node sends them).  ``offer_targets`` (the ROS thread's work, once per foot_targets message) is
+timed apart; ``offer + step`` is the figure this bench printed as ``controller.step`` before.
+Every figure is printed beside a reference workload (fixed Python arithmetic, bench_gait's)
+timed in the same cycles, so the ratio travels to other machines.
 """
 
 from __future__ import annotations
@@ -151,8 +153,9 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
     """
     Run the control cycle with the emulated boards in the control thread for ``cycles``.
 
-    Returns the loop's log lines, its stats, the per-cycle samples [s] (``step``, ``bus``:
-    the step's time inside the bus, ``reference``) and the controller.
+    Returns the loop's log lines, its stats, the per-cycle samples [s] (``step``, ``offer``:
+    offer_targets, where one was made; ``bus``: the step's time inside the bus;
+    ``reference``) and the controller.
     """
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
@@ -167,7 +170,7 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
     names = list(robot.leg_names)
     stance = [(*leg.workspace.centre, -robot.wheel_radius) for leg in robot.legs]
     still = [(0.0, 0.0, 0.0)] * len(names)
-    samples: dict[str, list[float]] = {'step': [], 'bus': [], 'reference': []}
+    samples: dict[str, list[float]] = {'step': [], 'offer': [], 'bus': [], 'reference': []}
     count = [0]
 
     def step() -> None:
@@ -176,18 +179,21 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
         offer: tuple[list, list] | None = (stance, still)
         if moving:   # the gait's work, not timed
             offer = moving_targets(robot, k) if k % GAIT_PERIOD == 0 else None
-        spent = timed.spent
         t0 = time.perf_counter()
         if offer is not None:
             ctrl.offer_targets(names, *offer)
-        ctrl.step()
+        spent = timed.spent
         t1 = time.perf_counter()
-        samples['step'].append(t1 - t0)
+        ctrl.step()
+        t2 = time.perf_counter()
+        if offer is not None:
+            samples['offer'].append(t1 - t0)
+        samples['step'].append(t2 - t1)
         samples['bus'].append(timed.spent - spent)
         emu.step()
-        t2 = time.perf_counter()
+        t3 = time.perf_counter()
         reference_work()
-        samples['reference'].append(time.perf_counter() - t2)
+        samples['reference'].append(time.perf_counter() - t3)
 
     lines: list[str] = []
     loop = ControlLoop(step, hw.control_period, priority, log=lines.append, record=True)
@@ -212,26 +218,33 @@ def jitter(cycles: int, priority: int, channel: str) -> None:
           f' p50 {percentile(late, 0.5):.3f} ms, p99 {p99:.3f} ms, max {max(late):.3f} ms, '
           f'overruns {stats.overruns}; target p99 <= {target} ms: '
           f'{"met" if p99 <= target else "NOT met"}')
-    print(f'  controller.step (read + control + encode + send): median '
-          f'{statistics.median(samples["step"]) * 1e6:.0f} us, p99 '
-          f'{percentile(samples["step"], 0.99) * 1e6:.0f} us; final mode {ctrl.mode.value}')
+    step, offer = samples['step'], samples['offer']
+    verdict = 'met' if statistics.median(step) <= 150e-6 and percentile(step, 0.99) <= 300e-6 \
+        else 'NOT met'
+    print('  ' + describe('controller.step (read + control + encode + send)', step, ref)
+          + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
     print('    ' + describe('of it inside the virtual bus (send + recv, deep copies)',
                             samples['bus'], ref))
-    rest = [s - b for s, b in zip(samples['step'], samples['bus'], strict=True)]
+    rest = [s - b for s, b in zip(step, samples['bus'], strict=True)]
     print('    ' + describe('of it outside the bus (control + codec)', rest, ref))
+    print('    ' + describe('offer_targets (ROS thread, per foot_targets message)', offer, ref))
+    print('    ' + describe('offer + step (what this line timed before)',
+                            [s + o for s, o in zip(step, offer, strict=True)], ref))
     print('    ' + describe('reference workload (fixed arithmetic, same cycles)', ref, ref))
 
 
 def step_cost(cycles: int, moving: bool) -> None:
     """Run the loop on the non-copying in-process bus; print the step-cost figures."""
     _, _, samples, ctrl = run_cycles(direct_pair(), cycles, 0, moving)
-    what = ('moving targets, new every 30 ms' if moving else
-            'standing targets, re-offered every cycle')
-    med, p99 = statistics.median(samples['step']), percentile(samples['step'], 0.99)
-    verdict = 'met' if med <= 150e-6 and p99 <= 300e-6 else 'NOT met'
-    print('  ' + describe(f'controller.step on a non-copying bus ({what})', samples['step'],
+    what = ('standing targets, offered every cycle' if not moving else
+            'moving targets, new every 30 ms')
+    step = samples['step']
+    verdict = 'met' if statistics.median(step) <= 150e-6 and percentile(step, 0.99) <= 300e-6 \
+        else 'NOT met'
+    print('  ' + describe(f'controller.step on a non-copying bus ({what})', step,
                           samples['reference'])
           + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
+    print('    ' + describe('offer_targets', samples['offer'], samples['reference']))
     print('    ' + describe('reference workload (fixed arithmetic, same cycles)',
                             samples['reference'], samples['reference']))
 

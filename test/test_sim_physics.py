@@ -29,7 +29,7 @@ from pathlib import Path
 import pytest
 
 from chariot_gait.config import ChariotConfig
-from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams
+from chariot_sim.physics import _terrain_heights, ChariotSim, FootTarget, infer_grounded, SimParams
 from chariot_sim.pybullet_engine import PyBulletEngine
 from chariot_sim.scenario import main as scenario_main
 
@@ -118,6 +118,24 @@ def test_rough_terrain_keeps_travelling(cfg: ChariotConfig) -> None:
     assert run.v_integral > 0.8
     assert run.distance > 0.7 * run.v_integral
     assert run.max_tilt < 2.0 * TILT_BOUND and not run.body_touched
+
+
+@pytest.mark.parametrize('seed', [0, 1])
+def test_coarser_collision_cell_keeps_the_relief(seed: int) -> None:
+    fine, fine_cell = _terrain_heights(SimParams(terrain='rough', terrain_seed=seed,
+                                                 rough_cell=0.1))
+    coarse, cell = _terrain_heights(SimParams(terrain='rough', terrain_seed=seed))
+    assert cell == pytest.approx(2.0 * fine_cell) and cell == pytest.approx(0.2, abs=0.01)
+    assert (fine.shape[0] - 1) * fine_cell == pytest.approx(16.0)      # the same square
+    assert (coarse.shape[0] - 1) * cell == pytest.approx(16.0)
+    assert (fine[::2, ::2] == coarse).all()     # every coarse vertex is a fine one, exactly
+    for grid in (fine, coarse):                 # the same height range (bump nodes kept)
+        assert grid.min() == 0.0 and grid.max() == pytest.approx(0.03)
+
+
+def test_solver_iterations_validated() -> None:
+    with pytest.raises(ValueError, match='solver_iterations'):
+        SimParams(solver_iterations=0)
 
 
 def settle(sim: ChariotSim, seconds: float = 0.3) -> None:
