@@ -39,19 +39,24 @@ from chariot_sim.pybullet_engine import PyBulletEngine
 DT = 0.03
 
 
-def run(terrain: str, seconds: float) -> tuple[float, float]:
-    """Return (real-time factor, us per physics step) of a straight-and-turn drive."""
+def run(terrain: str, seconds: float) -> tuple[float, float, float]:
+    """
+    Return the real-time factor, us per physics step and the CPU-time real-time factor.
+
+    Of a straight-and-turn drive; the CPU-time factor counts only this process' own CPU time
+    (other load on a shared machine stalls the wall clock, much less the CPU time).
+    """
     cfg = load_config(default_config_path())
     engine = PyBulletEngine(cfg, 'free', SimParams(terrain=terrain))
     cycles = round(seconds / DT)
     steps = cycles * round(DT / engine.sim.params.physics_dt)
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     for k in range(cycles):
         t = k * DT
         engine.step(0.2, 0.0 if t < 0.5 * seconds else 0.1, DT)
-    wall = time.perf_counter() - start
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     engine.close()
-    return seconds / wall, 1e6 * wall / steps
+    return seconds / wall, 1e6 * wall / steps, seconds / cpu
 
 
 def reference(runs: int = 2000) -> float:
@@ -70,12 +75,12 @@ def main() -> None:
           f'python {platform.python_version()}')
     refs = [reference()]
     for terrain, seconds in (('flat', 20.0), ('rough', 10.0)):
-        rtf, cost = run(terrain, seconds)
+        rtf, cost, cpu_rtf = run(terrain, seconds)
         refs.append(reference())
         verdict = 'ok' if rtf >= 5.0 else 'BELOW TARGET'
         print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= 5x, '
               f'{verdict}), {cost:6.1f} us per 1 ms physics step '
-              f'({cost / statistics.median(refs):.1f} references)')
+              f'({cost / statistics.median(refs):.1f} references); on CPU time {cpu_rtf:.1f}x')
         assert math.isfinite(rtf)
     print(f'reference workload (fixed arithmetic, before and after each run): median '
           f'{statistics.median(refs):.1f} us (runs {", ".join(f"{r:.1f}" for r in refs)})')
