@@ -76,9 +76,11 @@ class ControlLaw:
             qd = [joints[j].qd for j in idx]
             if targets is not None:
                 leg = targets.legs[i]
-                goal = extrapolate(leg, now - targets.t)
-                command, _ = leg_command(kin, self.gains, q, ik_point(goal, self.robot),
-                                         leg.velocity)
+                point = ik_point(extrapolate(leg, now - targets.t), self.robot)
+                cached = targets.ik[i]
+                command, _ = leg_command(kin, self.gains, q, point, leg.velocity,
+                                         ik=cached if point == ik_point(leg, self.robot)
+                                         else None)
             else:
                 command = JointCommand(q_ref=(hold[idx[0]], hold[idx[1]], hold[idx[2]]))
             for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):

@@ -31,9 +31,9 @@ import enum
 import math
 
 from chariot_hw.counters import Counters
-from chariot_model.feet import bound_target, FootTarget
+from chariot_model.feet import bound_target, FootTarget, ik_point
 from chariot_model.geometry import RobotGeometry
-from chariot_model.kinematics import LegKinematics
+from chariot_model.kinematics import IKResult, LegKinematics
 
 
 class Verdict(enum.Enum):
@@ -46,10 +46,17 @@ class Verdict(enum.Enum):
 
 @dataclass(frozen=True)
 class TargetSet:
-    """Accepted foot targets of every leg (configuration order) and their arrival time."""
+    """
+    Accepted foot targets of every leg (configuration order) and their arrival time.
+
+    ``ik`` caches, per leg, the inverse kinematics of the target's own point (its sphere
+    centre, :func:`chariot_model.feet.ik_point`), computed once on arrival: the cycle steers
+    to exactly that point while the target is not extrapolated (zero velocity, or age 0).
+    """
 
     t: float
     legs: tuple[FootTarget, ...]
+    ik: tuple[IKResult, ...]
 
 
 @dataclass(frozen=True)
@@ -93,6 +100,7 @@ class Intake:
             self.counters.targets_rejected += 1
             return Verdict.REJECTED
         legs: list[FootTarget | None] = [None] * len(self._legs)
+        iks: list[IKResult | None] = [None] * len(self._legs)
         clamped = False
         for name, pos, vel in zip(names, positions, vels, strict=False):
             i = self._legs[name]
@@ -101,7 +109,11 @@ class Intake:
                                               float(vel[0]), float(vel[1]), float(vel[2])))
             clamped = clamped or bounded.clamped
             legs[i] = bounded.target
-        self.targets = TargetSet(self.clock(), tuple(leg for leg in legs if leg is not None))
+            # unclamped: the reach check's IK is the cycle's own at the target's point
+            iks[i] = (self.kinematics[i].inverse(*ik_point(bounded.target, self.robot))
+                      if bounded.clamped else bounded.ik)
+        self.targets = TargetSet(self.clock(), tuple(leg for leg in legs if leg is not None),
+                                 tuple(ik for ik in iks if ik is not None))
         if clamped:
             self.counters.targets_clamped += 1
             return Verdict.CLAMPED

@@ -82,8 +82,9 @@ WHEEL_ODOM = 'wheel_odom'        # the bridge's wheel odometry; odom is the grou
 HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home pose
 
 # The sim node's parameters that mean the same here (the others are its own joint control).
-SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'friction',
-                         'publish_period', 'diagnostics_period') + tuple(
+SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'rough_cell',
+                         'solver_iterations', 'friction', 'publish_period',
+                         'diagnostics_period') + tuple(
                              spec.name for spec in ODOM_FRAME_PARAMETERS)
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
     s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (

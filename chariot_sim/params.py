@@ -46,7 +46,11 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               choices=TERRAINS),
     ParamSpec('terrain_seed', 0, 'seed of the rough terrain', 0, 2 ** 31 - 1, RO),
     ParamSpec('rough_height', 0.03, '[m] highest bump of the rough terrain', 0.0, 0.2, RO),
-    ParamSpec('rough_cell', 0.1, '[m] cell size of the rough heightfield', 0.01, 1.0, RO),
+    ParamSpec('rough_cell', 0.2, '[m] collision heightfield cell of the rough terrain, snapped '
+              'to a whole fraction of the bump spacing (every bump height is a vertex)',
+              0.01, 1.0, RO),
+    ParamSpec('solver_iterations', 20, 'PyBullet constraint-solver iterations per physics step '
+              '(numSolverIterations; PyBullet default 50)', 1, 1000, RO),
     ParamSpec('rough_bump', 0.4, '[m] spacing of the random bump heights of the rough terrain',
               0.05, 5.0, RO),
     ParamSpec('rough_size', 16.0, '[m] side of the rough square, centred on the start',
@@ -97,6 +101,7 @@ class SimParams:
     landing_preload: float = _default('landing_preload')          # [m]
     workspace_tolerance: float = _default('workspace_tolerance')  # [m]
     target_timeout: float = _default('target_timeout')            # [s]
+    solver_iterations: int = _default('solver_iterations')        # PyBullet numSolverIterations
 
     def __post_init__(self) -> None:
         """Validate the settings."""
@@ -112,6 +117,8 @@ class SimParams:
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f'{key} must be >= 0, got {value!r}')
+        if not 1 <= self.solver_iterations <= 1000:
+            raise ConfigError(f'solver_iterations must be 1..1000, got {self.solver_iterations!r}')
         for key in ('kp', 'kd'):
             values = getattr(self, key)
             if len(values) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in values):

@@ -137,6 +137,8 @@ class ChariotSim:
         p = self._p
         p.setGravity(0.0, 0.0, -9.81, physicsClientId=self._cid)
         p.setTimeStep(params.physics_dt, physicsClientId=self._cid)
+        p.setPhysicsEngineParameter(numSolverIterations=params.solver_iterations,
+                                    physicsClientId=self._cid)
         self.ground, ground_top = make_ground(p, self._cid, params)
         with tempfile.TemporaryDirectory() as tmp:
             path = Path(tmp) / 'chariot3.urdf'
@@ -176,7 +178,8 @@ class ChariotSim:
         self._t_targets = 0.0
         self._holding = False
         self._tau = [0.0] * len(self._all_joints)
-        self._contacts: set[int] = set()
+        self._contacts: set[int] | None = None    # links touching the ground (None: not read)
+        self._wheel_rates: list[float] | None = None   # last velocity-motor setting sent
         self._external = False    # the last step took its torques from step_torques()
 
     def close(self) -> None:
@@ -223,9 +226,6 @@ class ChariotSim:
         """Advance the physics by one ``physics_dt`` under the sim's own control."""
         p, cid = self._p, self._cid
         states = p.getJointStates(self.body, self._leg_joints, physicsClientId=cid)
-        points = p.getContactPoints(self.body, self.ground, physicsClientId=cid)
-        contacts = {c[3] for c in points}
-        self._contacts = contacts
         timeout = self.params.target_timeout
         if not self._holding and self.t - self._t_targets > timeout:
             self._holding = True
@@ -233,6 +233,10 @@ class ChariotSim:
                 held = [states[3 * k + i][0] for i in range(3)]
                 leg.command = JointCommand(q_ref=(held[0], held[1], held[2]))
         gains = self.gains
+        # contacts only when a landing leg needs them (a grounded target not yet touched down)
+        searching = not self._holding and any(
+            leg.grounded and leg.landing.hold_z is None for leg in self._legs)
+        contacts = self.touching() if searching else set()
         torques: list[float] = []
         for k, leg in enumerate(self._legs):
             q = [states[3 * k + i][0] for i in range(3)]
@@ -250,11 +254,15 @@ class ChariotSim:
         v, omega = self._wheel_cmd
         if self.t - self._t_wheels > timeout:
             v, omega = 0.0, 0.0
-        p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
-                                    targetVelocities=list(wheel_rates(self.robot, v, omega)),
-                                    forces=[self.robot.joint_torque_max[3]] * 2,
-                                    physicsClientId=cid)
+        rates = list(wheel_rates(self.robot, v, omega))
+        if self._external or rates != self._wheel_rates:    # the motors keep their setting
+            p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
+                                        targetVelocities=rates,
+                                        forces=[self.robot.joint_torque_max[3]] * 2,
+                                        physicsClientId=cid)
+            self._wheel_rates = rates
         p.stepSimulation(physicsClientId=cid)
+        self._contacts = None
         self._tau = torques + [0.0, 0.0]
         self._external = False
         self.t += self.params.physics_dt
@@ -278,8 +286,7 @@ class ChariotSim:
         p.setJointMotorControlArray(self.body, self._all_joints, p.TORQUE_CONTROL,
                                     forces=taus, physicsClientId=cid)
         p.stepSimulation(physicsClientId=cid)
-        self._contacts = {c[3] for c in p.getContactPoints(self.body, self.ground,
-                                                           physicsClientId=cid)}
+        self._contacts = None
         self._tau = taus
         self._external = True
         self.t += self.params.physics_dt
@@ -334,9 +341,17 @@ class ChariotSim:
             out.append((local[0], local[1], local[2] - self.robot.foot_radius))
         return out
 
+    def touching(self) -> set[int]:
+        """Links of the robot touching the ground after the last step (read once per step)."""
+        if self._contacts is None:
+            self._contacts = {c[3] for c in self._p.getContactPoints(
+                self.body, self.ground, physicsClientId=self._cid)}
+        return self._contacts
+
     def foot_contacts(self) -> list[bool]:
         """Whether each foot touched the ground in the last step."""
-        return [leg.foot in self._contacts for leg in self._legs]
+        contacts = self.touching()
+        return [leg.foot in contacts for leg in self._legs]
 
     def targets(self) -> list[FootTarget]:
         """Return the current (clamped) target of each leg."""
@@ -344,7 +359,7 @@ class ChariotSim:
 
     def body_ground_contact(self) -> bool:
         """Tell whether the body box touches the ground (it never should)."""
-        return -1 in self._contacts
+        return -1 in self.touching()
 
     def render(self, width: int = 640, height: int = 480) -> Any:
         """Return an RGB image of the robot now (:func:`chariot_sim.render.render`)."""

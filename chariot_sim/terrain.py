@@ -17,8 +17,8 @@
 The ground of the simulation: a plane, or a seeded heightfield of smooth random bumps.
 
 ``rough``: heights in ``[0, rough_height]``, bilinear over a seeded grid of bumps
-``rough_bump`` apart, sampled every ``rough_cell`` on a ``rough_size`` square centred on the
-start.  The same seed always gives the same terrain.
+``rough_bump`` apart, sampled every ``rough_cell`` (snapped so every bump is a vertex) on a
+``rough_size`` square centred on the start.  The same seed always gives the same terrain.
 """
 
 from __future__ import annotations
@@ -30,20 +30,31 @@ import numpy as np
 from chariot_sim.params import SimParams
 
 
-def terrain_heights(params: SimParams) -> np.ndarray:
-    """Return smooth random bumps in [0, rough_height] (bilinear over a seeded grid)."""
+def terrain_heights(params: SimParams) -> tuple[np.ndarray, float]:
+    """
+    Return the rough terrain's heightfield (heights in [0, rough_height]) and its cell [m].
+
+    The relief: seeded random heights on a grid of nodes about ``rough_bump`` apart across
+    the ``rough_size`` square, bilinear in between.  The heightfield samples it with a whole
+    number of cells per node spacing (the one nearest to ``rough_cell``), so every node is a
+    vertex: a coarser collision cell keeps every bump's height and place (the relief and its
+    statistics) and only leaves out interpolated vertices in between, which the collision
+    triangles interpolate again.  The cell sets the collision cost: the wheels' contact tests
+    run over every triangle under them.
+    """
     rng = np.random.default_rng(params.terrain_seed)
-    n = int(round(params.rough_size / params.rough_cell)) | 1
     m = int(params.rough_size / params.rough_bump) + 2
     coarse = rng.random((m, m))
-    idx = np.linspace(0.0, coarse.shape[0] - 1.001, n)
-    i0 = idx.astype(int)
+    spacing = params.rough_size / (m - 1)
+    per_node = max(1, round(spacing / params.rough_cell))
+    idx = np.arange(per_node * (m - 1) + 1) / per_node
+    i0 = np.minimum(idx.astype(int), m - 2)
     f = idx - i0
     rows = coarse[i0] * (1 - f)[:, None] + coarse[i0 + 1] * f[:, None]
     grid = rows[:, i0] * (1 - f)[None, :] + rows[:, i0 + 1] * f[None, :]
     grid = (grid - grid.min()) / max(float(np.ptp(grid)), 1e-9)
     heights: np.ndarray = grid * params.rough_height
-    return heights
+    return heights, spacing / per_node
 
 
 def make_ground(p: Any, cid: int, params: SimParams) -> tuple[int, float]:
@@ -51,9 +62,8 @@ def make_ground(p: Any, cid: int, params: SimParams) -> tuple[int, float]:
     if params.terrain == 'flat':
         shape = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
         return p.createMultiBody(0, shape, physicsClientId=cid), 0.0
-    heights = terrain_heights(params)
+    heights, cell = terrain_heights(params)
     n = heights.shape[0]
-    cell = params.rough_cell
     shape = p.createCollisionShape(
         p.GEOM_HEIGHTFIELD, meshScale=[cell, cell, 1.0],
         heightfieldData=heights.ravel().tolist(), numHeightfieldRows=n,

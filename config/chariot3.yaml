@@ -93,7 +93,11 @@
     terrain: flat                # flat | rough (heightfield with bumps of rough_height)
     terrain_seed: 0              # seed of the rough terrain
     rough_height: 0.03           # [m] highest bump of the rough terrain
-    rough_cell: 0.1              # [m] cell size of the rough heightfield
+    rough_cell: 0.2              # [m] collision heightfield cell, snapped to a whole fraction of
+                                 # the bump spacing (every bump a vertex: same relief, ~2x
+                                 # cheaper contacts than 0.1)
+    solver_iterations: 20        # PyBullet numSolverIterations (its default 50; walking results
+                                 # the same, bench/bench_sim.py)
     rough_bump: 0.4              # [m] spacing of the random bump heights
     rough_size: 16.0             # [m] side of the rough square, centred on the start
     friction: 1.0                # [-] feet, wheels and ground

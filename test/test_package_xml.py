@@ -26,7 +26,9 @@ from test_launch import BRINGUP, node_calls
 
 ROOT = Path(__file__).resolve().parent.parent
 # Python libraries: import name -> rosdep key (rosdistro rosdep/python.yaml)
+# bitstruct is cantools' own bit packer (its errors are cantools'), installed with it
 PYTHON_KEYS = {'can': 'python3-can', 'cantools': 'python3-cantools-pip',
+               'bitstruct': 'python3-cantools-pip',
                'pybullet': 'python3-pybullet-pip', 'pybullet_data': 'python3-pybullet-pip',
                'numpy': 'python3-numpy', 'yaml': 'python3-yaml',
                'matplotlib': 'python3-matplotlib', 'pytest': 'python3-pytest',
