@@ -153,8 +153,9 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
     """
     Run the control cycle with the emulated boards in the control thread for ``cycles``.
 
-    Returns the loop's log lines, its stats, the per-cycle samples [s] (``step``, ``offer``:
-    offer_targets, where one was made; ``bus``: the step's time inside the bus;
+    Returns the loop's log lines, its stats, the per-cycle samples [s] (``step``; ``step_cpu``:
+    the step's own CPU time, which other load on a shared machine inflates much less;
+    ``offer``: offer_targets, where one was made; ``bus``: the step's time inside the bus;
     ``reference``) and the controller.
     """
     robot = load_config(CONFIG).robot
@@ -170,7 +171,8 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
     names = list(robot.leg_names)
     stance = [(*leg.workspace.centre, -robot.wheel_radius) for leg in robot.legs]
     still = [(0.0, 0.0, 0.0)] * len(names)
-    samples: dict[str, list[float]] = {'step': [], 'offer': [], 'bus': [], 'reference': []}
+    samples: dict[str, list[float]] = {'step': [], 'step_cpu': [], 'offer': [], 'bus': [],
+                                       'reference': []}
     count = [0]
 
     def step() -> None:
@@ -183,9 +185,11 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
         if offer is not None:
             ctrl.offer_targets(names, *offer)
         spent = timed.spent
+        c1 = time.thread_time()
         t1 = time.perf_counter()
         ctrl.step()
         t2 = time.perf_counter()
+        samples['step_cpu'].append(time.thread_time() - c1)
         if offer is not None:
             samples['offer'].append(t1 - t0)
         samples['step'].append(t2 - t1)
@@ -223,6 +227,7 @@ def jitter(cycles: int, priority: int, channel: str) -> None:
         else 'NOT met'
     print('  ' + describe('controller.step (read + control + encode + send)', step, ref)
           + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
+    print('    ' + describe("on the control thread's CPU time", samples['step_cpu'], ref))
     print('    ' + describe('of it inside the virtual bus (send + recv, deep copies)',
                             samples['bus'], ref))
     rest = [s - b for s, b in zip(step, samples['bus'], strict=True)]
@@ -244,6 +249,8 @@ def step_cost(cycles: int, moving: bool) -> None:
     print('  ' + describe(f'controller.step on a non-copying bus ({what})', step,
                           samples['reference'])
           + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
+    print('    ' + describe("on the control thread's CPU time", samples['step_cpu'],
+                            samples['reference']))
     print('    ' + describe('offer_targets', samples['offer'], samples['reference']))
     print('    ' + describe('reference workload (fixed arithmetic, same cycles)',
                             samples['reference'], samples['reference']))
