@@ -26,6 +26,7 @@ PACKAGE_NAME = 'chariot'
 CONSOLE_SCRIPTS = [
     'chariot-scenario = chariot_sim.scenario:main',
     'chariot-paper = chariot_sim.paper:main',
+    'chariot-sweep = chariot_sim.sweep:main',
     'gait_node = chariot_ros.gait_node:main',
     'chariot-run = chariot_ros.run:main',
     'hw_bridge = chariot_ros.bridge_node:main',
@@ -56,6 +57,8 @@ setup(
     packages=find_packages(exclude=['test', 'test.*']),
     data_files=DATA_FILES,
     install_requires=['setuptools'],
+    # chariot-sweep --ray: run campaigns on a Ray cluster (pip install "chariot[ray]")
+    extras_require={'ray': ['ray==2.60.0']},
     zip_safe=True,
     maintainer='Chariot contributors',
     maintainer_email='chariot@example.com',

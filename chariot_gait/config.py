@@ -33,7 +33,8 @@ from chariot_model.geometry import robot_from_params, RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
 from chariot_model.validation import ConfigError, finite, get, positive, require
 
-GAIT_TYPES = ('free', 'creep')
+GAIT_TYPES = ('free', 'creep', 'free_va')
+LIFT_RULES = ('paper', 'velocity_aware')
 LIFT_RULE_SPEEDS = ('max_previous_allowed', 'restricted', 'command')
 HALT_REMEDIES = ('none', 'land_early')
 
@@ -85,6 +86,10 @@ class GaitParams:
     halt_remedy: str = 'land_early'
     halt_speed_ratio: float = 0.05  # [-]
     land_early_stroke: float = 0.10  # [m]
+    lift_rule: str = 'paper'        # paper (Eqs. 3-7, centre landing) | velocity_aware
+    landing_candidates: int = 9     # [-] velocity_aware: grid size per axis (VA-2)
+    landing_inset: float = 0.005    # [m] velocity_aware: candidates and landings inside
+    direction_bin_deg: float = 1.0  # [deg] velocity_aware: landing table resolution
 
     def __post_init__(self) -> None:
         """Validate the gait settings."""
@@ -107,6 +112,18 @@ class GaitParams:
         finite('land_early_stroke', self.land_early_stroke)
         require(self.land_early_stroke > 0.0,
                 f'land_early_stroke must be > 0, got {self.land_early_stroke}')
+        require(self.lift_rule in LIFT_RULES,
+                f'{self.name}.lift_rule must be one of {LIFT_RULES}, got {self.lift_rule!r}')
+        require(isinstance(self.landing_candidates, int) and 2 <= self.landing_candidates <= 64,
+                f'{self.name}.landing_candidates must be an integer in [2, 64], '
+                f'got {self.landing_candidates!r}')
+        finite('landing_inset', self.landing_inset)
+        require(0.0 < self.landing_inset <= 0.05,
+                f'{self.name}.landing_inset must be in (0, 0.05] m, got {self.landing_inset}')
+        finite('direction_bin_deg', self.direction_bin_deg)
+        require(0.0 < self.direction_bin_deg <= 10.0,
+                f'{self.name}.direction_bin_deg must be in (0, 10], '
+                f'got {self.direction_bin_deg}')
 
     def check_legs(self, robot: RobotGeometry) -> None:
         """Check that the groups name exactly the robot's legs."""
@@ -153,6 +170,12 @@ def _groups(value: Any, key: str) -> tuple[tuple[str, ...], ...]:
     return tuple(groups)
 
 
+def _integer(value: Any, key: str) -> int:
+    require(isinstance(value, int) and not isinstance(value, bool),
+            f'{key} must be an integer, got {value!r}')
+    return int(value)
+
+
 def gait_from_params(params: Mapping[str, Any], name: str,
                      robot: RobotGeometry) -> GaitParams:
     """Build the :class:`GaitParams` of gait ``name`` from the ``gait`` node parameters."""
@@ -168,7 +191,14 @@ def gait_from_params(params: Mapping[str, Any], name: str,
                             get(params, 'halt_remedy', 'land_early'))),
         halt_speed_ratio=finite('halt_speed_ratio', get(params, 'halt_speed_ratio', 0.05)),
         land_early_stroke=finite('land_early_stroke',
-                                 get(params, 'land_early_stroke', 0.10)))
+                                 get(params, 'land_early_stroke', 0.10)),
+        lift_rule=str(get(params, f'{name}.lift_rule', 'paper')),
+        landing_candidates=_integer(get(params, f'{name}.landing_candidates', 9),
+                                    f'{name}.landing_candidates'),
+        landing_inset=finite(f'{name}.landing_inset',
+                             get(params, f'{name}.landing_inset', 0.005)),
+        direction_bin_deg=finite(f'{name}.direction_bin_deg',
+                                 get(params, f'{name}.direction_bin_deg', 1.0)))
     gait.check_legs(robot)
     return gait
 

@@ -41,12 +41,13 @@ import enum
 import math
 from typing import NamedTuple
 
+from chariot_gait import velocity_aware
 from chariot_gait.config import GaitParams, SwingParams
 from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
 from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
-from chariot_model.geometry import LegGeometry, RobotGeometry
+from chariot_model.geometry import LegGeometry, RobotGeometry, Workspace
 from chariot_model.odometry import arc_delta
 
 
@@ -208,9 +209,18 @@ class FreeGait:
         if cached is None:
             if len(self._landing_cache) > 64:
                 self._landing_cache.clear()
-            cached = [landing_point(leg.workspace, direction) for leg in self.robot.legs]
+            cached = [self._landing_point(leg.workspace, direction) for leg in self.robot.legs]
             self._landing_cache[direction] = cached
         return cached
+
+    def _landing_point(self, ws: Workspace, direction: Direction) -> tuple[float, float]:
+        """x_d of setting ``lift_rule``: the paper's centre rule or (VA-2)."""
+        params = self.params
+        if params.lift_rule == 'velocity_aware':
+            return velocity_aware.landing_point(ws, direction, self.swing, params.t_cr,
+                                                params.landing_candidates,
+                                                params.landing_inset, params.direction_bin_deg)
+        return landing_point(ws, direction)
 
     def support_margin(self) -> float:
         """Return the static stability margin [m] of the current support polygon (Fig. 2)."""

@@ -55,7 +55,7 @@ from chariot_sim.profiles import BUILTIN_NAMES, CommandProfile, load_profile, Pr
 from chariot_sim.trace import LegSample, TraceRow, write_trace
 
 PROG = 'chariot-scenario'
-GAITS = ('free', 'creep')
+GAITS = ('free', 'creep', 'free_va')
 PROGRESS_WALL_PERIOD = 2.0  # [s] wall time between progress updates
 PROGRESS_AFTER = 2.0        # [s] wall time before the first progress update
 # [m] slack of the workspace check per engine: the kinematic feet are the gait's own; the

@@ -48,6 +48,15 @@ gait:
       groups: ["fl fr hl hr"]
       restrict_always: true      # ref. [4]: support legs restrict even when all support
       halt_remedy: none          # the baseline runs the paper's rules (see halt_remedy below)
+    # Velocity-aware free gait (docs/free-gait.md, "Velocity-aware rule"): the paper's groups,
+    # swing, t_cr and restriction, with the landing point of Eqs. VA-1, VA-2.
+    free_va:
+      groups: ["fl fr", "hl hr"]
+      restrict_always: false
+      lift_rule: velocity_aware  # paper (Eqs. 3-7, centre landing) | velocity_aware
+      landing_candidates: 9      # [-] candidate grid per axis (radii x angles) of Eq. VA-2
+      landing_inset: 0.005       # [m] candidates this far inside; landing this far past Q
+      direction_bin_deg: 1.0     # [deg] resolution of the landing table over atan2(omega, v)
     # Speed at which the lift rule (Eqs. 6-7) is evaluated:
     #   max_previous_allowed: the larger of the previous cycle's restricted speed and the
     #                         speed allowed before any new lift (default; never stalls creep)

@@ -1,0 +1,112 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The velocity-aware landing rule (setting ``lift_rule: velocity_aware``, gait ``free_va``).
+
+The paper's landing point x_d (Sec. 2.2) is the entry point of the trajectory through the
+workspace centre, whatever the speed.  Sec. 5 names the limit: the speed a group sustains is
+set by how long its support leg can carry the body while its partner returns.  Under a
+command direction (v, omega) each candidate trajectory c through the workspace has a stroke
+l_max(c) (Q -> R), a path speed l_dot(c) of Eq. 1 at the full command and a return chord
+|Q(c) R(c)| that the swing must cover.  A leg that lands at Q(c) supports for
+l_max(c) / (k l_dot(c)) at command scale k, and its partner's steady swing takes
+T_sw(c) = T_up + |Q(c) R(c)| / v_r + T_down + T_cr (Eqs. 3, 8).  Eq. 9 in steady state
+(each leg supports for the whole of its partner's swing) then allows
+
+    k(c) = l_max(c) / (l_dot(c) * T_sw(c))                                    (VA-1)
+
+and the rule lands at the entry point Q(c*) of the candidate c* = argmax k(c)      (VA-2)
+
+instead of the centre's.  Candidates are the trajectories through a grid of
+``landing_candidates`` radii x ``landing_candidates`` angles inside the workspace, kept
+``landing_inset`` from its border.  Only the command's direction enters (scaling keeps O), so
+the choice is a pure function of the direction, tabulated per ``direction_bin_deg`` bin of the
+direction angle atan2(omega, v) (one table per process, shared by every gait instance); the
+foot lands ``landing_inset`` downstream of Q(c*) so that the path of a command direction
+anywhere in the bin still enters the workspace there.
+
+The lift rule itself stays Eqs. 3-7 evaluated at the command speed (``lift_rule_speed``
+irrelevant): see :func:`evaluation_scale`.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+import math
+
+from chariot_gait.config import SwingParams
+from chariot_gait.trajectory import Direction, momentary_trajectory, Trajectory
+from chariot_model.geometry import Workspace
+
+LANDING_CACHE_SIZE = 16384   # (workspace, direction bin) tables kept per process
+
+
+def swing_time(traj: Trajectory, swing: SwingParams, t_cr: float) -> float:
+    """T_sw(c) of (VA-1): a rectangular swing over the chord Q(c) R(c) plus T_cr [s]."""
+    qx, qy = traj.point_at(0.0)
+    rx, ry = traj.point_at(traj.l_max)
+    return swing.t_up + math.hypot(rx - qx, ry - qy) / swing.v_r + swing.t_down + t_cr
+
+
+def sustained_scale(traj: Trajectory, swing: SwingParams, t_cr: float) -> float:
+    """(VA-1): the command scale k(c) a landing on ``traj`` sustains in steady state."""
+    if not traj.inside or traj.speed <= 0.0:
+        return 0.0
+    return traj.l_max / (traj.speed * swing_time(traj, swing, t_cr))
+
+
+def candidate_points(ws: Workspace, count: int, inset: float) -> list[tuple[float, float]]:
+    """A ``count`` x ``count`` grid of radii and angles, ``inset`` [m] inside the border."""
+    r_lo, r_hi = ws.r_min + inset, ws.r_max - inset
+    points = []
+    for i in range(count):
+        r = r_lo + (r_hi - r_lo) * i / (count - 1)
+        slack = inset / r
+        a_lo, a_hi = ws.a_min + slack, ws.a_max - slack
+        for j in range(count):
+            phi = ws.zero_angle + ws.turn * (a_lo + (a_hi - a_lo) * j / (count - 1))
+            points.append((ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi)))
+    return points
+
+
+def direction_bin(direction: Direction, bin_deg: float) -> int:
+    """Index of the ``bin_deg`` [deg] bin of the direction angle atan2(omega, v)."""
+    return round(math.degrees(math.atan2(direction.omega, direction.v)) / bin_deg)
+
+
+def bin_direction(index: int, bin_deg: float) -> Direction:
+    """The direction at the middle of bin ``index`` (the one the landing table is for)."""
+    angle = math.radians(index * bin_deg)
+    return Direction.of(math.cos(angle), math.sin(angle))
+
+
+@lru_cache(maxsize=LANDING_CACHE_SIZE)
+def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams, t_cr: float,
+                  count: int, inset: float) -> tuple[float, float]:
+    direction = bin_direction(index, bin_deg)
+    best_k, best = -1.0, ws.centre
+    for x, y in candidate_points(ws, count, inset):
+        traj = momentary_trajectory(ws, direction, x, y)
+        k = sustained_scale(traj, swing, t_cr)
+        if k > best_k:   # land ``inset`` downstream of Q(c), so a nearby direction enters
+            best_k, best = k, traj.point_at(min(inset, 0.5 * traj.l_max))
+    return best
+
+
+def landing_point(ws: Workspace, direction: Direction, swing: SwingParams, t_cr: float,
+                  count: int, inset: float, bin_deg: float) -> tuple[float, float]:
+    """(VA-2): the landing point near Q(c*), the candidate sustaining the largest k(c)."""
+    return _best_landing(ws, direction_bin(direction, bin_deg), bin_deg, swing, t_cr, count,
+                         inset)
