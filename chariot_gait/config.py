@@ -88,8 +88,11 @@ class GaitParams:
     land_early_stroke: float = 0.10  # [m]
     lift_rule: str = 'paper'        # paper (Eqs. 3-7, centre landing) | velocity_aware
     landing_candidates: int = 9     # [-] velocity_aware: grid size per axis (VA-2)
-    landing_inset: float = 0.005    # [m] velocity_aware: candidates and landings inside
+    landing_inset: float = 0.02     # [m] velocity_aware: candidates and landings inside
     direction_bin_deg: float = 1.0  # [deg] velocity_aware: landing table resolution
+    landing_spread_deg: float = 0.0  # [deg] velocity_aware: robustness to turns (VA-3)
+    steady_tolerance_deg: float = 3.0  # [deg] velocity_aware: steady command band (VA-4)
+    steady_time: float = 1.0        # [s] velocity_aware: steady this long before (VA-2)
 
     def __post_init__(self) -> None:
         """Validate the gait settings."""
@@ -124,6 +127,17 @@ class GaitParams:
         require(0.0 < self.direction_bin_deg <= 10.0,
                 f'{self.name}.direction_bin_deg must be in (0, 10], '
                 f'got {self.direction_bin_deg}')
+        finite('landing_spread_deg', self.landing_spread_deg)
+        require(0.0 <= self.landing_spread_deg <= 90.0,
+                f'{self.name}.landing_spread_deg must be in [0, 90], '
+                f'got {self.landing_spread_deg}')
+        finite('steady_tolerance_deg', self.steady_tolerance_deg)
+        require(0.0 <= self.steady_tolerance_deg <= 180.0,
+                f'{self.name}.steady_tolerance_deg must be in [0, 180], '
+                f'got {self.steady_tolerance_deg}')
+        finite('steady_time', self.steady_time)
+        require(0.0 <= self.steady_time <= 60.0,
+                f'{self.name}.steady_time must be in [0, 60] s, got {self.steady_time}')
 
     def check_legs(self, robot: RobotGeometry) -> None:
         """Check that the groups name exactly the robot's legs."""
@@ -196,9 +210,14 @@ def gait_from_params(params: Mapping[str, Any], name: str,
         landing_candidates=_integer(get(params, f'{name}.landing_candidates', 9),
                                     f'{name}.landing_candidates'),
         landing_inset=finite(f'{name}.landing_inset',
-                             get(params, f'{name}.landing_inset', 0.005)),
+                             get(params, f'{name}.landing_inset', 0.02)),
         direction_bin_deg=finite(f'{name}.direction_bin_deg',
-                                 get(params, f'{name}.direction_bin_deg', 1.0)))
+                                 get(params, f'{name}.direction_bin_deg', 1.0)),
+        landing_spread_deg=finite(f'{name}.landing_spread_deg',
+                                  get(params, f'{name}.landing_spread_deg', 0.0)),
+        steady_tolerance_deg=finite(f'{name}.steady_tolerance_deg',
+                                    get(params, f'{name}.steady_tolerance_deg', 3.0)),
+        steady_time=finite(f'{name}.steady_time', get(params, f'{name}.steady_time', 1.0)))
     gait.check_legs(robot)
     return gait
 

@@ -191,7 +191,11 @@ class FreeGait:
         self._direction: Direction | None = None
         self._last_command = (0.0, 0.0)
         self._landing: list[tuple[float, float]] = []
-        self._landing_cache: dict[Direction, list[tuple[float, float]]] = {}
+        self._landing_cache: dict[tuple[Direction, bool], list[tuple[float, float]]] = {}
+        self._steadiness = (velocity_aware.Steadiness(math.radians(params.steady_tolerance_deg),
+                                                      params.steady_time)
+                            if params.lift_rule == 'velocity_aware' else None)
+        self._va_active = False     # velocity_aware: the command is steady, land by (VA-2)
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
         self._last_output: GaitOutput | None = None
@@ -205,21 +209,23 @@ class FreeGait:
 
     def landing_points(self, direction: Direction) -> list[tuple[float, float]]:
         """Target landing point x_d of every leg under ``direction`` (cached per direction)."""
-        cached = self._landing_cache.get(direction)
+        key = (direction, self._va_active)
+        cached = self._landing_cache.get(key)
         if cached is None:
             if len(self._landing_cache) > 64:
                 self._landing_cache.clear()
             cached = [self._landing_point(leg.workspace, direction) for leg in self.robot.legs]
-            self._landing_cache[direction] = cached
+            self._landing_cache[key] = cached
         return cached
 
     def _landing_point(self, ws: Workspace, direction: Direction) -> tuple[float, float]:
         """x_d of setting ``lift_rule``: the paper's centre rule or (VA-2)."""
         params = self.params
-        if params.lift_rule == 'velocity_aware':
+        if self._va_active:
             return velocity_aware.landing_point(ws, direction, self.swing, params.t_cr,
                                                 params.landing_candidates,
-                                                params.landing_inset, params.direction_bin_deg)
+                                                params.landing_inset, params.direction_bin_deg,
+                                                params.landing_spread_deg)
         return landing_point(ws, direction)
 
     def support_margin(self) -> float:
@@ -251,6 +257,11 @@ class FreeGait:
                 self._landing = self.landing_points(direction)
                 for leg in self.legs:
                     leg.trajectory = None
+        if self._steadiness is not None and moving and self._direction is not None:
+            active = self._steadiness.update(self._direction, dt)     # (VA-4)
+            if active != self._va_active:
+                self._va_active = active
+                self._landing = self.landing_points(self._direction)
         if self._direction is None:      # never commanded: stand still
             return self._stand(v, omega, dt)
         cycle = _Cycle(direction=self._direction, landing=self._landing, moving=moving, dt=dt,

@@ -43,6 +43,7 @@ irrelevant): see :func:`evaluation_scale`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from functools import lru_cache
 import math
 
@@ -92,21 +93,61 @@ def bin_direction(index: int, bin_deg: float) -> Direction:
     return Direction.of(math.cos(angle), math.sin(angle))
 
 
+def _turned(direction: Direction, degrees: float) -> Direction:
+    angle = math.atan2(direction.omega, direction.v) + math.radians(degrees)
+    return Direction.of(math.cos(angle), math.sin(angle))
+
+
 @lru_cache(maxsize=LANDING_CACHE_SIZE)
 def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams, t_cr: float,
-                  count: int, inset: float) -> tuple[float, float]:
+                  count: int, inset: float, spread_deg: float) -> tuple[float, float]:
     direction = bin_direction(index, bin_deg)
+    neighbours = [_turned(direction, s) for s in (-spread_deg, spread_deg)] if spread_deg else []
     best_k, best = -1.0, ws.centre
     for x, y in candidate_points(ws, count, inset):
         traj = momentary_trajectory(ws, direction, x, y)
         k = sustained_scale(traj, swing, t_cr)
+        if k <= best_k:
+            continue
+        here = traj.point_at(min(inset, 0.5 * traj.l_max))
+        for other in neighbours:   # (VA-3): the stroke must also hold if the command turns
+            k = min(k, sustained_scale(momentary_trajectory(ws, other, *here), swing, t_cr))
         if k > best_k:   # land ``inset`` downstream of Q(c), so a nearby direction enters
-            best_k, best = k, traj.point_at(min(inset, 0.5 * traj.l_max))
+            best_k, best = k, here
     return best
 
 
 def landing_point(ws: Workspace, direction: Direction, swing: SwingParams, t_cr: float,
-                  count: int, inset: float, bin_deg: float) -> tuple[float, float]:
+                  count: int, inset: float, bin_deg: float,
+                  spread_deg: float) -> tuple[float, float]:
     """(VA-2): the landing point near Q(c*), the candidate sustaining the largest k(c)."""
     return _best_landing(ws, direction_bin(direction, bin_deg), bin_deg, swing, t_cr, count,
-                         inset)
+                         inset, spread_deg)
+
+
+@dataclass
+class Steadiness:
+    """
+    (VA-4): how long the command direction has stayed within ``tolerance`` of a reference.
+
+    The landing of (VA-2) is chosen for the current direction only; it pays while the command
+    holds and costs after a turn of the stick (a foot placed for the longest straight stroke
+    has a short one when turning).  The rule therefore lands at (VA-2) only once the direction
+    angle atan2(omega, v) has stayed within ``tolerance`` [rad] for ``hold`` [s], and at the
+    paper's centre landing while the command is changing.
+    """
+
+    tolerance: float           # [rad]
+    hold: float                # [s]
+    reference: float | None = None
+    time: float = 0.0          # [s] since the direction left the tolerance band last
+
+    def update(self, direction: Direction, dt: float) -> bool:
+        """Account one cycle of ``dt`` [s] under ``direction``; True once steady."""
+        angle = math.atan2(direction.omega, direction.v)
+        if self.reference is None or abs(math.remainder(angle - self.reference,
+                                                        2.0 * math.pi)) > self.tolerance:
+            self.reference, self.time = angle, 0.0
+        else:
+            self.time += dt
+        return self.time >= self.hold

@@ -55,8 +55,11 @@ gait:
       restrict_always: false
       lift_rule: velocity_aware  # paper (Eqs. 3-7, centre landing) | velocity_aware
       landing_candidates: 9      # [-] candidate grid per axis (radii x angles) of Eq. VA-2
-      landing_inset: 0.005       # [m] candidates this far inside; landing this far past Q
+      landing_inset: 0.02        # [m] candidates this far inside; landing this far past Q
       direction_bin_deg: 1.0     # [deg] resolution of the landing table over atan2(omega, v)
+      landing_spread_deg: 0.0    # [deg] (VA-3) the landing must also hold if the command turns
+      steady_tolerance_deg: 3.0  # [deg] (VA-4) band of atan2(omega, v) a steady command stays in
+      steady_time: 1.0           # [s] (VA-4) steady this long: land by (VA-2), else at the centre
     # Speed at which the lift rule (Eqs. 6-7) is evaluated:
     #   max_previous_allowed: the larger of the previous cycle's restricted speed and the
     #                         speed allowed before any new lift (default; never stalls creep)
