@@ -35,6 +35,7 @@ from chariot_model.validation import ConfigError, finite, get, positive, require
 
 GAIT_TYPES = ('free', 'creep', 'free_va')
 LIFT_RULES = ('paper', 'velocity_aware')
+SWING_PATHS = ('rectangular', 'blended')
 LIFT_RULE_SPEEDS = ('max_previous_allowed', 'restricted', 'command')
 HALT_REMEDIES = ('none', 'land_early')
 
@@ -93,6 +94,9 @@ class GaitParams:
     landing_spread_deg: float = 0.0  # [deg] velocity_aware: robustness to turns (VA-3)
     steady_tolerance_deg: float = 3.0  # [deg] velocity_aware: steady command band (VA-4)
     steady_time: float = 1.0        # [s] velocity_aware: steady this long before (VA-2)
+    swing_path: str = 'rectangular'  # rectangular (Eq. 3) | blended (chariot_gait.blended_swing)
+    blend_clearance: float = 0.03   # [m] blended: height cleared before moving toward x_d
+    blend_run: float = 0.25         # [m] blended: horizontal run of each ramp
 
     def __post_init__(self) -> None:
         """Validate the gait settings."""
@@ -135,6 +139,13 @@ class GaitParams:
         require(0.0 <= self.steady_tolerance_deg <= 180.0,
                 f'{self.name}.steady_tolerance_deg must be in [0, 180], '
                 f'got {self.steady_tolerance_deg}')
+        require(self.swing_path in SWING_PATHS,
+                f'{self.name}.swing_path must be one of {SWING_PATHS}, got {self.swing_path!r}')
+        finite('blend_clearance', self.blend_clearance)
+        require(self.blend_clearance > 0.0,
+                f'{self.name}.blend_clearance must be > 0, got {self.blend_clearance}')
+        finite('blend_run', self.blend_run)
+        require(self.blend_run > 0.0, f'{self.name}.blend_run must be > 0, got {self.blend_run}')
         finite('steady_time', self.steady_time)
         require(0.0 <= self.steady_time <= 60.0,
                 f'{self.name}.steady_time must be in [0, 60] s, got {self.steady_time}')
@@ -217,7 +228,11 @@ def gait_from_params(params: Mapping[str, Any], name: str,
                                   get(params, f'{name}.landing_spread_deg', 0.0)),
         steady_tolerance_deg=finite(f'{name}.steady_tolerance_deg',
                                     get(params, f'{name}.steady_tolerance_deg', 3.0)),
-        steady_time=finite(f'{name}.steady_time', get(params, f'{name}.steady_time', 1.0)))
+        steady_time=finite(f'{name}.steady_time', get(params, f'{name}.steady_time', 1.0)),
+        swing_path=str(get(params, f'{name}.swing_path', 'rectangular')),
+        blend_clearance=finite(f'{name}.blend_clearance',
+                               get(params, f'{name}.blend_clearance', 0.03)),
+        blend_run=finite(f'{name}.blend_run', get(params, f'{name}.blend_run', 0.25)))
     gait.check_legs(robot)
     return gait
 
@@ -232,6 +247,10 @@ def config_from_document(doc: Mapping[str, Any]) -> ChariotConfig:
     gaits = {name: gait_from_params(gait_params, name, robot)
              for name in GAIT_TYPES if name in gait_params}
     require(bool(gaits), f'the gait section defines none of the gaits {GAIT_TYPES}')
+    for gait in gaits.values():
+        require(gait.swing_path != 'blended' or gait.blend_clearance < swing.h_lift,
+                f'{gait.name}.blend_clearance ({gait.blend_clearance} m) must be below '
+                f'swing.h_lift ({swing.h_lift} m)')
     default = str(get(gait_params, 'gait_type', 'free'))
     require(default in gaits, f'gait_type {default!r} is not defined; known: {sorted(gaits)}')
     return ChariotConfig(robot=robot, swing=swing, gaits=gaits, default_gait=default)

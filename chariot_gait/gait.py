@@ -42,6 +42,7 @@ import math
 from typing import NamedTuple
 
 from chariot_gait import velocity_aware
+from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import GaitParams, SwingParams
 from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
@@ -78,6 +79,7 @@ class LegState:
     t_r: float = math.inf                  # [s] last Eq. 3 / Eq. 5 value
     # cache of the trajectory through a lifted foot's point: ((direction, x, y), trajectory)
     probe: tuple[tuple[Direction, float, float], Trajectory] | None = None
+    peak: float = -1.0                     # [m] blended swing: rem at h_lift (-1: not yet)
 
     def remaining(self) -> float:
         """l_max - l [m]: path length left to the movable limit (0 if unknown)."""
@@ -146,6 +148,15 @@ class _GroupState:
     restricted_by: int | None = None
 
 
+def blended_path(swing: SwingParams, params: GaitParams) -> BlendedPath | None:
+    """The blended swing of setting ``swing_path`` (None: the rectangular swing of Eq. 3)."""
+    if params.swing_path != 'blended':
+        return None
+    return BlendedPath(h_lift=swing.h_lift, h_clear=params.blend_clearance,
+                       run=params.blend_run, v_up=swing.v_up, v_down=swing.v_down,
+                       speed=max(swing.v_up, swing.v_r, swing.v_down))
+
+
 def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float, float]:
     """Body displacement over dt in the old body frame: dx, dy, cos(dyaw), sin(dyaw)."""
     dx, dy, dyaw = arc_delta(v, omega, dt)
@@ -196,6 +207,7 @@ class FreeGait:
                                                       params.steady_time)
                             if params.lift_rule == 'velocity_aware' else None)
         self._va_active = False     # velocity_aware: the command is steady, land by (VA-2)
+        self._blended = blended_path(swing, params)
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
         self._last_output: GaitOutput | None = None
@@ -222,7 +234,8 @@ class FreeGait:
         """x_d of setting ``lift_rule``: the paper's centre rule or (VA-2)."""
         params = self.params
         if self._va_active:
-            return velocity_aware.landing_point(ws, direction, self.swing, params.t_cr,
+            return velocity_aware.landing_point(ws, direction, self.swing, self._blended,
+                                                params.t_cr,
                                                 params.landing_candidates,
                                                 params.landing_inset, params.direction_bin_deg,
                                                 params.landing_spread_deg)
@@ -331,8 +344,12 @@ class FreeGait:
             else:
                 sw = self.legs[swing_i]
                 xd = cycle.landing[swing_i]
-                t_rp = t_r_complete(sw.phase.value, sw.z, math.hypot(xd[0] - sw.x, xd[1] - sw.y),
-                                    self.swing, self.params.t_cr)
+                dist = math.hypot(xd[0] - sw.x, xd[1] - sw.y)
+                if self._blended is None:
+                    t_rp = t_r_complete(sw.phase.value, sw.z, dist, self.swing, self.params.t_cr)
+                else:                        # Eq. 8 with (B-1)
+                    t_rp = (self._blended.remaining_time(sw.phase.value, sw.z, dist,
+                                                         sw.peak) + self.params.t_cr)
             assert first.trajectory is not None
             ldot = first.trajectory.speed * cycle.magnitude
             group.limit = speed_scale_limit(first.remaining(), ldot, t_rp)
@@ -384,8 +401,11 @@ class FreeGait:
                 ahead = traj.l + leg.travelled + traj.speed * scale * cycle.magnitude * t_r_prev
                 fx, fy = traj.point_at(ahead)
                 xd = cycle.landing[i]
-                leg.t_r = t_r_support_leg(t_r_prev, math.hypot(xd[0] - fx, xd[1] - fy),
-                                          self.swing)               # Eq. 3
+                dist = math.hypot(xd[0] - fx, xd[1] - fy)
+                if self._blended is None:
+                    leg.t_r = t_r_support_leg(t_r_prev, dist, self.swing)     # Eq. 3
+                else:                                                         # Eq. 3, (B-1)
+                    leg.t_r = t_r_prev + self._blended.full_time(dist)
                 t_r_prev = leg.t_r
             if swing_i is not None:
                 group.pending_lift = group.pending_lift or trigger
@@ -455,7 +475,10 @@ class FreeGait:
             if leg.phase is Phase.SUPPORT:
                 self._carry(leg, dx, dy, c, s, scale * cycle.magnitude * cycle.dt)
                 continue
-            left = self._advance_swing(leg, cycle.landing[i], cycle.dt)
+            if self._blended is None:
+                left = self._advance_swing(leg, cycle.landing[i], cycle.dt)
+            else:
+                left = self._advance_blended(leg, self._blended, cycle.landing[i], cycle.dt)
             if left > 0.0:     # landed within the cycle: ride the ground for the rest of it
                 ldx, ldy, lc, ls = _body_delta(v, omega, left)
                 self._carry(leg, ldx, ldy, lc, ls, 0.0)
@@ -498,6 +521,17 @@ class FreeGait:
                     leg.z, left = leg.z - sw.v_down * left, 0.0
         return left if leg.phase is Phase.SUPPORT else 0.0
 
+    @staticmethod
+    def _advance_blended(leg: LegState, path: BlendedPath, target: tuple[float, float],
+                         dt: float) -> float:
+        """Advance the blended swing by ``dt``; return the time left after landing."""
+        phase, leg.x, leg.y, leg.z, leg.peak, left = path.advance(
+            leg.phase.value, leg.x, leg.y, leg.z, leg.peak, target, dt)
+        leg.phase = Phase(phase)
+        if leg.phase is Phase.SUPPORT:
+            leg.trajectory, leg.travelled = None, 0.0
+        return left
+
     # -- outputs -------------------------------------------------------------------------
 
     def _stand(self, v: float, omega: float, dt: float) -> GaitOutput:
@@ -525,6 +559,9 @@ class FreeGait:
                     leg.travelled = 0.0
                     leg.t_m = leg.trajectory.time_to_limit(0.0, scale * cycle.magnitude)
                     leg.t_r = math.inf
+            elif self._blended is not None:
+                vel = self._blended.velocity(leg.phase.value, leg.x, leg.y, leg.z, leg.peak,
+                                             cycle.landing[i])
             elif leg.phase is Phase.LIFT:
                 vel = (0.0, 0.0, self.swing.v_up)
             elif leg.phase is Phase.PLACE:

@@ -47,6 +47,7 @@ from dataclasses import dataclass
 from functools import lru_cache
 import math
 
+from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import SwingParams
 from chariot_gait.trajectory import Direction, momentary_trajectory, Trajectory
 from chariot_model.geometry import Workspace
@@ -54,18 +55,23 @@ from chariot_model.geometry import Workspace
 LANDING_CACHE_SIZE = 16384   # (workspace, direction bin) tables kept per process
 
 
-def swing_time(traj: Trajectory, swing: SwingParams, t_cr: float) -> float:
-    """T_sw(c) of (VA-1): a rectangular swing over the chord Q(c) R(c) plus T_cr [s]."""
+def swing_time(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
+               t_cr: float) -> float:
+    """T_sw(c) of (VA-1): the swing over the chord Q(c) R(c) plus T_cr [s] (Eq. 3, B-1)."""
     qx, qy = traj.point_at(0.0)
     rx, ry = traj.point_at(traj.l_max)
-    return swing.t_up + math.hypot(rx - qx, ry - qy) / swing.v_r + swing.t_down + t_cr
+    chord = math.hypot(rx - qx, ry - qy)
+    if path is not None:
+        return path.full_time(chord) + t_cr
+    return swing.t_up + chord / swing.v_r + swing.t_down + t_cr
 
 
-def sustained_scale(traj: Trajectory, swing: SwingParams, t_cr: float) -> float:
+def sustained_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
+                    t_cr: float) -> float:
     """(VA-1): the command scale k(c) a landing on ``traj`` sustains in steady state."""
     if not traj.inside or traj.speed <= 0.0:
         return 0.0
-    return traj.l_max / (traj.speed * swing_time(traj, swing, t_cr))
+    return traj.l_max / (traj.speed * swing_time(traj, swing, path, t_cr))
 
 
 def candidate_points(ws: Workspace, count: int, inset: float) -> list[tuple[float, float]]:
@@ -99,30 +105,32 @@ def _turned(direction: Direction, degrees: float) -> Direction:
 
 
 @lru_cache(maxsize=LANDING_CACHE_SIZE)
-def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams, t_cr: float,
-                  count: int, inset: float, spread_deg: float) -> tuple[float, float]:
+def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
+                  path: BlendedPath | None, t_cr: float, count: int, inset: float,
+                  spread_deg: float) -> tuple[float, float]:
     direction = bin_direction(index, bin_deg)
     neighbours = [_turned(direction, s) for s in (-spread_deg, spread_deg)] if spread_deg else []
     best_k, best = -1.0, ws.centre
     for x, y in candidate_points(ws, count, inset):
         traj = momentary_trajectory(ws, direction, x, y)
-        k = sustained_scale(traj, swing, t_cr)
+        k = sustained_scale(traj, swing, path, t_cr)
         if k <= best_k:
             continue
         here = traj.point_at(min(inset, 0.5 * traj.l_max))
         for other in neighbours:   # (VA-3): the stroke must also hold if the command turns
-            k = min(k, sustained_scale(momentary_trajectory(ws, other, *here), swing, t_cr))
+            k = min(k, sustained_scale(momentary_trajectory(ws, other, *here), swing, path,
+                                       t_cr))
         if k > best_k:   # land ``inset`` downstream of Q(c), so a nearby direction enters
             best_k, best = k, here
     return best
 
 
-def landing_point(ws: Workspace, direction: Direction, swing: SwingParams, t_cr: float,
-                  count: int, inset: float, bin_deg: float,
-                  spread_deg: float) -> tuple[float, float]:
+def landing_point(ws: Workspace, direction: Direction, swing: SwingParams,
+                  path: BlendedPath | None, t_cr: float, count: int, inset: float,
+                  bin_deg: float, spread_deg: float) -> tuple[float, float]:
     """(VA-2): the landing point near Q(c*), the candidate sustaining the largest k(c)."""
-    return _best_landing(ws, direction_bin(direction, bin_deg), bin_deg, swing, t_cr, count,
-                         inset, spread_deg)
+    return _best_landing(ws, direction_bin(direction, bin_deg), bin_deg, swing, path, t_cr,
+                         count, inset, spread_deg)
 
 
 @dataclass

@@ -60,6 +60,12 @@ gait:
       landing_spread_deg: 0.0    # [deg] (VA-3) the landing must also hold if the command turns
       steady_tolerance_deg: 3.0  # [deg] (VA-4) band of atan2(omega, v) a steady command stays in
       steady_time: 1.0           # [s] (VA-4) steady this long: land by (VA-2), else at the centre
+      # Swing path: rectangular (Eq. 3: lift, move at v_r, place) | blended (moves toward x_d
+      # once the foot clears blend_clearance and places while still moving; never faster than
+      # max(v_up, v_r, v_down), h_lift held over the middle of the path; docs/free-gait.md).
+      swing_path: blended
+      blend_clearance: 0.03      # [m] height cleared before moving toward x_d (< swing.h_lift)
+      blend_run: 0.25            # [m] horizontal run of each ramp between blend_clearance and h_lift
     # Speed at which the lift rule (Eqs. 6-7) is evaluated:
     #   max_previous_allowed: the larger of the previous cycle's restricted speed and the
     #                         speed allowed before any new lift (default; never stalls creep)
