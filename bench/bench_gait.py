@@ -17,7 +17,9 @@ Speed of the gait library: one gait step (target p99 <= 100 us) and a 20 s scena
 
 Prints median / p99 / max of single free-gait steps on the Fig. 7 profile (constant commands)
 and on a joystick-like command that changes every cycle (every step recomputes the momentary
-trajectories), and the wall time of the 20 s kinematic Fig. 7 scenario, with the machine named.
+trajectories), the same on ``chariot-sweep``'s joystick family for the paper's rule (``free``)
+and the velocity-aware one (``free_va``), each beside the reference workload of this run, and
+the wall time of the 20 s kinematic Fig. 7 scenario, with the machine named.
 """
 
 import json
@@ -33,6 +35,7 @@ from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
 from chariot_model.resources import default_config_path
 from chariot_sim.scenario import main as scenario_main
+from chariot_sim.sweep_families import commands
 
 DT = 0.03
 
@@ -89,6 +92,14 @@ def joystick(k: int) -> tuple[float, float]:
     return 0.3 + 0.1 * math.sin(0.7 * t), 0.3 * math.sin(0.23 * t)
 
 
+def joystick_family(runs: int, cycles: int) -> list[tuple[float, float]]:
+    """Commands of ``runs`` runs of chariot-sweep's joystick family (seed 0), one after another."""
+    out: list[tuple[float, float]] = []
+    for index in range(runs):
+        out += commands('joystick', 0, index, cycles, DT)
+    return out
+
+
 def main() -> None:
     """Run and print the benchmarks."""
     print(f'machine: {platform.machine()} {platform.processor() or ""} '
@@ -105,6 +116,15 @@ def main() -> None:
     print(f'reference (fixed arithmetic, no gait): median {med * 1e6:.1f} us, p99 '
           f'{p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us: p99 / median = {p99 / med:.1f} is '
           'the jitter of this machine itself')
+    family = joystick_family(10, 2000)
+    for gait_name in ('free', 'free_va'):
+        ref = percentiles(time_reference(20000))
+        samples = time_steps(gait_name, family.__getitem__, len(family))
+        med, p99, worst = percentiles(samples[200:])
+        print(f'gait step [{gait_name}, chariot-sweep joystick family]: median {med * 1e6:.1f} us, '
+              f'p99 {p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us over {len(samples) - 200} '
+              f'steps (target p99 <= 100 us); reference p99 {ref[1] * 1e6:.1f} us: '
+              f'p99 / reference p99 = {p99 / ref[1]:.1f}')
     runs, totals = [], []
     with tempfile.TemporaryDirectory() as out:
         for _ in range(5):

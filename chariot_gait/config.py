@@ -89,7 +89,8 @@ class GaitParams:
     land_early_stroke: float = 0.10  # [m]
     lift_rule: str = 'paper'        # paper (Eqs. 3-7, centre landing) | velocity_aware
     landing_candidates: int = 9     # [-] velocity_aware: grid size per axis (VA-2)
-    landing_inset: float = 0.02     # [m] velocity_aware: candidates and landings inside
+    landing_inset: float = 0.02     # [m] velocity_aware: candidates this far inside
+    landing_shift: float = 0.005    # [m] velocity_aware: landing this far past Q
     direction_bin_deg: float = 1.0  # [deg] velocity_aware: landing table resolution
     landing_spread_deg: float = 0.0  # [deg] velocity_aware: robustness to turns (VA-3)
     steady_tolerance_deg: float = 3.0  # [deg] velocity_aware: steady command band (VA-4)
@@ -127,6 +128,9 @@ class GaitParams:
         finite('landing_inset', self.landing_inset)
         require(0.0 < self.landing_inset <= 0.05,
                 f'{self.name}.landing_inset must be in (0, 0.05] m, got {self.landing_inset}')
+        finite('landing_shift', self.landing_shift)
+        require(0.0 < self.landing_shift <= 0.05,
+                f'{self.name}.landing_shift must be in (0, 0.05] m, got {self.landing_shift}')
         finite('direction_bin_deg', self.direction_bin_deg)
         require(0.0 < self.direction_bin_deg <= 10.0,
                 f'{self.name}.direction_bin_deg must be in (0, 10], '
@@ -222,6 +226,8 @@ def gait_from_params(params: Mapping[str, Any], name: str,
                                     f'{name}.landing_candidates'),
         landing_inset=finite(f'{name}.landing_inset',
                              get(params, f'{name}.landing_inset', 0.02)),
+        landing_shift=finite(f'{name}.landing_shift',
+                             get(params, f'{name}.landing_shift', 0.005)),
         direction_bin_deg=finite(f'{name}.direction_bin_deg',
                                  get(params, f'{name}.direction_bin_deg', 1.0)),
         landing_spread_deg=finite(f'{name}.landing_spread_deg',

@@ -233,12 +233,9 @@ class FreeGait:
     def _landing_point(self, ws: Workspace, direction: Direction) -> tuple[float, float]:
         """x_d of setting ``lift_rule``: the paper's centre rule or (VA-2)."""
         params = self.params
-        if self._va_active:
+        if self._steadiness is not None:
             return velocity_aware.landing_point(ws, direction, self.swing, self._blended,
-                                                params.t_cr,
-                                                params.landing_candidates,
-                                                params.landing_inset, params.direction_bin_deg,
-                                                params.landing_spread_deg)
+                                                params, self._va_active)
         return landing_point(ws, direction)
 
     def support_margin(self) -> float:

@@ -48,7 +48,7 @@ from functools import lru_cache
 import math
 
 from chariot_gait.blended_swing import BlendedPath
-from chariot_gait.config import SwingParams
+from chariot_gait.config import GaitParams, SwingParams
 from chariot_gait.trajectory import Direction, momentary_trajectory, Trajectory
 from chariot_model.geometry import Workspace
 
@@ -105,9 +105,17 @@ def _turned(direction: Direction, degrees: float) -> Direction:
 
 
 @lru_cache(maxsize=LANDING_CACHE_SIZE)
+def centre_landing(ws: Workspace, index: int, bin_deg: float,
+                   shift: float) -> tuple[float, float]:
+    """The paper's x_d for the direction of bin ``index``, ``shift`` [m] past Q (VA-4)."""
+    traj = momentary_trajectory(ws, bin_direction(index, bin_deg), *ws.centre)
+    return traj.point_at(min(shift, 0.5 * traj.l_max))
+
+
+@lru_cache(maxsize=LANDING_CACHE_SIZE)
 def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
                   path: BlendedPath | None, t_cr: float, count: int, inset: float,
-                  spread_deg: float) -> tuple[float, float]:
+                  shift: float, spread_deg: float) -> tuple[float, float]:
     direction = bin_direction(index, bin_deg)
     neighbours = [_turned(direction, s) for s in (-spread_deg, spread_deg)] if spread_deg else []
     best_k, best = -1.0, ws.centre
@@ -116,21 +124,28 @@ def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
         k = sustained_scale(traj, swing, path, t_cr)
         if k <= best_k:
             continue
-        here = traj.point_at(min(inset, 0.5 * traj.l_max))
+        here = traj.point_at(min(shift, 0.5 * traj.l_max))
         for other in neighbours:   # (VA-3): the stroke must also hold if the command turns
             k = min(k, sustained_scale(momentary_trajectory(ws, other, *here), swing, path,
                                        t_cr))
-        if k > best_k:   # land ``inset`` downstream of Q(c), so a nearby direction enters
+        if k > best_k:   # land ``shift`` downstream of Q(c), so a nearby direction enters
             best_k, best = k, here
     return best
 
 
 def landing_point(ws: Workspace, direction: Direction, swing: SwingParams,
-                  path: BlendedPath | None, t_cr: float, count: int, inset: float,
-                  bin_deg: float, spread_deg: float) -> tuple[float, float]:
-    """(VA-2): the landing point near Q(c*), the candidate sustaining the largest k(c)."""
-    return _best_landing(ws, direction_bin(direction, bin_deg), bin_deg, swing, path, t_cr,
-                         count, inset, spread_deg)
+                  path: BlendedPath | None, params: GaitParams, steady: bool) -> tuple[float, float]:
+    """
+    x_d of the velocity-aware rule: (VA-2) once the command is steady, else the centre's.
+
+    Both come from per-bin tables (``params.direction_bin_deg``), ``landing_shift`` past Q.
+    """
+    index = direction_bin(direction, params.direction_bin_deg)
+    if not steady:
+        return centre_landing(ws, index, params.direction_bin_deg, params.landing_shift)
+    return _best_landing(ws, index, params.direction_bin_deg, swing, path, params.t_cr,
+                         params.landing_candidates, params.landing_inset, params.landing_shift,
+                         params.landing_spread_deg)
 
 
 @dataclass

@@ -15,8 +15,9 @@
 """
 Random command families of ``chariot-sweep``: one command per gait cycle, from a seed.
 
-Every run's commands come from ``random.Random(f'{seed}:{family}:{index}')`` alone (string
-seeds hash the same in every process), so a run gives the same commands wherever it runs.
+Every run's commands come from its index and ``random.Random(f'{seed}:{family}:{index}')``
+alone (string seeds hash the same in every process), so a run gives the same commands wherever
+it runs.
 
 - ``piecewise``: constant (v, omega) segments of 0.5-5 s, up to and beyond saturation
   (|v| <= 1.2 m/s, |omega| <= 1.5 rad/s; each component zero with probability 0.2);
@@ -24,7 +25,9 @@ seeds hash the same in every process), so a run gives the same commands wherever
   1.5 s) of the stick in [-1, 1]^2 plus per-cycle noise, scaled to 0.6 m/s and 1.0 rad/s, so
   the command changes every cycle;
 - ``reversal``: abrupt sign changes of a straight or curved command every 1-4 s;
-- ``spin_flip``: turn in place, flipping the sense every 0.5-3 s (|omega| 0.2-1.5 rad/s).
+- ``spin_flip``: turn in place, flipping the sense every 0.5-3 s (|omega| 0.2-1.5 rad/s);
+- ``saturation``: the sustained-speed commands of ``chariot-paper`` (even runs straight at
+  2.0 m/s, odd runs turning in place at 3.0 rad/s), for the physics check of a gait.
 """
 
 from __future__ import annotations
@@ -34,7 +37,7 @@ import math
 import random
 
 Command = tuple[float, float]
-Generator = Callable[[random.Random, int, float], list[Command]]
+Generator = Callable[[random.Random, int, float, int], list[Command]]   # rng, cycles, dt, run
 
 
 def _segments(rng: random.Random, cycles: int, dt: float, low: float, high: float,
@@ -50,7 +53,7 @@ def _segments(rng: random.Random, cycles: int, dt: float, low: float, high: floa
     return out[:cycles]
 
 
-def piecewise(rng: random.Random, cycles: int, dt: float) -> list[Command]:
+def piecewise(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
     """Piecewise-constant commands up to and beyond saturation."""
     def pick(_: int) -> Command:
         v = 0.0 if rng.random() < 0.2 else rng.uniform(-1.2, 1.2)
@@ -59,7 +62,7 @@ def piecewise(rng: random.Random, cycles: int, dt: float) -> list[Command]:
     return _segments(rng, cycles, dt, 0.5, 5.0, pick)
 
 
-def joystick(rng: random.Random, cycles: int, dt: float) -> list[Command]:
+def joystick(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
     """A thumb stick: a smooth random walk with noise; a new command every cycle."""
     tau, sigma, noise = 1.5, 0.6, 0.01
     sx, sy = rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.8)
@@ -74,7 +77,7 @@ def joystick(rng: random.Random, cycles: int, dt: float) -> list[Command]:
     return out
 
 
-def reversal(rng: random.Random, cycles: int, dt: float) -> list[Command]:
+def reversal(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
     """Abrupt reversals of a straight or curved command."""
     v = rng.uniform(0.1, 1.0)
     omega = 0.0 if rng.random() < 0.5 else rng.uniform(-0.8, 0.8)
@@ -82,11 +85,16 @@ def reversal(rng: random.Random, cycles: int, dt: float) -> list[Command]:
                      lambda i: (v, omega) if i % 2 == 0 else (-v, -omega))
 
 
-def spin_flip(rng: random.Random, cycles: int, dt: float) -> list[Command]:
+def spin_flip(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
     """Turn in place, flipping the sense of rotation."""
     omega = rng.uniform(0.2, 1.5)
     return _segments(rng, cycles, dt, 0.5, 3.0,
                      lambda i: (0.0, omega if i % 2 == 0 else -omega))
+
+
+def saturation(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
+    """A saturating straight command (even ``index``) or turn in place (odd)."""
+    return [(2.0, 0.0) if index % 2 == 0 else (0.0, 3.0)] * cycles
 
 
 FAMILIES: dict[str, Generator] = {
@@ -94,10 +102,11 @@ FAMILIES: dict[str, Generator] = {
     'joystick': joystick,
     'reversal': reversal,
     'spin_flip': spin_flip,
+    'saturation': saturation,
 }
 
 
 def commands(family: str, seed: int, index: int, cycles: int, dt: float) -> list[Command]:
     """The command of every cycle of run ``index`` of ``family`` under ``seed``."""
     rng = random.Random(f'{seed}:{family}:{index}')
-    return FAMILIES[family](rng, cycles, dt)
+    return FAMILIES[family](rng, cycles, dt, index)

@@ -55,7 +55,8 @@ gait:
       restrict_always: false
       lift_rule: velocity_aware  # paper (Eqs. 3-7, centre landing) | velocity_aware
       landing_candidates: 9      # [-] candidate grid per axis (radii x angles) of Eq. VA-2
-      landing_inset: 0.02        # [m] candidates this far inside; landing this far past Q
+      landing_inset: 0.02        # [m] candidates of (VA-2) this far inside the border
+      landing_shift: 0.005       # [m] land this far past Q (a direction anywhere in the bin enters)
       direction_bin_deg: 1.0     # [deg] resolution of the landing table over atan2(omega, v)
       landing_spread_deg: 0.0    # [deg] (VA-3) the landing must also hold if the command turns
       steady_tolerance_deg: 3.0  # [deg] (VA-4) band of atan2(omega, v) a steady command stays in
