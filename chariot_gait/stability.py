@@ -23,9 +23,13 @@ negative when the projection lies outside.
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+import itertools
 import math
 
+from chariot_model.geometry import RobotGeometry, Workspace
+
 Point = tuple[float, float]
+MAX_COMBINATIONS = 2_000_000   # worst_margin refuses grids larger than this
 
 
 def convex_hull(points: Iterable[Point]) -> list[Point]:
@@ -63,3 +67,36 @@ def stability_margin(support: Sequence[Point], cog: Point) -> float:
         dist = ((bx - ax) * (cog[1] - ay) - (by - ay) * (cog[0] - ax)) / edge
         margin = min(margin, dist)
     return margin
+
+
+def workspace_grid(ws: Workspace, count: int) -> list[Point]:
+    """``count`` x ``count`` points of radius and angle spanning the sector, borders included."""
+    points = []
+    for i in range(count):
+        r = ws.r_min + (ws.r_max - ws.r_min) * i / (count - 1)
+        for j in range(count):
+            phi = ws.zero_angle + ws.turn * (ws.a_min + (ws.a_max - ws.a_min) * j / (count - 1))
+            points.append((ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi)))
+    return points
+
+
+def worst_margin(robot: RobotGeometry, groups: Sequence[Sequence[str]], count: int) -> float:
+    """
+    The least margin a grouped gait can reach (Fig. 2): one leg of every group swinging.
+
+    Wheels plus, of every group, all legs but one, each foot anywhere in its workspace
+    (sampled on :func:`workspace_grid`).  Any gait with at most one swing per group and its
+    support feet inside their workspaces keeps at least this margin.
+    """
+    grids = {leg.name: workspace_grid(leg.workspace, count) for leg in robot.legs}
+    wheels = [(0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread)]
+    cog = (robot.cog_x, robot.cog_y)
+    worst = math.inf
+    for swinging in itertools.product(*groups):
+        support = [name for group in groups for name in group if name not in swinging]
+        if count ** (2 * len(support)) > MAX_COMBINATIONS:
+            raise ValueError(f'worst_margin: {len(support)} support legs on a {count}x{count} '
+                             'grid is too many combinations')
+        for feet in itertools.product(*(grids[name] for name in support)):
+            worst = min(worst, stability_margin(wheels + list(feet), cog))
+    return worst

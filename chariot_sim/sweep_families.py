@@ -21,9 +21,9 @@ it runs.
 
 - ``piecewise``: constant (v, omega) segments of 0.5-5 s, up to and beyond saturation
   (|v| <= 1.2 m/s, |omega| <= 1.5 rad/s; each component zero with probability 0.2);
-- ``joystick``: a thumb stick: a smooth random walk (Ornstein-Uhlenbeck, time constant
-  1.5 s) of the stick in [-1, 1]^2 plus per-cycle noise, scaled to 0.6 m/s and 1.0 rad/s, so
-  the command changes every cycle;
+- ``joystick``: a thumb stick: a random walk (Ornstein-Uhlenbeck, time constant 1.5 s) of
+  where the thumb aims in [-1, 1]^2, followed by the stick with a 0.25 s lag, plus per-cycle
+  noise, scaled to 0.6 m/s and 1.0 rad/s, so the command changes a little every cycle;
 - ``reversal``: abrupt sign changes of a straight or curved command every 1-4 s;
 - ``spin_flip``: turn in place, flipping the sense every 0.5-3 s (|omega| 0.2-1.5 rad/s);
 - ``saturation``: the sustained-speed commands of ``chariot-paper`` (even runs straight at
@@ -64,16 +64,20 @@ def piecewise(rng: random.Random, cycles: int, dt: float, index: int) -> list[Co
 
 def joystick(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
     """A thumb stick: a smooth random walk with noise; a new command every cycle."""
-    tau, sigma, noise = 1.5, 0.6, 0.01
-    sx, sy = rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.8)
+    tau, sigma, thumb, noise = 1.5, 0.6, 0.25, 0.01
+    target = [rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.8)]
+    stick = list(target)
     decay = math.exp(-dt / tau)
     kick = sigma * math.sqrt(1.0 - decay * decay)
+    follow = 1.0 - math.exp(-dt / thumb)
     out: list[Command] = []
     for _ in range(cycles):
-        sx = max(-1.0, min(1.0, decay * sx + kick * rng.gauss(0.0, 1.0)))
-        sy = max(-1.0, min(1.0, decay * sy + kick * rng.gauss(0.0, 1.0)))
-        out.append((0.6 * (sy + noise * rng.gauss(0.0, 1.0)),
-                    1.0 * (sx + noise * rng.gauss(0.0, 1.0))))
+        for axis in (0, 1):
+            target[axis] = max(-1.0, min(1.0, decay * target[axis]
+                                         + kick * rng.gauss(0.0, 1.0)))
+            stick[axis] += follow * (target[axis] - stick[axis])
+        out.append((0.6 * (stick[1] + noise * rng.gauss(0.0, 1.0)),
+                    1.0 * (stick[0] + noise * rng.gauss(0.0, 1.0))))
     return out
 
 

@@ -17,15 +17,24 @@ Property tests over random piecewise-constant command sequences (hypothesis).
 
 Both gaits: never two legs of one group off the ground, never more swinging legs than groups,
 no supporting foot outside its workspace (guard on); the free gait never halts (restricted
-speed below 1% of a nonzero command for more than 1 s).
+speed below 1% of a nonzero command for more than 1 s).  The velocity-aware gait ``free_va``
+(with its blended swing and with the rectangular one) keeps every invariant of ``free``, and
+its minimum stability margin stays within 5 mm of the paper's rule's under the same commands.
 """
 
 from __future__ import annotations
 
-from conftest import run_segments
-from hypothesis import given, HealthCheck, settings, strategies as st
+import dataclasses
+import functools
+import math
 
-from chariot_gait.config import ChariotConfig
+from conftest import run_segments, RunStats
+from hypothesis import given, HealthCheck, settings, strategies as st
+import pytest
+
+from chariot_gait.config import ChariotConfig, GaitParams
+from chariot_gait.stability import worst_margin
+from chariot_model.geometry import RobotGeometry
 
 SPEED = st.floats(min_value=-1.2, max_value=1.2, allow_nan=False)
 RATE = st.floats(min_value=-1.5, max_value=1.5, allow_nan=False)
@@ -36,6 +45,8 @@ SEGMENT = st.tuples(
 SEQUENCES = st.lists(SEGMENT, min_size=1, max_size=8)
 PROPERTY = settings(max_examples=60, deadline=None,
                     suppress_health_check=[HealthCheck.function_scoped_fixture])
+VA_PROPERTY = settings(max_examples=30, deadline=None,
+                       suppress_health_check=[HealthCheck.function_scoped_fixture])
 
 
 @PROPERTY
@@ -63,3 +74,65 @@ def test_creep_properties(cfg: ChariotConfig,
     assert stats.max_swing <= 1
     assert stats.workspace_violations == 0
     assert all(out.stability_margin > 0.0 for out in stats.outputs)
+
+
+def check_free_invariants(stats: RunStats) -> None:
+    """The invariants the paper's free gait keeps (one swing per group, workspace, no halt)."""
+    assert stats.group_violations == 0
+    assert stats.max_swing <= 2
+    assert stats.workspace_violations == 0
+    assert stats.longest_halt <= 1.0, f'halted {stats.longest_halt:.2f} s'
+    for out in stats.outputs:
+        assert abs(out.v) <= abs(out.cmd_v) and abs(out.omega) <= abs(out.cmd_omega)
+        assert math.isfinite(out.v) and math.isfinite(out.omega)
+        assert out.stability_margin > 0.0
+        for leg in out.legs:
+            assert all(math.isfinite(value) for value in (leg.x, leg.y, leg.z, leg.vx, leg.vy,
+                                                          leg.vz))
+            assert 0.0 <= leg.z <= 0.15 + 1e-9
+            assert math.hypot(leg.vx, leg.vy, leg.vz) <= 0.5 + 1e-9 or leg.phase.value == \
+                'support'
+
+
+@functools.lru_cache(maxsize=1)
+def two_leg_margin(robot: RobotGeometry, groups: tuple[tuple[str, ...], ...]) -> float:
+    """
+    The paper's minimum margin (Fig. 2): wheels + one foot of each group, worst points.
+
+    Every gait with one swing per group and its feet in their workspaces keeps at least
+    this; the paper's rule reaches it (0.068 m for Chariot 3, the sweeps' minimum margin).
+    """
+    return worst_margin(robot, groups, 13)
+
+
+def va_params(cfg: ChariotConfig, swing_path: str) -> GaitParams:
+    """Gait free_va with the given swing path."""
+    return dataclasses.replace(cfg.gait('free_va'), swing_path=swing_path)
+
+
+@VA_PROPERTY
+@given(sequence=SEQUENCES)
+@pytest.mark.parametrize('swing_path', ['blended', 'rectangular'])
+def test_velocity_aware_properties(cfg: ChariotConfig, swing_path: str,
+                                   sequence: list[tuple[float, float, float]]) -> None:
+    """free_va under arbitrary commands: free's invariants, the paper's margin within 5 mm."""
+    stats = run_segments(cfg, va_params(cfg, swing_path), sequence + [(2.0, 0.3, 0.0)])
+    check_free_invariants(stats)
+    assert min(o.stability_margin for o in stats.outputs) >= two_leg_margin(cfg.robot, cfg.gait('free').groups) - 0.005
+
+
+JOYSTICK = st.lists(st.tuples(st.floats(-0.05, 0.05), st.floats(-0.08, 0.08)),
+                    min_size=50, max_size=400)
+
+
+@VA_PROPERTY
+@given(steps=JOYSTICK, start=st.tuples(st.floats(-1.0, 1.0), st.floats(-1.5, 1.5)))
+def test_velocity_aware_joystick(cfg: ChariotConfig, steps: list[tuple[float, float]],
+                                 start: tuple[float, float]) -> None:
+    """A command that changes every cycle (thumb stick) keeps the invariants too."""
+    v, omega = start
+    segments = []
+    for dv, domega in steps:
+        v, omega = max(-1.2, min(1.2, v + dv)), max(-1.5, min(1.5, omega + domega))
+        segments.append((0.03, v, omega))
+    check_free_invariants(run_segments(cfg, cfg.gait('free_va'), segments + [(2.0, 0.3, 0.0)]))

@@ -1,0 +1,166 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""chariot-sweep: command families, run rows, aggregates, outputs, pool and Ray executors."""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from chariot_model.params_file import read_parameter_file
+from chariot_sim import sweep
+from chariot_sim.sweep_families import commands, FAMILIES
+
+ROOT = Path(__file__).resolve().parent.parent
+CONFIG = ROOT / 'config' / 'chariot3.yaml'
+DT = 0.03
+TIMINGS = set(sweep.TIMING_KEYS)
+
+
+def untimed(report: dict) -> dict:  # type: ignore[type-arg]
+    """sweep.json without the wall-clock fields (the only ones that vary run to run)."""
+    rows = [{k: v for k, v in row.items() if k not in TIMINGS} for row in report['rows']]
+    agg = {g: {f: {k: v for k, v in a.items() if not k.startswith('step_')}
+               for f, a in fams.items()} for g, fams in report['aggregate'].items()}
+    return {'rows': rows, 'aggregate': agg}
+
+
+@pytest.mark.parametrize('family', sorted(FAMILIES))
+def test_families_are_seeded(family: str) -> None:
+    """Same seed and index: the same commands; another index or seed: others (but saturation)."""
+    a = commands(family, 3, 5, 400, DT)
+    assert a == commands(family, 3, 5, 400, DT)
+    assert len(a) == 400 and all(math.isfinite(v) and math.isfinite(w) for v, w in a)
+    if family != 'saturation':
+        assert a != commands(family, 3, 6, 400, DT)
+        assert a != commands(family, 4, 5, 400, DT)
+
+
+def test_family_shapes() -> None:
+    """Joystick changes every cycle; piecewise goes beyond saturation; flips reverse."""
+    stick = commands('joystick', 0, 0, 500, DT)
+    assert all(a != b for a, b in zip(stick, stick[1:]))
+    assert max(abs(v - w) for (v, _), (w, _) in zip(stick, stick[1:])) < 0.06
+    piece = [c for i in range(20) for c in commands('piecewise', 0, i, 1333, DT)]
+    assert max(abs(v) for v, _ in piece) > 1.0 and max(abs(w) for _, w in piece) > 1.2
+    flips = commands('spin_flip', 0, 0, 1333, DT)
+    assert all(v == 0.0 for v, _ in flips) and {w > 0 for _, w in flips} == {True, False}
+    rev = commands('reversal', 0, 0, 1333, DT)
+    assert {v > 0 for v, _ in rev} == {True, False}
+    assert commands('saturation', 0, 0, 3, DT) == [(2.0, 0.0)] * 3
+    assert commands('saturation', 0, 1, 3, DT) == [(0.0, 3.0)] * 3
+
+
+def spec(gait: str, family: str, index: int = 0, duration: float = 6.0) -> sweep.RunSpec:
+    """One kinematic run of the shipped configuration."""
+    return sweep.RunSpec(gait=gait, family=family, index=index, seed=1, duration=duration,
+                         engine='kinematic', document=read_parameter_file(CONFIG))
+
+
+def test_run_row() -> None:
+    """A run row: no violations, finite output, tracking between 0 and 1, timings."""
+    row = sweep.run_one(spec('free_va', 'saturation', 0, 20.0))
+    assert row['cycles'] == round(20.0 / DT)
+    assert row['group_violations'] == 0 and row['workspace_violations'] == 0
+    assert row['finite_output'] and not row['halt_over_1s']
+    assert row['cmd_distance_m'] == pytest.approx(2.0 * row['duration_s'])
+    assert 0.15 < row['tracking_distance'] < 0.25          # ~0.4 m/s of a 2 m/s command
+    assert row['travel_vs_restricted'] == pytest.approx(1.0)   # kinematic: exactly as told
+    assert row['tracking_turn'] is None
+    assert row['min_margin_m'] > 0.06
+    assert row['step_p99_us'] >= row['step_p50_us'] > 0.0
+
+
+def test_aggregate_counts() -> None:
+    """The aggregate counts runs with halts and violations and sums tracking."""
+    rows = [sweep.run_one(spec('free', 'reversal', i, 4.0)) for i in range(3)]
+    rows[1] = dict(rows[1], halt_over_1s=True, longest_stall_s=2.5, group_violations=3)
+    agg = sweep.aggregate(rows)['free']['reversal']
+    assert agg['runs'] == 3 and agg['runs_halt_over_1s'] == 1
+    assert agg['longest_stall_s'] == 2.5 and agg['runs_group_violations'] == 1
+    assert agg['min_margin_m'] == min(r['min_margin_m'] for r in rows)
+    assert agg['tracking_distance'] == pytest.approx(
+        sum(r['distance_m'] for r in rows) / sum(r['cmd_distance_m'] for r in rows))
+
+
+def run_main(tmp_path: Path, *extra: str) -> tuple[int, dict, str]:  # type: ignore[type-arg]
+    """Run chariot-sweep on a small campaign; return code, sweep.json and stderr."""
+    err = io.StringIO()
+    code = sweep.main(['--gait', 'free,free_va', '--family', 'joystick,spin_flip',
+                       '--runs', '2', '--duration', '3', '--seed', '7', '--config', str(CONFIG),
+                       '--out', str(tmp_path), *extra], stderr=err)
+    report = json.loads((tmp_path / 'sweep.json').read_text()) if code == 0 else {}
+    return code, report, err.getvalue()
+
+
+def test_cli_outputs_and_pool_equals_serial(tmp_path: Path) -> None:
+    """sweep.json, the plots and the progress bar; a pool of 2 gives the serial result."""
+    code, serial, err = run_main(tmp_path / 'serial', '--workers', '1')
+    assert code == 0
+    assert '8/8 runs' in err
+    assert (tmp_path / 'serial' / 'stalls.png').stat().st_size > 0
+    assert (tmp_path / 'serial' / 'tracking.png').stat().st_size > 0
+    assert [(r['gait'], r['family'], r['index']) for r in serial['rows']] == [
+        (g, f, i) for g in ('free', 'free_va') for f in ('joystick', 'spin_flip')
+        for i in range(2)]
+    assert set(serial['aggregate']) == {'free', 'free_va'}
+    code, pooled, _ = run_main(tmp_path / 'pool', '--workers', '2', '--no-plots')
+    assert code == 0 and pooled['executor'] == 'pool'
+    assert untimed(pooled) == untimed(serial)
+
+
+def test_ray_local_cluster_equals_pool(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """--ray local: a small Ray cluster on this machine gives the pool's result."""
+    pytest.importorskip('ray', reason='ray is in requirements-dev.txt (the [ray] extra)')
+    monkeypatch.setenv('RAY_USAGE_STATS_ENABLED', '0')
+    code, pooled, _ = run_main(tmp_path / 'pool', '--workers', '2', '--no-plots')
+    assert code == 0
+    code, rayed, err = run_main(tmp_path / 'ray', '--workers', '2', '--no-plots',
+                                '--ray', 'local')
+    assert code == 0, err
+    assert rayed['executor'] == 'ray'
+    assert untimed(rayed) == untimed(pooled)
+
+
+@pytest.mark.parametrize('args, message', [
+    (['--family', 'zigzag'], 'unknown family'),
+    (['--gait', 'fast'], 'unknown gait'),
+    (['--runs', '0'], 'must be > 0'),
+    (['--duration', 'nan'], 'must be > 0'),
+])
+def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: list[str],
+                   message: str) -> None:
+    """Bad arguments: one line on stderr, exit code 2."""
+    base = {'--gait': 'free', '--family': 'joystick', '--runs': '1', '--duration': '1'}
+    for key, value in zip(args[::2], args[1::2]):
+        base[key] = value
+    argv = [item for pair in base.items() for item in pair] + ['--out', str(tmp_path)]
+    assert sweep.main(argv) == 2
+    err = capsys.readouterr().err
+    assert message in err and err.count('\n') == 1 and err.startswith('chariot-sweep: error:')
+
+
+def test_bad_config(tmp_path: Path) -> None:
+    """A configuration that does not load is a one-line error, exit code 2."""
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text('gait: [1, 2\n', encoding='utf-8')
+    err = io.StringIO()
+    assert sweep.main(['--gait', 'free', '--family', 'joystick', '--runs', '1', '--config',
+                       str(bad), '--out', str(tmp_path / 'o')], stderr=err) == 2
+    assert err.getvalue().startswith('chariot-sweep: error: bad configuration')

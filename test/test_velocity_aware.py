@@ -1,0 +1,174 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The velocity-aware rule of gait ``free_va``: Eqs. VA-1, VA-2, VA-4 and its sustained speeds."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import pytest
+
+from chariot_gait.config import ChariotConfig, ConfigError, GaitParams, load_config, SwingParams
+from chariot_gait.gait import blended_path, FreeGait
+from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
+from chariot_gait.velocity_aware import (bin_direction, candidate_points, centre_landing,
+                                         direction_bin, landing_point as va_landing,
+                                         Steadiness, sustained_scale, swing_time)
+from chariot_sim.paper import run, window_mean
+
+SWING = SwingParams(h_lift=0.15, v_up=0.5, v_r=0.5, v_down=0.5)
+DIRECTIONS = [Direction.of(1.0, 0.0), Direction.of(-1.0, 0.0), Direction.of(0.0, 1.0),
+              Direction.of(0.0, -1.0), Direction.of(0.3, 0.5), Direction.of(-0.6, 0.2),
+              Direction.of(1.0, 1.5)]
+
+
+def test_sustained_scale_by_hand(cfg: ChariotConfig) -> None:
+    """(VA-1) for a straight stroke: k = l_max / (l_dot (T_up + L / v_r + T_down + T_cr))."""
+    ws = cfg.robot.legs[0].workspace
+    traj = momentary_trajectory(ws, Direction.of(1.0, 0.0), 0.46, 0.50)   # lateral 0.30 m
+    stroke = math.sqrt(0.6 ** 2 - 0.3 ** 2) + 0.3 * math.tan(math.radians(20.0))
+    assert traj.l_max == pytest.approx(stroke, abs=1e-9)
+    assert swing_time(traj, SWING, None, 0.06) == pytest.approx(0.3 + stroke / 0.5 + 0.3 + 0.06)
+    assert sustained_scale(traj, SWING, None, 0.06) == pytest.approx(
+        stroke / (0.66 + stroke / 0.5))
+    outside = momentary_trajectory(ws, Direction.of(1.0, 0.0), 0.0, 0.0)
+    assert sustained_scale(outside, SWING, None, 0.06) == 0.0
+
+
+def test_candidates_lie_inside(cfg: ChariotConfig) -> None:
+    """The (VA-2) grid keeps ``inset`` from every border."""
+    ws = cfg.robot.legs[3].workspace
+    points = candidate_points(ws, 5, 0.02)
+    assert len(points) == 25
+    for x, y in points:
+        assert ws.contains(x, y, tol=-0.02 + 1e-9)
+
+
+@pytest.mark.parametrize('direction', DIRECTIONS, ids=str)
+def test_va_landing_sustains_at_least_the_centre(cfg: ChariotConfig,
+                                                 direction: Direction) -> None:
+    """(VA-2) picks a landing whose stroke sustains at least the paper's centre landing."""
+    params = cfg.gait('free_va')
+    for leg in cfg.robot.legs:
+        ws = leg.workspace
+        index = direction_bin(direction, params.direction_bin_deg)
+        exact = bin_direction(index, params.direction_bin_deg)
+        xd = va_landing(ws, exact, SWING, None, dataclasses.replace(params), True)
+        assert ws.contains(*xd)
+        k_va = sustained_scale(momentary_trajectory(ws, exact, *xd), SWING, None, params.t_cr)
+        centre = momentary_trajectory(ws, exact, *ws.centre)
+        k_paper = sustained_scale(momentary_trajectory(ws, exact, *centre.point_at(0.0)),
+                                  SWING, None, params.t_cr)
+        assert k_va >= k_paper * 0.99, (leg.name, k_va, k_paper)
+
+
+def test_va_landing_straight_takes_the_long_chord(cfg: ChariotConfig) -> None:
+    """Straight ahead the longest chord runs next to r_min: lateral offset about 0.30 m."""
+    params = cfg.gait('free_va')
+    ws = cfg.robot.legs[0].workspace
+    x, y = va_landing(ws, Direction.of(1.0, 0.0), SWING, None, params, True)
+    assert 0.30 <= y - ws.base_y <= 0.30 + 2 * params.landing_inset
+    paper = landing_point(ws, Direction.of(1.0, 0.0))
+    assert paper[1] - ws.base_y == pytest.approx(0.45 * math.cos(math.radians(20.0)))
+
+
+def test_centre_landing_is_the_papers_within_the_bin(cfg: ChariotConfig) -> None:
+    """While the command changes (VA-4), x_d is the paper's, for the bin's direction."""
+    ws = cfg.robot.legs[1].workspace
+    direction = Direction.of(0.4, 0.3)
+    index = direction_bin(direction, 1.0)
+    exact = bin_direction(index, 1.0)
+    q = landing_point(ws, exact)
+    xd = centre_landing(ws, index, 1.0, 0.005)
+    assert math.dist(q, xd) == pytest.approx(0.005, abs=1e-6)
+    assert math.dist(xd, landing_point(ws, direction)) < 0.02
+
+
+def test_direction_bins() -> None:
+    """Bins of atan2(omega, v) round-trip to the direction at their middle."""
+    for direction in DIRECTIONS:
+        index = direction_bin(direction, 1.0)
+        middle = bin_direction(index, 1.0)
+        assert abs(math.degrees(math.atan2(middle.omega, middle.v))
+                   - math.degrees(math.atan2(direction.omega, direction.v))) <= 0.5 + 1e-9
+
+
+def test_steadiness() -> None:
+    """(VA-4): steady after ``hold`` within the band; a turn beyond it starts over."""
+    steady = Steadiness(tolerance=math.radians(3.0), hold=0.09)
+    straight, slight, turned = Direction.of(1, 0), Direction.of(1, 0.03), Direction.of(1, 0.2)
+    assert [steady.update(d, 0.03) for d in (straight, slight, straight, slight)] == \
+        [False, False, False, True]
+    assert not steady.update(turned, 0.03)
+    assert steady.time == 0.0
+
+
+def test_config_rejects_bad_settings(cfg: ChariotConfig) -> None:
+    """Unknown rule or path names and out-of-range values are one-line ConfigErrors."""
+    base = cfg.gait('free_va')
+    for change in ({'lift_rule': 'fast'}, {'swing_path': 'round'}, {'landing_candidates': 1},
+                   {'landing_inset': 0.0}, {'landing_shift': 0.2}, {'direction_bin_deg': 0.0},
+                   {'steady_time': -1.0}, {'blend_clearance': 0.0}, {'blend_run': -0.1}):
+        with pytest.raises(ConfigError):
+            dataclasses.replace(base, **change)
+
+
+def test_blend_clearance_below_lift_height(tmp_path, cfg: ChariotConfig) -> None:  # noqa: ANN001
+    """A clearance at or above h_lift is rejected when the file is loaded."""
+    from conftest import ROOT
+    text = (ROOT / 'config' / 'chariot3.yaml').read_text(encoding='utf-8')
+    bad = text.replace('blend_clearance: 0.03', 'blend_clearance: 0.15')
+    assert bad != text
+    path = tmp_path / 'bad.yaml'
+    path.write_text(bad, encoding='utf-8')
+    with pytest.raises(ConfigError, match='blend_clearance'):
+        load_config(path)
+
+
+def test_paper_rule_is_the_default_of_free(cfg: ChariotConfig) -> None:
+    """``free`` runs the paper's rule and swing; ``free_va`` the new ones."""
+    assert (cfg.gait('free').lift_rule, cfg.gait('free').swing_path) == ('paper', 'rectangular')
+    assert (cfg.gait('free_va').lift_rule, cfg.gait('free_va').swing_path) == \
+        ('velocity_aware', 'blended')
+    assert blended_path(cfg.swing, cfg.gait('free')) is None
+
+
+def sustained(cfg: ChariotConfig, params: GaitParams) -> tuple[float, float]:
+    """chariot-paper's sustained straight speed and turn in place (mean over 20-60 s)."""
+    dt = params.period
+    v = window_mean(run(cfg, params, [(60.0, 2.0, 0.0)], dt), 1, 20.0, 60.0, dt)
+    w = window_mean(run(cfg, params, [(60.0, 0.0, 3.0)], dt), 2, 20.0, 60.0, dt)
+    return v, w
+
+
+def test_sustained_speeds_beat_the_paper(cfg: ChariotConfig) -> None:
+    """Table 1's swing, lift height, workspace and t_cr: >= 0.40 m/s and >= 0.47 rad/s."""
+    paper = sustained(cfg, cfg.gait('free'))
+    new = sustained(cfg, cfg.gait('free_va'))
+    rule_only = sustained(cfg, dataclasses.replace(cfg.gait('free_va'),
+                                                   swing_path='rectangular'))
+    assert paper == pytest.approx((0.322, 0.376), abs=0.002)
+    assert new[0] >= 0.40 and new[1] >= 0.47
+    assert rule_only[0] >= paper[0] and rule_only[1] >= paper[1] + 0.03
+
+
+def test_same_command_same_output(cfg: ChariotConfig) -> None:
+    """The landing tables are per process; two gaits under one command agree exactly."""
+    a = FreeGait(cfg.robot, cfg.swing, cfg.gait('free_va'))
+    b = FreeGait(cfg.robot, cfg.swing, cfg.gait('free_va'))
+    for k in range(400):
+        command = (0.5, 0.4 * math.sin(0.01 * k))
+        assert a.step(*command, 0.03) == b.step(*command, 0.03)
