@@ -121,7 +121,8 @@ def main() -> None:
         ref = percentiles(time_reference(20000))
         samples = time_steps(gait_name, family.__getitem__, len(family))
         med, p99, worst = percentiles(samples[200:])
-        print(f'gait step [{gait_name}, chariot-sweep joystick family]: median {med * 1e6:.1f} us, '
+        print(f'gait step [{gait_name}, chariot-sweep joystick family]: median '
+              f'{med * 1e6:.1f} us, '
               f'p99 {p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us over {len(samples) - 200} '
               f'steps (target p99 <= 100 us); reference p99 {ref[1] * 1e6:.1f} us: '
               f'p99 / reference p99 = {p99 / ref[1]:.1f}')

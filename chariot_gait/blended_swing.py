@@ -84,7 +84,7 @@ class BlendedPath:
         return rem >= self.run + (self.h_lift - z) / self.slope - _EPS
 
     def ramp_start(self, rem: float) -> float:
-        """The height from which a foot ``rem`` from x_d has room to ramp (step 2)."""
+        """Return the height from which a foot ``rem`` from x_d has room to ramp (step 2)."""
         return self.h_lift - self.slope * (rem - self.run)
 
     def descent_run(self, peak: float) -> float:
@@ -125,7 +125,7 @@ class BlendedPath:
 
     def velocity(self, phase: str, x: float, y: float, z: float, peak: float,
                  target: tuple[float, float]) -> tuple[float, float, float]:
-        """The foot's velocity [m/s] relative to the body in ``phase`` at (x, y, z)."""
+        """Return the foot's velocity [m/s] relative to the body in ``phase`` at (x, y, z)."""
         if phase == 'lift' and z < self.h_clear:
             return 0.0, 0.0, self.v_up
         if phase == 'place':

@@ -149,7 +149,7 @@ class _GroupState:
 
 
 def blended_path(swing: SwingParams, params: GaitParams) -> BlendedPath | None:
-    """The blended swing of setting ``swing_path`` (None: the rectangular swing of Eq. 3)."""
+    """Build the blended swing of ``swing_path`` (None: the rectangular swing of Eq. 3)."""
     if params.swing_path != 'blended':
         return None
     return BlendedPath(h_lift=swing.h_lift, h_clear=params.blend_clearance,

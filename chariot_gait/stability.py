@@ -82,7 +82,7 @@ def workspace_grid(ws: Workspace, count: int) -> list[Point]:
 
 def worst_margin(robot: RobotGeometry, groups: Sequence[Sequence[str]], count: int) -> float:
     """
-    The least margin a grouped gait can reach (Fig. 2): one leg of every group swinging.
+    Return the least margin a grouped gait can reach (Fig. 2), one leg of each group up.
 
     Wheels plus, of every group, all legs but one, each foot anywhere in its workspace
     (sampled on :func:`workspace_grid`).  Any gait with at most one swing per group and its

@@ -75,7 +75,7 @@ def sustained_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | No
 
 
 def candidate_points(ws: Workspace, count: int, inset: float) -> list[tuple[float, float]]:
-    """A ``count`` x ``count`` grid of radii and angles, ``inset`` [m] inside the border."""
+    """Return a ``count`` x ``count`` grid of radii and angles, ``inset`` [m] inside."""
     r_lo, r_hi = ws.r_min + inset, ws.r_max - inset
     points = []
     for i in range(count):
@@ -94,7 +94,7 @@ def direction_bin(direction: Direction, bin_deg: float) -> int:
 
 
 def bin_direction(index: int, bin_deg: float) -> Direction:
-    """The direction at the middle of bin ``index`` (the one the landing table is for)."""
+    """Return the direction at the middle of bin ``index`` (its landing table's)."""
     angle = math.radians(index * bin_deg)
     return Direction.of(math.cos(angle), math.sin(angle))
 
@@ -107,7 +107,7 @@ def _turned(direction: Direction, degrees: float) -> Direction:
 @lru_cache(maxsize=LANDING_CACHE_SIZE)
 def centre_landing(ws: Workspace, index: int, bin_deg: float,
                    shift: float) -> tuple[float, float]:
-    """The paper's x_d for the direction of bin ``index``, ``shift`` [m] past Q (VA-4)."""
+    """Return the paper's x_d for bin ``index``'s direction, ``shift`` [m] past Q (VA-4)."""
     traj = momentary_trajectory(ws, bin_direction(index, bin_deg), *ws.centre)
     return traj.point_at(min(shift, 0.5 * traj.l_max))
 
@@ -134,7 +134,8 @@ def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
 
 
 def landing_point(ws: Workspace, direction: Direction, swing: SwingParams,
-                  path: BlendedPath | None, params: GaitParams, steady: bool) -> tuple[float, float]:
+                  path: BlendedPath | None, params: GaitParams,
+                  steady: bool) -> tuple[float, float]:
     """
     x_d of the velocity-aware rule: (VA-2) once the command is steady, else the centre's.
 

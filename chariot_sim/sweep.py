@@ -121,7 +121,7 @@ def _engine(spec: RunSpec, timed: Callable[[FreeGait], TimedGait]) -> tuple[Engi
 
 
 def quantile(samples: Sequence[float], q: float) -> float:
-    """The ``q`` quantile (nearest rank) of ``samples``; NaN when empty."""
+    """Return the nearest-rank ``q`` quantile of ``samples``; NaN when empty."""
     if not samples:
         return math.nan
     ordered = sorted(samples)
@@ -197,7 +197,7 @@ def aggregate(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
         groups.setdefault((row['gait'], row['family']), []).append(row)
     result: dict[str, dict[str, dict[str, Any]]] = {}
     for (gait, family), members in sorted(groups.items()):
-        def total(key: str) -> float:
+        def total(key: str, members: list[Mapping[str, Any]] = members) -> float:
             return sum(float(r[key]) for r in members)
         cmd_d, cmd_t = total('cmd_distance_m'), total('cmd_turn_rad')
         result.setdefault(gait, {})[family] = {
@@ -367,7 +367,7 @@ def _json_default(value: Any) -> Any:
 
 
 def _clean(row: dict[str, Any]) -> dict[str, Any]:
-    """NaN / inf timings (no samples) become None, so sweep.json is strict JSON."""
+    """Turn NaN / inf timings (no samples) into None, so sweep.json is strict JSON."""
     return {key: (None if isinstance(value, float) and not math.isfinite(value) else value)
             for key, value in row.items()}
 

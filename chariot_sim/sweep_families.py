@@ -63,7 +63,7 @@ def piecewise(rng: random.Random, cycles: int, dt: float, index: int) -> list[Co
 
 
 def joystick(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
-    """A thumb stick: a smooth random walk with noise; a new command every cycle."""
+    """Move a thumb stick: a smooth random walk with noise, a new command every cycle."""
     tau, sigma, thumb, noise = 1.5, 0.6, 0.25, 0.01
     target = [rng.uniform(-0.5, 0.5), rng.uniform(-0.2, 0.8)]
     stick = list(target)
@@ -97,7 +97,7 @@ def spin_flip(rng: random.Random, cycles: int, dt: float, index: int) -> list[Co
 
 
 def saturation(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
-    """A saturating straight command (even ``index``) or turn in place (odd)."""
+    """Hold a saturating straight command (even ``index``) or turn in place (odd)."""
     return [(2.0, 0.0) if index % 2 == 0 else (0.0, 3.0)] * cycles
 
 
@@ -111,6 +111,6 @@ FAMILIES: dict[str, Generator] = {
 
 
 def commands(family: str, seed: int, index: int, cycles: int, dt: float) -> list[Command]:
-    """The command of every cycle of run ``index`` of ``family`` under ``seed``."""
+    """Return the command of every cycle of run ``index`` of ``family`` under ``seed``."""
     rng = random.Random(f'{seed}:{family}:{index}')
     return FAMILIES[family](rng, cycles, dt, index)

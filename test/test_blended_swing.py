@@ -59,7 +59,7 @@ def test_never_faster_than_the_actuators(distance: float) -> None:
     """Relative to the body the foot never moves faster than max(v_up, v_r, v_down)."""
     dt = 0.001
     _, points = fly(PATH, distance, dt)
-    for a, b in zip(points, points[1:]):
+    for a, b in zip(points, points[1:], strict=False):
         assert math.dist(a, b) <= 0.5 * dt + 1e-9
 
 

@@ -77,7 +77,7 @@ def test_creep_properties(cfg: ChariotConfig,
 
 
 def check_free_invariants(stats: RunStats) -> None:
-    """The invariants the paper's free gait keeps (one swing per group, workspace, no halt)."""
+    """Check the invariants the paper's free gait keeps (one swing per group, no halt...)."""
     assert stats.group_violations == 0
     assert stats.max_swing <= 2
     assert stats.workspace_violations == 0
@@ -97,7 +97,7 @@ def check_free_invariants(stats: RunStats) -> None:
 @functools.lru_cache(maxsize=1)
 def two_leg_margin(robot: RobotGeometry, groups: tuple[tuple[str, ...], ...]) -> float:
     """
-    The paper's minimum margin (Fig. 2): wheels + one foot of each group, worst points.
+    Return the paper's minimum margin (Fig. 2): wheels + one foot per group, worst points.
 
     Every gait with one swing per group and its feet in their workspaces keeps at least
     this; the paper's rule reaches it (0.068 m for Chariot 3, the sweeps' minimum margin).
@@ -118,7 +118,8 @@ def test_velocity_aware_properties(cfg: ChariotConfig, swing_path: str,
     """free_va under arbitrary commands: free's invariants, the paper's margin within 5 mm."""
     stats = run_segments(cfg, va_params(cfg, swing_path), sequence + [(2.0, 0.3, 0.0)])
     check_free_invariants(stats)
-    assert min(o.stability_margin for o in stats.outputs) >= two_leg_margin(cfg.robot, cfg.gait('free').groups) - 0.005
+    bound = two_leg_margin(cfg.robot, cfg.gait('free').groups)
+    assert min(o.stability_margin for o in stats.outputs) >= bound - 0.005
 
 
 JOYSTICK = st.lists(st.tuples(st.floats(-0.05, 0.05), st.floats(-0.08, 0.08)),

@@ -55,8 +55,8 @@ def test_families_are_seeded(family: str) -> None:
 def test_family_shapes() -> None:
     """Joystick changes every cycle; piecewise goes beyond saturation; flips reverse."""
     stick = commands('joystick', 0, 0, 500, DT)
-    assert all(a != b for a, b in zip(stick, stick[1:]))
-    assert max(abs(v - w) for (v, _), (w, _) in zip(stick, stick[1:])) < 0.06
+    assert all(a != b for a, b in zip(stick, stick[1:], strict=False))
+    assert max(abs(v - w) for (v, _), (w, _) in zip(stick, stick[1:], strict=False)) < 0.06
     piece = [c for i in range(20) for c in commands('piecewise', 0, i, 1333, DT)]
     assert max(abs(v) for v, _ in piece) > 1.0 and max(abs(w) for _, w in piece) > 1.2
     flips = commands('spin_flip', 0, 0, 1333, DT)
@@ -148,7 +148,7 @@ def test_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str], args: lis
                    message: str) -> None:
     """Bad arguments: one line on stderr, exit code 2."""
     base = {'--gait': 'free', '--family': 'joystick', '--runs': '1', '--duration': '1'}
-    for key, value in zip(args[::2], args[1::2]):
+    for key, value in zip(args[::2], args[1::2], strict=True):
         base[key] = value
     argv = [item for pair in base.items() for item in pair] + ['--out', str(tmp_path)]
     assert sweep.main(argv) == 2
