@@ -32,7 +32,8 @@ import tempfile
 import time
 
 from chariot_gait.config import load_config
-from chariot_gait.gait import FreeGait
+from chariot_gait.gait import blended_path, FreeGait
+from chariot_gait.velocity_aware import prepare
 from chariot_model.resources import default_config_path
 from chariot_sim.scenario import main as scenario_main
 from chariot_sim.sweep_families import commands
@@ -117,6 +118,13 @@ def main() -> None:
           f'{p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us: p99 / median = {p99 / med:.1f} is '
           'the jitter of this machine itself')
     family = joystick_family(10, 2000)
+    cfg = load_config(default_config_path())
+    va = cfg.gait('free_va')
+    start = time.perf_counter()
+    bins = prepare([leg.workspace for leg in cfg.robot.legs], cfg.swing,
+                   blended_path(cfg.swing, va), va)
+    print(f'free_va landing tables: {bins} direction bins x {len(cfg.robot.legs)} legs '
+          f'tabulated in {time.perf_counter() - start:.2f} s at start-up (once per process)')
     for gait_name in ('free', 'free_va'):
         ref = percentiles(time_reference(20000))
         samples = time_steps(gait_name, family.__getitem__, len(family))

@@ -48,7 +48,7 @@ from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
 from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
-from chariot_model.geometry import LegGeometry, RobotGeometry, Workspace
+from chariot_model.geometry import LegGeometry, RobotGeometry
 from chariot_model.odometry import arc_delta
 
 
@@ -202,7 +202,9 @@ class FreeGait:
         self._direction: Direction | None = None
         self._last_command = (0.0, 0.0)
         self._landing: list[tuple[float, float]] = []
-        self._landing_cache: dict[tuple[Direction, bool], list[tuple[float, float]]] = {}
+        self._landing_cache: dict[Direction, list[tuple[float, float]]] = {}
+        # velocity_aware: (direction bin, steady) -> x_d of every leg (at most 2 x 361 bins)
+        self._va_cache: dict[tuple[int, bool], list[tuple[float, float]]] = {}
         self._steadiness = (velocity_aware.Steadiness(math.radians(params.steady_tolerance_deg),
                                                       params.steady_time)
                             if params.lift_rule == 'velocity_aware' else None)
@@ -221,22 +223,27 @@ class FreeGait:
 
     def landing_points(self, direction: Direction) -> list[tuple[float, float]]:
         """Target landing point x_d of every leg under ``direction`` (cached per direction)."""
-        key = (direction, self._va_active)
-        cached = self._landing_cache.get(key)
+        if self._steadiness is not None:
+            return self._va_landing_points(direction)
+        cached = self._landing_cache.get(direction)
         if cached is None:
             if len(self._landing_cache) > 64:
                 self._landing_cache.clear()
-            cached = [self._landing_point(leg.workspace, direction) for leg in self.robot.legs]
-            self._landing_cache[key] = cached
+            cached = [landing_point(leg.workspace, direction) for leg in self.robot.legs]
+            self._landing_cache[direction] = cached
         return cached
 
-    def _landing_point(self, ws: Workspace, direction: Direction) -> tuple[float, float]:
-        """x_d of setting ``lift_rule``: the paper's centre rule or (VA-2)."""
-        params = self.params
-        if self._steadiness is not None:
-            return velocity_aware.landing_point(ws, direction, self.swing, self._blended,
-                                                params, self._va_active)
-        return landing_point(ws, direction)
+    def _va_landing_points(self, direction: Direction) -> list[tuple[float, float]]:
+        """x_d of ``lift_rule: velocity_aware``: per direction bin, (VA-2) or the centre's."""
+        key = (velocity_aware.direction_bin(direction, self.params.direction_bin_deg),
+               self._va_active)
+        cached = self._va_cache.get(key)
+        if cached is None:
+            cached = [velocity_aware.landing_point(leg.workspace, key[0], self.swing,
+                                                   self._blended, self.params, key[1])
+                      for leg in self.robot.legs]
+            self._va_cache[key] = cached
+        return cached
 
     def support_margin(self) -> float:
         """Return the static stability margin [m] of the current support polygon (Fig. 2)."""

@@ -13,36 +13,40 @@
 # limitations under the License.
 
 """
-The velocity-aware landing rule (setting ``lift_rule: velocity_aware``, gait ``free_va``).
+The velocity-aware lift and landing rule (setting ``lift_rule: velocity_aware``, ``free_va``).
 
 The paper's landing point x_d (Sec. 2.2) is the entry point of the trajectory through the
-workspace centre, whatever the speed.  Sec. 5 names the limit: the speed a group sustains is
+workspace centre, whatever the motion.  Sec. 5 names the limit: the speed a group sustains is
 set by how long its support leg can carry the body while its partner returns.  Under a
 command direction (v, omega) each candidate trajectory c through the workspace has a stroke
 l_max(c) (Q -> R), a path speed l_dot(c) of Eq. 1 at the full command and a return chord
 |Q(c) R(c)| that the swing must cover.  A leg that lands at Q(c) supports for
 l_max(c) / (k l_dot(c)) at command scale k, and its partner's steady swing takes
-T_sw(c) = T_up + |Q(c) R(c)| / v_r + T_down + T_cr (Eqs. 3, 8).  Eq. 9 in steady state
-(each leg supports for the whole of its partner's swing) then allows
+T_sw(c) = T_up + |Q(c) R(c)| / v_r + T_down + T_cr (Eqs. 3, 8; (B-1) for the blended swing).
+Eq. 9 in steady state (each leg supports for the whole of its partner's swing) allows
 
     k(c) = l_max(c) / (l_dot(c) * T_sw(c))                                    (VA-1)
 
-and the rule lands at the entry point Q(c*) of the candidate c* = argmax k(c)      (VA-2)
+and the rule lands near the entry point of c* = argmax k(c)                    (VA-2)
 
 instead of the centre's.  Candidates are the trajectories through a grid of
-``landing_candidates`` radii x ``landing_candidates`` angles inside the workspace, kept
-``landing_inset`` from its border.  Only the command's direction enters (scaling keeps O), so
-the choice is a pure function of the direction, tabulated per ``direction_bin_deg`` bin of the
-direction angle atan2(omega, v) (one table per process, shared by every gait instance); the
-foot lands ``landing_inset`` downstream of Q(c*) so that the path of a command direction
-anywhere in the bin still enters the workspace there.
+``landing_candidates`` radii x ``landing_candidates`` angles kept ``landing_inset`` inside
+the workspace; the foot lands ``landing_shift`` past Q(c*).  (VA-3): a candidate counts with
+the least k over the directions of its bin's edges (and +-``landing_spread_deg``), the stroke
+measured from the landing point on, and not at all if that stroke is shorter than
+``land_early_stroke`` for one of them (the halt remedy would lift the foot again).  Only the
+direction enters (scaling keeps O), so the choice is a pure function of the direction,
+tabulated per ``direction_bin_deg`` bin of atan2(omega, v), one table per process.
 
-The lift rule itself stays Eqs. 3-7 evaluated at the command speed (``lift_rule_speed``
-irrelevant): see :func:`evaluation_scale`.
+(VA-4), :class:`Steadiness`: (VA-2) pays while the command holds and costs after a change, so
+the rule uses it only once the commanded direction has stayed within ``steady_tolerance_deg``
+for ``steady_time``; while the command changes it lands at the paper's x_d (of the bin's
+direction).  The lift decision itself is Eqs. 3-7 with (VA-2)'s landing points in Eq. 3.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 import math
@@ -112,41 +116,67 @@ def centre_landing(ws: Workspace, index: int, bin_deg: float,
     return traj.point_at(min(shift, 0.5 * traj.l_max))
 
 
+def ahead_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
+                t_cr: float) -> float:
+    """(VA-3): k of (VA-1) with the stroke still ahead of the foot, l_max - l, for l_max."""
+    if not traj.inside or traj.speed <= 0.0:
+        return 0.0
+    return (traj.l_max - traj.l) / (traj.speed * swing_time(traj, swing, path, t_cr))
+
+
 @lru_cache(maxsize=LANDING_CACHE_SIZE)
 def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
                   path: BlendedPath | None, t_cr: float, count: int, inset: float,
-                  shift: float, spread_deg: float) -> tuple[float, float]:
+                  shift: float, spread_deg: float, min_stroke: float) -> tuple[float, float]:
     direction = bin_direction(index, bin_deg)
-    neighbours = [_turned(direction, s) for s in (-spread_deg, spread_deg)] if spread_deg else []
-    best_k, best = -1.0, ws.centre
+    spreads = {0.0, 0.5 * bin_deg, -0.5 * bin_deg, spread_deg, -spread_deg}
+    directions = [_turned(direction, spread) for spread in sorted(spreads)]
+    best_k, best = 0.0, centre_landing(ws, index, bin_deg, shift)
     for x, y in candidate_points(ws, count, inset):
         traj = momentary_trajectory(ws, direction, x, y)
-        k = sustained_scale(traj, swing, path, t_cr)
-        if k <= best_k:
+        if sustained_scale(traj, swing, path, t_cr) <= best_k:
             continue
         here = traj.point_at(min(shift, 0.5 * traj.l_max))
-        for other in neighbours:   # (VA-3): the stroke must also hold if the command turns
-            k = min(k, sustained_scale(momentary_trajectory(ws, other, *here), swing, path,
-                                       t_cr))
+        k = math.inf
+        for other in directions:   # (VA-3): the stroke must hold over the bin and the spread
+            ahead = momentary_trajectory(ws, other, *here)
+            if ahead.l_max - ahead.l < min_stroke:
+                k = 0.0
+                break
+            k = min(k, ahead_scale(ahead, swing, path, t_cr))
         if k > best_k:   # land ``shift`` downstream of Q(c), so a nearby direction enters
             best_k, best = k, here
     return best
 
 
-def landing_point(ws: Workspace, direction: Direction, swing: SwingParams,
-                  path: BlendedPath | None, params: GaitParams,
-                  steady: bool) -> tuple[float, float]:
+def landing_point(ws: Workspace, index: int, swing: SwingParams, path: BlendedPath | None,
+                  params: GaitParams, steady: bool) -> tuple[float, float]:
     """
     x_d of the velocity-aware rule: (VA-2) once the command is steady, else the centre's.
 
-    Both come from per-bin tables (``params.direction_bin_deg``), ``landing_shift`` past Q.
+    ``index`` is the :func:`direction_bin` of the command (bins of ``direction_bin_deg``);
+    both landings lie ``landing_shift`` past Q of the bin's direction.
     """
-    index = direction_bin(direction, params.direction_bin_deg)
     if not steady:
         return centre_landing(ws, index, params.direction_bin_deg, params.landing_shift)
     return _best_landing(ws, index, params.direction_bin_deg, swing, path, params.t_cr,
                          params.landing_candidates, params.landing_inset, params.landing_shift,
-                         params.landing_spread_deg)
+                         params.landing_spread_deg, params.land_early_stroke)
+
+
+def prepare(workspaces: Sequence[Workspace], swing: SwingParams, path: BlendedPath | None,
+            params: GaitParams) -> int:
+    """
+    Tabulate every bin of both landings now (start-up cost, instead of ~10 ms per new bin).
+
+    Returns the number of bins tabulated per workspace.
+    """
+    bins = int(math.ceil(180.0 / params.direction_bin_deg))
+    for index in range(-bins, bins + 1):
+        for ws in workspaces:
+            for steady in (False, True):
+                landing_point(ws, index, swing, path, params, steady)
+    return 2 * bins + 1
 
 
 @dataclass

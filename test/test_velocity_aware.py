@@ -26,7 +26,7 @@ from chariot_gait.gait import blended_path, FreeGait
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
 from chariot_gait.velocity_aware import (bin_direction, candidate_points, centre_landing,
                                          direction_bin, landing_point as va_landing,
-                                         Steadiness, sustained_scale, swing_time)
+                                         prepare, Steadiness, sustained_scale, swing_time)
 from chariot_sim.paper import run, window_mean
 
 SWING = SwingParams(h_lift=0.15, v_up=0.5, v_r=0.5, v_down=0.5)
@@ -66,7 +66,7 @@ def test_va_landing_sustains_at_least_the_centre(cfg: ChariotConfig,
         ws = leg.workspace
         index = direction_bin(direction, params.direction_bin_deg)
         exact = bin_direction(index, params.direction_bin_deg)
-        xd = va_landing(ws, exact, SWING, None, dataclasses.replace(params), True)
+        xd = va_landing(ws, index, SWING, None, params, True)
         assert ws.contains(*xd)
         k_va = sustained_scale(momentary_trajectory(ws, exact, *xd), SWING, None, params.t_cr)
         centre = momentary_trajectory(ws, exact, *ws.centre)
@@ -79,7 +79,7 @@ def test_va_landing_straight_takes_the_long_chord(cfg: ChariotConfig) -> None:
     """Straight ahead the longest chord runs next to r_min: lateral offset about 0.30 m."""
     params = cfg.gait('free_va')
     ws = cfg.robot.legs[0].workspace
-    x, y = va_landing(ws, Direction.of(1.0, 0.0), SWING, None, params, True)
+    x, y = va_landing(ws, direction_bin(Direction.of(1.0, 0.0), 1.0), SWING, None, params, True)
     assert 0.30 <= y - ws.base_y <= 0.30 + 2 * params.landing_inset
     paper = landing_point(ws, Direction.of(1.0, 0.0))
     assert paper[1] - ws.base_y == pytest.approx(0.45 * math.cos(math.radians(20.0)))
@@ -95,6 +95,19 @@ def test_centre_landing_is_the_papers_within_the_bin(cfg: ChariotConfig) -> None
     xd = centre_landing(ws, index, 1.0, 0.005)
     assert math.dist(q, xd) == pytest.approx(0.005, abs=1e-6)
     assert math.dist(xd, landing_point(ws, direction)) < 0.02
+
+
+def test_prepare_fills_the_tables(cfg: ChariotConfig) -> None:
+    """prepare() tabulates every bin; a gait's landings are then table look-ups."""
+    params = cfg.gait('free_va')
+    path = blended_path(cfg.swing, params)
+    workspaces = [leg.workspace for leg in cfg.robot.legs]
+    assert prepare(workspaces, cfg.swing, path, params) == 361
+    gait = FreeGait(cfg.robot, cfg.swing, params)
+    direction = Direction.of(0.2, -0.7)
+    index = direction_bin(direction, params.direction_bin_deg)
+    assert gait.landing_points(direction) == [
+        va_landing(ws, index, cfg.swing, path, params, False) for ws in workspaces]
 
 
 def test_direction_bins() -> None:
