@@ -93,6 +93,7 @@ class GaitParams:
     landing_shift: float = 0.005    # [m] velocity_aware: landing this far past Q
     direction_bin_deg: float = 1.0  # [deg] velocity_aware: landing table resolution
     landing_spread_deg: float = 0.0  # [deg] velocity_aware: robustness to turns (VA-3)
+    landing_min_gain: float = 0.02  # [-] velocity_aware: (VA-2) only if k beats the centre's
     steady_tolerance_deg: float = 3.0  # [deg] velocity_aware: steady command band (VA-4)
     steady_time: float = 1.0        # [s] velocity_aware: steady this long before (VA-2)
     swing_path: str = 'rectangular'  # rectangular (Eq. 3) | blended (chariot_gait.blended_swing)
@@ -139,6 +140,9 @@ class GaitParams:
         require(0.0 <= self.landing_spread_deg <= 90.0,
                 f'{self.name}.landing_spread_deg must be in [0, 90], '
                 f'got {self.landing_spread_deg}')
+        finite('landing_min_gain', self.landing_min_gain)
+        require(0.0 <= self.landing_min_gain <= 1.0,
+                f'{self.name}.landing_min_gain must be in [0, 1], got {self.landing_min_gain}')
         finite('steady_tolerance_deg', self.steady_tolerance_deg)
         require(0.0 <= self.steady_tolerance_deg <= 180.0,
                 f'{self.name}.steady_tolerance_deg must be in [0, 180], '
@@ -232,6 +236,8 @@ def gait_from_params(params: Mapping[str, Any], name: str,
                                  get(params, f'{name}.direction_bin_deg', 1.0)),
         landing_spread_deg=finite(f'{name}.landing_spread_deg',
                                   get(params, f'{name}.landing_spread_deg', 0.0)),
+        landing_min_gain=finite(f'{name}.landing_min_gain',
+                                get(params, f'{name}.landing_min_gain', 0.02)),
         steady_tolerance_deg=finite(f'{name}.steady_tolerance_deg',
                                     get(params, f'{name}.steady_tolerance_deg', 3.0)),
         steady_time=finite(f'{name}.steady_time', get(params, f'{name}.steady_time', 1.0)),

@@ -127,24 +127,31 @@ def ahead_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
 @lru_cache(maxsize=LANDING_CACHE_SIZE)
 def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
                   path: BlendedPath | None, t_cr: float, count: int, inset: float,
-                  shift: float, spread_deg: float, min_stroke: float) -> tuple[float, float]:
+                  shift: float, spread_deg: float, min_stroke: float,
+                  min_gain: float) -> tuple[float, float]:
     direction = bin_direction(index, bin_deg)
     spreads = {0.0, 0.5 * bin_deg, -0.5 * bin_deg, spread_deg, -spread_deg}
     directions = [_turned(direction, spread) for spread in sorted(spreads)]
-    best_k, best = 0.0, centre_landing(ws, index, bin_deg, shift)
-    for x, y in candidate_points(ws, count, inset):
-        traj = momentary_trajectory(ws, direction, x, y)
-        if sustained_scale(traj, swing, path, t_cr) <= best_k:
-            continue
-        here = traj.point_at(min(shift, 0.5 * traj.l_max))
+
+    def robust(here: tuple[float, float]) -> float:
         k = math.inf
         for other in directions:   # (VA-3): the stroke must hold over the bin and the spread
             ahead = momentary_trajectory(ws, other, *here)
             if ahead.l_max - ahead.l < min_stroke:
-                k = 0.0
-                break
+                return 0.0
             k = min(k, ahead_scale(ahead, swing, path, t_cr))
-        if k > best_k:   # land ``shift`` downstream of Q(c), so a nearby direction enters
+        return k
+
+    centre = centre_landing(ws, index, bin_deg, shift)
+    k_centre = robust(centre)
+    best_k, best = k_centre * (1.0 + min_gain), centre
+    for x, y in candidate_points(ws, count, inset):
+        traj = momentary_trajectory(ws, direction, x, y)
+        if sustained_scale(traj, swing, path, t_cr) <= best_k:
+            continue
+        here = traj.point_at(min(shift, 0.5 * traj.l_max))   # ``shift`` past Q(c)
+        k = robust(here)
+        if k > best_k:
             best_k, best = k, here
     return best
 
@@ -161,7 +168,8 @@ def landing_point(ws: Workspace, index: int, swing: SwingParams, path: BlendedPa
         return centre_landing(ws, index, params.direction_bin_deg, params.landing_shift)
     return _best_landing(ws, index, params.direction_bin_deg, swing, path, params.t_cr,
                          params.landing_candidates, params.landing_inset, params.landing_shift,
-                         params.landing_spread_deg, params.land_early_stroke)
+                         params.landing_spread_deg, params.land_early_stroke,
+                         params.landing_min_gain)
 
 
 def prepare(workspaces: Sequence[Workspace], swing: SwingParams, path: BlendedPath | None,

@@ -154,6 +154,9 @@ def _gait_specs() -> tuple[ParamSpec, ...]:
         ParamSpec('free_va.landing_spread_deg', 0.0,
                   '[deg] velocity-aware free gait: landing must hold for turns this far (VA-3)',
                   0.0, 90.0),
+        ParamSpec('free_va.landing_min_gain', 0.02,
+                  '[-] velocity-aware free gait: land by (VA-2) only where its k beats the '
+                  "centre landing's by this fraction", 0.0, 1.0),
         ParamSpec('free_va.steady_tolerance_deg', 3.0,
                   '[deg] velocity-aware free gait: band of a steady command direction (VA-4)',
                   0.0, 180.0),

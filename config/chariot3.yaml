@@ -59,6 +59,7 @@ gait:
       landing_shift: 0.005       # [m] land this far past Q (a direction anywhere in the bin enters)
       direction_bin_deg: 1.0     # [deg] resolution of the landing table over atan2(omega, v)
       landing_spread_deg: 0.0    # [deg] (VA-3) the landing must also hold if the command turns
+      landing_min_gain: 0.02     # [-] (VA-2) only where its k beats the centre landing's by this
       steady_tolerance_deg: 3.0  # [deg] (VA-4) band of atan2(omega, v) a steady command stays in
       steady_time: 1.0           # [s] (VA-4) steady this long: land by (VA-2), else at the centre
       # Swing path: rectangular (Eq. 3: lift, move at v_r, place) | blended (moves toward x_d
