@@ -19,7 +19,9 @@ The paper's comparisons, reproduced with the kinematic engine (``chariot-paper``
   3.59) and of the mean |omega| over 10-20 s (paper: 4.40);
 - Fig. 3: ratio of the sustained speeds at a saturating straight command and at a saturating
   turn in place (theory: 3), averaged after a start-up window;
-- Fig. 2: minimum static stability margin of both gaits (paper: equal).
+- Fig. 2: minimum static stability margin of both gaits (paper: equal);
+- beyond the paper: the sustained speeds of the velocity-aware gait ``free_va`` and of its two
+  settings alone (``lift_rule``, ``swing_path``; docs/free-gait.md, "Faster than the paper").
 
 Prints one JSON document; ``docs/free-gait.md`` discusses the figures.
 """
@@ -85,6 +87,31 @@ def compare(cfg: ChariotConfig, creep: GaitParams, free: GaitParams) -> dict[str
     return result
 
 
+def sustained(cfg: ChariotConfig, params: GaitParams) -> dict[str, float]:
+    """Sustained straight speed and turn in place at a saturating command (20-60 s)."""
+    dt = params.period
+    return {
+        'sustained_straight': window_mean(run(cfg, params, [(60.0, 2.0, 0.0)], dt), 1, 20.0,
+                                          60.0, dt),
+        'sustained_turn_in_place': window_mean(run(cfg, params, [(60.0, 0.0, 3.0)], dt), 2,
+                                               20.0, 60.0, dt),
+    }
+
+
+def velocity_aware(cfg: ChariotConfig) -> dict[str, dict[str, float]]:
+    """Sustained speeds of free, free_va, and of free_va's two settings one at a time."""
+    free, va = cfg.gait('free'), cfg.gait('free_va')
+    return {
+        'free': sustained(cfg, free),
+        'free_blended_swing': sustained(cfg, dataclasses.replace(
+            free, swing_path='blended', blend_clearance=va.blend_clearance,
+            blend_run=va.blend_run)),
+        'free_va_rectangular_swing': sustained(cfg, dataclasses.replace(
+            va, swing_path='rectangular')),
+        'free_va': sustained(cfg, va),
+    }
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the comparisons as JSON, for the default settings and the paper's rules alone."""
     parser = argparse.ArgumentParser(prog='chariot-paper',
@@ -99,6 +126,8 @@ def main(argv: list[str] | None = None) -> int:
         'paper_rules_alone': compare(cfg, dataclasses.replace(cfg.gait('creep'), **paper_rules),
                                      dataclasses.replace(cfg.gait('free'), **paper_rules)),
     }
+    if 'free_va' in cfg.gaits:
+        report['velocity_aware'] = velocity_aware(cfg)
     print(json.dumps(report, indent=2, sort_keys=True))
     return 0
 

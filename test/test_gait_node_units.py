@@ -85,6 +85,18 @@ def test_build_config_matches_the_library_loader() -> None:
     assert cfg.settings.cmd_vel_timeout == 0.5
 
 
+def test_gait_type_free_va() -> None:
+    """gait_type: free_va runs the velocity-aware rule and blended swing of the file."""
+    values = defaults()
+    values['gait_type'] = 'free_va'
+    cfg = build_config(values)
+    assert cfg.gait == load_config(CONFIG).gait('free_va')
+    assert (cfg.gait.lift_rule, cfg.gait.swing_path) == ('velocity_aware', 'blended')
+    values['free_va.lift_rule'] = 'fastest'
+    with pytest.raises(ConfigError, match='lift_rule'):
+        build_config(values)
+
+
 @pytest.mark.parametrize(('name', 'value', 'needle'), [
     ('cmd_vel_timeout', 0.0, 'cmd_vel_timeout'),
     ('max_linear_speed', 0.0, 'max_linear_speed'),
@@ -164,6 +176,7 @@ def test_console_scripts() -> None:
     scripts = setup_scripts()
     assert scripts['gait_node'] == 'chariot_ros.gait_node:main'
     assert scripts['chariot-run'] == 'chariot_ros.run:main'
+    assert scripts['chariot-sweep'] == 'chariot_sim.sweep:main'
 
 
 def launch_nodes(path: Path) -> list[dict[str, object]]:
