@@ -141,7 +141,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     engine, gait = _engine(spec, TimedGait)
     tolerance = WORKSPACE_TOLERANCE.get(spec.engine, WORKSPACE_TOLERANCE['kinematic'])
     rows = []
-    distance = cmd_distance = turn = cmd_turn = restricted_distance = 0.0
+    distance = cmd_distance = turn = cmd_turn = restricted_distance = restricted_turn = 0.0
     prev = (0.0, 0.0, 0.0)
     finite = True
     try:
@@ -157,6 +157,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             cmd_distance += abs(cmd_v) * dt
             cmd_turn += abs(cmd_omega) * dt
             restricted_distance += abs(out.v) * dt
+            restricted_turn += abs(out.omega) * dt
         extra = {'body_contact': bool(getattr(engine, 'body_touched', False)),
                  'max_tilt_rad': float(getattr(engine, 'max_tilt', 0.0))}
     finally:
@@ -177,10 +178,11 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         'finite_output': finite,
         'distance_m': distance, 'cmd_distance_m': cmd_distance,
         'restricted_distance_m': restricted_distance,
-        'turn_rad': turn, 'cmd_turn_rad': cmd_turn,
+        'turn_rad': turn, 'cmd_turn_rad': cmd_turn, 'restricted_turn_rad': restricted_turn,
         'tracking_distance': _ratio(distance, cmd_distance),
         'tracking_turn': _ratio(turn, cmd_turn),
         'travel_vs_restricted': _ratio(distance, restricted_distance),
+        'turn_vs_restricted': _ratio(turn, restricted_turn),
         'step_p50_us': quantile(gait.samples, 0.5) * 1e6,
         'step_p99_us': quantile(gait.samples, 0.99) * 1e6,
         **extra,

@@ -82,7 +82,10 @@ def test_run_row() -> None:
     assert row['cmd_distance_m'] == pytest.approx(2.0 * row['duration_s'])
     assert 0.15 < row['tracking_distance'] < 0.25          # ~0.4 m/s of a 2 m/s command
     assert row['travel_vs_restricted'] == pytest.approx(1.0)   # kinematic: exactly as told
-    assert row['tracking_turn'] is None
+    assert row['tracking_turn'] is None and row['turn_vs_restricted'] is None
+    turn = sweep.run_one(spec('free_va', 'saturation', 1, 20.0))
+    assert turn['turn_vs_restricted'] == pytest.approx(1.0)
+    assert 0.1 < turn['tracking_turn'] < 0.2              # ~0.5 rad/s of a 3 rad/s command
     assert row['min_margin_m'] > 0.06
     assert row['step_p99_us'] >= row['step_p50_us'] > 0.0
 

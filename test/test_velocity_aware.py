@@ -23,6 +23,7 @@ import pytest
 
 from chariot_gait.config import ChariotConfig, ConfigError, GaitParams, load_config, SwingParams
 from chariot_gait.gait import blended_path, FreeGait
+from chariot_gait.stability import worst_margin
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
 from chariot_gait.velocity_aware import (bin_direction, candidate_points, centre_landing,
                                          direction_bin, landing_point as va_landing,
@@ -185,3 +186,15 @@ def test_same_command_same_output(cfg: ChariotConfig) -> None:
     for k in range(400):
         command = (0.5, 0.4 * math.sin(0.01 * k))
         assert a.step(*command, 0.03) == b.step(*command, 0.03)
+
+
+def test_worst_margin_is_the_papers_minimum(cfg: ChariotConfig) -> None:
+    """Fig. 2's bound: wheels + one foot per group at its worst point; both rules reach it."""
+    bound = worst_margin(cfg.robot, cfg.gait('free').groups, 9)
+    assert 0.06 < bound < 0.075
+    params = cfg.gait('free')
+    rows = run(cfg, params, [(10.0, 0.25, 0.0), (10.0, 0.10, -math.radians(10.0))],
+               params.period)
+    assert min(row[3] for row in rows) >= bound - 1e-9
+    with pytest.raises(ValueError, match='too many'):
+        worst_margin(cfg.robot, cfg.gait('creep').groups, 13)
