@@ -25,9 +25,11 @@ Every (gait, family, run index) is one run of ``duration`` seconds under the com
 :mod:`chariot_sim.sweep_families` (seeded by ``seed``, family and index only: both gaits see
 the same commands).  Runs go to a local process pool of ``workers`` processes (default: the
 CPU count; 1 runs in this process), or with ``--ray ADDRESS`` to a running Ray cluster
-(``--ray local`` starts one on this machine, without the dashboard).  Results are sorted by
-run, so ``sweep.json`` is the same for the same seed whichever way the runs went, except the
-wall-clock fields ``step_p50_us`` / ``step_p99_us`` (timings of this machine).
+(``--ray local`` starts one on this machine, without the dashboard; the nodes of a cluster need
+the same ``chariot`` installed, the parsed parameter file travels with every run).  Results are
+sorted by run, so ``sweep.json`` is the same for the same seed whichever way the runs went,
+except the wall-clock fields ``wall_time_s``, ``executor`` and the gait step times
+(``step_p50_us``, ``step_p99_us``, ``step_p99_max_us``: timings of this machine).
 
 Writes into ``DIR``: ``sweep.json`` (``rows``: one per run; ``aggregate``: per gait and family:
 runs with a halt over 1 s, the longest stall, runs with group or workspace violations, the
