@@ -25,7 +25,7 @@ offending key.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -34,7 +34,9 @@ from chariot_model.params_file import node_section, read_parameter_file, SHARED
 from chariot_model.schema import default_of, ParamSpec
 from chariot_model.validation import ConfigError, finite, get, positive, require
 
-GAIT_TYPES = ('free', 'creep')
+GAIT_TYPES = ('free', 'creep', 'free_va')
+LIFT_RULES = ('paper', 'velocity_aware')
+SWING_PATHS = ('rectangular', 'blended')
 LIFT_RULE_SPEEDS = ('max_previous_allowed', 'restricted', 'command')
 HALT_REMEDIES = ('none', 'land_early')
 
@@ -62,6 +64,43 @@ GAIT_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('creep.halt_remedy', 'none',
               'creep gait: its own halt_remedy (none: the rules of ref. [4] alone)',
               choices=HALT_REMEDIES),
+    ParamSpec('free_va.groups', ['fl fr', 'hl hr'],
+              'velocity-aware free gait: leg groups, each a string of leg names',
+              read_only=True),
+    ParamSpec('free_va.restrict_always', False,
+              'velocity-aware free gait: restrict also groups without a swinging leg'),
+    ParamSpec('free_va.lift_rule', 'velocity_aware',
+              'velocity-aware free gait: lift and landing rule: ' + ' | '.join(LIFT_RULES),
+              choices=LIFT_RULES),
+    ParamSpec('free_va.landing_candidates', 9,
+              '[-] velocity-aware free gait: candidate grid per axis (Eq. VA-2)', 2, 64),
+    ParamSpec('free_va.landing_inset', 0.02,
+              '[m] velocity-aware free gait: candidates this far inside the border',
+              0.0001, 0.05),
+    ParamSpec('free_va.landing_shift', 0.005,
+              '[m] velocity-aware free gait: landing this far past the entry point Q',
+              0.0001, 0.05),
+    ParamSpec('free_va.direction_bin_deg', 1.0,
+              '[deg] velocity-aware free gait: landing table resolution', 0.01, 10.0),
+    ParamSpec('free_va.swing_path', 'blended',
+              'velocity-aware free gait: swing path: ' + ' | '.join(SWING_PATHS),
+              choices=SWING_PATHS),
+    ParamSpec('free_va.blend_clearance', 0.03,
+              '[m] blended swing: height cleared before moving toward x_d', 0.001, 2.0),
+    ParamSpec('free_va.blend_run', 0.25,
+              '[m] blended swing: horizontal run of each ramp', 0.001, 2.0),
+    ParamSpec('free_va.landing_spread_deg', 0.0,
+              '[deg] velocity-aware free gait: landing must hold for turns this far (VA-3)',
+              0.0, 90.0),
+    ParamSpec('free_va.landing_min_gain', 0.02,
+              '[-] velocity-aware free gait: land by (VA-2) only where its k beats the '
+              "centre landing's by this fraction", 0.0, 1.0),
+    ParamSpec('free_va.steady_tolerance_deg', 3.0,
+              '[deg] velocity-aware free gait: band of a steady command direction (VA-4)',
+              0.0, 180.0),
+    ParamSpec('free_va.steady_time', 1.0,
+              '[s] velocity-aware free gait: steady this long before landing by (VA-2)',
+              0.0, 60.0),
     ParamSpec('lift_rule_speed', 'max_previous_allowed',
               'speed of the lift rule: ' + ' | '.join(LIFT_RULE_SPEEDS),
               choices=LIFT_RULE_SPEEDS),
@@ -126,6 +165,21 @@ class GaitParams:
     halt_remedy: str = _default('halt_remedy')
     halt_speed_ratio: float = _default('halt_speed_ratio')    # [-]
     land_early_stroke: float = _default('land_early_stroke')  # [m]
+    # The options of the velocity-aware rule and the blended swing (docs/free-gait.md): a gait
+    # runs the paper's rule and swing unless its block says otherwise; the tuning values are
+    # the free_va block's.
+    lift_rule: str = LIFT_RULES[0]       # paper (Eqs. 3-7, centre landing) | velocity_aware
+    landing_candidates: int = _default('free_va.landing_candidates')       # [-] (VA-2)
+    landing_inset: float = _default('free_va.landing_inset')               # [m]
+    landing_shift: float = _default('free_va.landing_shift')               # [m]
+    direction_bin_deg: float = _default('free_va.direction_bin_deg')       # [deg]
+    landing_spread_deg: float = _default('free_va.landing_spread_deg')     # [deg] (VA-3)
+    landing_min_gain: float = _default('free_va.landing_min_gain')         # [-]
+    steady_tolerance_deg: float = _default('free_va.steady_tolerance_deg')  # [deg] (VA-4)
+    steady_time: float = _default('free_va.steady_time')                   # [s]
+    swing_path: str = SWING_PATHS[0]     # rectangular (Eq. 3) | blended
+    blend_clearance: float = _default('free_va.blend_clearance')           # [m]
+    blend_run: float = _default('free_va.blend_run')                       # [m]
 
     def __post_init__(self) -> None:
         """Validate the gait settings."""
@@ -148,6 +202,43 @@ class GaitParams:
         finite('land_early_stroke', self.land_early_stroke)
         require(self.land_early_stroke > 0.0,
                 f'land_early_stroke must be > 0, got {self.land_early_stroke}')
+
+        require(self.lift_rule in LIFT_RULES,
+                f'{self.name}.lift_rule must be one of {LIFT_RULES}, got {self.lift_rule!r}')
+        require(isinstance(self.landing_candidates, int) and 2 <= self.landing_candidates <= 64,
+                f'{self.name}.landing_candidates must be an integer in [2, 64], '
+                f'got {self.landing_candidates!r}')
+        finite('landing_inset', self.landing_inset)
+        require(0.0 < self.landing_inset <= 0.05,
+                f'{self.name}.landing_inset must be in (0, 0.05] m, got {self.landing_inset}')
+        finite('landing_shift', self.landing_shift)
+        require(0.0 < self.landing_shift <= 0.05,
+                f'{self.name}.landing_shift must be in (0, 0.05] m, got {self.landing_shift}')
+        finite('direction_bin_deg', self.direction_bin_deg)
+        require(0.0 < self.direction_bin_deg <= 10.0,
+                f'{self.name}.direction_bin_deg must be in (0, 10], '
+                f'got {self.direction_bin_deg}')
+        finite('landing_spread_deg', self.landing_spread_deg)
+        require(0.0 <= self.landing_spread_deg <= 90.0,
+                f'{self.name}.landing_spread_deg must be in [0, 90], '
+                f'got {self.landing_spread_deg}')
+        finite('landing_min_gain', self.landing_min_gain)
+        require(0.0 <= self.landing_min_gain <= 1.0,
+                f'{self.name}.landing_min_gain must be in [0, 1], got {self.landing_min_gain}')
+        finite('steady_tolerance_deg', self.steady_tolerance_deg)
+        require(0.0 <= self.steady_tolerance_deg <= 180.0,
+                f'{self.name}.steady_tolerance_deg must be in [0, 180], '
+                f'got {self.steady_tolerance_deg}')
+        require(self.swing_path in SWING_PATHS,
+                f'{self.name}.swing_path must be one of {SWING_PATHS}, got {self.swing_path!r}')
+        finite('blend_clearance', self.blend_clearance)
+        require(self.blend_clearance > 0.0,
+                f'{self.name}.blend_clearance must be > 0, got {self.blend_clearance}')
+        finite('blend_run', self.blend_run)
+        require(self.blend_run > 0.0, f'{self.name}.blend_run must be > 0, got {self.blend_run}')
+        finite('steady_time', self.steady_time)
+        require(0.0 <= self.steady_time <= 60.0,
+                f'{self.name}.steady_time must be in [0, 60] s, got {self.steady_time}')
 
     def check_legs(self, robot: RobotGeometry) -> None:
         """Check that the groups name exactly the robot's legs."""
@@ -181,6 +272,9 @@ def _value(params: Mapping[str, Any], name: str, spec_name: str | None = None) -
     return spec.check(value)
 
 
+_FIELD_DEFAULTS = {f.name: f.default for f in fields(GaitParams)}
+
+
 def _present(params: Mapping[str, Any], dotted: str) -> bool:
     node: Any = params
     for part in dotted.split('.'):
@@ -210,6 +304,27 @@ def _groups(value: Any, key: str) -> tuple[tuple[str, ...], ...]:
     return tuple(groups)
 
 
+GAIT_OPTIONS = ('lift_rule', 'landing_candidates', 'landing_inset', 'landing_shift',
+                'direction_bin_deg', 'landing_spread_deg', 'landing_min_gain',
+                'steady_tolerance_deg', 'steady_time', 'swing_path', 'blend_clearance',
+                'blend_run')
+
+
+def _option(params: Mapping[str, Any], name: str, key: str) -> Any:
+    """
+    Return option ``key`` of gait ``name``: its block's value (checked), else its default.
+
+    The default is the gait's own spec where the schema has one (``free_va.*``), else the
+    :class:`GaitParams` field's (the paper's rule and swing).
+    """
+    spec = _SPECS.get(f'{name}.{key}') or _SPECS[f'free_va.{key}']
+    if _present(params, f'{name}.{key}'):
+        return spec.check(get(params, f'{name}.{key}'))
+    if f'{name}.{key}' in _SPECS:
+        return spec.default
+    return _FIELD_DEFAULTS[key]
+
+
 def gait_from_params(params: Mapping[str, Any], name: str,
                      robot: RobotGeometry) -> GaitParams:
     """Build the :class:`GaitParams` of gait ``name`` from the ``gait`` node parameters."""
@@ -230,7 +345,8 @@ def gait_from_params(params: Mapping[str, Any], name: str,
         workspace_guard=_value(params, 'workspace_guard'),
         halt_remedy=halt,
         halt_speed_ratio=_value(params, 'halt_speed_ratio'),
-        land_early_stroke=_value(params, 'land_early_stroke'))
+        land_early_stroke=_value(params, 'land_early_stroke'),
+        **{key: _option(params, name, key) for key in GAIT_OPTIONS})
     gait.check_legs(robot)
     return gait
 
@@ -245,6 +361,10 @@ def config_from_document(doc: Mapping[str, Any]) -> ChariotConfig:
     gaits = {name: gait_from_params(gait_params, name, robot)
              for name in GAIT_TYPES if name in gait_params}
     require(bool(gaits), f'the gait section defines none of the gaits {GAIT_TYPES}')
+    for gait in gaits.values():
+        require(gait.swing_path != 'blended' or gait.blend_clearance < swing.h_lift,
+                f'{gait.name}.blend_clearance ({gait.blend_clearance} m) must be below '
+                f'swing.h_lift ({swing.h_lift} m)')
     default = str(get(gait_params, 'gait_type', _default('gait_type')))
     require(default in gaits, f'gait_type {default!r} is not defined; known: {sorted(gaits)}')
     return ChariotConfig(robot=robot, swing=swing, gaits=gaits, default_gait=default)

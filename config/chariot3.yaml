@@ -54,6 +54,26 @@
       groups: ["fl fr hl hr"]
       restrict_always: true      # ref. [4]: support legs restrict even when all support
       halt_remedy: none          # the baseline runs the paper's rules (see halt_remedy below)
+    # Velocity-aware free gait (docs/free-gait.md, "Velocity-aware rule"): the paper's groups,
+    # swing, t_cr and restriction, with the landing point of Eqs. VA-1, VA-2.
+    free_va:
+      groups: ["fl fr", "hl hr"]
+      restrict_always: false
+      lift_rule: velocity_aware  # paper (Eqs. 3-7, centre landing) | velocity_aware
+      landing_candidates: 9      # [-] candidate grid per axis (radii x angles) of Eq. VA-2
+      landing_inset: 0.02        # [m] candidates of (VA-2) this far inside the border
+      landing_shift: 0.005       # [m] land this far past Q (a direction anywhere in the bin enters)
+      direction_bin_deg: 1.0     # [deg] resolution of the landing table over atan2(omega, v)
+      landing_spread_deg: 0.0    # [deg] (VA-3) the landing must also hold if the command turns
+      landing_min_gain: 0.02     # [-] (VA-2) only where its k beats the centre landing's by this
+      steady_tolerance_deg: 3.0  # [deg] (VA-4) band of atan2(omega, v) a steady command stays in
+      steady_time: 1.0           # [s] (VA-4) steady this long: land by (VA-2), else at the centre
+      # Swing path: rectangular (Eq. 3: lift, move at v_r, place) | blended (moves toward x_d
+      # once the foot clears blend_clearance and places while still moving; never faster than
+      # max(v_up, v_r, v_down), h_lift held over the middle of the path; docs/free-gait.md).
+      swing_path: blended
+      blend_clearance: 0.03      # [m] height cleared before moving toward x_d (< swing.h_lift)
+      blend_run: 0.25            # [m] horizontal run of each ramp between blend_clearance and h_lift
     # Speed at which the lift rule (Eqs. 6-7) is evaluated:
     #   max_previous_allowed: the larger of the previous cycle's restricted speed and the
     #                         speed allowed before any new lift (default; never stalls creep)

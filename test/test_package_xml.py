@@ -34,6 +34,8 @@ PYTHON_KEYS = {'can': 'python3-can', 'cantools': 'python3-cantools-pip',
                'matplotlib': 'python3-matplotlib', 'pytest': 'python3-pytest',
                'hypothesis': 'python3-hypothesis', 'mypy': 'python3-mypy'}
 DYNAMIC = {'tf2_msgs'}            # imported by name (chariot_ros/odom_tf.py) where installed
+# optional extras, imported only when asked for (chariot-sweep --ray): pip install chariot[ray]
+OPTIONAL = {'ray'}
 
 
 def depends(kind: str) -> set[str]:
@@ -67,7 +69,7 @@ def needed(modules: set[str]) -> set[str]:
 def test_every_runtime_import_is_an_exec_depend() -> None:
     code = [p for pkg in ROOT.glob('chariot_*') for p in pkg.rglob('*.py')]
     code += list((ROOT / 'launch').glob('*.py'))
-    missing = (needed(imported(code)) | DYNAMIC) - depends('exec_depend')
+    missing = ((needed(imported(code)) - OPTIONAL) | DYNAMIC) - depends('exec_depend')
     assert not missing, f'exec_depend missing in package.xml: {sorted(missing)}'
 
 

@@ -1,0 +1,215 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The velocity-aware lift and landing rule (setting ``lift_rule: velocity_aware``, ``free_va``).
+
+The paper's landing point x_d (Sec. 2.2) is the entry point of the trajectory through the
+workspace centre, whatever the motion.  Sec. 5 names the limit: the speed a group sustains is
+set by how long its support leg can carry the body while its partner returns.  Under a
+command direction (v, omega) each candidate trajectory c through the workspace has a stroke
+l_max(c) (Q -> R), a path speed l_dot(c) of Eq. 1 at the full command and a return chord
+|Q(c) R(c)| that the swing must cover.  A leg that lands at Q(c) supports for
+l_max(c) / (k l_dot(c)) at command scale k, and its partner's steady swing takes
+T_sw(c) = T_up + |Q(c) R(c)| / v_r + T_down + T_cr (Eqs. 3, 8; (B-1) for the blended swing).
+Eq. 9 in steady state (each leg supports for the whole of its partner's swing) allows
+
+    k(c) = l_max(c) / (l_dot(c) * T_sw(c))                                    (VA-1)
+
+and the rule lands near the entry point of c* = argmax k(c)                    (VA-2)
+
+instead of the centre's.  Candidates are the trajectories through a grid of
+``landing_candidates`` radii x ``landing_candidates`` angles kept ``landing_inset`` inside
+the workspace; the foot lands ``landing_shift`` past Q(c*).  (VA-3): a candidate counts with
+the least k over the directions of its bin's edges (and +-``landing_spread_deg``), the stroke
+measured from the landing point on, and not at all if that stroke is shorter than
+``land_early_stroke`` for one of them (the halt remedy would lift the foot again).  Only the
+direction enters (scaling keeps O), so the choice is a pure function of the direction,
+tabulated per ``direction_bin_deg`` bin of atan2(omega, v), one table per process.
+
+(VA-4), :class:`Steadiness`: (VA-2) pays while the command holds and costs after a change, so
+the rule uses it only once the commanded direction has stayed within ``steady_tolerance_deg``
+for ``steady_time``; while the command changes it lands at the paper's x_d (of the bin's
+direction).  The lift decision itself is Eqs. 3-7 with (VA-2)'s landing points in Eq. 3.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+import math
+
+from chariot_gait.blended_swing import BlendedPath
+from chariot_gait.config import GaitParams, SwingParams
+from chariot_gait.trajectory import Direction, momentary_trajectory, Trajectory
+from chariot_model.geometry import Workspace
+
+LANDING_CACHE_SIZE = 16384   # (workspace, direction bin) tables kept per process
+
+
+def swing_time(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
+               t_cr: float) -> float:
+    """T_sw(c) of (VA-1): the swing over the chord Q(c) R(c) plus T_cr [s] (Eq. 3, B-1)."""
+    qx, qy = traj.point_at(0.0)
+    rx, ry = traj.point_at(traj.l_max)
+    chord = math.hypot(rx - qx, ry - qy)
+    if path is not None:
+        return path.full_time(chord) + t_cr
+    return swing.t_up + chord / swing.v_r + swing.t_down + t_cr
+
+
+def sustained_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
+                    t_cr: float) -> float:
+    """(VA-1): the command scale k(c) a landing on ``traj`` sustains in steady state."""
+    if not traj.inside or traj.speed <= 0.0:
+        return 0.0
+    return traj.l_max / (traj.speed * swing_time(traj, swing, path, t_cr))
+
+
+def candidate_points(ws: Workspace, count: int, inset: float) -> list[tuple[float, float]]:
+    """Return a ``count`` x ``count`` grid of radii and angles, ``inset`` [m] inside."""
+    r_lo, r_hi = ws.r_min + inset, ws.r_max - inset
+    points = []
+    for i in range(count):
+        r = r_lo + (r_hi - r_lo) * i / (count - 1)
+        slack = inset / r
+        a_lo, a_hi = ws.a_min + slack, ws.a_max - slack
+        for j in range(count):
+            phi = ws.zero_angle + ws.turn * (a_lo + (a_hi - a_lo) * j / (count - 1))
+            points.append((ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi)))
+    return points
+
+
+def direction_bin(direction: Direction, bin_deg: float) -> int:
+    """Index of the ``bin_deg`` [deg] bin of the direction angle atan2(omega, v)."""
+    return round(math.degrees(math.atan2(direction.omega, direction.v)) / bin_deg)
+
+
+def bin_direction(index: int, bin_deg: float) -> Direction:
+    """Return the direction at the middle of bin ``index`` (its landing table's)."""
+    angle = math.radians(index * bin_deg)
+    return Direction.of(math.cos(angle), math.sin(angle))
+
+
+def _turned(direction: Direction, degrees: float) -> Direction:
+    angle = math.atan2(direction.omega, direction.v) + math.radians(degrees)
+    return Direction.of(math.cos(angle), math.sin(angle))
+
+
+@lru_cache(maxsize=LANDING_CACHE_SIZE)
+def centre_landing(ws: Workspace, index: int, bin_deg: float,
+                   shift: float) -> tuple[float, float]:
+    """Return the paper's x_d for bin ``index``'s direction, ``shift`` [m] past Q (VA-4)."""
+    traj = momentary_trajectory(ws, bin_direction(index, bin_deg), *ws.centre)
+    return traj.point_at(min(shift, 0.5 * traj.l_max))
+
+
+def ahead_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
+                t_cr: float) -> float:
+    """(VA-3): k of (VA-1) with the stroke still ahead of the foot, l_max - l, for l_max."""
+    if not traj.inside or traj.speed <= 0.0:
+        return 0.0
+    return (traj.l_max - traj.l) / (traj.speed * swing_time(traj, swing, path, t_cr))
+
+
+@lru_cache(maxsize=LANDING_CACHE_SIZE)
+def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
+                  path: BlendedPath | None, t_cr: float, count: int, inset: float,
+                  shift: float, spread_deg: float, min_stroke: float,
+                  min_gain: float) -> tuple[float, float]:
+    direction = bin_direction(index, bin_deg)
+    spreads = {0.0, 0.5 * bin_deg, -0.5 * bin_deg, spread_deg, -spread_deg}
+    directions = [_turned(direction, spread) for spread in sorted(spreads)]
+
+    def robust(here: tuple[float, float]) -> float:
+        k = math.inf
+        for other in directions:   # (VA-3): the stroke must hold over the bin and the spread
+            ahead = momentary_trajectory(ws, other, *here)
+            if ahead.l_max - ahead.l < min_stroke:
+                return 0.0
+            k = min(k, ahead_scale(ahead, swing, path, t_cr))
+        return k
+
+    centre = centre_landing(ws, index, bin_deg, shift)
+    k_centre = robust(centre)
+    best_k, best = k_centre * (1.0 + min_gain), centre
+    for x, y in candidate_points(ws, count, inset):
+        traj = momentary_trajectory(ws, direction, x, y)
+        if sustained_scale(traj, swing, path, t_cr) <= best_k:
+            continue
+        here = traj.point_at(min(shift, 0.5 * traj.l_max))   # ``shift`` past Q(c)
+        k = robust(here)
+        if k > best_k:
+            best_k, best = k, here
+    return best
+
+
+def landing_point(ws: Workspace, index: int, swing: SwingParams, path: BlendedPath | None,
+                  params: GaitParams, steady: bool) -> tuple[float, float]:
+    """
+    x_d of the velocity-aware rule: (VA-2) once the command is steady, else the centre's.
+
+    ``index`` is the :func:`direction_bin` of the command (bins of ``direction_bin_deg``);
+    both landings lie ``landing_shift`` past Q of the bin's direction.
+    """
+    if not steady:
+        return centre_landing(ws, index, params.direction_bin_deg, params.landing_shift)
+    return _best_landing(ws, index, params.direction_bin_deg, swing, path, params.t_cr,
+                         params.landing_candidates, params.landing_inset, params.landing_shift,
+                         params.landing_spread_deg, params.land_early_stroke,
+                         params.landing_min_gain)
+
+
+def prepare(workspaces: Sequence[Workspace], swing: SwingParams, path: BlendedPath | None,
+            params: GaitParams) -> int:
+    """
+    Tabulate every bin of both landings now (start-up cost, instead of ~10 ms per new bin).
+
+    Returns the number of bins tabulated per workspace.
+    """
+    bins = int(math.ceil(180.0 / params.direction_bin_deg))
+    for index in range(-bins, bins + 1):
+        for ws in workspaces:
+            for steady in (False, True):
+                landing_point(ws, index, swing, path, params, steady)
+    return 2 * bins + 1
+
+
+@dataclass
+class Steadiness:
+    """
+    (VA-4): how long the command direction has stayed within ``tolerance`` of a reference.
+
+    The landing of (VA-2) is chosen for the current direction only; it pays while the command
+    holds and costs after a turn of the stick (a foot placed for the longest straight stroke
+    has a short one when turning).  The rule therefore lands at (VA-2) only once the direction
+    angle atan2(omega, v) has stayed within ``tolerance`` [rad] for ``hold`` [s], and at the
+    paper's centre landing while the command is changing.
+    """
+
+    tolerance: float           # [rad]
+    hold: float                # [s]
+    reference: float | None = None
+    time: float = 0.0          # [s] since the direction left the tolerance band last
+
+    def update(self, direction: Direction, dt: float) -> bool:
+        """Account one cycle of ``dt`` [s] under ``direction``; True once steady."""
+        angle = math.atan2(direction.omega, direction.v)
+        if self.reference is None or abs(math.remainder(angle - self.reference,
+                                                        2.0 * math.pi)) > self.tolerance:
+            self.reference, self.time = angle, 0.0
+        else:
+            self.time += dt
+        return self.time >= self.hold
