@@ -32,6 +32,7 @@ from typing import Any
 
 from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
 from chariot_model.geometry import RobotGeometry
+from chariot_model.motion_limits import MotionLimits
 from chariot_model.params_file import node_section, read_parameter_file
 from chariot_model.validation import ConfigError
 
@@ -40,6 +41,7 @@ LEG_JOINTS = ('yaw', 'hip', 'knee')
 WHEEL_JOINTS = ('wheel_left', 'wheel_right')
 WHEEL_BOARD = 'wheels'
 SECTION = 'hw_bridge'
+WORKSPACE_TOLERANCE = 0.02       # [m] a target moved further by the clamp counts as clamped
 
 # name, default, description, (low, high) for numbers; the yaml section lists the same.
 HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
@@ -83,6 +85,23 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
      (1, 100)),
     ('max_joint_speed', 20.0, '[rad/s] faster encoder changes are jumps (faults)',
      (0.1, 1000.0)),
+    ('joint_speed_limit', [8.0, 8.0, 8.0], '[rad/s] leg joint references move no faster: '
+     'yaw, hip, knee (slew limit; below max_joint_speed)', None),
+    ('max_foot_speed', 3.0, '[m/s] foot targets with a faster velocity are rejected',
+     (0.01, 100.0)),
+    ('target_reject_distance', 0.05, '[m] foot targets further than this from the reachable '
+     'set (workspace, then reach) are rejected, nearer ones clamped', (0.021, 1.0)),
+    ('hold_kp', [200.0, 300.0, 200.0], '[N m/rad] safe-state posture hold: yaw, hip, knee '
+     '(stable at the 5 ms cycle)', None),
+    ('hold_kd', [4.0, 4.0, 2.0], '[N m s/rad] safe-state posture hold: yaw, hip, knee', None),
+    ('hold_time', 1.0, '[s] the safe state holds the posture this long before lowering the '
+     'lifted feet to the ground', (0.0, 60.0)),
+    ('lowering_speed', 0.05, '[m/s] foot speed of the safe state lowering to the rest pose',
+     (0.001, 1.0)),
+    ('torque_rate_limit', 3000.0, '[N m/s] torque slew rate after a mode change '
+     '(safe state, reset, activation)', (1.0, 1e6)),
+    ('torque_ramp_time', 0.2, '[s] how long after a mode change the torque rate limit '
+     'applies', (0.0, 10.0)),
     ('send_error_limit', 3, 'consecutive failed sends before the safe state', (1, 1000)),
     ('publish_period', 0.01, '[s] between joint_states / odom', (0.001, 1.0)),
     ('diagnostics_period', 1.0, '[s] between /diagnostics', (0.01, 60.0)),
@@ -143,6 +162,15 @@ class HwConfig:
     target_timeout: float = 0.2
     feedback_timeout_cycles: int = 3
     max_joint_speed: float = 20.0
+    joint_speed_limit: tuple[float, ...] = (8.0, 8.0, 8.0)
+    max_foot_speed: float = 3.0
+    target_reject_distance: float = 0.05
+    hold_kp: tuple[float, ...] = (200.0, 300.0, 200.0)
+    hold_kd: tuple[float, ...] = (4.0, 4.0, 2.0)
+    hold_time: float = 1.0
+    lowering_speed: float = 0.05
+    torque_rate_limit: float = 3000.0
+    torque_ramp_time: float = 0.2
     send_error_limit: int = 3
     publish_period: float = 0.01
     diagnostics_period: float = 1.0
@@ -155,6 +183,10 @@ class HwConfig:
         if self.board_timeout <= self.control_period:
             raise ConfigError(f'{SECTION}.board_timeout ({self.board_timeout} s) must exceed '
                               f'control_period ({self.control_period} s)')
+        if max(self.joint_speed_limit) >= self.max_joint_speed:
+            raise ConfigError(f'{SECTION}.joint_speed_limit {list(self.joint_speed_limit)} '
+                              f'must stay below max_joint_speed ({self.max_joint_speed} '
+                              'rad/s, the encoder-jump threshold)')
         for k, kind in enumerate(JOINT_KINDS):
             per_rad = counts_per_radian(self.encoder_cpr[k], self.gear_ratio[k])
             horizon = self.feedback_timeout_cycles * self.control_period
@@ -170,6 +202,15 @@ class HwConfig:
                     f'{SECTION}: {kind} tau_max {self.tau_max[k]} N m needs '
                     f'{motor / self.torque_lsb:.0f} counts at torque_lsb {self.torque_lsb}, '
                     f'more than the 16-bit range {TORQUE_RAW_MAX}')
+
+    @property
+    def motion_limits(self) -> MotionLimits:
+        """Bounds of the leg motion (:mod:`chariot_model.motion_limits`)."""
+        return MotionLimits(joint_speed=(self.joint_speed_limit[0], self.joint_speed_limit[1],
+                                         self.joint_speed_limit[2]),
+                            foot_speed=self.max_foot_speed,
+                            reject_distance=self.target_reject_distance,
+                            clamp_tolerance=WORKSPACE_TOLERANCE)
 
     def board(self, name: str) -> BoardSpec:
         """Look a board up by name."""
@@ -249,6 +290,15 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
         target_timeout=float(values['target_timeout']),
         feedback_timeout_cycles=int(values['feedback_timeout_cycles']),
         max_joint_speed=float(values['max_joint_speed']),
+        joint_speed_limit=_numbers('joint_speed_limit', values['joint_speed_limit'], 3, True),
+        max_foot_speed=float(values['max_foot_speed']),
+        target_reject_distance=float(values['target_reject_distance']),
+        hold_kp=_numbers('hold_kp', values['hold_kp'], 3, False),
+        hold_kd=_numbers('hold_kd', values['hold_kd'], 3, False),
+        hold_time=float(values['hold_time']),
+        lowering_speed=float(values['lowering_speed']),
+        torque_rate_limit=float(values['torque_rate_limit']),
+        torque_ramp_time=float(values['torque_ramp_time']),
         send_error_limit=int(values['send_error_limit']),
         publish_period=float(values['publish_period']),
         diagnostics_period=float(values['diagnostics_period']))

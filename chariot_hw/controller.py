@@ -47,15 +47,17 @@ import threading
 import can
 
 from chariot_hw import codec
+from chariot_hw import safe_state
 from chariot_hw.config import HwConfig, JOINT_KINDS, WHEEL_BOARD
 from chariot_hw.protocol import Command, Feedback, Protocol
+from chariot_hw.safe_state import Fault, HoldPlan, SafeKind
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
+from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.motion_limits import check_foot_target, clamp_rates, slew, TargetStatus
 
 CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
-WORKSPACE_TOLERANCE = 0.02       # [m] a target moved further by the clamp counts as clamped
 MAX_EXTRAPOLATION = 0.1          # [s] a target is advanced by its velocity at most this long
 JUMP_MARGIN = 1.5                # allowed change = margin * max_joint_speed * elapsed + 2
 OK, WARN, ERROR = 0, 1, 2        # the levels of diagnostic_msgs/DiagnosticStatus
@@ -138,6 +140,9 @@ class Snapshot:
     counters: dict[str, int]
     bus_state: str
     waiting_for_targets: bool
+    safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
+    target_issue: str = ''                 # cause of the last rejected / clamped target
+    gait_source: str = ''                  # publisher of the targets followed ('' unknown)
 
     @property
     def level(self) -> int:
@@ -189,6 +194,11 @@ class _Counters:
     targets_accepted: int = 0
     targets_clamped: int = 0
     targets_rejected: int = 0
+    targets_rejected_speed: int = 0      # foot velocity over max_foot_speed
+    targets_rejected_distance: int = 0   # beyond target_reject_distance of the reachable set
+    targets_second_source: int = 0       # from another publisher than the one followed
+    joint_slew_limited: int = 0          # cycles with a leg joint reference speed-limited
+    torques_rate_limited: int = 0        # cycles with a torque rate-limited (transitions)
     wheel_rejected: int = 0
     torques_clamped: int = 0
     torques_nonfinite: int = 0
@@ -214,6 +224,8 @@ class Controller:
         self.protocol = protocol or Protocol(config.dbc_file)
         self.kinematics: tuple[LegKinematics, ...] = robot_kinematics(robot)
         self.gains = JointGains(kp=config.kp[:3], kd=config.kd[:3], tau_max=config.tau_max[:3])
+        self.limits = config.motion_limits
+        self.hold_gains = safe_state.hold_gains(config)
         self._legs = {kin.name: i for i, kin in enumerate(self.kinematics)}
         self._joints: list[_Joint] = []
         self._boards: list[_Board] = []
@@ -246,7 +258,15 @@ class Controller:
         self._targets: TargetSet | None = None       # latest accepted (swapped in by ROS)
         self._wheels: tuple[float, float, float] | None = None   # t, v, omega
         self._armed_at = 0.0                          # targets before this are not ours
-        self._hold: list[float] | None = None
+        self._ref: list[float] | None = None          # slew-limited joint references
+        self._last_torques = [0.0] * len(self._joints)   # the torque ramp's start
+        self._transition_t = -math.inf                # last mode change (torque ramp)
+        self.safe_kind: SafeKind | None = None
+        self._plan: HoldPlan | None = None
+        self._faults: list[Fault] = []
+        self._target_issue = ''
+        self._source = ''                             # publisher followed
+        self._source_t = -math.inf
         self._counter = 0
         self._clear_cycles = 0
         self._send_failures = 0
@@ -279,43 +299,60 @@ class Controller:
 
     def offer_targets(self, names: Sequence[str],
                       positions: Sequence[tuple[float, float, float]],
-                      velocities: Sequence[tuple[float, float, float]]) -> Verdict:
+                      velocities: Sequence[tuple[float, float, float]],
+                      source: str = '') -> Verdict:
         """
         Validate foot targets of a foot_targets message and hand them to the next cycle.
 
-        Rejected (watchdog not refreshed): not every leg exactly once, or any NaN/Inf.
-        Clamped: outside the workspace or the reach of the leg (velocity dropped).
+        Rejected (watchdog not refreshed): not every leg exactly once, any NaN/Inf, a foot
+        velocity over ``max_foot_speed``, a target beyond ``target_reject_distance`` of what
+        the leg can reach (:func:`chariot_model.motion_limits.check_foot_target`), or a
+        ``source`` (publisher ID) other than the one followed while that one is fresh (a
+        second gait source: a fault).  Clamped: nearer, outside the workspace or the reach of
+        the leg (velocity dropped).
         """
+        now = self.clock()
         if sorted(names) != sorted(self._legs) or len(positions) != len(names):
-            self.counters.targets_rejected += 1
-            return Verdict.REJECTED
+            return self._reject('not every leg exactly once')
+        if source and self._source and source != self._source and \
+                now - self._source_t <= self.config.target_timeout:
+            self.counters.targets_second_source += 1
+            return self._reject(f'second gait source {source} (following {self._source})')
         vels = list(velocities) + [(0.0, 0.0, 0.0)] * (len(names) - len(velocities))
-        values = [c for p in positions for c in p] + [c for v in vels for c in v]
-        if not all(math.isfinite(c) for c in values):
-            self.counters.targets_rejected += 1
-            return Verdict.REJECTED
         legs: list[LegTarget | None] = [None] * len(self._legs)
-        clamped = False
+        issues = []
         for name, pos, vel in zip(names, positions, vels, strict=False):
             i = self._legs[name]
-            x, y, _ = clamp_to_workspace(self.robot.legs[i], pos[0], pos[1])
-            moved = math.hypot(x - pos[0], y - pos[1]) > WORKSPACE_TOLERANCE
-            if not moved:
-                x, y = pos[0], pos[1]
-            ik = self.kinematics[i].inverse(x, y, pos[2] + self.config.foot_radius)
-            if moved or not ik.reachable:
-                clamped = True
-                tx, ty, tz = ik.target
-                legs[i] = LegTarget((tx, ty, tz - self.config.foot_radius))
-            else:
-                legs[i] = LegTarget((pos[0], pos[1], pos[2]),
-                                    (float(vel[0]), float(vel[1]), float(vel[2])))
-        self._targets = TargetSet(self.clock(), tuple(leg for leg in legs if leg is not None))
-        if clamped:
+            check = check_foot_target(self.robot.legs[i], self.kinematics[i], pos, vel,
+                                      self.limits, self.config.foot_radius)
+            if check.status is TargetStatus.REJECTED:
+                if check.cause.startswith('foot speed'):
+                    self.counters.targets_rejected_speed += 1
+                elif 'reject beyond' in check.cause:
+                    self.counters.targets_rejected_distance += 1
+                return self._reject(f'{name}: {check.cause}')
+            if check.status is TargetStatus.CLAMPED:
+                issues.append(f'{name}: {check.cause}')
+            legs[i] = LegTarget(check.position, check.velocity)
+        if source:
+            self._source, self._source_t = source, now
+        self._targets = TargetSet(now, tuple(leg for leg in legs if leg is not None))
+        if issues:
+            self._target_issue = '; '.join(issues)
             self.counters.targets_clamped += 1
             return Verdict.CLAMPED
         self.counters.targets_accepted += 1
         return Verdict.ACCEPTED
+
+    def _reject(self, cause: str) -> Verdict:
+        self.counters.targets_rejected += 1
+        self._target_issue = f'rejected: {cause}'
+        return Verdict.REJECTED
+
+    @property
+    def target_issue(self) -> str:
+        """Cause of the last rejected or clamped foot target ('' if none yet)."""
+        return self._target_issue
 
     def offer_wheels(self, v: float, omega: float) -> bool:
         """Hand the body velocity for the wheels to the next cycle; False if not finite."""
@@ -353,6 +390,7 @@ class Controller:
         """Send zero torque with the drivers disabled, once, and stop driving."""
         self.mode = Mode.DISABLED
         self.reason = 'disabled'
+        self._last_torques = [0.0] * len(self._joints)
         for board in self._boards:
             self._send(board, [0.0] * len(board.joints), enable=False)
             board.expect = False
@@ -363,7 +401,10 @@ class Controller:
         self.mode = Mode.ACTIVE
         self.reason = reason
         self._armed_at = now
-        self._hold = None
+        self._ref = None                # blend from the measured pose (first known cycle)
+        self._transition_t = now
+        self.safe_kind, self._plan, self._faults = None, None, []
+        self._source = ''
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
         self._send_failures = 0
         self._error_cycles = 0
@@ -464,7 +505,7 @@ class Controller:
             joint.t = now
 
     def _check_faults(self, now: float) -> None:
-        reasons = []
+        faults: list[Fault] = []
         clearing = self._clear_cycles > 0
         for board in self._boards:
             if board.fresh:
@@ -479,23 +520,54 @@ class Controller:
                 bits = self._fault_bits(fb)
                 board.fault = board.fault or f'board reports {bits}'
             if board.fault:
-                reasons.append(f'{board.name}: {board.fault}')
+                # the angles are unusable after a jump, without feedback, or an encoder fault
+                trusted = not (board.lost or 'encoder' in board.fault)
+                faults.append(Fault(f'{board.name}: {board.fault}', trusted))
         self._error_cycles = self._error_cycles + 1 if self._error_this_cycle else 0
         state = getattr(self.bus, 'state', can.BusState.ACTIVE)
         if self._bus_off or state is can.BusState.ERROR:
-            reasons.append('bus off')
+            faults.append(Fault('bus off', False))
         elif self._error_cycles >= self.config.feedback_timeout_cycles:
-            reasons.append(f'error frames in {self._error_cycles} consecutive cycles')
+            faults.append(Fault(f'error frames in {self._error_cycles} consecutive cycles',
+                                False))
         if self._send_failures >= self.config.send_error_limit:
-            reasons.append(f'{self._send_failures} consecutive send failures')
+            faults.append(Fault(f'{self._send_failures} consecutive send failures', False))
         targets = self._targets
         if (self.mode is Mode.ACTIVE and targets is not None and targets.t >= self._armed_at
                 and now - targets.t > self.config.target_timeout):
-            reasons.append(f'foot targets stale for {now - targets.t:.3f} s')
-        if reasons and self.mode is Mode.ACTIVE:
+            last = f' (last {self._target_issue})' if \
+                self._target_issue.startswith('rejected') else ''
+            faults.append(Fault(f'foot targets stale for {now - targets.t:.3f} s{last}', True))
+        self._latch(now, faults)
+
+    def _latch(self, now: float, faults: list[Fault]) -> None:
+        """Enter the safe state its faults call for; escalate a hold to damping."""
+        if not faults:
+            return
+        kind = safe_state.kind_of(faults)
+        if self.mode is Mode.ACTIVE:
             self.mode = Mode.SAFE
-            self.reason = '; '.join(reasons)
+            self.reason = '; '.join(f.reason for f in faults)
             self.counters.faults += 1
+            self._faults = list(faults)
+        elif self.mode is Mode.SAFE and self.safe_kind is SafeKind.HOLD and \
+                kind is SafeKind.DAMP:
+            new = [f.reason for f in faults if not f.trusted]
+            self.reason = '; '.join([self.reason] + new)
+        else:
+            return
+        self.safe_kind = kind
+        # ramp the torques into a hold; damping is dissipative, so it applies at once
+        self._transition_t = now if kind is SafeKind.HOLD else -math.inf
+        self._plan = None
+        if kind is SafeKind.HOLD:
+            postures = []
+            for kin in self.kinematics:
+                idx = self._leg_joints[kin.name]
+                q = [self._joints[j].q for j in idx]
+                postures.append((q[0], q[1], q[2]))
+            ground = -self.robot.wheel_radius + self.config.foot_radius
+            self._plan = HoldPlan.at(now, self.kinematics, postures, ground)
 
     @staticmethod
     def _fault_bits(fb: Feedback) -> str:
@@ -505,36 +577,79 @@ class Controller:
         return '+'.join(bits)
 
     def _torques(self, now: float) -> list[float]:
+        out = self._clamp(self._safe_torques(now) if self.mode is Mode.SAFE
+                          else self._active_torques(now))
+        if now - self._transition_t <= self.config.torque_ramp_time:
+            step = self.config.torque_rate_limit * self.config.control_period
+            ramped, limited = slew(self._last_torques, out, [step] * len(out))
+            if limited:
+                self.counters.torques_rate_limited += 1
+                out = list(ramped)
+        self._last_torques = list(out)
+        return out
+
+    def _safe_torques(self, now: float) -> list[float]:
+        """Torques of the latched safe state (see :mod:`chariot_hw.safe_state`)."""
+        joints = self._joints
+        cfg = self.config
+        plan = self._plan
+        if self.safe_kind is not SafeKind.HOLD or plan is None:
+            return [safe_state.damping_torque(cfg, joint.kind, joint.qd) for joint in joints]
+        out = [0.0] * len(joints)
+        for i, kin in enumerate(self.kinematics):
+            idx = self._leg_joints[kin.name]
+            ref = plan.reference(i, kin, now, cfg.hold_time, cfg.lowering_speed)
+            taus = safe_state.hold_torques(self.hold_gains, ref, [joints[j].q for j in idx],
+                                           [joints[j].qd for j in idx])
+            for j, tau in zip(idx, taus, strict=True):
+                out[j] = tau
+        for j in self._wheel_joints:
+            out[j] = safe_state.brake_torque(cfg, joints[j].qd)
+        return out
+
+    def _active_torques(self, now: float) -> list[float]:
         joints = self._joints
         cfg = self.config
         out = [0.0] * len(joints)
-        if self.mode is Mode.SAFE:
-            for j, joint in enumerate(joints):
-                out[j] = -cfg.damping[joint.kind] * joint.qd
-            return self._clamp(out)
         known = all(joint.raw is not None for joint in joints)
         if not known:
             return out                      # the first feedback gives the pose to hold
-        if self._hold is None:
-            self._hold = [joint.q for joint in joints]
+        if self._ref is None:               # blend from the measured pose
+            self._ref = [joint.q for joint in joints]
         targets = self._targets
         use_targets = targets is not None and targets.t >= self._armed_at
+        speeds = self.limits.joint_speed
+        max_step = [v * cfg.control_period for v in speeds]
+        limited_any = False
         for i, kin in enumerate(self.kinematics):
             idx = self._leg_joints[kin.name]
             q = [joints[j].q for j in idx]
             qd = [joints[j].qd for j in idx]
+            previous = [self._ref[j] for j in idx]
             if use_targets and targets is not None:
                 leg = targets.legs[i]
                 age = min(max(now - targets.t, 0.0), MAX_EXTRAPOLATION)
                 goal = (leg.position[0] + leg.velocity[0] * age,
                         leg.position[1] + leg.velocity[1] * age,
                         leg.position[2] + leg.velocity[2] * age + cfg.foot_radius)
-                command, _ = leg_command(kin, self.gains, q, goal, leg.velocity)
+                wanted, _ = leg_command(kin, self.gains, q, goal, leg.velocity)
             else:
-                command = JointCommand(q_ref=(self._hold[idx[0]], self._hold[idx[1]],
-                                              self._hold[idx[2]]))
+                wanted = JointCommand(q_ref=(previous[0], previous[1], previous[2]))
+            ref, limited = slew(previous, wanted.q_ref, max_step)
+            if limited:             # the reference's own rate is the feed-forward
+                limited_any = True
+                rates = tuple((r - p) / cfg.control_period
+                              for r, p in zip(ref, previous, strict=True))
+            else:
+                rates = clamp_rates(wanted.qd_ref, speeds)
+            command = JointCommand(q_ref=(ref[0], ref[1], ref[2]),
+                                   qd_ref=(rates[0], rates[1], rates[2]))
+            for k, j in enumerate(idx):
+                self._ref[j] = ref[k]
             for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):
                 out[j] = tau
+        if limited_any:
+            self.counters.joint_slew_limited += 1
         v, omega = 0.0, 0.0
         wheels = self._wheels
         if wheels is not None and wheels[0] >= self._armed_at and \
@@ -544,7 +659,7 @@ class Controller:
         for j, rate in zip(self._wheel_joints, ((v - omega * half) / radius,
                                                 (v + omega * half) / radius), strict=True):
             out[j] = cfg.wheel_kp * (rate - joints[j].qd)
-        return self._clamp(out)
+        return out
 
     def _clamp(self, torques: list[float]) -> list[float]:
         for j, tau in enumerate(torques):
@@ -644,7 +759,9 @@ class Controller:
             effort=tuple(j.effort for j in joints), odom=self._odom,
             boards=self.board_reports(now) if now > 0.0 else (), counters=counters,
             bus_state='bus-off' if self._bus_off else state.name.lower(),
-            waiting_for_targets=targets is None or targets.t < self._armed_at)
+            waiting_for_targets=targets is None or targets.t < self._armed_at,
+            safe_kind=self.safe_kind if self.mode is Mode.SAFE else None,
+            target_issue=self._target_issue, gait_source=self._source)
 
     @property
     def joint_kinds(self) -> tuple[str, ...]:

@@ -32,6 +32,7 @@ import pytest
 from chariot_hw import codec
 from chariot_hw.controller import CAN_ERR_BUSOFF, ERROR, Mode, OK, Verdict, WARN
 from chariot_hw.protocol import Feedback
+from chariot_hw.safe_state import SafeKind
 
 
 @pytest.fixture
@@ -65,22 +66,50 @@ def test_configure_names_silent_board() -> None:
         rig.close()
 
 
-def test_stale_targets_latch_damping_until_reset(rig: Rig) -> None:
-    rig.plant.qd['fl_hip'] = 1.0              # something moving: damping must oppose it
+def test_stale_targets_latch_a_posture_hold_until_reset(rig: Rig) -> None:
+    """Targets stale, sensors fine: the safe state holds the measured pose, wheels braked."""
     steps = round(rig.hw.target_timeout / rig.hw.control_period) + 2
     snap = rig.cycle(steps)
     assert snap.mode is Mode.SAFE and snap.level == ERROR
-    assert 'stale' in snap.reason
+    assert 'stale' in snap.reason and snap.safe_kind is SafeKind.HOLD
+    held = dict(zip(snap.names, snap.position, strict=True))
+    rig.plant.qd['fl_hip'] = 1.0              # pushed: the hold brings it back
+    rig.plant.qd['wheel_left'] = 2.0          # rolling: the brake stops it
     snap = rig.cycle(3)
-    kinds = [k for b in rig.hw.boards for k in b.kinds]
-    for name, kind, qd, tau in zip(snap.names, kinds, snap.velocity, snap.effort, strict=True):
-        lsb = rig.hw.torque_lsb * rig.hw.gear_ratio[kind]      # joint-side quantum
-        assert tau == pytest.approx(-rig.hw.damping[kind] * qd, abs=0.5 * lsb + 1e-9), name
+    effort = dict(zip(snap.names, snap.effort, strict=True))
+    assert effort['fl_hip'] < -1.0 and effort['wheel_left'] < -1.0
+    snap = rig.cycle(100)
+    now = dict(zip(snap.names, snap.position, strict=True))
+    assert abs(now['fl_hip'] - held['fl_hip']) < 0.02
+    assert abs(dict(zip(snap.names, snap.velocity, strict=True))['wheel_left']) < 0.05
     snap = rig.feed(5)                        # the gait node is back: still latched
     assert snap.mode is Mode.SAFE
     assert rig.ctrl.request_reset()
     snap = rig.feed(5)
     assert snap.mode is Mode.ACTIVE and snap.level == OK, snap.reason
+
+
+def test_untrusted_feedback_latches_damping(rig: Rig) -> None:
+    """An encoder jump: the angles cannot be trusted, so no position is held."""
+    rig.plant.qd['fl_hip'] = 1.0
+    rig.emu.boards['fl'].count_offset[1] += 20000
+    snap = rig.feed(3)
+    assert snap.mode is Mode.SAFE and 'encoder jump' in snap.reason
+    assert snap.safe_kind is SafeKind.DAMP
+    snap = rig.cycle(3)                       # at once: no torque ramp into damping
+    kinds = [k for b in rig.hw.boards for k in b.kinds]
+    for name, kind, qd, tau in zip(snap.names, kinds, snap.velocity, snap.effort, strict=True):
+        lsb = rig.hw.torque_lsb * rig.hw.gear_ratio[kind]      # joint-side quantum
+        assert tau == pytest.approx(-rig.hw.damping[kind] * qd, abs=0.5 * lsb + 1e-9), name
+
+
+def test_hold_escalates_to_damping_on_a_sensor_fault(rig: Rig) -> None:
+    rig.cycle(round(rig.hw.target_timeout / rig.hw.control_period) + 2)
+    assert rig.ctrl.snapshot.safe_kind is SafeKind.HOLD
+    rig.emu.boards['hr'].silent = True
+    snap = rig.cycle(rig.hw.feedback_timeout_cycles + 2)
+    assert snap.safe_kind is SafeKind.DAMP
+    assert 'stale' in snap.reason and 'no feedback' in snap.reason
 
 
 def test_reactivation_leaves_the_safe_state(rig: Rig) -> None:
@@ -117,22 +146,44 @@ def test_bad_velocity_or_missing_leg_rejected(rig: Rig) -> None:
     assert rig.ctrl.offer_targets(['fl', 'fl', 'hl', 'hr'], good, vel) is Verdict.REJECTED
 
 
-def test_unreachable_targets_clamped(rig: Rig) -> None:
+def test_targets_just_outside_clamped_far_ones_rejected(rig: Rig) -> None:
     names = list(rig.robot.leg_names)
-    far = [(5.0, 5.0, -3.0)] * 4
+    zero = [(0.0, 0.0, 0.0)] * 4
+    ws = rig.robot.legs[0].workspace
+    cx, cy = ws.centre
+    scale = (ws.r_max + 0.03) / math.hypot(cx - ws.base_x, cy - ws.base_y)
+    near = [(ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale, -0.3)]
+    near += [(*leg.workspace.centre, -0.3) for leg in rig.robot.legs[1:]]
     for _ in range(40):
-        verdict = rig.ctrl.offer_targets(names, far, [(0.0, 0.0, 0.0)] * 4)
+        verdict = rig.ctrl.offer_targets(names, near, zero)
         snap = rig.cycle()
-    assert verdict is Verdict.CLAMPED
+    assert verdict is Verdict.CLAMPED and 'fl: 0.03 m outside the workspace' in snap.target_issue
     assert snap.mode is Mode.ACTIVE, snap.reason        # clamped targets are valid targets
-    assert all(math.isfinite(v) for v in snap.effort)
+    for far in ((5.0, 5.0, -3.0), (1e308, 0.0, -0.3), (near[0][0] + 0.1, near[0][1], -0.3)):
+        assert rig.ctrl.offer_targets(names, [far] + near[1:], zero) is Verdict.REJECTED
+        assert 'reject beyond 0.05 m' in rig.ctrl.target_issue, rig.ctrl.target_issue
+    assert rig.ctrl.counters.targets_rejected_distance == 3
+    snap = rig.cycle(round(rig.hw.target_timeout / rig.hw.control_period) + 2)
+    assert snap.mode is Mode.SAFE and 'last rejected: fl: ' in snap.reason, snap.reason
+
+
+@pytest.mark.parametrize('speed', [10.0, 1e6, 1e300])
+def test_fast_foot_velocity_rejected(rig: Rig, speed: float) -> None:
+    names = list(rig.robot.leg_names)
+    good = [(*leg.workspace.centre, -0.3) for leg in rig.robot.legs]
+    vel = [(0.0, 0.0, 0.0)] * 3 + [(speed, 0.0, 0.0)]
+    assert rig.ctrl.offer_targets(names, good, vel) is Verdict.REJECTED
+    assert rig.ctrl.counters.targets_rejected_speed == 1
+    assert 'hr: foot speed' in rig.ctrl.target_issue and 'over the 3.0 m/s limit' in \
+        rig.ctrl.target_issue
 
 
 @pytest.mark.parametrize('rig', [{'kp': (800.0, 2500.0, 2500.0)}], indirect=True)  # stiff
 def test_torques_clamped_to_limits_before_encoding(rig: Rig) -> None:
     deep = [(*leg.workspace.centre, -0.45) for leg in rig.robot.legs]   # 0.15 m into the floor
+    rig.feed(round(rig.hw.torque_ramp_time / rig.hw.control_period))   # past the ramp
     rig.sent.clear()
-    snap = rig.feed(3, v=50.0, targets=deep)  # wheels: wheel_kp * 167 rad/s, beyond tau_max
+    snap = rig.feed(5, v=50.0, targets=deep)  # wheels: wheel_kp * 167 rad/s, beyond tau_max
     assert rig.ctrl.counters.torques_clamped > 0
     tau_max = rig.hw.tau_max
     for name, tau in zip(snap.names, snap.effort, strict=True):

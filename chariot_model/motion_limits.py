@@ -1,0 +1,146 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Bounded motion, shared by the simulation and the hardware bridge (ROS-free).
+
+Two stages keep a leg within physical bounds whatever a foot-target message says:
+
+1. :func:`check_foot_target`, on arrival: a foot target is **rejected** (never clamped) when
+   it is not finite, when its velocity exceeds the foot speed limit, or when it lies further
+   than ``reject_distance`` from the nearest point the leg can reach (the workspace sector of
+   Sec. 2.2 / Fig. 5 of the paper, then the reach of the IK); within that distance it is
+   clamped (velocity dropped), within ``clamp_tolerance`` accepted as it is.  Every verdict
+   other than accepted carries its cause, for the diagnostics.
+2. :func:`slew`, every control cycle: a reference (joint angles, or torques at a transition)
+   moves towards its goal by at most a given step per cycle; the joint speed limits make the
+   steps of the joint references, so a leg never moves faster than configured, even right
+   after a reset from a pose far from the targets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import enum
+import math
+
+from chariot_model.geometry import LegGeometry
+from chariot_model.kinematics import clamp_to_workspace, LegKinematics
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Physical bounds of a leg's motion (per joint kind: yaw, hip, knee)."""
+
+    joint_speed: Vec3 = (8.0, 8.0, 8.0)   # [rad/s] joint references move no faster
+    foot_speed: float = 3.0               # [m/s] faster foot-target velocities: rejected
+    reject_distance: float = 0.05         # [m] further from the reachable set: rejected
+    clamp_tolerance: float = 0.02         # [m] nearer: accepted unchanged
+
+    def __post_init__(self) -> None:
+        """Validate: positive finite limits, the tolerance below the reject distance."""
+        values = (*self.joint_speed, self.foot_speed, self.reject_distance)
+        if len(self.joint_speed) != 3 or not all(math.isfinite(v) and v > 0.0 for v in values):
+            raise ValueError(f'motion limits must be finite and > 0, got {self!r}')
+        if not 0.0 <= self.clamp_tolerance < self.reject_distance:
+            raise ValueError('clamp_tolerance must be in [0, reject_distance), got '
+                             f'{self.clamp_tolerance} and {self.reject_distance}')
+
+
+class TargetStatus(enum.Enum):
+    """What :func:`check_foot_target` did with a foot target."""
+
+    ACCEPTED = 'accepted'
+    CLAMPED = 'clamped'          # moved onto the reachable set, velocity dropped
+    REJECTED = 'rejected'        # not to be used (cause says why)
+
+
+@dataclass(frozen=True)
+class FootCheck:
+    """Verdict on one foot target: the target to use (if any) and why it changed."""
+
+    status: TargetStatus
+    position: Vec3               # [m] base_link, the caller's z convention
+    velocity: Vec3               # [m/s]
+    cause: str = ''              # '' when accepted
+
+
+def _norm(v: Sequence[float]) -> float:
+    return math.sqrt(sum(c * c for c in v))
+
+
+def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[float],
+                      velocity: Sequence[float], limits: MotionLimits,
+                      z_offset: float = 0.0) -> FootCheck:
+    """
+    Validate one foot target of ``leg`` against the physical bounds in ``limits``.
+
+    ``z_offset`` [m] is added to z for the IK (the foot-sphere radius when ``position`` is the
+    contact point); the returned position is in the caller's convention.
+    """
+    pos = (float(position[0]), float(position[1]), float(position[2]))
+    vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+    if not all(math.isfinite(c) for c in pos + vel):
+        return FootCheck(TargetStatus.REJECTED, pos, vel, 'not finite')
+    speed = _norm(vel)
+    if speed > limits.foot_speed:
+        return FootCheck(TargetStatus.REJECTED, pos, vel,
+                         f'foot speed {speed:.3g} m/s over the {limits.foot_speed} m/s limit')
+    x, y, _ = clamp_to_workspace(leg, pos[0], pos[1])
+    ik = kin.inverse(x, y, pos[2] + z_offset)
+    reached = (ik.target[0], ik.target[1], ik.target[2] - z_offset)
+    off = _norm([a - b for a, b in zip(reached, pos, strict=True)])
+    if off > limits.reject_distance:
+        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        return FootCheck(TargetStatus.REJECTED, pos, vel,
+                         f'{off:.3g} m {where} (reject beyond {limits.reject_distance} m)')
+    if off > limits.clamp_tolerance:
+        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        return FootCheck(TargetStatus.CLAMPED, reached, (0.0, 0.0, 0.0),
+                         f'{off:.3g} m {where}: clamped')
+    return FootCheck(TargetStatus.ACCEPTED, pos, vel)
+
+
+def slew(previous: Sequence[float], goal: Sequence[float],
+         max_step: Sequence[float]) -> tuple[tuple[float, ...], bool]:
+    """
+    Move ``previous`` towards ``goal`` by at most ``max_step`` per element.
+
+    Return the new values and whether any element was limited.  A non-finite goal element
+    keeps its previous value (and counts as limited).
+    """
+    out = []
+    limited = False
+    for p, g, step in zip(previous, goal, max_step, strict=True):
+        if not math.isfinite(g):
+            out.append(p)
+            limited = True
+            continue
+        d = g - p
+        if abs(d) > step:
+            out.append(p + math.copysign(step, d))
+            limited = True
+        else:
+            out.append(g)
+    return tuple(out), limited
+
+
+def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float, ...]:
+    """Clamp every rate to +-its limit (velocity feed-forward within the joint speeds)."""
+    return tuple(min(max(r, -lim), lim) if math.isfinite(r) else 0.0
+                 for r, lim in zip(rates, limits, strict=True))
