@@ -85,8 +85,10 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
      (1, 100)),
     ('max_joint_speed', 20.0, '[rad/s] faster encoder changes are jumps (faults)',
      (0.1, 1000.0)),
-    ('joint_speed_limit', [8.0, 8.0, 8.0], '[rad/s] leg joint references move no faster: '
-     'yaw, hip, knee (slew limit; below max_joint_speed)', None),
+    ('joint_speed_limit', [10.0, 10.0, 10.0], '[rad/s] leg joint references move no faster: '
+     'yaw, hip, knee (below max_joint_speed)', None),
+    ('joint_accel_limit', [2000.0, 2000.0, 2000.0], '[rad/s^2] leg joint references change '
+     'their rate no faster: yaw, hip, knee', None),
     ('max_foot_speed', 3.0, '[m/s] foot targets with a faster velocity are rejected',
      (0.01, 100.0)),
     ('target_reject_distance', 0.05, '[m] foot targets further than this from the reachable '
@@ -162,14 +164,14 @@ class HwConfig:
     target_timeout: float = 0.2
     feedback_timeout_cycles: int = 3
     max_joint_speed: float = 20.0
-    joint_speed_limit: tuple[float, ...] = (8.0, 8.0, 8.0)
+    joint_speed_limit: tuple[float, ...] = (10.0, 10.0, 10.0)
+    joint_accel_limit: tuple[float, ...] = (2000.0, 2000.0, 2000.0)
     max_foot_speed: float = 3.0
     target_reject_distance: float = 0.05
     hold_kp: tuple[float, ...] = (200.0, 300.0, 200.0)
     hold_kd: tuple[float, ...] = (4.0, 4.0, 2.0)
     hold_time: float = 1.0
     lowering_speed: float = 0.05
-    torque_rate_limit: float = 3000.0
     torque_ramp_time: float = 0.2
     send_error_limit: int = 3
     publish_period: float = 0.01
@@ -206,8 +208,9 @@ class HwConfig:
     @property
     def motion_limits(self) -> MotionLimits:
         """Bounds of the leg motion (:mod:`chariot_model.motion_limits`)."""
-        return MotionLimits(joint_speed=(self.joint_speed_limit[0], self.joint_speed_limit[1],
-                                         self.joint_speed_limit[2]),
+        speed, accel = self.joint_speed_limit, self.joint_accel_limit
+        return MotionLimits(joint_speed=(speed[0], speed[1], speed[2]),
+                            joint_accel=(accel[0], accel[1], accel[2]),
                             foot_speed=self.max_foot_speed,
                             reject_distance=self.target_reject_distance,
                             clamp_tolerance=WORKSPACE_TOLERANCE)
@@ -291,13 +294,13 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
         feedback_timeout_cycles=int(values['feedback_timeout_cycles']),
         max_joint_speed=float(values['max_joint_speed']),
         joint_speed_limit=_numbers('joint_speed_limit', values['joint_speed_limit'], 3, True),
+        joint_accel_limit=_numbers('joint_accel_limit', values['joint_accel_limit'], 3, True),
         max_foot_speed=float(values['max_foot_speed']),
         target_reject_distance=float(values['target_reject_distance']),
         hold_kp=_numbers('hold_kp', values['hold_kp'], 3, False),
         hold_kd=_numbers('hold_kd', values['hold_kd'], 3, False),
         hold_time=float(values['hold_time']),
         lowering_speed=float(values['lowering_speed']),
-        torque_rate_limit=float(values['torque_rate_limit']),
         torque_ramp_time=float(values['torque_ramp_time']),
         send_error_limit=int(values['send_error_limit']),
         publish_period=float(values['publish_period']),

@@ -54,7 +54,7 @@ from chariot_hw.safe_state import Fault, HoldPlan, SafeKind
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics, robot_kinematics
-from chariot_model.motion_limits import check_foot_target, clamp_rates, slew, TargetStatus
+from chariot_model.motion_limits import check_foot_target, clamp_rates, TargetStatus, track
 
 CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
@@ -198,7 +198,7 @@ class _Counters:
     targets_rejected_distance: int = 0   # beyond target_reject_distance of the reachable set
     targets_second_source: int = 0       # from another publisher than the one followed
     joint_slew_limited: int = 0          # cycles with a leg joint reference speed-limited
-    torques_rate_limited: int = 0        # cycles with a torque rate-limited (transitions)
+    torques_ramped: int = 0        # cycles with a torque rate-limited (transitions)
     wheel_rejected: int = 0
     torques_clamped: int = 0
     torques_nonfinite: int = 0
@@ -258,8 +258,10 @@ class Controller:
         self._targets: TargetSet | None = None       # latest accepted (swapped in by ROS)
         self._wheels: tuple[float, float, float] | None = None   # t, v, omega
         self._armed_at = 0.0                          # targets before this are not ours
-        self._ref: list[float] | None = None          # slew-limited joint references
-        self._last_torques = [0.0] * len(self._joints)   # the torque ramp's start
+        self._ref: list[float] | None = None          # speed/accel-limited joint references
+        self._ref_rate = [0.0] * len(self._joints)    # their rates [rad/s]
+        self._last_torques = [0.0] * len(self._joints)   # as sent last cycle
+        self._transition_torques = list(self._last_torques)  # the torque ramp's start
         self._transition_t = -math.inf                # last mode change (torque ramp)
         self.safe_kind: SafeKind | None = None
         self._plan: HoldPlan | None = None
@@ -350,6 +352,11 @@ class Controller:
         return Verdict.REJECTED
 
     @property
+    def reference_rates(self) -> tuple[float, ...]:
+        """Rates [rad/s] of the leg joint references last cycle (0 for the wheels)."""
+        return tuple(self._ref_rate)
+
+    @property
     def target_issue(self) -> str:
         """Cause of the last rejected or clamped foot target ('' if none yet)."""
         return self._target_issue
@@ -403,6 +410,7 @@ class Controller:
         self._armed_at = now
         self._ref = None                # blend from the measured pose (first known cycle)
         self._transition_t = now
+        self._transition_torques = list(self._last_torques)
         self.safe_kind, self._plan, self._faults = None, None, []
         self._source = ''
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
@@ -559,6 +567,7 @@ class Controller:
         self.safe_kind = kind
         # ramp the torques into a hold; damping is dissipative, so it applies at once
         self._transition_t = now if kind is SafeKind.HOLD else -math.inf
+        self._transition_torques = list(self._last_torques)
         self._plan = None
         if kind is SafeKind.HOLD:
             postures = []
@@ -579,12 +588,15 @@ class Controller:
     def _torques(self, now: float) -> list[float]:
         out = self._clamp(self._safe_torques(now) if self.mode is Mode.SAFE
                           else self._active_torques(now))
-        if now - self._transition_t <= self.config.torque_ramp_time:
-            step = self.config.torque_rate_limit * self.config.control_period
-            ramped, limited = slew(self._last_torques, out, [step] * len(out))
-            if limited:
-                self.counters.torques_rate_limited += 1
-                out = list(ramped)
+        ramp = self.config.torque_ramp_time
+        elapsed = now - self._transition_t
+        if 0.0 <= elapsed < ramp:   # cross-fade from the torques at the mode change
+            s = elapsed / ramp
+            faded = [(1.0 - s) * a + s * b
+                     for a, b in zip(self._transition_torques, out, strict=True)]
+            if any(abs(a - b) > 1e-9 for a, b in zip(faded, out, strict=True)):
+                self.counters.torques_ramped += 1
+            out = faded
         self._last_torques = list(out)
         return out
 
@@ -614,12 +626,12 @@ class Controller:
         known = all(joint.raw is not None for joint in joints)
         if not known:
             return out                      # the first feedback gives the pose to hold
-        if self._ref is None:               # blend from the measured pose
+        if self._ref is None:               # blend from the measured pose, at rest
             self._ref = [joint.q for joint in joints]
+            self._ref_rate = [0.0] * len(joints)
         targets = self._targets
         use_targets = targets is not None and targets.t >= self._armed_at
-        speeds = self.limits.joint_speed
-        max_step = [v * cfg.control_period for v in speeds]
+        speeds, accels = self.limits.joint_speed, self.limits.joint_accel
         limited_any = False
         for i, kin in enumerate(self.kinematics):
             idx = self._leg_joints[kin.name]
@@ -635,17 +647,14 @@ class Controller:
                 wanted, _ = leg_command(kin, self.gains, q, goal, leg.velocity)
             else:
                 wanted = JointCommand(q_ref=(previous[0], previous[1], previous[2]))
-            ref, limited = slew(previous, wanted.q_ref, max_step)
-            if limited:             # the reference's own rate is the feed-forward
-                limited_any = True
-                rates = tuple((r - p) / cfg.control_period
-                              for r, p in zip(ref, previous, strict=True))
-            else:
-                rates = clamp_rates(wanted.qd_ref, speeds)
+            ref, rates, limited = track(previous, [self._ref_rate[j] for j in idx],
+                                        wanted.q_ref, clamp_rates(wanted.qd_ref, speeds),
+                                        speeds, accels, cfg.control_period)
+            limited_any = limited_any or limited
             command = JointCommand(q_ref=(ref[0], ref[1], ref[2]),
                                    qd_ref=(rates[0], rates[1], rates[2]))
             for k, j in enumerate(idx):
-                self._ref[j] = ref[k]
+                self._ref[j], self._ref_rate[j] = ref[k], rates[k]
             for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):
                 out[j] = tau
         if limited_any:

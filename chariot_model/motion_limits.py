@@ -47,15 +47,16 @@ Vec3 = tuple[float, float, float]
 class MotionLimits:
     """Physical bounds of a leg's motion (per joint kind: yaw, hip, knee)."""
 
-    joint_speed: Vec3 = (8.0, 8.0, 8.0)   # [rad/s] joint references move no faster
+    joint_speed: Vec3 = (10.0, 10.0, 10.0)   # [rad/s] joint references move no faster
+    joint_accel: Vec3 = (2000.0, 2000.0, 2000.0)  # [rad/s^2] nor change their rate faster
     foot_speed: float = 3.0               # [m/s] faster foot-target velocities: rejected
     reject_distance: float = 0.05         # [m] further from the reachable set: rejected
     clamp_tolerance: float = 0.02         # [m] nearer: accepted unchanged
 
     def __post_init__(self) -> None:
         """Validate: positive finite limits, the tolerance below the reject distance."""
-        values = (*self.joint_speed, self.foot_speed, self.reject_distance)
-        if len(self.joint_speed) != 3 or not all(math.isfinite(v) and v > 0.0 for v in values):
+        values = (*self.joint_speed, *self.joint_accel, self.foot_speed, self.reject_distance)
+        if len(self.joint_speed) != 3 or len(self.joint_accel) != 3 or not all(math.isfinite(v) and v > 0.0 for v in values):
             raise ValueError(f'motion limits must be finite and > 0, got {self!r}')
         if not 0.0 <= self.clamp_tolerance < self.reject_distance:
             raise ValueError('clamp_tolerance must be in [0, reject_distance), got '
@@ -140,7 +141,46 @@ def slew(previous: Sequence[float], goal: Sequence[float],
     return tuple(out), limited
 
 
+def track(ref: Sequence[float], rate: Sequence[float], goal: Sequence[float],
+          goal_rate: Sequence[float], max_speed: Sequence[float], max_accel: Sequence[float],
+          dt: float) -> tuple[tuple[float, ...], tuple[float, ...], bool]:
+    """
+    Advance references ``ref`` (moving at ``rate``) one step ``dt`` towards ``goal``.
+
+    A speed- and acceleration-limited tracker: the wanted rate is the goal's own rate plus
+    the rate that still stops at the goal under ``max_accel`` (``sqrt(2 a |e|)``, at most
+    ``|e| / dt``), clamped to ``max_speed``; the rate then changes by at most
+    ``max_accel * dt``.  A goal reached within the step is taken as it is, with its own
+    rate (the catch-up term ``e / dt`` is never a velocity reference).  Return the new
+    references, their rates and whether a limit acted.
+    A non-finite goal element holds its reference (rate zero, limited).
+    """
+    refs, rates = [], []
+    limited = False
+    for r, v, g, gv, vmax, amax in zip(ref, rate, goal, goal_rate, max_speed, max_accel,
+                                       strict=True):
+        if not (math.isfinite(g) and math.isfinite(gv)):
+            refs.append(r)
+            rates.append(0.0)
+            limited = True
+            continue
+        e = g - r
+        close = min(math.sqrt(2.0 * amax * abs(e)), abs(e) / dt)
+        wanted = gv + math.copysign(close, e)
+        want = min(max(wanted, -vmax), vmax)
+        new = min(max(want, v - amax * dt), v + amax * dt)
+        if abs(new - wanted) <= 1e-9 and abs(e) / dt <= math.sqrt(2.0 * amax * abs(e)):
+            refs.append(g)              # reached within this step: the goal and its own rate
+            rates.append(min(max(gv, -vmax), vmax))
+            continue
+        limited = True
+        refs.append(r + new * dt)
+        rates.append(new)
+    return tuple(refs), tuple(rates), limited
+
+
 def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float, ...]:
     """Clamp every rate to +-its limit (velocity feed-forward within the joint speeds)."""
     return tuple(min(max(r, -lim), lim) if math.isfinite(r) else 0.0
                  for r, lim in zip(rates, limits, strict=True))
+

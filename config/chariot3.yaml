@@ -125,15 +125,15 @@ hw_bridge:
     max_joint_speed: 20.0        # [rad/s] faster encoder changes are jumps (ERROR)
     # Bounded motion (chariot_model/motion_limits.py, shared with the sim) and the safe state
     # (chariot_hw/safe_state.py); docs/hardware.md, "Faults and the safe state".
-    joint_speed_limit: [8.0, 8.0, 8.0]   # [rad/s] leg joint slew limit (walking: < 6)
+    joint_speed_limit: [10.0, 10.0, 10.0]      # [rad/s] leg joint references (walking: 8.4 peak)
+    joint_accel_limit: [2000.0, 2000.0, 2000.0]   # [rad/s^2] leg joint reference acceleration
     max_foot_speed: 3.0          # [m/s] faster foot-target velocity: target rejected
     target_reject_distance: 0.05 # [m] further from the reachable set: rejected, else clamped
     hold_kp: [200.0, 300.0, 200.0]   # [N m/rad] safe-state posture hold (5 ms-safe gains)
     hold_kd: [4.0, 4.0, 2.0]     # [N m s/rad] safe-state posture hold
     hold_time: 1.0               # [s] hold the measured posture, then lower the lifted feet
     lowering_speed: 0.05         # [m/s] foot speed lowering to the rest pose (wheels braked)
-    torque_rate_limit: 3000.0    # [N m/s] torque slew after a mode change (safe, reset, ...)
-    torque_ramp_time: 0.2        # [s] how long after a mode change the rate limit applies
+    torque_ramp_time: 0.2        # [s] torques cross-fade this long after a hold, reset, activate
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics

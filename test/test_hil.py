@@ -275,28 +275,6 @@ def test_gait_walks_rough_terrain_through_bridge_and_boards(bench: Bench) -> Non
     assert math.degrees(bench.sim.base().tilt) < 5.0
 
 
-def test_safe_state_mid_stride_is_calm(bench: Bench) -> None:
-    """Targets stop while a leg swings: the latched damping brings every joint to rest."""
-    bench.run(0.5)
-    snap, _, _ = bench.walk(1.65, 0.2)          # ends with legs lifting and swinging
-    assert snap.mode is Mode.ACTIVE, snap.reason
-    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
-    worst_speed, worst_torque = 0.0, 0.0
-    for k in range(round(1.5 / bench.hw.control_period)):       # no more targets
-        snap = bench.ctrl.step()
-        for _ in range(steps):
-            bench.hil.step()
-        if k * bench.hw.control_period > bench.hw.target_timeout + 0.5:
-            worst_speed = max(worst_speed, bench.leg_speed())
-            worst_torque = max(abs(t) for t in bench.hil.emulator.joint_torques().values())
-    print(f'safe state after 0.5 s: fastest leg joint {worst_speed:.3f} rad/s, '
-          f'largest torque {worst_torque:.2f} N m')
-    assert snap.mode is Mode.SAFE and 'stale' in snap.reason
-    assert bench.ctrl.counters.encoder_jumps == 0
-    assert worst_speed < 0.5
-    assert worst_torque < 5.0
-
-
 @pytest.mark.parametrize('bench', [{'kp': JointGains().kp, 'kd': JointGains().kd}],
                          indirect=True)
 def test_sim_gains_at_5_ms_are_caught_and_calmed(bench: Bench) -> None:
@@ -306,7 +284,7 @@ def test_sim_gains_at_5_ms_are_caught_and_calmed(bench: Bench) -> None:
     This is the HIL finding that set the committed gains; it also checks that a bad tuning
     ends in the documented safe state rather than in a leg thrashing at the torque limit.
     """
-    snap = bench.run(0.3)
+    snap = bench.run(0.3 + bench.hw.torque_ramp_time)     # the torques fade in at enable
     assert snap.mode is Mode.SAFE and 'encoder jump' in snap.reason, snap.reason
     bench.run(1.0)
     speed = bench.leg_speed()

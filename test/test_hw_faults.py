@@ -73,6 +73,7 @@ def test_stale_targets_latch_a_posture_hold_until_reset(rig: Rig) -> None:
     assert snap.mode is Mode.SAFE and snap.level == ERROR
     assert 'stale' in snap.reason and snap.safe_kind is SafeKind.HOLD
     held = dict(zip(snap.names, snap.position, strict=True))
+    rig.cycle(round(rig.hw.torque_ramp_time / rig.hw.control_period))   # the hold faded in
     rig.plant.qd['fl_hip'] = 1.0              # pushed: the hold brings it back
     rig.plant.qd['wheel_left'] = 2.0          # rolling: the brake stops it
     snap = rig.cycle(3)
