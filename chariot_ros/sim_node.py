@@ -170,11 +170,11 @@ class SimNode(Node):
         if report.clamped:
             self._clamped += 1
             self._warn('clamped', 'foot targets out of the workspace or reach, clamped: '
-                       + ', '.join(report.clamped))
+                       + '; '.join(c for c in report.causes if 'clamped' in c))
         if report.ignored:
             self._ignored += 1
-            self._warn('ignored', 'non-finite foot targets ignored (last good target holds): '
-                       + ', '.join(report.ignored))
+            self._warn('ignored', 'foot targets rejected (last good target holds): '
+                       + '; '.join(c for c in report.causes if 'clamped' not in c))
 
     def _on_cmd(self, msg: TwistStamped) -> None:
         if not self.sim.set_wheels(msg.twist.linear.x, msg.twist.angular.z):

@@ -47,7 +47,7 @@ wheel command for that long the wheels stop.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import math
 from pathlib import Path
 import tempfile
@@ -58,7 +58,8 @@ import pybullet
 
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_model.kinematics import clamp_to_workspace, LegKinematics, robot_kinematics
+from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.motion_limits import check_foot_target, MotionLimits, TargetStatus
 from chariot_model.urdf import build_urdf, FOOT_RADIUS, WHEEL_NAMES
 
 TERRAINS = ('flat', 'rough')
@@ -85,6 +86,7 @@ class SimParams:
     workspace_tolerance: float = 0.02   # [m] slack before a target counts as outside
     target_timeout: float = 0.5         # [s] of sim time without targets: hold, stop wheels
     gains: JointGains = field(default_factory=JointGains)
+    limits: MotionLimits = field(default_factory=MotionLimits)   # shared with the bridge
 
     def __post_init__(self) -> None:
         """Validate the settings."""
@@ -133,7 +135,8 @@ class TargetReport:
     """What :meth:`ChariotSim.set_targets` did with each leg's target."""
 
     clamped: tuple[str, ...] = ()    # outside the workspace or out of reach: clamped
-    ignored: tuple[str, ...] = ()    # not finite: the last good target holds
+    ignored: tuple[str, ...] = ()    # rejected (not finite, too fast, too far): last holds
+    causes: tuple[str, ...] = ()     # '<leg>: <cause>' of every clamped or ignored target
 
 
 @dataclass
@@ -283,33 +286,38 @@ class ChariotSim:
     # -- commands ----------------------------------------------------------------------
 
     def set_targets(self, targets: Sequence[FootTarget]) -> TargetReport:
-        """Set every leg's foot target (config order); clamp or ignore bad ones."""
-        clamped, ignored = [], []
-        tol = self.params.workspace_tolerance
+        """
+        Set every leg's foot target (config order); clamp or ignore bad ones.
+
+        The bounds are the bridge's (:func:`chariot_model.motion_limits.check_foot_target`):
+        a target not finite, faster than the foot speed limit or beyond the reject distance
+        is ignored (the last good one holds), one nearer but outside is clamped.
+        """
+        clamped, ignored, causes = [], [], []
+        limits = replace(self.params.limits, clamp_tolerance=self.params.workspace_tolerance)
         for leg, target in zip(self._legs, targets, strict=True):
-            if not target.finite():
-                ignored.append(leg.kin.name)
+            name = leg.kin.name
+            check = check_foot_target(self.robot.leg(name), leg.kin,
+                                      (target.x, target.y, target.z),
+                                      (target.vx, target.vy, target.vz), limits, FOOT_RADIUS)
+            if check.status is TargetStatus.REJECTED:
+                ignored.append(name)
+                causes.append(f'{name}: {check.cause}')
                 continue
-            geom = self.robot.leg(leg.kin.name)
-            x, y, inside = clamp_to_workspace(geom, target.x, target.y)
-            if not inside and math.hypot(x - target.x, y - target.y) > tol:
-                clamped.append(leg.kin.name)
-                target = FootTarget(x=x, y=y, z=target.z, grounded=target.grounded)
-            else:
-                x, y = target.x, target.y
-            if not leg.kin.inverse(x, y, target.z + FOOT_RADIUS).reachable:
-                ik = leg.kin.inverse(x, y, target.z + FOOT_RADIUS)
-                if leg.kin.name not in clamped:
-                    clamped.append(leg.kin.name)
-                target = FootTarget(x=ik.target[0], y=ik.target[1],
-                                    z=ik.target[2] - FOOT_RADIUS, grounded=target.grounded)
+            if check.status is TargetStatus.CLAMPED:
+                clamped.append(name)
+                causes.append(f'{name}: {check.cause}')
+                (x, y, z), (vx, vy, vz) = check.position, check.velocity
+                target = FootTarget(x=x, y=y, z=z, vx=vx, vy=vy, vz=vz,
+                                    grounded=target.grounded)
             if not target.grounded and leg.target.grounded:
                 leg.touched, leg.depth, leg.hold_z = False, 0.0, None
             leg.target = target
             leg.t_set = self.t
         self._t_targets = self.t
         self._holding = False
-        return TargetReport(clamped=tuple(clamped), ignored=tuple(ignored))
+        return TargetReport(clamped=tuple(clamped), ignored=tuple(ignored),
+                            causes=tuple(causes))
 
     def set_wheels(self, v: float, omega: float) -> bool:
         """Drive the wheels for body velocity (v [m/s], omega [rad/s]); False if not finite."""

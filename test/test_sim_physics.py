@@ -146,13 +146,31 @@ def test_nan_targets_are_ignored(sim: ChariotSim) -> None:
     assert all(math.isfinite(v) for v in sim.joints().position)
 
 
-def test_unreachable_targets_are_clamped(sim: ChariotSim, cfg: ChariotConfig) -> None:
+def test_targets_just_outside_clamped_far_ones_rejected(sim: ChariotSim,
+                                                         cfg: ChariotConfig) -> None:
+    """The bridge's bounds (chariot_model.motion_limits): clamp near, reject far or fast."""
     settle(sim)
-    far = [FootTarget(x=3.0 * t.x, y=3.0 * t.y, z=t.z) for t in sim.targets()]
-    report = sim.set_targets(far)
+    before = sim.targets()
+    near = []
+    for leg, t in zip(cfg.robot.legs, before, strict=True):
+        ws = leg.workspace
+        r = math.hypot(t.x - ws.base_x, t.y - ws.base_y)
+        scale = (ws.r_max + 0.03) / r
+        near.append(FootTarget(x=ws.base_x + (t.x - ws.base_x) * scale,
+                               y=ws.base_y + (t.y - ws.base_y) * scale, z=t.z))
+    report = sim.set_targets(near)
     assert set(report.clamped) == {'fl', 'fr', 'hl', 'hr'}
+    assert all('outside the workspace: clamped' in c for c in report.causes)
     for leg, target in zip(cfg.robot.legs, sim.targets(), strict=True):
         assert leg.workspace.contains(target.x, target.y, tol=1e-6)
+    held = sim.targets()
+    far = [FootTarget(x=3.0 * t.x, y=3.0 * t.y, z=t.z) for t in before]
+    fast = [FootTarget(x=t.x, y=t.y, z=t.z, vx=1e6) for t in before]
+    for bad, cause in ((far, 'reject beyond'), (fast, 'foot speed')):
+        report = sim.set_targets(bad)
+        assert set(report.ignored) == {'fl', 'fr', 'hl', 'hr'}
+        assert all(cause in c for c in report.causes), report.causes
+        assert sim.targets() == held
     sim.run(0.3)
     assert sim.base().tilt < TILT_BOUND
 
