@@ -142,7 +142,6 @@ class Snapshot:
     waiting_for_targets: bool
     safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
     target_issue: str = ''                 # cause of the last rejected / clamped target
-    gait_source: str = ''                  # publisher of the targets followed ('' unknown)
 
     @property
     def level(self) -> int:
@@ -196,7 +195,7 @@ class _Counters:
     targets_rejected: int = 0
     targets_rejected_speed: int = 0      # foot velocity over max_foot_speed
     targets_rejected_distance: int = 0   # beyond target_reject_distance of the reachable set
-    targets_second_source: int = 0       # from another publisher than the one followed
+    targets_second_source: int = 0       # publication numbers not increasing: two sources
     joint_slew_limited: int = 0          # cycles with a leg joint reference speed-limited
     torques_ramped: int = 0        # cycles with a torque rate-limited (transitions)
     wheel_rejected: int = 0
@@ -267,8 +266,8 @@ class Controller:
         self._plan: HoldPlan | None = None
         self._faults: list[Fault] = []
         self._target_issue = ''
-        self._source = ''                             # publisher followed
-        self._source_t = -math.inf
+        self._sequence: tuple[int, float] | None = None   # last publication number, time
+        self._source_fault = ''                       # a second gait source seen
         self._counter = 0
         self._clear_cycles = 0
         self._send_failures = 0
@@ -278,6 +277,7 @@ class Controller:
         self._odom = Odometry()
         self._wheel_angles: tuple[float, float] | None = None
         self._reset_request = threading.Event()
+        self.on_level_change: Callable[[], None] | None = None   # called from the cycle
         self._reset_done = threading.Event()
         self.snapshot = self._snapshot(0.0)
 
@@ -302,24 +302,30 @@ class Controller:
     def offer_targets(self, names: Sequence[str],
                       positions: Sequence[tuple[float, float, float]],
                       velocities: Sequence[tuple[float, float, float]],
-                      source: str = '') -> Verdict:
+                      sequence: int | None = None) -> Verdict:
         """
         Validate foot targets of a foot_targets message and hand them to the next cycle.
 
         Rejected (watchdog not refreshed): not every leg exactly once, any NaN/Inf, a foot
         velocity over ``max_foot_speed``, a target beyond ``target_reject_distance`` of what
         the leg can reach (:func:`chariot_model.motion_limits.check_foot_target`), or a
-        ``source`` (publisher ID) other than the one followed while that one is fresh (a
-        second gait source: a fault).  Clamped: nearer, outside the workspace or the reach of
-        the leg (velocity dropped).
+        publication ``sequence`` number (rclpy message info) that does not increase within
+        ``target_timeout`` of the last: a second gait source, which is also a fault (posture
+        hold).  Clamped: nearer, outside the workspace or the reach of the leg (velocity
+        dropped).
         """
         now = self.clock()
         if sorted(names) != sorted(self._legs) or len(positions) != len(names):
             return self._reject('not every leg exactly once')
-        if source and self._source and source != self._source and \
-                now - self._source_t <= self.config.target_timeout:
-            self.counters.targets_second_source += 1
-            return self._reject(f'second gait source {source} (following {self._source})')
+        if sequence is not None:
+            last, self._sequence = self._sequence, (sequence, now)
+            if last is not None and sequence <= last[0] and \
+                    now - last[1] <= self.config.target_timeout:
+                self.counters.targets_second_source += 1
+                cause = (f'second gait source on foot_targets (publication {sequence} after '
+                         f'{last[0]})')
+                self._source_fault = self._source_fault or cause
+                return self._reject(cause)
         vels = list(velocities) + [(0.0, 0.0, 0.0)] * (len(names) - len(velocities))
         legs: list[LegTarget | None] = [None] * len(self._legs)
         issues = []
@@ -336,8 +342,6 @@ class Controller:
             if check.status is TargetStatus.CLAMPED:
                 issues.append(f'{name}: {check.cause}')
             legs[i] = LegTarget(check.position, check.velocity)
-        if source:
-            self._source, self._source_t = source, now
         self._targets = TargetSet(now, tuple(leg for leg in legs if leg is not None))
         if issues:
             self._target_issue = '; '.join(issues)
@@ -401,7 +405,7 @@ class Controller:
         for board in self._boards:
             self._send(board, [0.0] * len(board.joints), enable=False)
             board.expect = False
-        self.snapshot = self._snapshot(self.clock())
+        self._publish_snapshot(self.clock())
 
     def _restart(self, reason: str) -> None:
         now = self.clock()
@@ -412,7 +416,7 @@ class Controller:
         self._transition_t = now
         self._transition_torques = list(self._last_torques)
         self.safe_kind, self._plan, self._faults = None, None, []
-        self._source = ''
+        self._sequence, self._source_fault = None, ''
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
         self._send_failures = 0
         self._error_cycles = 0
@@ -445,7 +449,16 @@ class Controller:
         if clearing:
             self._clear_cycles -= 1
         self._counter = codec.next_counter(self._counter)
+        return self._publish_snapshot(now)
+
+    def _publish_snapshot(self, now: float) -> Snapshot:
+        """Make this cycle's snapshot; tell :attr:`on_level_change` if the level changed."""
+        before = self.snapshot
         self.snapshot = self._snapshot(now)
+        changed = (self.snapshot.level, self.snapshot.mode, self.snapshot.safe_kind) != \
+            (before.level, before.mode, before.safe_kind)
+        if changed and self.on_level_change is not None:
+            self.on_level_change()
         return self.snapshot
 
     def _read(self) -> None:
@@ -546,6 +559,8 @@ class Controller:
             last = f' (last {self._target_issue})' if \
                 self._target_issue.startswith('rejected') else ''
             faults.append(Fault(f'foot targets stale for {now - targets.t:.3f} s{last}', True))
+        if self._source_fault:
+            faults.append(Fault(self._source_fault, True))
         self._latch(now, faults)
 
     def _latch(self, now: float, faults: list[Fault]) -> None:
@@ -770,7 +785,7 @@ class Controller:
             bus_state='bus-off' if self._bus_off else state.name.lower(),
             waiting_for_targets=targets is None or targets.t < self._armed_at,
             safe_kind=self.safe_kind if self.mode is Mode.SAFE else None,
-            target_issue=self._target_issue, gait_source=self._source)
+            target_issue=self._target_issue)
 
     @property
     def joint_kinds(self) -> tuple[str, ...]:

@@ -106,6 +106,8 @@ class BridgeNode(LifecycleNode):
         self._switch_interval: float | None = None   # to restore when the loop is gone
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._diag_timer = self.create_timer(self.config.diagnostics_period, self._diagnostics)
+        # a level change in the control cycle publishes at once (the cycle triggers this)
+        self._diag_now = self.create_guard_condition(self._diagnostics)
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -136,6 +138,7 @@ class BridgeNode(LifecycleNode):
         try:
             self.bus = self._bus_factory(cfg)
             self.controller = Controller(self.bus, self._hw_clock, cfg, self.robot)
+            self.controller.on_level_change = self._diag_now.trigger
         except (can.CanError, OSError, ValueError) as exc:
             log.error(f'cannot open CAN {cfg.can_interface}:{cfg.can_channel}: {exc}')
             self._close_bus()
@@ -231,7 +234,7 @@ class BridgeNode(LifecycleNode):
 
     # -- inputs ----------------------------------------------------------------------------
 
-    def _on_targets(self, msg: MultiDOFJointTrajectory) -> None:
+    def _on_targets(self, msg: MultiDOFJointTrajectory, info: Any) -> None:
         ctrl = self.controller
         if ctrl is None:
             return
@@ -242,13 +245,24 @@ class BridgeNode(LifecycleNode):
         positions = [(t.translation.x, t.translation.y, t.translation.z)
                      for t in point.transforms]
         velocities = [(v.linear.x, v.linear.y, v.linear.z) for v in point.velocities]
-        verdict = ctrl.offer_targets(list(msg.joint_names), positions, velocities)
+        sequence = info.get('publication_sequence_number') if isinstance(info, dict) else None
+        verdict = ctrl.offer_targets(list(msg.joint_names), positions, velocities,
+                                     sequence=sequence if isinstance(sequence, int) else None)
         if verdict is Verdict.REJECTED:
-            self.get_logger().warn('foot_targets rejected (NaN/Inf or not every leg once)',
+            extra = ''
+            if 'second gait source' in ctrl.target_issue:
+                extra = f' (publishers: {", ".join(self._target_publishers())})'
+            self.get_logger().warn(f'foot_targets {ctrl.target_issue}{extra}',
                                    throttle_duration_sec=WARN_THROTTLE)
         elif verdict is Verdict.CLAMPED:
-            self.get_logger().warn('foot targets out of the workspace or reach: clamped',
+            self.get_logger().warn(f'foot_targets {ctrl.target_issue}',
                                    throttle_duration_sec=WARN_THROTTLE)
+
+    def _target_publishers(self) -> list[str]:
+        """Return the nodes publishing foot_targets (namespace/name)."""
+        topic = self.resolve_topic_name('foot_targets')
+        return [f'{p.node_namespace.rstrip("/")}/{p.node_name}'
+                for p in self.get_publishers_info_by_topic(topic)]
 
     def _on_cmd(self, msg: TwistStamped) -> None:
         ctrl = self.controller
@@ -306,7 +320,8 @@ class BridgeNode(LifecycleNode):
                                   hardware_id=f'{cfg.can_interface}:{cfg.can_channel}')
         status.level = bytes([snap.level])
         if snap.mode is Mode.SAFE:
-            status.message = f'SAFE STATE (damping, latched; ~/reset): {snap.reason}'
+            kind = snap.safe_kind.value if snap.safe_kind is not None else 'damping'
+            status.message = f'SAFE STATE ({kind}, latched; ~/reset): {snap.reason}'
         elif not self._active:
             status.message = self._status
         elif snap.waiting_for_targets:
@@ -315,7 +330,10 @@ class BridgeNode(LifecycleNode):
             status.message = 'active'
         stats = self.loop.stats if self.loop is not None else None
         values = {'mode': snap.mode.value, 'reason': snap.reason, 'bus_state': snap.bus_state,
-                  'lifecycle': self._status}
+                  'lifecycle': self._status,
+                  'safe_state': snap.safe_kind.name.lower() if snap.safe_kind else '',
+                  'last_target_issue': snap.target_issue,
+                  'foot_targets_publishers': ', '.join(self._target_publishers())}
         values.update({k: str(v) for k, v in snap.counters.items()})
         if stats is not None:
             values.update({'loop_cycles': str(stats.cycles), 'loop_overruns': str(stats.overruns),

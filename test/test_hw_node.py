@@ -259,3 +259,49 @@ def test_same_topics_as_the_sim_node(harness: Harness) -> None:
     finally:
         harness.executor.remove_node(sim)
         sim.destroy_node()
+
+
+def test_error_reaches_diagnostics_at_once() -> None:
+    """A latch is published at once, not at the next diagnostics period (10 s here)."""
+    h = Harness(diagnostics_period=10.0)
+    try:
+        h.spin(0.5, publish=True)
+        last = h.node.get_clock().now().nanoseconds * 1e-9
+        h.spin(1.0)                          # the gait node dies (target_timeout 0.4 s)
+        errors = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+                  for m in h.msgs['/diagnostics'] for s in m.status
+                  if s.name == 'hw_bridge: bridge' and s.level == DiagnosticStatus.ERROR]
+        assert errors, 'no ERROR on /diagnostics'
+        delay = errors[0] - last
+        print(f'ERROR on /diagnostics {delay:.3f} s after the last target '
+              f'(target_timeout 0.4 s, diagnostics_period 10 s)')
+        assert delay < 0.4 + 0.1
+    finally:
+        h.close()
+
+
+def test_second_gait_source_is_a_fault_named_on_diagnostics(harness: Harness) -> None:
+    """Two gait nodes publishing foot_targets: the bridge holds and names the cause."""
+    other = rclpy.create_node('gait', context=harness.context)
+    try:
+        second = other.create_publisher(MultiDOFJointTrajectory, 'foot_targets', 10)
+        harness.spin(0.3, publish=True)
+        first = harness.pub_targets
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:                   # both at 33 Hz, interleaved
+            harness.publish_targets()
+            harness.pub_targets = second
+            harness.publish_targets()
+            harness.pub_targets = first
+            harness.spin(0.03)
+        harness.spin(0.2)
+        status = harness.bridge_status()
+        assert status is not None and status.level == DiagnosticStatus.ERROR
+        assert 'second gait source on foot_targets' in status.message, status.message
+        values = {kv.key: kv.value for kv in status.values}
+        assert values['safe_state'] == 'hold'
+        assert '/gait' in values['foot_targets_publishers']
+        assert '/hw_probe' in values['foot_targets_publishers']
+        assert int(values['targets_second_source']) > 0
+    finally:
+        other.destroy_node()
