@@ -16,14 +16,17 @@
 
 from __future__ import annotations
 
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
+import sys
 
 import rclpy
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
 
+from chariot_model.params_file import read_parameter_file
 from chariot_model.validation import ConfigError
 
 
@@ -34,6 +37,21 @@ class ExitStatus:
     code: int = 0
 
 
+def params_files(argv: Sequence[str]) -> list[str]:
+    """Return the ``--params-file`` paths of a ROS command line (inside ``--ros-args``)."""
+    out = []
+    for flag, value in zip(argv, argv[1:], strict=False):
+        if flag == '--params-file':
+            out.append(value)
+    return out
+
+
+def rcl_message(exc: Exception) -> str:
+    """Return an rcl error without its C source locations (``, at file.c:line``)."""
+    text = str(exc).removeprefix('failed to initialize rcl: ')
+    return text.split(', at /')[0].split(', at ')[0]
+
+
 @contextmanager
 def ros_process(logger_name: str, args: list[str] | None = None) -> Iterator[ExitStatus]:
     """
@@ -41,10 +59,23 @@ def ros_process(logger_name: str, args: list[str] | None = None) -> Iterator[Exi
 
     Ctrl-C and an external shutdown end it normally; invalid parameters (``ConfigError`` from
     Chariot's validation, ``ParameterException`` from rclpy) are logged in one line on
-    ``logger_name`` and give exit code 1.  The body destroys its nodes in a ``finally`` of its
+    ``logger_name`` and give exit code 1; so do invalid ROS arguments (a missing or malformed
+    ``--params-file``, ``-p foo``: the ``RCLError`` of ``rclpy.init``) and parameter files
+    that :func:`chariot_model.params_file.read_parameter_file` refuses (not UTF-8, duplicated
+    keys, which rcl would silently resolve to the last), by ``SystemExit(1)``.  The body destroys its nodes in a ``finally`` of its
     own, so that they are gone before rclpy shuts down.
     """
-    rclpy.init(args=args)
+    try:
+        for path in params_files(sys.argv if args is None else args):
+            read_parameter_file(path)       # strict: UTF-8, no duplicated keys
+    except ConfigError as exc:
+        rclpy.logging.get_logger(logger_name).error(f'invalid parameters: {exc}')
+        raise SystemExit(1) from None
+    try:
+        rclpy.init(args=args)
+    except RCLError as exc:        # a bad --params-file, -p or --ros-args: one line, exit 1
+        rclpy.logging.get_logger(logger_name).error(f'invalid arguments: {rcl_message(exc)}')
+        raise SystemExit(1) from None
     status = ExitStatus()
     try:
         yield status

@@ -38,9 +38,10 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter
-import yaml
 
+from chariot_model.params_file import read_parameter_file
 from chariot_model.resources import default_config_path
+from chariot_model.validation import ConfigError
 from chariot_ros.gait_node import GaitNode
 from chariot_ros.params import flatten
 from chariot_ros.process import ros_process
@@ -94,12 +95,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parse_args(rclpy.utilities.remove_ros_args(argv)[1:])
     path = args.params_file or default_config_path()
     try:
-        doc = yaml.safe_load(Path(path).read_text(encoding='utf-8')) or {}
-    except (OSError, yaml.YAMLError) as exc:
-        print(f'chariot-run: error: cannot read {path}: {exc}', file=sys.stderr)
-        return 2
-    if not isinstance(doc, Mapping):
-        print(f'chariot-run: error: {path} is not a parameter file', file=sys.stderr)
+        doc = read_parameter_file(path)     # strict: UTF-8, no duplicated keys
+    except ConfigError as exc:
+        print(f'chariot-run: error: {exc}', file=sys.stderr)
         return 2
     with ros_process('chariot_run', argv) as status:
         nodes: list[Node] = []

@@ -37,15 +37,19 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import json
 import math
+import os
 from pathlib import Path
+import shutil
 import sys
+import tempfile
 import time
 from typing import Any, NoReturn, TextIO
 
 from chariot_gait.config import ChariotConfig, load_config
+from chariot_model.params_file import node_section, read_parameter_file
 from chariot_model.resources import default_config_path
 from chariot_model.validation import ConfigError
 from chariot_sim import metrics
@@ -61,6 +65,13 @@ PROGRESS_AFTER = 2.0        # [s] wall time before the first progress update
 # [m] slack of the workspace check per engine: the kinematic feet are the gait's own; the
 # PyBullet feet are measured and track their targets within about a centimetre.
 WORKSPACE_TOLERANCE = {'kinematic': 1e-6, 'pybullet': 0.01}
+# The gait node's command limits (gait.max_linear_speed / max_angular_speed) and their
+# defaults when the file does not set them (chariot_ros/params.py declares the same).
+COMMAND_LIMITS = (('max_linear_speed', 'v', 'm/s', 1.0), ('max_angular_speed', 'omega',
+                                                             'rad/s', 1.0))
+# What a run writes into --out; a failed run leaves none of them behind.
+OUTPUT_FILES = ('summary.json', 'trace.csv', 'velocity.png', 'foot_positions.png',
+                'cog_trace.png', 'robot.png')
 
 
 class UsageError(Exception):
@@ -125,6 +136,32 @@ class Scenario:
     out: Path
 
 
+def check_command_limits(profile: CommandProfile, config_path: str | Path) -> None:
+    """
+    Reject a profile whose commands exceed the gait node's own limits (never clamp).
+
+    The node would clamp such a command; a scenario that asks for it measures something
+    else than it says, so it is refused with the segment named.
+    """
+    try:
+        params = node_section(read_parameter_file(config_path), 'gait')
+    except ConfigError as exc:
+        raise UsageError(f'bad configuration: {exc}') from None
+    for key, field_name, unit, default in COMMAND_LIMITS:
+        limit = params.get(key, default)
+        if isinstance(limit, bool) or not isinstance(limit, (int, float)) or \
+                not math.isfinite(limit) or limit <= 0.0:
+            raise UsageError(f'bad configuration: gait.{key} must be a number > 0, '
+                             f'got {limit!r}')
+        for i, seg in enumerate(profile.segments):
+            value = getattr(seg, field_name)
+            if abs(value) > limit:
+                raise UsageError(
+                    f'profile {profile.name}: segment {i} (t = {seg.t:g} s): {field_name} '
+                    f'{value:g} {unit} beyond the gait node\'s {key} {limit:g} (rejected, '
+                    'not clamped)')
+
+
 def resolve(args: argparse.Namespace) -> Scenario:
     """Validate the parsed arguments; raise :class:`UsageError` naming the problem."""
     try:
@@ -140,6 +177,7 @@ def resolve(args: argparse.Namespace) -> Scenario:
         gait_params = config.gait(args.gait)
     except ConfigError as exc:
         raise UsageError(f'bad configuration: {exc}') from None
+    check_command_limits(profile, config_path)
     duration = args.duration if args.duration is not None else profile.default_duration
     dt = args.dt if args.dt is not None else gait_params.period
     if dt > duration:
@@ -315,12 +353,37 @@ def report(summary: dict[str, Any], out: Path, stream: TextIO) -> None:
 
 
 def run(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
-    """Run a validated scenario, write its outputs and return the summary."""
+    """
+    Run a validated scenario, write its outputs and return the summary.
+
+    The outputs are written into a temporary folder beside ``--out`` and moved in only when
+    every one is written; a failed run removes the previous run's outputs from ``--out``
+    (:data:`OUTPUT_FILES`), so the folder never mixes two runs.
+    """
     try:
         scenario.out.mkdir(parents=True, exist_ok=True)
+        staging = Path(tempfile.mkdtemp(prefix=f'.{scenario.out.name}.', dir=scenario.out))
     except OSError as exc:
         raise UsageError(f'cannot create output directory {scenario.out}: '
                          f'{exc.strerror}') from None
+    try:
+        summary = _run_into(replace(scenario, out=staging), stderr)
+        for name in OUTPUT_FILES:
+            if not (staging / name).exists():
+                (scenario.out / name).unlink(missing_ok=True)
+        for path in staging.iterdir():
+            os.replace(path, scenario.out / path.name)
+    except BaseException:
+        for name in OUTPUT_FILES:
+            (scenario.out / name).unlink(missing_ok=True)
+        raise
+    finally:
+        shutil.rmtree(staging, ignore_errors=True)
+    return summary
+
+
+def _run_into(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
+    """Run the scenario, writing its outputs into ``scenario.out`` (an empty folder)."""
     try:
         engine = ENGINES[scenario.engine](scenario.config, scenario.gait)
     except ConfigError as exc:

@@ -266,3 +266,50 @@ def test_end_to_end_csv_profile_and_dt(tmp_path: Path, capsys: pytest.CaptureFix
     assert summary['gait'] == 'creep'
     assert summary['group_violations'] == 0
     assert len(summary['windows']) == 2
+
+
+@pytest.mark.parametrize(('rows', 'needle'), [
+    ('0,1e308,0\n', "v 1e+308 m/s beyond the gait node's max_linear_speed 1"),
+    ('0,0.2,0\n5,-50,0\n', "segment 1 (t = 5 s): v -50 m/s beyond the gait node's "
+     'max_linear_speed 1'),
+    ('0,0.2,3\n', "omega 3 rad/s beyond the gait node's max_angular_speed 1"),
+])
+def test_csv_beyond_the_command_limits_rejected(capsys: pytest.CaptureFixture[str],
+                                                tmp_path: Path, rows: str, needle: str) -> None:
+    """A command the gait node would clamp is refused, naming the segment and the limit."""
+    path = tmp_path / 'p.csv'
+    path.write_text('t,v,omega\n' + rows, encoding='utf-8')
+    line = run_bad(capsys, ['--gait', 'free', '--profile', str(path), '--out',
+                            str(tmp_path / 'out')])
+    assert needle in line and 'rejected, not clamped' in line, line
+
+
+def test_non_utf8_or_duplicated_config_one_line(capsys: pytest.CaptureFixture[str],
+                                                tmp_path: Path) -> None:
+    text = CONFIG.read_text(encoding='utf-8')
+    latin = tmp_path / 'latin.yaml'
+    latin.write_bytes(text.replace('# Chariot 3', '# Chariot 3 caf\u00e9', 1).encode('latin-1'))
+    dup = tmp_path / 'dup.yaml'
+    dup.write_text(text.replace('    gait_period: 0.03', '    gait_period: 0.03\n'
+                                '    gait_period: 0.05', 1), encoding='utf-8')
+    for path, needle in ((latin, 'is not UTF-8'), (dup, "'gait_period' given twice")):
+        line = run_bad(capsys, ['--gait', 'free', '--profile', 'paper-fig7', '--config',
+                                str(path), '--out', str(tmp_path / 'out')])
+        assert needle in line, line
+
+
+def test_failed_run_leaves_no_stale_outputs(tmp_path: Path,
+                                            monkeypatch: pytest.MonkeyPatch) -> None:
+    """A run that fails while writing removes the previous run's files: never a mix."""
+    out = tmp_path / 'out'
+    args = ['--gait', 'free', '--profile', 'paper-fig7', '--duration', '1', '--config',
+            str(CONFIG), '--out', str(out)]
+    assert main(args) == 0
+    assert (out / 'summary.json').exists() and (out / 'trace.csv').exists()
+    from chariot_sim import scenario
+
+    def broken(*_: Any) -> None:
+        raise OSError(28, 'No space left on device')
+    monkeypatch.setattr(scenario, 'write_trace', broken)
+    assert main(args) == 2
+    assert sorted(p.name for p in out.iterdir()) == []
