@@ -56,7 +56,8 @@ class MotionLimits:
     def __post_init__(self) -> None:
         """Validate: positive finite limits, the tolerance below the reject distance."""
         values = (*self.joint_speed, *self.joint_accel, self.foot_speed, self.reject_distance)
-        if len(self.joint_speed) != 3 or len(self.joint_accel) != 3 or not all(math.isfinite(v) and v > 0.0 for v in values):
+        if len(self.joint_speed) != 3 or len(self.joint_accel) != 3 or \
+                not all(math.isfinite(v) and v > 0.0 for v in values):
             raise ValueError(f'motion limits must be finite and > 0, got {self!r}')
         if not 0.0 <= self.clamp_tolerance < self.reject_distance:
             raise ValueError('clamp_tolerance must be in [0, reject_distance), got '
@@ -183,4 +184,3 @@ def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float,
     """Clamp every rate to +-its limit (velocity feed-forward within the joint speeds)."""
     return tuple(min(max(r, -lim), lim) if math.isfinite(r) else 0.0
                  for r, lim in zip(rates, limits, strict=True))
-

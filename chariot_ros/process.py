@@ -62,8 +62,9 @@ def ros_process(logger_name: str, args: list[str] | None = None) -> Iterator[Exi
     ``logger_name`` and give exit code 1; so do invalid ROS arguments (a missing or malformed
     ``--params-file``, ``-p foo``: the ``RCLError`` of ``rclpy.init``) and parameter files
     that :func:`chariot_model.params_file.read_parameter_file` refuses (not UTF-8, duplicated
-    keys, which rcl would silently resolve to the last), by ``SystemExit(1)``.  The body destroys its nodes in a ``finally`` of its
-    own, so that they are gone before rclpy shuts down.
+    keys, which rcl would silently resolve to the last), by ``SystemExit(1)``.  The body
+    destroys its nodes in a ``finally`` of its own, so that they are gone before rclpy shuts
+    down.
     """
     try:
         for path in params_files(sys.argv if args is None else args):

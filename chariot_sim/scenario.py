@@ -67,8 +67,8 @@ PROGRESS_AFTER = 2.0        # [s] wall time before the first progress update
 WORKSPACE_TOLERANCE = {'kinematic': 1e-6, 'pybullet': 0.01}
 # The gait node's command limits (gait.max_linear_speed / max_angular_speed) and their
 # defaults when the file does not set them (chariot_ros/params.py declares the same).
-COMMAND_LIMITS = (('max_linear_speed', 'v', 'm/s', 1.0), ('max_angular_speed', 'omega',
-                                                             'rad/s', 1.0))
+COMMAND_LIMITS = (('max_linear_speed', 'v', 'm/s', 1.0),
+                  ('max_angular_speed', 'omega', 'rad/s', 1.0))
 # What a run writes into --out; a failed run leaves none of them behind.
 OUTPUT_FILES = ('summary.json', 'trace.csv', 'velocity.png', 'foot_positions.png',
                 'cog_trace.png', 'robot.png')
@@ -158,7 +158,7 @@ def check_command_limits(profile: CommandProfile, config_path: str | Path) -> No
             if abs(value) > limit:
                 raise UsageError(
                     f'profile {profile.name}: segment {i} (t = {seg.t:g} s): {field_name} '
-                    f'{value:g} {unit} beyond the gait node\'s {key} {limit:g} (rejected, '
+                    f"{value:g} {unit} beyond the gait node's {key} {limit:g} (rejected, "
                     'not clamped)')
 
 

@@ -146,8 +146,8 @@ def test_nan_targets_are_ignored(sim: ChariotSim) -> None:
     assert all(math.isfinite(v) for v in sim.joints().position)
 
 
-def test_targets_just_outside_clamped_far_ones_rejected(sim: ChariotSim,
-                                                         cfg: ChariotConfig) -> None:
+def test_targets_just_outside_clamped_far_ones_rejected(
+        sim: ChariotSim, cfg: ChariotConfig) -> None:
     """The bridge's bounds (chariot_model.motion_limits): clamp near, reject far or fast."""
     settle(sim)
     before = sim.targets()
