@@ -118,6 +118,10 @@ class CommandFilter:
         self._v, self._omega, self._time = v, omega, now
         return Offer(verdict, v, omega, ignored)
 
+    def clear(self) -> None:
+        """Forget the last command (a clock jump: its time means nothing any more)."""
+        self._v, self._omega, self._time = 0.0, 0.0, None
+
     def age(self, now: float) -> float:
         """Seconds since the last valid command (inf before the first one)."""
         return math.inf if self._time is None else now - self._time

@@ -89,12 +89,22 @@ class Summary:
     new_errors: int
     gait_type: str
     cycles: int
+    clock_stalled: float = 0.0  # [s] of wall time the node clock stood while commands came
+    time_jumps: int = 0         # backward clock jumps (sim restarts): command and gait reset
+    target_publishers: int = 1  # publishers on foot_targets (more: another gait source)
 
 
 def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
     """Build the summary status: ERROR on failed steps, WARN on rejections/overruns/timeout."""
     level, message = DiagnosticStatus.OK, 'running'
-    if s.new_errors:
+    if s.target_publishers > 1:
+        level, message = DiagnosticStatus.ERROR, (
+            f'{s.target_publishers} publishers on foot_targets: another gait source')
+    elif s.clock_stalled > 0.0:
+        level, message = DiagnosticStatus.WARN, (
+            f'clock stopped for {s.clock_stalled:.1f} s while commands arrive (/clock '
+            'not advancing?)')
+    elif s.new_errors:
         level, message = DiagnosticStatus.ERROR, f'{s.new_errors} gait steps failed'
     elif s.new_rejected:
         level, message = DiagnosticStatus.WARN, f'{s.new_rejected} commands rejected (NaN/Inf)'
@@ -117,7 +127,10 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
                 _kv('cycle_overruns', str(s.overruns)),
                 _kv('step_errors', str(s.errors)),
                 _kv('cycles', str(s.cycles)),
-                _kv('gait_type', s.gait_type)])
+                _kv('gait_type', s.gait_type),
+                _kv('clock_stalled', fmt(s.clock_stalled)),
+                _kv('time_jumps', str(s.time_jumps)),
+                _kv('foot_targets_publishers', str(s.target_publishers))])
 
 
 def summary_array(status: DiagnosticStatus, stamp: Time) -> DiagnosticArray:

@@ -44,6 +44,8 @@ from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
+from rclpy.duration import Duration as RclDuration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.time import Time
@@ -68,6 +70,7 @@ STATE_PERIOD_FRACTION = 0.9
 OVERRUN_PERIODS = 1.5
 WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
 MIN_COMMAND_STEP = 1e-6  # [s] step for a command arriving at the instant of the last step
+WATCHDOG_PERIOD = 1.0    # [s] of wall time between checks that the node clock advances
 
 
 def limits_of(settings: NodeSettings) -> CommandLimits:
@@ -110,6 +113,9 @@ class GaitNode(Node):
         self._errors = 0
         self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
         self._last_out: GaitOutput | None = None
+        self._time_jumps = 0
+        self._clock_stalled = 0.0           # [s] of wall time, while commands arrive
+        self._watch = (self.get_clock().now(), 0)   # node time, commands at the last check
 
         self._pub_targets = self.create_publisher(MultiDOFJointTrajectory, 'foot_targets', 10)
         self._pub_limited = self.create_publisher(TwistStamped, 'cmd_vel_limited', 10)
@@ -127,6 +133,13 @@ class GaitNode(Node):
         self._diag_timer = self.create_timer(cfg.settings.diagnostics_period,
                                              self._on_diagnostics)
         self._marker_timer = self.create_timer(cfg.settings.markers_period, self._on_markers)
+        # a backward jump (sim restart, bag loop) clears the command and restarts the gait
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=RclDuration(nanoseconds=-1),
+                          on_clock_change=False), post_callback=self._on_jump)
+        # on the wall clock: says so when the node clock stands while commands arrive
+        self._watchdog = self.create_timer(WATCHDOG_PERIOD, self._on_watchdog,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
@@ -275,6 +288,38 @@ class GaitNode(Node):
         msg.points = [point]
         return msg
 
+    # -- time faults -----------------------------------------------------------------------
+
+    def _on_jump(self, jump: TimeJump) -> None:
+        """Forget the command and restart the gait and the timers: the clock went back."""
+        cfg = self._config
+        self._time_jumps += 1
+        self._filter.clear()
+        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
+        self._last_out = None
+        now = self.get_clock().now()
+        self._last_step = self._last_state = now
+        self._watch = (now, self._filter.stats.received)
+        for timer in (self._timer, self._diag_timer, self._marker_timer):
+            timer.reset()       # their next call was due at the old time
+        self.get_logger().warn(f'clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s: '
+                               'last command cleared, gait restarted from its stance')
+
+    def _on_watchdog(self) -> None:
+        """Wall-clock check that the node clock advances while commands arrive."""
+        now = self.get_clock().now()
+        received = self._filter.stats.received
+        last_time, last_received = self._watch
+        self._watch = (now, received)
+        if now > last_time or received == last_received:
+            self._clock_stalled = 0.0
+            return
+        self._clock_stalled += WATCHDOG_PERIOD
+        self.get_logger().warn(f'node clock stopped for {self._clock_stalled:.1f} s while '
+                               'cmd_vel arrives (is /clock published?)',
+                               throttle_duration_sec=WARN_THROTTLE)
+        self._on_diagnostics()      # its own timer runs on the stopped clock
+
     # -- diagnostics -----------------------------------------------------------------------
 
     def _on_diagnostics(self) -> None:
@@ -292,7 +337,14 @@ class GaitNode(Node):
             overruns=self._overruns, errors=self._errors,
             new_rejected=stats.rejected - prev_rejected,
             new_overruns=self._overruns - prev_overruns, new_errors=self._errors - prev_errors,
-            gait_type=self._config.gait.name, cycles=self._cycles)
+            gait_type=self._config.gait.name, cycles=self._cycles,
+            clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
+            target_publishers=self.count_publishers(self._pub_targets.topic_name))
+        if summary.target_publishers > 1:
+            self.get_logger().warn(
+                f'{summary.target_publishers} publishers on foot_targets: another gait node? '
+                '(the bridge follows one source and holds on a second)',
+                throttle_duration_sec=WARN_THROTTLE)
         self._reported = (stats.rejected, self._overruns, self._errors)
         status = diagnostics.summary_status(self.get_name(), summary)
         self._pub_diag.publish(diagnostics.summary_array(status, now.to_msg()))
