@@ -29,7 +29,10 @@ all fault logic live in the ROS-free :class:`chariot_hw.controller.Controller`, 
 Topics, as :mod:`chariot_ros.sim_node`: ``foot_targets`` (trajectory_msgs/
 MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in;
 ``joint_states`` (sensor_msgs/JointState, rad, rad/s, N m), ``odom`` (nav_msgs/Odometry from
-the wheel encoders, ``odom`` -> ``base_link``) and ``/diagnostics`` out.  ``~/reset``
+the wheel encoders, ``odom`` -> ``base_link``), ``/diagnostics`` (at once on a change of level,
+then every ``diagnostics_period``) and ``bridge_mode`` (std_msgs/String, transient local:
+``active`` / ``safe`` / ``disabled`` on every change; the gait node restarts its stance when
+the bridge leaves ``safe``) out.  ``~/reset``
 (std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
 at start-up.
 """
@@ -49,7 +52,9 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -107,7 +112,12 @@ class BridgeNode(LifecycleNode):
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._diag_timer = self.create_timer(self.config.diagnostics_period, self._diagnostics)
         # a level change in the control cycle publishes at once (the cycle triggers this)
-        self._diag_now = self.create_guard_condition(self._diagnostics)
+        self._diag_now = self.create_guard_condition(self._on_level_change)
+        # the mode (active / safe / disabled) for the gait node's re-sync, latched
+        self._pub_mode = self.create_publisher(
+            String, 'bridge_mode',
+            QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._mode_sent = ''
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -299,6 +309,15 @@ class BridgeNode(LifecycleNode):
         self._pub_odom.publish(odometry_msg(stamp, (wheels.x, wheels.y, 0.0),
                                             _quaternion(wheels.yaw), (wheels.v, 0.0, 0.0),
                                             (0.0, 0.0, wheels.omega)))
+
+    def _on_level_change(self) -> None:
+        """Publish /diagnostics and the mode at once (triggered by the control cycle)."""
+        self._diagnostics()
+        ctrl = self.controller
+        mode = ctrl.snapshot.mode.value if ctrl is not None else 'unconfigured'
+        if mode != self._mode_sent:
+            self._mode_sent = mode
+            self._pub_mode.publish(String(data=mode))
 
     def _diagnostics(self) -> None:
         msg = DiagnosticArray()

@@ -92,6 +92,7 @@ class Summary:
     clock_stalled: float = 0.0  # [s] of wall time the node clock stood while commands came
     time_jumps: int = 0         # backward clock jumps (sim restarts): command and gait reset
     target_publishers: int = 1  # publishers on foot_targets (more: another gait source)
+    resyncs: int = 0            # gait restarts because the bridge left its safe state
 
 
 def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
@@ -130,7 +131,8 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
                 _kv('gait_type', s.gait_type),
                 _kv('clock_stalled', fmt(s.clock_stalled)),
                 _kv('time_jumps', str(s.time_jumps)),
-                _kv('foot_targets_publishers', str(s.target_publishers))])
+                _kv('foot_targets_publishers', str(s.target_publishers)),
+                _kv('bridge_resyncs', str(s.resyncs))])
 
 
 def summary_array(status: DiagnosticStatus, stamp: Time) -> DiagnosticArray:

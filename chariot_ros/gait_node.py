@@ -29,6 +29,8 @@ Topics (all relative, so namespaces and remapping apply):
   ``gait_period``)
 - ``foot_markers``: visualization_msgs/MarkerArray for RViz, every ``markers_period``
 - ``/diagnostics``: the summary, every ``diagnostics_period``
+- ``bridge_mode`` (in, std_msgs/String from hw_bridge, transient local): when the bridge
+  leaves its safe state (``safe`` -> ``active``) the gait restarts from its stance
 
 ``gait_state`` and ``foot_markers`` are built only while something subscribes to them.
 """
@@ -48,7 +50,9 @@ from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
 from rclpy.duration import Duration as RclDuration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
+from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
@@ -114,6 +118,8 @@ class GaitNode(Node):
         self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
         self._last_out: GaitOutput | None = None
         self._time_jumps = 0
+        self._resyncs = 0                   # gait restarts after the bridge left safe
+        self._bridge_mode = ''
         self._clock_stalled = 0.0           # [s] of wall time, while commands arrive
         self._watch = (self.get_clock().now(), 0)   # node time, commands at the last check
 
@@ -133,6 +139,8 @@ class GaitNode(Node):
         self._diag_timer = self.create_timer(cfg.settings.diagnostics_period,
                                              self._on_diagnostics)
         self._marker_timer = self.create_timer(cfg.settings.markers_period, self._on_markers)
+        self.create_subscription(String, 'bridge_mode', self._on_bridge_mode, QoSProfile(
+            depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         # a backward jump (sim restart, bag loop) clears the command and restarts the gait
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=None, min_backward=RclDuration(nanoseconds=-1),
@@ -292,11 +300,9 @@ class GaitNode(Node):
 
     def _on_jump(self, jump: TimeJump) -> None:
         """Forget the command and restart the gait and the timers: the clock went back."""
-        cfg = self._config
         self._time_jumps += 1
         self._filter.clear()
-        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
-        self._last_out = None
+        self._restart_gait()
         now = self.get_clock().now()
         self._last_step = self._last_state = now
         self._watch = (now, self._filter.stats.received)
@@ -304,6 +310,20 @@ class GaitNode(Node):
             timer.reset()       # their next call was due at the old time
         self.get_logger().warn(f'clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s: '
                                'last command cleared, gait restarted from its stance')
+
+    def _restart_gait(self) -> None:
+        """Start the gait afresh from its stance (every foot at its workspace centre)."""
+        cfg = self._config
+        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
+        self._last_out = None
+
+    def _on_bridge_mode(self, msg: String) -> None:
+        """Re-sync: the bridge left its safe state, the legs blend to the restarted stance."""
+        before, self._bridge_mode = self._bridge_mode, msg.data
+        if msg.data == 'active' and before in ('safe', 'disabled'):
+            self._resyncs += 1
+            self._restart_gait()
+            self.get_logger().info(f'bridge {before} -> active: gait restarted from its stance')
 
     def _on_watchdog(self) -> None:
         """Wall-clock check that the node clock advances while commands arrive."""
@@ -339,6 +359,7 @@ class GaitNode(Node):
             new_overruns=self._overruns - prev_overruns, new_errors=self._errors - prev_errors,
             gait_type=self._config.gait.name, cycles=self._cycles,
             clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
+            resyncs=self._resyncs,
             target_publishers=self.count_publishers(self._pub_targets.topic_name))
         if summary.target_publishers > 1:
             self.get_logger().warn(
