@@ -126,8 +126,8 @@ def test_gait_restarts_its_stance_when_the_bridge_leaves_safe(tmp_path: Path) ->
         targets = probe.last('foot_targets').points[0].transforms
         feet = [(t.translation.x, t.translation.y) for t in targets]
         home = [leg.workspace.centre for leg in load_config(CONFIG).robot.legs]
-        worst = max(math.hypot(f[0] - h[0], f[1] - h[1]) for f, h in zip(feet, home,
-                                                                           strict=True))
+        worst = max(math.hypot(f[0] - h[0], f[1] - h[1])
+                    for f, h in zip(feet, home, strict=True))
         print(f'after the re-sync the feet are {worst * 1e3:.1f} mm from the stance')
         assert worst < 0.005
         for _ in range(110):                 # a diagnostics period of sim time
