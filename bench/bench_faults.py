@@ -1,0 +1,184 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Fault-injection benchmark: the fault list of docs/hardware.md against the HIL chain.
+
+Hand-stepped and ROS-free (the bridge's controller, emulated boards on a virtual CAN bus and
+the PyBullet robot on the HIL clock, the free gait's targets, as ``test/test_hil.py``): the
+robot walks at 0.2 m/s, the fault is injected mid-stride, then the chain runs on for
+``--after`` seconds.  Per fault: time to the safe state, time to the ERROR level (the cycle
+whose level change publishes /diagnostics at once in hw_bridge), which safe state, peak leg
+joint speed and peak body tilt after the injection, and the final tilt.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from dataclasses import dataclass
+import itertools
+import math
+from pathlib import Path
+
+import can
+
+from chariot_gait.config import load_config
+from chariot_gait.gait import FreeGait
+from chariot_hil.lockstep import Hil
+from chariot_hw.config import load_hw_config
+from chariot_hw.controller import CAN_ERR_BUSOFF, Controller, ERROR, Mode
+from chariot_sim.physics import ChariotSim, SimParams
+
+CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
+GAIT_PERIOD = 0.03     # [s]
+_CHANNELS = itertools.count()
+
+
+@dataclass
+class Chain:
+    """Controller + HIL + gait, stepped by hand."""
+
+    ctrl: Controller
+    hil: Hil
+    sim: ChariotSim
+    gait: FreeGait
+    buses: tuple[can.BusABC, ...]
+    sequence: int = 0
+    level_t: float | None = None          # HIL time of the first ERROR level change
+
+    def leg_speed(self) -> float:
+        """Fastest leg joint [rad/s] in the physics."""
+        j = self.sim.joints()
+        return max(abs(v) for n, v in zip(j.names, j.velocity, strict=True)
+                   if not n.startswith('wheel'))
+
+
+def make_chain() -> Chain:
+    """Build an enabled chain standing for 0.5 s."""
+    robot = load_config(CONFIG).robot
+    hw = load_hw_config(CONFIG, robot)
+    channel = f'bench-faults-{next(_CHANNELS)}'
+    host, boards, injector = (can.Bus(interface='virtual', channel=channel) for _ in range(3))
+    sim = ChariotSim(robot, SimParams())
+    hil = Hil(sim, hw, boards)
+    ctrl = Controller(host, hil.clock, hw, robot)
+    cfg = load_config(CONFIG)
+    chain = Chain(ctrl, hil, sim, FreeGait(cfg.robot, cfg.swing, cfg.gait('free')),
+                  (host, boards, injector))
+
+    def on_level() -> None:
+        if chain.level_t is None and ctrl.snapshot.level == ERROR:
+            chain.level_t = hil.clock.t
+    ctrl.on_level_change = on_level
+    hil.step()
+    assert ctrl.wait_for_boards(0.0) == []
+    ctrl.enable()
+    return chain
+
+
+def run(chain: Chain, seconds: float, walk: bool, corrupt: Callable[[list], None] | None = None,
+        second_source: bool = False, probe: Callable[[], None] | None = None) -> None:
+    """Run gait cycles (targets only if ``walk``), the bridge and the physics in between."""
+    ctrl, robot = chain.ctrl, chain.ctrl.robot
+    names = list(robot.leg_names)
+    per_cycle = round(GAIT_PERIOD / ctrl.config.control_period)
+    steps = round(ctrl.config.control_period / chain.sim.params.physics_dt)
+    for k in range(round(seconds / GAIT_PERIOD)):
+        if walk:
+            out = chain.gait.step(0.2, 0.0, GAIT_PERIOD)
+            positions = [(leg.x, leg.y, leg.z - robot.wheel_radius) for leg in out.legs]
+            velocities = [(leg.vx, leg.vy, leg.vz) for leg in out.legs]
+            if corrupt is not None:
+                corrupt(positions)
+            chain.sequence += 1
+            ctrl.offer_targets(names, positions, velocities, sequence=chain.sequence)
+            if second_source:           # another gait node, its own publication numbers
+                ctrl.offer_targets(names, positions, velocities, sequence=k + 1)
+            ctrl.offer_wheels(out.v, out.omega)
+        for _ in range(per_cycle):
+            ctrl.step()
+            for _ in range(steps):
+                chain.hil.step()
+            if probe is not None:
+                probe()
+
+
+def inject(name: str, chain: Chain) -> dict[str, Callable[..., None]]:
+    """Return the run() keyword arguments and side effects of fault ``name``."""
+    emu = chain.hil.emulator
+    if name == 'gait node killed':
+        return {'walk': False}
+    if name == 'second gait source':
+        return {'walk': True, 'second_source': True}
+    if name == 'bad targets (1e308)':
+        def corrupt(positions: list) -> None:
+            positions[0] = (1e308, 0.0, -0.3)
+        return {'walk': True, 'corrupt': corrupt}
+    if name == 'board silent (fl)':
+        emu.boards['fl'].silent = True
+    elif name == 'encoder jump (fr knee)':
+        emu.boards['fr'].count_offset[2] += 20000
+    elif name == 'driver fault (hl)':
+        emu.boards['hl'].driver_fault = True
+    elif name == 'bus-off':
+        chain.buses[2].send(can.Message(arbitration_id=CAN_ERR_BUSOFF, is_error_frame=True,
+                                        is_extended_id=False, dlc=8))
+    return {'walk': True}
+
+
+FAULTS = ('gait node killed', 'second gait source', 'bad targets (1e308)', 'board silent (fl)',
+          'encoder jump (fr knee)', 'driver fault (hl)', 'bus-off')
+
+
+def main() -> None:
+    """Run every fault and print one line each."""
+    parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
+    parser.add_argument('--after', type=float, default=10.0, help='[s] run after the fault')
+    args = parser.parse_args()
+    print(f'{"fault":<24} {"to SAFE":>8} {"to ERROR":>9} {"state":<26} {"peak qd":>8} '
+          f'{"peak tilt":>9} {"final":>6}')
+    for name in FAULTS:
+        chain = make_chain()
+        try:
+            run(chain, 0.5, walk=False)          # stand (targets arrive below)
+            chain.ctrl.request_reset()
+            run(chain, 1.65, walk=True)          # mid-stride
+            assert chain.ctrl.mode is Mode.ACTIVE, chain.ctrl.reason
+            chain.level_t = None
+            t0 = chain.hil.clock.t
+            kwargs = inject(name, chain)
+            peak = {'qd': 0.0, 'tilt': 0.0, 'safe': math.nan}
+
+            def probe() -> None:
+                peak['qd'] = max(peak['qd'], chain.leg_speed())
+                peak['tilt'] = max(peak['tilt'], math.degrees(chain.sim.base().tilt))
+                if math.isnan(peak['safe']) and chain.ctrl.mode is Mode.SAFE:
+                    peak['safe'] = chain.hil.clock.t - t0
+            run(chain, args.after, probe=probe, **kwargs)
+            snap = chain.ctrl.snapshot
+            to_error = chain.level_t - t0 if chain.level_t is not None else math.nan
+            kind = snap.safe_kind.value if snap.safe_kind is not None else snap.mode.value
+            print(f'{name:<24} {peak["safe"]:>7.3f}s {to_error:>8.3f}s {kind:<26} '
+                  f'{peak["qd"]:>7.2f} {peak["tilt"]:>8.2f}d '
+                  f'{math.degrees(chain.sim.base().tilt):>5.2f}d  {snap.reason[:60]}')
+        finally:
+            for bus in chain.buses:
+                bus.shutdown()
+            chain.sim.close()
+
+
+if __name__ == '__main__':
+    main()
