@@ -56,6 +56,7 @@ class Chain:
     sim: ChariotSim
     gait: FreeGait
     buses: tuple[can.BusABC, ...]
+    channel: str
     sequence: int = 0
     level_t: float | None = None          # HIL time of the first ERROR level change
 
@@ -71,13 +72,13 @@ def make_chain() -> Chain:
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
     channel = f'bench-faults-{next(_CHANNELS)}'
-    host, boards, injector = (can.Bus(interface='virtual', channel=channel) for _ in range(3))
+    host, boards = (can.Bus(interface='virtual', channel=channel) for _ in range(2))
     sim = ChariotSim(robot, SimParams())
     hil = Hil(sim, hw, boards)
     ctrl = Controller(host, hil.clock, hw, robot)
     cfg = load_config(CONFIG)
     chain = Chain(ctrl, hil, sim, FreeGait(cfg.robot, cfg.swing, cfg.gait('free')),
-                  (host, boards, injector))
+                  (host, boards), channel)
 
     def on_level() -> None:
         if chain.level_t is None and ctrl.snapshot.level == ERROR:
@@ -134,8 +135,10 @@ def inject(name: str, chain: Chain) -> dict[str, Callable[..., None]]:
     elif name == 'driver fault (hl)':
         emu.boards['hl'].driver_fault = True
     elif name == 'bus-off':
-        chain.buses[2].send(can.Message(arbitration_id=CAN_ERR_BUSOFF, is_error_frame=True,
-                                        is_extended_id=False, dlc=8))
+        injector = can.Bus(interface='virtual', channel=chain.channel)   # its queue unread
+        injector.send(can.Message(arbitration_id=CAN_ERR_BUSOFF, is_error_frame=True,
+                                  is_extended_id=False, dlc=8))
+        injector.shutdown()
     return {'walk': True}
 
 

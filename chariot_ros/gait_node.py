@@ -19,7 +19,9 @@ The gait node ``gait``: velocity commands in, foot targets and the restricted ve
 Runs :class:`chariot_gait.gait.FreeGait` whenever a new valid command arrives and otherwise
 ``gait_period`` after the previous step, on a node-clock timer (honours ``use_sim_time``);
 each step covers the time elapsed since the previous one.  A command step restarts the timer,
-so a joystick publishing at the gait rate or faster costs one step per command, not two.
+so a joystick publishing at the gait rate or faster costs one step per command, not two; while
+commands come that often the timer steps only when one is overdue (1.5 periods), which keeps
+one step per command on sim time too, where a tick and a command share one clock instant.
 Topics (all relative, so namespaces and remapping apply):
 
 - ``cmd_vel`` (in): geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped: true``
@@ -75,6 +77,10 @@ OVERRUN_PERIODS = 1.5
 WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
 MIN_COMMAND_STEP = 1e-6  # [s] step for a command arriving at the instant of the last step
 WATCHDOG_PERIOD = 1.0    # [s] of wall time between checks that the node clock advances
+# Commands at least this often (in periods) drive the gait alone: the timer only steps after
+# OVERRUN_PERIODS without one.  On sim time a timer tick and a command share one instant of
+# the quantized clock, so restarting the timer cannot keep them apart.
+COMMAND_DRIVEN_PERIODS = 1.1
 
 
 def limits_of(settings: NodeSettings) -> CommandLimits:
@@ -118,6 +124,9 @@ class GaitNode(Node):
         self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
         self._last_out: GaitOutput | None = None
         self._time_jumps = 0
+        self._command_t: Time | None = None     # node time of the last accepted command
+        self._command_interval = math.inf       # [s] between the last two accepted commands
+        self._deferred = False                  # a timer tick left to the commands
         self._resyncs = 0                   # gait restarts after the bridge left safe
         self._bridge_mode = ''
         self._clock_stalled = 0.0           # [s] of wall time, while commands arrive
@@ -216,6 +225,9 @@ class GaitNode(Node):
         if offer.ignored_axes:
             log.warn('cmd_vel: only linear.x and angular.z are used (non-holonomic robot); '
                      'other nonzero components ignored', throttle_duration_sec=WARN_THROTTLE)
+        if self._command_t is not None:
+            self._command_interval = (now - self._command_t).nanoseconds * 1e-9
+        self._command_t = now
         self._step(now, from_timer=False)
 
     # -- the gait cycle --------------------------------------------------------------------
@@ -234,8 +246,15 @@ class GaitNode(Node):
                 return
             elapsed = MIN_COMMAND_STEP  # a new command at the same instant: reflect it now
         period = self._config.gait.period
-        if from_timer and self._cycles > 0 and elapsed > OVERRUN_PERIODS * period:
+        if from_timer and self._command_t == self._last_step and \
+                self._command_interval <= COMMAND_DRIVEN_PERIODS * period and \
+                elapsed < OVERRUN_PERIODS * period:
+            self._deferred = True       # commands come at the gait rate: one step each
+            return
+        if from_timer and self._cycles > 0 and elapsed > OVERRUN_PERIODS * period and \
+                not self._deferred:
             self._overruns += 1
+        self._deferred = False
         self._last_step = now
         v, omega = self._filter.target(now.nanoseconds * 1e-9)
         try:
@@ -302,6 +321,7 @@ class GaitNode(Node):
         """Forget the command and restart the gait and the timers: the clock went back."""
         self._time_jumps += 1
         self._filter.clear()
+        self._command_t, self._command_interval = None, math.inf
         self._restart_gait()
         now = self.get_clock().now()
         self._last_step = self._last_state = now

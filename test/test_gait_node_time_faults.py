@@ -137,3 +137,27 @@ def test_gait_restarts_its_stance_when_the_bridge_leaves_safe(tmp_path: Path) ->
         status = gait_status(probe)
         assert status is not None
         assert {kv.key: kv.value for kv in status.values}['bridge_resyncs'] == '1'
+
+
+def test_one_step_per_command_on_sim_time(tmp_path: Path) -> None:
+    """/clock at 100 Hz, commands at 33 Hz (every third tick): foot_targets at 33 Hz."""
+    with sim_clock(shifted_domain(80), tmp_path) as rig:
+        probe = rig.probe
+        for _ in range(30):                  # settle on a running clock
+            rig.t_ns += TICK_NS
+            rig.tick()
+            probe.spin(0.01)
+        probe.clear()
+        commands = 0
+        for k in range(300):                 # 3 s of sim time
+            rig.t_ns += TICK_NS
+            rig.tick()
+            probe.spin(0.004)
+            if k % 3 == 0:
+                probe.cmd.publish(probe.twist(0.1, 0.0))
+                commands += 1
+            probe.spin(0.006)
+        probe.spin(0.2)
+        targets = len(probe.msgs['foot_targets'])
+        print(f'sim time: {commands} commands, {targets} foot_targets in 3 s')
+        assert abs(targets - commands) <= 3, (targets, commands)
