@@ -187,3 +187,31 @@ def test_reset_after_a_hold_blends_back_within_the_joint_speed_limit(bench: Benc
     assert snap.mode is Mode.ACTIVE, snap.reason
     assert speed <= max(bench.hw.joint_speed_limit)
     assert tilt < 3.0
+
+
+@pytest.mark.parametrize('damped', [8.0, 15.0])
+def test_reset_from_a_damped_tilt_does_not_relatch(bench: Bench, damped: float) -> None:
+    """
+    A board silent mid-walk (damping, untrusted feedback) lets the body tip; ~/reset then.
+
+    The legs blend back from the measured pose and the gait walks on: no new latch (before:
+    4 of 5 resets from 8 deg or more latched again on an encoder jump), the body level again.
+    """
+    bench.walk(1.65, 0.2)
+    bench.hil.emulator.boards['fl'].silent = True
+    idle(bench, 0.05)
+    bench.hil.emulator.boards['fl'].silent = False
+    idle(bench, damped)
+    assert bench.ctrl.snapshot.safe_kind is SafeKind.DAMP
+    before = math.degrees(bench.sim.base().tilt)
+    bench.ctrl.request_reset()
+    speed, _ = walk_peak(bench, 3.0, 0.2, new_gait())
+    snap = bench.ctrl.snapshot
+    after = math.degrees(bench.sim.base().tilt)
+    print(f'reset from a damped tilt of {before:.1f} deg: {snap.mode.value}, tilt 3 s later '
+          f'{after:.2f} deg, peak leg joint speed {speed:.2f} rad/s (references within '
+          f'{max(bench.hw.joint_speed_limit)} rad/s)')
+    assert before > 8.0
+    assert snap.mode is Mode.ACTIVE, snap.reason
+    assert bench.ctrl.counters.faults == 1
+    assert after < 3.0
