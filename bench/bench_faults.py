@@ -146,6 +146,36 @@ FAULTS = ('gait node killed', 'second gait source', 'bad targets (1e308)', 'boar
           'encoder jump (fr knee)', 'driver fault (hl)', 'bus-off')
 
 
+def measure(name: str, after: float) -> str:
+    """Walk, inject fault ``name`` mid-stride, run ``after`` seconds; return the table line."""
+    chain = make_chain()
+    try:
+        run(chain, 0.5, walk=False)          # stand (the first targets arrive below)
+        run(chain, 1.65, walk=True)          # mid-stride
+        assert chain.ctrl.mode is Mode.ACTIVE, chain.ctrl.reason
+        chain.level_t = None
+        t0 = chain.hil.clock.t
+        kwargs = inject(name, chain)
+        peak = {'qd': 0.0, 'tilt': 0.0, 'safe': math.nan}
+
+        def probe() -> None:
+            peak['qd'] = max(peak['qd'], chain.leg_speed())
+            peak['tilt'] = max(peak['tilt'], math.degrees(chain.sim.base().tilt))
+            if math.isnan(peak['safe']) and chain.ctrl.mode is Mode.SAFE:
+                peak['safe'] = chain.hil.clock.t - t0
+        run(chain, after, probe=probe, **kwargs)
+        snap = chain.ctrl.snapshot
+        to_error = chain.level_t - t0 if chain.level_t is not None else math.nan
+        kind = snap.safe_kind.value if snap.safe_kind is not None else snap.mode.value
+        return (f'{name:<24} {peak["safe"]:>7.3f}s {to_error:>8.3f}s {kind:<26} '
+                f'{peak["qd"]:>7.2f} {peak["tilt"]:>8.2f}d '
+                f'{math.degrees(chain.sim.base().tilt):>5.2f}d  {snap.reason[:60]}')
+    finally:
+        for bus in chain.buses:
+            bus.shutdown()
+        chain.sim.close()
+
+
 def main() -> None:
     """Run every fault and print one line each."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
@@ -154,33 +184,7 @@ def main() -> None:
     print(f'{"fault":<24} {"to SAFE":>8} {"to ERROR":>9} {"state":<26} {"peak qd":>8} '
           f'{"peak tilt":>9} {"final":>6}')
     for name in FAULTS:
-        chain = make_chain()
-        try:
-            run(chain, 0.5, walk=False)          # stand (targets arrive below)
-            chain.ctrl.request_reset()
-            run(chain, 1.65, walk=True)          # mid-stride
-            assert chain.ctrl.mode is Mode.ACTIVE, chain.ctrl.reason
-            chain.level_t = None
-            t0 = chain.hil.clock.t
-            kwargs = inject(name, chain)
-            peak = {'qd': 0.0, 'tilt': 0.0, 'safe': math.nan}
-
-            def probe() -> None:
-                peak['qd'] = max(peak['qd'], chain.leg_speed())
-                peak['tilt'] = max(peak['tilt'], math.degrees(chain.sim.base().tilt))
-                if math.isnan(peak['safe']) and chain.ctrl.mode is Mode.SAFE:
-                    peak['safe'] = chain.hil.clock.t - t0
-            run(chain, args.after, probe=probe, **kwargs)
-            snap = chain.ctrl.snapshot
-            to_error = chain.level_t - t0 if chain.level_t is not None else math.nan
-            kind = snap.safe_kind.value if snap.safe_kind is not None else snap.mode.value
-            print(f'{name:<24} {peak["safe"]:>7.3f}s {to_error:>8.3f}s {kind:<26} '
-                  f'{peak["qd"]:>7.2f} {peak["tilt"]:>8.2f}d '
-                  f'{math.degrees(chain.sim.base().tilt):>5.2f}d  {snap.reason[:60]}')
-        finally:
-            for bus in chain.buses:
-                bus.shutdown()
-            chain.sim.close()
+        print(measure(name, args.after), flush=True)
 
 
 if __name__ == '__main__':

@@ -100,10 +100,8 @@ HW_PARAMETERS: tuple[tuple[str, Any, str, tuple[float, float] | None], ...] = (
      'lifted feet to the ground', (0.0, 60.0)),
     ('lowering_speed', 0.05, '[m/s] foot speed of the safe state lowering to the rest pose',
      (0.001, 1.0)),
-    ('torque_rate_limit', 3000.0, '[N m/s] torque slew rate after a mode change '
-     '(safe state, reset, activation)', (1.0, 1e6)),
-    ('torque_ramp_time', 0.2, '[s] how long after a mode change the torque rate limit '
-     'applies', (0.0, 10.0)),
+    ('torque_ramp_time', 0.2, '[s] after a mode change into a hold, a reset or an activation '
+     'the torques cross-fade from those sent at the change over this long', (0.0, 10.0)),
     ('send_error_limit', 3, 'consecutive failed sends before the safe state', (1, 1000)),
     ('publish_period', 0.01, '[s] between joint_states / odom', (0.001, 1.0)),
     ('diagnostics_period', 1.0, '[s] between /diagnostics', (0.01, 60.0)),
