@@ -15,8 +15,8 @@
 """
 Start-up errors of every executable: one clear line and a non-zero exit, no traceback.
 
-A missing or malformed ``--params-file``, ``-p foo`` (rclpy's RCLError at init), a file that
-is not UTF-8 and a duplicated YAML key (chariot_model.params_file, which rcl would resolve
+A missing or malformed ``--params-file``, ``-p foo`` (rclpy's RCLError at init), a string for
+a number, a file that is not UTF-8 and a duplicated YAML key (chariot_model.params_file, which rcl would resolve
 silently to the last value), in the four node executables and chariot-run.
 """
 
@@ -43,12 +43,15 @@ def bad_files(tmp: Path) -> dict[str, tuple[Path, str]]:
     dup = tmp / 'dup.yaml'
     dup.write_text(text.replace('    gait_period: 0.03', '    gait_period: 0.03\n'
                                 '    gait_period: 0.05', 1), encoding='utf-8')
+    word = tmp / 'word.yaml'
+    word.write_text(text.replace('      mass: 65.0 ', '      mass: heavy ', 1), encoding='utf-8')
     broken = tmp / 'broken.yaml'
     broken.write_text('gait:\n  ros__parameters:\n    a: [1, 2\n', encoding='utf-8')
     return {'missing': (tmp / 'nowhere.yaml', 'nowhere.yaml: No such file'),
             'not-utf8': (latin, 'is not UTF-8 text'),
             'duplicated': (dup, "key 'gait_period' given twice"),
-            'malformed': (broken, 'broken.yaml is not valid YAML')}
+            'malformed': (broken, 'broken.yaml is not valid YAML'),
+            'string for a number': (word, "parameter 'robot.mass' to 'heavy'")}
 
 
 @pytest.mark.parametrize('module', MODULES)
