@@ -24,16 +24,21 @@ configuration; :meth:`Controller.step` is one control cycle (the thread of
    malformed or unknown frames (counted and dropped);
 2. update the joint states (16-bit counts unwrapped; a change faster than ``max_joint_speed``
    is an encoder jump) and the wheel odometry;
-3. check the faults, latching the safe state (:attr:`Mode.SAFE`) on any of them;
+3. check the faults, latching the safe state (:attr:`Mode.SAFE`) on any of them: a posture
+   hold when the sensors are fine, damping when the feedback cannot be trusted
+   (:mod:`chariot_hw.safe_state`);
 4. compute the joint torques: in :attr:`Mode.ACTIVE` the shared IK + PD law
    (:mod:`chariot_model.kinematics`, :mod:`chariot_model.joint_control`) towards the latest foot
-   targets and a velocity loop on the wheels; in :attr:`Mode.SAFE` pure damping
-   (``-damping * qd``, no position held); clamped to ``tau_max``, never NaN;
+   targets, the joint references speed- and acceleration-limited from the measured pose
+   (:func:`chariot_model.motion_limits.track`), and a velocity loop on the wheels; in
+   :attr:`Mode.SAFE` the safe state's torques; clamped to ``tau_max``, never NaN, and
+   cross-faded from the torques sent at a mode change for ``torque_ramp_time``;
 5. encode (:mod:`chariot_hw.codec`, saturating) and send one command frame per board.
 
-ROS callbacks only hand over immutable values (:meth:`offer_targets`, :meth:`offer_wheels`),
-swapped in at the start of the next cycle; the cycle publishes an immutable
-:class:`Snapshot`.  The fault list and the safe state are documented in docs/hardware.md.
+ROS callbacks only hand over immutable values (:meth:`offer_targets`, validated by
+:func:`chariot_model.motion_limits.check_foot_target`; :meth:`offer_wheels`), swapped in at the
+start of the next cycle; the cycle publishes an immutable :class:`Snapshot` and calls
+:attr:`Controller.on_level_change` when its level changes.  The fault list and the safe state are documented in docs/hardware.md.
 """
 
 from __future__ import annotations
@@ -68,7 +73,7 @@ class Mode(enum.Enum):
 
     DISABLED = 'disabled'        # drivers off, nothing sent
     ACTIVE = 'active'            # tracking the foot targets
-    SAFE = 'safe'                # latched damping; left by reset() or enable()
+    SAFE = 'safe'                # latched hold or damping; left by reset() or enable()
 
 
 class Verdict(enum.Enum):
