@@ -38,7 +38,8 @@ configuration; :meth:`Controller.step` is one control cycle (the thread of
 ROS callbacks only hand over immutable values (:meth:`offer_targets`, validated by
 :func:`chariot_model.motion_limits.check_foot_target`; :meth:`offer_wheels`), swapped in at the
 start of the next cycle; the cycle publishes an immutable :class:`Snapshot` and calls
-:attr:`Controller.on_level_change` when its level changes.  The fault list and the safe state are documented in docs/hardware.md.
+:attr:`Controller.on_level_change` when its level changes.  The fault list and the safe
+states are documented in docs/hardware.md.
 """
 
 from __future__ import annotations
