@@ -16,8 +16,8 @@
 Start-up errors of every executable: one clear line and a non-zero exit, no traceback.
 
 A missing or malformed ``--params-file``, ``-p foo`` (rclpy's RCLError at init), a string for
-a number, a file that is not UTF-8 and a duplicated YAML key (chariot_model.params_file, which rcl would resolve
-silently to the last value), in the four node executables and chariot-run.
+a number, a file that is not UTF-8 and a duplicated YAML key (chariot_model.params_file, which
+rcl would resolve silently to the last value), in the four node executables and chariot-run.
 """
 
 from __future__ import annotations
