@@ -59,7 +59,8 @@ import pybullet
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics, robot_kinematics
-from chariot_model.motion_limits import check_foot_target, MotionLimits, TargetStatus
+from chariot_model.motion_limits import (check_foot_target, clamp_rates, MotionLimits,
+                                         TargetStatus, track)
 from chariot_model.urdf import build_urdf, FOOT_RADIUS, WHEEL_NAMES
 
 TERRAINS = ('flat', 'rough')
@@ -150,6 +151,7 @@ class _Leg:
     depth: float = 0.0               # [m] lowered below the target while searching
     hold_z: float | None = None      # [m] base_link z held since touchdown
     command: JointCommand | None = None
+    rate: tuple[float, ...] = (0.0, 0.0, 0.0)   # [rad/s] of the tracked joint references
 
 
 @dataclass(frozen=True)
@@ -366,6 +368,7 @@ class ChariotSim:
             for k, leg in enumerate(self._legs):
                 q = tuple(states[3 * k + i][0] for i in range(3))
                 leg.command = JointCommand(q_ref=(q[0], q[1], q[2]))
+                leg.rate = (0.0, 0.0, 0.0)
         gains = self.params.gains
         torques = []
         for k, leg in enumerate(self._legs):
@@ -373,7 +376,8 @@ class ChariotSim:
             qd = [states[3 * k + i][1] for i in range(3)]
             if not self._holding:
                 goal, vel = self._foot_goal(leg, leg.foot in contacts)
-                leg.command, _ = leg_command(leg.kin, gains, q, goal, vel)
+                wanted, _ = leg_command(leg.kin, gains, q, goal, vel)
+                leg.command = self._bounded(leg, wanted, q)
             assert leg.command is not None
             torques.extend(pd_torque(gains, leg.command, q, qd))
         p.setJointMotorControlArray(self.body, self._leg_joints, p.TORQUE_CONTROL,
@@ -392,6 +396,17 @@ class ChariotSim:
         self._tau = torques + [0.0, 0.0]
         self._external = False
         self.t += self.params.physics_dt
+
+    def _bounded(self, leg: _Leg, wanted: JointCommand, q: Sequence[float]) -> JointCommand:
+        """Move the joint references towards ``wanted`` within the joint speed limits."""
+        limits = self.params.limits
+        previous = leg.command.q_ref if leg.command is not None else (q[0], q[1], q[2])
+        ref, rates, _ = track(previous, leg.rate, wanted.q_ref,
+                              clamp_rates(wanted.qd_ref, limits.joint_speed), limits.joint_speed,
+                              limits.joint_accel, self.params.physics_dt)
+        leg.rate = rates
+        return JointCommand(q_ref=(ref[0], ref[1], ref[2]), qd_ref=(rates[0], rates[1], rates[2]),
+                            tau_ff=wanted.tau_ff)
 
     def step_torques(self, torques: Mapping[str, float]) -> None:
         """

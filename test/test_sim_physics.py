@@ -29,6 +29,7 @@ from pathlib import Path
 import pytest
 
 from chariot_gait.config import ChariotConfig
+from chariot_model.motion_limits import MotionLimits
 from chariot_sim.physics import ChariotSim, FootTarget, infer_grounded, SimParams
 from chariot_sim.pybullet_engine import PyBulletEngine
 from chariot_sim.scenario import main as scenario_main
@@ -210,3 +211,42 @@ def test_scenario_cli_pybullet_engine(tmp_path: Path) -> None:
     assert summary['final_pose']['x'] > 0.1
     assert summary['workspace_tolerance_m'] == 0.01      # measured feet
     assert summary['workspace_violations'] == 0
+
+
+def step_peak(sim: ChariotSim, cfg: ChariotConfig) -> float:
+    """Step leg fl's target 20 cm out and 10 cm up; return the peak leg joint speed [rad/s]."""
+    settle(sim)
+    targets = list(sim.targets())
+    ws = cfg.robot.legs[0].workspace
+    t = targets[0]
+    scale = ws.r_max / math.hypot(t.x - ws.base_x, t.y - ws.base_y)
+    targets[0] = FootTarget(x=ws.base_x + (t.x - ws.base_x) * scale,
+                            y=ws.base_y + (t.y - ws.base_y) * scale, z=t.z + 0.1,
+                            grounded=False)
+    peak = 0.0
+    for _ in range(20):
+        sim.set_targets(targets)
+        for _ in range(30):
+            sim.step()
+            joints = sim.joints()
+            peak = max([peak] + [abs(v) for n, v in zip(joints.names, joints.velocity,
+                                                        strict=True)
+                                 if not n.startswith('wheel')])
+    return peak
+
+
+def test_a_target_step_is_speed_limited(sim: ChariotSim, cfg: ChariotConfig) -> None:
+    """The shared joint-reference tracker (motion_limits.track) bounds the sim's legs too."""
+    bounded = step_peak(sim, cfg)
+    free = ChariotSim(cfg.robot, SimParams(target_timeout=0.2, limits=MotionLimits(
+        joint_speed=(1e3, 1e3, 1e3), joint_accel=(1e7, 1e7, 1e7))))
+    try:
+        unbounded = step_peak(free, cfg)
+    finally:
+        free.close()
+    limit = max(sim.params.limits.joint_speed)
+    print(f'sim, 20 cm target step: peak leg joint speed {bounded:.2f} rad/s with the '
+          f'{limit} rad/s limit, {unbounded:.2f} rad/s without')
+    assert bounded < 0.75 * unbounded
+    assert bounded <= 1.5 * limit
+    assert sim.base().tilt < TILT_BOUND
