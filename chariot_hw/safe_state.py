@@ -86,8 +86,7 @@ class HoldPlan:
         legs = []
         for kin, q in zip(kinematics, postures, strict=True):
             start = kin.forward(q)
-            rest = (start[0], start[1], min(start[2], ground_z)) if start[2] > ground_z \
-                else start
+            rest = (start[0], start[1], ground_z) if start[2] > ground_z else start
             legs.append(LegHold(q=q, start=start, rest=rest))
         return cls(t0=t0, legs=tuple(legs))
 

@@ -109,8 +109,9 @@ def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[f
     off = _norm([a - b for a, b in zip(reached, pos, strict=True)])
     if off > limits.reject_distance:
         where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        far = f'{off:.3g} m' if math.isfinite(off) else 'beyond 1e150 m'   # 1e308: overflow
         return FootCheck(TargetStatus.REJECTED, pos, vel,
-                         f'{off:.3g} m {where} (reject beyond {limits.reject_distance} m)')
+                         f'{far} {where} (reject beyond {limits.reject_distance} m)')
     if off > limits.clamp_tolerance:
         where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
         return FootCheck(TargetStatus.CLAMPED, reached, (0.0, 0.0, 0.0),
