@@ -30,7 +30,7 @@ from ros_helpers import CONFIG, node_command, node_env, ROOT, shifted_domain
 
 from chariot_ros.run import main as run_main
 
-DOMAIN_ID = shifted_domain(131)
+DOMAIN_ID = shifted_domain(82)
 MODULES = ('chariot_ros.gait_node', 'chariot_ros.sim_node', 'chariot_ros.bridge_node',
            'chariot_ros.hil_node')
 
