@@ -18,7 +18,7 @@ The gait node SIGKILLed mid-walk, over DDS on sim time: chariot-hil keeps the ro
 The processes as an operator runs them (chariot-hil and the gait node, use_sim_time); the
 gait node is killed while walking at 0.2 m/s; the bridge latches its posture hold (ERROR on
 /diagnostics, naming the stale targets and the hold), and the ground-truth body tilt on /odom
-stays within 5 deg for 10 s of sim time (about 3 deg seen, as much as while walking; pure
+stays within 5 deg for 15 s of sim time (about 3 deg seen, as much as while walking; pure
 damping reached 10.5 deg at 15 s and 25 deg at 20 s).
 """
 
@@ -74,7 +74,7 @@ def test_gait_node_killed_mid_walk_body_stays_level(tmp_path: Path) -> None:
         gait.popen.wait(timeout=10.0)
         t_kill = stamp_s(odom[-1])
         probe.clear()
-        while stamp_s(odom[-1]) - t_kill < 10.0 and hil.alive():
+        while stamp_s(odom[-1]) - t_kill < 15.0 and hil.alive():
             probe.spin(0.1)
         after = [m for m in odom if stamp_s(m) >= t_kill]
         worst = max(tilt_deg(m) for m in after)
@@ -82,7 +82,7 @@ def test_gait_node_killed_mid_walk_body_stays_level(tmp_path: Path) -> None:
         statuses = [s for r in probe.msgs['/diagnostics'] for s in r.msg.status
                     if s.name == 'hw_bridge: bridge']
         errors = [s for s in statuses if s.level == DiagnosticStatus.ERROR]
-        print(f'gait node SIGKILLed mid-walk: peak tilt {worst:.2f} deg over 10 s of sim time, '
+        print(f'gait node SIGKILLed mid-walk: peak tilt {worst:.2f} deg over 15 s of sim time, '
               f'final {tilt_deg(after[-1]):.2f} deg (walking {moved:.2f} m: {walking:.2f} deg); '
               'bridge: '
               f'{errors[-1].message if errors else statuses[-1].message}')
