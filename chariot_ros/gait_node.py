@@ -30,7 +30,8 @@ Topics (all relative, so namespaces and remapping apply):
 - ``gait_state``: diagnostic_msgs/DiagnosticArray, every cycle (at most once per
   ``gait_period``)
 - ``foot_markers``: visualization_msgs/MarkerArray for RViz, every ``markers_period``
-- ``/diagnostics``: the summary, every ``diagnostics_period``
+- ``/diagnostics``: the summary, every ``diagnostics_period`` and at once when its level
+  changes
 - ``bridge_mode`` (in, std_msgs/String from hw_bridge, transient local): when the bridge
   leaves its safe state (``safe`` -> ``active``) the gait restarts from its stance
 
@@ -44,7 +45,7 @@ import sys
 from typing import Any
 
 from builtin_interfaces.msg import Duration
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
@@ -122,6 +123,8 @@ class GaitNode(Node):
         self._overruns = 0
         self._errors = 0
         self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
+        self._level: Any = None             # level of the last summary published
+        self._target_publishers = 1         # on foot_targets, as of the last summary
         self._last_out: GaitOutput | None = None
         self._time_jumps = 0
         self._command_t: Time | None = None     # node time of the last accepted command
@@ -212,6 +215,7 @@ class GaitNode(Node):
         if offer.verdict is Verdict.REJECTED:
             log.warn('cmd_vel with NaN/Inf rejected (%d so far)' % self._filter.stats.rejected,
                      throttle_duration_sec=WARN_THROTTLE)
+            self._check_level(now)
             return
         if offer.verdict is Verdict.STALE:
             log.warn('stamped cmd_vel older than cmd_vel_timeout dropped (%d so far)'
@@ -272,6 +276,7 @@ class GaitNode(Node):
         self._pub_targets.publish(self._targets(out, stamp))
         if not from_timer:  # the next periodic step is a full period after this one
             self._timer.reset()
+        self._check_level(now)
         # the per-cycle state, at most once per period however often commands arrive
         since_state = (now - self._last_state).nanoseconds * 1e-9
         if from_timer or since_state >= STATE_PERIOD_FRACTION * period:
@@ -290,6 +295,7 @@ class GaitNode(Node):
         self._errors += 1
         self._pub_limited.publish(self._limited(0.0, 0.0, now.to_msg()))
         self.get_logger().error(message, throttle_duration_sec=WARN_THROTTLE)
+        self._check_level(now)
 
     @staticmethod
     def _limited(v: float, omega: float, stamp: Any) -> TwistStamped:
@@ -363,7 +369,28 @@ class GaitNode(Node):
     # -- diagnostics -----------------------------------------------------------------------
 
     def _on_diagnostics(self) -> None:
-        now = self.get_clock().now()
+        """Publish the summary (every ``diagnostics_period``); refresh the publisher count."""
+        self._target_publishers = self.count_publishers(self._pub_targets.topic_name)
+        if self._target_publishers > 1:
+            self.get_logger().warn(
+                f'{self._target_publishers} publishers on foot_targets: another gait node? '
+                '(the bridge follows one source and holds on a second)',
+                throttle_duration_sec=WARN_THROTTLE)
+        self._publish_summary(self.get_clock().now())
+
+    def _check_level(self, now: Time) -> None:
+        """Publish the summary at once when its level changed since the last one."""
+        if self._summary_status(now).level != self._level:
+            self._publish_summary(now)
+
+    def _publish_summary(self, now: Time) -> None:
+        status = self._summary_status(now)
+        stats = self._filter.stats
+        self._reported = (stats.rejected, self._overruns, self._errors)
+        self._level = status.level
+        self._pub_diag.publish(diagnostics.summary_array(status, now.to_msg()))
+
+    def _summary_status(self, now: Time) -> DiagnosticStatus:
         t = now.nanoseconds * 1e-9
         stats = self._filter.stats
         prev_rejected, prev_overruns, prev_errors = self._reported
@@ -379,16 +406,8 @@ class GaitNode(Node):
             new_overruns=self._overruns - prev_overruns, new_errors=self._errors - prev_errors,
             gait_type=self._config.gait.name, cycles=self._cycles,
             clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
-            resyncs=self._resyncs,
-            target_publishers=self.count_publishers(self._pub_targets.topic_name))
-        if summary.target_publishers > 1:
-            self.get_logger().warn(
-                f'{summary.target_publishers} publishers on foot_targets: another gait node? '
-                '(the bridge follows one source and holds on a second)',
-                throttle_duration_sec=WARN_THROTTLE)
-        self._reported = (stats.rejected, self._overruns, self._errors)
-        status = diagnostics.summary_status(self.get_name(), summary)
-        self._pub_diag.publish(diagnostics.summary_array(status, now.to_msg()))
+            resyncs=self._resyncs, target_publishers=self._target_publishers)
+        return diagnostics.summary_status(self.get_name(), summary)
 
 
 def main(args: list[str] | None = None) -> int:

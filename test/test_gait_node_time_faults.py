@@ -161,3 +161,26 @@ def test_one_step_per_command_on_sim_time(tmp_path: Path) -> None:
         targets = len(probe.msgs['foot_targets'])
         print(f'sim time: {commands} commands, {targets} foot_targets in 3 s')
         assert abs(targets - commands) <= 3, (targets, commands)
+
+
+def test_a_level_change_is_published_at_once(tmp_path: Path) -> None:
+    """A NaN command turns the summary to WARN within a gait period, not at the 1 s tick."""
+    with sim_clock(shifted_domain(83), tmp_path) as rig:
+        probe = rig.probe
+        for _ in range(150):                 # past a periodic summary (1 s of sim time)
+            rig.t_ns += TICK_NS
+            rig.tick()
+            probe.spin(0.01)
+        probe.clear()
+        sent = rig.t_ns * 1e-9
+        probe.cmd.publish(probe.twist(math.nan, 0.0))
+        for _ in range(5):                   # 50 ms of sim time
+            rig.t_ns += TICK_NS
+            rig.tick()
+            probe.spin(0.02)
+        warns = [rec.msg.header.stamp.sec + 1e-9 * rec.msg.header.stamp.nanosec
+                 for rec in probe.msgs['/diagnostics'] for s in rec.msg.status
+                 if s.name == 'gait: gait' and s.level == DiagnosticStatus.WARN]
+        assert warns, 'no WARN on /diagnostics within 50 ms of sim time'
+        print(f'WARN on /diagnostics {warns[0] - sent:.3f} s of sim time after the NaN command')
+        assert warns[0] - sent < 0.05
