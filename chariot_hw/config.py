@@ -92,6 +92,18 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'cycles without feedback before a board counts as lost', 1, 100, RO),
     ParamSpec('max_joint_speed', 20.0,
               '[rad/s] faster encoder changes are jumps (faults)', 0.1, 1000.0, RO),
+    ParamSpec('hold_kp', [200.0, 300.0, 200.0],
+              '[N m/rad] safe-state posture hold: yaw, hip, knee (stable at the 5 ms cycle)',
+              0.0, 1e5, RO),
+    ParamSpec('hold_kd', [4.0, 4.0, 2.0],
+              '[N m s/rad] safe-state posture hold: yaw, hip, knee', 0.0, 1e4, RO),
+    ParamSpec('hold_time', 1.0, '[s] the safe state holds the posture this long before '
+              'lowering the lifted feet to the ground', 0.0, 60.0, RO),
+    ParamSpec('lowering_speed', 0.05,
+              '[m/s] foot speed of the safe state lowering to the rest pose', 0.001, 1.0, RO),
+    ParamSpec('torque_ramp_time', 0.2, '[s] after a mode change into a hold, a reset or an '
+              'activation the torques cross-fade from those sent at the change over this long',
+              0.0, 10.0, RO),
     ParamSpec('send_error_limit', 3,
               'consecutive failed sends before the safe state', 1, 1000, RO),
     ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
@@ -135,6 +147,11 @@ class HwConfig:
     kp: tuple[float, ...] = _default('kp')
     kd: tuple[float, ...] = _default('kd')
     damping: tuple[float, ...] = _default('damping')
+    hold_kp: tuple[float, ...] = _default('hold_kp')
+    hold_kd: tuple[float, ...] = _default('hold_kd')
+    hold_time: float = _default('hold_time')
+    lowering_speed: float = _default('lowering_speed')
+    torque_ramp_time: float = _default('torque_ramp_time')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
     feedback_timeout_cycles: int = _default('feedback_timeout_cycles')
@@ -212,11 +229,16 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
     The joint torque limits are the robot's (``robot.joint_torque_max``).
     """
     v = check_values(HW_PARAMETERS, params, SECTION)
-    lengths = {'encoder_cpr': 4, 'gear_ratio': 4, 'kp': 3, 'kd': 3, 'damping': 4}
+    lengths = {'encoder_cpr': 4, 'gear_ratio': 4, 'kp': 3, 'kd': 3, 'damping': 4,
+               'hold_kp': 3, 'hold_kd': 3}
     for name, count in lengths.items():
         if len(v[name]) != count:
             raise ConfigError(f'{SECTION}.{name} must be a list of {count} numbers, '
                               f'got {v[name]!r}')
+    if max(robot.joint_speed_max[:3]) >= v['max_joint_speed']:
+        raise ConfigError(f'robot.joint_speed_max {list(robot.joint_speed_max[:3])} must stay '
+                          f'below {SECTION}.max_joint_speed ({v["max_joint_speed"]} rad/s, the '
+                          'encoder-jump threshold)')
     lists: dict[str, Any] = {name: tuple(v[name]) for name in lengths}
     own = {f.name for f in fields(HwConfig)}       # the frames are the node's (frames.py)
     scalars: dict[str, Any] = {name: v[name] for name in v

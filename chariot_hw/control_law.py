@@ -18,10 +18,14 @@ The bridge's control law: joint torques for one cycle, clamped to ``tau_max`` (R
 
 Active: every leg follows its foot target (the contract of :mod:`chariot_model.feet`,
 advanced by its velocity since it arrived) through the shared inverse kinematics and PD +
-feed-forward law of :mod:`chariot_model.joint_control`, or holds the pose measured at the
-activation until targets arrive; the wheels follow the body velocity through a velocity loop
-(:func:`chariot_model.wheels.wheel_rates`).  Safe: latched damping, ``-damping * qd``, no
-position and no stale torque held.  Never NaN: a non-finite torque is counted and zeroed.
+feed-forward law of :mod:`chariot_model.joint_control`; the joint references are speed- and
+acceleration-limited from the measured pose (:func:`chariot_model.motion_limits.track`), so a
+leg never moves faster than ``robot.joint_speed_max``, also right after an activation or a
+reset; without targets they hold the pose measured then.  The wheels follow the body velocity
+through a velocity loop (:func:`chariot_model.wheels.wheel_rates`).  Safe: the latched safe
+state of :mod:`chariot_hw.safe_state` (posture hold and lowering, wheels braked; or pure
+damping).  After a mode change the torques cross-fade from those sent at the change over
+``torque_ramp_time``.  Never NaN: a non-finite torque is counted and zeroed.
 """
 
 from __future__ import annotations
@@ -29,14 +33,17 @@ from __future__ import annotations
 from collections.abc import Sequence
 import math
 
+from chariot_hw import safe_state
 from chariot_hw.config import HwConfig
 from chariot_hw.counters import Counters
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.joints import Joint
+from chariot_hw.safe_state import HoldPlan, SafeKind
 from chariot_model.feet import extrapolate, ik_point
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics
+from chariot_model.motion_limits import clamp_rates, MotionLimits, track
 from chariot_model.wheels import wheel_rates
 
 
@@ -58,37 +65,104 @@ class ControlLaw:
         self.counters = counters
         self.gains = JointGains(kp=_three(config.kp), kd=_three(config.kd),
                                 tau_max=_three(config.tau_max))
+        self.hold_gains = safe_state.hold_gains(config)
+        self.limits = MotionLimits.of(robot)
         self.leg_joints = [tuple(idx) for idx in leg_joints]
         self.wheel_joints = tuple(wheel_joints)
+        count = sum(len(idx) for idx in leg_joints) + len(wheel_joints)
+        self.ref: list[float] | None = None        # speed/accel-limited joint references
+        self.ref_rate = [0.0] * count               # their rates [rad/s]
+        self.last = [0.0] * count                   # the torques of the last cycle
+        self._fade_from = list(self.last)           # the cross-fade's start
+        self._fade_t = -math.inf                    # and its time
 
-    def safe(self, joints: Sequence[Joint]) -> list[float]:
-        """Latched damping of every joint."""
-        return self.clamp([-self.config.damping[j.kind] * j.qd for j in joints], joints)
+    def restart(self, now: float) -> None:
+        """Blend from the measured pose (next known cycle), fading from the torques now."""
+        self.ref = None
+        self.fade(now)
 
-    def active(self, joints: Sequence[Joint], hold: Sequence[float],
-               targets: TargetSet | None, wheels: WheelCommand | None,
-               now: float) -> list[float]:
-        """Follow ``targets`` (None: hold the pose ``hold``) and the wheel command."""
+    def fade(self, now: float) -> None:
+        """Cross-fade from the torques of the last cycle, from ``now`` on."""
+        self._fade_t = now
+        self._fade_from = list(self.last)
+
+    def no_fade(self) -> None:
+        """Apply the next torques at once (damping is dissipative: no fade into it)."""
+        self._fade_t = -math.inf
+
+    def stop(self) -> None:
+        """Note that the drivers are off: nothing applied (the next fade starts from zero)."""
+        self.last = [0.0] * len(self.last)
+
+    def safe(self, joints: Sequence[Joint], kind: SafeKind | None, plan: HoldPlan | None,
+             now: float) -> list[float]:
+        """Torques of the latched safe state: posture hold (and lowering), or damping."""
+        cfg = self.config
+        if kind is not SafeKind.HOLD or plan is None:
+            return [safe_state.damping_torque(cfg, joint.kind, joint.qd) for joint in joints]
         out = [0.0] * len(joints)
+        for i, kin in enumerate(self.kinematics):
+            idx = self.leg_joints[i]
+            ref = plan.reference(i, kin, now, cfg.hold_time, cfg.lowering_speed)
+            taus = safe_state.hold_torques(self.hold_gains, ref, [joints[j].q for j in idx],
+                                           [joints[j].qd for j in idx])
+            for j, tau in zip(idx, taus, strict=True):
+                out[j] = tau
+        for j in self.wheel_joints:
+            out[j] = safe_state.brake_torque(cfg, joints[j].qd)
+        return out
+
+    def active(self, joints: Sequence[Joint], targets: TargetSet | None,
+               wheels: WheelCommand | None, now: float) -> list[float]:
+        """Follow ``targets`` (None: hold the pose at the activation) and the wheel command."""
+        out = [0.0] * len(joints)
+        if self.ref is None:               # blend from the measured pose, at rest
+            self.ref = [joint.q for joint in joints]
+            self.ref_rate = [0.0] * len(joints)
+        speeds, accels = self.limits.joint_speed, self.limits.joint_accel
+        limited_any = False
         for i, kin in enumerate(self.kinematics):
             idx = self.leg_joints[i]
             q = [joints[j].q for j in idx]
             qd = [joints[j].qd for j in idx]
+            previous = [self.ref[j] for j in idx]
             if targets is not None:
                 leg = targets.legs[i]
                 point = ik_point(extrapolate(leg, now - targets.t), self.robot)
-                cached = targets.ik[i]
-                command, _ = leg_command(kin, self.gains, q, point, leg.velocity,
-                                         ik=cached if point == ik_point(leg, self.robot)
-                                         else None)
+                cached = targets.ik[i] if point == ik_point(leg, self.robot) else None
+                wanted, _ = leg_command(kin, self.gains, q, point, leg.velocity, ik=cached)
             else:
-                command = JointCommand(q_ref=(hold[idx[0]], hold[idx[1]], hold[idx[2]]))
+                wanted = JointCommand(q_ref=(previous[0], previous[1], previous[2]))
+            ref, rates, limited = track(previous, [self.ref_rate[j] for j in idx],
+                                        wanted.q_ref, clamp_rates(wanted.qd_ref, speeds),
+                                        speeds, accels, self.config.control_period)
+            limited_any = limited_any or limited
+            command = JointCommand(q_ref=(ref[0], ref[1], ref[2]),
+                                   qd_ref=(rates[0], rates[1], rates[2]))
+            for k, j in enumerate(idx):
+                self.ref[j], self.ref_rate[j] = ref[k], rates[k]
             for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):
                 out[j] = tau
+        if limited_any:
+            self.counters.joint_slew_limited += 1
         v, omega = (wheels.v, wheels.omega) if wheels is not None else (0.0, 0.0)
         for j, rate in zip(self.wheel_joints, wheel_rates(self.robot, v, omega), strict=True):
             out[j] = self.config.wheel_kp * (rate - joints[j].qd)
-        return self.clamp(out, joints)
+        return out
+
+    def finish(self, torques: list[float], joints: Sequence[Joint], now: float) -> list[float]:
+        """Clamp, cross-fade after a mode change, and remember what goes out."""
+        out = self.clamp(torques, joints)
+        ramp = self.config.torque_ramp_time
+        elapsed = now - self._fade_t
+        if 0.0 <= elapsed < ramp:
+            s = elapsed / ramp
+            faded = [(1.0 - s) * a + s * b for a, b in zip(self._fade_from, out, strict=True)]
+            if any(abs(a - b) > 1e-9 for a, b in zip(faded, out, strict=True)):
+                self.counters.torques_ramped += 1
+            out = faded
+        self.last = list(out)
+        return out
 
     def clamp(self, torques: list[float], joints: Sequence[Joint]) -> list[float]:
         """Clamp every torque to its joint's ``tau_max``; non-finite ones become zero."""

@@ -25,13 +25,18 @@ call it by hand):
    frames are counted and dropped;
 2. update the joint states from the 16-bit counts (:mod:`chariot_hw.joints`) and the wheel
    odometry (:mod:`chariot_model.wheels`);
-3. check the faults (:mod:`chariot_hw.faults`), latching the safe state (:attr:`Mode.SAFE`);
-4. compute the torques (:mod:`chariot_hw.control_law`);
+3. check the faults (:mod:`chariot_hw.faults`), latching the safe state (:attr:`Mode.SAFE`):
+   a posture hold when the sensors are fine, damping when the feedback cannot be trusted
+   (:mod:`chariot_hw.safe_state`; a hold escalates to damping);
+4. compute the torques (:mod:`chariot_hw.control_law`: joint references within the joint
+   speed limits, torques cross-faded at a mode change);
 5. encode (:mod:`chariot_hw.codec`, saturating) and send one command frame per board.
 
-ROS callbacks only hand over validated, immutable inputs (:mod:`chariot_hw.intake`), picked
-up at the start of the next cycle; the cycle publishes an immutable :class:`Snapshot`.  The
-fault list and the safe state are documented in docs/hardware.md.
+ROS callbacks only hand over validated, immutable inputs (:mod:`chariot_hw.intake`, bounded
+by :mod:`chariot_model.motion_limits`), picked up at the start of the next cycle; the cycle
+publishes an immutable :class:`Snapshot` and calls :attr:`Controller.on_level_change` when
+its level, mode or safe state changes.  The fault list and the safe states are documented in
+docs/hardware.md.
 """
 
 from __future__ import annotations
@@ -44,6 +49,7 @@ import threading
 import can
 
 from chariot_hw import codec
+from chariot_hw import safe_state
 from chariot_hw.boards import Board, BoardReport, ERROR, OK
 from chariot_hw.config import HwConfig
 from chariot_hw.control_law import ControlLaw
@@ -52,6 +58,7 @@ from chariot_hw.faults import BusHealth, check_faults
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.joints import Joint
 from chariot_hw.protocol import Command, Feedback, Protocol
+from chariot_hw.safe_state import Fault, HoldPlan, SafeKind
 from chariot_model.feet import home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics, robot_kinematics
@@ -66,7 +73,7 @@ class Mode(enum.Enum):
 
     DISABLED = 'disabled'        # drivers off, nothing sent
     ACTIVE = 'active'            # tracking the foot targets
-    SAFE = 'safe'                # latched damping; left by reset() or enable()
+    SAFE = 'safe'                # latched hold or damping; left by reset() or enable()
 
 
 @dataclass(frozen=True)
@@ -85,6 +92,8 @@ class Snapshot:
     counters: dict[str, int]
     bus_state: str
     waiting_for_targets: bool
+    safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
+    target_issue: str = ''                 # cause of the last rejected / clamped target
 
     @property
     def level(self) -> int:
@@ -107,7 +116,8 @@ class Controller:
         self.protocol = protocol or Protocol(config.dbc_file)
         self.kinematics: tuple[LegKinematics, ...] = robot_kinematics(robot)
         self.counters = Counters()
-        self.intake = Intake(robot, self.kinematics, clock, self.counters)
+        self.intake = Intake(robot, self.kinematics, clock, self.counters,
+                             config.target_timeout)
         self._joints: list[Joint] = []
         self._boards: list[Board] = []
         self._by_feedback: dict[int, Board] = {}
@@ -137,7 +147,9 @@ class Controller:
         self.mode = Mode.DISABLED
         self.reason = ''
         self._armed_at = 0.0                          # inputs before this are not ours
-        self._hold: list[float] | None = None
+        self.safe_kind: SafeKind | None = None
+        self._plan: HoldPlan | None = None
+        self.on_level_change: Callable[[], None] | None = None   # called from the cycle
         self._counter = 0
         self._clear_cycles = 0
         self._reset_request = threading.Event()
@@ -148,9 +160,20 @@ class Controller:
 
     def offer_targets(self, names: Sequence[str],
                       positions: Sequence[tuple[float, float, float]],
-                      velocities: Sequence[tuple[float, float, float]]) -> Verdict:
+                      velocities: Sequence[tuple[float, float, float]],
+                      sequence: int | None = None) -> Verdict:
         """Validate the foot targets of a foot_targets message (:meth:`Intake.offer_targets`)."""
-        return self.intake.offer_targets(names, positions, velocities)
+        return self.intake.offer_targets(names, positions, velocities, sequence)
+
+    @property
+    def target_issue(self) -> str:
+        """Cause of the last rejected or clamped foot target ('' if none yet)."""
+        return self.intake.issue
+
+    @property
+    def reference_rates(self) -> tuple[float, ...]:
+        """Rates [rad/s] of the leg joint references last cycle (0 for the wheels)."""
+        return tuple(self.law.ref_rate)
 
     def offer_wheels(self, v: float, omega: float) -> bool:
         """Hand the body velocity for the wheels to the next cycle; False if not finite."""
@@ -196,16 +219,20 @@ class Controller:
         """Send zero torque with the drivers disabled, once, and stop driving."""
         self.mode = Mode.DISABLED
         self.reason = 'disabled'
+        self.law.stop()
         for board in self._boards:
             self._send(board, [0.0] * len(board.joints), enable=False)
             board.expect = False
-        self.snapshot = self._snapshot(self.clock())
+        self._publish_snapshot(self.clock())
 
     def _restart(self, reason: str) -> None:
+        now = self.clock()
         self.mode = Mode.ACTIVE
         self.reason = reason
-        self._armed_at = self.clock()
-        self._hold = None
+        self._armed_at = now
+        self.law.restart(now)          # blend from the measured pose, torques cross-faded
+        self.safe_kind, self._plan = None, None
+        self.intake.restart()
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
         self.health.clear()
         for board in self._boards:
@@ -227,13 +254,10 @@ class Controller:
             self.snapshot = self._snapshot(now)
             return self.snapshot
         clearing = self._clear_cycles > 0
-        reasons = check_faults(self.config, self._boards, self.health, self.bus, clearing,
-                               self.intake.targets, self._armed_at,
-                               self.mode is Mode.ACTIVE, now)
-        if reasons and self.mode is Mode.ACTIVE:
-            self.mode = Mode.SAFE
-            self.reason = '; '.join(reasons)
-            self.counters.faults += 1
+        self._latch(now, check_faults(self.config, self._boards, self.health, self.bus,
+                                      clearing, self.intake.targets, self._armed_at,
+                                      self.mode is Mode.ACTIVE, now, self.intake.issue,
+                                      self.intake.source_fault))
         torques = self._torques(now)
         for board in self._boards:
             enable = self.mode is Mode.ACTIVE or not board.lost
@@ -242,24 +266,60 @@ class Controller:
         if clearing:
             self._clear_cycles -= 1
         self._counter = codec.next_counter(self._counter)
+        return self._publish_snapshot(now)
+
+    def _publish_snapshot(self, now: float) -> Snapshot:
+        """Make this cycle's snapshot; tell :attr:`on_level_change` if the level changed."""
+        before = self.snapshot
         self.snapshot = self._snapshot(now)
+        changed = (self.snapshot.level, self.snapshot.mode, self.snapshot.safe_kind) != \
+            (before.level, before.mode, before.safe_kind)
+        if changed and self.on_level_change is not None:
+            self.on_level_change()
         return self.snapshot
+
+    def _latch(self, now: float, faults: list[Fault]) -> None:
+        """Enter the safe state its faults call for; escalate a hold to damping."""
+        if not faults:
+            return
+        kind = safe_state.kind_of(faults)
+        if self.mode is Mode.ACTIVE:
+            self.mode = Mode.SAFE
+            self.reason = '; '.join(f.reason for f in faults)
+            self.counters.faults += 1
+        elif self.mode is Mode.SAFE and self.safe_kind is SafeKind.HOLD and \
+                kind is SafeKind.DAMP:
+            self.reason = '; '.join([self.reason] + [f.reason for f in faults if not f.trusted])
+        else:
+            return
+        self.safe_kind = kind
+        self._plan = None
+        if kind is SafeKind.DAMP:
+            self.law.no_fade()
+            return
+        self.law.fade(now)             # ramp the torques into the hold
+        postures = []
+        for idx in self.law.leg_joints:
+            q = [self._joints[j].q for j in idx]
+            postures.append((q[0], q[1], q[2]))
+        ground = self.robot.ground_z + self.robot.foot_radius
+        self._plan = HoldPlan.at(now, self.kinematics, postures, ground)
 
     def _torques(self, now: float) -> list[float]:
         joints = self._joints
         if self.mode is Mode.SAFE:
-            return self.law.safe(joints)
+            return self.law.finish(self.law.safe(joints, self.safe_kind, self._plan, now),
+                                   joints, now)
         if not all(joint.raw is not None for joint in joints):
-            return [0.0] * len(joints)          # the first feedback gives the pose to hold
-        if self._hold is None:
-            self._hold = [joint.q for joint in joints]
+            # the first feedback gives the pose to hold
+            return self.law.finish([0.0] * len(joints), joints, now)
         targets, wheels = self.intake.targets, self.intake.wheels
         if targets is not None and targets.t < self._armed_at:
             targets = None
         if wheels is not None and (wheels.t < self._armed_at
                                    or now - wheels.t > self.config.target_timeout):
             wheels = None
-        return self.law.active(joints, self._hold, targets, wheels, now)
+        return self.law.finish(self.law.active(joints, targets, wheels, now), joints, now)
 
     # -- frames ----------------------------------------------------------------------------
 
@@ -356,4 +416,6 @@ class Controller:
             effort=tuple(j.effort for j in joints), odom=self.odometry.state,
             boards=self.board_reports(now) if now > 0.0 else (),
             counters=self.counters.as_dict(), bus_state=self.health.state_name(self.bus),
-            waiting_for_targets=targets is None or targets.t < self._armed_at)
+            waiting_for_targets=targets is None or targets.t < self._armed_at,
+            safe_kind=self.safe_kind if self.mode is Mode.SAFE else None,
+            target_issue=self.intake.issue)

@@ -28,6 +28,11 @@ class Counters:
     targets_accepted: int = 0
     targets_clamped: int = 0
     targets_rejected: int = 0
+    targets_rejected_speed: int = 0      # foot velocity over robot.foot_speed_max
+    targets_rejected_distance: int = 0   # beyond robot.target_reject_distance of the reach
+    targets_second_source: int = 0       # publication numbers not increasing: two sources
+    joint_slew_limited: int = 0          # cycles with a leg joint reference speed-limited
+    torques_ramped: int = 0              # cycles with torques cross-faded (transitions)
     wheel_rejected: int = 0
     torques_clamped: int = 0
     torques_nonfinite: int = 0

@@ -31,6 +31,7 @@ import can
 from chariot_hw.boards import Board, fault_bits
 from chariot_hw.config import HwConfig
 from chariot_hw.intake import TargetSet
+from chariot_hw.safe_state import Fault
 
 CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
 
@@ -63,15 +64,18 @@ class BusHealth:
 
 def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
                  bus: can.BusABC, clearing: bool, targets: TargetSet | None,
-                 armed_at: float, active: bool, now: float) -> list[str]:
+                 armed_at: float, active: bool, now: float, target_issue: str = '',
+                 source_fault: str = '') -> list[Fault]:
     """
-    Return the reasons for the safe state found this cycle (empty: no fault).
+    Return the faults found this cycle (empty: none), each saying if the angles are trusted.
 
     Boards without feedback for ``feedback_timeout_cycles`` are lost; fault bits count once
     the clear-faults cycles after an activation are over; the targets are stale only once
-    some arrived since the activation (the legs hold until then).
+    some arrived since the activation (the legs hold until then).  The position feedback is
+    not trusted after an encoder jump or fault, a lost board or a bus fault
+    (:mod:`chariot_hw.safe_state`: damping); the other faults hold the posture.
     """
-    reasons = []
+    faults: list[Fault] = []
     for board in boards:
         if board.fresh:
             board.missed = 0
@@ -84,16 +88,20 @@ def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
         if fb is not None and board.fresh and fb.faulted and not clearing:
             board.fault = board.fault or f'board reports {fault_bits(fb)}'
         if board.fault:
-            reasons.append(f'{board.name}: {board.fault}')
+            trusted = not (board.lost or 'encoder' in board.fault)
+            faults.append(Fault(f'{board.name}: {board.fault}', trusted))
     health.error_cycles = health.error_cycles + 1 if health.error_this_cycle else 0
     state = getattr(bus, 'state', can.BusState.ACTIVE)
     if health.bus_off or state is can.BusState.ERROR:
-        reasons.append('bus off')
+        faults.append(Fault('bus off', False))
     elif health.error_cycles >= config.feedback_timeout_cycles:
-        reasons.append(f'error frames in {health.error_cycles} consecutive cycles')
+        faults.append(Fault(f'error frames in {health.error_cycles} consecutive cycles', False))
     if health.send_failures >= config.send_error_limit:
-        reasons.append(f'{health.send_failures} consecutive send failures')
+        faults.append(Fault(f'{health.send_failures} consecutive send failures', False))
     if (active and targets is not None and targets.t >= armed_at
             and now - targets.t > config.target_timeout):
-        reasons.append(f'foot targets stale for {now - targets.t:.3f} s')
-    return reasons
+        last = f' (last {target_issue})' if target_issue.startswith('rejected') else ''
+        faults.append(Fault(f'foot targets stale for {now - targets.t:.3f} s{last}', True))
+    if source_fault:
+        faults.append(Fault(source_fault, True))
+    return faults

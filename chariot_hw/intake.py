@@ -19,8 +19,8 @@ The bridge's inputs: foot targets and the wheel command, validated and handed to
 ROS callbacks (any thread) call :meth:`Intake.offer_targets` / :meth:`Intake.offer_wheels`;
 an accepted input is stored as one immutable value that the next control cycle picks up, so
 no lock is needed.  Targets follow the foot-target contract of :mod:`chariot_model.feet` and
-are bounded there (workspace and reach); a rejected message never refreshes the targets, so
-the target watchdog sees it as missing.
+are bounded by :mod:`chariot_model.motion_limits` (speed, workspace and reach); a rejected
+message never refreshes the targets, so the target watchdog sees it as missing.
 """
 
 from __future__ import annotations
@@ -31,9 +31,10 @@ import enum
 import math
 
 from chariot_hw.counters import Counters
-from chariot_model.feet import bound_target, FootTarget, ik_point
+from chariot_model.feet import FootTarget, ik_point
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import IKResult, LegKinematics
+from chariot_model.motion_limits import check_foot_target, MotionLimits, TargetStatus
 
 
 class Verdict(enum.Enum):
@@ -72,9 +73,15 @@ class Intake:
     """Validate inputs and keep the latest accepted ones (see the module docstring)."""
 
     def __init__(self, robot: RobotGeometry, kinematics: Sequence[LegKinematics],
-                 clock: Callable[[], float], counters: Counters) -> None:
+                 clock: Callable[[], float], counters: Counters,
+                 target_timeout: float) -> None:
         """Accept targets for the legs of ``robot``, stamped with ``clock()`` [s]."""
         self.robot = robot
+        self.limits = MotionLimits.of(robot)
+        self.target_timeout = target_timeout
+        self.issue = ''                  # cause of the last rejected or clamped target
+        self.source_fault = ''           # a second gait source seen (until restart)
+        self._sequence: tuple[int, float] | None = None   # last publication number, time
         self.kinematics = tuple(kinematics)
         self.clock = clock
         self.counters = counters
@@ -84,45 +91,73 @@ class Intake:
 
     def offer_targets(self, names: Sequence[str],
                       positions: Sequence[tuple[float, float, float]],
-                      velocities: Sequence[tuple[float, float, float]]) -> Verdict:
+                      velocities: Sequence[tuple[float, float, float]],
+                      sequence: int | None = None) -> Verdict:
         """
         Validate the foot targets of a foot_targets message and keep them for the next cycle.
 
-        Rejected: not every leg exactly once, or any NaN/Inf.  Clamped: outside the
-        workspace or the reach of the leg (velocity dropped).
+        Rejected (the targets not refreshed): not every leg exactly once, any NaN/Inf, a foot
+        velocity over ``robot.foot_speed_max``, a target beyond
+        ``robot.target_reject_distance`` of what the leg can reach
+        (:func:`chariot_model.motion_limits.check_foot_target`), or a publication
+        ``sequence`` number (rclpy message info) that does not increase within
+        ``target_timeout`` of the last: a second gait source, also a fault
+        (:attr:`source_fault`).  Clamped: nearer, outside the workspace or the reach
+        (velocity dropped).  :attr:`issue` names the cause of the last one not accepted.
         """
+        now = self.clock()
         if sorted(names) != sorted(self._legs) or len(positions) != len(names):
-            self.counters.targets_rejected += 1
-            return Verdict.REJECTED
+            return self._reject('not every leg exactly once')
+        if sequence is not None:
+            last, self._sequence = self._sequence, (sequence, now)
+            if last is not None and sequence <= last[0] and \
+                    now - last[1] <= self.target_timeout:
+                self.counters.targets_second_source += 1
+                cause = (f'second gait source on foot_targets (publication {sequence} after '
+                         f'{last[0]})')
+                self.source_fault = self.source_fault or cause
+                return self._reject(cause)
         vels = list(velocities) + [(0.0, 0.0, 0.0)] * (len(names) - len(velocities))
-        values = [c for p in positions for c in p] + [c for v in vels for c in v]
-        if not all(math.isfinite(c) for c in values):
-            self.counters.targets_rejected += 1
-            return Verdict.REJECTED
         legs: list[FootTarget | None] = [None] * len(self._legs)
         iks: list[IKResult | None] = [None] * len(self._legs)
-        clamped = False
+        issues = []
         for name, pos, vel in zip(names, positions, vels, strict=False):
             i = self._legs[name]
-            bounded = bound_target(self.kinematics[i], self.robot.legs[i], self.robot,
-                                   FootTarget(float(pos[0]), float(pos[1]), float(pos[2]),
-                                              float(vel[0]), float(vel[1]), float(vel[2])))
-            clamped = clamped or bounded.clamped
-            legs[i] = bounded.target
-            # unclamped: the reach check's IK is the cycle's own at the target's point
-            iks[i] = (self.kinematics[i].inverse(*ik_point(bounded.target, self.robot))
-                      if bounded.clamped else bounded.ik)
-        self.targets = TargetSet(self.clock(), tuple(leg for leg in legs if leg is not None),
+            check = check_foot_target(self.robot.legs[i], self.kinematics[i], pos, vel,
+                                      self.limits, self.robot.foot_radius)
+            if check.status is TargetStatus.REJECTED:
+                if check.cause.startswith('foot speed'):
+                    self.counters.targets_rejected_speed += 1
+                elif 'reject beyond' in check.cause:
+                    self.counters.targets_rejected_distance += 1
+                return self._reject(f'{name}: {check.cause}')
+            if check.status is TargetStatus.CLAMPED:
+                issues.append(f'{name}: {check.cause}')
+            target = FootTarget(*check.position, *check.velocity)
+            legs[i] = target
+            # the IK of the target's own point, once: the cycle reuses it while it stays put
+            iks[i] = check.ik or self.kinematics[i].inverse(*ik_point(target, self.robot))
+        self.targets = TargetSet(now, tuple(leg for leg in legs if leg is not None),
                                  tuple(ik for ik in iks if ik is not None))
-        if clamped:
+        if issues:
+            self.issue = '; '.join(issues)
             self.counters.targets_clamped += 1
             return Verdict.CLAMPED
         self.counters.targets_accepted += 1
         return Verdict.ACCEPTED
 
-    def reject(self) -> None:
-        """Count a message rejected before it reached :meth:`offer_targets` (no point)."""
+    def restart(self) -> None:
+        """Forget the publication numbers and a second-source fault (activation, reset)."""
+        self._sequence, self.source_fault = None, ''
+
+    def _reject(self, cause: str) -> Verdict:
         self.counters.targets_rejected += 1
+        self.issue = f'rejected: {cause}'
+        return Verdict.REJECTED
+
+    def reject(self, cause: str) -> None:
+        """Count a message rejected before it reached :meth:`offer_targets`."""
+        self._reject(cause)
 
     def offer_wheels(self, v: float, omega: float) -> bool:
         """Keep the body velocity for the wheels for the next cycle; False if not finite."""

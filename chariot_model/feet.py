@@ -26,9 +26,10 @@ ground (:meth:`FootTarget.from_height` converts); the inverse kinematics reaches
 centre, ``foot_radius`` above the contact point (:func:`ik_point`).
 
 Also here, so that no layer has its own copy: whether a target places or supports
-(:func:`grounded`: the message has no phase), the workspace and reach clamp
-(:func:`bound_target`), the extrapolation of a target by its velocity (:func:`extrapolate`),
-and the power-up (home) pose (:func:`home_pose`).
+(:func:`grounded`: the message has no phase), the workspace clamp (:func:`clamp_to_workspace`;
+the bounds a target must keep, with reach and speed, are :mod:`chariot_model.motion_limits`),
+the extrapolation of a target by its velocity (:func:`extrapolate`), and the power-up (home)
+pose (:func:`home_pose`).
 """
 
 from __future__ import annotations
@@ -38,11 +39,10 @@ from dataclasses import dataclass
 import math
 
 from chariot_model.geometry import LegGeometry, RobotGeometry
-from chariot_model.kinematics import IKResult, LegKinematics, robot_kinematics
+from chariot_model.kinematics import LegKinematics, robot_kinematics
 
 GROUNDED_TOLERANCE = 1e-3    # [m], [m/s] of height and vertical speed
 MAX_EXTRAPOLATION = 0.1      # [s] a target is advanced by its velocity at most this long
-WORKSPACE_TOLERANCE = 0.02   # [m] a target moved further by the workspace clamp is clamped
 Vec3 = tuple[float, float, float]
 
 
@@ -117,34 +117,6 @@ def clamp_to_workspace(leg: LegGeometry, x: float, y: float) -> tuple[float, flo
     a = min(max(a, ws.a_min), ws.a_max)
     phi = ws.zero_angle + ws.turn * a
     return ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi), False
-
-
-@dataclass(frozen=True)
-class BoundedTarget:
-    """A target after :func:`bound_target`: the point to follow and its joint angles."""
-
-    target: FootTarget
-    clamped: bool          # moved into the workspace (beyond the tolerance) or into reach
-    ik: IKResult           # of the bounded target (reused by the joint control)
-
-
-def bound_target(kin: LegKinematics, leg: LegGeometry, robot: RobotGeometry,
-                 target: FootTarget, tolerance: float = WORKSPACE_TOLERANCE) -> BoundedTarget:
-    """
-    Clamp a finite target into its leg's workspace (beyond ``tolerance``) and into reach.
-
-    A clamped target loses its velocity (it would carry the foot out again).  One inverse
-    kinematics call; its result comes along for the joint control.
-    """
-    x, y, _ = clamp_to_workspace(leg, target.x, target.y)
-    moved = math.hypot(x - target.x, y - target.y) > tolerance
-    if not moved:
-        x, y = target.x, target.y
-    ik = kin.inverse(x, y, target.z + robot.foot_radius)
-    if moved or not ik.reachable:
-        tx, ty, tz = ik.target
-        return BoundedTarget(FootTarget(tx, ty, tz - robot.foot_radius), True, ik)
-    return BoundedTarget(target, False, ik)
 
 
 def stance(robot: RobotGeometry) -> list[FootTarget]:

@@ -71,6 +71,18 @@ ROBOT_PARAMETERS: tuple[ParamSpec, ...] = (
               1e-3, 1e4, True),
     ParamSpec('robot.joint_speed_max', [10.0, 10.0, 10.0, 20.0],
               '[rad/s] joint speed limits: yaw, hip, knee, wheel', 1e-3, 1e3, True),
+    ParamSpec('robot.joint_accel_max', [2000.0, 2000.0, 2000.0],
+              '[rad/s^2] leg joint references change their rate no faster: yaw, hip, knee',
+              1.0, 1e6, True),
+    ParamSpec('robot.foot_speed_max', 3.0,
+              '[m/s] foot targets with a faster velocity are rejected (sim and bridge)',
+              0.01, 100.0, True),
+    ParamSpec('robot.target_reject_distance', 0.05,
+              '[m] foot targets further than this from what the leg can reach (workspace, '
+              'then reach) are rejected, nearer ones clamped', 0.001, 1.0, True),
+    ParamSpec('robot.target_clamp_tolerance', 0.02,
+              '[m] foot targets within this of what the leg can reach are used as they are',
+              0.0, 0.5, True),
     ParamSpec('robot.foot_radius', 0.025, '[m] contact sphere of each foot; foot targets '
               'are its bottom, the IK reaches its centre', 0.0, 0.2, True),
 )
@@ -159,6 +171,13 @@ class RobotGeometry:
     cog_x: float = default_of(ROBOT_PARAMETERS, 'robot.cog_x')                # [m]
     cog_y: float = default_of(ROBOT_PARAMETERS, 'robot.cog_y')                # [m]
     foot_radius: float = default_of(ROBOT_PARAMETERS, 'robot.foot_radius')    # [m]
+    # [rad/s^2] yaw, hip, knee
+    joint_accel_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_accel_max')
+    foot_speed_max: float = default_of(ROBOT_PARAMETERS, 'robot.foot_speed_max')        # [m/s]
+    target_reject_distance: float = default_of(ROBOT_PARAMETERS,
+                                               'robot.target_reject_distance')        # [m]
+    target_clamp_tolerance: float = default_of(ROBOT_PARAMETERS,
+                                               'robot.target_clamp_tolerance')        # [m]
     # [N m] yaw, hip, knee, wheel
     joint_torque_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_torque_max')
     # [rad/s] yaw, hip, knee, wheel
@@ -180,6 +199,11 @@ class RobotGeometry:
         require(len(self.joint_speed_max) == 4 and all(w > 0 for w in self.joint_speed_max),
                 'robot.joint_speed_max must be four limits > 0 (yaw, hip, knee, wheel), got '
                 f'{self.joint_speed_max}')
+        require(len(self.joint_accel_max) == 3 and all(a > 0 for a in self.joint_accel_max),
+                f'robot.joint_accel_max must be three limits > 0, got {self.joint_accel_max}')
+        require(0.0 <= self.target_clamp_tolerance < self.target_reject_distance,
+                'robot.target_clamp_tolerance must be below robot.target_reject_distance, got '
+                f'{self.target_clamp_tolerance} and {self.target_reject_distance}')
         finite('robot.foot_radius', self.foot_radius)
         require(0.0 <= self.foot_radius < 0.5 * min(self.link_lengths[1:]),
                 f'robot.foot_radius must be in [0, half a link), got {self.foot_radius}')
@@ -249,7 +273,11 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotGeometry:
         wheel_diameter=v['robot.wheel_diameter'], tread=v['robot.tread'], mass=v['robot.mass'],
         cog_x=v['robot.cog_x'], cog_y=v['robot.cog_y'], foot_radius=v['robot.foot_radius'],
         joint_torque_max=tuple(v['robot.joint_torque_max']),
-        joint_speed_max=tuple(v['robot.joint_speed_max']))
+        joint_speed_max=tuple(v['robot.joint_speed_max']),
+        joint_accel_max=tuple(v['robot.joint_accel_max']),
+        foot_speed_max=v['robot.foot_speed_max'],
+        target_reject_distance=v['robot.target_reject_distance'],
+        target_clamp_tolerance=v['robot.target_clamp_tolerance'])
 
 
 def load_robot(path: str | Path) -> RobotGeometry:

@@ -30,7 +30,10 @@ Topics, as :mod:`chariot_ros.sim_node`: ``foot_targets`` (trajectory_msgs/
 MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in;
 ``joint_states`` (sensor_msgs/JointState, rad, rad/s, N m), ``odom`` (nav_msgs/Odometry from
 the wheel encoders, ``odom`` -> ``base_link``; the same transform on ``/tf`` with
-``enable_odom_tf``) and ``/diagnostics`` out.  ``~/reset``
+``enable_odom_tf``), ``/diagnostics`` (at once on a change of level, then every
+``diagnostics_period``) and ``bridge_mode`` (std_msgs/String, transient local: ``active`` /
+``safe`` / ``disabled`` on every change; the gait node restarts its stance when the bridge
+leaves ``safe``) out.  ``~/reset``
 (std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
 at start-up.
 """
@@ -50,7 +53,9 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -107,6 +112,13 @@ class BridgeNode(LifecycleNode):
         self._switch_interval: float | None = None   # to restore when the loop is gone
         self._pub_diag = self.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._diag_timer = self.create_timer(self.config.diagnostics_period, self._diagnostics)
+        # a level change in the control cycle publishes at once (the cycle triggers this)
+        self._diag_now = self.create_guard_condition(self._on_level_change)
+        # the mode (active / safe / disabled) for the gait node's re-sync, latched
+        self._pub_mode = self.create_publisher(
+            String, 'bridge_mode',
+            QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._mode_sent = ''
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.create_service(Trigger, '~/reset', self._on_reset)
@@ -137,6 +149,7 @@ class BridgeNode(LifecycleNode):
         try:
             self.bus = self._bus_factory(cfg)
             self.controller = Controller(self.bus, self._hw_clock, cfg, self.robot)
+            self.controller.on_level_change = self._diag_now.trigger
         except (can.CanError, OSError, ValueError) as exc:
             log.error(f'cannot open CAN {cfg.can_interface}:{cfg.can_channel}: {exc}')
             self._close_bus()
@@ -234,24 +247,35 @@ class BridgeNode(LifecycleNode):
 
     # -- inputs ----------------------------------------------------------------------------
 
-    def _on_targets(self, msg: MultiDOFJointTrajectory) -> None:
+    def _on_targets(self, msg: MultiDOFJointTrajectory, info: Any) -> None:
         ctrl = self.controller
         if ctrl is None:
             return
         if not msg.points:
-            ctrl.counters.targets_rejected += 1
+            ctrl.intake.reject('foot_targets without a point')
             return
         point = msg.points[0]
         positions = [(t.translation.x, t.translation.y, t.translation.z)
                      for t in point.transforms]
         velocities = [(v.linear.x, v.linear.y, v.linear.z) for v in point.velocities]
-        verdict = ctrl.offer_targets(list(msg.joint_names), positions, velocities)
+        sequence = info.get('publication_sequence_number') if isinstance(info, dict) else None
+        verdict = ctrl.offer_targets(list(msg.joint_names), positions, velocities,
+                                     sequence=sequence if isinstance(sequence, int) else None)
         if verdict is Verdict.REJECTED:
-            self.get_logger().warn('foot_targets rejected (NaN/Inf or not every leg once)',
+            extra = ''
+            if 'second gait source' in ctrl.target_issue:
+                extra = f' (publishers: {", ".join(self._target_publishers())})'
+            self.get_logger().warn(f'foot_targets {ctrl.target_issue}{extra}',
                                    throttle_duration_sec=WARN_THROTTLE)
         elif verdict is Verdict.CLAMPED:
-            self.get_logger().warn('foot targets out of the workspace or reach: clamped',
+            self.get_logger().warn(f'foot_targets {ctrl.target_issue}',
                                    throttle_duration_sec=WARN_THROTTLE)
+
+    def _target_publishers(self) -> list[str]:
+        """Return the nodes publishing foot_targets (namespace/name)."""
+        topic = self.resolve_topic_name('foot_targets')
+        return [f'{p.node_namespace.rstrip("/")}/{p.node_name}'
+                for p in self.get_publishers_info_by_topic(topic)]
 
     def _on_cmd(self, msg: TwistStamped) -> None:
         ctrl = self.controller
@@ -291,6 +315,15 @@ class BridgeNode(LifecycleNode):
         if self._tf is not None:
             self._tf.publish(odom)
 
+    def _on_level_change(self) -> None:
+        """Publish /diagnostics and the mode at once (triggered by the control cycle)."""
+        self._diagnostics()
+        ctrl = self.controller
+        mode = ctrl.snapshot.mode.value if ctrl is not None else 'unconfigured'
+        if mode != self._mode_sent:
+            self._mode_sent = mode
+            self._pub_mode.publish(String(data=mode))
+
     def _diagnostics(self) -> None:
         msg = DiagnosticArray()
         msg.header.stamp = self.get_clock().now().to_msg()
@@ -311,7 +344,8 @@ class BridgeNode(LifecycleNode):
                                   hardware_id=f'{cfg.can_interface}:{cfg.can_channel}')
         status.level = bytes([snap.level])
         if snap.mode is Mode.SAFE:
-            status.message = f'SAFE STATE (damping, latched; ~/reset): {snap.reason}'
+            kind = snap.safe_kind.value if snap.safe_kind is not None else 'damping'
+            status.message = f'SAFE STATE ({kind}, latched; ~/reset): {snap.reason}'
         elif not self._active:
             status.message = self._status
         elif snap.waiting_for_targets:
@@ -320,7 +354,10 @@ class BridgeNode(LifecycleNode):
             status.message = 'active'
         stats = self.loop.stats if self.loop is not None else None
         values = {'mode': snap.mode.value, 'reason': snap.reason, 'bus_state': snap.bus_state,
-                  'lifecycle': self._status}
+                  'lifecycle': self._status,
+                  'safe_state': snap.safe_kind.name.lower() if snap.safe_kind else '',
+                  'last_target_issue': snap.target_issue,
+                  'foot_targets_publishers': ', '.join(self._target_publishers())}
         values.update({k: str(v) for k, v in snap.counters.items()})
         if stats is not None:
             values.update({'loop_cycles': str(stats.cycles), 'loop_overruns': str(stats.overruns),

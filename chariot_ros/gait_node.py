@@ -19,7 +19,9 @@ The gait node ``gait``: velocity commands in, foot targets and the restricted ve
 Runs :class:`chariot_gait.gait.FreeGait` whenever a new valid command arrives and otherwise
 ``gait_period`` after the previous step, on a node-clock timer (honours ``use_sim_time``);
 each step covers the time elapsed since the previous one.  A command step restarts the timer,
-so a joystick publishing at the gait rate or faster costs one step per command, not two.
+so a joystick publishing at the gait rate or faster costs one step per command, not two; while
+commands come that often the timer steps only when one is overdue (1.5 periods), which keeps
+one step per command on sim time too, where a tick and a command share one clock instant.
 Topics (all relative, so namespaces and remapping apply):
 
 - ``cmd_vel`` (in): geometry_msgs/Twist, or TwistStamped with ``cmd_vel_stamped: true``
@@ -29,7 +31,10 @@ Topics (all relative, so namespaces and remapping apply):
 - ``gait_state``: diagnostic_msgs/DiagnosticArray, every cycle (at most once per
   ``gait_period``)
 - ``foot_markers``: visualization_msgs/MarkerArray for RViz, every ``markers_period``
-- ``/diagnostics``: the summary, every ``diagnostics_period``
+- ``/diagnostics``: the summary, every ``diagnostics_period`` and at once when its level
+  changes
+- ``bridge_mode`` (in, std_msgs/String from hw_bridge, transient local): when the bridge
+  leaves its safe state (``safe`` -> ``active``) the gait restarts from its stance
 
 ``gait_state`` and ``foot_markers`` are built only while something subscribes to them.
 """
@@ -41,13 +46,17 @@ import sys
 from typing import Any
 
 from builtin_interfaces.msg import Duration
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
+from rclpy.duration import Duration as RclDuration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
+from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
@@ -69,6 +78,11 @@ STATE_PERIOD_FRACTION = 0.9
 OVERRUN_PERIODS = 1.5
 WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
 MIN_COMMAND_STEP = 1e-6  # [s] step for a command arriving at the instant of the last step
+WATCHDOG_PERIOD = 1.0    # [s] of wall time between checks that the node clock advances
+# Commands at least this often (in periods) drive the gait alone: the timer only steps after
+# OVERRUN_PERIODS without one.  On sim time a timer tick and a command share one instant of
+# the quantized clock, so restarting the timer cannot keep them apart.
+COMMAND_DRIVEN_PERIODS = 1.1
 
 
 def limits_of(settings: NodeSettings) -> CommandLimits:
@@ -111,7 +125,17 @@ class GaitNode(Node):
         self._overruns = 0
         self._errors = 0
         self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
+        self._level: Any = None             # level of the last summary published
+        self._target_publishers = 1         # on foot_targets, as of the last summary
         self._last_out: GaitOutput | None = None
+        self._time_jumps = 0
+        self._command_t: Time | None = None     # node time of the last accepted command
+        self._command_interval = math.inf       # [s] between the last two accepted commands
+        self._deferred = False                  # a timer tick left to the commands
+        self._resyncs = 0                   # gait restarts after the bridge left safe
+        self._bridge_mode = ''
+        self._clock_stalled = 0.0           # [s] of wall time, while commands arrive
+        self._watch = (self.get_clock().now(), 0)   # node time, commands at the last check
 
         self._pub_targets = self.create_publisher(MultiDOFJointTrajectory, 'foot_targets', 10)
         self._pub_limited = self.create_publisher(TwistStamped, 'cmd_vel_limited', 10)
@@ -129,6 +153,15 @@ class GaitNode(Node):
         self._diag_timer = self.create_timer(cfg.settings.diagnostics_period,
                                              self._on_diagnostics)
         self._marker_timer = self.create_timer(cfg.settings.markers_period, self._on_markers)
+        self.create_subscription(String, 'bridge_mode', self._on_bridge_mode, QoSProfile(
+            depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        # a backward jump (sim restart, bag loop) clears the command and restarts the gait
+        self._jump_handle = self.get_clock().create_jump_callback(
+            JumpThreshold(min_forward=None, min_backward=RclDuration(nanoseconds=-1),
+                          on_clock_change=False), post_callback=self._on_jump)
+        # on the wall clock: says so when the node clock stands while commands arrive
+        self._watchdog = self.create_timer(WATCHDOG_PERIOD, self._on_watchdog,
+                                           clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
@@ -184,6 +217,7 @@ class GaitNode(Node):
         if offer.verdict is Verdict.REJECTED:
             log.warn('cmd_vel with NaN/Inf rejected (%d so far)' % self._filter.stats.rejected,
                      throttle_duration_sec=WARN_THROTTLE)
+            self._check_level(now)
             return
         if offer.verdict is Verdict.STALE:
             log.warn('stamped cmd_vel older than cmd_vel_timeout dropped (%d so far)'
@@ -197,6 +231,9 @@ class GaitNode(Node):
         if offer.ignored_axes:
             log.warn('cmd_vel: only linear.x and angular.z are used (non-holonomic robot); '
                      'other nonzero components ignored', throttle_duration_sec=WARN_THROTTLE)
+        if self._command_t is not None:
+            self._command_interval = (now - self._command_t).nanoseconds * 1e-9
+        self._command_t = now
         self._step(now, from_timer=False)
 
     # -- the gait cycle --------------------------------------------------------------------
@@ -215,8 +252,15 @@ class GaitNode(Node):
                 return
             elapsed = MIN_COMMAND_STEP  # a new command at the same instant: reflect it now
         period = self._config.gait.period
-        if from_timer and self._cycles > 0 and elapsed > OVERRUN_PERIODS * period:
+        if from_timer and self._command_t == self._last_step and \
+                self._command_interval <= COMMAND_DRIVEN_PERIODS * period and \
+                elapsed < OVERRUN_PERIODS * period:
+            self._deferred = True       # commands come at the gait rate: one step each
+            return
+        if from_timer and self._cycles > 0 and elapsed > OVERRUN_PERIODS * period and \
+                not self._deferred:
             self._overruns += 1
+        self._deferred = False
         self._last_step = now
         v, omega = self._filter.target(now.nanoseconds * 1e-9)
         try:
@@ -234,6 +278,7 @@ class GaitNode(Node):
         self._pub_targets.publish(self._targets(out, stamp))
         if not from_timer:  # the next periodic step is a full period after this one
             self._timer.reset()
+        self._check_level(now)
         # the per-cycle state, at most once per period however often commands arrive
         since_state = (now - self._last_state).nanoseconds * 1e-9
         if from_timer or since_state >= STATE_PERIOD_FRACTION * period:
@@ -252,6 +297,7 @@ class GaitNode(Node):
         self._errors += 1
         self._pub_limited.publish(self._limited(0.0, 0.0, now.to_msg()))
         self.get_logger().error(message, throttle_duration_sec=WARN_THROTTLE)
+        self._check_level(now)
 
     def _limited(self, v: float, omega: float, stamp: Any) -> TwistStamped:
         msg = TwistStamped()
@@ -276,10 +322,76 @@ class GaitNode(Node):
         msg.points = [point]
         return msg
 
+    # -- time faults -----------------------------------------------------------------------
+
+    def _on_jump(self, jump: TimeJump) -> None:
+        """Forget the command and restart the gait and the timers: the clock went back."""
+        self._time_jumps += 1
+        self._filter.clear()
+        self._command_t, self._command_interval = None, math.inf
+        self._restart_gait()
+        now = self.get_clock().now()
+        self._last_step = self._last_state = now
+        self._watch = (now, self._filter.stats.received)
+        for timer in (self._timer, self._diag_timer, self._marker_timer):
+            timer.reset()       # their next call was due at the old time
+        self.get_logger().warn(f'clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s: '
+                               'last command cleared, gait restarted from its stance')
+
+    def _restart_gait(self) -> None:
+        """Start the gait afresh from its stance (every foot at its workspace centre)."""
+        cfg = self._config
+        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
+        self._last_out = None
+
+    def _on_bridge_mode(self, msg: String) -> None:
+        """Re-sync: the bridge left its safe state, the legs blend to the restarted stance."""
+        before, self._bridge_mode = self._bridge_mode, msg.data
+        if msg.data == 'active' and before in ('safe', 'disabled'):
+            self._resyncs += 1
+            self._restart_gait()
+            self.get_logger().info(f'bridge {before} -> active: gait restarted from its stance')
+
+    def _on_watchdog(self) -> None:
+        """Wall-clock check that the node clock advances while commands arrive."""
+        now = self.get_clock().now()
+        received = self._filter.stats.received
+        last_time, last_received = self._watch
+        self._watch = (now, received)
+        if now > last_time or received == last_received:
+            self._clock_stalled = 0.0
+            return
+        self._clock_stalled += WATCHDOG_PERIOD
+        self.get_logger().warn(f'node clock stopped for {self._clock_stalled:.1f} s while '
+                               'cmd_vel arrives (is /clock published?)',
+                               throttle_duration_sec=WARN_THROTTLE)
+        self._on_diagnostics()      # its own timer runs on the stopped clock
+
     # -- diagnostics -----------------------------------------------------------------------
 
     def _on_diagnostics(self) -> None:
-        now = self.get_clock().now()
+        """Publish the summary (every ``diagnostics_period``); refresh the publisher count."""
+        self._target_publishers = self.count_publishers(self._pub_targets.topic_name)
+        if self._target_publishers > 1:
+            self.get_logger().warn(
+                f'{self._target_publishers} publishers on foot_targets: another gait node? '
+                '(the bridge follows one source and holds on a second)',
+                throttle_duration_sec=WARN_THROTTLE)
+        self._publish_summary(self.get_clock().now())
+
+    def _check_level(self, now: Time) -> None:
+        """Publish the summary at once when its level changed since the last one."""
+        if self._summary_status(now).level != self._level:
+            self._publish_summary(now)
+
+    def _publish_summary(self, now: Time) -> None:
+        status = self._summary_status(now)
+        stats = self._filter.stats
+        self._reported = (stats.rejected, self._overruns, self._errors)
+        self._level = status.level
+        self._pub_diag.publish(diagnostics.summary_array(status, now.to_msg()))
+
+    def _summary_status(self, now: Time) -> DiagnosticStatus:
         t = now.nanoseconds * 1e-9
         stats = self._filter.stats
         prev_rejected, prev_overruns, prev_errors = self._reported
@@ -293,10 +405,10 @@ class GaitNode(Node):
             overruns=self._overruns, errors=self._errors,
             new_rejected=stats.rejected - prev_rejected,
             new_overruns=self._overruns - prev_overruns, new_errors=self._errors - prev_errors,
-            gait_type=self._config.gait.name, cycles=self._cycles)
-        self._reported = (stats.rejected, self._overruns, self._errors)
-        status = diagnostics.summary_status(self.get_name(), summary)
-        self._pub_diag.publish(diagnostics.summary_array(status, now.to_msg()))
+            gait_type=self._config.gait.name, cycles=self._cycles,
+            clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
+            resyncs=self._resyncs, target_publishers=self._target_publishers)
+        return diagnostics.summary_status(self.get_name(), summary)
 
 
 def main(args: list[str] | None = None) -> int:

@@ -66,8 +66,6 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 0.3, RO),
     ParamSpec('landing_preload', 0.005, '[m] a landed foot is held this far below its '
               'touchdown height (keeps it pressed)', 0.0, 0.05, RO),
-    ParamSpec('workspace_tolerance', 0.02, '[m] a target further outside its workspace is '
-              'clamped (and reported)', 0.0, 0.2, RO),
     ParamSpec('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop',
               0.01, 60.0, RO),
     ParamSpec('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
@@ -99,7 +97,6 @@ class SimParams:
     landing_speed: float = _default('landing_speed')              # [m/s]
     landing_max_depth: float = _default('landing_max_depth')      # [m]
     landing_preload: float = _default('landing_preload')          # [m]
-    workspace_tolerance: float = _default('workspace_tolerance')  # [m]
     target_timeout: float = _default('target_timeout')            # [s]
     solver_iterations: int = _default('solver_iterations')        # PyBullet numSolverIterations
 
@@ -112,8 +109,7 @@ class SimParams:
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'{key} must be > 0, got {value!r}')
-        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload',
-                    'workspace_tolerance'):
+        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f'{key} must be >= 0, got {value!r}')

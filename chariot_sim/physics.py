@@ -36,9 +36,11 @@ Joint torques from outside (:meth:`ChariotSim.step_torques`, the emulated boards
 ``chariot-hil``): every actuated joint, wheels included, in ``TORQUE_CONTROL`` with the given
 torques; the sim's own IK, PD, landing and wheel velocity control are bypassed for that step.
 
-Bad input: a non-finite target is ignored (the leg keeps its last good target); a target
-outside the workspace or reach is clamped (:func:`chariot_model.feet.bound_target`, reported
-by :meth:`ChariotSim.set_targets`); with no targets for ``target_timeout`` of sim time the legs
+Bounded motion as on the robot (:mod:`chariot_model.motion_limits`): a target not finite,
+faster than ``robot.foot_speed_max`` or beyond ``robot.target_reject_distance`` of the reach
+is ignored (the leg keeps its last good target), one nearer but outside is clamped (both
+reported by :meth:`ChariotSim.set_targets`); the joint references move within
+``robot.joint_speed_max``; with no targets for ``target_timeout`` of sim time the legs
 hold their current pose, and with no wheel command for that long the wheels stop.
 """
 
@@ -55,10 +57,12 @@ from typing import Any
 import numpy as np
 import pybullet
 
-from chariot_model.feet import bound_target, FootTarget, grounded, ik_point, stance
+from chariot_model.feet import FootTarget, grounded, ik_point, stance
 from chariot_model.geometry import LegGeometry, RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.motion_limits import (check_foot_target, clamp_rates, MotionLimits,
+                                         TargetStatus, track)
 from chariot_model.urdf import build_urdf
 from chariot_model.wheels import WHEEL_NAMES, wheel_rates
 from chariot_sim.landing import LandingSearch
@@ -72,7 +76,8 @@ class TargetReport:
     """What :meth:`ChariotSim.set_targets` did with each leg's target."""
 
     clamped: tuple[str, ...] = ()    # outside the workspace or out of reach: clamped
-    ignored: tuple[str, ...] = ()    # not finite: the last good target holds
+    ignored: tuple[str, ...] = ()    # rejected (not finite, too fast, too far): last holds
+    causes: tuple[str, ...] = ()     # '<leg>: <cause>' of every clamped or ignored target
 
 
 @dataclass
@@ -86,6 +91,7 @@ class _Leg:
     t_set: float = 0.0
     landing: LandingSearch = field(default_factory=LandingSearch)
     command: JointCommand | None = None
+    rate: tuple[float, ...] = (0.0, 0.0, 0.0)   # [rad/s] of the tracked joint references
 
 
 @dataclass(frozen=True)
@@ -130,6 +136,7 @@ class ChariotSim:
         self.params = params
         self.t = 0.0
         self.urdf = build_urdf(robot)
+        self.limits = MotionLimits.of(robot)      # the bridge's bounds (robot.* parameters)
         self.gains = JointGains(kp=params.kp, kd=params.kd, tau_max=(
             robot.joint_torque_max[0], robot.joint_torque_max[1], robot.joint_torque_max[2]))
         self._p = pybullet
@@ -191,23 +198,34 @@ class ChariotSim:
     # -- commands ----------------------------------------------------------------------
 
     def set_targets(self, targets: Sequence[FootTarget]) -> TargetReport:
-        """Set every leg's foot target (config order); clamp or ignore bad ones."""
-        clamped, ignored = [], []
+        """
+        Set every leg's foot target (config order); clamp or ignore bad ones.
+
+        The bounds are the bridge's (:func:`chariot_model.motion_limits.check_foot_target`):
+        a target not finite, faster than the foot speed limit or beyond the reject distance
+        is ignored (the last good one holds), one nearer but outside is clamped.
+        """
+        clamped, ignored, causes = [], [], []
         for leg, target in zip(self._legs, targets, strict=True):
-            if not target.finite():
-                ignored.append(leg.kin.name)
+            name = leg.kin.name
+            check = check_foot_target(leg.geometry, leg.kin, target.position, target.velocity,
+                                      self.limits, self.robot.foot_radius)
+            if check.status is TargetStatus.REJECTED:
+                ignored.append(name)
+                causes.append(f'{name}: {check.cause}')
                 continue
-            bounded = bound_target(leg.kin, leg.geometry, self.robot, target,
-                                   self.params.workspace_tolerance)
-            if bounded.clamped:
-                clamped.append(leg.kin.name)
+            if check.status is TargetStatus.CLAMPED:
+                clamped.append(name)
+                causes.append(f'{name}: {check.cause}')
             down = grounded(target, self.robot)
             if not down and leg.grounded:
                 leg.landing.restart()
-            leg.target, leg.grounded, leg.t_set = bounded.target, down, self.t
+            leg.target = FootTarget(*check.position, *check.velocity)
+            leg.grounded, leg.t_set = down, self.t
         self._t_targets = self.t
         self._holding = False
-        return TargetReport(clamped=tuple(clamped), ignored=tuple(ignored))
+        return TargetReport(clamped=tuple(clamped), ignored=tuple(ignored),
+                            causes=tuple(causes))
 
     def set_wheels(self, v: float, omega: float) -> bool:
         """Drive the wheels for body velocity (v [m/s], omega [rad/s]); False if not finite."""
@@ -232,6 +250,7 @@ class ChariotSim:
             for k, leg in enumerate(self._legs):
                 held = [states[3 * k + i][0] for i in range(3)]
                 leg.command = JointCommand(q_ref=(held[0], held[1], held[2]))
+                leg.rate = (0.0, 0.0, 0.0)
         gains = self.gains
         # contacts only when a landing leg needs them (a grounded target not yet touched down)
         searching = not self._holding and any(
@@ -246,7 +265,8 @@ class ChariotSim:
                     leg.target, leg.grounded, self.t - leg.t_set, leg.foot in contacts,
                     partial(self._foot_z, leg), self.params)
                 goal = ik_point(FootTarget(*point), self.robot)
-                leg.command, _ = leg_command(leg.kin, gains, q, goal, vel)
+                wanted, _ = leg_command(leg.kin, gains, q, goal, vel)
+                leg.command = self._bounded(leg, wanted, q)
             assert leg.command is not None
             torques.extend(pd_torque(gains, leg.command, q, qd))
         p.setJointMotorControlArray(self.body, self._leg_joints, p.TORQUE_CONTROL,
@@ -266,6 +286,17 @@ class ChariotSim:
         self._tau = torques + [0.0, 0.0]
         self._external = False
         self.t += self.params.physics_dt
+
+    def _bounded(self, leg: _Leg, wanted: JointCommand, q: Sequence[float]) -> JointCommand:
+        """Move the joint references towards ``wanted`` within the joint speed limits."""
+        limits = self.limits
+        previous = leg.command.q_ref if leg.command is not None else (q[0], q[1], q[2])
+        ref, rates, _ = track(previous, leg.rate, wanted.q_ref,
+                              clamp_rates(wanted.qd_ref, limits.joint_speed), limits.joint_speed,
+                              limits.joint_accel, self.params.physics_dt)
+        leg.rate = rates
+        return JointCommand(q_ref=(ref[0], ref[1], ref[2]), qd_ref=(rates[0], rates[1], rates[2]),
+                            tau_ff=wanted.tau_ff)
 
     def step_torques(self, torques: Mapping[str, float]) -> None:
         """

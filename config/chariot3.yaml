@@ -31,6 +31,14 @@
       # [N m] joint torque limits and [rad/s] joint speed limits: yaw, hip, knee, wheel
       joint_torque_max: [150.0, 300.0, 300.0, 200.0]
       joint_speed_max: [10.0, 10.0, 10.0, 20.0]
+      # Bounded motion of a leg, the same in the sim and on the robot (chariot_model/
+      # motion_limits.py): joint reference acceleration, foot-target speed, and how far a
+      # target may lie from what the leg can reach (rejected beyond, clamped nearer, used as
+      # it is within the tolerance)
+      joint_accel_max: [2000.0, 2000.0, 2000.0]  # [rad/s^2] yaw, hip, knee
+      foot_speed_max: 3.0                        # [m/s]
+      target_reject_distance: 0.05               # [m]
+      target_clamp_tolerance: 0.02               # [m]
       foot_radius: 0.025                         # [m] contact sphere of each foot; foot targets
                                                  # are its bottom, the IK reaches its centre
 
@@ -127,7 +135,6 @@
     landing_speed: 0.5           # [m/s] lowering speed of a foot searching for contact
     landing_max_depth: 0.08      # [m] deepest search below the target
     landing_preload: 0.005       # [m] a landed foot is held this far below its touchdown
-    workspace_tolerance: 0.02    # [m] a target further outside its workspace is clamped
     target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
@@ -161,11 +168,19 @@
     # sim's 1 kHz gains (kp 800/2500/2500, kd 20/40/30) whip the legs at this period.
     kp: [200.0, 300.0, 200.0]    # [N m/rad] leg PD: yaw, hip, knee (same law as the sim)
     kd: [4.0, 4.0, 2.0]          # [N m s/rad] leg PD: yaw, hip, knee
-    damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] safe state: tau = -damping * qd
+    damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] damping safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
     target_timeout: 0.2          # [s] foot targets older: latched damping (ERROR)
     feedback_timeout_cycles: 3   # cycles without feedback: board lost (ERROR)
     max_joint_speed: 20.0        # [rad/s] faster encoder changes are jumps (ERROR)
+    # Bounded motion: robot.joint_speed_max, joint_accel_max, foot_speed_max and
+    # target_reject_distance (shared with the sim).  The safe state (chariot_hw/safe_state.py;
+    # docs/hardware.md, "Faults and the safe state"):
+    hold_kp: [200.0, 300.0, 200.0]   # [N m/rad] safe-state posture hold (5 ms-safe gains)
+    hold_kd: [4.0, 4.0, 2.0]     # [N m s/rad] safe-state posture hold
+    hold_time: 1.0               # [s] hold the measured posture, then lower the lifted feet
+    lowering_speed: 0.05         # [m/s] foot speed lowering to the rest pose (wheels braked)
+    torque_ramp_time: 0.2        # [s] torques cross-fade this long after a hold, reset, activate
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics

@@ -94,10 +94,22 @@ def test_moving_targets_get_their_ik_every_cycle(rig: Rig, ik_calls: list[int]) 
     assert len(ik_calls) == 3 * len(names)
 
 
+def just_outside(rig: Rig) -> list[tuple[float, float, float]]:
+    """Targets 3 cm radially beyond each workspace (clamped; far ones are rejected)."""
+    out = []
+    for leg in rig.robot.legs:
+        ws = leg.workspace
+        cx, cy = ws.centre
+        scale = (ws.r_max + 0.03) / math.hypot(cx - ws.base_x, cy - ws.base_y)
+        out.append((ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale,
+                    rig.robot.ground_z))
+    return out
+
+
 def test_clamped_targets_cached_at_the_clamped_point(rig: Rig, ik_calls: list[int]) -> None:
     names = list(rig.robot.leg_names)
-    far = [(5.0, 5.0, -3.0)] * len(names)
-    verdict = rig.ctrl.offer_targets(names, far, [(0.0, 0.0, 0.0)] * len(names))
+    verdict = rig.ctrl.offer_targets(names, just_outside(rig),
+                                     [(0.0, 0.0, 0.0)] * len(names))
     assert verdict is Verdict.CLAMPED
     ik_calls.clear()
     rig.cycle(5)
@@ -124,8 +136,8 @@ def test_frames_identical_with_and_without_the_cache(monkeypatch: pytest.MonkeyP
             return lambda k: stance(rig)
         if scenario == 'moving':
             return lambda k: swaying(rig, k) if k % 6 == 0 else None
-        far = [(5.0, -5.0, -3.0)] * 4
-        return lambda k: (far, [(0.1, 0.0, 0.0)] * 4) if k % 6 == 0 else None
+        near = just_outside(rig)
+        return lambda k: (near, [(0.1, 0.0, 0.0)] * 4) if k % 6 == 0 else None
 
     leg_command = control_law.leg_command
 

@@ -21,7 +21,7 @@ Same physics, kinematics and joint control as the sim node; the gait library dri
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 import json
 import math
 from pathlib import Path
@@ -167,13 +167,31 @@ def test_nan_targets_are_ignored(sim: ChariotSim) -> None:
     assert all(math.isfinite(v) for v in sim.joints().position)
 
 
-def test_unreachable_targets_are_clamped(sim: ChariotSim, cfg: ChariotConfig) -> None:
+def test_targets_just_outside_clamped_far_ones_rejected(
+        sim: ChariotSim, cfg: ChariotConfig) -> None:
+    """The bridge's bounds (chariot_model.motion_limits): clamp near, reject far or fast."""
     settle(sim)
-    far = [FootTarget(x=3.0 * t.x, y=3.0 * t.y, z=t.z) for t in sim.targets()]
-    report = sim.set_targets(far)
+    before = sim.targets()
+    near = []
+    for leg, t in zip(cfg.robot.legs, before, strict=True):
+        ws = leg.workspace
+        r = math.hypot(t.x - ws.base_x, t.y - ws.base_y)
+        scale = (ws.r_max + 0.03) / r
+        near.append(FootTarget(x=ws.base_x + (t.x - ws.base_x) * scale,
+                               y=ws.base_y + (t.y - ws.base_y) * scale, z=t.z))
+    report = sim.set_targets(near)
     assert set(report.clamped) == {'fl', 'fr', 'hl', 'hr'}
+    assert all('outside the workspace: clamped' in c for c in report.causes)
     for leg, target in zip(cfg.robot.legs, sim.targets(), strict=True):
         assert leg.workspace.contains(target.x, target.y, tol=1e-6)
+    held = sim.targets()
+    far = [FootTarget(x=3.0 * t.x, y=3.0 * t.y, z=t.z) for t in before]
+    fast = [FootTarget(x=t.x, y=t.y, z=t.z, vx=1e6) for t in before]
+    for bad, cause in ((far, 'reject beyond'), (fast, 'foot speed')):
+        report = sim.set_targets(bad)
+        assert set(report.ignored) == {'fl', 'fr', 'hl', 'hr'}
+        assert all(cause in c for c in report.causes), report.causes
+        assert sim.targets() == held
     sim.run(0.3)
     assert sim.base().tilt < TILT_BOUND
 
@@ -218,3 +236,42 @@ def test_scenario_cli_pybullet_engine(tmp_path: Path) -> None:
     assert summary['final_pose']['x'] > 0.1
     assert summary['workspace_tolerance_m'] == 0.01      # measured feet
     assert summary['workspace_violations'] == 0
+
+
+def step_peak(sim: ChariotSim, cfg: ChariotConfig) -> float:
+    """Step leg fl's target 20 cm out and 10 cm up; return the peak leg joint speed [rad/s]."""
+    settle(sim)
+    targets = list(sim.targets())
+    ws = cfg.robot.legs[0].workspace
+    t = targets[0]
+    scale = ws.r_max / math.hypot(t.x - ws.base_x, t.y - ws.base_y)
+    targets[0] = FootTarget(x=ws.base_x + (t.x - ws.base_x) * scale,
+                            y=ws.base_y + (t.y - ws.base_y) * scale, z=t.z + 0.1)
+    peak = 0.0
+    for _ in range(20):
+        sim.set_targets(targets)
+        for _ in range(30):
+            sim.step()
+            joints = sim.joints()
+            peak = max([peak] + [abs(v) for n, v in zip(joints.names, joints.velocity,
+                                                        strict=True)
+                                 if not n.startswith('wheel')])
+    return peak
+
+
+def test_a_target_step_is_speed_limited(sim: ChariotSim, cfg: ChariotConfig) -> None:
+    """The shared joint-reference tracker (motion_limits.track) bounds the sim's legs too."""
+    bounded = step_peak(sim, cfg)
+    fast_robot = replace(cfg.robot, joint_speed_max=(1e3, 1e3, 1e3, 1e3),
+                         joint_accel_max=(1e7, 1e7, 1e7))
+    free = ChariotSim(fast_robot, SimParams(target_timeout=0.2))
+    try:
+        unbounded = step_peak(free, cfg)
+    finally:
+        free.close()
+    limit = max(sim.limits.joint_speed)
+    print(f'sim, 20 cm target step: peak leg joint speed {bounded:.2f} rad/s with the '
+          f'{limit} rad/s limit, {unbounded:.2f} rad/s without')
+    assert bounded < 0.75 * unbounded
+    assert bounded <= 1.5 * limit
+    assert sim.base().tilt < TILT_BOUND

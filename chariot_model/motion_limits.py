@@ -1,0 +1,200 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Bounded motion, shared by the simulation and the hardware bridge (ROS-free).
+
+Two stages keep a leg within physical bounds whatever a foot-target message says:
+
+1. :func:`check_foot_target`, on arrival: a foot target is **rejected** (never clamped) when
+   it is not finite, when its velocity exceeds the foot speed limit, or when it lies further
+   than ``reject_distance`` from the nearest point the leg can reach (the workspace sector of
+   Sec. 2.2 / Fig. 5 of the paper, then the reach of the IK); within that distance it is
+   clamped (velocity dropped), within ``clamp_tolerance`` accepted as it is.  Every verdict
+   other than accepted carries its cause, for the diagnostics.
+2. :func:`slew`, every control cycle: a reference (joint angles, or torques at a transition)
+   moves towards its goal by at most a given step per cycle; the joint speed limits make the
+   steps of the joint references, so a leg never moves faster than configured, even right
+   after a reset from a pose far from the targets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import enum
+import math
+
+from chariot_model.feet import clamp_to_workspace
+from chariot_model.geometry import LegGeometry, RobotGeometry
+from chariot_model.kinematics import IKResult, LegKinematics
+
+Vec3 = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class MotionLimits:
+    """Physical bounds of a leg's motion (per joint kind: yaw, hip, knee)."""
+
+    joint_speed: Vec3            # [rad/s] joint references move no faster
+    joint_accel: Vec3            # [rad/s^2] nor change their rate faster
+    foot_speed: float            # [m/s] faster foot-target velocities: rejected
+    reject_distance: float       # [m] further from the reachable set: rejected
+    clamp_tolerance: float       # [m] nearer: accepted unchanged
+
+    @classmethod
+    def of(cls, robot: RobotGeometry) -> MotionLimits:
+        """Return the robot's bounds (the shared ``robot.*`` parameters)."""
+        speed, accel = robot.joint_speed_max, robot.joint_accel_max
+        return cls(joint_speed=(speed[0], speed[1], speed[2]),
+                   joint_accel=(accel[0], accel[1], accel[2]),
+                   foot_speed=robot.foot_speed_max,
+                   reject_distance=robot.target_reject_distance,
+                   clamp_tolerance=robot.target_clamp_tolerance)
+
+    def __post_init__(self) -> None:
+        """Validate: positive finite limits, the tolerance below the reject distance."""
+        values = (*self.joint_speed, *self.joint_accel, self.foot_speed, self.reject_distance)
+        if len(self.joint_speed) != 3 or len(self.joint_accel) != 3 or \
+                not all(math.isfinite(v) and v > 0.0 for v in values):
+            raise ValueError(f'motion limits must be finite and > 0, got {self!r}')
+        if not 0.0 <= self.clamp_tolerance < self.reject_distance:
+            raise ValueError('clamp_tolerance must be in [0, reject_distance), got '
+                             f'{self.clamp_tolerance} and {self.reject_distance}')
+
+
+class TargetStatus(enum.Enum):
+    """What :func:`check_foot_target` did with a foot target."""
+
+    ACCEPTED = 'accepted'
+    CLAMPED = 'clamped'          # moved onto the reachable set, velocity dropped
+    REJECTED = 'rejected'        # not to be used (cause says why)
+
+
+@dataclass(frozen=True)
+class FootCheck:
+    """Verdict on one foot target: the target to use (if any) and why it changed."""
+
+    status: TargetStatus
+    position: Vec3               # [m] base_link, the caller's z convention
+    velocity: Vec3               # [m/s]
+    cause: str = ''              # '' when accepted
+    ik: IKResult | None = None   # the IK of exactly ``position`` (+ z_offset), when known
+
+
+def _norm(v: Sequence[float]) -> float:
+    return math.sqrt(sum(c * c for c in v))
+
+
+def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[float],
+                      velocity: Sequence[float], limits: MotionLimits,
+                      z_offset: float = 0.0) -> FootCheck:
+    """
+    Validate one foot target of ``leg`` against the physical bounds in ``limits``.
+
+    ``z_offset`` [m] is added to z for the IK (the foot-sphere radius when ``position`` is the
+    contact point); the returned position is in the caller's convention.
+    """
+    pos = (float(position[0]), float(position[1]), float(position[2]))
+    vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+    if not all(math.isfinite(c) for c in pos + vel):
+        return FootCheck(TargetStatus.REJECTED, pos, vel, 'not finite')
+    speed = _norm(vel)
+    if speed > limits.foot_speed:
+        return FootCheck(TargetStatus.REJECTED, pos, vel,
+                         f'foot speed {speed:.3g} m/s over the {limits.foot_speed} m/s limit')
+    x, y, _ = clamp_to_workspace(leg, pos[0], pos[1])
+    ik = kin.inverse(x, y, pos[2] + z_offset)
+    reached = (ik.target[0], ik.target[1], ik.target[2] - z_offset)
+    off = _norm([a - b for a, b in zip(reached, pos, strict=True)])
+    if off > limits.reject_distance:
+        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        far = f'{off:.3g} m' if math.isfinite(off) else 'beyond 1e150 m'   # 1e308: overflow
+        return FootCheck(TargetStatus.REJECTED, pos, vel,
+                         f'{far} {where} (reject beyond {limits.reject_distance} m)')
+    if off > limits.clamp_tolerance:
+        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        return FootCheck(TargetStatus.CLAMPED, reached, (0.0, 0.0, 0.0),
+                         f'{off:.3g} m {where}: clamped')
+    exact = ik if (x, y) == (pos[0], pos[1]) else None     # the IK ran at the target itself
+    return FootCheck(TargetStatus.ACCEPTED, pos, vel, ik=exact)
+
+
+def slew(previous: Sequence[float], goal: Sequence[float],
+         max_step: Sequence[float]) -> tuple[tuple[float, ...], bool]:
+    """
+    Move ``previous`` towards ``goal`` by at most ``max_step`` per element.
+
+    Return the new values and whether any element was limited.  A non-finite goal element
+    keeps its previous value (and counts as limited).
+    """
+    out = []
+    limited = False
+    for p, g, step in zip(previous, goal, max_step, strict=True):
+        if not math.isfinite(g):
+            out.append(p)
+            limited = True
+            continue
+        d = g - p
+        if abs(d) > step:
+            out.append(p + math.copysign(step, d))
+            limited = True
+        else:
+            out.append(g)
+    return tuple(out), limited
+
+
+def track(ref: Sequence[float], rate: Sequence[float], goal: Sequence[float],
+          goal_rate: Sequence[float], max_speed: Sequence[float], max_accel: Sequence[float],
+          dt: float) -> tuple[tuple[float, ...], tuple[float, ...], bool]:
+    """
+    Advance references ``ref`` (moving at ``rate``) one step ``dt`` towards ``goal``.
+
+    A speed- and acceleration-limited tracker: the wanted rate is the goal's own rate plus
+    the rate that still stops at the goal under ``max_accel`` (``sqrt(2 a |e|)``, at most
+    ``|e| / dt``), clamped to ``max_speed``; the rate then changes by at most
+    ``max_accel * dt``.  A goal reached within the step is taken as it is, with its own
+    rate (the catch-up term ``e / dt`` is never a velocity reference).  Return the new
+    references, their rates and whether a limit acted.
+    A non-finite goal element holds its reference (rate zero, limited).
+    """
+    refs, rates = [], []
+    limited = False
+    for r, v, g, gv, vmax, amax in zip(ref, rate, goal, goal_rate, max_speed, max_accel,
+                                       strict=True):
+        if not (math.isfinite(g) and math.isfinite(gv)):
+            refs.append(r)
+            rates.append(0.0)
+            limited = True
+            continue
+        e = g - r
+        close = min(math.sqrt(2.0 * amax * abs(e)), abs(e) / dt)
+        wanted = gv + math.copysign(close, e)
+        want = min(max(wanted, -vmax), vmax)
+        new = min(max(want, v - amax * dt), v + amax * dt)
+        if abs(new - wanted) <= 1e-9 and abs(e) / dt <= math.sqrt(2.0 * amax * abs(e)):
+            refs.append(g)              # reached within this step: the goal and its own rate
+            rates.append(min(max(gv, -vmax), vmax))
+            continue
+        limited = True
+        refs.append(r + new * dt)
+        rates.append(new)
+    return tuple(refs), tuple(rates), limited
+
+
+def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float, ...]:
+    """Clamp every rate to +-its limit (velocity feed-forward within the joint speeds)."""
+    return tuple(min(max(r, -lim), lim) if math.isfinite(r) else 0.0
+                 for r, lim in zip(rates, limits, strict=True))
