@@ -38,9 +38,12 @@ import can
 from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
 from chariot_hil.lockstep import Hil
+from chariot_hw.boards import ERROR
 from chariot_hw.config import load_hw_config
-from chariot_hw.controller import CAN_ERR_BUSOFF, Controller, ERROR, Mode
-from chariot_sim.physics import ChariotSim, SimParams
+from chariot_hw.controller import Controller, Mode
+from chariot_hw.faults import CAN_ERR_BUSOFF
+from chariot_sim.params import SimParams
+from chariot_sim.physics import ChariotSim
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
 GAIT_PERIOD = 0.03     # [s]
