@@ -16,16 +16,15 @@
 """
 The bridge's output over a scripted run, pinned: every frame sent and every snapshot.
 
-A scripted run of the controller against the emulated boards (:mod:`hw_rig`, fake clock, so
-it is exact to the cycle) goes through every path of the cycle: holding before targets,
-standing, walking targets with a velocity, the wheels driving (odometry) and wrapping their
-16-bit counts, clamped targets, torques beyond their limits, malformed / unknown / error
-frames, board fault bits, stale targets (the safe state), reset, an encoder jump, a silent
-board, disable and enable.  The
-command frames (ID and bytes) and the snapshots (every field, floats by ``repr``; the board
-reports read every fifth cycle, as diagnostics read them) of each phase are hashed and compared
-with ``test/data/hw_frames_golden.json``, recorded before the control step was made cheaper
-(issue 13): a change meant to keep the behaviour must keep every hash.
+A scripted run of the controller against the emulated boards (:mod:`hw_rig`, fake clock, so it
+is exact to the cycle) goes through every path of the cycle: holding before targets, standing,
+walking targets with a velocity, the wheels driving (odometry) and wrapping their 16-bit
+counts, clamped targets, torques beyond their limits, malformed / unknown / error frames, board
+fault bits, stale targets (the safe state), reset, an encoder jump, a silent board, disable and
+enable.  The command frames (ID and bytes) and the snapshots (every field, floats by ``repr``;
+the board reports read every fifth cycle, as diagnostics read them) of each phase are hashed
+and compared with ``test/data/hw_frames_golden.json``, recorded before the control step was
+made cheaper (issue 13): a change meant to keep the behaviour must keep every hash.
 
 A change that is meant to alter the frames or the snapshots (a new control law, a new safe
 state) re-records the file: ``.venv/bin/python test/test_hw_frames.py --record``, and says so
