@@ -54,6 +54,34 @@ def fault_bits(fb: Feedback | None) -> str:
     return '+'.join(bits)
 
 
+# What a board's report is made of, captured by the cycle as one tuple (cheap):
+# feedback_frames, heartbeat_frames, heartbeat_t, rate, malformed, missed, lost, jumps, fault,
+# raw signals of the last feedback frame.
+BoardState = tuple[int, int, float, float, int, int, bool, int, str, tuple[int, ...] | None]
+
+
+def board_report(name: str, board_id: int, state: BoardState, now: float,
+                 heartbeat_period: float) -> BoardReport:
+    """Health of a board from its state captured at ``now`` (:meth:`Board.capture`)."""
+    (feedback_frames, heartbeat_frames, heartbeat_t, rate, malformed, missed, lost, jumps,
+     fault, feedback_raw) = state
+    hb_age = now - heartbeat_t
+    if fault or lost:
+        level, message = ERROR, fault or 'lost'
+    elif malformed or hb_age > HEARTBEAT_MISSED_PERIODS * heartbeat_period:
+        level = WARN
+        message = (f'{malformed} malformed frames' if malformed else
+                   f'no heartbeat for {hb_age:.2f} s')
+    else:
+        level, message = OK, 'ok'
+    feedback = None if feedback_raw is None else Feedback.from_raw(feedback_raw)
+    return BoardReport(
+        name=name, board_id=board_id, level=level, message=message,
+        feedback_frames=feedback_frames, heartbeat_frames=heartbeat_frames, feedback_rate=rate,
+        malformed=malformed, missed_cycles=missed, lost=lost, jumps=jumps,
+        fault_bits=fault_bits(feedback))
+
+
 @dataclass
 class Board:
     """One joint board: its frames, liveness and first fault (the control thread's view)."""
@@ -61,6 +89,8 @@ class Board:
     name: str
     board_id: int
     joints: list[int]            # indices into the controller's joints
+    command_id: int = 0          # arbitration ID of its command frame
+    enable_mask: int = 0         # enable bits of its joints
     feedback_frames: int = 0
     heartbeat_frames: int = 0
     heartbeat_t: float = -math.inf
@@ -70,35 +100,39 @@ class Board:
     lost: bool = False
     malformed: int = 0
     jumps: int = 0
-    feedback: Feedback | None = None
+    feedback_raw: tuple[int, ...] | None = None   # raw signals of the last feedback frame
+    faulted: bool = False        # a fault bit set in the last feedback frame
     reported_frames: int = 0
     reported_t: float = 0.0
     rate: float = 0.0
     fault: str = ''
 
+    @property
+    def feedback(self) -> Feedback | None:
+        """Return the last feedback frame (None before the first)."""
+        return None if self.feedback_raw is None else Feedback.from_raw(self.feedback_raw)
+
     def clear_fault(self) -> None:
         """Forget liveness and the latched fault (activation, reset)."""
         self.missed, self.lost, self.fault, self.expect = 0, False, '', False
 
-    def report(self, now: float, diagnostics_period: float,
-               heartbeat_period: float) -> BoardReport:
-        """Health of the board now (the feedback rate since the previous report)."""
+    def capture(self, now: float, diagnostics_period: float) -> BoardState:
+        """
+        Update the feedback rate (over at least half a diagnostics period) and capture the state.
+
+        Called once per cycle, so the rate's windows do not depend on how often the reports are
+        read; :func:`board_report` makes the report of the state when it is read.
+        """
         dt = now - self.reported_t
         if dt >= 0.5 * diagnostics_period or self.reported_t == 0.0:
             if dt > 0.0:
                 self.rate = (self.feedback_frames - self.reported_frames) / dt
             self.reported_frames, self.reported_t = self.feedback_frames, now
-        hb_age = now - self.heartbeat_t
-        if self.fault or self.lost:
-            level, message = ERROR, self.fault or 'lost'
-        elif self.malformed or hb_age > HEARTBEAT_MISSED_PERIODS * heartbeat_period:
-            level = WARN
-            message = (f'{self.malformed} malformed frames' if self.malformed else
-                       f'no heartbeat for {hb_age:.2f} s')
-        else:
-            level, message = OK, 'ok'
-        return BoardReport(
-            name=self.name, board_id=self.board_id, level=level, message=message,
-            feedback_frames=self.feedback_frames, heartbeat_frames=self.heartbeat_frames,
-            feedback_rate=self.rate, malformed=self.malformed, missed_cycles=self.missed,
-            lost=self.lost, jumps=self.jumps, fault_bits=fault_bits(self.feedback))
+        return (self.feedback_frames, self.heartbeat_frames, self.heartbeat_t, self.rate,
+                self.malformed, self.missed, self.lost, self.jumps, self.fault, self.feedback_raw)
+
+    def report(self, now: float, diagnostics_period: float,
+               heartbeat_period: float) -> BoardReport:
+        """Health of the board now (the feedback rate since the previous report)."""
+        return board_report(self.name, self.board_id, self.capture(now, diagnostics_period), now,
+                            heartbeat_period)

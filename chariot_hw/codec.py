@@ -42,17 +42,16 @@ def torque_to_raw(torque: float, lsb: float, limit: int = TORQUE_RAW_MAX) -> int
     Saturates at +-``limit`` (at most TORQUE_RAW_MAX); NaN encodes as 0 (never a NaN or a
     wrapped value).
     """
-    limit = min(limit, TORQUE_RAW_MAX)
+    if limit > TORQUE_RAW_MAX:
+        limit = TORQUE_RAW_MAX
+    raw = torque / lsb
+    if -limit < raw < limit:            # the common case first (False for NaN)
+        return int(round(raw))
     if not math.isfinite(torque):
         if math.isnan(torque):
             return 0
         return limit if torque > 0.0 else -limit
-    raw = torque / lsb
-    if raw >= limit:
-        return limit
-    if raw <= -limit:
-        return -limit
-    return int(round(raw))
+    return limit if raw >= limit else -limit
 
 
 def raw_limit(torque_limit: float, lsb: float) -> int:

@@ -37,21 +37,22 @@ fault list and the safe state are documented in docs/hardware.md.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import enum
+from functools import cached_property
 import threading
 
 import can
 
 from chariot_hw import codec
-from chariot_hw.boards import Board, BoardReport, ERROR, OK
+from chariot_hw.boards import Board, board_report, BoardReport, BoardState, ERROR, OK
 from chariot_hw.config import HwConfig
 from chariot_hw.control_law import ControlLaw
-from chariot_hw.counters import Counters
+from chariot_hw.counters import COUNTER_NAMES, Counters
 from chariot_hw.faults import BusHealth, check_faults
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.joints import Joint
-from chariot_hw.protocol import Command, Feedback, Protocol
+from chariot_hw.protocol import Feedback, Protocol
 from chariot_model.feet import home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics, robot_kinematics
@@ -71,7 +72,13 @@ class Mode(enum.Enum):
 
 @dataclass(frozen=True)
 class Snapshot:
-    """Everything the node publishes, as of the end of one cycle."""
+    """
+    Everything the node publishes, as of the end of one cycle.
+
+    The cycle captures the boards' state and the counters as plain tuples;
+    :attr:`boards` and :attr:`counters` are built from them when first read (the diagnostics
+    read them once a second, the cycle runs every 5 ms).
+    """
 
     t: float
     mode: Mode
@@ -81,10 +88,24 @@ class Snapshot:
     velocity: tuple[float, ...]
     effort: tuple[float, ...]
     odom: WheelOdometryState
-    boards: tuple[BoardReport, ...]
-    counters: dict[str, int]
     bus_state: str
     waiting_for_targets: bool
+    board_names: tuple[tuple[str, int], ...] = field(repr=False)    # (name, board_id)
+    board_states: tuple[BoardState, ...] = field(repr=False)
+    heartbeat_period: float = field(repr=False)
+    counter_values: tuple[int, ...] = field(repr=False)
+
+    @cached_property
+    def boards(self) -> tuple[BoardReport, ...]:
+        """Return the health of every board (:func:`chariot_hw.boards.board_report`)."""
+        return tuple(board_report(name, board_id, state, self.t, self.heartbeat_period)
+                     for (name, board_id), state in zip(self.board_names, self.board_states,
+                                                        strict=True))
+
+    @cached_property
+    def counters(self) -> dict[str, int]:
+        """Return the event counters by name (:class:`chariot_hw.counters.Counters`)."""
+        return dict(zip(COUNTER_NAMES, self.counter_values, strict=True))
 
     @property
     def level(self) -> int:
@@ -124,10 +145,14 @@ class Controller:
                     gear=config.gear_ratio[kind],
                     raw_limit=codec.raw_limit(config.tau_max[kind] / config.gear_ratio[kind],
                                               config.torque_lsb)))
+            board.command_id = self.protocol.command_id(spec.board_id)
+            board.enable_mask = (1 << len(board.joints)) - 1
             self._boards.append(board)
             self._by_feedback[self.protocol.feedback_id(spec.board_id)] = board
             self._by_heartbeat[self.protocol.heartbeat_id(spec.board_id)] = board
         self.names = tuple(j.name for j in self._joints)
+        self._board_names = tuple((b.name, b.board_id) for b in self._boards)
+        self._odometry_input: tuple[float, float, float, float] | None = None
         leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
         self._wheel_joints = [self.names.index(name) for name in WHEEL_NAMES]
         self.law = ControlLaw(robot, self.kinematics, config, self.counters, leg_joints,
@@ -175,6 +200,7 @@ class Controller:
                 joint.raw = None
         if any(name in joint_names for name in WHEEL_NAMES):
             self.odometry = WheelOdometry(self.robot)
+            self._odometry_input = None
 
     def wait_for_boards(self, timeout: float,
                         sleep: Callable[[float], None] | None = None) -> list[str]:
@@ -281,11 +307,11 @@ class Controller:
         plain = not msg.is_extended_id and not msg.is_remote_frame
         board = self._by_feedback.get(msg.arbitration_id)
         if board is not None and plain:
-            fb = self.protocol.decode_feedback(msg)
-            if fb is None:
+            raw = self.protocol.feedback_raw(msg)
+            if raw is None:
                 self._malformed(board)
             else:
-                self._feedback(board, fb)
+                self._feedback(board, raw)
             return
         board = self._by_heartbeat.get(msg.arbitration_id)
         if board is not None and plain:
@@ -301,14 +327,18 @@ class Controller:
         board.malformed += 1
         self.counters.malformed_frames += 1
 
-    def _feedback(self, board: Board, fb: Feedback) -> None:
+    def _feedback(self, board: Board, raw: tuple[int, ...]) -> None:
+        """Take a feedback frame's raw signals (``FB_SIGNALS`` order: the counts first)."""
         now = self.clock()
         board.feedback_frames += 1
         board.fresh = True
-        board.feedback = fb
-        for j, raw in zip(board.joints, fb.counts, strict=False):
-            joint = self._joints[j]
-            jump = joint.read(raw, now, self.config.control_period, self.config.max_joint_speed)
+        board.feedback_raw = raw
+        board.faulted = Feedback.raw_faulted(raw)
+        joints = self._joints
+        period, max_speed = self.config.control_period, self.config.max_joint_speed
+        for j, count in zip(board.joints, raw, strict=False):
+            joint = joints[j]
+            jump = joint.read(count, now, period, max_speed)
             if jump is not None:
                 board.jumps += 1
                 self.counters.encoder_jumps += 1
@@ -316,18 +346,21 @@ class Controller:
 
     def _send(self, board: Board, torques: Sequence[float], enable: bool,
               clear: bool = False) -> bool:
+        # per joint: codec.joint_to_motor_torque, torque_to_raw (saturating), then the joint
+        # torque the raw value applies (raw_to_torque, motor_to_joint_torque), inlined
         raws = [0, 0, 0]
         lsb = self.config.torque_lsb
+        joints = self._joints
+        to_raw = codec.torque_to_raw
         for c, (j, tau) in enumerate(zip(board.joints, torques, strict=True)):
-            joint = self._joints[j]
-            raws[c] = codec.torque_to_raw(codec.joint_to_motor_torque(tau, joint.gear), lsb,
-                                          joint.raw_limit)
-            joint.effort = codec.motor_to_joint_torque(codec.raw_to_torque(raws[c], lsb),
-                                                       joint.gear)
-        mask = (1 << len(board.joints)) - 1 if enable else 0
-        msg = self.protocol.encode_command(board.board_id, Command(
-            torques=(raws[0], raws[1], raws[2]), enable=mask, clear_faults=clear,
-            counter=self._counter))
+            joint = joints[j]
+            gear = joint.gear
+            raw = to_raw(tau / gear, lsb, joint.raw_limit)
+            raws[c] = raw
+            joint.effort = raw * lsb * gear
+        msg = self.protocol.command_frame(board.command_id, raws[0], raws[1], raws[2],
+                                          board.enable_mask if enable else 0, 1 if clear else 0,
+                                          self._counter)
         try:
             self.bus.send(msg, timeout=SEND_TIMEOUT)
         except can.CanError:
@@ -345,15 +378,22 @@ class Controller:
                                   self.config.heartbeat_period) for board in self._boards)
 
     def _snapshot(self, now: float) -> Snapshot:
-        left, right = (self._joints[j] for j in self._wheel_joints)
-        if left.raw is not None and right.raw is not None:
-            self.odometry.update(left.q, right.q, left.qd, right.qd)
         joints = self._joints
+        left, right = (joints[j] for j in self._wheel_joints)
+        if left.raw is not None and right.raw is not None:
+            wheels = (left.q, right.q, left.qd, right.qd)
+            if wheels != self._odometry_input:     # the same input again: the same odometry
+                self.odometry.update(*wheels)
+                self._odometry_input = wheels
         targets = self.intake.targets
+        config = self.config
+        states = (tuple(b.capture(now, config.diagnostics_period) for b in self._boards)
+                  if now > 0.0 else ())
         return Snapshot(
             t=now, mode=self.mode, reason=self.reason, names=self.names,
-            position=tuple(j.q for j in joints), velocity=tuple(j.qd for j in joints),
-            effort=tuple(j.effort for j in joints), odom=self.odometry.state,
-            boards=self.board_reports(now) if now > 0.0 else (),
-            counters=self.counters.as_dict(), bus_state=self.health.state_name(self.bus),
-            waiting_for_targets=targets is None or targets.t < self._armed_at)
+            position=tuple([j.q for j in joints]), velocity=tuple([j.qd for j in joints]),
+            effort=tuple([j.effort for j in joints]), odom=self.odometry.state,
+            bus_state=self.health.state_name(self.bus),
+            waiting_for_targets=targets is None or targets.t < self._armed_at,
+            board_names=self._board_names if now > 0.0 else (), board_states=states,
+            heartbeat_period=config.heartbeat_period, counter_values=self.counters.values())

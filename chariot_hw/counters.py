@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, fields
+from operator import attrgetter
 
 
 @dataclass
@@ -40,4 +41,13 @@ class Counters:
 
     def as_dict(self) -> dict[str, int]:
         """Return every counter by name."""
-        return {f.name: getattr(self, f.name) for f in fields(self)}
+        return dict(zip(COUNTER_NAMES, self.values(), strict=True))
+
+    def values(self) -> tuple[int, ...]:
+        """Return every counter, in ``COUNTER_NAMES`` order (cheap: the cycle's snapshot)."""
+        values: tuple[int, ...] = _VALUES(self)
+        return values
+
+
+COUNTER_NAMES = tuple(f.name for f in fields(Counters))
+_VALUES = attrgetter(*COUNTER_NAMES)

@@ -80,9 +80,8 @@ def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
         if board.missed >= config.feedback_timeout_cycles and not board.lost:
             board.lost = True
             board.fault = board.fault or f'no feedback for {board.missed} cycles'
-        fb = board.feedback
-        if fb is not None and board.fresh and fb.faulted and not clearing:
-            board.fault = board.fault or f'board reports {fault_bits(fb)}'
+        if board.fresh and board.faulted and not clearing:
+            board.fault = board.fault or f'board reports {fault_bits(board.feedback)}'
         if board.fault:
             reasons.append(f'{board.name}: {board.fault}')
     health.error_cycles = health.error_cycles + 1 if health.error_this_cycle else 0

@@ -30,7 +30,7 @@ from chariot_hw import codec
 JUMP_MARGIN = 1.5                # allowed change = margin * max_joint_speed * elapsed + 2
 
 
-@dataclass
+@dataclass(slots=True)
 class Joint:
     """One joint as the bridge sees it: its scaling and the state from its encoder."""
 
@@ -58,16 +58,18 @@ class Joint:
             self.raw, self.unwrapped, self.t = raw, codec.counts_signed(raw), now
             self.q = self.home + self.unwrapped / self.per_rad
             return None
+        per_rad, last = self.per_rad, self.t
         delta = codec.counts_delta(raw, self.raw)
-        elapsed = max(now - self.t, min_elapsed)
-        allowed = JUMP_MARGIN * max_speed * elapsed * self.per_rad + 2
-        self.raw, self.unwrapped = raw, self.unwrapped + delta
-        self.q = self.home + self.unwrapped / self.per_rad
-        jump: int | None = None
-        if abs(delta) > allowed:
-            jump = delta
-            self.qd = 0.0
-        elif now > self.t:
-            self.qd = delta / self.per_rad / (now - self.t)
+        elapsed = now - last
+        if elapsed < min_elapsed:
+            elapsed = min_elapsed
+        self.raw = raw
+        self.unwrapped += delta
+        self.q = self.home + self.unwrapped / per_rad
         self.t = now
-        return jump
+        if abs(delta) > JUMP_MARGIN * max_speed * elapsed * per_rad + 2:
+            self.qd = 0.0
+            return delta
+        if now > last:
+            self.qd = delta / per_rad / (now - last)
+        return None

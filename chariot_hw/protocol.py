@@ -80,6 +80,18 @@ class Feedback:
         """Tell whether any fault bit is set."""
         return self.watchdog_tripped or self.driver_fault or self.encoder_fault
 
+    @staticmethod
+    def raw_faulted(raw: tuple[int, ...]) -> bool:
+        """Tell whether any fault bit is set in raw signals in ``FB_SIGNALS`` order."""
+        return bool(raw[4] or raw[5] or raw[6])
+
+    @classmethod
+    def from_raw(cls, raw: tuple[int, ...]) -> Feedback:
+        """Build the feedback from its raw signals in ``FB_SIGNALS`` order."""
+        c0, c1, c2, enabled, watchdog, driver, encoder, echo, _ = raw
+        return cls(counts=(c0, c1, c2), enabled=bool(enabled), watchdog_tripped=bool(watchdog),
+                   driver_fault=bool(driver), encoder_fault=bool(encoder), counter_echo=echo)
+
 
 @dataclass(frozen=True)
 class Heartbeat:
@@ -110,6 +122,7 @@ class Protocol:
         self._cmd_layout = self.layouts['cmd']
         self._fb_layout = self.layouts['fb']
         self._hb_layout = self.layouts['hb']
+        self._fb_length = self._fb.length
         self.path = path
 
     # -- IDs -------------------------------------------------------------------------------
@@ -153,9 +166,18 @@ class Protocol:
 
     def encode_command(self, board_id: int, cmd: Command) -> can.Message:
         """Build the command frame of ``board_id``."""
-        frame_id = self.command_id(board_id)
-        data = self._cmd_layout.encode((cmd.torques[0], cmd.torques[1], cmd.torques[2],
-                                        cmd.enable, int(cmd.clear_faults), cmd.counter, 0))
+        return self.command_frame(self.command_id(board_id), cmd.torques[0], cmd.torques[1],
+                                  cmd.torques[2], cmd.enable, int(cmd.clear_faults),
+                                  cmd.counter)
+
+    def command_frame(self, frame_id: int, t0: int, t1: int, t2: int, enable: int, clear: int,
+                      counter: int) -> can.Message:
+        """
+        Build a command frame from its raw values (the control cycle's path: no Command).
+
+        ``frame_id`` is :meth:`command_id` of the board; ``clear`` is 0 or 1.
+        """
+        data = self._cmd_layout.encode((t0, t1, t2, enable, clear, counter, 0))
         return can.Message(arbitration_id=frame_id, data=self._seal(frame_id, data),
                            is_extended_id=False)
 
@@ -178,13 +200,15 @@ class Protocol:
 
     def decode_feedback(self, msg: can.Message) -> Feedback | None:
         """Parse a feedback frame; None if malformed."""
-        if not self._intact(msg.arbitration_id, msg.data, self._fb.length):
+        raw = self.feedback_raw(msg)
+        return None if raw is None else Feedback.from_raw(raw)
+
+    def feedback_raw(self, msg: can.Message) -> tuple[int, ...] | None:
+        """Parse a feedback frame into its raw signals, ``FB_SIGNALS`` order; None if malformed."""
+        data = msg.data
+        if not self._intact(msg.arbitration_id, data, self._fb_length):
             return None
-        c0, c1, c2, enabled, watchdog, driver, encoder, echo, _ = \
-            self._fb_layout.decode(msg.data)
-        return Feedback(counts=(c0, c1, c2), enabled=bool(enabled),
-                        watchdog_tripped=bool(watchdog), driver_fault=bool(driver),
-                        encoder_fault=bool(encoder), counter_echo=echo)
+        return self._fb_layout.decode(data)
 
     def encode_heartbeat(self, board_id: int, hb: Heartbeat) -> can.Message:
         """Build the heartbeat frame of ``board_id``."""
