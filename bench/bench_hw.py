@@ -149,20 +149,24 @@ def describe(label: str, samples: list[float], reference: list[float]) -> str:
 
 
 def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
-               moving: bool) -> tuple[list[str], Any, dict[str, list[float]], Controller]:
+               moving: bool, time_bus: bool = True,
+               ) -> tuple[list[str], Any, dict[str, list[float]], Controller]:
     """
     Run the control cycle with the emulated boards in the control thread for ``cycles``.
 
     Returns the loop's log lines, its stats, the per-cycle samples [s] (``step``; ``step_cpu``:
     the step's own CPU time, which other load on a shared machine inflates much less;
-    ``offer``: offer_targets, where one was made; ``bus``: the step's time inside the bus;
+    ``offer``: offer_targets, where one was made; ``bus``: the step's time inside the bus,
+    zero without ``time_bus``, which hands the controller the bus itself instead of a
+    :class:`TimedBus` and so leaves its two clock reads per frame out of ``step``;
     ``reference``) and the controller.
     """
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
     bus, board_bus = pair
     timed = TimedBus(bus)
-    ctrl = Controller(timed, time.monotonic, hw, robot)  # type: ignore[arg-type]
+    ctrl = Controller(timed if time_bus else bus, time.monotonic, hw,  # type: ignore[arg-type]
+                      robot)
     home = ctrl.home_pose()
     emu = BoardEmulator(board_bus, time.monotonic, hw, SimplePlant(dict(home)), home)
     emu.step()
@@ -240,7 +244,7 @@ def jitter(cycles: int, priority: int, channel: str) -> None:
 
 def step_cost(cycles: int, moving: bool) -> None:
     """Run the loop on the non-copying in-process bus; print the step-cost figures."""
-    _, _, samples, ctrl = run_cycles(direct_pair(), cycles, 0, moving)
+    _, _, samples, ctrl = run_cycles(direct_pair(), cycles, 0, moving, time_bus=False)
     what = ('standing targets, offered every cycle' if not moving else
             'moving targets, new every 30 ms')
     step = samples['step']

@@ -155,10 +155,11 @@ class Protocol:
     # -- frames ----------------------------------------------------------------------------
 
     @staticmethod
-    def _seal(frame_id: int, data: bytes) -> bytes:
+    def _seal(frame_id: int, data: bytes) -> bytearray:
+        # a bytearray: can.Message keeps it as its data (any other type is copied into one)
         payload = bytearray(data)
-        payload[-1] = checksum(frame_id, payload[:-1])
-        return bytes(payload)
+        payload[-1] = checksum(frame_id, data[:-1])
+        return payload
 
     @staticmethod
     def _intact(frame_id: int, data: bytes | bytearray, length: int) -> bool:

@@ -74,14 +74,18 @@ def pd_torque(gains: JointGains, command: JointCommand, q: Sequence[float],
     """Joint torques [N m] of the PD + feed-forward law, clipped to ``tau_max``."""
     kp, kd, limit = gains.kp, gains.kd, gains.tau_max
     q_ref, qd_ref, tau_ff = command.q_ref, command.qd_ref, command.tau_ff
-    out = [kp[i] * (q_ref[i] - q[i]) + kd[i] * (qd_ref[i] - qd[i]) + tau_ff[i]
-           for i in (0, 1, 2)]
-    for i in (0, 1, 2):
-        tau = out[i]
-        if not math.isfinite(tau):
-            tau = 0.0
-        out[i] = min(max(tau, -limit[i]), limit[i])
-    return (out[0], out[1], out[2])
+    return (_clip(kp[0] * (q_ref[0] - q[0]) + kd[0] * (qd_ref[0] - qd[0]) + tau_ff[0], limit[0]),
+            _clip(kp[1] * (q_ref[1] - q[1]) + kd[1] * (qd_ref[1] - qd[1]) + tau_ff[1], limit[1]),
+            _clip(kp[2] * (q_ref[2] - q[2]) + kd[2] * (qd_ref[2] - qd[2]) + tau_ff[2], limit[2]))
+
+
+def _clip(tau: float, limit: float) -> float:
+    """Clip a torque to +-``limit``; a non-finite one becomes zero."""
+    if -limit <= tau <= limit:          # the common case first (False for NaN)
+        return tau
+    if not math.isfinite(tau):
+        return 0.0
+    return limit if tau > limit else -limit
 
 
 def leg_command(kin: LegKinematics, gains: JointGains, q: Sequence[float],
