@@ -76,11 +76,12 @@ class ControlLaw:
             qd = [joints[j].qd for j in idx]
             if targets is not None:
                 leg = targets.legs[i]
-                point = ik_point(extrapolate(leg, now - targets.t), self.robot)
-                cached = targets.ik[i]
-                command, _ = leg_command(kin, self.gains, q, point, leg.velocity,
-                                         ik=cached if point == ik_point(leg, self.robot)
-                                         else None)
+                velocity, own = leg.velocity, ik_point(leg, self.robot)
+                # standing (zero velocity): extrapolating gives the target's own point
+                point = own if velocity == (0.0, 0.0, 0.0) else \
+                    ik_point(extrapolate(leg, now - targets.t), self.robot)
+                command, _ = leg_command(kin, self.gains, q, point, velocity,
+                                         ik=targets.ik[i] if point == own else None)
             else:
                 command = JointCommand(q_ref=(hold[idx[0]], hold[idx[1]], hold[idx[2]]))
             for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):
