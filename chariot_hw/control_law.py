@@ -128,9 +128,12 @@ class ControlLaw:
             previous = [self.ref[j] for j in idx]
             if targets is not None:
                 leg = targets.legs[i]
-                point = ik_point(extrapolate(leg, now - targets.t), self.robot)
-                cached = targets.ik[i] if point == ik_point(leg, self.robot) else None
-                wanted, _ = leg_command(kin, self.gains, q, point, leg.velocity, ik=cached)
+                velocity, own = leg.velocity, ik_point(leg, self.robot)
+                # standing (zero velocity): extrapolating gives the target's own point
+                point = own if velocity == (0.0, 0.0, 0.0) else \
+                    ik_point(extrapolate(leg, now - targets.t), self.robot)
+                wanted, _ = leg_command(kin, self.gains, q, point, velocity,
+                                        ik=targets.ik[i] if point == own else None)
             else:
                 wanted = JointCommand(q_ref=(previous[0], previous[1], previous[2]))
             ref, rates, limited = track(previous, [self.ref_rate[j] for j in idx],
