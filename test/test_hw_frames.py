@@ -82,11 +82,17 @@ def offer_walk(rig: Rig, k: int) -> None:
 
 
 def offer_far(rig: Rig, k: int) -> None:
-    """Unreachable targets (clamped), moving, every 6 cycles."""
+    """Targets 3 cm outside the workspaces (clamped; further ones are rejected), every 6."""
     if k % 6 == 0:
         names = list(rig.robot.leg_names)
-        rig.ctrl.offer_targets(names, [(5.0, -5.0, -3.0)] * len(names),
-                               [(0.1, 0.0, 0.0)] * len(names))
+        outside = []
+        for leg in rig.robot.legs:
+            ws = leg.workspace
+            cx, cy = ws.centre
+            scale = (ws.r_max + 0.03) / math.hypot(cx - ws.base_x, cy - ws.base_y)
+            outside.append((ws.base_x + (cx - ws.base_x) * scale,
+                            ws.base_y + (cy - ws.base_y) * scale, rig.robot.ground_z))
+        rig.ctrl.offer_targets(names, outside, [(0.1, 0.0, 0.0)] * len(names))
     rig.ctrl.offer_wheels(0.0, 0.5)
 
 
