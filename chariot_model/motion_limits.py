@@ -180,13 +180,21 @@ def track(ref: Sequence[float], rate: Sequence[float], goal: Sequence[float],
             limited = True
             continue
         e = g - r
-        close = min(math.sqrt(2.0 * amax * abs(e)), abs(e) / dt)
+        ae = abs(e)
+        stop = math.sqrt(2.0 * amax * ae)     # the rate that still stops at the goal
+        catch = ae / dt                       # the rate that reaches it within the step
+        # min / max spelt out exactly as the builtins pick (max(a, b) = b if b > a else a)
+        close = catch if catch < stop else stop
         wanted = gv + math.copysign(close, e)
-        want = min(max(wanted, -vmax), vmax)
-        new = min(max(want, v - amax * dt), v + amax * dt)
-        if abs(new - wanted) <= 1e-9 and abs(e) / dt <= math.sqrt(2.0 * amax * abs(e)):
+        want = -vmax if -vmax > wanted else wanted
+        want = vmax if vmax < want else want
+        low, high = v - amax * dt, v + amax * dt
+        new = low if low > want else want
+        new = high if high < new else new
+        if abs(new - wanted) <= 1e-9 and catch <= stop:
             refs.append(g)              # reached within this step: the goal and its own rate
-            rates.append(min(max(gv, -vmax), vmax))
+            own = -vmax if -vmax > gv else gv
+            rates.append(vmax if vmax < own else own)
             continue
         limited = True
         refs.append(r + new * dt)
@@ -196,5 +204,11 @@ def track(ref: Sequence[float], rate: Sequence[float], goal: Sequence[float],
 
 def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float, ...]:
     """Clamp every rate to +-its limit (velocity feed-forward within the joint speeds)."""
-    return tuple(min(max(r, -lim), lim) if math.isfinite(r) else 0.0
-                 for r, lim in zip(rates, limits, strict=True))
+    out = []
+    for r, lim in zip(rates, limits, strict=True):
+        if not math.isfinite(r):
+            out.append(0.0)
+            continue
+        r = -lim if -lim > r else r       # min(max(r, -lim), lim), as the builtins pick
+        out.append(lim if lim < r else r)
+    return tuple(out)
