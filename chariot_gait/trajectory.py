@@ -36,6 +36,7 @@ computed once per direction and reused while the restriction of Sec. 2.3 changes
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 import math
 from typing import NamedTuple
 
@@ -149,55 +150,129 @@ def path_speed(direction: Direction, x: float, y: float) -> float:
     return abs(direction.v)
 
 
-def _circle_crossings(ws: Workspace, ox: float, oy: float, rho: float) -> list[float]:
-    """Angles about O where the circle (O, rho) meets the workspace's border lines."""
-    angles: list[float] = []
-    bx, by = ws.base_x - ox, ws.base_y - oy
-    d = math.hypot(bx, by)
-    beta = math.atan2(by, bx)
-    for r in (ws.r_min, ws.r_max):
-        if d > 0.0 and abs(rho - r) < d < rho + r:
-            gamma = math.acos(max(-1.0, min(1.0, (rho * rho - r * r + d * d) / (2 * d * rho))))
-            angles.extend((beta + gamma, beta - gamma))
+class _Border(NamedTuple):
+    """Constants of one workspace's border, computed once (the values its methods compute)."""
+
+    base_x: float
+    base_y: float
+    r_min: float
+    r_max: float
+    r_lo: float          # r_min - tol of Workspace.contains
+    r_hi: float          # r_max + tol
+    zero_angle: float
+    turn: float
+    mid: float           # sector middle of Workspace.angle_of
+    a_min: float
+    a_max: float
+    lines: tuple[tuple[float, float], ...]   # unit vectors of the a_min and a_max border lines
+
+
+_CONTAINS_TOL = 1e-6   # [m] the default ``tol`` of Workspace.contains
+_PI = math.pi
+
+
+@lru_cache(maxsize=256)
+def _border(ws: Workspace) -> _Border:
+    lines = []
     for a in (ws.a_min, ws.a_max):
         phi = ws.zero_angle + ws.turn * a
-        ux, uy = math.cos(phi), math.sin(phi)
+        lines.append((math.cos(phi), math.sin(phi)))
+    return _Border(ws.base_x, ws.base_y, ws.r_min, ws.r_max, ws.r_min - _CONTAINS_TOL,
+                   ws.r_max + _CONTAINS_TOL, ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max),
+                   ws.a_min, ws.a_max, tuple(lines))
+
+
+def _inside(b: _Border, x: float, y: float) -> bool:
+    """Return Workspace.contains(x, y) with its default tolerance, from the border constants."""
+    dx, dy = x - b.base_x, y - b.base_y
+    r = math.hypot(dx, dy)
+    if r < b.r_lo or r > b.r_hi:
+        return False
+    mid = b.mid
+    rel = (math.atan2(dy, dx) - b.zero_angle) * b.turn - mid
+    a = ((rel + _PI) % TWO_PI - _PI) + mid
+    slack = _CONTAINS_TOL / max(r, 1e-9)
+    return b.a_min - slack <= a <= b.a_max + slack
+
+
+def _circle_crossings(b: _Border, ox: float, oy: float, rho: float) -> list[float]:
+    """Angles about O where the circle (O, rho) meets the workspace's border lines."""
+    angles: list[float] = []
+    bx, by = b.base_x - ox, b.base_y - oy
+    d = math.hypot(bx, by)
+    beta = math.atan2(by, bx)
+    if d > 0.0:
+        for r in (b.r_min, b.r_max):
+            if abs(rho - r) < d < rho + r:
+                c = (rho * rho - r * r + d * d) / (2 * d * rho)
+                c = c if c < 1.0 else 1.0                # max(-1, min(1, c)), nan -> 1
+                gamma = math.acos(c if c > -1.0 else -1.0)
+                angles.append(beta + gamma)
+                angles.append(beta - gamma)
+    far = bx * bx + by * by - rho * rho
+    for ux, uy in b.lines:
         half_b = bx * ux + by * uy
-        disc = half_b * half_b - (bx * bx + by * by - rho * rho)
+        disc = half_b * half_b - far
         if disc > 0.0:
             root = math.sqrt(disc)
-            for t in (-half_b + root, -half_b - root):
-                angles.append(math.atan2(by + t * uy, bx + t * ux))
+            t = -half_b + root
+            angles.append(math.atan2(by + t * uy, bx + t * ux))
+            t = -half_b - root
+            angles.append(math.atan2(by + t * uy, bx + t * ux))
     return angles
 
 
-def _line_crossings(ws: Workspace, px: float, py: float, dx: float) -> list[float]:
+def _line_crossings(b: _Border, px: float, py: float, dx: float) -> list[float]:
     """Distances along x = px + dx * s, y = py where the line meets the border lines."""
     params: list[float] = []
-    wx, wy = px - ws.base_x, py - ws.base_y
-    for r in (ws.r_min, ws.r_max):
-        half_b = wx * dx
+    wx, wy = px - b.base_x, py - b.base_y
+    half_b = wx * dx
+    for r in (b.r_min, b.r_max):
         disc = half_b * half_b - (wx * wx + wy * wy - r * r)
         if disc > 0.0:
             root = math.sqrt(disc)
-            params.extend((-half_b + root, -half_b - root))
-    for a in (ws.a_min, ws.a_max):
-        phi = ws.zero_angle + ws.turn * a
-        ux, uy = math.cos(phi), math.sin(phi)
+            params.append(-half_b + root)
+            params.append(-half_b - root)
+    for ux, uy in b.lines:
         denom = dx * uy        # cross(d, u) with d = (dx, 0)
         if denom != 0.0:
             params.append((-wx * uy + wy * ux) / denom)   # cross(B - P, u) / cross(d, u)
     return params
 
 
-def _walk(breaks: list[float], inside_at) -> float:  # type: ignore[no-untyped-def]
-    """Follow the path from u = 0 across ``breaks`` while it stays inside; return the end."""
+def _circle_end(b: _Border, ox: float, oy: float, rho: float, alpha0: float, sense: float,
+                breaks: list[float]) -> float:
+    """Follow the circle from u = 0 across ``breaks`` while it stays inside; return the end."""
     prev = 0.0
     for u in breaks:
-        if not inside_at(0.5 * (prev + u)):
+        a = alpha0 + sense * (0.5 * (prev + u))
+        if not _inside(b, ox + rho * math.cos(a), oy + rho * math.sin(a)):
             break
         prev = u
     return prev
+
+
+def _line_end(b: _Border, x: float, y: float, sense: float, breaks: list[float]) -> float:
+    """Follow the line from s = 0 across ``breaks`` while it stays inside; return the end."""
+    prev = 0.0
+    for s in breaks:
+        if not _inside(b, x + sense * (0.5 * (prev + s)), y):
+            break
+        prev = s
+    return prev
+
+
+def _unique_sorted(values: list[float]) -> list[float]:
+    """Return sorted(set(values)) without building the set."""
+    values.sort()
+    out: list[float] = []
+    for u in values:
+        if not out or u != out[-1]:
+            out.append(u)
+    return out
+
+
+_U_HIGH = TWO_PI - _EPS_PARAM
 
 
 def momentary_trajectory(ws: Workspace, direction: Direction,
@@ -207,38 +282,40 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
 
     A point outside the workspace gets an empty piece (l = l_max = 0, so t_m = 0).
     """
-    speed = path_speed(direction, x, y)
-    if direction.turning:
-        ox, oy = 0.0, direction.centre_y
+    b = _border(ws)
+    omega = direction.omega
+    if omega != 0.0:
+        ox, oy = 0.0, direction.v / omega
         rho = math.hypot(x - ox, y - oy)
-        sense = -1.0 if direction.omega > 0.0 else 1.0   # ground turns against the body
+        speed = rho * abs(omega)                         # Eq. 1
+        sense = -1.0 if omega > 0.0 else 1.0             # ground turns against the body
         if rho <= 1e-12:
             return make_trajectory(x, y, True, ox, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
         alpha0 = math.atan2(y - oy, x - ox)
-        cross = sorted({(sense * (a - alpha0)) % TWO_PI
-                        for a in _circle_crossings(ws, ox, oy, rho)})
-        cross = [u for u in cross if _EPS_PARAM < u < TWO_PI - _EPS_PARAM]
-
-        def inside_at(u: float) -> bool:
-            a = alpha0 + sense * u
-            return ws.contains(ox + rho * math.cos(a), oy + rho * math.sin(a))
-
+        cross = _unique_sorted([(sense * (a - alpha0)) % TWO_PI
+                                for a in _circle_crossings(b, ox, oy, rho)])
+        cross = [u for u in cross if _EPS_PARAM < u < _U_HIGH]
         forward = cross + [TWO_PI]
-        backward = [u - TWO_PI for u in reversed(cross)] + [-TWO_PI]
-        u_r = _walk(forward, inside_at)
-        u_q = 0.0 if u_r >= TWO_PI else _walk(backward, inside_at)
-        return make_trajectory(x, y, True, ox, oy, rho, alpha0, sense, speed, u_q, u_r)
+        u_r = _circle_end(b, ox, oy, rho, alpha0, sense, forward)
+        if u_r >= TWO_PI:
+            u_q = 0.0
+        else:
+            backward = [u - TWO_PI for u in reversed(cross)]
+            backward.append(-TWO_PI)
+            u_q = _circle_end(b, ox, oy, rho, alpha0, sense, backward)
+        return Trajectory(x, y, True, ox, oy, rho, alpha0, sense, speed, u_q, u_r, rho,
+                          -u_q * rho, (u_r - u_q) * rho)
+    speed = abs(direction.v)
     sense = -1.0 if direction.v > 0.0 else 1.0            # ground runs against the body
-    params = sorted(_line_crossings(ws, x, y, sense))
-
-    def inside_line(s: float) -> bool:
-        return ws.contains(x + sense * s, y)
-
-    forward = [s for s in params if _EPS_PARAM < s < _LINE_SPAN] + [_LINE_SPAN]
-    backward = [s for s in reversed(params) if -_LINE_SPAN < s < -_EPS_PARAM] + [-_LINE_SPAN]
-    u_r = _walk(forward, inside_line)
-    u_q = _walk(backward, inside_line)
-    return make_trajectory(x, y, False, 0.0, 0.0, 0.0, 0.0, sense, speed, u_q, u_r)
+    params = sorted(_line_crossings(b, x, y, sense))
+    forward = [s for s in params if _EPS_PARAM < s < _LINE_SPAN]
+    forward.append(_LINE_SPAN)
+    backward = [s for s in reversed(params) if -_LINE_SPAN < s < -_EPS_PARAM]
+    backward.append(-_LINE_SPAN)
+    u_r = _line_end(b, x, y, sense, forward)
+    u_q = _line_end(b, x, y, sense, backward)
+    return Trajectory(x, y, False, 0.0, 0.0, 0.0, 0.0, sense, speed, u_q, u_r, 1.0,
+                      -u_q * 1.0, (u_r - u_q) * 1.0)
 
 
 def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
