@@ -322,6 +322,11 @@ class FreeGait:
     def _support_by_tm(self, group: _GroupState) -> list[int]:
         """Support legs of ``group`` numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
         legs = [i for i in group.members if self.legs[i].phase is Phase.SUPPORT]
+        if len(legs) < 2:
+            return legs
+        if len(legs) == 2:       # what the stable sort does with two legs, without it
+            a, b = legs
+            return [b, a] if self._tm_unit(self.legs[b]) < self._tm_unit(self.legs[a]) else legs
         return sorted(legs, key=lambda i: self._tm_unit(self.legs[i]))
 
     @staticmethod
@@ -362,7 +367,14 @@ class FreeGait:
         cycle.guard_active = False
         if self.params.workspace_guard:
             for leg in self.legs:
-                bound = self._guard_bound(leg, cycle)
+                traj = leg.trajectory
+                if leg.phase is Phase.SUPPORT and traj is not None:
+                    denom = traj.speed * cycle.magnitude * cycle.dt    # guard_scale_limit
+                    if denom <= 0.0:
+                        continue
+                    bound = max(max(traj.l_max - traj.l - leg.travelled, 0.0), 0.0) / denom
+                else:
+                    bound = self._guard_bound(leg, cycle)
                 if bound < scale and bound < 1.0:
                     scale = bound
                     cycle.guard_active = True
@@ -554,16 +566,28 @@ class FreeGait:
     def _output(self, v: float, omega: float, scale: float, cycle: _Cycle) -> GaitOutput:
         rv, romega = scale * v, scale * omega
         legs = []
+        feet = list(self._wheels)       # the support polygon of support_margin()
+        swinging = 0
         for i, leg in enumerate(self.legs):
             if leg.phase is Phase.SUPPORT:
-                vel = (-rv + romega * leg.y, -romega * leg.x, 0.0)
-                if leg.trajectory is None:    # landed this cycle: its path is found next cycle
-                    leg.trajectory = momentary_trajectory(leg.geometry.workspace,
-                                                          cycle.direction, leg.x, leg.y)
+                feet.append((leg.x, leg.y))
+                traj = leg.trajectory
+                if traj is None:    # landed this cycle: its path is found next cycle
+                    traj = leg.trajectory = momentary_trajectory(leg.geometry.workspace,
+                                                                 cycle.direction, leg.x, leg.y)
                     leg.travelled = 0.0
-                    leg.t_m = leg.trajectory.time_to_limit(0.0, scale * cycle.magnitude)
+                    leg.t_m = traj.time_to_limit(0.0, scale * cycle.magnitude)
                     leg.t_r = math.inf
-            elif self._blended is not None:
+                if traj.l_max <= 0.0:                                     # l_norm()
+                    l_norm = 1.0
+                else:
+                    l_norm = min((traj.l + leg.travelled) / traj.l_max, 1.0)
+                legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
+                                      -rv + romega * leg.y, -romega * leg.x, 0.0, l_norm,
+                                      leg.t_m, leg.t_r))
+                continue
+            swinging += 1
+            if self._blended is not None:
                 vel = self._blended.velocity(leg.phase.value, leg.x, leg.y, leg.z, leg.peak,
                                              cycle.landing[i])
             elif leg.phase is Phase.LIFT:
@@ -576,23 +600,16 @@ class FreeGait:
                 dist = math.hypot(ex, ey)
                 k = self.swing.v_r / dist if dist > 0.0 else 0.0
                 vel = (ex * k, ey * k, 0.0)
-            support = leg.phase is Phase.SUPPORT
             legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
-                                  vel[0], vel[1], vel[2],
-                                  leg.l_norm() if support else math.nan,
-                                  leg.t_m if support else math.inf, leg.t_r))
+                                  vel[0], vel[1], vel[2], math.nan, math.inf, leg.t_r))
+        names = self.robot.leg_names
         groups = []
         for g in self._groups:
             swing_i = self._swing_leg(g)
             groups.append(GroupOutput(
-                name=g.name, legs=g.leg_names,
-                restricting=g.restricting,
-                swing_leg=None if swing_i is None else self.robot.legs[swing_i].name,
-                speed_limit=g.limit,
-                restricted_by=(None if g.restricted_by is None
-                               else self.robot.legs[g.restricted_by].name)))
-        return GaitOutput(cmd_v=v, cmd_omega=omega, v=rv, omega=romega, scale=scale,
-                          legs=tuple(legs), groups=tuple(groups),
-                          stability_margin=self.support_margin(),
-                          swing_count=sum(leg.phase is not Phase.SUPPORT for leg in self.legs),
-                          guard_active=cycle.guard_active)
+                g.name, g.leg_names, g.restricting,
+                None if swing_i is None else names[swing_i], g.limit,
+                None if g.restricted_by is None else names[g.restricted_by]))
+        return GaitOutput(v, omega, rv, romega, scale, tuple(legs), tuple(groups),
+                          stability_margin(feet, (self.robot.cog_x, self.robot.cog_y)),
+                          swinging, cycle.guard_active)
