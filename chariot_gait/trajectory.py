@@ -165,8 +165,10 @@ class _Border(NamedTuple):
     a_min: float
     a_max: float
     lines: tuple[tuple[float, float], ...]   # unit vectors of the a_min and a_max border lines
+    centre: tuple[float, float]               # Workspace.centre
 
 
+_U_HIGH = TWO_PI - _EPS_PARAM
 _CONTAINS_TOL = 1e-6   # [m] the default ``tol`` of Workspace.contains
 _PI = math.pi
 
@@ -179,7 +181,7 @@ def _border(ws: Workspace) -> _Border:
         lines.append((math.cos(phi), math.sin(phi)))
     return _Border(ws.base_x, ws.base_y, ws.r_min, ws.r_max, ws.r_min - _CONTAINS_TOL,
                    ws.r_max + _CONTAINS_TOL, ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max),
-                   ws.a_min, ws.a_max, tuple(lines))
+                   ws.a_min, ws.a_max, tuple(lines), ws.centre)
 
 
 def _inside(b: _Border, x: float, y: float) -> bool:
@@ -195,8 +197,14 @@ def _inside(b: _Border, x: float, y: float) -> bool:
     return b.a_min - slack <= a <= b.a_max + slack
 
 
-def _circle_crossings(b: _Border, ox: float, oy: float, rho: float) -> list[float]:
-    """Angles about O where the circle (O, rho) meets the workspace's border lines."""
+def _circle_crossings(b: _Border, ox: float, oy: float, rho: float, alpha0: float,
+                      sense: float) -> list[float]:
+    """
+    Where the circle (O, rho) meets the workspace's border lines, downstream of alpha0.
+
+    Returns sorted(set(u)) of u = (sense * (angle about O - alpha0)) mod 2 pi over the
+    crossings, keeping only those inside (EPS, 2 pi - EPS).
+    """
     angles: list[float] = []
     bx, by = b.base_x - ox, b.base_y - oy
     d = math.hypot(bx, by)
@@ -219,7 +227,13 @@ def _circle_crossings(b: _Border, ox: float, oy: float, rho: float) -> list[floa
             angles.append(math.atan2(by + t * uy, bx + t * ux))
             t = -half_b - root
             angles.append(math.atan2(by + t * uy, bx + t * ux))
-    return angles
+    turns = [(sense * (a - alpha0)) % TWO_PI for a in angles]
+    turns.sort()
+    cross: list[float] = []
+    for u in turns:
+        if _EPS_PARAM < u < _U_HIGH and (not cross or u != cross[-1]):
+            cross.append(u)
+    return cross
 
 
 def _line_crossings(b: _Border, px: float, py: float, dx: float) -> list[float]:
@@ -244,9 +258,19 @@ def _circle_end(b: _Border, ox: float, oy: float, rho: float, alpha0: float, sen
                 breaks: list[float]) -> float:
     """Follow the circle from u = 0 across ``breaks`` while it stays inside; return the end."""
     prev = 0.0
+    base_x, base_y, r_lo, r_hi = b.base_x, b.base_y, b.r_lo, b.r_hi
+    cos, sin, hypot, atan2 = math.cos, math.sin, math.hypot, math.atan2
     for u in breaks:
         a = alpha0 + sense * (0.5 * (prev + u))
-        if not _inside(b, ox + rho * math.cos(a), oy + rho * math.sin(a)):
+        dx = ox + rho * cos(a) - base_x       # _inside(b, x, y), inline
+        dy = oy + rho * sin(a) - base_y
+        r = hypot(dx, dy)
+        if r < r_lo or r > r_hi:
+            break
+        rel = (atan2(dy, dx) - b.zero_angle) * b.turn - b.mid
+        w = ((rel + _PI) % TWO_PI - _PI) + b.mid
+        slack = _CONTAINS_TOL / max(r, 1e-9)
+        if not b.a_min - slack <= w <= b.a_max + slack:
             break
         prev = u
     return prev
@@ -260,19 +284,6 @@ def _line_end(b: _Border, x: float, y: float, sense: float, breaks: list[float])
             break
         prev = s
     return prev
-
-
-def _unique_sorted(values: list[float]) -> list[float]:
-    """Return sorted(set(values)) without building the set."""
-    values.sort()
-    out: list[float] = []
-    for u in values:
-        if not out or u != out[-1]:
-            out.append(u)
-    return out
-
-
-_U_HIGH = TWO_PI - _EPS_PARAM
 
 
 def momentary_trajectory(ws: Workspace, direction: Direction,
@@ -292,9 +303,7 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
         if rho <= 1e-12:
             return make_trajectory(x, y, True, ox, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
         alpha0 = math.atan2(y - oy, x - ox)
-        cross = _unique_sorted([(sense * (a - alpha0)) % TWO_PI
-                                for a in _circle_crossings(b, ox, oy, rho)])
-        cross = [u for u in cross if _EPS_PARAM < u < _U_HIGH]
+        cross = _circle_crossings(b, ox, oy, rho, alpha0, sense)
         forward = cross + [TWO_PI]
         u_r = _circle_end(b, ox, oy, rho, alpha0, sense, forward)
         if u_r >= TWO_PI:
@@ -325,5 +334,5 @@ def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
     Implements the landing-point rule of Sec. 2.2: a foot landing at x_d and then supporting
     under the same command passes the centre (mid radius, mid angle) of its workspace.
     """
-    cx, cy = ws.centre
+    cx, cy = _border(ws).centre
     return momentary_trajectory(ws, direction, cx, cy).point_at(0.0)
