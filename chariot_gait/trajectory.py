@@ -286,6 +286,24 @@ def _line_end(b: _Border, x: float, y: float, sense: float, breaks: list[float])
     return prev
 
 
+def _circle_piece(b: _Border, oy: float, sense: float, x: float,
+                  y: float) -> tuple[float, float, float, float] | None:
+    """Return rho, alpha0, u_q, u_r of the circle about (0, oy) through (x, y) (None: at O)."""
+    ox = 0.0
+    rho = math.hypot(x - ox, y - oy)
+    if rho <= 1e-12:
+        return None
+    alpha0 = math.atan2(y - oy, x - ox)
+    cross = _circle_crossings(b, ox, oy, rho, alpha0, sense)
+    forward = cross + [TWO_PI]
+    u_r = _circle_end(b, ox, oy, rho, alpha0, sense, forward)
+    if u_r >= TWO_PI:
+        return rho, alpha0, 0.0, u_r
+    backward = [u - TWO_PI for u in reversed(cross)]
+    backward.append(-TWO_PI)
+    return rho, alpha0, _circle_end(b, ox, oy, rho, alpha0, sense, backward), u_r
+
+
 def momentary_trajectory(ws: Workspace, direction: Direction,
                          x: float, y: float) -> Trajectory:
     """
@@ -296,24 +314,14 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
     b = _border(ws)
     omega = direction.omega
     if omega != 0.0:
-        ox, oy = 0.0, direction.v / omega
-        rho = math.hypot(x - ox, y - oy)
-        speed = rho * abs(omega)                         # Eq. 1
+        oy = direction.v / omega
         sense = -1.0 if omega > 0.0 else 1.0             # ground turns against the body
-        if rho <= 1e-12:
-            return make_trajectory(x, y, True, ox, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
-        alpha0 = math.atan2(y - oy, x - ox)
-        cross = _circle_crossings(b, ox, oy, rho, alpha0, sense)
-        forward = cross + [TWO_PI]
-        u_r = _circle_end(b, ox, oy, rho, alpha0, sense, forward)
-        if u_r >= TWO_PI:
-            u_q = 0.0
-        else:
-            backward = [u - TWO_PI for u in reversed(cross)]
-            backward.append(-TWO_PI)
-            u_q = _circle_end(b, ox, oy, rho, alpha0, sense, backward)
-        return Trajectory(x, y, True, ox, oy, rho, alpha0, sense, speed, u_q, u_r, rho,
-                          -u_q * rho, (u_r - u_q) * rho)
+        piece = _circle_piece(b, oy, sense, x, y)
+        if piece is None:
+            return make_trajectory(x, y, True, 0.0, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
+        rho, alpha0, u_q, u_r = piece
+        return Trajectory(x, y, True, 0.0, oy, rho, alpha0, sense, rho * abs(omega), u_q, u_r,
+                          rho, -u_q * rho, (u_r - u_q) * rho)         # speed: Eq. 1
     speed = abs(direction.v)
     sense = -1.0 if direction.v > 0.0 else 1.0            # ground runs against the body
     params = sorted(_line_crossings(b, x, y, sense))
@@ -334,5 +342,15 @@ def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
     Implements the landing-point rule of Sec. 2.2: a foot landing at x_d and then supporting
     under the same command passes the centre (mid radius, mid angle) of its workspace.
     """
-    cx, cy = _border(ws).centre
+    b = _border(ws)
+    cx, cy = b.centre
+    omega = direction.omega
+    if omega != 0.0:           # Trajectory.point_at(0.0) of the circle, without building it
+        oy = direction.v / omega
+        sense = -1.0 if omega > 0.0 else 1.0
+        piece = _circle_piece(b, oy, sense, cx, cy)
+        if piece is not None:
+            rho, alpha0, u_q, _ = piece
+            a = alpha0 + sense * (u_q + 0.0 / rho)
+            return (0.0 + rho * math.cos(a), oy + rho * math.sin(a))
     return momentary_trajectory(ws, direction, cx, cy).point_at(0.0)
