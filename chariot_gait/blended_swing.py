@@ -46,6 +46,7 @@ cycle, so a moving x_d (a new command) bends it smoothly.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 import math
 
 _EPS = 1e-9
@@ -69,13 +70,17 @@ class BlendedPath:
             raise ValueError(f'blended swing needs 0 < h_clear < h_lift and run > 0, got '
                              f'h_clear={self.h_clear}, h_lift={self.h_lift}, run={self.run}')
 
-    @property
+    @cached_property
     def slope(self) -> float:
-        """Return s = (h_lift - h_c) / a of the ramps."""
+        """Return s = (h_lift - h_c) / a of the ramps (computed once: the gait asks often)."""
         return (self.h_lift - self.h_clear) / self.run
 
     def _ramp_velocity(self) -> tuple[float, float]:
         """(horizontal, vertical) speed on a ramp: speed V along the slope s."""
+        return self._ramp
+
+    @cached_property
+    def _ramp(self) -> tuple[float, float]:
         norm = math.hypot(1.0, self.slope)
         return self.speed / norm, self.speed * self.slope / norm
 

@@ -398,6 +398,8 @@ class FreeGait:
     def _lift_rule(self, cycle: _Cycle, scale: float) -> bool:
         """Eqs. 3-7 per group: decide whether leg number 1 starts to swing; True if any did."""
         lifted = False
+        magnitude, landing, blended = cycle.magnitude, cycle.landing, self._blended
+        speed_scale = scale * magnitude
         for group in self._groups:
             swing_i = self._swing_leg(group)
             support = self._support_by_tm(group)
@@ -411,17 +413,17 @@ class FreeGait:
                 leg = self.legs[i]
                 traj = leg.trajectory
                 assert traj is not None
-                leg.t_m = traj.time_to_limit(leg.travelled, scale * cycle.magnitude)
+                leg.t_m = traj.time_to_limit(leg.travelled, speed_scale)
                 if leg.t_m <= t_r_prev:                              # Eq. 7
                     trigger = True
-                ahead = traj.l + leg.travelled + traj.speed * scale * cycle.magnitude * t_r_prev
+                ahead = traj.l + leg.travelled + traj.speed * scale * magnitude * t_r_prev
                 fx, fy = traj.point_at(ahead)
-                xd = cycle.landing[i]
+                xd = landing[i]
                 dist = math.hypot(xd[0] - fx, xd[1] - fy)
-                if self._blended is None:
+                if blended is None:
                     leg.t_r = t_r_support_leg(t_r_prev, dist, self.swing)     # Eq. 3
                 else:                                                         # Eq. 3, (B-1)
-                    leg.t_r = t_r_prev + self._blended.full_time(dist)
+                    leg.t_r = t_r_prev + blended.full_time(dist)
                 t_r_prev = leg.t_r
             if swing_i is not None:
                 group.pending_lift = group.pending_lift or trigger
