@@ -45,9 +45,11 @@ def _chain(pts: Sequence[Point]) -> list[Point]:
     """One half of the monotone chain: keep only left turns (duplicates fall out too)."""
     chain: list[Point] = []
     for p in pts:
+        px, py = p
         while len(chain) >= 2:
-            (ox, oy), (ax, ay) = chain[-2], chain[-1]
-            if (ax - ox) * (p[1] - oy) - (ay - oy) * (p[0] - ox) > 0.0:
+            ox, oy = chain[-2]
+            ax, ay = chain[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
                 break
             chain.pop()
         chain.append(p)
@@ -60,12 +62,12 @@ def stability_margin(support: Sequence[Point], cog: Point) -> float:
     if len(hull) < 3:
         return -math.inf
     margin = math.inf
-    for i, (ax, ay) in enumerate(hull):
-        bx, by = hull[(i + 1) % len(hull)]
-        edge = math.hypot(bx - ax, by - ay)
+    cx, cy = cog
+    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1]):
         # left of a counter-clockwise edge is inside: positive distance
-        dist = ((bx - ax) * (cog[1] - ay) - (by - ay) * (cog[0] - ax)) / edge
-        margin = min(margin, dist)
+        dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / math.hypot(bx - ax, by - ay)
+        if dist < margin:    # min(margin, dist)
+            margin = dist
     return margin
 
 
