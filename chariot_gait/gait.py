@@ -368,11 +368,9 @@ class FreeGait:
         if self.params.workspace_guard:
             for leg in self.legs:
                 traj = leg.trajectory
-                if leg.phase is Phase.SUPPORT and traj is not None:
-                    denom = traj.speed * cycle.magnitude * cycle.dt    # guard_scale_limit
-                    if denom <= 0.0:
-                        continue
-                    bound = max(max(traj.l_max - traj.l - leg.travelled, 0.0), 0.0) / denom
+                if leg.phase is Phase.SUPPORT and traj is not None:   # _guard_bound, inline
+                    bound = guard_scale_limit(leg.remaining(), traj.speed * cycle.magnitude,
+                                              cycle.dt)
                 else:
                     bound = self._guard_bound(leg, cycle)
                 if bound < scale and bound < 1.0:
