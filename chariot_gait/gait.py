@@ -602,14 +602,14 @@ class FreeGait:
                 vel = (ex * k, ey * k, 0.0)
             legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
                                   vel[0], vel[1], vel[2], math.nan, math.inf, leg.t_r))
-        names = self.robot.leg_names
+        legs_now = self.legs
         groups = []
         for g in self._groups:
             swing_i = self._swing_leg(g)
             groups.append(GroupOutput(
                 g.name, g.leg_names, g.restricting,
-                None if swing_i is None else names[swing_i], g.limit,
-                None if g.restricted_by is None else names[g.restricted_by]))
+                None if swing_i is None else legs_now[swing_i].geometry.name, g.limit,
+                None if g.restricted_by is None else legs_now[g.restricted_by].geometry.name))
         return GaitOutput(v, omega, rv, romega, scale, tuple(legs), tuple(groups),
                           stability_margin(feet, (self.robot.cog_x, self.robot.cog_y)),
                           swinging, cycle.guard_active)
