@@ -63,7 +63,7 @@ def stability_margin(support: Sequence[Point], cog: Point) -> float:
         return -math.inf
     margin = math.inf
     cx, cy = cog
-    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1]):
+    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1], strict=True):
         # left of a counter-clockwise edge is inside: positive distance
         dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / math.hypot(bx - ax, by - ay)
         if dist < margin:    # min(margin, dist)

@@ -153,10 +153,8 @@ def path_speed(direction: Direction, x: float, y: float) -> float:
 class _Border(NamedTuple):
     """Constants of one workspace's border, computed once (the values its methods compute)."""
 
-    base_x: float
+    base_x: float        # the first nine fields: the constants of Workspace.contains
     base_y: float
-    r_min: float
-    r_max: float
     r_lo: float          # r_min - tol of Workspace.contains
     r_hi: float          # r_max + tol
     zero_angle: float
@@ -164,6 +162,8 @@ class _Border(NamedTuple):
     mid: float           # sector middle of Workspace.angle_of
     a_min: float
     a_max: float
+    r_min: float
+    r_max: float
     lines: tuple[tuple[float, float], ...]   # unit vectors of the a_min and a_max border lines
     centre: tuple[float, float]               # Workspace.centre
 
@@ -179,9 +179,9 @@ def _border(ws: Workspace) -> _Border:
     for a in (ws.a_min, ws.a_max):
         phi = ws.zero_angle + ws.turn * a
         lines.append((math.cos(phi), math.sin(phi)))
-    return _Border(ws.base_x, ws.base_y, ws.r_min, ws.r_max, ws.r_min - _CONTAINS_TOL,
-                   ws.r_max + _CONTAINS_TOL, ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max),
-                   ws.a_min, ws.a_max, tuple(lines), ws.centre)
+    return _Border(ws.base_x, ws.base_y, ws.r_min - _CONTAINS_TOL, ws.r_max + _CONTAINS_TOL,
+                   ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max), ws.a_min, ws.a_max,
+                   ws.r_min, ws.r_max, tuple(lines), ws.centre)
 
 
 def _inside(b: _Border, x: float, y: float) -> bool:
@@ -205,18 +205,20 @@ def _circle_crossings(b: _Border, ox: float, oy: float, rho: float, alpha0: floa
     Returns sorted(set(u)) of u = (sense * (angle about O - alpha0)) mod 2 pi over the
     crossings, keeping only those inside (EPS, 2 pi - EPS).
     """
-    angles: list[float] = []
+    turns: list[float] = []
+    atan2 = math.atan2
     bx, by = b.base_x - ox, b.base_y - oy
     d = math.hypot(bx, by)
-    beta = math.atan2(by, bx)
     if d > 0.0:
+        beta = atan2(by, bx)
+        rho2, d2, two_d_rho = rho * rho, d * d, 2 * d * rho
         for r in (b.r_min, b.r_max):
             if abs(rho - r) < d < rho + r:
-                c = (rho * rho - r * r + d * d) / (2 * d * rho)
+                c = (rho2 - r * r + d2) / two_d_rho
                 c = c if c < 1.0 else 1.0                # max(-1, min(1, c)), nan -> 1
                 gamma = math.acos(c if c > -1.0 else -1.0)
-                angles.append(beta + gamma)
-                angles.append(beta - gamma)
+                turns.append((sense * ((beta + gamma) - alpha0)) % TWO_PI)
+                turns.append((sense * ((beta - gamma) - alpha0)) % TWO_PI)
     far = bx * bx + by * by - rho * rho
     for ux, uy in b.lines:
         half_b = bx * ux + by * uy
@@ -224,10 +226,9 @@ def _circle_crossings(b: _Border, ox: float, oy: float, rho: float, alpha0: floa
         if disc > 0.0:
             root = math.sqrt(disc)
             t = -half_b + root
-            angles.append(math.atan2(by + t * uy, bx + t * ux))
+            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
             t = -half_b - root
-            angles.append(math.atan2(by + t * uy, bx + t * ux))
-    turns = [(sense * (a - alpha0)) % TWO_PI for a in angles]
+            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
     turns.sort()
     cross: list[float] = []
     for u in turns:
@@ -258,7 +259,7 @@ def _circle_end(b: _Border, ox: float, oy: float, rho: float, alpha0: float, sen
                 breaks: list[float]) -> float:
     """Follow the circle from u = 0 across ``breaks`` while it stays inside; return the end."""
     prev = 0.0
-    base_x, base_y, r_lo, r_hi = b.base_x, b.base_y, b.r_lo, b.r_hi
+    base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max = b[:9]
     cos, sin, hypot, atan2 = math.cos, math.sin, math.hypot, math.atan2
     for u in breaks:
         a = alpha0 + sense * (0.5 * (prev + u))
@@ -267,10 +268,9 @@ def _circle_end(b: _Border, ox: float, oy: float, rho: float, alpha0: float, sen
         r = hypot(dx, dy)
         if r < r_lo or r > r_hi:
             break
-        rel = (atan2(dy, dx) - b.zero_angle) * b.turn - b.mid
-        w = ((rel + _PI) % TWO_PI - _PI) + b.mid
-        slack = _CONTAINS_TOL / max(r, 1e-9)
-        if not b.a_min - slack <= w <= b.a_max + slack:
+        w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
+        slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
+        if not a_min - slack <= w <= a_max + slack:
             break
         prev = u
     return prev
