@@ -24,12 +24,17 @@ change of behaviour: ``python test/gait_recording.py``.
 from __future__ import annotations
 
 import json
+import math
+import random
 
 from gait_recording import BLOCK, canonical, DT, GAITS, GOLDEN, record_run, row, run_sources
 import pytest
+from reference_trajectory import reference_trajectory
 
 from chariot_gait.config import ChariotConfig
 from chariot_gait.gait import FreeGait
+from chariot_gait.trajectory import (_border, _inside, Direction, landing_point,
+                                     momentary_trajectory)
 
 GOLDEN_DATA = json.loads(GOLDEN.read_text())
 SOURCES = dict(run_sources())
@@ -70,3 +75,50 @@ def test_sample_rows_match(cfg: ChariotConfig, key: str) -> None:
     for v, omega in SOURCES[name]:
         output = gait.step(v, omega, DT)
     assert json.loads(row(output)) == GOLDEN_DATA['samples'][key]
+
+
+def test_border_containment_is_workspace_contains(cfg: ChariotConfig) -> None:
+    """The trajectory's inline containment answers exactly as Workspace.contains, borders too."""
+    rng = random.Random(12)
+    for leg in cfg.robot.legs:
+        ws = leg.workspace
+        border = _border(ws)
+        for k in range(4000):
+            r = rng.choice([ws.r_min, ws.r_max, rng.uniform(0.0, 1.5 * ws.r_max)])
+            r += rng.choice([0.0, 1e-6, -1e-6, 1e-7 * rng.uniform(-20.0, 20.0)])
+            a = rng.choice([ws.a_min, ws.a_max, rng.uniform(-math.pi, math.pi)])
+            a += rng.choice([0.0, 1e-6, -1e-6, 1e-7 * rng.uniform(-20.0, 20.0)])
+            phi = ws.zero_angle + ws.turn * a
+            x, y = ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi)
+            assert _inside(border, x, y) == ws.contains(x, y), (leg.name, k, x, y)
+
+
+def test_landing_point_is_the_entry_of_the_centre_trajectory(cfg: ChariotConfig) -> None:
+    """landing_point's shortcut gives exactly point_at(0) of the centre's trajectory."""
+    rng = random.Random(7)
+    for _ in range(500):
+        direction = Direction.of(rng.uniform(-1.0, 1.0), rng.choice([0.0, rng.uniform(-1, 1)]))
+        for leg in cfg.robot.legs:
+            ws = leg.workspace
+            want = momentary_trajectory(ws, direction, *ws.centre).point_at(0.0)
+            assert canonical(landing_point(ws, direction)) == canonical(want)
+
+
+def test_trajectories_equal_the_pre_optimisation_routine(cfg: ChariotConfig) -> None:
+    """Every field of momentary_trajectory is bit for bit the old routine's, anywhere."""
+    rng = random.Random(3)
+    for k in range(3000):
+        v = rng.choice([0.0, rng.uniform(-1.0, 1.0)])
+        omega = rng.choice([0.0, rng.uniform(-1.5, 1.5), 1e-5 * rng.uniform(-1.0, 1.0)])
+        if v == 0.0 and omega == 0.0:
+            continue
+        direction = Direction.of(v, omega)
+        for leg in cfg.robot.legs:
+            ws = leg.workspace
+            x = ws.base_x + rng.uniform(-1.2, 1.2) * ws.r_max
+            y = ws.base_y + rng.uniform(-1.2, 1.2) * ws.r_max
+            if k % 3 == 0:
+                x, y = ws.centre
+            got = momentary_trajectory(ws, direction, x, y)
+            want = reference_trajectory(ws, direction, x, y)
+            assert canonical(tuple(got)) == canonical(tuple(want)), (k, leg.name, x, y)
