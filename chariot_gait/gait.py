@@ -64,7 +64,7 @@ class Phase(str, enum.Enum):
     PLACE = 'place'
 
 
-@dataclass
+@dataclass(slots=True)
 class LegState:
     """Mutable state of one leg; foot in base_link, ``z`` = height above the ground [m]."""
 
@@ -137,7 +137,7 @@ class GaitOutput(NamedTuple):
     guard_active: bool          # the workspace guard lowered the speed this cycle
 
 
-@dataclass
+@dataclass(slots=True)
 class _GroupState:
     name: str
     members: tuple[int, ...]
@@ -163,7 +163,7 @@ def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float,
     return dx, dy, math.cos(dyaw), math.sin(dyaw)
 
 
-@dataclass
+@dataclass(slots=True)
 class _Cycle:
     """Per-cycle scratch values shared by the steps of one :meth:`FreeGait.step`."""
 
