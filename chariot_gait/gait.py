@@ -64,7 +64,7 @@ class Phase(str, enum.Enum):
     PLACE = 'place'
 
 
-@dataclass
+@dataclass(slots=True)
 class LegState:
     """Mutable state of one leg; foot in base_link, ``z`` = height above the ground [m]."""
 
@@ -137,7 +137,7 @@ class GaitOutput(NamedTuple):
     guard_active: bool          # the workspace guard lowered the speed this cycle
 
 
-@dataclass
+@dataclass(slots=True)
 class _GroupState:
     name: str
     members: tuple[int, ...]
@@ -163,7 +163,7 @@ def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float,
     return dx, dy, math.cos(dyaw), math.sin(dyaw)
 
 
-@dataclass
+@dataclass(slots=True)
 class _Cycle:
     """Per-cycle scratch values shared by the steps of one :meth:`FreeGait.step`."""
 
@@ -322,6 +322,11 @@ class FreeGait:
     def _support_by_tm(self, group: _GroupState) -> list[int]:
         """Support legs of ``group`` numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
         legs = [i for i in group.members if self.legs[i].phase is Phase.SUPPORT]
+        if len(legs) < 2:
+            return legs
+        if len(legs) == 2:       # what the stable sort does with two legs, without it
+            a, b = legs
+            return [b, a] if self._tm_unit(self.legs[b]) < self._tm_unit(self.legs[a]) else legs
         return sorted(legs, key=lambda i: self._tm_unit(self.legs[i]))
 
     @staticmethod
@@ -362,7 +367,12 @@ class FreeGait:
         cycle.guard_active = False
         if self.params.workspace_guard:
             for leg in self.legs:
-                bound = self._guard_bound(leg, cycle)
+                traj = leg.trajectory
+                if leg.phase is Phase.SUPPORT and traj is not None:   # _guard_bound, inline
+                    bound = guard_scale_limit(leg.remaining(), traj.speed * cycle.magnitude,
+                                              cycle.dt)
+                else:
+                    bound = self._guard_bound(leg, cycle)
                 if bound < scale and bound < 1.0:
                     scale = bound
                     cycle.guard_active = True
@@ -386,6 +396,8 @@ class FreeGait:
     def _lift_rule(self, cycle: _Cycle, scale: float) -> bool:
         """Eqs. 3-7 per group: decide whether leg number 1 starts to swing; True if any did."""
         lifted = False
+        magnitude, landing, blended = cycle.magnitude, cycle.landing, self._blended
+        speed_scale = scale * magnitude
         for group in self._groups:
             swing_i = self._swing_leg(group)
             support = self._support_by_tm(group)
@@ -399,17 +411,17 @@ class FreeGait:
                 leg = self.legs[i]
                 traj = leg.trajectory
                 assert traj is not None
-                leg.t_m = traj.time_to_limit(leg.travelled, scale * cycle.magnitude)
+                leg.t_m = traj.time_to_limit(leg.travelled, speed_scale)
                 if leg.t_m <= t_r_prev:                              # Eq. 7
                     trigger = True
-                ahead = traj.l + leg.travelled + traj.speed * scale * cycle.magnitude * t_r_prev
+                ahead = traj.l + leg.travelled + traj.speed * scale * magnitude * t_r_prev
                 fx, fy = traj.point_at(ahead)
-                xd = cycle.landing[i]
+                xd = landing[i]
                 dist = math.hypot(xd[0] - fx, xd[1] - fy)
-                if self._blended is None:
+                if blended is None:
                     leg.t_r = t_r_support_leg(t_r_prev, dist, self.swing)     # Eq. 3
                 else:                                                         # Eq. 3, (B-1)
-                    leg.t_r = t_r_prev + self._blended.full_time(dist)
+                    leg.t_r = t_r_prev + blended.full_time(dist)
                 t_r_prev = leg.t_r
             if swing_i is not None:
                 group.pending_lift = group.pending_lift or trigger
@@ -554,16 +566,28 @@ class FreeGait:
     def _output(self, v: float, omega: float, scale: float, cycle: _Cycle) -> GaitOutput:
         rv, romega = scale * v, scale * omega
         legs = []
+        feet = list(self._wheels)       # the support polygon of support_margin()
+        swinging = 0
         for i, leg in enumerate(self.legs):
             if leg.phase is Phase.SUPPORT:
-                vel = (-rv + romega * leg.y, -romega * leg.x, 0.0)
-                if leg.trajectory is None:    # landed this cycle: its path is found next cycle
-                    leg.trajectory = momentary_trajectory(leg.geometry.workspace,
-                                                          cycle.direction, leg.x, leg.y)
+                feet.append((leg.x, leg.y))
+                traj = leg.trajectory
+                if traj is None:    # landed this cycle: its path is found next cycle
+                    traj = leg.trajectory = momentary_trajectory(leg.geometry.workspace,
+                                                                 cycle.direction, leg.x, leg.y)
                     leg.travelled = 0.0
-                    leg.t_m = leg.trajectory.time_to_limit(0.0, scale * cycle.magnitude)
+                    leg.t_m = traj.time_to_limit(0.0, scale * cycle.magnitude)
                     leg.t_r = math.inf
-            elif self._blended is not None:
+                if traj.l_max <= 0.0:                                     # l_norm()
+                    l_norm = 1.0
+                else:
+                    l_norm = min((traj.l + leg.travelled) / traj.l_max, 1.0)
+                legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
+                                      -rv + romega * leg.y, -romega * leg.x, 0.0, l_norm,
+                                      leg.t_m, leg.t_r))
+                continue
+            swinging += 1
+            if self._blended is not None:
                 vel = self._blended.velocity(leg.phase.value, leg.x, leg.y, leg.z, leg.peak,
                                              cycle.landing[i])
             elif leg.phase is Phase.LIFT:
@@ -576,23 +600,16 @@ class FreeGait:
                 dist = math.hypot(ex, ey)
                 k = self.swing.v_r / dist if dist > 0.0 else 0.0
                 vel = (ex * k, ey * k, 0.0)
-            support = leg.phase is Phase.SUPPORT
             legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
-                                  vel[0], vel[1], vel[2],
-                                  leg.l_norm() if support else math.nan,
-                                  leg.t_m if support else math.inf, leg.t_r))
+                                  vel[0], vel[1], vel[2], math.nan, math.inf, leg.t_r))
+        legs_now = self.legs
         groups = []
         for g in self._groups:
             swing_i = self._swing_leg(g)
             groups.append(GroupOutput(
-                name=g.name, legs=g.leg_names,
-                restricting=g.restricting,
-                swing_leg=None if swing_i is None else self.robot.legs[swing_i].name,
-                speed_limit=g.limit,
-                restricted_by=(None if g.restricted_by is None
-                               else self.robot.legs[g.restricted_by].name)))
-        return GaitOutput(cmd_v=v, cmd_omega=omega, v=rv, omega=romega, scale=scale,
-                          legs=tuple(legs), groups=tuple(groups),
-                          stability_margin=self.support_margin(),
-                          swing_count=sum(leg.phase is not Phase.SUPPORT for leg in self.legs),
-                          guard_active=cycle.guard_active)
+                g.name, g.leg_names, g.restricting,
+                None if swing_i is None else legs_now[swing_i].geometry.name, g.limit,
+                None if g.restricted_by is None else legs_now[g.restricted_by].geometry.name))
+        return GaitOutput(v, omega, rv, romega, scale, tuple(legs), tuple(groups),
+                          stability_margin(feet, (self.robot.cog_x, self.robot.cog_y)),
+                          swinging, cycle.guard_active)
