@@ -37,6 +37,7 @@ DOMAIN_ID = shifted_domain(74)
 SECOND_DOMAIN_ID = shifted_domain(75)
 FROZEN = 100     # [s] of sim time at the start (the first test never advances it)
 COMMAND_PERIOD_NS = 20_000_000   # [ns] of sim time between commands (gait period 30 ms)
+GAIT_PERIOD_NS = 30_000_000      # [ns] the gait period of config/chariot3.yaml
 
 
 class SimClock:
@@ -57,10 +58,21 @@ class SimClock:
         self._clock.publish(msg)
 
     def wait_running(self) -> None:
-        """Publish the time until the node has stepped on it (its timer fires once)."""
+        """
+        Publish the time until the node has stepped on it and its gait_state arrived.
+
+        The node builds gait_state only while it sees a subscriber: if its one timer step at
+        the first /clock came before it discovered the probe, the frozen time would never
+        step it again, so each second without an answer moves the time on by one gait
+        period (the tests then run with the time frozen where this left it).
+        """
         end = time.monotonic() + 20.0
+        k = 0
         while not self.probe.msgs['gait_state'] and time.monotonic() < end and \
                 self.node.alive():
+            k += 1
+            if k % 20 == 0:
+                self.t_ns += GAIT_PERIOD_NS
             self.tick()
             self.probe.spin(0.05)
         assert self.probe.msgs['gait_state'], 'the node never stepped:\n' + self.node.output()
