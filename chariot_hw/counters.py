@@ -44,10 +44,6 @@ class Counters:
     encoder_jumps: int = 0
     faults: int = 0
 
-    def as_dict(self) -> dict[str, int]:
-        """Return every counter by name."""
-        return dict(zip(COUNTER_NAMES, self.values(), strict=True))
-
     def values(self) -> tuple[int, ...]:
         """Return every counter, in ``COUNTER_NAMES`` order (cheap: the cycle's snapshot)."""
         values: tuple[int, ...] = _VALUES(self)

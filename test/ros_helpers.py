@@ -77,6 +77,11 @@ def shifted_domain(domain_id: int) -> int:
     return (domain_id + offset - 1) % 232 + 1
 
 
+def stamp_s(msg: Any) -> float:
+    """Return a message's header stamp in seconds."""
+    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+
+
 def dds_env(domain_id: int) -> dict[str, str]:
     """Return the DDS variables of a test process on ``domain_id``."""
     return {'FASTDDS_BUILTIN_TRANSPORTS': 'SHM', 'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',

@@ -25,18 +25,12 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
-from ros_helpers import environment, Probe, shifted_domain, spawn_node
+from ros_helpers import environment, Probe, shifted_domain, spawn_node, stamp_s
 
 DOMAIN_ID = shifted_domain(73)
 SIM_TIME = 10.0    # [s] of commanded motion
 RATE = 3.0         # sim time over wall time
-
-
-def stamp_s(msg: TwistStamped | Odometry) -> float:
-    """Return a message's header stamp in seconds."""
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 def test_gait_and_sim_nodes_walk_together(tmp_path: Path) -> None:

@@ -43,7 +43,7 @@ from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from ros_helpers import CONFIG, environment, Probe, shifted_domain, spawn_node
+from ros_helpers import CONFIG, environment, Probe, shifted_domain, spawn_node, stamp_s
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -69,11 +69,6 @@ SIM_TOPICS = {       # what sim_node publishes
     '/diagnostics': ['diagnostic_msgs/msg/DiagnosticArray'],
     '/clock': ['rosgraph_msgs/msg/Clock'],
 }
-
-
-def stamp_s(msg: Any) -> float:
-    """Return a message's header stamp in seconds."""
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 @dataclass

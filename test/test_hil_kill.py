@@ -27,11 +27,10 @@ from __future__ import annotations
 import math
 from pathlib import Path
 import signal
-from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
-from ros_helpers import environment, Probe, shifted_domain, spawn_node
+from ros_helpers import environment, Probe, shifted_domain, spawn_node, stamp_s
 
 DOMAIN_ID = shifted_domain(81)
 
@@ -40,11 +39,6 @@ def tilt_deg(msg: Odometry) -> float:
     """Return the angle [deg] between the body's z axis and the vertical."""
     q = msg.pose.pose.orientation
     return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (q.x * q.x + q.y * q.y)))))
-
-
-def stamp_s(msg: Any) -> float:
-    """Return a message's header stamp in seconds."""
-    return msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
 
 
 def test_gait_node_killed_mid_walk_body_stays_level(tmp_path: Path) -> None:
