@@ -149,6 +149,9 @@ def main() -> None:
     parser.add_argument('--cycles', type=int, default=10000)
     parser.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
     args = parser.parse_args()
+    # DDS stays on this machine (shared memory, localhost discovery), as make bench sets it
+    os.environ.setdefault('FASTDDS_BUILTIN_TRANSPORTS', 'SHM')
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     print(f'machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}')
     floor = empty_loop(args.cycles)
     loaded = bridge_under_load(args.cycles, args.domain)
