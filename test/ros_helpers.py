@@ -41,6 +41,7 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticArray
 from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import Parameter as ParameterMsg
 from rcl_interfaces.msg import SetParametersResult
 from rcl_interfaces.srv import SetParameters
@@ -274,6 +275,81 @@ class Probe:
         self.executor.spin_until_future_complete(future, timeout_sec=timeout)
         assert future.done(), 'set_parameters timed out'
         return list(future.result().results)
+
+
+@dataclass
+class Chain:
+    """
+    A robot process (sim_node or chariot-hil) and the gait node on sim time, with a probe.
+
+    ``got`` holds what the probe's extra subscriptions received (``odom`` always), in order.
+    """
+
+    robot: NodeProcess
+    gait: NodeProcess
+    probe: Probe
+    got: dict[str, list[Any]]
+
+    def alive(self) -> bool:
+        """Tell whether both processes still run."""
+        return self.robot.alive() and self.gait.alive()
+
+    def output(self) -> str:
+        """Return what both processes printed so far."""
+        return self.robot.output() + self.gait.output()
+
+    def sim_now(self) -> float:
+        """Return the sim time [s] of the newest odometry."""
+        return stamp_s(self.got['odom'][-1])
+
+    def drive_for(self, seconds: float, v: float, omega: float = 0.0) -> None:
+        """Publish (v, omega) until the odometry's sim time moved on by ``seconds``."""
+        t0 = self.sim_now()
+        while self.sim_now() - t0 < seconds:
+            self.probe.drive(v, omega, 0.1)
+            assert self.alive(), self.output()
+
+    def limited_between(self, t0: float, t1: float) -> list[Any]:
+        """Return the cmd_vel_limited messages stamped within [t0, t1] of sim time."""
+        return [r.msg for r in self.probe.msgs['cmd_vel_limited'] if t0 <= stamp_s(r.msg) <= t1]
+
+
+@contextmanager
+def robot_chain(domain_id: int, logs: Path, robot_module: str, *robot_args: str,
+                robot_params_file: Path | None = CONFIG,
+                subscriptions: dict[str, tuple[Any, Any]] | None = None,
+                timeout: float = 40.0) -> Iterator[Chain]:
+    """
+    Start ``robot_module`` and the gait node on sim time and a probe; yield once both are up.
+
+    Up: odometry, foot_targets and a message on every extra subscription (topic -> (type,
+    QoS)) arrived.  The processes are stopped and the probe closed on the way out.
+    """
+    robot = spawn_node(domain_id, logs / 'robot.log', '-p', 'use_sim_time:=true', *robot_args,
+                       params_file=robot_params_file, module=robot_module)
+    gait = spawn_node(domain_id, logs / 'gait.log', '-p', 'use_sim_time:=true')
+    probe = Probe(domain_id)
+    chain = Chain(robot, gait, probe, {'odom': []})
+    try:
+        wanted = {'odom': (Odometry, 100), **(subscriptions or {})}
+        with environment({'ROS_DOMAIN_ID': str(domain_id)}):
+            for topic, (kind, qos) in wanted.items():
+                chain.got.setdefault(topic, [])
+                probe.node.create_subscription(kind, topic, chain.got[topic].append, qos)
+        up = probe.wait_for(lambda: all(chain.got[t] for t in wanted)
+                            and bool(probe.msgs['foot_targets']) or not chain.alive(), timeout)
+        assert up and chain.alive(), chain.output()
+        yield chain
+    finally:
+        probe.close()
+        gait.stop()
+        robot.stop()
+
+
+def integral_v(limited: list[Any]) -> float:
+    """Return the integral [m] of cmd_vel_limited's linear.x over its stamps."""
+    return sum(a.twist.linear.x * (stamp_s(b) - stamp_s(a))
+               for a, b in zip(limited, limited[1:], strict=False))
 
 
 def wait_until_up(probe: Probe, node: NodeProcess, timeout: float = 20.0) -> None:

@@ -25,8 +25,7 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from nav_msgs.msg import Odometry
-from ros_helpers import environment, Probe, shifted_domain, spawn_node, stamp_s
+from ros_helpers import integral_v, robot_chain, shifted_domain, stamp_s
 
 DOMAIN_ID = shifted_domain(73)
 SIM_TIME = 10.0    # [s] of commanded motion
@@ -35,32 +34,18 @@ RATE = 3.0         # sim time over wall time
 
 def test_gait_and_sim_nodes_walk_together(tmp_path: Path) -> None:
     """The simulated robot follows cmd_vel through the gait node, over DDS."""
-    sim = spawn_node(DOMAIN_ID, tmp_path / 'sim.log', '-p', 'use_sim_time:=true', '-p',
-                     f'real_time_factor:={RATE}', params_file=None,
-                     module='chariot_ros.sim_node')
-    gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
-    probe = Probe(DOMAIN_ID)
-    odom: list[Odometry] = []
-    try:
-        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
-            probe.node.create_subscription(Odometry, 'odom', odom.append, 100)
-        up = probe.wait_for(lambda: bool(odom) and bool(probe.msgs['foot_targets'])
-                            or not (sim.alive() and gait.alive()), 40.0)
-        assert up and sim.alive() and gait.alive(), sim.output() + gait.output()
+    with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.sim_node', '-p',
+                     f'real_time_factor:={RATE}', robot_params_file=None) as chain:
+        odom, probe = chain.got['odom'], chain.probe
         probe.spin(0.5)
         start = odom[-1]
         probe.clear()
         t0 = stamp_s(start)
-        while stamp_s(odom[-1]) - t0 < SIM_TIME:
-            probe.drive(0.2, 0.0, 0.1)
-            assert sim.alive() and gait.alive(), sim.output() + gait.output()
+        chain.drive_for(SIM_TIME, 0.2)
         end = odom[-1]
-        limited = [r.msg for r in probe.msgs['cmd_vel_limited']]
-        limited = [m for m in limited if t0 <= stamp_s(m) <= stamp_s(end)]
+        limited = chain.limited_between(t0, stamp_s(end))
         assert len(limited) > 100, 'too few cmd_vel_limited messages'
-        travelled = 0.0
-        for a, b in zip(limited, limited[1:], strict=False):
-            travelled += a.twist.linear.x * (stamp_s(b) - stamp_s(a))
+        travelled = integral_v(limited)
         span = stamp_s(limited[-1]) - stamp_s(limited[0])
         assert 0.7 * 0.2 * SIM_TIME < travelled <= 0.2 * span + 1e-9   # never above the command
         moved = math.hypot(end.pose.pose.position.x - start.pose.pose.position.x,
@@ -68,9 +53,4 @@ def test_gait_and_sim_nodes_walk_together(tmp_path: Path) -> None:
         print(f'moved {moved:.3f} m, integral of cmd_vel_limited {travelled:.3f} m')
         assert abs(moved - travelled) <= 0.15 * travelled, (moved, travelled)
         assert all(abs(m.twist.linear.x) <= 0.2 + 1e-9 for m in limited)
-        phases = probe.msgs['gait_state']
-        assert phases, 'no gait_state'
-    finally:
-        probe.close()
-        gait.stop()
-        sim.stop()
+        assert probe.msgs['gait_state'], 'no gait_state'

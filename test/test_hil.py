@@ -39,11 +39,10 @@ from typing import Any
 
 import can
 from diagnostic_msgs.msg import DiagnosticStatus
-from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry
 import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile
-from ros_helpers import CONFIG, environment, Probe, shifted_domain, spawn_node, stamp_s
+from ros_helpers import CONFIG, integral_v, robot_chain, shifted_domain, stamp_s
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -328,26 +327,11 @@ def test_lockstep_physics_runs_on_when_the_loop_stops(bench: Bench) -> None:
 
 def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
     """The chain gait -> bridge -> CAN -> boards -> physics follows cmd_vel, over DDS."""
-    hil = spawn_node(DOMAIN_ID, tmp_path / 'hil.log', '-p', 'use_sim_time:=true',
-                     module='chariot_ros.hil_node')
-    gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
-    probe = Probe(DOMAIN_ID)
-    got: dict[str, list[Any]] = {'odom': [], 'wheel_odom': [], 'joint_states': [],
-                                 'robot_description': [], '/clock': []}
-    try:
-        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
-            node = probe.node
-            node.create_subscription(Odometry, 'odom', got['odom'].append, 100)
-            node.create_subscription(Odometry, 'wheel_odom', got['wheel_odom'].append, 100)
-            node.create_subscription(JointState, 'joint_states', got['joint_states'].append, 100)
-            node.create_subscription(Clock, '/clock', got['/clock'].append, 100)
-            node.create_subscription(
-                String, 'robot_description', got['robot_description'].append,
-                QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        up = probe.wait_for(lambda: bool(got['odom']) and bool(got['wheel_odom'])
-                            and bool(probe.msgs['foot_targets'])
-                            or not (hil.alive() and gait.alive()), 40.0)
-        assert up and hil.alive() and gait.alive(), hil.output() + gait.output()
+    latched = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.hil_node', subscriptions={
+            'wheel_odom': (Odometry, 100), 'joint_states': (JointState, 100),
+            '/clock': (Clock, 100), 'robot_description': (String, latched)}) as chain:
+        got, probe = chain.got, chain.probe
         probe.spin(0.5)
         # the topics of sim_node, each from one publisher; wheel odometry beside them
         pubs: dict[str, list[str]] = {}
@@ -364,16 +348,11 @@ def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
         start, wheel_start = got['odom'][-1], got['wheel_odom'][-1]
         probe.clear()
         t0 = stamp_s(start)
-        while stamp_s(got['odom'][-1]) - t0 < SIM_TIME:
-            probe.drive(0.2, 0.0, 0.1)
-            assert hil.alive() and gait.alive(), hil.output() + gait.output()
+        chain.drive_for(SIM_TIME, 0.2)
         end, wheel_end = got['odom'][-1], got['wheel_odom'][-1]
-        limited: list[TwistStamped] = [r.msg for r in probe.msgs['cmd_vel_limited']]
-        limited = [m for m in limited if t0 <= stamp_s(m) <= stamp_s(end)]
+        limited = chain.limited_between(t0, stamp_s(end))
         assert len(limited) > 100, 'too few cmd_vel_limited messages'
-        travelled = 0.0
-        for a, b in zip(limited, limited[1:], strict=False):
-            travelled += a.twist.linear.x * (stamp_s(b) - stamp_s(a))
+        travelled = integral_v(limited)
         assert 0.7 * 0.2 * SIM_TIME < travelled <= 0.2 * SIM_TIME + 0.05
         moved = math.hypot(end.pose.pose.position.x - start.pose.pose.position.x,
                            end.pose.pose.position.y - start.pose.pose.position.y)
@@ -394,7 +373,3 @@ def test_gait_and_chariot_hil_walk_together(tmp_path: Path) -> None:
         assert moved == pytest.approx(travelled, rel=0.15), bridge.message
         assert bridge.level == DiagnosticStatus.OK, bridge.message   # never left ACTIVE
         assert physics.level == DiagnosticStatus.OK, physics.message
-    finally:
-        probe.close()
-        gait.stop()
-        hil.stop()

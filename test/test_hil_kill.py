@@ -30,7 +30,7 @@ import signal
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
-from ros_helpers import environment, Probe, shifted_domain, spawn_node, stamp_s
+from ros_helpers import robot_chain, shifted_domain, stamp_s
 
 DOMAIN_ID = shifted_domain(81)
 
@@ -42,33 +42,23 @@ def tilt_deg(msg: Odometry) -> float:
 
 
 def test_gait_node_killed_mid_walk_body_stays_level(tmp_path: Path) -> None:
-    hil = spawn_node(DOMAIN_ID, tmp_path / 'hil.log', '-p', 'use_sim_time:=true',
-                     module='chariot_ros.hil_node')
-    gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
-    probe = Probe(DOMAIN_ID)
-    odom: list[Odometry] = []
-    try:
-        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
-            probe.node.create_subscription(Odometry, 'odom', odom.append, 100)
-        up = probe.wait_for(lambda: bool(odom) and bool(probe.msgs['foot_targets'])
-                            or not (hil.alive() and gait.alive()), 40.0)
-        assert up and hil.alive() and gait.alive(), hil.output() + gait.output()
+    with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.hil_node') as chain:
+        odom, probe, gait = chain.got['odom'], chain.probe, chain.gait
         probe.clear()
-        deadline = stamp_s(odom[-1]) + 20.0
+        deadline = chain.sim_now() + 20.0
         while not any(r.msg.twist.linear.x > 0.0 for r in probe.msgs['cmd_vel_limited']) \
-                and stamp_s(odom[-1]) < deadline:     # the gait node hears cmd_vel
+                and chain.sim_now() < deadline:     # the gait node hears cmd_vel
             probe.drive(0.2, 0.0, 0.1)
-        t0 = stamp_s(odom[-1])
-        while stamp_s(odom[-1]) - t0 < 3.0:           # walk 3 s of sim time
-            probe.drive(0.2, 0.0, 0.1)
+        t0 = chain.sim_now()
+        chain.drive_for(3.0, 0.2)                     # walk 3 s of sim time
         start = next(m for m in odom if stamp_s(m) >= t0).pose.pose.position
         here = odom[-1].pose.pose.position
         moved = math.hypot(here.x - start.x, here.y - start.y)
         gait.popen.send_signal(signal.SIGKILL)        # mid-stride, no goodbye
         gait.popen.wait(timeout=10.0)
-        t_kill = stamp_s(odom[-1])
+        t_kill = chain.sim_now()
         probe.clear()
-        while stamp_s(odom[-1]) - t_kill < 15.0 and hil.alive():
+        while chain.sim_now() - t_kill < 15.0 and chain.robot.alive():
             probe.spin(0.1)
         after = [m for m in odom if stamp_s(m) >= t_kill]
         worst = max(tilt_deg(m) for m in after)
@@ -80,11 +70,7 @@ def test_gait_node_killed_mid_walk_body_stays_level(tmp_path: Path) -> None:
               f'final {tilt_deg(after[-1]):.2f} deg (walking {moved:.2f} m: {walking:.2f} deg); '
               'bridge: '
               f'{errors[-1].message if errors else statuses[-1].message}')
-        assert hil.alive(), hil.output()
+        assert chain.robot.alive(), chain.robot.output()
         assert moved > 0.3, 'the robot did not walk before the kill'
         assert errors and 'stale' in errors[-1].message and 'hold' in errors[-1].message
         assert worst < 5.0
-    finally:
-        probe.close()
-        gait.stop()
-        hil.stop()
