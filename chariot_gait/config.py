@@ -310,43 +310,54 @@ GAIT_OPTIONS = ('lift_rule', 'landing_candidates', 'landing_inset', 'landing_shi
                 'blend_run')
 
 
-def _option(params: Mapping[str, Any], name: str, key: str) -> Any:
-    """
-    Return option ``key`` of gait ``name``: its block's value (checked), else its default.
+_REQUIRED = object()     # a per-gait key without a default
 
-    The default is the gait's own spec where the schema has one (``free_va.*``), else the
-    :class:`GaitParams` field's (the paper's rule and swing).
+
+def _per_gait(params: Mapping[str, Any], name: str, key: str, template: str,
+              otherwise: Any = _REQUIRED) -> Any:
     """
-    spec = _SPECS.get(f'{name}.{key}') or _SPECS[f'free_va.{key}']
+    Return the per-gait key ``<name>.<key>``: the file's value, else the default, one rule.
+
+    A value in the file is checked by the gait's own spec, or by ``template`` (the spec of the
+    same key elsewhere) when the schema has none for this gait.  Absent, the gait's own spec
+    default applies (the value the gait node declares), else ``otherwise`` (required when
+    that is not given).
+    """
+    own = _SPECS.get(f'{name}.{key}')
     if _present(params, f'{name}.{key}'):
-        return spec.check(get(params, f'{name}.{key}'))
-    if f'{name}.{key}' in _SPECS:
-        return spec.default
-    return _FIELD_DEFAULTS[key]
+        return (own or _SPECS[template]).check(get(params, f'{name}.{key}'))
+    if own is not None:
+        return own.default
+    require(otherwise is not _REQUIRED, f'missing parameter {name}.{key}')
+    return otherwise
 
 
 def gait_from_params(params: Mapping[str, Any], name: str,
                      robot: RobotGeometry) -> GaitParams:
-    """Build the :class:`GaitParams` of gait ``name`` from the ``gait`` node parameters."""
-    spec_of = {key: f'{name}.{key}' if f'{name}.{key}' in _SPECS else f'free.{key}'
-               for key in ('groups', 'restrict_always')}
-    require(_present(params, f'{name}.groups') or f'{name}.groups' in _SPECS,
-            f'missing parameter {name}.groups')
-    halt = (_value(params, f'{name}.halt_remedy', 'halt_remedy')
-            if _present(params, f'{name}.halt_remedy') else _value(params, 'halt_remedy'))
+    """
+    Build the :class:`GaitParams` of gait ``name`` from the ``gait`` node parameters.
+
+    Every per-gait key follows one rule (:func:`_per_gait`): the file's value, else the
+    gait's spec default (what the gait node declares), else for a gait the schema does not
+    know: ``groups`` required, ``restrict_always`` False, ``halt_remedy`` the shared one, the
+    options of the velocity-aware rule and the blended swing the paper's rule and swing.
+    """
+    groups = _per_gait(params, name, 'groups', 'free.groups')
     gait = GaitParams(
         name=name,
-        groups=_groups(_value(params, f'{name}.groups', spec_of['groups']), f'{name}.groups'),
-        restrict_always=_value(params, f'{name}.restrict_always', spec_of['restrict_always'])
-        if _present(params, f'{name}.restrict_always') else False,
+        groups=_groups(groups, f'{name}.groups'),
+        restrict_always=_per_gait(params, name, 'restrict_always', 'free.restrict_always',
+                                  False),
         period=_value(params, 'gait_period'),
         t_cr=_value(params, 't_cr'),
         lift_rule_speed=_value(params, 'lift_rule_speed'),
         workspace_guard=_value(params, 'workspace_guard'),
-        halt_remedy=halt,
+        halt_remedy=_per_gait(params, name, 'halt_remedy', 'halt_remedy',
+                              _value(params, 'halt_remedy')),
         halt_speed_ratio=_value(params, 'halt_speed_ratio'),
         land_early_stroke=_value(params, 'land_early_stroke'),
-        **{key: _option(params, name, key) for key in GAIT_OPTIONS})
+        **{key: _per_gait(params, name, key, f'free_va.{key}', _FIELD_DEFAULTS[key])
+           for key in GAIT_OPTIONS})
     gait.check_legs(robot)
     return gait
 

@@ -27,13 +27,13 @@ from pathlib import Path
 
 import pytest
 
-from chariot_gait.config import GAIT_PARAMETERS
+from chariot_gait.config import config_from_document, GAIT_PARAMETERS
 from chariot_hw.config import HW_PARAMETERS
 from chariot_model.geometry import ROBOT_PARAMETERS
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
 from chariot_model.schema import check_values, flatten, ParamSpec
 from chariot_model.validation import ConfigError
-from chariot_ros.params import NODE_PARAMETERS
+from chariot_ros.params import build_config, NODE_PARAMETERS
 from chariot_sim.params import SIM_PARAMETERS
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
@@ -86,3 +86,25 @@ def test_unknown_and_mistyped_names_are_rejected() -> None:
     with pytest.raises(ConfigError, match='terrain must be one of flat, rough'):
         check_values(SIM_PARAMETERS, {'terrain': 'lava'}, 'sim')
     assert check_values(SIM_PARAMETERS, {'rough_size': 16})['rough_size'] == 16.0
+
+
+@pytest.mark.parametrize('gait', ['free', 'creep', 'free_va'])
+def test_a_partial_gait_block_loads_as_the_node_declares_it(gait: str) -> None:
+    """
+    A file whose gait block names only its groups gives the gait the node would declare.
+
+    One rule for every per-gait key: what the file leaves out takes the schema's default for
+    that gait, in the ROS-free loader as in the gait node (its declared parameters).
+    """
+    doc = read_parameter_file(CONFIG)
+    section = dict(node_section(doc, 'gait'))
+    section[gait] = {'groups': section[gait]['groups']}
+    section['gait_type'] = gait
+    loaded = config_from_document({SHARED: {'ros__parameters': node_section(doc, SHARED)},
+                                   'gait': {'ros__parameters': section}}).gait(gait)
+    declared = {s.name: s.default for s in (*ROBOT_PARAMETERS, *GAIT_PARAMETERS,
+                                            *NODE_PARAMETERS)}
+    declared['gait_type'] = gait
+    assert loaded == build_config(declared).gait
+    if gait == 'creep':
+        assert loaded.restrict_always and loaded.halt_remedy == 'none'
