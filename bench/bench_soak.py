@@ -50,6 +50,33 @@ def rss_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 
 
+class JoystickCommand:
+    """
+    The soak's random command: a new goal every 2-6 s, one in five a stop, ramped.
+
+    v in [-0.3, 0.4] m/s, omega in [-0.4, 0.4] rad/s, approached at ``RAMP`` like a thumb
+    stick; :meth:`step` advances it by ``dt`` [s] at sim time ``t`` and returns (v, omega).
+    """
+
+    def __init__(self, rng: random.Random) -> None:
+        """Start at rest; draws come from ``rng``."""
+        self.rng = rng
+        self.v = self.omega = self.goal_v = self.goal_w = 0.0
+        self.next_change = 0.0
+
+    def step(self, t: float, dt: float) -> tuple[float, float]:
+        """Return the command at sim time ``t``, ``dt`` after the previous call."""
+        rng = self.rng
+        if t >= self.next_change:
+            self.next_change = t + rng.uniform(2.0, 6.0)
+            stop = rng.random() < 0.2
+            self.goal_v = 0.0 if stop else rng.uniform(-0.3, 0.4)
+            self.goal_w = 0.0 if stop else rng.uniform(-0.4, 0.4)
+        self.v += max(-RAMP * dt, min(RAMP * dt, self.goal_v - self.v))
+        self.omega += max(-RAMP * dt, min(RAMP * dt, self.goal_w - self.omega))
+        return self.v, self.omega
+
+
 def main() -> None:
     """Run the soak and print its figures."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
@@ -63,8 +90,7 @@ def main() -> None:
     names = list(robot.leg_names)
     per_cycle = round(GAIT_PERIOD / ctrl.config.control_period)
     steps = round(ctrl.config.control_period / sim.params.physics_dt)
-    v = omega = goal_v = goal_w = 0.0
-    next_change = 0.0
+    command = JoystickCommand(rng)
     dead = Pose2D(0.0, 0.0, 0.0)
     start = sim.base()
     x0, y0, yaw0 = start.position[0], start.position[1], start.yaw
@@ -74,14 +100,7 @@ def main() -> None:
     try:
         total = round(args.minutes * 60.0 / GAIT_PERIOD)
         for k in range(total):
-            t = k * GAIT_PERIOD
-            if t >= next_change:
-                next_change = t + rng.uniform(2.0, 6.0)
-                stop = rng.random() < 0.2
-                goal_v = 0.0 if stop else rng.uniform(-0.3, 0.4)
-                goal_w = 0.0 if stop else rng.uniform(-0.4, 0.4)
-            v += max(-RAMP * GAIT_PERIOD, min(RAMP * GAIT_PERIOD, goal_v - v))
-            omega += max(-RAMP * GAIT_PERIOD, min(RAMP * GAIT_PERIOD, goal_w - omega))
+            v, omega = command.step(k * GAIT_PERIOD, GAIT_PERIOD)
             out = chain.gait.step(v, omega, GAIT_PERIOD)
             dead = dead.integrate(out.v, out.omega, GAIT_PERIOD)
             path += abs(out.v) * GAIT_PERIOD
