@@ -44,6 +44,7 @@ from typing import Any
 
 from bench_gait_node import memory_kib
 from bench_soak import JoystickCommand
+from diagnostic_msgs.msg import DiagnosticStatus
 
 from chariot_model.odometry import Pose2D
 
@@ -130,7 +131,7 @@ class Watch:
     def on_diagnostics(self, msg: Any) -> None:
         """Count the bridge's ERROR statuses."""
         for status in msg.status:
-            if status.name == BRIDGE_STATUS and status.level == 2:
+            if status.name == BRIDGE_STATUS and status.level == DiagnosticStatus.ERROR:
                 self.errors += 1
                 self.last_error = status.message
 
@@ -156,7 +157,7 @@ def main() -> int:
     parser.add_argument('--minutes', type=float, default=3.0,
                         help='sim minutes (3 in make bench; the soak of issue 10: 30)')
     parser.add_argument('--seed', type=int, default=1)
-    parser.add_argument('--domain', type=int, default=89, help='ROS_DOMAIN_ID')
+    parser.add_argument('--domain', type=int, default=33, help='ROS_DOMAIN_ID')
     args = parser.parse_args()
     os.environ.update({'FASTDDS_BUILTIN_TRANSPORTS': 'SHM',
                        'ROS_AUTOMATIC_DISCOVERY_RANGE': 'LOCALHOST',
