@@ -61,6 +61,10 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('control_period', 0.005, '[s] period of the control loop', 0.001, 0.05, RO),
     ParamSpec('sched_priority', 80,
               'SCHED_FIFO priority of the control thread (0: do not ask)', 0, 99, RO),
+    ParamSpec('loop_process', True,
+              'run the control loop in a process of its own (shared memory with the node, '
+              'away from the rclpy GIL) that opens the bus; false: a thread of the node '
+              '(chariot-hil, tests with a virtual bus in the node process)', read_only=RO),
     ParamSpec('board_names', ['fl', 'fr', 'hl', 'hr', WHEEL_BOARD],
               'one board per leg (named like the leg) and one named "wheels"', read_only=RO),
     ParamSpec('board_ids', [1, 2, 3, 4, 5],
@@ -137,6 +141,7 @@ class HwConfig:
     autostart: bool = _default('autostart')
     control_period: float = _default('control_period')
     sched_priority: int = _default('sched_priority')
+    loop_process: bool = _default('loop_process')
     board_timeout: float = _default('board_timeout')
     heartbeat_period: float = _default('heartbeat_period')
     configure_timeout: float = _default('configure_timeout')

@@ -42,6 +42,11 @@ class LoopStats:
     realtime: bool = False           # SCHED_FIFO granted
     lateness: list[float] = field(default_factory=list)   # [s] when recording
 
+    def clear(self) -> None:
+        """Zero the figures in place, keeping :attr:`realtime` (the loop runs on)."""
+        self.cycles, self.overruns, self.late_max, self.late_sum = 0, 0, 0.0, 0.0
+        self.lateness.clear()
+
     @property
     def late_mean(self) -> float:
         """Mean wake-up lateness [s]."""

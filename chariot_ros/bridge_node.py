@@ -18,13 +18,21 @@ The hardware bridge ``hw_bridge``: the sim node's topics, served by the real joi
 
 A lifecycle node (managed like ros2/demos ``lifecycle_py/talker.py``); the control loop and
 all fault logic live in the ROS-free :class:`chariot_hw.controller.Controller`, run every
-``control_period`` by :class:`chariot_hw.loop.ControlLoop` in a thread of its own.
+``control_period`` by :class:`chariot_hw.loop.ControlLoop`.  With ``loop_process`` (the
+robot's default) the two run in a control process of their own that opens the bus
+(:mod:`chariot_hw.loop_process`: shared memory, away from this process's GIL; the foot targets
+are validated here); without it, in a thread of this node (chariot-hil, which also sets the
+timebase, and tests whose virtual bus lives in this process).
 
 - configure: open the bus (``can_interface``, ``can_channel``) and wait for every board's
-  heartbeat (failure names the silent boards)
-- activate: enable the drivers and start the control thread
-- deactivate: stop the thread, send zero torque once with the drivers disabled
-- cleanup / shutdown: close the bus
+  heartbeat (failure names the silent boards); in the control process with ``loop_process``
+- activate: enable the drivers and start the control loop
+- deactivate: stop the loop, send zero torque once with the drivers disabled
+- cleanup / shutdown: close the bus (and stop the control process)
+
+A control process that dies is reported at once as ERROR on /diagnostics (the boards zero
+their torques after their own ``board_timeout``); a control process whose node dies sends
+zero torque with the drivers disabled and exits.
 
 Topics, as :mod:`chariot_ros.sim_node`: ``foot_targets`` (trajectory_msgs/
 MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in;
@@ -62,7 +70,8 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
 from chariot_hw.controller import Controller, Mode, Snapshot
 from chariot_hw.intake import Verdict
-from chariot_hw.loop import ControlLoop
+from chariot_hw.loop import ControlLoop, LoopStats
+from chariot_hw.loop_process import BusFactory, ControlProcessError, open_bus, ProcessController
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.schema import nest
@@ -74,13 +83,6 @@ from chariot_ros.process import ros_process
 NODE_NAME = 'hw_bridge'
 WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
-BusFactory = Callable[[HwConfig], can.BusABC]
-
-
-def open_bus(config: HwConfig) -> can.BusABC:
-    """Open the configured python-can bus (socketcan on the robot, virtual in tests)."""
-    return can.Bus(interface=config.can_interface, channel=config.can_channel,
-                   receive_own_messages=False)
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -91,7 +93,12 @@ class BridgeNode(LifecycleNode):
     """The ``hw_bridge`` lifecycle node (see the module docstring)."""
 
     def __init__(self, bus_factory: BusFactory = open_bus, **kwargs: Any) -> None:
-        """Declare and validate the parameters; configure + activate with ``autostart``."""
+        """
+        Declare and validate the parameters; configure + activate with ``autostart``.
+
+        With ``loop_process`` the control process calls ``bus_factory``: a module-level
+        function (pickled), e.g. :func:`chariot_hw.loop_process.emulated_bus` for benches.
+        """
         super().__init__(NODE_NAME, **kwargs)
         self._hw_clock: Callable[[], float] = time.monotonic      # see set_timebase
         self._loop_sleep: Callable[[float], None] = time.sleep
@@ -102,8 +109,9 @@ class BridgeNode(LifecycleNode):
         self.frames = frames_from_params(values)
         self._bus_factory = bus_factory
         self.bus: can.BusABC | None = None
-        self.controller: Controller | None = None
-        self.loop: ControlLoop | None = None
+        self.controller: Controller | ProcessController | None = None
+        self.loop: ControlLoop | None = None          # the thread's loop (not loop_process)
+        self.loop_process = self.config.loop_process
         self._active = False
         self._pub_joints: Any = None
         self._pub_odom: Any = None
@@ -139,6 +147,10 @@ class BridgeNode(LifecycleNode):
             raise RuntimeError('set_timebase: the bridge is already configured')
         self._hw_clock = clock
         self._loop_sleep = loop_sleep
+        if self.loop_process:
+            self.get_logger().info('loop_process off: the control loop runs on this '
+                                   "process's timebase, in a thread")
+            self.loop_process = False
 
     # -- lifecycle -------------------------------------------------------------------------
 
@@ -147,40 +159,71 @@ class BridgeNode(LifecycleNode):
         cfg = self.config
         log = self.get_logger()
         try:
-            self.bus = self._bus_factory(cfg)
-            self.controller = Controller(self.bus, self._hw_clock, cfg, self.robot)
-            self.controller.on_level_change = self._diag_now.trigger
-        except (can.CanError, OSError, ValueError) as exc:
+            missing = self._open_process() if self.loop_process else self._open_thread()
+        except (can.CanError, OSError, ValueError, ControlProcessError) as exc:
             log.error(f'cannot open CAN {cfg.can_interface}:{cfg.can_channel}: {exc}')
             self._close_bus()
+            self.controller = None
             self._status = f'configure failed: {exc}'
             return TransitionCallbackReturn.FAILURE
-        missing = self.controller.wait_for_boards(cfg.configure_timeout, time.sleep)
         if missing:
             log.error(f'boards not answering within {cfg.configure_timeout} s on '
                       f'{cfg.can_interface}:{cfg.can_channel}: {", ".join(missing)}')
             self._close_bus()
+            self.controller = None
             self._status = f'configure failed: no heartbeat from {", ".join(missing)}'
             return TransitionCallbackReturn.FAILURE
-        # The control thread needs the GIL within a fraction of its period (default 5 ms).
-        self._switch_interval = sys.getswitchinterval()
-        sys.setswitchinterval(min(self._switch_interval, SWITCH_INTERVAL))
-        self.loop = ControlLoop(self.controller.step, cfg.control_period, cfg.sched_priority,
-                                log=log.info, clock=self._hw_clock, sleep=self._loop_sleep)
+        if not self.loop_process:
+            assert isinstance(self.controller, Controller)
+            # The control thread needs the GIL within a fraction of its period (default 5 ms).
+            self._switch_interval = sys.getswitchinterval()
+            sys.setswitchinterval(min(self._switch_interval, SWITCH_INTERVAL))
+            self.loop = ControlLoop(self.controller.step, cfg.control_period,
+                                    cfg.sched_priority, log=log.info, clock=self._hw_clock,
+                                    sleep=self._loop_sleep)
         self._pub_joints = self.create_lifecycle_publisher(JointState, 'joint_states', 10)
         self._pub_odom = self.create_lifecycle_publisher(OdometryMsg, 'odom', 10)
         self._tf = OdomTf(self, self.frames, self.create_lifecycle_publisher)
         self._timer = self.create_timer(cfg.publish_period, self._publish)
+        where = (f'control process {self.controller.pid}'
+                 if isinstance(self.controller, ProcessController) else 'control thread')
         log.info(f'configured: {len(cfg.boards)} boards on {cfg.can_interface}:'
-                 f'{cfg.can_channel} ({self.controller.protocol.path.name})')
+                 f'{cfg.can_channel} ({self._protocol_name()}; {where})')
         self._status = 'configured'
         return TransitionCallbackReturn.SUCCESS
 
+    def _open_thread(self) -> list[str]:
+        """Open the bus here; return the boards that sent no heartbeat."""
+        cfg = self.config
+        self.bus = self._bus_factory(cfg)
+        controller = Controller(self.bus, self._hw_clock, cfg, self.robot)
+        controller.on_level_change = self._diag_now.trigger
+        self.controller = controller
+        return controller.wait_for_boards(cfg.configure_timeout, time.sleep)
+
+    def _open_process(self) -> list[str]:
+        """Start the control process, which opens the bus; return the silent boards."""
+        controller = ProcessController(self.config, self.robot, self._bus_factory,
+                                       self._hw_clock, log=self.get_logger().info)
+        controller.on_level_change = self._diag_now.trigger
+        self.controller = controller
+        missing = controller.start()
+        if missing:
+            controller.close()
+        return missing
+
+    def _protocol_name(self) -> str:
+        ctrl = self.controller
+        if isinstance(ctrl, ProcessController):
+            return ctrl.protocol_name
+        return ctrl.protocol.path.name if ctrl is not None else ''
+
     def on_activate(self, state: State) -> TransitionCallbackReturn:
-        """Enable the drivers and start the control thread."""
-        assert self.controller is not None and self.loop is not None
+        """Enable the drivers and start the control loop."""
+        assert self.controller is not None
         self.controller.enable()
-        self.loop.start()
+        if self.loop is not None:
+            self.loop.start()
         self._active = True
         self._status = 'active'
         self.get_logger().info('active: motors enabled')
@@ -220,6 +263,8 @@ class BridgeNode(LifecycleNode):
             self.controller.disable()
 
     def _teardown(self) -> None:
+        if isinstance(self.controller, ProcessController):
+            self.controller.close()
         if self._timer is not None:
             self.destroy_timer(self._timer)
             self._timer = None
@@ -252,7 +297,10 @@ class BridgeNode(LifecycleNode):
         if ctrl is None:
             return
         if not msg.points:
-            ctrl.intake.reject('foot_targets without a point')
+            if isinstance(ctrl, ProcessController):
+                ctrl.reject('foot_targets without a point')
+            else:
+                ctrl.intake.reject('foot_targets without a point')
             return
         point = msg.points[0]
         positions = [(t.translation.x, t.translation.y, t.translation.z)
@@ -343,7 +391,10 @@ class BridgeNode(LifecycleNode):
         status = DiagnosticStatus(name=f'{NODE_NAME}: bridge',
                                   hardware_id=f'{cfg.can_interface}:{cfg.can_channel}')
         status.level = bytes([snap.level])
-        if snap.mode is Mode.SAFE:
+        ctrl = self.controller
+        if isinstance(ctrl, ProcessController) and ctrl.failure:
+            status.message = f'CONTROL PROCESS DIED: {ctrl.failure}'
+        elif snap.mode is Mode.SAFE:
             kind = snap.safe_kind.value if snap.safe_kind is not None else 'damping'
             status.message = f'SAFE STATE ({kind}, latched; ~/reset): {snap.reason}'
         elif not self._active:
@@ -352,7 +403,7 @@ class BridgeNode(LifecycleNode):
             status.message = 'active, holding: waiting for foot_targets'
         else:
             status.message = 'active'
-        stats = self.loop.stats if self.loop is not None else None
+        stats = self._loop_stats()
         values = {'mode': snap.mode.value, 'reason': snap.reason, 'bus_state': snap.bus_state,
                   'lifecycle': self._status,
                   'safe_state': snap.safe_kind.name.lower() if snap.safe_kind else '',
@@ -364,8 +415,17 @@ class BridgeNode(LifecycleNode):
                            'loop_late_max_ms': f'{stats.late_max * 1e3:.3f}',
                            'loop_late_mean_ms': f'{stats.late_mean * 1e3:.3f}',
                            'sched_fifo': str(stats.realtime)})
+        values['loop_process'] = str(isinstance(ctrl, ProcessController))
+        if isinstance(ctrl, ProcessController):
+            values['control_pid'] = str(ctrl.pid)
         status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
         return status
+
+    def _loop_stats(self) -> LoopStats | None:
+        """Return the control loop's cadence (from the control process with loop_process)."""
+        if isinstance(self.controller, ProcessController):
+            return self.controller.stats
+        return self.loop.stats if self.loop is not None else None
 
     def _board_statuses(self, snap: Snapshot) -> list[DiagnosticStatus]:
         out = []

@@ -240,10 +240,13 @@ def bridge_overrides(channel: str = CAN_CHANNEL) -> list[Parameter]:
     Return the bridge parameters chariot-hil forces: the virtual bus, no autostart yet.
 
     The bridge's TF is off: its wheel odometry goes to ``wheel_odom``, and ``sim`` broadcasts
-    the ground truth as ``odom`` -> ``base_link`` (one parent per frame on /tf).
+    the ground truth as ``odom`` -> ``base_link`` (one parent per frame on /tf).  The control
+    loop is a thread of this process (``loop_process`` off): the emulated boards' virtual bus
+    is this process's.
     """
     return [Parameter('can_interface', value='virtual'), Parameter('can_channel', value=channel),
-            Parameter('autostart', value=False), Parameter('enable_odom_tf', value=False)]
+            Parameter('autostart', value=False), Parameter('enable_odom_tf', value=False),
+            Parameter('loop_process', value=False)]
 
 
 def start_bridge(bridge: BridgeNode) -> bool:

@@ -155,6 +155,7 @@
     autostart: false             # configure + activate at start-up (chariot-hil: true)
     control_period: 0.005        # [s] control loop (own thread, absolute deadlines)
     sched_priority: 80           # SCHED_FIFO priority of the control thread (0: do not ask)
+    loop_process: true           # control loop in a process of its own (false: node thread)
     board_names: [fl, fr, hl, hr, wheels]   # one board per leg, one for the two wheels
     board_ids: [1, 2, 3, 4, 5]
     board_timeout: 0.02          # [s] firmware: zero torque without valid commands this long

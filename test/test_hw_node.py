@@ -86,6 +86,7 @@ class Harness:
         values = {'can_interface': 'virtual', 'can_channel': self.channel,
                   'configure_timeout': 0.3, 'sched_priority': 0, 'autostart': False,
                   'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, 'target_timeout': 0.4,
+                  'loop_process': False,     # the emulator's virtual bus is this process's
                   **params}
         self.node = BridgeNode(context=self.context, parameter_overrides=[
             Parameter(k, value=v) for k, v in values.items()])
