@@ -51,6 +51,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 import itertools
+import math
 import multiprocessing
 from multiprocessing.connection import Connection, wait
 import os
@@ -80,7 +81,8 @@ BusFactory = Callable[[HwConfig], can.BusABC]
 START_TIMEOUT = 30.0            # [s] for the spawned interpreter to import and open the bus
 COMMAND_TIMEOUT = 2.0           # [s] for enable / disable / stop to be taken
 SWITCH_INTERVAL = 0.0005        # [s] GIL switch interval in the control process
-EMULATED_BOARD_TIMEOUT = 0.2    # [s] the emulated boards' watchdog (shares the GIL)
+EMULATED_BOARD_TIMEOUT = 0.2    # [s] the emulated boards' watchdog (stepped by the reader)
+EMULATOR_STEP = 0.001           # [s] the emulated boards step at most this often
 # the counters the intake keeps (the node's side); the others come from the control process
 INTAKE_COUNTERS = frozenset(('targets_accepted', 'targets_clamped', 'targets_rejected',
                              'targets_rejected_speed', 'targets_rejected_distance',
@@ -102,21 +104,62 @@ def default_robot() -> RobotGeometry:
     return robot_from_params(nest({spec.name: spec.default for spec in ROBOT_PARAMETERS}))
 
 
+class EmulatedBus(can.BusABC):
+    """
+    A virtual bus with emulated boards behind it that step in the reader's thread.
+
+    The boards (:class:`chariot_hw.emulator.BoardEmulator` around a
+    :class:`~chariot_hw.emulator.SimplePlant`) have no thread of their own: when a read finds
+    nothing and a frame was sent since they last stepped (or that was :data:`EMULATOR_STEP`
+    ago or more), they step (answer the commands, watchdog, heartbeats) and the read is tried
+    again.  So each cycle's reads get the answers to the previous cycle's commands, and the
+    boards add no thread to the process of the loop whose lateness a bench measures.
+    """
+
+    def __init__(self, config: HwConfig, **kwargs: Any) -> None:
+        """Put the boards of ``config`` on its (virtual) channel, at the default robot's home."""
+        super().__init__(channel=config.can_channel, **kwargs)
+        robot = default_robot()
+        home = home_pose(robot, robot_kinematics(robot))
+        self._boards_bus = can.Bus(interface='virtual', channel=config.can_channel)
+        self._bus = can.Bus(interface='virtual', channel=config.can_channel)
+        self.emulator = BoardEmulator(self._boards_bus, time.monotonic,
+                                      replace(config, board_timeout=EMULATED_BOARD_TIMEOUT),
+                                      SimplePlant(dict(home)), home)
+        self._stepped = -math.inf
+        self._sent = False
+
+    def _recv_internal(self, timeout: float | None) -> tuple[can.Message | None, bool]:
+        msg = self._bus.recv(timeout=0.0)
+        if msg is None:
+            now = time.monotonic()
+            if self._sent or now - self._stepped >= EMULATOR_STEP:
+                self._stepped, self._sent = now, False
+                self.emulator.step()
+                msg = self._bus.recv(timeout=0.0)
+        return msg, False
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Send a frame to the boards."""
+        self._bus.send(msg, timeout=timeout)
+        self._sent = True
+
+    def shutdown(self) -> None:
+        """Close both ends."""
+        self._bus.shutdown()
+        self._boards_bus.shutdown()
+        super().shutdown()
+
+
 def emulated_bus(config: HwConfig) -> can.BusABC:
     """
     Open a virtual bus with emulated boards behind it, in this process (benches, tests).
 
     A python-can virtual bus only reaches the same process, so the boards run beside the
-    loop in the control process; their watchdog gets :data:`EMULATED_BOARD_TIMEOUT`.
+    loop (in the control process with ``loop_process``; :class:`EmulatedBus`); their watchdog
+    gets :data:`EMULATED_BOARD_TIMEOUT`.
     """
-    robot = default_robot()
-    home = home_pose(robot, robot_kinematics(robot))
-    boards = can.Bus(interface='virtual', channel=config.can_channel)
-    emulator = BoardEmulator(boards, time.monotonic,
-                             replace(config, board_timeout=EMULATED_BOARD_TIMEOUT),
-                             SimplePlant(dict(home)), home)
-    emulator.start()
-    return can.Bus(interface='virtual', channel=config.can_channel)
+    return EmulatedBus(config)
 
 
 # -- the control process ---------------------------------------------------------------------
