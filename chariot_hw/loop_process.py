@@ -145,7 +145,8 @@ class EmulatedBus(can.BusABC):
         self._sent = True
 
     def shutdown(self) -> None:
-        """Close both ends."""
+        """Let the boards take the frames sent last, then close both ends."""
+        self.emulator.step()
         self._bus.shutdown()
         self._boards_bus.shutdown()
         super().shutdown()
@@ -274,6 +275,23 @@ def control_process_main(commands: Connection, events: Connection, args: Process
     """Entry point of the control process (see the module docstring)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     sys.setswitchinterval(SWITCH_INTERVAL)
+    run_control(commands, events, args, on_start=_stop_on_sigterm)
+
+
+def _stop_on_sigterm(process: ControlProcess) -> None:
+    def on_term(signum: int, frame: FrameType | None) -> None:
+        process.stop('SIGTERM')
+    signal.signal(signal.SIGTERM, on_term)
+
+
+def run_control(commands: Connection, events: Connection, args: ProcessArgs,
+                on_start: Callable[[ControlProcess], None] | None = None) -> None:
+    """
+    Open the bus, report the boards, run the loop until stopped; leave the drivers disabled.
+
+    The body of :func:`control_process_main` (without its signal handlers), callable in a
+    thread by tests.
+    """
     cfg = args.config
     exchange = Exchange.attach(args.shm_name, Shape.of(cfg, len(args.robot.legs)))
     bus: can.BusABC | None = None
@@ -289,10 +307,8 @@ def control_process_main(commands: Connection, events: Connection, args: Process
         if missing:
             return
         process = ControlProcess(ctrl, exchange, commands, events, args.parent_pid)
-
-        def on_term(signum: int, frame: FrameType | None) -> None:
-            process.stop('SIGTERM')
-        signal.signal(signal.SIGTERM, on_term)
+        if on_start is not None:
+            on_start(process)
         process.loop.run()
         if ctrl.mode is not Mode.DISABLED:
             ctrl.disable()              # zero torque, drivers disabled
@@ -529,7 +545,7 @@ class ProcessController:
     @property
     def snapshot(self) -> Snapshot:
         """
-        The latest cycle's snapshot, with this side's intake counters and issue.
+        Return the latest cycle's snapshot, with this side's intake counters and issue.
 
         Once the control process died: the last one, in the safe state, naming the failure.
         """
