@@ -27,7 +27,8 @@ executor publishes foot_targets at 1 kHz and subscribes joint_states and /diagno
 
 In both the emulated boards sit on a virtual CAN bus beside the loop, stepped by its reads
 (:func:`chariot_hw.loop_process.emulated_bus`, no thread of their own).  ``--sched-priority``
-asks SCHED_FIFO for the floor and the bridge's loop alike (0: the default scheduler).
+(default: the bridge's, 80) asks SCHED_FIFO for the floors and the bridge's loop alike (0:
+the default scheduler; the log says whether it was granted).
 
 Printed: p50 / p99 / max lateness of each and the ratio of its p99 to the floor's (target: at
 most 1.5), against the floor measured before and against a second empty loop run at the same
@@ -55,8 +56,10 @@ from sensor_msgs.msg import JointState
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
 from chariot_gait.config import load_config
+from chariot_hw.config import HW_PARAMETERS
 from chariot_hw.loop import ControlLoop
 from chariot_hw.loop_process import emulated_bus, ProcessController
+from chariot_model.schema import default_of
 from chariot_ros.bridge_node import BridgeNode
 
 PERIOD = 0.005   # [s]
@@ -195,8 +198,10 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     parser.add_argument('--cycles', type=int, default=10000)
     parser.add_argument('--domain', type=int, default=int(os.environ.get('ROS_DOMAIN_ID', '0')))
-    parser.add_argument('--sched-priority', type=int, default=0,
-                        help='SCHED_FIFO priority of both loops (0: default scheduler)')
+    parser.add_argument('--sched-priority', type=int,
+                        default=default_of(HW_PARAMETERS, 'sched_priority'),
+                        help='SCHED_FIFO priority of both loops, as hw_bridge.sched_priority '
+                             '(0: the default scheduler; refused without CAP_SYS_NICE)')
     parser.add_argument('--mode', choices=('both', 'thread', 'process'), default='both',
                         help='where the control loop runs (loop_process false / true)')
     args = parser.parse_args()
