@@ -104,6 +104,17 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('torque_ramp_time', 0.2, '[s] after a mode change into a hold, a reset or an '
               'activation the torques cross-fade from those sent at the change over this long',
               0.0, 10.0, RO),
+    ParamSpec('speed_governor_onset', 0.4, '[-] fraction of robot.joint_speed_max from which '
+              'the joint speed governor bounds the torque in the direction of motion',
+              0.05, 1.0, RO),
+    ParamSpec('speed_governor_gain', 5.0, '[N m s/rad] slope of the torque '
+              'ceiling of the joint speed governor: gain x (limit - speed), braking beyond the '
+              'limit', 0.0, 1e4, RO),
+    ParamSpec('speed_governor_lookahead', 0.0125, '[s] the governor extrapolates the measured '
+              'joint speed this far (feedback age + the cycle the torque acts)', 0.0, 0.1, RO),
+    ParamSpec('recovery_speed', 0.4, '[-] after an activation or a reset the joint references '
+              'move at this fraction of robot.joint_speed_max until they first reach the '
+              'targets', 0.05, 1.0, RO),
     ParamSpec('send_error_limit', 3,
               'consecutive failed sends before the safe state', 1, 1000, RO),
     ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
@@ -152,6 +163,10 @@ class HwConfig:
     hold_time: float = _default('hold_time')
     lowering_speed: float = _default('lowering_speed')
     torque_ramp_time: float = _default('torque_ramp_time')
+    speed_governor_onset: float = _default('speed_governor_onset')
+    speed_governor_gain: float = _default('speed_governor_gain')
+    speed_governor_lookahead: float = _default('speed_governor_lookahead')
+    recovery_speed: float = _default('recovery_speed')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
     feedback_timeout_cycles: int = _default('feedback_timeout_cycles')

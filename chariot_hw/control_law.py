@@ -43,7 +43,8 @@ from chariot_model.feet import extrapolate, ik_point
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics
-from chariot_model.motion_limits import clamp_rates, MotionLimits, track
+from chariot_model.motion_limits import (clamp_rates, govern_speed, MotionLimits,
+                                         SpeedGovernor, track)
 from chariot_model.wheels import wheel_rates
 
 
@@ -75,10 +76,18 @@ class ControlLaw:
         self.last = [0.0] * count                   # the torques of the last cycle
         self._fade_from = list(self.last)           # the cross-fade's start
         self._fade_t = -math.inf                    # and its time
+        self.governor = SpeedGovernor(onset=config.speed_governor_onset,
+                                      gain=config.speed_governor_gain,
+                                      lookahead=config.speed_governor_lookahead)
+        self._leg_flat = [j for idx in self.leg_joints for j in idx]
+        self._qd_before = [0.0] * count             # measured speeds of the last cycle
+        self._govern = False                        # this cycle's torques: governed
+        self._recovering = False                    # blending after activate / reset
 
     def restart(self, now: float) -> None:
         """Blend from the measured pose (next known cycle), fading from the torques now."""
         self.ref = None
+        self._recovering = True
         self.fade(now)
 
     def fade(self, now: float) -> None:
@@ -98,6 +107,7 @@ class ControlLaw:
              now: float) -> list[float]:
         """Torques of the latched safe state: posture hold (and lowering), or damping."""
         cfg = self.config
+        self._govern = kind is SafeKind.HOLD and plan is not None
         if kind is not SafeKind.HOLD or plan is None:
             return [safe_state.damping_torque(cfg, joint.kind, joint.qd) for joint in joints]
         out = [0.0] * len(joints)
@@ -116,10 +126,13 @@ class ControlLaw:
                wheels: WheelCommand | None, now: float) -> list[float]:
         """Follow ``targets`` (None: hold the pose at the activation) and the wheel command."""
         out = [0.0] * len(joints)
+        self._govern = True
         if self.ref is None:               # blend from the measured pose, at rest
             self.ref = [joint.q for joint in joints]
             self.ref_rate = [0.0] * len(joints)
         speeds, accels = self.limits.joint_speed, self.limits.joint_accel
+        if self._recovering:
+            speeds = self.recovery_speeds()
         limited_any = False
         for i, kin in enumerate(self.kinematics):
             idx = self.leg_joints[i]
@@ -148,6 +161,8 @@ class ControlLaw:
                 out[j] = tau
         if limited_any:
             self.counters.joint_slew_limited += 1
+        elif targets is not None:
+            self._recovering = False
         v, omega = (wheels.v, wheels.omega) if wheels is not None else (0.0, 0.0)
         for j, rate in zip(self.wheel_joints, wheel_rates(self.robot, v, omega), strict=True):
             out[j] = self.config.wheel_kp * (rate - joints[j].qd)
@@ -164,8 +179,40 @@ class ControlLaw:
             if any(abs(a - b) > 1e-9 for a, b in zip(faded, out, strict=True)):
                 self.counters.torques_ramped += 1
             out = faded
+        self.governed(out, joints)
         self.last = list(out)
         return out
+
+    def recovery_speeds(self) -> tuple[float, float, float]:
+        """Joint speeds [rad/s] of the blend after an activation or a reset (until on target)."""
+        f, speeds = self.config.recovery_speed, self.limits.joint_speed
+        return (f * speeds[0], f * speeds[1], f * speeds[2])
+
+    def governed(self, torques: list[float], joints: Sequence[Joint]) -> None:
+        """
+        Bound the leg torques in place by the joint speed governor (position-holding modes).
+
+        :func:`chariot_model.motion_limits.govern_speed` on the measured leg joint speeds,
+        after the cross-fade (a reset's fade must not weaken the brake); not in damping,
+        which brakes on its own.  The measured speeds are remembered every cycle.
+        """
+        legs = self._leg_flat
+        qd = [joints[j].qd for j in legs]
+        if self._govern:
+            limits = self.limits.joint_speed
+            taus, cut = govern_speed([torques[j] for j in legs], qd,
+                                     [self._qd_before[j] for j in legs],
+                                     [limits[joints[j].kind] for j in legs], self.governor,
+                                     self.config.control_period)
+            if cut:
+                self.counters.joint_speed_governed += 1
+                tau_max = self.config.tau_max
+                for j, tau in zip(legs, taus, strict=True):
+                    limit = tau_max[joints[j].kind]
+                    torques[j] = -limit if tau < -limit else (limit if tau > limit else tau)
+        for j, v in zip(legs, qd, strict=True):
+            self._qd_before[j] = v
+        self._govern = False
 
     def clamp(self, torques: list[float], joints: Sequence[Joint]) -> list[float]:
         """Clamp every torque to its joint's ``tau_max``; non-finite ones become zero."""

@@ -33,6 +33,7 @@ class Counters:
     targets_rejected_distance: int = 0   # beyond robot.target_reject_distance of the reach
     targets_second_source: int = 0       # publication numbers not increasing: two sources
     joint_slew_limited: int = 0          # cycles with a leg joint reference speed-limited
+    joint_speed_governed: int = 0        # cycles with a leg joint torque cut by the governor
     torques_ramped: int = 0              # cycles with torques cross-faded (transitions)
     wheel_rejected: int = 0
     torques_clamped: int = 0

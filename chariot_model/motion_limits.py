@@ -16,7 +16,7 @@
 """
 Bounded motion, shared by the simulation and the hardware bridge (ROS-free).
 
-Two stages keep a leg within physical bounds whatever a foot-target message says:
+Three stages keep a leg within physical bounds whatever a foot-target message says:
 
 1. :func:`check_foot_target`, on arrival: a foot target is **rejected** (never clamped) when
    it is not finite, when its velocity exceeds the foot speed limit, or when it lies further
@@ -28,6 +28,10 @@ Two stages keep a leg within physical bounds whatever a foot-target message says
    moves towards its goal by at most a given step per cycle; the joint speed limits make the
    steps of the joint references, so a leg never moves faster than configured, even right
    after a reset from a pose far from the targets.
+3. :func:`govern_speed`, every control cycle on the torques: the references are bounded, but
+   a lightly damped joint loop overshoots them and a load can drive a joint faster than any
+   reference; the governor cuts the torque in the direction of motion near the joint speed
+   limit and brakes beyond it, on the measured joint speeds.
 """
 
 from __future__ import annotations
@@ -212,3 +216,68 @@ def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float,
         r = -lim if -lim > r else r       # min(max(r, -lim), lim), as the builtins pick
         out.append(lim if lim < r else r)
     return tuple(out)
+
+
+@dataclass(frozen=True)
+class SpeedGovernor:
+    """
+    The joint speed governor's settings (:func:`govern_speed`).
+
+    ``onset`` is the fraction of a joint's speed limit from which it acts, ``gain`` [N m s/rad]
+    the slope of the torque ceiling, ``lookahead`` [s] how far ahead the measured speed is
+    extrapolated (the age of the feedback plus the cycle the torque is applied for).
+    """
+
+    onset: float = 0.4
+    gain: float = 5.0
+    lookahead: float = 0.0125
+
+    def __post_init__(self) -> None:
+        """Validate: onset in (0, 1], finite gain and lookahead >= 0."""
+        if not (0.0 < self.onset <= 1.0 and math.isfinite(self.gain) and self.gain >= 0.0
+                and math.isfinite(self.lookahead) and self.lookahead >= 0.0):
+            raise ValueError(f'bad speed governor settings {self!r}')
+
+
+def govern_speed(torques: Sequence[float], qd: Sequence[float], qd_before: Sequence[float],
+                 max_speed: Sequence[float], governor: SpeedGovernor,
+                 dt: float) -> tuple[tuple[float, ...], bool]:
+    """
+    Bound the torques so that the joints' physical speed stays within ``max_speed``.
+
+    The speed references are bounded by :func:`track`, but a lightly damped joint loop (5 ms,
+    feedback one cycle old) overshoots them, and a load (the body dropping on a leg) can
+    drive a joint faster than any reference.  Per joint, the measured speed ``qd`` is
+    extrapolated ``lookahead`` ahead with its change since the last cycle (``qd_before``,
+    ``dt`` ago): ``w = qd + lookahead * (qd - qd_before) / dt`` while it speeds up (the
+    speed itself while it slows down: the extrapolation only makes the governor act
+    earlier).  From ``|w| > onset * max_speed`` on, the torque in the direction of ``w`` is
+    at most ``gain * (max_speed - |w|)``, and at most zero once ``|w|`` reaches the limit: it
+    drives less and less, then not at all; beyond the limit in the *measured* speed it brakes
+    with ``gain * (max_speed - |qd|)`` (a brake on the extrapolation would be a gain on a
+    noisy acceleration: it rang in the HIL).  A torque that already brakes harder is kept.
+    Return the torques and whether the governor cut any.
+    """
+    out = []
+    cut = False
+    k = governor.lookahead / dt
+    for tau, v, v0, vmax in zip(torques, qd, qd_before, max_speed, strict=True):
+        ahead = k * (v - v0)
+        w = v + ahead if ahead * v > 0.0 else v     # never later than on the speed itself
+        aw = abs(w)
+        if aw <= governor.onset * vmax:
+            out.append(tau)
+            continue
+        ceiling = governor.gain * (vmax - aw)
+        if ceiling < 0.0:
+            speed = abs(v)
+            ceiling = governor.gain * (vmax - speed) if speed > vmax else 0.0
+        if w > 0.0 and tau > ceiling:
+            out.append(ceiling)
+            cut = True
+        elif w < 0.0 and tau < -ceiling:
+            out.append(-ceiling)
+            cut = True
+        else:
+            out.append(tau)
+    return tuple(out), cut

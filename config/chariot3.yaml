@@ -181,6 +181,13 @@
     hold_time: 1.0               # [s] hold the measured posture, then lower the lifted feet
     lowering_speed: 0.05         # [m/s] foot speed lowering to the rest pose (wheels braked)
     torque_ramp_time: 0.2        # [s] torques cross-fade this long after a hold, reset, activate
+    # Joint speed governor (chariot_model/motion_limits.py, govern_speed): from onset x
+    # robot.joint_speed_max on, the torque in the direction of motion is at most
+    # gain x (limit - speed), the speed extrapolated lookahead ahead (docs/hardware.md)
+    speed_governor_onset: 0.4    # [-] fraction of the joint speed limit
+    speed_governor_gain: 5.0     # [N m s/rad] torque ceiling slope (braking beyond the limit)
+    speed_governor_lookahead: 0.0125   # [s] feedback age + the cycle the torque acts
+    recovery_speed: 0.4          # [-] x joint_speed_max after activate / reset, until on target
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics

@@ -17,8 +17,10 @@ Safety of the bridge around its faults, hand-stepped HIL (controller + PyBullet 
 
 Bounded motion (chariot_model/motion_limits.py): out-of-reach, 1e308 and 1e6 m/s targets in
 the middle of a walk are rejected with their cause and never drive a joint beyond the
-configured joint speed limit.  The posture-holding safe state keeps the body level when the
-targets stop mid-walk (a gait-node kill); a reset from it blends back within the limits.
+configured joint speed limit; a clamped far target neither (the physical joint speed, read
+from the physics every step, against the joint speed governor of the control law).  The
+posture-holding safe state keeps the body level when the targets stop mid-walk (a gait-node
+kill); a reset from it blends back within the limits.
 """
 
 from __future__ import annotations
@@ -51,16 +53,27 @@ def bench() -> Iterator[Bench]:
         b.close()
 
 
+def physics(bench: Bench) -> float:
+    """
+    Step the physics for one control period; return the peak leg joint speed [rad/s].
+
+    The speed is the physics' own (PyBullet's joint velocity), read every physics step: what
+    the joints really do, not the bridge's encoder estimate.
+    """
+    speed = 0.0
+    for _ in range(round(bench.hw.control_period / bench.sim.params.physics_dt)):
+        bench.hil.step()
+        speed = max(speed, bench.leg_speed())
+    return speed
+
+
 def idle(bench: Bench, seconds: float) -> tuple[float, float]:
     """Run control cycles without targets; return the peak tilt [deg] and leg speed [rad/s]."""
-    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
     tilt, speed = 0.0, 0.0
     for _ in range(round(seconds / bench.hw.control_period)):
         bench.ctrl.step()
-        for _ in range(steps):
-            bench.hil.step()
+        speed = max(speed, physics(bench))
         tilt = max(tilt, math.degrees(bench.sim.base().tilt))
-        speed = max(speed, bench.leg_speed())
     return tilt, speed
 
 
@@ -72,7 +85,6 @@ def walk_peak(bench: Bench, seconds: float, v: float, gait: FreeGait,
     names = list(bench.robot.leg_names)
     radius = bench.robot.wheel_radius
     per_cycle = round(GAIT_PERIOD / bench.hw.control_period)
-    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
     speed, tilt = 0.0, 0.0
     for k in range(round(seconds / GAIT_PERIOD)):
         out = gait.step(v, 0.0, GAIT_PERIOD)
@@ -85,9 +97,7 @@ def walk_peak(bench: Bench, seconds: float, v: float, gait: FreeGait,
         bench.ctrl.offer_wheels(out.v, out.omega)
         for _ in range(per_cycle):
             bench.ctrl.step()
-            for _ in range(steps):
-                bench.hil.step()
-            speed = max(speed, bench.leg_speed())
+            speed = max(speed, physics(bench))
         tilt = max(tilt, math.degrees(bench.sim.base().tilt))
     return speed, tilt
 
@@ -125,8 +135,9 @@ def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Ben
     """
     A target 4.5 cm outside the workspace, 19.5 cm from the foot: clamped, not rejected.
 
-    The joint references move at most at the joint speed limit; the physical joints of the
-    unloaded leg ring above it with the committed 5 ms gains (printed, bounded loosely).
+    The joint references move at most at the joint speed limit, and so do the physical
+    joints: the unloaded leg used to ring above the references with the 5 ms gains (knee at
+    18.8 rad/s); the joint speed governor cuts the drive as the measured speed nears the limit.
     """
     names = list(bench.robot.leg_names)
     ws = bench.robot.legs[0].workspace
@@ -134,24 +145,23 @@ def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Ben
     scale = (ws.r_max + 0.045) / math.hypot(cx - ws.base_x, cy - ws.base_y)
     far = [(ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale, -0.2)]
     far += [(*leg.workspace.centre, -bench.robot.wheel_radius) for leg in bench.robot.legs[1:]]
-    steps = round(bench.hw.control_period / bench.sim.params.physics_dt)
     speed, reference = 0.0, 0.0
     for _ in range(200):
         bench.ctrl.offer_targets(names, far, [(0.0, 0.0, 0.0)] * 4)
         snap = bench.ctrl.step()
-        for _ in range(steps):
-            bench.hil.step()
-        speed = max(speed, bench.leg_speed())
+        speed = max(speed, physics(bench))
         reference = max(reference, max(abs(r) for r in bench.ctrl.reference_rates))
     limit = max(bench.robot.joint_speed_max[:3])
     print(f'far target: {snap.target_issue}; peak joint reference rate {reference:.2f} rad/s '
           f'(limit {limit}), peak physical leg joint speed {speed:.2f} rad/s, '
-          f'{snap.counters["joint_slew_limited"]} speed-limited cycles')
+          f'{snap.counters["joint_slew_limited"]} speed-limited cycles, '
+          f'{snap.counters["joint_speed_governed"]} governed')
     assert snap.mode is Mode.ACTIVE, snap.reason
     assert 'clamped' in snap.target_issue
     assert snap.counters['joint_slew_limited'] > 0
+    assert snap.counters['joint_speed_governed'] > 0
     assert reference <= limit + 1e-9
-    assert speed < 2.0 * limit
+    assert speed <= limit
 
 
 def test_targets_stop_mid_walk_body_stays_level(bench: Bench) -> None:
@@ -189,13 +199,22 @@ def test_reset_after_a_hold_blends_back_within_the_joint_speed_limit(bench: Benc
     assert tilt < 3.0
 
 
+# The governor acts on the encoders' speed estimate: the mean over the last 5 ms cycle,
+# one cycle old.  After a reset from a damped tilt the body rights itself and drags a
+# loaded knee (accelerating at up to ~600 rad/s^2 with next to no motor torque), which that
+# estimate sees 7.5 ms late: the physical peak is allowed this far above the limit there.
+RESET_TOLERANCE = {8.0: 0.05, 15.0: 0.25}     # [-] of robot.joint_speed_max, per case
+
+
 @pytest.mark.parametrize('damped', [8.0, 15.0])
 def test_reset_from_a_damped_tilt_does_not_relatch(bench: Bench, damped: float) -> None:
     """
     A board silent mid-walk (damping, untrusted feedback) lets the body tip; ~/reset then.
 
-    The legs blend back from the measured pose and the gait walks on: no new latch (before:
-    4 of 5 resets from 8 deg or more latched again on an encoder jump), the body level again.
+    The legs blend back from the measured pose (at ``recovery_speed`` until on target) and
+    the gait walks on: no new latch (before: 4 of 5 resets from 8 deg or more latched again
+    on an encoder jump), the body level again, the physical joint speed near the limit
+    (before the governor: 19.2 rad/s from 9.4 deg, 30.4 rad/s from 24.5 deg).
     """
     bench.walk(1.65, 0.2)
     bench.hil.emulator.boards['fl'].silent = True
@@ -215,3 +234,4 @@ def test_reset_from_a_damped_tilt_does_not_relatch(bench: Bench, damped: float) 
     assert snap.mode is Mode.ACTIVE, snap.reason
     assert bench.ctrl.counters.faults == 1
     assert after < 3.0
+    assert speed <= (1.0 + RESET_TOLERANCE[damped]) * max(bench.robot.joint_speed_max[:3])
