@@ -48,6 +48,7 @@ from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
 from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
+from chariot_model.feet import clamp_to_workspace
 from chariot_model.geometry import LegGeometry, RobotGeometry
 from chariot_model.odometry import arc_delta
 
@@ -179,8 +180,15 @@ class FreeGait:
     """Predictive event-driven gait controller for any grouping of legs (Sec. 2)."""
 
     def __init__(self, robot: RobotGeometry, swing: SwingParams, params: GaitParams,
-                 stance: Sequence[tuple[float, float]] | None = None) -> None:
-        """Stand the robot with every foot at ``stance`` (default: its workspace centre)."""
+                 stance: Sequence[tuple[float, float]] | None = None,
+                 clamp_stance: bool = False) -> None:
+        """
+        Stand the robot with every foot at ``stance`` (default: its workspace centre).
+
+        A ``stance`` foot outside its leg's workspace is an error, unless ``clamp_stance``:
+        then it is moved to the nearest point of the workspace sector (a restart from the
+        measured feet, which may lie anywhere after a fault).
+        """
         params.check_legs(robot)
         self.robot = robot
         self.swing = swing
@@ -189,6 +197,9 @@ class FreeGait:
             stance = [leg.workspace.centre for leg in robot.legs]
         if len(stance) != len(robot.legs):
             raise ValueError(f'stance needs {len(robot.legs)} feet, got {len(stance)}')
+        if clamp_stance:
+            stance = [clamp_to_workspace(leg, float(x), float(y))[:2]
+                      for leg, (x, y) in zip(robot.legs, stance, strict=True)]
         self.legs = [LegState(geometry=leg, phase=Phase.SUPPORT, x=float(x), y=float(y))
                      for leg, (x, y) in zip(robot.legs, stance, strict=True)]
         for leg in self.legs:

@@ -34,13 +34,16 @@ Topics (all relative, so namespaces and remapping apply):
 - ``/diagnostics``: the summary, every ``diagnostics_period`` and at once when its level
   changes
 - ``bridge_mode`` (in, std_msgs/String from hw_bridge, transient local): when the bridge
-  leaves its safe state (``safe`` -> ``active``) the gait restarts from its stance
+  leaves its safe state (``safe`` -> ``active``) the gait restarts from the measured stance:
+  the feet of the latest ``joint_states`` (in, sensor_msgs/JointState) through the forward
+  kinematics, clamped into each leg's workspace (the nominal stance without joint states)
 
 ``gait_state`` and ``foot_markers`` are built only while something subscribes to them.
 """
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 import math
 import sys
 from typing import Any
@@ -56,12 +59,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
 from chariot_gait.gait import FreeGait, GaitOutput
 from chariot_model.feet import FootTarget
+from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
@@ -99,6 +104,27 @@ def output_finite(out: GaitOutput) -> bool:
     for leg in out.legs:
         values += [leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz]
     return all(math.isfinite(v) for v in values)
+
+
+def measured_stance(kinematics: Sequence[LegKinematics], names: Sequence[str],
+                    positions: Sequence[float]) -> list[tuple[float, float]] | None:
+    """
+    Foot xy [m] (base_link) of every leg from measured joint angles (forward kinematics).
+
+    ``names`` / ``positions`` as in a sensor_msgs/JointState; None when a leg joint is
+    missing or an angle is not finite (the caller keeps the nominal stance then).
+    """
+    angles = dict(zip(names, positions, strict=False))
+    feet = []
+    for kin in kinematics:
+        q = [angles.get(name, math.nan) for name in kin.joint_names]
+        if len(q) != 3 or not all(math.isfinite(a) for a in q):
+            return None
+        x, y, _ = kin.forward((q[0], q[1], q[2]))
+        if not (math.isfinite(x) and math.isfinite(y)):
+            return None
+        feet.append((x, y))
+    return feet
 
 
 class GaitNode(Node):
@@ -155,6 +181,9 @@ class GaitNode(Node):
         self._marker_timer = self.create_timer(cfg.settings.markers_period, self._on_markers)
         self.create_subscription(String, 'bridge_mode', self._on_bridge_mode, QoSProfile(
             depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+        self._kinematics = robot_kinematics(cfg.robot)
+        self._joint_states: JointState | None = None    # the latest, for a re-sync
+        self.create_subscription(JointState, 'joint_states', self._on_joint_states, 10)
         # a backward jump (sim restart, bag loop) clears the command and restarts the gait
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=None, min_backward=RclDuration(nanoseconds=-1),
@@ -338,19 +367,34 @@ class GaitNode(Node):
         self.get_logger().warn(f'clock jumped back by {-jump.delta.nanoseconds * 1e-9:.3f} s: '
                                'last command cleared, gait restarted from its stance')
 
-    def _restart_gait(self) -> None:
-        """Start the gait afresh from its stance (every foot at its workspace centre)."""
+    def _restart_gait(self, stance: Sequence[tuple[float, float]] | None = None) -> None:
+        """Start the gait afresh from ``stance`` (clamped; None: every foot at its centre)."""
         cfg = self._config
-        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait)
+        self._gait = FreeGait(cfg.robot, cfg.swing, cfg.gait, stance=stance,
+                              clamp_stance=stance is not None)
         self._last_out = None
+
+    def _on_joint_states(self, msg: JointState) -> None:
+        """Keep the latest joint states (used when the bridge leaves its safe state)."""
+        self._joint_states = msg
+
+    def _measured_stance(self) -> list[tuple[float, float]] | None:
+        """Foot xy of the latest joint states (None without usable ones)."""
+        msg = self._joint_states
+        if msg is None:
+            return None
+        return measured_stance(self._kinematics, list(msg.name), list(msg.position))
 
     def _on_bridge_mode(self, msg: String) -> None:
         """Re-sync: the bridge left its safe state, the legs blend to the restarted stance."""
         before, self._bridge_mode = self._bridge_mode, msg.data
         if msg.data == 'active' and before in ('safe', 'disabled'):
             self._resyncs += 1
-            self._restart_gait()
-            self.get_logger().info(f'bridge {before} -> active: gait restarted from its stance')
+            stance = self._measured_stance()
+            self._restart_gait(stance)
+            where = 'the measured stance' if stance is not None else \
+                'its nominal stance (no joint_states yet)'
+            self.get_logger().info(f'bridge {before} -> active: gait restarted from {where}')
 
     def _on_watchdog(self) -> None:
         """Wall-clock check that the node clock advances while commands arrive."""
