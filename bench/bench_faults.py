@@ -21,7 +21,10 @@ the PyBullet robot on the HIL clock, the free gait's targets, as ``test/test_hil
 robot walks at 0.2 m/s, the fault is injected mid-stride, then the chain runs on for
 ``--after`` seconds.  Per fault: time to the safe state, time to the ERROR level (the cycle
 whose level change publishes /diagnostics at once in hw_bridge), which safe state, peak leg
-joint speed and peak body tilt after the injection, and the final tilt.
+joint speed (the physics' own, read every physics step) and peak body tilt after the
+injection, and the final tilt.  Then ``~/reset`` from damped tilts (a board silent
+mid-stride, damping for ``--damped`` seconds): the tilt at the reset and the peak leg joint
+speed while the restarted gait walks on.
 """
 
 from __future__ import annotations
@@ -95,7 +98,12 @@ def make_chain() -> Chain:
 
 def run(chain: Chain, seconds: float, walk: bool, corrupt: Callable[[list], None] | None = None,
         second_source: bool = False, probe: Callable[[], None] | None = None) -> None:
-    """Run gait cycles (targets only if ``walk``), the bridge and the physics in between."""
+    """
+    Run gait cycles (targets only if ``walk``), the bridge and the physics in between.
+
+    ``probe`` is called after every physics step (the physical joint speeds, not the
+    encoders' 5 ms estimate).
+    """
     ctrl, robot = chain.ctrl, chain.ctrl.robot
     names = list(robot.leg_names)
     per_cycle = round(GAIT_PERIOD / ctrl.config.control_period)
@@ -116,8 +124,8 @@ def run(chain: Chain, seconds: float, walk: bool, corrupt: Callable[[list], None
             ctrl.step()
             for _ in range(steps):
                 chain.hil.step()
-            if probe is not None:
-                probe()
+                if probe is not None:
+                    probe()
 
 
 def inject(name: str, chain: Chain) -> dict[str, Callable[..., None]]:
@@ -131,6 +139,12 @@ def inject(name: str, chain: Chain) -> dict[str, Callable[..., None]]:
         def corrupt(positions: list) -> None:
             positions[0] = (1e308, 0.0, -0.3)
         return {'walk': True, 'corrupt': corrupt}
+    if name == 'clamped target (4.5 cm out)':
+        far = far_point(chain)
+
+        def clamp(positions: list) -> None:
+            positions[0] = far
+        return {'walk': True, 'corrupt': clamp}
     if name == 'board silent (fl)':
         emu.boards['fl'].silent = True
     elif name == 'encoder jump (fr knee)':
@@ -145,8 +159,22 @@ def inject(name: str, chain: Chain) -> dict[str, Callable[..., None]]:
     return {'walk': True}
 
 
-FAULTS = ('gait node killed', 'second gait source', 'bad targets (1e308)', 'board silent (fl)',
+def far_point(chain: Chain) -> tuple[float, float, float]:
+    """Return a foot point of leg 0 4.5 cm beyond its workspace (clamped, not rejected)."""
+    ws = chain.ctrl.robot.legs[0].workspace
+    cx, cy = ws.centre
+    scale = (ws.r_max + 0.045) / math.hypot(cx - ws.base_x, cy - ws.base_y)
+    return (ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale, -0.2)
+
+
+FAULTS = ('clamped target (4.5 cm out)', 'gait node killed', 'second gait source',
+          'bad targets (1e308)', 'board silent (fl)',
           'encoder jump (fr knee)', 'driver fault (hl)', 'bus-off')
+
+
+def seconds(t: float) -> str:
+    """Format a time [s], '-' when it never happened (NaN)."""
+    return f'{t:.3f}s' if math.isfinite(t) else '-'
 
 
 def measure(name: str, after: float) -> str:
@@ -170,7 +198,7 @@ def measure(name: str, after: float) -> str:
         snap = chain.ctrl.snapshot
         to_error = chain.level_t - t0 if chain.level_t is not None else math.nan
         kind = snap.safe_kind.value if snap.safe_kind is not None else snap.mode.value
-        return (f'{name:<24} {peak["safe"]:>7.3f}s {to_error:>8.3f}s {kind:<26} '
+        return (f'{name:<24} {seconds(peak["safe"]):>8} {seconds(to_error):>9} {kind:<26} '
                 f'{peak["qd"]:>7.2f} {peak["tilt"]:>8.2f}d '
                 f'{math.degrees(chain.sim.base().tilt):>5.2f}d  {snap.reason[:60]}')
     finally:
@@ -179,15 +207,54 @@ def measure(name: str, after: float) -> str:
         chain.sim.close()
 
 
+def measure_reset(damped: float, after: float) -> str:
+    """Board fl silent mid-stride, ``damped`` s of damping, ~/reset, walk ``after`` s."""
+    chain = make_chain()
+    try:
+        run(chain, 0.5, walk=False)
+        run(chain, 1.65, walk=True)
+        chain.hil.emulator.boards['fl'].silent = True
+        run(chain, 0.05, walk=True)
+        chain.hil.emulator.boards['fl'].silent = False
+        run(chain, damped, walk=False)
+        before = math.degrees(chain.sim.base().tilt)
+        chain.ctrl.request_reset()
+        cfg = load_config(CONFIG)
+        chain.gait = FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))   # restarted
+        peak = {'qd': 0.0, 'tilt': 0.0}
+
+        def probe() -> None:
+            peak['qd'] = max(peak['qd'], chain.leg_speed())
+            peak['tilt'] = max(peak['tilt'], math.degrees(chain.sim.base().tilt))
+        run(chain, after, walk=True, probe=probe)
+        snap = chain.ctrl.snapshot
+        return (f'{damped:>6.1f}s {before:>7.2f}d {peak["qd"]:>8.2f} {peak["tilt"]:>8.2f}d '
+                f'{math.degrees(chain.sim.base().tilt):>6.2f}d  {snap.mode.value:<7} '
+                f'{snap.counters["faults"]} fault(s)')
+    finally:
+        for bus in chain.buses:
+            bus.shutdown()
+        chain.sim.close()
+
+
 def main() -> None:
-    """Run every fault and print one line each."""
+    """Run every fault and print one line each; then the resets from a damped tilt."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     parser.add_argument('--after', type=float, default=10.0, help='[s] run after the fault')
+    parser.add_argument('--damped', type=float, nargs='*', default=[1.0, 8.0, 15.0],
+                        help='[s] of damping before each ~/reset')
+    parser.add_argument('--reset-walk', type=float, default=3.0,
+                        help='[s] walked after each ~/reset')
     args = parser.parse_args()
     print(f'{"fault":<24} {"to SAFE":>8} {"to ERROR":>9} {"state":<26} {"peak qd":>8} '
           f'{"peak tilt":>9} {"final":>6}')
     for name in FAULTS:
         print(measure(name, args.after), flush=True)
+    print('\n~/reset from a damped tilt (board fl silent mid-stride), then the restarted gait '
+          f'walks {args.reset_walk} s; peak leg joint speed over that walk (physics, every step)')
+    print(f'{"damped":>7} {"tilt":>8} {"peak qd":>8} {"peak tilt":>9} {"final":>7}  mode')
+    for damped in args.damped:
+        print(measure_reset(damped, args.reset_walk), flush=True)
 
 
 if __name__ == '__main__':

@@ -155,13 +155,13 @@ def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Ben
     print(f'far target: {snap.target_issue}; peak joint reference rate {reference:.2f} rad/s '
           f'(limit {limit}), peak physical leg joint speed {speed:.2f} rad/s, '
           f'{snap.counters["joint_slew_limited"]} speed-limited cycles, '
-          f'{snap.counters["joint_speed_governed"]} governed')
+          f'{snap.counters.get("joint_speed_governed")} governed')
     assert snap.mode is Mode.ACTIVE, snap.reason
     assert 'clamped' in snap.target_issue
     assert snap.counters['joint_slew_limited'] > 0
-    assert snap.counters['joint_speed_governed'] > 0
     assert reference <= limit + 1e-9
     assert speed <= limit
+    assert snap.counters['joint_speed_governed'] > 0
 
 
 def test_targets_stop_mid_walk_body_stays_level(bench: Bench) -> None:
