@@ -115,6 +115,8 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('recovery_speed', 0.4, '[-] after an activation or a reset the joint references '
               'move at this fraction of robot.joint_speed_max until they first reach the '
               'targets', 0.05, 1.0, RO),
+    ParamSpec('recovery_governor_speed', 0.7, '[-] during that blend the joint speed governor '
+              'holds the leg joints to this fraction of robot.joint_speed_max', 0.05, 1.0, RO),
     ParamSpec('send_error_limit', 3,
               'consecutive failed sends before the safe state', 1, 1000, RO),
     ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
@@ -167,6 +169,7 @@ class HwConfig:
     speed_governor_gain: float = _default('speed_governor_gain')
     speed_governor_lookahead: float = _default('speed_governor_lookahead')
     recovery_speed: float = _default('recovery_speed')
+    recovery_governor_speed: float = _default('recovery_governor_speed')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
     feedback_timeout_cycles: int = _default('feedback_timeout_cycles')

@@ -188,18 +188,26 @@ class ControlLaw:
         f, speeds = self.config.recovery_speed, self.limits.joint_speed
         return (f * speeds[0], f * speeds[1], f * speeds[2])
 
+    def recovery_governed(self) -> tuple[float, ...]:
+        """Speeds [rad/s] the governor holds the leg joints to during the blend (per kind)."""
+        f, speeds = self.config.recovery_governor_speed, self.limits.joint_speed
+        return (f * speeds[0], f * speeds[1], f * speeds[2])
+
     def governed(self, torques: list[float], joints: Sequence[Joint]) -> None:
         """
         Bound the leg torques in place by the joint speed governor (position-holding modes).
 
         :func:`chariot_model.motion_limits.govern_speed` on the measured leg joint speeds,
         after the cross-fade (a reset's fade must not weaken the brake); not in damping,
-        which brakes on its own.  The measured speeds are remembered every cycle.
+        which brakes on its own.  During the blend after an activation or a reset it holds
+        the joints to ``recovery_governor_speed`` x the limit: the body righting itself drags
+        loaded joints faster than the encoders' 5 ms estimate shows.  The measured speeds are
+        remembered every cycle.
         """
         legs = self._leg_flat
         qd = [joints[j].qd for j in legs]
         if self._govern:
-            limits = self.limits.joint_speed
+            limits = self.recovery_governed() if self._recovering else self.limits.joint_speed
             taus, cut = govern_speed([torques[j] for j in legs], qd,
                                      [self._qd_before[j] for j in legs],
                                      [limits[joints[j].kind] for j in legs], self.governor,

@@ -188,6 +188,7 @@
     speed_governor_gain: 5.0     # [N m s/rad] torque ceiling slope (braking beyond the limit)
     speed_governor_lookahead: 0.0125   # [s] feedback age + the cycle the torque acts
     recovery_speed: 0.4          # [-] x joint_speed_max after activate / reset, until on target
+    recovery_governor_speed: 0.7   # [-] x joint_speed_max: the governor's limit meanwhile
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics

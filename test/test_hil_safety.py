@@ -199,22 +199,16 @@ def test_reset_after_a_hold_blends_back_within_the_joint_speed_limit(bench: Benc
     assert tilt < 3.0
 
 
-# The governor acts on the encoders' speed estimate: the mean over the last 5 ms cycle,
-# one cycle old.  After a reset from a damped tilt the body rights itself and drags a
-# loaded knee (accelerating at up to ~600 rad/s^2 with next to no motor torque), which that
-# estimate sees 7.5 ms late: the physical peak is allowed this far above the limit there.
-RESET_TOLERANCE = {8.0: 0.05, 15.0: 0.25}     # [-] of robot.joint_speed_max, per case
-
-
 @pytest.mark.parametrize('damped', [8.0, 15.0])
 def test_reset_from_a_damped_tilt_does_not_relatch(bench: Bench, damped: float) -> None:
     """
     A board silent mid-walk (damping, untrusted feedback) lets the body tip; ~/reset then.
 
-    The legs blend back from the measured pose (at ``recovery_speed`` until on target) and
-    the gait walks on: no new latch (before: 4 of 5 resets from 8 deg or more latched again
-    on an encoder jump), the body level again, the physical joint speed near the limit
-    (before the governor: 19.2 rad/s from 9.4 deg, 30.4 rad/s from 24.5 deg).
+    The legs blend back from the measured pose (at ``recovery_speed``, the governor holding
+    the joints to ``recovery_governor_speed``, until on target) and the gait walks on: no new
+    latch (before: 4 of 5 resets from 8 deg or more latched again on an encoder jump), the
+    body level again, the physical joints within the speed limit (before the governor: 19.2
+    rad/s from 9.4 deg, 30.4 rad/s from 24.5 deg, the body righting itself dragging a knee).
     """
     bench.walk(1.65, 0.2)
     bench.hil.emulator.boards['fl'].silent = True
@@ -234,4 +228,4 @@ def test_reset_from_a_damped_tilt_does_not_relatch(bench: Bench, damped: float) 
     assert snap.mode is Mode.ACTIVE, snap.reason
     assert bench.ctrl.counters.faults == 1
     assert after < 3.0
-    assert speed <= (1.0 + RESET_TOLERANCE[damped]) * max(bench.robot.joint_speed_max[:3])
+    assert speed <= max(bench.robot.joint_speed_max[:3])
