@@ -188,7 +188,9 @@ def test_targets_in_frames_out_joint_states_out(harness: ProcessHarness) -> None
     frames_after = int(harness.values('hw_bridge: board fl').get('feedback_frames', '0'))
     assert frames_after - frames_before > 50
     fl = [i for i, name in enumerate(last.name) if name.startswith('fl_')]
-    assert any(abs(last.effort[i]) > 0.01 for i in fl)
+    # the leg was driven (torques while it moved; at rest on the gravity-free emulated joints
+    # the torque settles to zero)
+    assert any(abs(msg.effort[i]) > 0.01 for msg in harness.joint_states for i in fl)
     assert max(abs(last.position[i] - first.position[i]) for i in fl) > 0.005
 
 
