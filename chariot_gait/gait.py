@@ -36,7 +36,7 @@ Time enters only as the ``dt`` argument: the controller never reads a clock.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import enum
 import math
 from typing import NamedTuple
@@ -44,10 +44,11 @@ from typing import NamedTuple
 from chariot_gait import velocity_aware
 from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import GaitParams, SwingParams
-from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
+from chariot_gait.restriction import guard_scale_limit
 from chariot_gait.stability import stability_margin
-from chariot_gait.timing import t_r_complete, t_r_support_leg, t_r_swing_leg
-from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory, Trajectory
+from chariot_gait.timing import t_r_complete
+from chariot_gait.trajectory import (Border, border_landing, border_trajectory, Direction,
+                                     direction_components, Trajectory, workspace_border)
 from chariot_model.geometry import LegGeometry, RobotGeometry
 from chariot_model.odometry import arc_delta
 
@@ -77,9 +78,18 @@ class LegState:
     travelled: float = 0.0                 # [m] path length since ``trajectory`` was computed
     t_m: float = math.inf                  # [s] last Eq. 2 value (support legs)
     t_r: float = math.inf                  # [s] last Eq. 3 / Eq. 5 value
-    # cache of the trajectory through a lifted foot's point: ((direction, x, y), trajectory)
-    probe: tuple[tuple[Direction, float, float], Trajectory] | None = None
+    # cache of the trajectory through a lifted foot's point: ((v, omega, x, y) of the
+    # direction and the point, trajectory)
+    probe: tuple[tuple[float, float, float, float], Trajectory] | None = None
     peak: float = -1.0                     # [m] blended swing: rem at h_lift (-1: not yet)
+    # per-cycle scratch of a support leg, set at the start of each step (before any move):
+    ahead: float = 0.0                     # [m] l_max - l - travelled, unclamped
+    t_unit: float = math.inf               # [s] Eq. 2 at the full command (orders the legs)
+    border: Border = field(init=False)     # constants of the workspace (trajectory.py)
+
+    def __post_init__(self) -> None:
+        """Hold the workspace's border constants (computed once per workspace)."""
+        self.border = workspace_border(self.geometry.workspace)
 
     def remaining(self) -> float:
         """l_max - l [m]: path length left to the movable limit (0 if unknown)."""
@@ -165,14 +175,31 @@ def _body_delta(v: float, omega: float, dt: float) -> tuple[float, float, float,
 
 @dataclass(slots=True)
 class _Cycle:
-    """Per-cycle scratch values shared by the steps of one :meth:`FreeGait.step`."""
+    """Per-cycle scratch values shared by the steps of one :meth:`FreeGait.step` (reused)."""
 
-    direction: Direction
-    landing: Sequence[tuple[float, float]]
-    moving: bool
-    dt: float
-    magnitude: float       # the command is magnitude * direction
+    dv: float = 0.0        # the command's direction (Direction.v, Direction.omega)
+    domega: float = 0.0
+    landing: Sequence[tuple[float, float]] = ()
+    moving: bool = False
+    dt: float = 0.0
+    magnitude: float = 0.0  # the command is magnitude * direction
     guard_active: bool = False
+
+
+_SUPPORT, _LIFT, _SWING, _PLACE = Phase.SUPPORT, Phase.LIFT, Phase.SWING, Phase.PLACE
+_INF = math.inf
+_new_tuple = tuple.__new__    # builds a NamedTuple output from its fields, without a frame
+
+
+def _support_order(legs: list[LegState], members: tuple[int, ...]) -> list[int]:
+    """Support legs of a group numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
+    order = [i for i in members if legs[i].phase is _SUPPORT]
+    if len(order) == 2:       # what the stable sort does with two legs, without it
+        a, b = order
+        return [b, a] if legs[b].t_unit < legs[a].t_unit else order
+    if len(order) > 2:
+        order.sort(key=lambda i: legs[i].t_unit)
+    return order
 
 
 class FreeGait:
@@ -200,9 +227,10 @@ class FreeGait:
                                     leg_names=tuple(g))
                         for g in params.groups]
         self._direction: Direction | None = None
+        self._direction_key = (math.nan, math.nan)   # (v, omega) of ``_direction``
         self._last_command = (0.0, 0.0)
         self._landing: list[tuple[float, float]] = []
-        self._landing_cache: dict[Direction, list[tuple[float, float]]] = {}
+        self._landing_cache: dict[tuple[float, float], list[tuple[float, float]]] = {}
         # velocity_aware: (direction bin, steady) -> x_d of every leg (at most 2 x 361 bins)
         self._va_cache: dict[tuple[int, bool], list[tuple[float, float]]] = {}
         self._steadiness = (velocity_aware.Steadiness(math.radians(params.steady_tolerance_deg),
@@ -212,6 +240,8 @@ class FreeGait:
         self._blended = blended_path(swing, params)
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
+        self._cog = (robot.cog_x, robot.cog_y)
+        self._cycle = _Cycle()
         self._last_output: GaitOutput | None = None
 
     # -- queries -------------------------------------------------------------------------
@@ -225,12 +255,13 @@ class FreeGait:
         """Target landing point x_d of every leg under ``direction`` (cached per direction)."""
         if self._steadiness is not None:
             return self._va_landing_points(direction)
-        cached = self._landing_cache.get(direction)
+        key = (direction.v, direction.omega)     # equal keys <=> equal directions
+        cached = self._landing_cache.get(key)
         if cached is None:
             if len(self._landing_cache) > 64:
                 self._landing_cache.clear()
-            cached = [landing_point(leg.workspace, direction) for leg in self.robot.legs]
-            self._landing_cache[direction] = cached
+            cached = [border_landing(leg.border, key[0], key[1]) for leg in self.legs]
+            self._landing_cache[key] = cached
         return cached
 
     def _va_landing_points(self, direction: Direction) -> list[tuple[float, float]]:
@@ -249,7 +280,7 @@ class FreeGait:
         """Return the static stability margin [m] of the current support polygon (Fig. 2)."""
         points = list(self._wheels)
         points += [(leg.x, leg.y) for leg in self.legs if leg.phase is Phase.SUPPORT]
-        return stability_margin(points, (self.robot.cog_x, self.robot.cog_y))
+        return stability_margin(points, self._cog)
 
     # -- the cycle -----------------------------------------------------------------------
 
@@ -265,14 +296,16 @@ class FreeGait:
             omega = 0.0
         moving = v != 0.0 or omega != 0.0
         magnitude = math.hypot(v, omega)
+        legs = self.legs
         if moving and (v, omega) != self._last_command:
             self._last_command = (v, omega)
             # only the direction shapes the paths: same turning centre, same trajectories
-            direction = Direction.of(float(v), float(omega))
-            if direction != self._direction:
-                self._direction = direction
+            key = direction_components(float(v), float(omega))     # Direction.of's
+            if key != self._direction_key:
+                self._direction_key = key
+                self._direction = direction = Direction(*key)
                 self._landing = self.landing_points(direction)
-                for leg in self.legs:
+                for leg in legs:
                     leg.trajectory = None
         if self._steadiness is not None and moving and self._direction is not None:
             active = self._steadiness.update(self._direction, dt)     # (VA-4)
@@ -281,13 +314,24 @@ class FreeGait:
                 self._landing = self.landing_points(self._direction)
         if self._direction is None:      # never commanded: stand still
             return self._stand(v, omega, dt)
-        cycle = _Cycle(direction=self._direction, landing=self._landing, moving=moving, dt=dt,
-                       magnitude=magnitude)
-        for leg in self.legs:
-            if leg.phase is Phase.SUPPORT and leg.trajectory is None:
-                leg.trajectory = momentary_trajectory(leg.geometry.workspace,
-                                                      cycle.direction, leg.x, leg.y)
-                leg.travelled = 0.0
+        cycle = self._cycle
+        cycle.dv, cycle.domega = dv, domega = self._direction_key
+        cycle.landing, cycle.moving, cycle.dt = self._landing, moving, dt
+        cycle.magnitude, cycle.guard_active = magnitude, False
+        for leg in legs:
+            if leg.phase is _SUPPORT:
+                traj = leg.trajectory
+                if traj is None:
+                    traj = leg.trajectory = border_trajectory(leg.border, dv, domega,
+                                                              leg.x, leg.y)
+                    leg.travelled = 0.0
+                # Trajectory.time_to_limit(travelled, 1.0) and remaining(), unclamped
+                ahead = leg.ahead = traj.l_max - traj.l - leg.travelled
+                if ahead <= 0.0:
+                    leg.t_unit = 0.0
+                else:
+                    ldot = traj.speed * 1.0
+                    leg.t_unit = _INF if ldot <= 0.0 else ahead / ldot
         if moving:
             scale_before = self._limit(cycle)
             if self._lift_rule(cycle, self._evaluation_scale(scale_before)):
@@ -315,81 +359,76 @@ class FreeGait:
 
     def _swing_leg(self, group: _GroupState) -> int | None:
         for i in group.members:
-            if self.legs[i].phase is not Phase.SUPPORT:
+            if self.legs[i].phase is not _SUPPORT:
                 return i
         return None
 
-    def _support_by_tm(self, group: _GroupState) -> list[int]:
-        """Support legs of ``group`` numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
-        legs = [i for i in group.members if self.legs[i].phase is Phase.SUPPORT]
-        if len(legs) < 2:
-            return legs
-        if len(legs) == 2:       # what the stable sort does with two legs, without it
-            a, b = legs
-            return [b, a] if self._tm_unit(self.legs[b]) < self._tm_unit(self.legs[a]) else legs
-        return sorted(legs, key=lambda i: self._tm_unit(self.legs[i]))
-
-    @staticmethod
-    def _tm_unit(leg: LegState) -> float:
-        traj = leg.trajectory
-        assert traj is not None
-        return traj.time_to_limit(leg.travelled, 1.0)
-
     def _limit(self, cycle: _Cycle) -> float:
         """Eqs. 8-11 (and the workspace guard): the largest admissible command scale."""
-        scale = math.inf
+        legs, params, swing, blended = self.legs, self.params, self.swing, self._blended
+        t_cr, magnitude = params.t_cr, cycle.magnitude
+        scale = _INF
         for group in self._groups:
-            group.limit, group.restricting = math.inf, False
-            swing_i = self._swing_leg(group)
+            group.limit, group.restricting = _INF, False
+            swing_i = None
+            for i in group.members:          # _swing_leg, inline
+                if legs[i].phase is not _SUPPORT:
+                    swing_i = i
+                    break
             group.restricted_by = swing_i
-            if swing_i is None and not self.params.restrict_always:
+            if swing_i is None and not params.restrict_always:
                 continue
-            support = self._support_by_tm(group)
+            support = _support_order(legs, group.members)
             if not support:
                 continue
-            first = self.legs[support[0]]
+            first = legs[support[0]]
             if swing_i is None:
-                t_rp = self.params.t_cr      # Eq. 8, no returning leg
+                t_rp = t_cr                  # Eq. 8, no returning leg
             else:
-                sw = self.legs[swing_i]
+                sw = legs[swing_i]
                 xd = cycle.landing[swing_i]
                 dist = math.hypot(xd[0] - sw.x, xd[1] - sw.y)
-                if self._blended is None:
-                    t_rp = t_r_complete(sw.phase.value, sw.z, dist, self.swing, self.params.t_cr)
+                if blended is None:
+                    t_rp = t_r_complete(sw.phase.value, sw.z, dist, swing, t_cr)
                 else:                        # Eq. 8 with (B-1)
-                    t_rp = (self._blended.remaining_time(sw.phase.value, sw.z, dist,
-                                                         sw.peak) + self.params.t_cr)
-            assert first.trajectory is not None
-            ldot = first.trajectory.speed * cycle.magnitude
-            group.limit = speed_scale_limit(first.remaining(), ldot, t_rp)
-            group.restricting = group.limit < 1.0
-            scale = min(scale, group.limit)
-        cycle.guard_active = False
-        if self.params.workspace_guard:
-            for leg in self.legs:
+                    t_rp = blended.remaining_time(sw.phase.value, sw.z, dist, sw.peak) + t_cr
+            traj = first.trajectory
+            assert traj is not None
+            denom = traj.speed * magnitude * t_rp     # speed_scale_limit, inline
+            limit = _INF if denom <= 0.0 else max(first.ahead, 0.0) / denom
+            group.limit = limit
+            group.restricting = limit < 1.0
+            scale = min(scale, limit)
+        guard_active = False
+        if params.workspace_guard:
+            dt = cycle.dt
+            for leg in legs:
                 traj = leg.trajectory
-                if leg.phase is Phase.SUPPORT and traj is not None:   # _guard_bound, inline
-                    bound = guard_scale_limit(leg.remaining(), traj.speed * cycle.magnitude,
-                                              cycle.dt)
-                else:
+                if leg.phase is _SUPPORT and traj is not None:   # guard_scale_limit, inline
+                    denom = traj.speed * magnitude * dt
+                    bound = _INF if denom <= 0.0 else max(leg.ahead, 0.0) / denom
+                elif leg.phase is _PLACE:
                     bound = self._guard_bound(leg, cycle)
+                else:
+                    continue                 # lifting or swinging: no bound
                 if bound < scale and bound < 1.0:
                     scale = bound
-                    cycle.guard_active = True
+                    guard_active = True
+        cycle.guard_active = guard_active
         return max(scale, 0.0)
 
     def _guard_bound(self, leg: LegState, cycle: _Cycle) -> float:
         """Workspace guard for one leg: support feet, and placing feet landing this cycle."""
-        if leg.phase is Phase.SUPPORT:
+        if leg.phase is _SUPPORT:
             assert leg.trajectory is not None
             return guard_scale_limit(leg.remaining(), leg.trajectory.speed * cycle.magnitude,
                                      cycle.dt)
-        if leg.phase is not Phase.PLACE:
+        if leg.phase is not _PLACE:
             return math.inf
         landing_in = leg.z / self.swing.v_down
         if landing_in >= cycle.dt:
             return math.inf
-        traj = self._trajectory_here(leg, cycle.direction)
+        traj = self._trajectory_here(leg, cycle)
         return guard_scale_limit(traj.l_max - traj.l, traj.speed * cycle.magnitude,
                                  cycle.dt - landing_in)
 
@@ -397,32 +436,53 @@ class FreeGait:
         """Eqs. 3-7 per group: decide whether leg number 1 starts to swing; True if any did."""
         lifted = False
         magnitude, landing, blended = cycle.magnitude, cycle.landing, self._blended
+        legs, swing, t_cr = self.legs, self.swing, self.params.t_cr
+        v_down, t_up, v_r, t_down = swing.v_down, swing.t_up, swing.v_r, swing.t_down
+        cos, sin, hypot, isinf = math.cos, math.sin, math.hypot, math.isinf
         speed_scale = scale * magnitude
         for group in self._groups:
-            swing_i = self._swing_leg(group)
-            support = self._support_by_tm(group)
-            height = self.legs[swing_i].z if swing_i is not None else 0.0
-            t_r_prev = t_r_swing_leg(swing_i is not None, height, self.swing, self.params.t_cr)
-            if swing_i is not None:
-                self.legs[swing_i].t_r = t_r_prev
-                self.legs[swing_i].t_m = math.inf
+            swing_i = None
+            for i in group.members:          # _swing_leg, inline
+                if legs[i].phase is not _SUPPORT:
+                    swing_i = i
+                    break
+            support = _support_order(legs, group.members)
+            if swing_i is None:              # Eq. 5 (t_r_swing_leg, inline)
+                t_r_prev = t_cr
+            else:
+                t_r_prev = max(legs[swing_i].z, 0.0) / v_down + t_cr
+                legs[swing_i].t_r = t_r_prev
+                legs[swing_i].t_m = _INF
             trigger = False
             for i in support:
-                leg = self.legs[i]
+                leg = legs[i]
                 traj = leg.trajectory
                 assert traj is not None
-                leg.t_m = traj.time_to_limit(leg.travelled, speed_scale)
-                if leg.t_m <= t_r_prev:                              # Eq. 7
+                if leg.ahead <= 0.0:         # Eq. 2: Trajectory.time_to_limit, inline
+                    t_m = 0.0
+                else:
+                    ldot = traj.speed * speed_scale
+                    t_m = _INF if ldot <= 0.0 else leg.ahead / ldot
+                leg.t_m = t_m
+                if t_m <= t_r_prev:                                  # Eq. 7
                     trigger = True
                 ahead = traj.l + leg.travelled + traj.speed * scale * magnitude * t_r_prev
-                fx, fy = traj.point_at(ahead)
+                # x(l) = Trajectory.point_at(ahead), inline
+                u = traj.u_q + ahead / traj.scale if traj.scale > 0.0 else 0.0
+                if traj.turning:
+                    a = traj.alpha0 + traj.sense * u
+                    fx, fy = traj.ox + traj.rho * cos(a), traj.oy + traj.rho * sin(a)
+                else:
+                    fx, fy = traj.px + traj.sense * u, traj.py
                 xd = landing[i]
-                dist = math.hypot(xd[0] - fx, xd[1] - fy)
-                if blended is None:
-                    leg.t_r = t_r_support_leg(t_r_prev, dist, self.swing)     # Eq. 3
-                else:                                                         # Eq. 3, (B-1)
-                    leg.t_r = t_r_prev + blended.full_time(dist)
-                t_r_prev = leg.t_r
+                dist = hypot(xd[0] - fx, xd[1] - fy)
+                if blended is not None:                                       # Eq. 3, (B-1)
+                    t_r_prev = t_r_prev + blended.full_time(dist)
+                elif isinf(t_r_prev):                  # Eq. 3 (t_r_support_leg, inline)
+                    t_r_prev = _INF
+                else:
+                    t_r_prev = t_r_prev + t_up + dist / v_r + t_down
+                leg.t_r = t_r_prev
             if swing_i is not None:
                 group.pending_lift = group.pending_lift or trigger
             elif support and (trigger or group.pending_lift):
@@ -432,11 +492,11 @@ class FreeGait:
         return lifted
 
     @staticmethod
-    def _trajectory_here(leg: LegState, direction: Direction) -> Trajectory:
+    def _trajectory_here(leg: LegState, cycle: _Cycle) -> Trajectory:
         """Momentary trajectory through a lifted foot's point, cached while it stays put."""
-        key = (direction, leg.x, leg.y)
+        key = (cycle.dv, cycle.domega, leg.x, leg.y)
         if leg.probe is None or leg.probe[0] != key:
-            traj = momentary_trajectory(leg.geometry.workspace, direction, leg.x, leg.y)
+            traj = border_trajectory(leg.border, cycle.dv, cycle.domega, leg.x, leg.y)
             leg.probe = (key, traj)
         return leg.probe[1]
 
@@ -462,8 +522,8 @@ class FreeGait:
             return scale
         changed = False
         for leg in self.legs:     # a placing foot about to land at the end of its new path
-            if leg.phase is Phase.PLACE:
-                traj = self._trajectory_here(leg, cycle.direction)
+            if leg.phase is _PLACE:
+                traj = self._trajectory_here(leg, cycle)
                 if traj.l_max - traj.l < params.land_early_stroke:
                     leg.phase = Phase.LIFT      # rise again and return to the new x_d
                     changed = True
@@ -471,14 +531,14 @@ class FreeGait:
             return min(self._limit(cycle), 1.0) if changed else scale
         for group in self._groups:
             swing_i = self._swing_leg(group)
-            if swing_i is None or self.legs[swing_i].phase is not Phase.SWING:
+            if swing_i is None or self.legs[swing_i].phase is not _SWING:
                 continue
             bound = min([group.limit] + [self._guard_bound(self.legs[i], cycle)
                                          for i in group.members if i != swing_i])
             if bound >= params.halt_speed_ratio:
                 continue
             leg = self.legs[swing_i]
-            traj = self._trajectory_here(leg, cycle.direction)
+            traj = self._trajectory_here(leg, cycle)
             if traj.inside and traj.l_max - traj.l >= params.land_early_stroke:
                 leg.phase = Phase.PLACE
                 changed = True
@@ -487,14 +547,19 @@ class FreeGait:
     def _advance(self, cycle: _Cycle, v: float, omega: float, scale: float) -> None:
         """Move support feet with the ground and swing feet along the rectangular swing."""
         dx, dy, c, s = _body_delta(v, omega, cycle.dt)
+        scaled_time = scale * cycle.magnitude * cycle.dt
+        blended = self._blended
         for i, leg in enumerate(self.legs):
-            if leg.phase is Phase.SUPPORT:
-                self._carry(leg, dx, dy, c, s, scale * cycle.magnitude * cycle.dt)
+            if leg.phase is _SUPPORT:        # _carry, inline
+                rx, ry = leg.x - dx, leg.y - dy
+                leg.x, leg.y = c * rx + s * ry, -s * rx + c * ry
+                if leg.trajectory is not None:
+                    leg.travelled += leg.trajectory.speed * scaled_time
                 continue
-            if self._blended is None:
+            if blended is None:
                 left = self._advance_swing(leg, cycle.landing[i], cycle.dt)
             else:
-                left = self._advance_blended(leg, self._blended, cycle.landing[i], cycle.dt)
+                left = self._advance_blended(leg, blended, cycle.landing[i], cycle.dt)
             if left > 0.0:     # landed within the cycle: ride the ground for the rest of it
                 ldx, ldy, lc, ls = _body_delta(v, omega, left)
                 self._carry(leg, ldx, ldy, lc, ls, 0.0)
@@ -568,13 +633,15 @@ class FreeGait:
         legs = []
         feet = list(self._wheels)       # the support polygon of support_margin()
         swinging = 0
+        landing, blended, swing = cycle.landing, self._blended, self.swing
         for i, leg in enumerate(self.legs):
-            if leg.phase is Phase.SUPPORT:
-                feet.append((leg.x, leg.y))
+            x, y, phase = leg.x, leg.y, leg.phase
+            if phase is _SUPPORT:
+                feet.append((x, y))
                 traj = leg.trajectory
                 if traj is None:    # landed this cycle: its path is found next cycle
-                    traj = leg.trajectory = momentary_trajectory(leg.geometry.workspace,
-                                                                 cycle.direction, leg.x, leg.y)
+                    traj = leg.trajectory = border_trajectory(leg.border, cycle.dv,
+                                                              cycle.domega, x, y)
                     leg.travelled = 0.0
                     leg.t_m = traj.time_to_limit(0.0, scale * cycle.magnitude)
                     leg.t_r = math.inf
@@ -582,34 +649,36 @@ class FreeGait:
                     l_norm = 1.0
                 else:
                     l_norm = min((traj.l + leg.travelled) / traj.l_max, 1.0)
-                legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
-                                      -rv + romega * leg.y, -romega * leg.x, 0.0, l_norm,
-                                      leg.t_m, leg.t_r))
+                legs.append(_new_tuple(LegOutput, (leg.geometry.name, phase, x, y, leg.z,
+                                                   -rv + romega * y, -romega * x, 0.0, l_norm,
+                                                   leg.t_m, leg.t_r)))
                 continue
             swinging += 1
-            if self._blended is not None:
-                vel = self._blended.velocity(leg.phase.value, leg.x, leg.y, leg.z, leg.peak,
-                                             cycle.landing[i])
-            elif leg.phase is Phase.LIFT:
-                vel = (0.0, 0.0, self.swing.v_up)
-            elif leg.phase is Phase.PLACE:
-                vel = (0.0, 0.0, -self.swing.v_down)
+            if blended is not None:
+                vx, vy, vz = blended.velocity(phase.value, x, y, leg.z, leg.peak, landing[i])
+            elif phase is _LIFT:
+                vx, vy, vz = 0.0, 0.0, swing.v_up
+            elif phase is _PLACE:
+                vx, vy, vz = 0.0, 0.0, -swing.v_down
             else:
-                xd = cycle.landing[i]
-                ex, ey = xd[0] - leg.x, xd[1] - leg.y
+                xd = landing[i]
+                ex, ey = xd[0] - x, xd[1] - y
                 dist = math.hypot(ex, ey)
-                k = self.swing.v_r / dist if dist > 0.0 else 0.0
-                vel = (ex * k, ey * k, 0.0)
-            legs.append(LegOutput(leg.geometry.name, leg.phase, leg.x, leg.y, leg.z,
-                                  vel[0], vel[1], vel[2], math.nan, math.inf, leg.t_r))
+                k = swing.v_r / dist if dist > 0.0 else 0.0
+                vx, vy, vz = ex * k, ey * k, 0.0
+            legs.append(_new_tuple(LegOutput, (leg.geometry.name, phase, x, y, leg.z, vx, vy, vz,
+                                               math.nan, _INF, leg.t_r)))
         legs_now = self.legs
         groups = []
         for g in self._groups:
-            swing_i = self._swing_leg(g)
-            groups.append(GroupOutput(
-                g.name, g.leg_names, g.restricting,
-                None if swing_i is None else legs_now[swing_i].geometry.name, g.limit,
-                None if g.restricted_by is None else legs_now[g.restricted_by].geometry.name))
-        return GaitOutput(v, omega, rv, romega, scale, tuple(legs), tuple(groups),
-                          stability_margin(feet, (self.robot.cog_x, self.robot.cog_y)),
-                          swinging, cycle.guard_active)
+            swing_name = None
+            for i in g.members:              # _swing_leg, inline
+                if legs_now[i].phase is not _SUPPORT:
+                    swing_name = legs_now[i].geometry.name
+                    break
+            groups.append(_new_tuple(GroupOutput, (
+                g.name, g.leg_names, g.restricting, swing_name, g.limit,
+                None if g.restricted_by is None else legs_now[g.restricted_by].geometry.name)))
+        return _new_tuple(GaitOutput, (v, omega, rv, romega, scale, tuple(legs), tuple(groups),
+                                       stability_margin(feet, self._cog), swinging,
+                                       cycle.guard_active))

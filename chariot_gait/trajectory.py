@@ -70,10 +70,7 @@ class Direction:
     @classmethod
     def of(cls, v: float, omega: float) -> Direction:
         """Normalised direction of the nonzero command (v, omega); a huge radius is a line."""
-        if abs(omega) * MAX_TURN_RADIUS < abs(v):
-            omega = 0.0
-        norm = math.hypot(v, omega)
-        return cls(v / norm, omega / norm)
+        return cls(*direction_components(v, omega))
 
     @property
     def turning(self) -> bool:
@@ -84,6 +81,14 @@ class Direction:
     def centre_y(self) -> float:
         """Return y [m] of the turning centre O = (0, v / omega) (Fig. 5); turning only."""
         return self.v / self.omega
+
+
+def direction_components(v: float, omega: float) -> tuple[float, float]:
+    """(v, omega) of :meth:`Direction.of` without building it (the gait compares these)."""
+    if abs(omega) * MAX_TURN_RADIUS < abs(v):
+        omega = 0.0
+    norm = math.hypot(v, omega)
+    return v / norm, omega / norm
 
 
 class Trajectory(NamedTuple):
@@ -150,7 +155,7 @@ def path_speed(direction: Direction, x: float, y: float) -> float:
     return abs(direction.v)
 
 
-class _Border(NamedTuple):
+class Border(NamedTuple):
     """Constants of one workspace's border, computed once (the values its methods compute)."""
 
     base_x: float        # the first nine fields: the constants of Workspace.contains
@@ -166,25 +171,29 @@ class _Border(NamedTuple):
     r_max: float
     lines: tuple[tuple[float, float], ...]   # unit vectors of the a_min and a_max border lines
     centre: tuple[float, float]               # Workspace.centre
+    radii: tuple[tuple[float, float], ...]    # (r, r * r) of the r_min and r_max border arcs
 
 
+_new_trajectory = tuple.__new__   # builds a Trajectory from its 14 fields, without a frame
 _U_HIGH = TWO_PI - _EPS_PARAM
 _CONTAINS_TOL = 1e-6   # [m] the default ``tol`` of Workspace.contains
 _PI = math.pi
 
 
 @lru_cache(maxsize=256)
-def _border(ws: Workspace) -> _Border:
+def workspace_border(ws: Workspace) -> Border:
+    """Return the border constants of ``ws`` (cached: hold them to skip the cache's hash)."""
     lines = []
     for a in (ws.a_min, ws.a_max):
         phi = ws.zero_angle + ws.turn * a
         lines.append((math.cos(phi), math.sin(phi)))
-    return _Border(ws.base_x, ws.base_y, ws.r_min - _CONTAINS_TOL, ws.r_max + _CONTAINS_TOL,
-                   ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max), ws.a_min, ws.a_max,
-                   ws.r_min, ws.r_max, tuple(lines), ws.centre)
+    return Border(ws.base_x, ws.base_y, ws.r_min - _CONTAINS_TOL, ws.r_max + _CONTAINS_TOL,
+                  ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max), ws.a_min, ws.a_max,
+                  ws.r_min, ws.r_max, tuple(lines), ws.centre,
+                  tuple((r, r * r) for r in (ws.r_min, ws.r_max)))
 
 
-def _inside(b: _Border, x: float, y: float) -> bool:
+def _inside(b: Border, x: float, y: float) -> bool:
     """Return Workspace.contains(x, y) with its default tolerance, from the border constants."""
     dx, dy = x - b.base_x, y - b.base_y
     r = math.hypot(dx, dy)
@@ -197,47 +206,7 @@ def _inside(b: _Border, x: float, y: float) -> bool:
     return b.a_min - slack <= a <= b.a_max + slack
 
 
-def _circle_crossings(b: _Border, ox: float, oy: float, rho: float, alpha0: float,
-                      sense: float) -> list[float]:
-    """
-    Where the circle (O, rho) meets the workspace's border lines, downstream of alpha0.
-
-    Returns sorted(set(u)) of u = (sense * (angle about O - alpha0)) mod 2 pi over the
-    crossings, keeping only those inside (EPS, 2 pi - EPS).
-    """
-    turns: list[float] = []
-    atan2 = math.atan2
-    bx, by = b.base_x - ox, b.base_y - oy
-    d = math.hypot(bx, by)
-    if d > 0.0:
-        beta = atan2(by, bx)
-        rho2, d2, two_d_rho = rho * rho, d * d, 2 * d * rho
-        for r in (b.r_min, b.r_max):
-            if abs(rho - r) < d < rho + r:
-                c = (rho2 - r * r + d2) / two_d_rho
-                c = c if c < 1.0 else 1.0                # max(-1, min(1, c)), nan -> 1
-                gamma = math.acos(c if c > -1.0 else -1.0)
-                turns.append((sense * ((beta + gamma) - alpha0)) % TWO_PI)
-                turns.append((sense * ((beta - gamma) - alpha0)) % TWO_PI)
-    far = bx * bx + by * by - rho * rho
-    for ux, uy in b.lines:
-        half_b = bx * ux + by * uy
-        disc = half_b * half_b - far
-        if disc > 0.0:
-            root = math.sqrt(disc)
-            t = -half_b + root
-            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
-            t = -half_b - root
-            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
-    turns.sort()
-    cross: list[float] = []
-    for u in turns:
-        if _EPS_PARAM < u < _U_HIGH and (not cross or u != cross[-1]):
-            cross.append(u)
-    return cross
-
-
-def _line_crossings(b: _Border, px: float, py: float, dx: float) -> list[float]:
+def _line_crossings(b: Border, px: float, py: float, dx: float) -> list[float]:
     """Distances along x = px + dx * s, y = py where the line meets the border lines."""
     params: list[float] = []
     wx, wy = px - b.base_x, py - b.base_y
@@ -255,28 +224,7 @@ def _line_crossings(b: _Border, px: float, py: float, dx: float) -> list[float]:
     return params
 
 
-def _circle_end(b: _Border, ox: float, oy: float, rho: float, alpha0: float, sense: float,
-                breaks: list[float]) -> float:
-    """Follow the circle from u = 0 across ``breaks`` while it stays inside; return the end."""
-    prev = 0.0
-    base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max = b[:9]
-    cos, sin, hypot, atan2 = math.cos, math.sin, math.hypot, math.atan2
-    for u in breaks:
-        a = alpha0 + sense * (0.5 * (prev + u))
-        dx = ox + rho * cos(a) - base_x       # _inside(b, x, y), inline
-        dy = oy + rho * sin(a) - base_y
-        r = hypot(dx, dy)
-        if r < r_lo or r > r_hi:
-            break
-        w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
-        slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
-        if not a_min - slack <= w <= a_max + slack:
-            break
-        prev = u
-    return prev
-
-
-def _line_end(b: _Border, x: float, y: float, sense: float, breaks: list[float]) -> float:
+def _line_end(b: Border, x: float, y: float, sense: float, breaks: list[float]) -> float:
     """Follow the line from s = 0 across ``breaks`` while it stays inside; return the end."""
     prev = 0.0
     for s in breaks:
@@ -286,22 +234,74 @@ def _line_end(b: _Border, x: float, y: float, sense: float, breaks: list[float])
     return prev
 
 
-def _circle_piece(b: _Border, oy: float, sense: float, x: float,
+def _circle_piece(b: Border, oy: float, sense: float, x: float,
                   y: float) -> tuple[float, float, float, float] | None:
-    """Return rho, alpha0, u_q, u_r of the circle about (0, oy) through (x, y) (None: at O)."""
-    ox = 0.0
-    rho = math.hypot(x - ox, y - oy)
+    """
+    Return rho, alpha0, u_q, u_r of the circle about O = (0, oy) through (x, y) (None: at O).
+
+    The crossings of the circle (O, rho) with the workspace's border lines, downstream of
+    alpha0, are u = (sense * (angle about O - alpha0)) mod 2 pi, kept sorted and unique inside
+    (EPS, 2 pi - EPS); the piece is followed from u = 0 across them, forward and then (unless
+    the whole circle is inside) backward, while the middle of each arc stays inside.  One
+    function with the walks inline: it runs several times per gait cycle.
+    """
+    rho = math.hypot(x, y - oy)          # O = (0, oy): x - 0.0 is x
     if rho <= 1e-12:
         return None
-    alpha0 = math.atan2(y - oy, x - ox)
-    cross = _circle_crossings(b, ox, oy, rho, alpha0, sense)
-    forward = cross + [TWO_PI]
-    u_r = _circle_end(b, ox, oy, rho, alpha0, sense, forward)
-    if u_r >= TWO_PI:
-        return rho, alpha0, 0.0, u_r
-    backward = [u - TWO_PI for u in reversed(cross)]
-    backward.append(-TWO_PI)
-    return rho, alpha0, _circle_end(b, ox, oy, rho, alpha0, sense, backward), u_r
+    atan2, cos, sin, hypot = math.atan2, math.cos, math.sin, math.hypot
+    alpha0 = atan2(y - oy, x)
+    turns: list[float] = []
+    bx, by = b.base_x, b.base_y - oy     # B - O
+    d = hypot(bx, by)
+    if d > 0.0:
+        beta = atan2(by, bx)
+        rho2, d2, two_d_rho = rho * rho, d * d, 2 * d * rho
+        for r, r2 in b.radii:
+            if abs(rho - r) < d < rho + r:
+                c = (rho2 - r2 + d2) / two_d_rho
+                c = c if c < 1.0 else 1.0                # max(-1, min(1, c)), nan -> 1
+                gamma = math.acos(c if c > -1.0 else -1.0)
+                turns.append((sense * ((beta + gamma) - alpha0)) % TWO_PI)
+                turns.append((sense * ((beta - gamma) - alpha0)) % TWO_PI)
+    far = bx * bx + by * by - rho * rho
+    for ux, uy in b.lines:
+        half_b = bx * ux + by * uy
+        disc = half_b * half_b - far
+        if disc > 0.0:
+            root = math.sqrt(disc)
+            t = -half_b + root
+            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
+            t = -half_b - root
+            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
+    turns.sort()
+    cross = [0.0]        # 0.0 - 2 pi = -2 pi closes the backward walk
+    for u in turns:
+        if _EPS_PARAM < u < _U_HIGH and u != cross[-1]:
+            cross.append(u)
+    cross.append(TWO_PI)
+    base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max = b[:9]
+    ends = [0.0, 0.0]
+    breaks = cross[1:]                   # forward: the crossings, then 2 pi
+    for side in (0, 1):
+        if side:
+            if ends[0] >= TWO_PI:        # the whole circle is inside
+                break
+            breaks = [u - TWO_PI for u in reversed(cross[:-1])]   # backward, then -2 pi
+        prev = 0.0
+        for u in breaks:
+            a = alpha0 + sense * (0.5 * (prev + u))
+            dx = rho * cos(a) - base_x       # Workspace.contains at the arc's middle, inline
+            dy = oy + rho * sin(a) - base_y
+            r = hypot(dx, dy)
+            if r < r_lo or r > r_hi:
+                break
+            w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
+            slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
+            if not a_min - slack <= w <= a_max + slack:
+                break
+            prev = u
+        ends[side] = prev
+    return rho, alpha0, ends[1], ends[0]
 
 
 def momentary_trajectory(ws: Workspace, direction: Direction,
@@ -311,19 +311,23 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
 
     A point outside the workspace gets an empty piece (l = l_max = 0, so t_m = 0).
     """
-    b = _border(ws)
-    omega = direction.omega
+    return border_trajectory(workspace_border(ws), direction.v, direction.omega, x, y)
+
+
+def border_trajectory(b: Border, v: float, omega: float, x: float, y: float) -> Trajectory:
+    """:func:`momentary_trajectory` from the border of :func:`workspace_border` and (v, omega)."""
     if omega != 0.0:
-        oy = direction.v / omega
+        oy = v / omega
         sense = -1.0 if omega > 0.0 else 1.0             # ground turns against the body
         piece = _circle_piece(b, oy, sense, x, y)
         if piece is None:
             return make_trajectory(x, y, True, 0.0, oy, 0.0, 0.0, sense, 0.0, 0.0, 0.0)
         rho, alpha0, u_q, u_r = piece
-        return Trajectory(x, y, True, 0.0, oy, rho, alpha0, sense, rho * abs(omega), u_q, u_r,
-                          rho, -u_q * rho, (u_r - u_q) * rho)         # speed: Eq. 1
-    speed = abs(direction.v)
-    sense = -1.0 if direction.v > 0.0 else 1.0            # ground runs against the body
+        return _new_trajectory(Trajectory, (x, y, True, 0.0, oy, rho, alpha0, sense,
+                                            rho * abs(omega), u_q, u_r, rho, -u_q * rho,
+                                            (u_r - u_q) * rho))         # speed: Eq. 1
+    speed = abs(v)
+    sense = -1.0 if v > 0.0 else 1.0                      # ground runs against the body
     params = sorted(_line_crossings(b, x, y, sense))
     forward = [s for s in params if _EPS_PARAM < s < _LINE_SPAN]
     forward.append(_LINE_SPAN)
@@ -331,8 +335,8 @@ def momentary_trajectory(ws: Workspace, direction: Direction,
     backward.append(-_LINE_SPAN)
     u_r = _line_end(b, x, y, sense, forward)
     u_q = _line_end(b, x, y, sense, backward)
-    return Trajectory(x, y, False, 0.0, 0.0, 0.0, 0.0, sense, speed, u_q, u_r, 1.0,
-                      -u_q * 1.0, (u_r - u_q) * 1.0)
+    return _new_trajectory(Trajectory, (x, y, False, 0.0, 0.0, 0.0, 0.0, sense, speed, u_q, u_r,
+                                        1.0, -u_q * 1.0, (u_r - u_q) * 1.0))
 
 
 def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
@@ -342,15 +346,18 @@ def landing_point(ws: Workspace, direction: Direction) -> tuple[float, float]:
     Implements the landing-point rule of Sec. 2.2: a foot landing at x_d and then supporting
     under the same command passes the centre (mid radius, mid angle) of its workspace.
     """
-    b = _border(ws)
+    return border_landing(workspace_border(ws), direction.v, direction.omega)
+
+
+def border_landing(b: Border, v: float, omega: float) -> tuple[float, float]:
+    """:func:`landing_point` from the border of :func:`workspace_border` and (v, omega)."""
     cx, cy = b.centre
-    omega = direction.omega
     if omega != 0.0:           # Trajectory.point_at(0.0) of the circle, without building it
-        oy = direction.v / omega
+        oy = v / omega
         sense = -1.0 if omega > 0.0 else 1.0
         piece = _circle_piece(b, oy, sense, cx, cy)
         if piece is not None:
             rho, alpha0, u_q, _ = piece
             a = alpha0 + sense * (u_q + 0.0 / rho)
             return (0.0 + rho * math.cos(a), oy + rho * math.sin(a))
-    return momentary_trajectory(ws, direction, cx, cy).point_at(0.0)
+    return border_trajectory(b, v, omega, cx, cy).point_at(0.0)

@@ -33,8 +33,8 @@ from reference_trajectory import reference_trajectory
 
 from chariot_gait.config import ChariotConfig
 from chariot_gait.gait import FreeGait
-from chariot_gait.trajectory import (_border, _inside, Direction, landing_point,
-                                     momentary_trajectory)
+from chariot_gait.trajectory import (_inside, Direction, landing_point,
+                                     momentary_trajectory, workspace_border)
 
 GOLDEN_DATA = json.loads(GOLDEN.read_text())
 SOURCES = dict(run_sources())
@@ -82,7 +82,7 @@ def test_border_containment_is_workspace_contains(cfg: ChariotConfig) -> None:
     rng = random.Random(12)
     for leg in cfg.robot.legs:
         ws = leg.workspace
-        border = _border(ws)
+        border = workspace_border(ws)
         for k in range(4000):
             r = rng.choice([ws.r_min, ws.r_max, rng.uniform(0.0, 1.5 * ws.r_max)])
             r += rng.choice([0.0, 1e-6, -1e-6, 1e-7 * rng.uniform(-20.0, 20.0)])
