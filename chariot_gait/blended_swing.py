@@ -112,10 +112,29 @@ class BlendedPath:
             return (rem - run + math.hypot(run, self.h_lift - self.h_clear)) / self.speed
         return math.hypot(rem, z - self.h_clear) / self.speed
 
+    @cached_property
+    def _from_clear(self) -> tuple[bool, float, float, float, float, float, float]:
+        """Constants of :meth:`air_time` from (rem, h_c, -1): what :meth:`full_time` asks."""
+        vh, vz = self._ramp_velocity()
+        t = (self.h_lift - self.h_clear) / vz
+        return (self.h_clear < self.h_lift - _EPS,                      # rising at h_c
+                self.run + (self.h_lift - self.h_clear) / self.slope - _EPS,   # ramps() bound
+                t, vh * t, self.h_lift - self.h_clear,
+                self.h_clear / self.v_up, self.h_clear / self.v_down)
+
     def full_time(self, distance: float) -> float:
         """(B-1): T_b(D), the whole swing over horizontal distance ``distance`` [s]."""
-        return (self.h_clear / self.v_up + self.air_time(distance, self.h_clear, -1.0)
-                + self.h_clear / self.v_down)
+        rises, ramp_from, t, run_up, rise, up, down = self._from_clear
+        if not (rises and distance >= ramp_from):
+            return up + self.air_time(distance, self.h_clear, -1.0) + down
+        # air_time(distance, h_c, -1) with its ramp unrolled: the same operations in order
+        rem = distance - run_up
+        run = self.descent_run(max(rem, 0.0))
+        if rem > run + _EPS:                                       # cruise, then descend
+            air = (rem - run + math.hypot(run, rise)) / self.speed
+        else:
+            air = math.hypot(rem, rise) / self.speed
+        return up + (t + air) + down
 
     def remaining_time(self, phase: str, z: float, distance: float, peak: float) -> float:
         """Time [s] left to touch-down from phase ``lift`` / ``swing`` / ``place``."""

@@ -187,6 +187,8 @@ class _Cycle:
 
 
 _SUPPORT, _LIFT, _SWING, _PLACE = Phase.SUPPORT, Phase.LIFT, Phase.SWING, Phase.PLACE
+_PHASE_OF = {phase.value: phase for phase in Phase}   # Phase(name) without the enum call
+# (a phase's name is read as ``phase._value_``: ``.value`` is a Python-level property)
 _INF = math.inf
 _new_tuple = tuple.__new__    # builds a NamedTuple output from its fields, without a frame
 
@@ -389,9 +391,9 @@ class FreeGait:
                 xd = cycle.landing[swing_i]
                 dist = math.hypot(xd[0] - sw.x, xd[1] - sw.y)
                 if blended is None:
-                    t_rp = t_r_complete(sw.phase.value, sw.z, dist, swing, t_cr)
+                    t_rp = t_r_complete(sw.phase._value_, sw.z, dist, swing, t_cr)
                 else:                        # Eq. 8 with (B-1)
-                    t_rp = blended.remaining_time(sw.phase.value, sw.z, dist, sw.peak) + t_cr
+                    t_rp = blended.remaining_time(sw.phase._value_, sw.z, dist, sw.peak) + t_cr
             traj = first.trajectory
             assert traj is not None
             denom = traj.speed * magnitude * t_rp     # speed_scale_limit, inline
@@ -607,8 +609,8 @@ class FreeGait:
                          dt: float) -> float:
         """Advance the blended swing by ``dt``; return the time left after landing."""
         phase, leg.x, leg.y, leg.z, leg.peak, left = path.advance(
-            leg.phase.value, leg.x, leg.y, leg.z, leg.peak, target, dt)
-        leg.phase = Phase(phase)
+            leg.phase._value_, leg.x, leg.y, leg.z, leg.peak, target, dt)
+        leg.phase = _PHASE_OF[phase]
         if leg.phase is Phase.SUPPORT:
             leg.trajectory, leg.travelled = None, 0.0
         return left
@@ -655,7 +657,7 @@ class FreeGait:
                 continue
             swinging += 1
             if blended is not None:
-                vx, vy, vz = blended.velocity(phase.value, x, y, leg.z, leg.peak, landing[i])
+                vx, vy, vz = blended.velocity(phase._value_, x, y, leg.z, leg.peak, landing[i])
             elif phase is _LIFT:
                 vx, vy, vz = 0.0, 0.0, swing.v_up
             elif phase is _PLACE:

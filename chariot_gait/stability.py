@@ -63,11 +63,15 @@ def stability_margin(support: Sequence[Point], cog: Point) -> float:
         return -math.inf
     margin = math.inf
     cx, cy = cog
-    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1], strict=True):
+    hypot = math.hypot
+    ax, ay = hull[0]
+    hull.append(hull[0])
+    for bx, by in hull[1:]:  # edges hull[0] -> hull[1], ..., hull[-1] -> hull[0], in order
         # left of a counter-clockwise edge is inside: positive distance
-        dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / math.hypot(bx - ax, by - ay)
+        dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / hypot(bx - ax, by - ay)
         if dist < margin:    # min(margin, dist)
             margin = dist
+        ax, ay = bx, by
     return margin
 
 

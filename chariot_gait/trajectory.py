@@ -172,8 +172,21 @@ class Border(NamedTuple):
     lines: tuple[tuple[float, float], ...]   # unit vectors of the a_min and a_max border lines
     centre: tuple[float, float]               # Workspace.centre
     radii: tuple[tuple[float, float], ...]    # (r, r * r) of the r_min and r_max border arcs
+    # (x, y) coefficients of r sin(a - a_min) and r sin(a_max - a) for a point (dx, dy) from
+    # the base at workspace angle a (see _SURE_IN): a quick angle test before the exact one
+    past_min: tuple[float, float]
+    before_max: tuple[float, float]
 
 
+# The quick angle test.  For a point at radius r >= 1e-9 from the base, Workspace.contains
+# accepts workspace angles a in [a_min - slack, a_max + slack], slack = tol / r, and
+# r |sin(a - a_min)| <= r slack = tol there if a < a_min (likewise past a_max); the sector is
+# narrower than 180 deg.  So s1 = r sin(a - a_min) and s2 = r sin(a_max - a) both above
+# _SURE_IN mean inside, either below -_SURE_OUT means outside, with margins far above the
+# rounding of s1, s2 (~1e-16 m); only points within _SURE_OUT of a border line take the exact
+# atan2 test.  The answer is exactly that of Workspace.contains (test_gait_golden).
+_SURE_IN = 1e-9       # [m]
+_SURE_OUT = 1e-5      # [m], ten times tol
 _new_trajectory = tuple.__new__   # builds a Trajectory from its 14 fields, without a frame
 _U_HIGH = TWO_PI - _EPS_PARAM
 _CONTAINS_TOL = 1e-6   # [m] the default ``tol`` of Workspace.contains
@@ -190,7 +203,9 @@ def workspace_border(ws: Workspace) -> Border:
     return Border(ws.base_x, ws.base_y, ws.r_min - _CONTAINS_TOL, ws.r_max + _CONTAINS_TOL,
                   ws.zero_angle, ws.turn, 0.5 * (ws.a_min + ws.a_max), ws.a_min, ws.a_max,
                   ws.r_min, ws.r_max, tuple(lines), ws.centre,
-                  tuple((r, r * r) for r in (ws.r_min, ws.r_max)))
+                  tuple((r, r * r) for r in (ws.r_min, ws.r_max)),
+                  (-ws.turn * lines[0][1], ws.turn * lines[0][0]),
+                  (ws.turn * lines[1][1], -ws.turn * lines[1][0]))
 
 
 def _inside(b: Border, x: float, y: float) -> bool:
@@ -198,6 +213,12 @@ def _inside(b: Border, x: float, y: float) -> bool:
     dx, dy = x - b.base_x, y - b.base_y
     r = math.hypot(dx, dy)
     if r < b.r_lo or r > b.r_hi:
+        return False
+    (px, py), (qx, qy) = b.past_min, b.before_max
+    s1, s2 = px * dx + py * dy, qx * dx + qy * dy
+    if s1 > _SURE_IN and s2 > _SURE_IN:
+        return True
+    if s1 < -_SURE_OUT or s2 < -_SURE_OUT:
         return False
     mid = b.mid
     rel = (math.atan2(dy, dx) - b.zero_angle) * b.turn - mid
@@ -280,6 +301,7 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
             cross.append(u)
     cross.append(TWO_PI)
     base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max = b[:9]
+    (px, py), (qx, qy) = b.past_min, b.before_max
     ends = [0.0, 0.0]
     breaks = cross[1:]                   # forward: the crossings, then 2 pi
     for side in (0, 1):
@@ -295,10 +317,14 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
             r = hypot(dx, dy)
             if r < r_lo or r > r_hi:
                 break
-            w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
-            slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
-            if not a_min - slack <= w <= a_max + slack:
+            s1, s2 = px * dx + py * dy, qx * dx + qy * dy     # the quick angle test
+            if s1 < -_SURE_OUT or s2 < -_SURE_OUT:
                 break
+            if s1 <= _SURE_IN or s2 <= _SURE_IN:
+                w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
+                slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
+                if not a_min - slack <= w <= a_max + slack:
+                    break
             prev = u
         ends[side] = prev
     return rho, alpha0, ends[1], ends[0]
