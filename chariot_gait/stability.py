@@ -37,23 +37,22 @@ def convex_hull(points: Iterable[Point]) -> list[Point]:
     pts = sorted(points)
     if len(pts) <= 2:
         return pts
-
-    return _chain(pts)[:-1] + _chain(pts[::-1])[:-1]
-
-
-def _chain(pts: Sequence[Point]) -> list[Point]:
-    """One half of the monotone chain: keep only left turns (duplicates fall out too)."""
-    chain: list[Point] = []
-    for p in pts:
-        px, py = p
-        while len(chain) >= 2:
-            ox, oy = chain[-2]
-            ax, ay = chain[-1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
-                break
-            chain.pop()
-        chain.append(p)
-    return chain
+    hull: list[Point] = []
+    for half in (pts, pts[::-1]):    # lower, then upper chain: keep only left turns
+        chain: list[Point] = []
+        pop, push = chain.pop, chain.append
+        for p in half:
+            px, py = p
+            while len(chain) >= 2:
+                ox, oy = chain[-2]
+                ax, ay = chain[-1]
+                if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
+                    break
+                pop()
+            push(p)
+        chain.pop()                  # each chain ends where the other starts
+        hull += chain
+    return hull
 
 
 def stability_margin(support: Sequence[Point], cog: Point) -> float:

@@ -35,6 +35,8 @@ computed once per direction and reused while the restriction of Sec. 2.3 changes
 
 from __future__ import annotations
 
+from bisect import bisect_left, bisect_right
+from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 import math
@@ -187,6 +189,7 @@ class Border(NamedTuple):
 # atan2 test.  The answer is exactly that of Workspace.contains (test_gait_golden).
 _SURE_IN = 1e-9       # [m]
 _SURE_OUT = 1e-5      # [m], ten times tol
+_MINUS_TWO_PI = -TWO_PI
 _new_trajectory = tuple.__new__   # builds a Trajectory from its 14 fields, without a frame
 _U_HIGH = TWO_PI - _EPS_PARAM
 _CONTAINS_TOL = 1e-6   # [m] the default ``tol`` of Workspace.contains
@@ -294,21 +297,20 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
             turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
             t = -half_b - root
             turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
-    turns.sort()
-    cross = [0.0]        # 0.0 - 2 pi = -2 pi closes the backward walk
-    for u in turns:
-        if _EPS_PARAM < u < _U_HIGH and u != cross[-1]:
-            cross.append(u)
-    cross.append(TWO_PI)
+    # sorted and unique, inside (EPS, 2 pi - EPS): the sort leaves those outside at the ends
+    cross = sorted(set(turns))
+    cross = cross[bisect_right(cross, _EPS_PARAM):bisect_left(cross, _U_HIGH)]
     base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max = b[:9]
     (px, py), (qx, qy) = b.past_min, b.before_max
+    sure_in, sure_out = _SURE_IN, -_SURE_OUT
     ends = [0.0, 0.0]
-    breaks = cross[1:]                   # forward: the crossings, then 2 pi
+    breaks: Iterable[float] = cross + [TWO_PI]     # forward: the crossings, then 2 pi
     for side in (0, 1):
         if side:
             if ends[0] >= TWO_PI:        # the whole circle is inside
                 break
-            breaks = [u - TWO_PI for u in reversed(cross[:-1])]   # backward, then -2 pi
+            # backward: u - 2 pi (= u + (-2 pi) exactly) of the crossings, then -2 pi
+            breaks = [*map(_MINUS_TWO_PI.__add__, reversed(cross)), -TWO_PI]
         prev = 0.0
         for u in breaks:
             a = alpha0 + sense * (0.5 * (prev + u))
@@ -317,10 +319,11 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
             r = hypot(dx, dy)
             if r < r_lo or r > r_hi:
                 break
-            s1, s2 = px * dx + py * dy, qx * dx + qy * dy     # the quick angle test
-            if s1 < -_SURE_OUT or s2 < -_SURE_OUT:
+            s1 = px * dx + py * dy               # the quick angle test
+            s2 = qx * dx + qy * dy
+            if s1 < sure_out or s2 < sure_out:
                 break
-            if s1 <= _SURE_IN or s2 <= _SURE_IN:
+            if s1 <= sure_in or s2 <= sure_in:
                 w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
                 slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
                 if not a_min - slack <= w <= a_max + slack:
