@@ -98,19 +98,34 @@ class BlendedPath:
 
     def air_time(self, rem: float, z: float, peak: float) -> float:
         """Time [s] from (rem, z >= h_c) in the air to (x_d, h_c): steps 2-4."""
-        if peak < 0.0 and z < self.h_lift - _EPS:       # rising: ramp, or straight up
-            if self.ramps(rem, z):
-                vh, vz = self._ramp_velocity()
-                t = (self.h_lift - z) / vz
-                return t + self.air_time(rem - vh * t, self.h_lift, rem - vh * t)
-            z_next = min(self.h_lift, max(z, self.ramp_start(rem)))
-            if z_next >= self.h_lift - _EPS:
-                return (self.h_lift - z) / self.speed + self.air_time(rem, self.h_lift, rem)
-            return (z_next - z) / self.speed + self.air_time(rem, z_next + _EPS, -1.0)
-        run = self.descent_run(max(peak, 0.0))
-        if rem > run + _EPS and z >= self.h_lift - _EPS:           # cruise, then descend
-            return (rem - run + math.hypot(run, self.h_lift - self.h_clear)) / self.speed
-        return math.hypot(rem, z - self.h_clear) / self.speed
+        # Each rising piece ends in a new state and adds its time in front of the rest's:
+        # t_1 + (t_2 + (... + t_last)), summed innermost first below (a loop, not recursion;
+        # ramps(), ramp_start() and descent_run() inline).
+        terms = []
+        h_lift, speed = self.h_lift, self.speed
+        while peak < 0.0 and z < h_lift - _EPS:              # rising: ramp, or straight up
+            if rem >= self.run + (h_lift - z) / self.slope - _EPS:          # ramps(rem, z)
+                vh, vz = self._ramp
+                t = (h_lift - z) / vz
+                terms.append(t)
+                rem = peak = rem - vh * t
+                z = h_lift
+                continue
+            z_next = min(h_lift, max(z, h_lift - self.slope * (rem - self.run)))
+            if z_next >= h_lift - _EPS:
+                terms.append((h_lift - z) / speed)
+                z, peak = h_lift, rem
+            else:
+                terms.append((z_next - z) / speed)
+                z = z_next + _EPS
+        run = min(self.run, 0.5 * max(peak, 0.0))           # descent_run(max(peak, 0))
+        if rem > run + _EPS and z >= h_lift - _EPS:           # cruise, then descend
+            total = (rem - run + math.hypot(run, h_lift - self.h_clear)) / speed
+        else:
+            total = math.hypot(rem, z - self.h_clear) / speed
+        for term in reversed(terms):
+            total = term + total
+        return total
 
     @cached_property
     def _from_clear(self) -> tuple[bool, float, float, float, float, float, float]:
@@ -129,7 +144,7 @@ class BlendedPath:
             return up + self.air_time(distance, self.h_clear, -1.0) + down
         # air_time(distance, h_c, -1) with its ramp unrolled: the same operations in order
         rem = distance - run_up
-        run = self.descent_run(max(rem, 0.0))
+        run = min(self.run, 0.5 * max(rem, 0.0))             # descent_run, inline
         if rem > run + _EPS:                                       # cruise, then descend
             air = (rem - run + math.hypot(run, rise)) / self.speed
         else:
@@ -158,11 +173,12 @@ class BlendedPath:
         rem = math.hypot(ex, ey)
         ux, uy = (ex / rem, ey / rem) if rem > 0.0 else (0.0, 0.0)
         if peak < 0.0 and z < self.h_lift - _EPS:
-            if self.ramps(rem, z):
-                vh, vz = self._ramp_velocity()
+            if rem >= self.run + (self.h_lift - z) / self.slope - _EPS:     # ramps(rem, z)
+                vh, vz = self._ramp
                 return ux * vh, uy * vh, vz
             return 0.0, 0.0, self.speed
-        if rem > self.descent_run(max(peak, 0.0)) + _EPS and z >= self.h_lift - _EPS:
+        if (rem > min(self.run, 0.5 * max(peak, 0.0)) + _EPS       # descent_run, inline
+                and z >= self.h_lift - _EPS):
             return ux * self.speed, uy * self.speed, 0.0
         d3 = math.hypot(rem, z - self.h_clear)
         k = self.speed / d3 if d3 > 0.0 else 0.0
@@ -209,12 +225,13 @@ class BlendedPath:
         rem = math.hypot(ex, ey)
         ux, uy = (ex / rem, ey / rem) if rem > 0.0 else (0.0, 0.0)
         if peak < 0.0 and z < self.h_lift - _EPS:          # step 2 (or straight up)
-            if self.ramps(rem, z):
-                vh, vz = self._ramp_velocity()
+            if rem >= self.run + (self.h_lift - z) / self.slope - _EPS:     # ramps(rem, z)
+                vh, vz = self._ramp
                 z_end = self.h_lift
-            else:
+            else:                                               # ramp_start(rem), inline
                 vh, vz = 0.0, self.speed
-                z_end = min(self.h_lift, max(z, self.ramp_start(rem)) + _EPS)
+                z_end = min(self.h_lift, max(z, self.h_lift - self.slope * (rem - self.run))
+                            + _EPS)
             t_end = (z_end - z) / vz
             if t_end <= left:
                 nx, ny = x + ux * vh * t_end, y + uy * vh * t_end
@@ -223,7 +240,7 @@ class BlendedPath:
                         math.hypot(target[0] - nx, target[1] - ny) if done else -1.0,
                         left - t_end)
             return 'swing', x + ux * vh * left, y + uy * vh * left, z + vz * left, -1.0, 0.0
-        run = self.descent_run(max(peak, 0.0))
+        run = min(self.run, 0.5 * max(peak, 0.0))            # descent_run, inline
         if rem > run + _EPS and z >= self.h_lift - _EPS:      # step 3
             t = min((rem - run) / self.speed, left)
             step = self.speed * t

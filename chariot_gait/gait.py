@@ -195,6 +195,13 @@ _new_tuple = tuple.__new__    # builds a NamedTuple output from its fields, with
 
 def _support_order(legs: list[LegState], members: tuple[int, ...]) -> list[int]:
     """Support legs of a group numbered 1, 2, ... by increasing t_m (Sec. 2.2)."""
+    if len(members) == 2:     # a pair (the free gait's groups), without a list comprehension
+        a, b = members
+        if legs[a].phase is not _SUPPORT:
+            return [] if legs[b].phase is not _SUPPORT else [b]
+        if legs[b].phase is not _SUPPORT:
+            return [a]
+        return [b, a] if legs[b].t_unit < legs[a].t_unit else [a, b]   # the stable sort's
     order = [i for i in members if legs[i].phase is _SUPPORT]
     if len(order) == 2:       # what the stable sort does with two legs, without it
         a, b = order
@@ -228,8 +235,8 @@ class FreeGait:
         self._groups = [_GroupState(name=' '.join(g), members=tuple(index[n] for n in g),
                                     leg_names=tuple(g))
                         for g in params.groups]
-        self._direction: Direction | None = None
-        self._direction_key = (math.nan, math.nan)   # (v, omega) of ``_direction``
+        self._direction_key: tuple[float, float] | None = None   # (v, omega) of the direction
+        self._direction: Direction | None = None     # built from it when asked for
         self._last_command = (0.0, 0.0)
         self._landing: list[tuple[float, float]] = []
         self._landing_cache: dict[tuple[float, float], list[tuple[float, float]]] = {}
@@ -251,14 +258,19 @@ class FreeGait:
     @property
     def direction(self) -> Direction | None:
         """Return the unit vector of the last nonzero command, or None before any."""
+        if self._direction is None and self._direction_key is not None:
+            self._direction = Direction(*self._direction_key)
         return self._direction
 
     def landing_points(self, direction: Direction) -> list[tuple[float, float]]:
         """Target landing point x_d of every leg under ``direction`` (cached per direction)."""
         if self._steadiness is not None:
             return self._va_landing_points(direction)
-        key = (direction.v, direction.omega)     # equal keys <=> equal directions
-        cached = self._landing_cache.get(key)
+        return self._centre_landing_points((direction.v, direction.omega))
+
+    def _centre_landing_points(self, key: tuple[float, float]) -> list[tuple[float, float]]:
+        """The paper's x_d of every leg under the direction (v, omega) = ``key``, cached."""
+        cached = self._landing_cache.get(key)     # equal keys <=> equal directions
         if cached is None:
             if len(self._landing_cache) > 64:
                 self._landing_cache.clear()
@@ -304,17 +316,22 @@ class FreeGait:
             # only the direction shapes the paths: same turning centre, same trajectories
             key = direction_components(float(v), float(omega))     # Direction.of's
             if key != self._direction_key:
-                self._direction_key = key
-                self._direction = direction = Direction(*key)
-                self._landing = self.landing_points(direction)
+                self._direction_key, self._direction = key, None
+                if self._steadiness is None:
+                    self._landing = self._centre_landing_points(key)
+                else:
+                    self._direction = Direction(*key)
+                    self._landing = self._va_landing_points(self._direction)
                 for leg in legs:
                     leg.trajectory = None
-        if self._steadiness is not None and moving and self._direction is not None:
-            active = self._steadiness.update(self._direction, dt)     # (VA-4)
+        if self._steadiness is not None and moving and self._direction_key is not None:
+            direction = self.direction
+            assert direction is not None
+            active = self._steadiness.update(direction, dt)     # (VA-4)
             if active != self._va_active:
                 self._va_active = active
-                self._landing = self.landing_points(self._direction)
-        if self._direction is None:      # never commanded: stand still
+                self._landing = self.landing_points(direction)
+        if self._direction_key is None:      # never commanded: stand still
             return self._stand(v, omega, dt)
         cycle = self._cycle
         cycle.dv, cycle.domega = dv, domega = self._direction_key
