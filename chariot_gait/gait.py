@@ -269,7 +269,7 @@ class FreeGait:
         return self._centre_landing_points((direction.v, direction.omega))
 
     def _centre_landing_points(self, key: tuple[float, float]) -> list[tuple[float, float]]:
-        """The paper's x_d of every leg under the direction (v, omega) = ``key``, cached."""
+        """Return the paper's x_d of every leg under the direction (v, omega) = ``key``."""
         cached = self._landing_cache.get(key)     # equal keys <=> equal directions
         if cached is None:
             if len(self._landing_cache) > 64:
