@@ -46,7 +46,6 @@ from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import GaitParams, SwingParams
 from chariot_gait.restriction import guard_scale_limit
 from chariot_gait.stability import stability_margin
-from chariot_gait.timing import t_r_complete
 from chariot_gait.trajectory import (Border, border_landing, border_trajectory, Direction,
                                      direction_components, Trajectory, workspace_border)
 from chariot_model.geometry import LegGeometry, RobotGeometry
@@ -407,17 +406,25 @@ class FreeGait:
                 sw = legs[swing_i]
                 xd = cycle.landing[swing_i]
                 dist = math.hypot(xd[0] - sw.x, xd[1] - sw.y)
-                if blended is None:
-                    t_rp = t_r_complete(sw.phase._value_, sw.z, dist, swing, t_cr)
+                if blended is None:          # t_r_complete (Eq. 8), inline
+                    phase, z = sw.phase, sw.z
+                    if phase is _PLACE:          # t_down(z) + T_cr
+                        t_rp = (0.0 if z < 0.0 else z) / swing.v_down + t_cr
+                    else:                        # t_up_remaining(z) while lifting
+                        rise = swing.h_lift - z
+                        t_up = ((0.0 if rise < 0.0 else rise) / swing.v_up if phase is _LIFT
+                                else 0.0)
+                        t_rp = t_up + dist / swing.v_r + swing.t_down + t_cr
                 else:                        # Eq. 8 with (B-1)
                     t_rp = blended.remaining_time(sw.phase._value_, sw.z, dist, sw.peak) + t_cr
             traj = first.trajectory
             assert traj is not None
             denom = traj.speed * magnitude * t_rp     # speed_scale_limit, inline
-            limit = _INF if denom <= 0.0 else max(first.ahead, 0.0) / denom
+            ahead = first.ahead             # max(ahead, 0.0) as a conditional, the same
+            limit = _INF if denom <= 0.0 else (0.0 if ahead < 0.0 else ahead) / denom
             group.limit = limit
             group.restricting = limit < 1.0
-            scale = min(scale, limit)
+            scale = limit if limit < scale else scale      # min(scale, limit)
         guard_active = False
         if params.workspace_guard:
             dt = cycle.dt
@@ -425,7 +432,8 @@ class FreeGait:
                 traj = leg.trajectory
                 if leg.phase is _SUPPORT and traj is not None:   # guard_scale_limit, inline
                     denom = traj.speed * magnitude * dt
-                    bound = _INF if denom <= 0.0 else max(leg.ahead, 0.0) / denom
+                    ahead = leg.ahead
+                    bound = _INF if denom <= 0.0 else (0.0 if ahead < 0.0 else ahead) / denom
                 elif leg.phase is _PLACE:
                     bound = self._guard_bound(leg, cycle)
                 else:
@@ -434,7 +442,7 @@ class FreeGait:
                     scale = bound
                     guard_active = True
         cycle.guard_active = guard_active
-        return max(scale, 0.0)
+        return 0.0 if scale < 0.0 else scale              # max(scale, 0.0)
 
     def _guard_bound(self, leg: LegState, cycle: _Cycle) -> float:
         """Workspace guard for one leg: support feet, and placing feet landing this cycle."""
@@ -469,7 +477,8 @@ class FreeGait:
             if swing_i is None:              # Eq. 5 (t_r_swing_leg, inline)
                 t_r_prev = t_cr
             else:
-                t_r_prev = max(legs[swing_i].z, 0.0) / v_down + t_cr
+                z = legs[swing_i].z
+                t_r_prev = (0.0 if z < 0.0 else z) / v_down + t_cr     # max(z, 0.0)
                 legs[swing_i].t_r = t_r_prev
                 legs[swing_i].t_m = _INF
             trigger = False
@@ -667,7 +676,9 @@ class FreeGait:
                 if traj.l_max <= 0.0:                                     # l_norm()
                     l_norm = 1.0
                 else:
-                    l_norm = min((traj.l + leg.travelled) / traj.l_max, 1.0)
+                    l_norm = (traj.l + leg.travelled) / traj.l_max
+                    if 1.0 < l_norm:                                      # min(l_norm, 1.0)
+                        l_norm = 1.0
                 legs.append(_new_tuple(LegOutput, (leg.geometry.name, phase, x, y, leg.z,
                                                    -rv + romega * y, -romega * x, 0.0, l_norm,
                                                    leg.t_m, leg.t_r)))
