@@ -132,7 +132,8 @@ def main() -> None:
         print(f'gait step [{gait_name}, chariot-sweep joystick family]: median '
               f'{med * 1e6:.1f} us, '
               f'p99 {p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us over {len(samples) - 200} '
-              f'steps (target p99 <= 100 us); reference p99 {ref[1] * 1e6:.1f} us: '
+              f'steps (target p99 <= 100 us); reference median {ref[0] * 1e6:.1f} / p99 '
+              f'{ref[1] * 1e6:.1f} us: median / reference median = {med / ref[0]:.2f}, '
               f'p99 / reference p99 = {p99 / ref[1]:.1f}')
     runs, totals = [], []
     with tempfile.TemporaryDirectory() as out:
