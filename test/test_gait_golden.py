@@ -122,3 +122,21 @@ def test_trajectories_equal_the_pre_optimisation_routine(cfg: ChariotConfig) -> 
             got = momentary_trajectory(ws, direction, x, y)
             want = reference_trajectory(ws, direction, x, y)
             assert canonical(tuple(got)) == canonical(tuple(want)), (k, leg.name, x, y)
+
+
+def test_trajectories_from_border_points_equal_the_pre_optimisation_routine(
+        cfg: ChariotConfig) -> None:
+    """From x_d and points a micrometre about it (feet on a border): bit for bit the old one."""
+    rng = random.Random(11)
+    for k in range(1500):
+        direction = Direction.of(rng.uniform(-1.0, 1.0), rng.choice([0.0, rng.uniform(-2, 2)]))
+        other = Direction.of(rng.uniform(-1.0, 1.0), rng.uniform(-2.0, 2.0))
+        for leg in cfg.robot.legs:
+            ws = leg.workspace
+            x, y = landing_point(ws, direction)
+            x += rng.choice([0.0, 1e-6, -1e-6, 1e-7 * rng.uniform(-20.0, 20.0)])
+            y += rng.choice([0.0, 1e-6, -1e-6, 1e-7 * rng.uniform(-20.0, 20.0)])
+            for d in (direction, other):
+                got = momentary_trajectory(ws, d, x, y)
+                want = reference_trajectory(ws, d, x, y)
+                assert canonical(tuple(got)) == canonical(tuple(want)), (k, leg.name, x, y)
