@@ -31,6 +31,14 @@ group of four restricting always.  Each call of :meth:`FreeGait.step` is one gai
    are advanced over ``dt`` under the restricted command.
 
 Time enters only as the ``dt`` argument: the controller never reads a clock.
+
+Speed (issue 12, the step runs every 30 ms on a joystick's ever-new direction): the loops of
+:meth:`FreeGait._limit`, :meth:`FreeGait._lift_rule` and the step inline Eqs. 2, 3, 5, 8, 9
+and the guard (``Trajectory.time_to_limit``, ``point_at``, :mod:`chariot_gait.timing`,
+:mod:`chariot_gait.restriction`, which stay the reference definitions) with the same
+operations in the same order, each support leg's l_max - l and unit-speed t_m are computed
+once per step (``LegState.ahead``, ``t_unit``), and outputs are built without NamedTuple
+frames; ``test/test_gait_golden.py`` pins every output bit for bit.
 """
 
 from __future__ import annotations
