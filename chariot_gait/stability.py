@@ -37,23 +37,22 @@ def convex_hull(points: Iterable[Point]) -> list[Point]:
     pts = sorted(points)
     if len(pts) <= 2:
         return pts
-
-    return _chain(pts)[:-1] + _chain(pts[::-1])[:-1]
-
-
-def _chain(pts: Sequence[Point]) -> list[Point]:
-    """One half of the monotone chain: keep only left turns (duplicates fall out too)."""
-    chain: list[Point] = []
-    for p in pts:
-        px, py = p
-        while len(chain) >= 2:
-            ox, oy = chain[-2]
-            ax, ay = chain[-1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
-                break
-            chain.pop()
-        chain.append(p)
-    return chain
+    hull: list[Point] = []
+    for half in (pts, pts[::-1]):    # lower, then upper chain: keep only left turns
+        chain: list[Point] = []
+        pop, push = chain.pop, chain.append
+        for p in half:
+            px, py = p
+            while len(chain) >= 2:
+                ox, oy = chain[-2]
+                ax, ay = chain[-1]
+                if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
+                    break
+                pop()
+            push(p)
+        chain.pop()                  # each chain ends where the other starts
+        hull += chain
+    return hull
 
 
 def stability_margin(support: Sequence[Point], cog: Point) -> float:
@@ -63,11 +62,15 @@ def stability_margin(support: Sequence[Point], cog: Point) -> float:
         return -math.inf
     margin = math.inf
     cx, cy = cog
-    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1], strict=True):
+    hypot = math.hypot
+    ax, ay = hull[0]
+    hull.append(hull[0])
+    for bx, by in hull[1:]:  # edges hull[0] -> hull[1], ..., hull[-1] -> hull[0], in order
         # left of a counter-clockwise edge is inside: positive distance
-        dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / math.hypot(bx - ax, by - ay)
+        dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / hypot(bx - ax, by - ay)
         if dist < margin:    # min(margin, dist)
             margin = dist
+        ax, ay = bx, by
     return margin
 
 
