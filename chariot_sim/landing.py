@@ -54,8 +54,8 @@ class LandingSearch:
         read only at touchdown.
         """
         now = extrapolate(target, age)
-        x, y, z = now.position
-        vel = target.velocity
+        x, y, z = now.x, now.y, now.z
+        vel = (target.vx, target.vy, target.vz)
         if grounded:
             if self.hold_z is None and touching:
                 self.hold_z = min(z, foot_z()) - params.landing_preload

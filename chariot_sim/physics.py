@@ -46,7 +46,7 @@ hold their current pose, and with no wheel command for that long the wheels stop
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import partial
 import math
@@ -87,6 +87,7 @@ class _Leg:
     joints: tuple[int, int, int]
     foot: int
     target: FootTarget
+    foot_z: Callable[[], float]      # measured contact-point height (read at touchdown)
     grounded: bool = True            # placing or supporting: land on contact
     t_set: float = 0.0
     landing: LandingSearch = field(default_factory=LandingSearch)
@@ -163,7 +164,8 @@ class ChariotSim:
                                          strict=True):
             joints = tuple(index[name] for name in kin.joint_names)
             leg = _Leg(kin=kin, geometry=geometry, joints=(joints[0], joints[1], joints[2]),
-                       foot=index[f'{kin.name}_foot_joint'], target=target)
+                       foot=index[f'{kin.name}_foot_joint'], target=target,
+                       foot_z=partial(self._foot_z, len(self._legs)))
             for j, angle in zip(leg.joints, kin.inverse(*ik_point(target, robot)).q,
                                 strict=True):
                 p.resetJointState(self.body, j, angle, 0.0, physicsClientId=self._cid)
@@ -186,7 +188,7 @@ class ChariotSim:
         self._holding = False
         self._tau = [0.0] * len(self._all_joints)
         self._contacts: set[int] | None = None    # links touching the ground (None: not read)
-        self._wheel_rates: list[float] | None = None   # last velocity-motor setting sent
+        self._wheel_sent: tuple[float, float] | None = None   # (v, omega) the motors have
         self._external = False    # the last step took its torques from step_torques()
 
     def close(self) -> None:
@@ -237,64 +239,77 @@ class ChariotSim:
 
     # -- stepping ----------------------------------------------------------------------
 
-    def _foot_z(self, leg: _Leg) -> float:
-        return self.foot_positions()[self._legs.index(leg)][2]
+    def _foot_z(self, k: int) -> float:
+        return self.foot_positions()[k][2]
 
     def step(self) -> None:
         """Advance the physics by one ``physics_dt`` under the sim's own control."""
         p, cid = self._p, self._cid
         states = p.getJointStates(self.body, self._leg_joints, physicsClientId=cid)
         timeout = self.params.target_timeout
+        legs = self._legs
         if not self._holding and self.t - self._t_targets > timeout:
             self._holding = True
-            for k, leg in enumerate(self._legs):
+            for k, leg in enumerate(legs):
                 held = [states[3 * k + i][0] for i in range(3)]
                 leg.command = JointCommand(q_ref=(held[0], held[1], held[2]))
                 leg.rate = (0.0, 0.0, 0.0)
         gains = self.gains
-        # contacts only when a landing leg needs them (a grounded target not yet touched down)
-        searching = not self._holding and any(
-            leg.grounded and leg.landing.hold_z is None for leg in self._legs)
-        contacts = self.touching() if searching else set()
         torques: list[float] = []
-        for k, leg in enumerate(self._legs):
-            q = [states[3 * k + i][0] for i in range(3)]
-            qd = [states[3 * k + i][1] for i in range(3)]
-            if not self._holding:
-                point, vel = leg.landing.goal(
-                    leg.target, leg.grounded, self.t - leg.t_set, leg.foot in contacts,
-                    partial(self._foot_z, leg), self.params)
-                goal = ik_point(FootTarget(*point), self.robot)
-                wanted, _ = leg_command(leg.kin, gains, q, goal, vel)
-                leg.command = self._bounded(leg, wanted, q)
-            assert leg.command is not None
-            torques.extend(pd_torque(gains, leg.command, q, qd))
+        rows = iter(states)          # three joint states (yaw, hip, knee) per leg
+        if self._holding:
+            for leg, s0, s1, s2 in zip(legs, rows, rows, rows, strict=True):
+                assert leg.command is not None
+                torques.extend(pd_torque(gains, leg.command, (s0[0], s1[0], s2[0]),
+                                         (s0[1], s1[1], s2[1])))
+        else:
+            # contacts only when a landing leg needs them (a grounded target not yet down)
+            searching = False
+            for leg in legs:
+                if leg.grounded and leg.landing.hold_z is None:
+                    searching = True
+                    break
+            contacts = self.touching() if searching else ()
+            t, params, radius = self.t, self.params, self.robot.foot_radius
+            for leg, s0, s1, s2 in zip(legs, rows, rows, rows, strict=True):
+                q = (s0[0], s1[0], s2[0])
+                (x, y, z), vel = leg.landing.goal(leg.target, leg.grounded, t - leg.t_set,
+                                                  leg.foot in contacts, leg.foot_z, params)
+                # the foot sphere's centre (chariot_model.feet.ik_point): what the IK reaches
+                wanted, _ = leg_command(leg.kin, gains, q, (x, y, z + radius), vel)
+                leg.command = command = self._bounded(leg, wanted, q)
+                torques.extend(pd_torque(gains, command, q, (s0[1], s1[1], s2[1])))
         p.setJointMotorControlArray(self.body, self._leg_joints, p.TORQUE_CONTROL,
                                     forces=torques, physicsClientId=cid)
-        v, omega = self._wheel_cmd
-        if self.t - self._t_wheels > timeout:
-            v, omega = 0.0, 0.0
-        rates = list(wheel_rates(self.robot, v, omega))
-        if self._external or rates != self._wheel_rates:    # the motors keep their setting
+        wheel_cmd = self._wheel_cmd if self.t - self._t_wheels <= timeout else (0.0, 0.0)
+        if self._external or wheel_cmd != self._wheel_sent:    # the motors keep their setting
             p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
-                                        targetVelocities=rates,
+                                        targetVelocities=wheel_rates(self.robot, *wheel_cmd),
                                         forces=[self.robot.joint_torque_max[3]] * 2,
                                         physicsClientId=cid)
-            self._wheel_rates = rates
+            self._wheel_sent = wheel_cmd
         p.stepSimulation(physicsClientId=cid)
         self._contacts = None
-        self._tau = torques + [0.0, 0.0]
+        torques.extend((0.0, 0.0))
+        self._tau = torques
         self._external = False
         self.t += self.params.physics_dt
 
     def _bounded(self, leg: _Leg, wanted: JointCommand, q: Sequence[float]) -> JointCommand:
-        """Move the joint references towards ``wanted`` within the joint speed limits."""
+        """
+        Move the joint references towards ``wanted`` within the joint speed limits.
+
+        When the tracker reaches ``wanted`` with its own rates (nearly every step of a walk),
+        ``wanted`` itself is the command (the same values, no new object).
+        """
         limits = self.limits
         previous = leg.command.q_ref if leg.command is not None else (q[0], q[1], q[2])
         ref, rates, _ = track(previous, leg.rate, wanted.q_ref,
                               clamp_rates(wanted.qd_ref, limits.joint_speed), limits.joint_speed,
                               limits.joint_accel, self.params.physics_dt)
         leg.rate = rates
+        if ref == wanted.q_ref and rates == wanted.qd_ref:
+            return wanted
         return JointCommand(q_ref=(ref[0], ref[1], ref[2]), qd_ref=(rates[0], rates[1], rates[2]),
                             tau_ff=wanted.tau_ff)
 
@@ -390,7 +405,11 @@ class ChariotSim:
 
     def body_ground_contact(self) -> bool:
         """Tell whether the body box touches the ground (it never should)."""
-        return -1 in self.touching()
+        if self._contacts is not None:
+            return -1 in self._contacts
+        # the body's own contacts only (link -1): no list of every wheel and foot contact
+        return bool(self._p.getContactPoints(self.body, self.ground, -1,
+                                             physicsClientId=self._cid))
 
     def render(self, width: int = 640, height: int = 480) -> Any:
         """Return an RGB image of the robot now (:func:`chariot_sim.render.render`)."""
