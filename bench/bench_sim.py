@@ -20,7 +20,8 @@ Runs the ROS-free pybullet engine (free gait every 30 ms, physics every 1 ms) fo
 time on flat ground and 10 s on rough ground; prints the real-time factor and the cost of one
 physics step (including the kinematics and joint control), with the machine named, beside a
 reference workload (bench_gait's fixed Python arithmetic) timed in the same run, so the ratio
-travels to other machines.
+travels to other machines.  Each step's cost is split into PyBullet's own ``stepSimulation``
+and the rest (the gait, the sim's control in Python and its other PyBullet calls).
 """
 
 import math
@@ -28,6 +29,8 @@ import os
 import platform
 import statistics
 import time
+from types import ModuleType
+from typing import Any
 
 from bench_gait import reference_work
 
@@ -39,15 +42,36 @@ from chariot_sim.pybullet_engine import PyBulletEngine
 DT = 0.03
 
 
-def run(terrain: str, seconds: float) -> tuple[float, float, float]:
+class TimedPyBullet:
+    """The pybullet module with ``stepSimulation`` timed (every other name as the module's)."""
+
+    def __init__(self, module: ModuleType) -> None:
+        """Copy the module's names (plain attribute lookups, no per-call indirection)."""
+        self.__dict__.update(vars(module))
+        del self.__dict__['stepSimulation']
+        self._step = module.stepSimulation
+        self.seconds = 0.0        # [s] spent in stepSimulation
+
+    def stepSimulation(self, **kwargs: Any) -> Any:  # noqa: N802 (pybullet's name)
+        """Step the physics, adding the time spent to :attr:`seconds`."""
+        start = time.perf_counter()
+        out = self._step(**kwargs)
+        self.seconds += time.perf_counter() - start
+        return out
+
+
+def run(terrain: str, seconds: float) -> tuple[float, float, float, float]:
     """
-    Return the real-time factor, us per physics step and the CPU-time real-time factor.
+    Return the real-time factor, us per step, the CPU-time factor, us per step in PyBullet.
 
     Of a straight-and-turn drive; the CPU-time factor counts only this process' own CPU time
-    (other load on a shared machine stalls the wall clock, much less the CPU time).
+    (other load on a shared machine stalls the wall clock, much less the CPU time); the last
+    figure is the time in PyBullet's ``stepSimulation`` alone.
     """
     cfg = load_config(default_config_path())
     engine = PyBulletEngine(cfg, 'free', SimParams(terrain=terrain))
+    timed = TimedPyBullet(engine.sim._p)
+    engine.sim._p = timed
     cycles = round(seconds / DT)
     steps = cycles * round(DT / engine.sim.params.physics_dt)
     start, cpu = time.perf_counter(), time.process_time()
@@ -56,7 +80,7 @@ def run(terrain: str, seconds: float) -> tuple[float, float, float]:
         engine.step(0.2, 0.0 if t < 0.5 * seconds else 0.1, DT)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu
     engine.close()
-    return seconds / wall, 1e6 * wall / steps, seconds / cpu
+    return seconds / wall, 1e6 * wall / steps, seconds / cpu, 1e6 * timed.seconds / steps
 
 
 def reference(runs: int = 2000) -> float:
@@ -75,12 +99,14 @@ def main() -> None:
           f'python {platform.python_version()}')
     refs = [reference()]
     for terrain, seconds in (('flat', 20.0), ('rough', 10.0)):
-        rtf, cost, cpu_rtf = run(terrain, seconds)
+        rtf, cost, cpu_rtf, stepping = run(terrain, seconds)
         refs.append(reference())
         verdict = 'ok' if rtf >= 5.0 else 'BELOW TARGET'
         print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= 5x, '
               f'{verdict}), {cost:6.1f} us per 1 ms physics step '
-              f'({cost / statistics.median(refs):.1f} references); on CPU time {cpu_rtf:.1f}x')
+              f'({cost / statistics.median(refs):.1f} references; PyBullet stepSimulation '
+              f'{stepping:.1f} us, the rest {cost - stepping:.1f} us); on CPU time '
+              f'{cpu_rtf:.1f}x')
         assert math.isfinite(rtf)
     print(f'reference workload (fixed arithmetic, before and after each run): median '
           f'{statistics.median(refs):.1f} us (runs {", ".join(f"{r:.1f}" for r in refs)})')
