@@ -66,6 +66,10 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 0.3, RO),
     ParamSpec('landing_preload', 0.005, '[m] a landed foot is held this far below its '
               'touchdown height (keeps it pressed)', 0.0, 0.05, RO),
+    ParamSpec('reference_period', 0.005, '[s] of sim time between updates of a leg\'s joint '
+              'references (landing, IK, tracker) while it follows its target at the target\'s '
+              'rate; between, the references move on at that rate (physics_dt: every step)',
+              1e-4, 0.05, RO),
     ParamSpec('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop',
               0.01, 60.0, RO),
     ParamSpec('publish_period', 0.01, '[s] of sim time between joint_states, odom and /clock',
@@ -98,6 +102,7 @@ class SimParams:
     landing_max_depth: float = _default('landing_max_depth')      # [m]
     landing_preload: float = _default('landing_preload')          # [m]
     target_timeout: float = _default('target_timeout')            # [s]
+    reference_period: float = _default('reference_period')        # [s]
     solver_iterations: int = _default('solver_iterations')        # PyBullet numSolverIterations
 
     def __post_init__(self) -> None:
@@ -105,7 +110,7 @@ class SimParams:
         if self.terrain not in TERRAINS:
             raise ConfigError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
         for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size',
-                    'landing_speed', 'target_timeout'):
+                    'landing_speed', 'target_timeout', 'reference_period'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'{key} must be > 0, got {value!r}')

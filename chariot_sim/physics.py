@@ -93,6 +93,7 @@ class _Leg:
     landing: LandingSearch = field(default_factory=LandingSearch)
     command: JointCommand | None = None
     rate: tuple[float, ...] = (0.0, 0.0, 0.0)   # [rad/s] of the tracked joint references
+    coast: int = 0                   # steps the references move on at their rate, not updated
 
 
 @dataclass(frozen=True)
@@ -190,6 +191,8 @@ class ChariotSim:
         self._contacts: set[int] | None = None    # links touching the ground (None: not read)
         self._wheel_sent: tuple[float, float] | None = None   # (v, omega) the motors have
         self._external = False    # the last step took its torques from step_torques()
+        # physics steps between two updates of a leg's references, minus one
+        self._coast_steps = max(0, round(params.reference_period / params.physics_dt) - 1)
 
     def close(self) -> None:
         """Disconnect from PyBullet."""
@@ -224,6 +227,7 @@ class ChariotSim:
                 leg.landing.restart()
             leg.target = FootTarget(*check.position, *check.velocity)
             leg.grounded, leg.t_set = down, self.t
+            leg.coast = 0                # a new target: update the references next step
         self._t_targets = self.t
         self._holding = False
         return TargetReport(clamped=tuple(clamped), ignored=tuple(ignored),
@@ -271,13 +275,27 @@ class ChariotSim:
                     break
             contacts = self.touching() if searching else ()
             t, params, radius = self.t, self.params, self.robot.foot_radius
+            dt = params.physics_dt
             for leg, s0, s1, s2 in zip(legs, rows, rows, rows, strict=True):
                 q = (s0[0], s1[0], s2[0])
-                (x, y, z), vel = leg.landing.goal(leg.target, leg.grounded, t - leg.t_set,
-                                                  leg.foot in contacts, leg.foot_z, params)
-                # the foot sphere's centre (chariot_model.feet.ik_point): what the IK reaches
-                wanted, _ = leg_command(leg.kin, gains, q, (x, y, z + radius), vel)
-                leg.command = command = self._bounded(leg, wanted, q)
+                command = leg.command
+                if leg.coast > 0 and command is not None and \
+                        not (leg.grounded and leg.landing.hold_z is None):
+                    # between updates the references move on at their own (tracked) rate
+                    leg.coast -= 1
+                    ref, rate = command.q_ref, command.qd_ref
+                    command = JointCommand(q_ref=(ref[0] + rate[0] * dt, ref[1] + rate[1] * dt,
+                                                  ref[2] + rate[2] * dt),
+                                           qd_ref=rate, tau_ff=command.tau_ff)
+                else:
+                    (x, y, z), vel = leg.landing.goal(leg.target, leg.grounded, t - leg.t_set,
+                                                      leg.foot in contacts, leg.foot_z, params)
+                    # the foot sphere's centre (chariot_model.feet.ik_point): the IK's point
+                    wanted, _ = leg_command(leg.kin, gains, q, (x, y, z + radius), vel)
+                    command = self._bounded(leg, wanted, q)
+                    # coast only on a target reached at its own rate (no limit acting)
+                    leg.coast = self._coast_steps if command is wanted else 0
+                leg.command = command
                 torques.extend(pd_torque(gains, command, q, (s0[1], s1[1], s2[1])))
         p.setJointMotorControlArray(self.body, self._leg_joints, p.TORQUE_CONTROL,
                                     forces=torques, physicsClientId=cid)

@@ -135,6 +135,9 @@
     landing_speed: 0.5           # [m/s] lowering speed of a foot searching for contact
     landing_max_depth: 0.08      # [m] deepest search below the target
     landing_preload: 0.005       # [m] a landed foot is held this far below its touchdown
+    reference_period: 0.005      # [s] a leg's joint references (landing, IK, tracker) updated
+                                 # this often while it follows its target at the target's rate;
+                                 # between, they move on at that rate (0.001: every step)
     target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
