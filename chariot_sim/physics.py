@@ -29,6 +29,11 @@ the sim's own control (:meth:`ChariotSim.step`):
   kinematics and into torques by the shared PD + feed-forward law
   (:mod:`chariot_model.joint_control`); the leg joints' default velocity motors are disabled
   (``VELOCITY_CONTROL, force=0``) and the torques sent with ``TORQUE_CONTROL`` every step;
+- the joint references (landing, IK, velocity feed-forward, tracker) are updated every step
+  while a leg lands, right after a new target and while a speed or acceleration limit acts;
+  a leg that follows its target at the target's own rate updates them every
+  ``reference_period`` (5 ms) and in between moves them on at that rate (the PD runs every
+  step); ``reference_period = physics_dt`` updates them every step;
 - the wheels follow ``(v, omega)`` (:func:`chariot_model.wheels.wheel_rates`, velocity
   control with a torque limit).
 
