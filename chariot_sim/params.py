@@ -66,9 +66,9 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 0.3, RO),
     ParamSpec('landing_preload', 0.005, '[m] a landed foot is held this far below its '
               'touchdown height (keeps it pressed)', 0.0, 0.05, RO),
-    ParamSpec('reference_period', 0.005, '[s] of sim time between updates of a leg\'s joint '
-              'references (landing, IK, tracker) while it follows its target at the target\'s '
-              'rate; between, the references move on at that rate (physics_dt: every step)',
+    ParamSpec('reference_period', 0.005, '[s] of sim time between updates of the joint '
+              'references of a leg (landing, IK, tracker) that follows its target at the '
+              'rate of the target; between, they move on at that rate (physics_dt: every step)',
               1e-4, 0.05, RO),
     ParamSpec('target_timeout', 0.5, '[s] without inputs: legs hold, wheels stop',
               0.01, 60.0, RO),
