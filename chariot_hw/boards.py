@@ -60,20 +60,33 @@ def fault_bits(fb: Feedback | None) -> str:
 BoardState = tuple[int, int, float, float, int, int, bool, int, str, tuple[int, ...] | None]
 
 
+def board_level(state: BoardState, now: float, heartbeat_period: float) -> int:
+    """
+    Level of a board from its state captured at ``now``, without building its report.
+
+    ERROR with a fault or lost, WARN with malformed frames or a missed heartbeat, else OK
+    (the snapshot's overall level, every cycle; :func:`board_report` says why).
+    """
+    if state[8] or state[6]:                      # fault, lost
+        return ERROR
+    if state[4] or now - state[2] > HEARTBEAT_MISSED_PERIODS * heartbeat_period:
+        return WARN                               # malformed, heartbeat age
+    return OK
+
+
 def board_report(name: str, board_id: int, state: BoardState, now: float,
                  heartbeat_period: float) -> BoardReport:
     """Health of a board from its state captured at ``now`` (:meth:`Board.capture`)."""
     (feedback_frames, heartbeat_frames, heartbeat_t, rate, malformed, missed, lost, jumps,
      fault, feedback_raw) = state
-    hb_age = now - heartbeat_t
-    if fault or lost:
-        level, message = ERROR, fault or 'lost'
-    elif malformed or hb_age > HEARTBEAT_MISSED_PERIODS * heartbeat_period:
-        level = WARN
+    level = board_level(state, now, heartbeat_period)
+    if level == ERROR:
+        message = fault or 'lost'
+    elif level == WARN:
         message = (f'{malformed} malformed frames' if malformed else
-                   f'no heartbeat for {hb_age:.2f} s')
+                   f'no heartbeat for {now - heartbeat_t:.2f} s')
     else:
-        level, message = OK, 'ok'
+        message = 'ok'
     feedback = None if feedback_raw is None else Feedback.from_raw(feedback_raw)
     return BoardReport(
         name=name, board_id=board_id, level=level, message=message,

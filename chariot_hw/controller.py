@@ -51,7 +51,8 @@ import can
 
 from chariot_hw import codec
 from chariot_hw import safe_state
-from chariot_hw.boards import Board, board_report, BoardReport, BoardState, ERROR, OK
+from chariot_hw.boards import (Board, board_level, board_report, BoardReport, BoardState, ERROR,
+                               OK)
 from chariot_hw.config import HwConfig
 from chariot_hw.control_law import ControlLaw
 from chariot_hw.counters import COUNTER_NAMES, Counters
@@ -116,12 +117,18 @@ class Snapshot:
         """Return the event counters by name (:class:`chariot_hw.counters.Counters`)."""
         return dict(zip(COUNTER_NAMES, self.counter_values, strict=True))
 
-    @property
+    @cached_property
     def level(self) -> int:
-        """Overall level: ERROR in the safe state, else the worst board."""
+        """
+        Overall level: ERROR in the safe state, else the worst board.
+
+        From the captured states (:func:`chariot_hw.boards.board_level`, what
+        :attr:`boards` reports), so the cycle's level check builds no reports.
+        """
         if self.mode is Mode.SAFE:
             return ERROR
-        return max([b.level for b in self.boards] + [OK])
+        t, period = self.t, self.heartbeat_period
+        return max([board_level(state, t, period) for state in self.board_states] + [OK])
 
 
 class Controller:
