@@ -46,7 +46,7 @@ def torque_to_raw(torque: float, lsb: float, limit: int = TORQUE_RAW_MAX) -> int
         limit = TORQUE_RAW_MAX
     raw = torque / lsb
     if -limit < raw < limit:            # the common case first (False for NaN)
-        return int(round(raw))
+        return round(raw)
     if not math.isfinite(torque):
         if math.isnan(torque):
             return 0

@@ -39,12 +39,14 @@ from chariot_hw.counters import Counters
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.joints import Joint
 from chariot_hw.safe_state import HoldPlan, SafeKind
-from chariot_model.feet import extrapolate, ik_point
+from chariot_model.feet import ik_point_at
 from chariot_model.geometry import RobotGeometry
-from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
-from chariot_model.kinematics import LegKinematics
-from chariot_model.motion_limits import clamp_rates, MotionLimits, track
+from chariot_model.joint_control import JointCommand, JointGains, leg_reference, pd_torque
+from chariot_model.kinematics import IKResult, LegKinematics
+from chariot_model.motion_limits import clamp_rates, MotionLimits, track_joints
 from chariot_model.wheels import wheel_rates
+
+_ZERO = (0.0, 0.0, 0.0)
 
 
 def _three(values: Sequence[float]) -> tuple[float, float, float]:
@@ -70,11 +72,25 @@ class ControlLaw:
         self.leg_joints = [tuple(idx) for idx in leg_joints]
         self.wheel_joints = tuple(wheel_joints)
         count = sum(len(idx) for idx in leg_joints) + len(wheel_joints)
+        # what the cycle runs over, flat per joint index (the wheels' entries unused)
+        self._legs = [(kin, idx[0], idx[1], idx[2])
+                      for kin, idx in zip(self.kinematics, self.leg_joints, strict=True)]
+        self._leg_order = [j for idx in self.leg_joints for j in idx]
+        self._speed, self._accel = [0.0] * count, [0.0] * count
+        for idx in self.leg_joints:
+            for k, j in enumerate(idx):
+                self._speed[j] = self.limits.joint_speed[k]
+                self._accel[j] = self.limits.joint_accel[k]
+        self._goal, self._goal_rate = [0.0] * count, [0.0] * count    # scratch, per cycle
+        # the last extrapolated IK point of each leg and its IK (the same point: no new IK)
+        self._last_ik: list[tuple[tuple[float, float, float], IKResult] | None] = \
+            [None] * len(self._legs)
         self.ref: list[float] | None = None        # speed/accel-limited joint references
         self.ref_rate = [0.0] * count               # their rates [rad/s]
         self.last = [0.0] * count                   # the torques of the last cycle
         self._fade_from = list(self.last)           # the cross-fade's start
         self._fade_t = -math.inf                    # and its time
+        self._tau_limits: list[float] = []          # tau_max per joint (on the first clamp)
 
     def restart(self, now: float) -> None:
         """Blend from the measured pose (next known cycle), fading from the torques now."""
@@ -115,43 +131,56 @@ class ControlLaw:
     def active(self, joints: Sequence[Joint], targets: TargetSet | None,
                wheels: WheelCommand | None, now: float) -> list[float]:
         """Follow ``targets`` (None: hold the pose at the activation) and the wheel command."""
-        out = [0.0] * len(joints)
+        n = len(joints)
+        out = [0.0] * n
+        q = [joint.q for joint in joints]
+        qd = [joint.qd for joint in joints]
         if self.ref is None:               # blend from the measured pose, at rest
-            self.ref = [joint.q for joint in joints]
-            self.ref_rate = [0.0] * len(joints)
-        speeds, accels = self.limits.joint_speed, self.limits.joint_accel
-        limited_any = False
-        for i, kin in enumerate(self.kinematics):
-            idx = self.leg_joints[i]
-            q = [joints[j].q for j in idx]
-            qd = [joints[j].qd for j in idx]
-            previous = [self.ref[j] for j in idx]
-            if targets is not None:
-                leg = targets.legs[i]
-                velocity, own = leg.velocity, ik_point(leg, self.robot)
-                # standing (zero velocity): extrapolating gives the target's own point
-                point = own if velocity == (0.0, 0.0, 0.0) else \
-                    ik_point(extrapolate(leg, now - targets.t), self.robot)
-                wanted, _ = leg_command(kin, self.gains, q, point, velocity,
-                                        ik=targets.ik[i] if point == own else None)
+            self.ref = list(q)
+            self.ref_rate = [0.0] * n
+        ref, ref_rate = self.ref, self.ref_rate
+        goal, goal_rate = self._goal, self._goal_rate
+        speeds = self.limits.joint_speed
+        gains, robot = self.gains, self.robot
+        for i, (kin, a, b, c) in enumerate(self._legs):
+            if targets is None:            # hold: the references are their own goals
+                goal[a], goal[b], goal[c] = ref[a], ref[b], ref[c]
+                goal_rate[a] = goal_rate[b] = goal_rate[c] = 0.0
+                continue
+            leg = targets.legs[i]
+            velocity, own = (leg.vx, leg.vy, leg.vz), targets.points[i]
+            if velocity == _ZERO:          # standing: extrapolating gives the own point
+                point, ik = own, targets.ik[i]
             else:
-                wanted = JointCommand(q_ref=(previous[0], previous[1], previous[2]))
-            ref, rates, limited = track(previous, [self.ref_rate[j] for j in idx],
-                                        wanted.q_ref, clamp_rates(wanted.qd_ref, speeds),
-                                        speeds, accels, self.config.control_period)
-            limited_any = limited_any or limited
-            command = JointCommand(q_ref=(ref[0], ref[1], ref[2]),
-                                   qd_ref=(rates[0], rates[1], rates[2]))
-            for k, j in enumerate(idx):
-                self.ref[j], self.ref_rate[j] = ref[k], rates[k]
-            for j, tau in zip(idx, pd_torque(self.gains, command, q, qd), strict=True):
-                out[j] = tau
-        if limited_any:
+                point = ik_point_at(leg, now - targets.t, robot)
+                ik = targets.ik[i] if point == own else self._ik_at(i, kin, point)
+            ik, rates = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
+            if rates != _ZERO:             # clamp_rates keeps zeros as they are
+                rates = clamp_rates(rates, speeds)
+            goal[a], goal[b], goal[c] = ik.q
+            goal_rate[a], goal_rate[b], goal_rate[c] = rates
+        if track_joints(ref, ref_rate, goal, goal_rate, self._speed, self._accel,
+                        self.config.control_period, self._leg_order):
             self.counters.joint_slew_limited += 1
+        for kin, a, b, c in self._legs:
+            command = JointCommand((ref[a], ref[b], ref[c]),
+                                   (ref_rate[a], ref_rate[b], ref_rate[c]))
+            out[a], out[b], out[c] = pd_torque(gains, command, (q[a], q[b], q[c]),
+                                               (qd[a], qd[b], qd[c]))
         v, omega = (wheels.v, wheels.omega) if wheels is not None else (0.0, 0.0)
-        for j, rate in zip(self.wheel_joints, wheel_rates(self.robot, v, omega), strict=True):
-            out[j] = self.config.wheel_kp * (rate - joints[j].qd)
+        kp = self.config.wheel_kp
+        for j, rate in zip(self.wheel_joints, wheel_rates(robot, v, omega), strict=True):
+            out[j] = kp * (rate - qd[j])
         return out
+
+    def _ik_at(self, leg: int, kin: LegKinematics, point: tuple[float, float, float]) -> IKResult:
+        """Return the IK of an extrapolated ``point`` (that of last cycle if the same point)."""
+        last = self._last_ik[leg]
+        if last is not None and last[0] == point:    # the age clipped: the same point
+            return last[1]
+        ik = kin.inverse(*point)
+        self._last_ik[leg] = (point, ik)
+        return ik
 
     def finish(self, torques: list[float], joints: Sequence[Joint], now: float) -> list[float]:
         """Clamp, cross-fade after a mode change, and remember what goes out."""
@@ -164,13 +193,18 @@ class ControlLaw:
             if any(abs(a - b) > 1e-9 for a, b in zip(faded, out, strict=True)):
                 self.counters.torques_ramped += 1
             out = faded
-        self.last = list(out)
+        self.last = out                # never changed after: the next cycle makes a new list
         return out
 
     def clamp(self, torques: list[float], joints: Sequence[Joint]) -> list[float]:
         """Clamp every torque to its joint's ``tau_max``; non-finite ones become zero."""
+        limits = self._tau_limits
+        if len(limits) != len(joints):   # the first call: the joints' kinds never change
+            limits = self._tau_limits = [self.config.tau_max[joint.kind] for joint in joints]
         for j, tau in enumerate(torques):
-            limit = self.config.tau_max[joints[j].kind]
+            limit = limits[j]
+            if -limit <= tau <= limit:   # the common case first (False for NaN)
+                continue
             if not math.isfinite(tau):
                 self.counters.torques_nonfinite += 1
                 tau = 0.0

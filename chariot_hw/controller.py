@@ -148,7 +148,7 @@ class Controller:
                              config.target_timeout)
         self._joints: list[Joint] = []
         self._boards: list[Board] = []
-        self._by_feedback: dict[int, Board] = {}
+        self._by_feedback: dict[int, tuple[Board, list[Joint]]] = {}   # with its joints
         self._by_heartbeat: dict[int, Board] = {}
         homes = home_pose(robot, self.kinematics)
         for spec in config.boards:
@@ -165,9 +165,13 @@ class Controller:
             board.command_id = self.protocol.command_id(spec.board_id)
             board.enable_mask = (1 << len(board.joints)) - 1
             self._boards.append(board)
-            self._by_feedback[self.protocol.feedback_id(spec.board_id)] = board
+            self._by_feedback[self.protocol.feedback_id(spec.board_id)] = (
+                board, [self._joints[j] for j in board.joints])
             self._by_heartbeat[self.protocol.heartbeat_id(spec.board_id)] = board
         self.names = tuple(j.name for j in self._joints)
+        self._all_read = False         # every joint read since power-up / rehome
+        # every board with its joints as (index, Joint): what the send loop runs over
+        self._outputs = [(b, tuple((j, self._joints[j]) for j in b.joints)) for b in self._boards]
         self._board_names = tuple((b.name, b.board_id) for b in self._boards)
         self._odometry_input: tuple[float, float, float, float] | None = None
         leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
@@ -228,6 +232,7 @@ class Controller:
         for joint in self._joints:
             if joint.name in joint_names:
                 joint.raw = None
+                self._all_read = False
         if any(name in joint_names for name in WHEEL_NAMES):
             self.odometry = WheelOdometry(self.robot)
             self._odometry_input = None
@@ -253,8 +258,8 @@ class Controller:
         self.mode = Mode.DISABLED
         self.reason = 'disabled'
         self.law.stop()
-        for board in self._boards:
-            self._send(board, [0.0] * len(board.joints), enable=False)
+        for board, channels in self._outputs:
+            self._send(board, channels, None, enable=False)
             board.expect = False
         self._publish_snapshot(self.clock())
 
@@ -292,10 +297,11 @@ class Controller:
                                       self.mode is Mode.ACTIVE, now, self.intake.issue,
                                       self.intake.source_fault))
         torques = self._torques(now)
-        for board in self._boards:
-            enable = self.mode is Mode.ACTIVE or not board.lost
-            taus = [torques[j] for j in board.joints] if enable else [0.0] * len(board.joints)
-            board.expect = self._send(board, taus, enable=enable, clear=clearing)
+        active = self.mode is Mode.ACTIVE
+        for board, channels in self._outputs:
+            enable = active or not board.lost
+            board.expect = self._send(board, channels, torques if enable else None, enable,
+                                      clearing)
         if clearing:
             self._clear_cycles -= 1
         self._counter = codec.next_counter(self._counter)
@@ -343,9 +349,10 @@ class Controller:
         if self.mode is Mode.SAFE:
             return self.law.finish(self.law.safe(joints, self.safe_kind, self._plan, now),
                                    joints, now)
-        if not all(joint.raw is not None for joint in joints):
-            # the first feedback gives the pose to hold
-            return self.law.finish([0.0] * len(joints), joints, now)
+        if not self._all_read:
+            self._all_read = all(joint.raw is not None for joint in joints)
+            if not self._all_read:     # the first feedback gives the pose to hold
+                return self.law.finish([0.0] * len(joints), joints, now)
         targets, wheels = self.intake.targets, self.intake.wheels
         if targets is not None and targets.t < self._armed_at:
             targets = None
@@ -360,11 +367,12 @@ class Controller:
         self.health.error_this_cycle = False
         for board in self._boards:
             board.fresh = False
+        recv, frame = self.bus.recv, self._frame
         for _ in range(MAX_FRAMES_PER_CYCLE):
-            msg = self.bus.recv(timeout=0.0)
+            msg = recv(timeout=0.0)
             if msg is None:
                 break
-            self._frame(msg)
+            frame(msg)
 
     def _frame(self, msg: can.Message) -> None:
         if msg.is_error_frame:
@@ -372,13 +380,13 @@ class Controller:
             self.health.error_frame(msg.arbitration_id)
             return
         plain = not msg.is_extended_id and not msg.is_remote_frame
-        board = self._by_feedback.get(msg.arbitration_id)
-        if board is not None and plain:
+        fed = self._by_feedback.get(msg.arbitration_id)
+        if fed is not None and plain:
             raw = self.protocol.feedback_raw(msg)
             if raw is None:
-                self._malformed(board)
+                self._malformed(fed[0])
             else:
-                self._feedback(board, raw)
+                self._feedback(fed[0], fed[1], raw)
             return
         board = self._by_heartbeat.get(msg.arbitration_id)
         if board is not None and plain:
@@ -394,35 +402,32 @@ class Controller:
         board.malformed += 1
         self.counters.malformed_frames += 1
 
-    def _feedback(self, board: Board, raw: tuple[int, ...]) -> None:
+    def _feedback(self, board: Board, joints: Sequence[Joint], raw: tuple[int, ...]) -> None:
         """Take a feedback frame's raw signals (``FB_SIGNALS`` order: the counts first)."""
         now = self.clock()
         board.feedback_frames += 1
         board.fresh = True
         board.feedback_raw = raw
         board.faulted = Feedback.raw_faulted(raw)
-        joints = self._joints
         period, max_speed = self.config.control_period, self.config.max_joint_speed
-        for j, count in zip(board.joints, raw, strict=False):
-            joint = joints[j]
+        for joint, count in zip(joints, raw, strict=False):
             jump = joint.read(count, now, period, max_speed)
             if jump is not None:
                 board.jumps += 1
                 self.counters.encoder_jumps += 1
                 board.fault = board.fault or f'encoder jump of {jump} counts on {joint.name}'
 
-    def _send(self, board: Board, torques: Sequence[float], enable: bool,
-              clear: bool = False) -> bool:
+    def _send(self, board: Board, channels: Sequence[tuple[int, Joint]],
+              torques: Sequence[float] | None, enable: bool, clear: bool = False) -> bool:
+        """Send the command frame of ``board`` (its ``channels``): ``torques[j]`` (None: 0)."""
         # per joint: codec.joint_to_motor_torque, torque_to_raw (saturating), then the joint
         # torque the raw value applies (raw_to_torque, motor_to_joint_torque), inlined
         raws = [0, 0, 0]
         lsb = self.config.torque_lsb
-        joints = self._joints
         to_raw = codec.torque_to_raw
-        for c, (j, tau) in enumerate(zip(board.joints, torques, strict=True)):
-            joint = joints[j]
+        for c, (j, joint) in enumerate(channels):
             gear = joint.gear
-            raw = to_raw(tau / gear, lsb, joint.raw_limit)
+            raw = to_raw((0.0 if torques is None else torques[j]) / gear, lsb, joint.raw_limit)
             raws[c] = raw
             joint.effort = raw * lsb * gear
         msg = self.protocol.command_frame(board.command_id, raws[0], raws[1], raws[2],

@@ -50,14 +50,16 @@ class TargetSet:
     """
     Accepted foot targets of every leg (configuration order) and their arrival time.
 
-    ``ik`` caches, per leg, the inverse kinematics of the target's own point (its sphere
-    centre, :func:`chariot_model.feet.ik_point`), computed once on arrival: the cycle steers
-    to exactly that point while the target is not extrapolated (zero velocity, or age 0).
+    ``points`` are, per leg, the target's own point for the IK (its sphere centre,
+    :func:`chariot_model.feet.ik_point`) and ``ik`` caches their inverse kinematics, computed
+    once on arrival: the cycle steers to exactly that point while the target is not
+    extrapolated (zero velocity, or age 0).
     """
 
     t: float
     legs: tuple[FootTarget, ...]
     ik: tuple[IKResult, ...]
+    points: tuple[tuple[float, float, float], ...]
 
 
 @dataclass(frozen=True)
@@ -120,6 +122,7 @@ class Intake:
         vels = list(velocities) + [(0.0, 0.0, 0.0)] * (len(names) - len(velocities))
         legs: list[FootTarget | None] = [None] * len(self._legs)
         iks: list[IKResult | None] = [None] * len(self._legs)
+        points: list[tuple[float, float, float] | None] = [None] * len(self._legs)
         issues = []
         for name, pos, vel in zip(names, positions, vels, strict=False):
             i = self._legs[name]
@@ -136,9 +139,11 @@ class Intake:
             target = FootTarget(*check.position, *check.velocity)
             legs[i] = target
             # the IK of the target's own point, once: the cycle reuses it while it stays put
-            iks[i] = check.ik or self.kinematics[i].inverse(*ik_point(target, self.robot))
+            point = points[i] = ik_point(target, self.robot)
+            iks[i] = check.ik or self.kinematics[i].inverse(*point)
         self.targets = TargetSet(now, tuple(leg for leg in legs if leg is not None),
-                                 tuple(ik for ik in iks if ik is not None))
+                                 tuple(ik for ik in iks if ik is not None),
+                                 tuple(point for point in points if point is not None))
         if issues:
             self.issue = '; '.join(issues)
             self.counters.targets_clamped += 1

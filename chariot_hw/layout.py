@@ -150,6 +150,12 @@ class FrameLayout:
     _decode_plan: tuple[tuple[int, int, int, int, bool], ...] = field(
         init=False, repr=False, compare=False)
     _has_big: bool = field(init=False, repr=False, compare=False)
+    # the little-endian-only fast paths: (raw_min, raw_max, mask, shift) and (shift, mask) per
+    # signal, and (index, sign bit, span) per signed signal
+    _encode_fast: tuple[tuple[int, int, int, int], ...] = field(
+        init=False, repr=False, compare=False)
+    _decode_fast: tuple[tuple[int, int], ...] = field(init=False, repr=False, compare=False)
+    _signed: tuple[tuple[int, int, int], ...] = field(init=False, repr=False, compare=False)
 
     @classmethod
     def from_message(cls, message: Any, order: Sequence[str]) -> FrameLayout:
@@ -179,6 +185,12 @@ class FrameLayout:
             (s.shift, s.mask, (1 << (s.length - 1)) if s.signed else 0, 1 << s.length,
              s.big_endian) for s in self.signals))
         object.__setattr__(self, '_has_big', any(s.big_endian for s in self.signals))
+        object.__setattr__(self, '_encode_fast', tuple(
+            (s.raw_min, s.raw_max, s.mask, s.shift) for s in self.signals))
+        object.__setattr__(self, '_decode_fast', tuple((s.shift, s.mask) for s in self.signals))
+        object.__setattr__(self, '_signed', tuple(
+            (i, 1 << (s.length - 1), 1 << s.length) for i, s in enumerate(self.signals)
+            if s.signed))
 
     def encode(self, values: Sequence[int]) -> bytes:
         """
@@ -189,6 +201,17 @@ class FrameLayout:
         if len(values) != len(self.signals):
             raise EncodeError(f'{self.name}: {len(values)} values for '
                               f'{len(self.signals)} signals')
+        if not self._has_big:      # the fast path: little-endian signals, every value in range
+            little = 0
+            for (lo, hi, mask, shift), value in zip(self._encode_fast, values):
+                if not lo <= value <= hi:
+                    return self._encode(values)
+                little |= (value & mask) << shift
+            return little.to_bytes(self.length, 'little')
+        return self._encode(values)
+
+    def _encode(self, values: Sequence[int]) -> bytes:
+        """Pack every signal with its range and value-table checks (:meth:`encode`)."""
         little = 0
         big = 0
         for (lo, hi, mask, shift, is_big, choices, name), value in zip(
@@ -209,7 +232,13 @@ class FrameLayout:
         if len(data) != self.length:
             raise ValueError(f'{self.name}: {len(data)} bytes instead of {self.length}')
         little = int.from_bytes(data, 'little')
-        big = int.from_bytes(data, 'big') if self._has_big else 0
+        if not self._has_big:      # the fast path: little-endian signals
+            values = [(little >> shift) & mask for shift, mask in self._decode_fast]
+            for i, sign, span in self._signed:
+                if values[i] & sign:
+                    values[i] -= span
+            return tuple(values)
+        big = int.from_bytes(data, 'big')
         out = []
         for shift, mask, sign, span, is_big in self._decode_plan:
             value = ((big if is_big else little) >> shift) & mask

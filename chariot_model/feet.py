@@ -90,16 +90,33 @@ def grounded(target: FootTarget, robot: RobotGeometry,
     return target.vz < -tol or (above <= tol and target.vz <= tol)
 
 
+def _advanced(target: FootTarget, age: float, limit: float) -> Vec3:
+    """Return the contact point of ``target`` advanced by its velocity for ``age`` clipped."""
+    age = 0.0 if 0.0 > age else age            # min(max(age, 0.0), limit), as the builtins pick
+    age = limit if limit < age else age
+    return (target.x + target.vx * age, target.y + target.vy * age, target.z + target.vz * age)
+
+
 def extrapolate(target: FootTarget, age: float, limit: float = MAX_EXTRAPOLATION) -> FootTarget:
     """Advance ``target`` by its velocity for ``age`` [s], clipped to ``[0, limit]``."""
-    age = min(max(age, 0.0), limit)
-    return FootTarget(target.x + target.vx * age, target.y + target.vy * age,
-                      target.z + target.vz * age, target.vx, target.vy, target.vz)
+    x, y, z = _advanced(target, age, limit)
+    return FootTarget(x, y, z, target.vx, target.vy, target.vz)
 
 
 def ik_point(target: FootTarget, robot: RobotGeometry) -> Vec3:
     """Return the foot sphere's centre [m] for a contact point: what the IK reaches."""
     return (target.x, target.y, target.z + robot.foot_radius)
+
+
+def ik_point_at(target: FootTarget, age: float, robot: RobotGeometry,
+                limit: float = MAX_EXTRAPOLATION) -> Vec3:
+    """
+    Return ``ik_point(extrapolate(target, age, limit), robot)``, without building the target.
+
+    The control loops' form: one foot target extrapolated per leg and cycle.
+    """
+    x, y, z = _advanced(target, age, limit)
+    return (x, y, z + robot.foot_radius)
 
 
 def clamp_to_workspace(leg: LegGeometry, x: float, y: float) -> tuple[float, float, bool]:

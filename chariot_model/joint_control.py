@@ -35,6 +35,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass
 import math
+from typing import NamedTuple
 
 import numpy as np
 
@@ -60,9 +61,13 @@ class JointGains:
             raise ValueError(f'tau_max must be > 0, got {self.tau_max!r}')
 
 
-@dataclass(frozen=True)
-class JointCommand:
-    """What a leg's joints should do: reference angles and rates, torque feed-forward."""
+class JointCommand(NamedTuple):
+    """
+    What a leg's joints should do: reference angles and rates, torque feed-forward.
+
+    An immutable named tuple rather than a dataclass (as :class:`IKResult`): the control loops
+    build one per leg and cycle, and a tuple is several times cheaper to make.
+    """
 
     q_ref: tuple[float, float, float]                 # [rad]
     qd_ref: tuple[float, float, float] = (0.0, 0.0, 0.0)   # [rad/s]
@@ -88,6 +93,23 @@ def _clip(tau: float, limit: float) -> float:
     return limit if tau > limit else -limit
 
 
+def leg_reference(kin: LegKinematics, gains: JointGains, q: Sequence[float],
+                  target: tuple[float, float, float],
+                  velocity: tuple[float, float, float] = (0.0, 0.0, 0.0),
+                  ik: IKResult | None = None) -> tuple[IKResult, tuple[float, float, float]]:
+    """
+    Return the IK of a foot target and the joint rates of its velocity (:func:`leg_command`).
+
+    The control loops' form of :func:`leg_command`: no :class:`JointCommand` built; the angles
+    are ``ik.q`` and whether the target was reachable ``ik.reachable``.
+    """
+    if ik is None:
+        ik = kin.inverse(*target)
+    if gains.velocity_feedforward and ik.reachable and velocity != (0.0, 0.0, 0.0):
+        return ik, kin.joint_velocities(q, velocity)
+    return ik, (0.0, 0.0, 0.0)
+
+
 def leg_command(kin: LegKinematics, gains: JointGains, q: Sequence[float],
                 target: tuple[float, float, float],
                 velocity: tuple[float, float, float] = (0.0, 0.0, 0.0),
@@ -101,11 +123,7 @@ def leg_command(kin: LegKinematics, gains: JointGains, q: Sequence[float],
     from the Jacobian at the measured pose ``q`` when ``gains.velocity_feedforward`` is set and
     the velocity is not zero (zero rates then, without the Jacobian).
     """
-    if ik is None:
-        ik = kin.inverse(*target)
-    qd_ref = (0.0, 0.0, 0.0)
-    if gains.velocity_feedforward and ik.reachable and velocity != (0.0, 0.0, 0.0):
-        qd_ref = kin.joint_velocities(q, velocity)
+    ik, qd_ref = leg_reference(kin, gains, q, target, velocity, ik)
     return JointCommand(q_ref=ik.q, qd_ref=qd_ref, tau_ff=tau_ff), ik.reachable
 
 

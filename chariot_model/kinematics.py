@@ -186,7 +186,9 @@ class LegKinematics:
             u, s = u * scale, s * scale
             d = math.hypot(u, s)
         cos_knee = (d * d - l1_sq - l2_sq) / two_l1_l2
-        q2 = math.acos(min(1.0, max(-1.0, cos_knee)))
+        if not -1.0 <= cos_knee <= 1.0:  # min(1.0, max(-1.0, c)) as the builtins pick (NaN: -1)
+            cos_knee = 1.0 if cos_knee > 1.0 else -1.0
+        q2 = math.acos(cos_knee)
         q1 = math.atan2(s, u) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
         q1 = (q1 + pi) % two_pi - pi
         if not hip_lo <= q1 <= hip_hi:
@@ -196,8 +198,7 @@ class LegKinematics:
             reachable = False
             q2 = min(max(q2, knee_lo), knee_hi)
         result = (q0, q1, q2)
-        return IKResult(q=result, reachable=reachable,
-                        target=(x, y, z) if reachable else self.forward(result))
+        return IKResult(result, reachable, (x, y, z) if reachable else self.forward(result))
 
     def joint_velocities(self, q: Sequence[float],
                          foot_velocity: tuple[float, float, float],

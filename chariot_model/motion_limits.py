@@ -24,15 +24,15 @@ Two stages keep a leg within physical bounds whatever a foot-target message says
    Sec. 2.2 / Fig. 5 of the paper, then the reach of the IK); within that distance it is
    clamped (velocity dropped), within ``clamp_tolerance`` accepted as it is.  Every verdict
    other than accepted carries its cause, for the diagnostics.
-2. :func:`slew`, every control cycle: a reference (joint angles, or torques at a transition)
-   moves towards its goal by at most a given step per cycle; the joint speed limits make the
-   steps of the joint references, so a leg never moves faster than configured, even right
-   after a reset from a pose far from the targets.
+2. :func:`track` (and its in-place multi-joint form :func:`track_joints`), every control
+   cycle: the joint references move towards their goals within the joint speed and
+   acceleration limits, so a leg never moves faster than configured, even right after a
+   reset from a pose far from the targets (:func:`slew`: a plain step-limited reference).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 import enum
 import math
@@ -169,37 +169,59 @@ def track(ref: Sequence[float], rate: Sequence[float], goal: Sequence[float],
     rate (the catch-up term ``e / dt`` is never a velocity reference).  Return the new
     references, their rates and whether a limit acted.
     A non-finite goal element holds its reference (rate zero, limited).
+    The arithmetic is :func:`track_joints` (one definition), on copies of ``ref`` and ``rate``.
     """
-    refs, rates = [], []
+    n = len(ref)
+    if not len(rate) == len(goal) == len(goal_rate) == len(max_speed) == len(max_accel) == n:
+        raise ValueError('track: ref, rate, goal, goal_rate, max_speed and max_accel must have '
+                         'the same length')
+    refs, rates = list(ref), list(rate)
+    limited = track_joints(refs, rates, goal, goal_rate, max_speed, max_accel, dt, range(n))
+    return tuple(refs), tuple(rates), limited
+
+
+def track_joints(ref: list[float], rate: list[float], goal: Sequence[float],
+                 goal_rate: Sequence[float], max_speed: Sequence[float],
+                 max_accel: Sequence[float], dt: float, joints: Iterable[int]) -> bool:
+    """
+    :func:`track`, in place, for the entries ``joints`` of flat per-joint sequences.
+
+    The multi-joint form for a control loop (the bridge's, every leg joint in one call):
+    ``ref[j]`` and ``rate[j]`` advance towards ``goal[j]`` (moving at ``goal_rate[j]``) within
+    ``max_speed[j]`` / ``max_accel[j]``, for every ``j`` in ``joints``; the other entries are
+    not read or written.  Return whether a limit acted on any of them.
+    """
+    isfinite, sqrt, copysign = math.isfinite, math.sqrt, math.copysign
     limited = False
-    for r, v, g, gv, vmax, amax in zip(ref, rate, goal, goal_rate, max_speed, max_accel,
-                                       strict=True):
-        if not (math.isfinite(g) and math.isfinite(gv)):
-            refs.append(r)
-            rates.append(0.0)
+    for j in joints:
+        g, gv = goal[j], goal_rate[j]
+        if not (isfinite(g) and isfinite(gv)):
+            rate[j] = 0.0               # hold the reference
             limited = True
             continue
+        r, vmax, amax = ref[j], max_speed[j], max_accel[j]
         e = g - r
         ae = abs(e)
-        stop = math.sqrt(2.0 * amax * ae)     # the rate that still stops at the goal
-        catch = ae / dt                       # the rate that reaches it within the step
+        stop = sqrt(2.0 * amax * ae)    # the rate that still stops at the goal
+        catch = ae / dt                 # the rate that reaches it within the step
         # min / max spelt out exactly as the builtins pick (max(a, b) = b if b > a else a)
         close = catch if catch < stop else stop
-        wanted = gv + math.copysign(close, e)
+        wanted = gv + copysign(close, e)
         want = -vmax if -vmax > wanted else wanted
         want = vmax if vmax < want else want
+        v = rate[j]
         low, high = v - amax * dt, v + amax * dt
         new = low if low > want else want
         new = high if high < new else new
         if abs(new - wanted) <= 1e-9 and catch <= stop:
-            refs.append(g)              # reached within this step: the goal and its own rate
+            ref[j] = g                  # reached within this step: the goal and its own rate
             own = -vmax if -vmax > gv else gv
-            rates.append(vmax if vmax < own else own)
+            rate[j] = vmax if vmax < own else own
             continue
         limited = True
-        refs.append(r + new * dt)
-        rates.append(new)
-    return tuple(refs), tuple(rates), limited
+        ref[j] = r + new * dt
+        rate[j] = new
+    return limited
 
 
 def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float, ...]:
