@@ -90,6 +90,7 @@ class Intake:
         self.targets: TargetSet | None = None
         self.wheels: WheelCommand | None = None
         self._legs = {kin.name: i for i, kin in enumerate(self.kinematics)}
+        self._sorted_legs = sorted(self._legs)
 
     def offer_targets(self, names: Sequence[str],
                       positions: Sequence[tuple[float, float, float]],
@@ -108,7 +109,7 @@ class Intake:
         (velocity dropped).  :attr:`issue` names the cause of the last one not accepted.
         """
         now = self.clock()
-        if sorted(names) != sorted(self._legs) or len(positions) != len(names):
+        if sorted(names) != self._sorted_legs or len(positions) != len(names):
             return self._reject('not every leg exactly once')
         if sequence is not None:
             last, self._sequence = self._sequence, (sequence, now)
@@ -124,10 +125,11 @@ class Intake:
         iks: list[IKResult | None] = [None] * len(self._legs)
         points: list[tuple[float, float, float] | None] = [None] * len(self._legs)
         issues = []
+        robot, limits, kinematics = self.robot, self.limits, self.kinematics
         for name, pos, vel in zip(names, positions, vels, strict=False):
             i = self._legs[name]
-            check = check_foot_target(self.robot.legs[i], self.kinematics[i], pos, vel,
-                                      self.limits, self.robot.foot_radius)
+            check = check_foot_target(robot.legs[i], kinematics[i], pos, vel, limits,
+                                      robot.foot_radius)
             if check.status is TargetStatus.REJECTED:
                 if check.cause.startswith('foot speed'):
                     self.counters.targets_rejected_speed += 1
@@ -139,8 +141,8 @@ class Intake:
             target = FootTarget(*check.position, *check.velocity)
             legs[i] = target
             # the IK of the target's own point, once: the cycle reuses it while it stays put
-            point = points[i] = ik_point(target, self.robot)
-            iks[i] = check.ik or self.kinematics[i].inverse(*point)
+            point = points[i] = ik_point(target, robot)
+            iks[i] = check.ik or kinematics[i].inverse(*point)
         self.targets = TargetSet(now, tuple(leg for leg in legs if leg is not None),
                                  tuple(ik for ik in iks if ik is not None),
                                  tuple(point for point in points if point is not None))

@@ -36,6 +36,7 @@ from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 import enum
 import math
+from typing import NamedTuple
 
 from chariot_model.feet import clamp_to_workspace
 from chariot_model.geometry import LegGeometry, RobotGeometry
@@ -83,9 +84,13 @@ class TargetStatus(enum.Enum):
     REJECTED = 'rejected'        # not to be used (cause says why)
 
 
-@dataclass(frozen=True)
-class FootCheck:
-    """Verdict on one foot target: the target to use (if any) and why it changed."""
+class FootCheck(NamedTuple):
+    """
+    Verdict on one foot target: the target to use (if any) and why it changed.
+
+    An immutable named tuple rather than a dataclass (as :class:`IKResult`): one per leg of
+    every foot-target message.
+    """
 
     status: TargetStatus
     position: Vec3               # [m] base_link, the caller's z convention
@@ -94,8 +99,8 @@ class FootCheck:
     ik: IKResult | None = None   # the IK of exactly ``position`` (+ z_offset), when known
 
 
-def _norm(v: Sequence[float]) -> float:
-    return math.sqrt(sum(c * c for c in v))
+def _norm(x: float, y: float, z: float) -> float:
+    return math.sqrt(sum((x * x, y * y, z * z)))     # sum(): the same rounding as it had
 
 
 def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[float],
@@ -107,28 +112,31 @@ def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[f
     ``z_offset`` [m] is added to z for the IK (the foot-sphere radius when ``position`` is the
     contact point); the returned position is in the caller's convention.
     """
-    pos = (float(position[0]), float(position[1]), float(position[2]))
-    vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
-    if not all(math.isfinite(c) for c in pos + vel):
+    pos = px, py, pz = (float(position[0]), float(position[1]), float(position[2]))
+    vel = vx, vy, vz = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+    isfinite = math.isfinite
+    if not (isfinite(px) and isfinite(py) and isfinite(pz) and isfinite(vx) and isfinite(vy)
+            and isfinite(vz)):
         return FootCheck(TargetStatus.REJECTED, pos, vel, 'not finite')
-    speed = _norm(vel)
+    speed = _norm(vx, vy, vz)
     if speed > limits.foot_speed:
         return FootCheck(TargetStatus.REJECTED, pos, vel,
                          f'foot speed {speed:.3g} m/s over the {limits.foot_speed} m/s limit')
-    x, y, _ = clamp_to_workspace(leg, pos[0], pos[1])
-    ik = kin.inverse(x, y, pos[2] + z_offset)
-    reached = (ik.target[0], ik.target[1], ik.target[2] - z_offset)
-    off = _norm([a - b for a, b in zip(reached, pos, strict=True)])
+    x, y, _ = clamp_to_workspace(leg, px, py)
+    ik = kin.inverse(x, y, pz + z_offset)
+    tx, ty, tz = ik.target
+    reached = (tx, ty, tz - z_offset)
+    off = _norm(tx - px, ty - py, reached[2] - pz)
     if off > limits.reject_distance:
-        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        where = 'outside the workspace' if (x, y) != (px, py) else 'out of reach'
         far = f'{off:.3g} m' if math.isfinite(off) else 'beyond 1e150 m'   # 1e308: overflow
         return FootCheck(TargetStatus.REJECTED, pos, vel,
                          f'{far} {where} (reject beyond {limits.reject_distance} m)')
     if off > limits.clamp_tolerance:
-        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        where = 'outside the workspace' if (x, y) != (px, py) else 'out of reach'
         return FootCheck(TargetStatus.CLAMPED, reached, (0.0, 0.0, 0.0),
                          f'{off:.3g} m {where}: clamped')
-    exact = ik if (x, y) == (pos[0], pos[1]) else None     # the IK ran at the target itself
+    exact = ik if (x, y) == (px, py) else None     # the IK ran at the target itself
     return FootCheck(TargetStatus.ACCEPTED, pos, vel, ik=exact)
 
 
