@@ -154,15 +154,15 @@ class ControlLaw:
             else:
                 point = ik_point_at(leg, now - targets.t, robot)
                 ik = targets.ik[i] if point == own else self._ik_at(i, kin, point)
-            ik, rates = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
-            if rates != _ZERO:             # clamp_rates keeps zeros as they are
-                rates = clamp_rates(rates, speeds)
+            ik, wanted = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
+            # clamp_rates keeps zeros as they are
+            rates = wanted if wanted == _ZERO else clamp_rates(wanted, speeds)
             goal[a], goal[b], goal[c] = ik.q
             goal_rate[a], goal_rate[b], goal_rate[c] = rates
         if track_joints(ref, ref_rate, goal, goal_rate, self._speed, self._accel,
                         self.config.control_period, self._leg_order):
             self.counters.joint_slew_limited += 1
-        for kin, a, b, c in self._legs:
+        for _, a, b, c in self._legs:
             command = JointCommand((ref[a], ref[b], ref[c]),
                                    (ref_rate[a], ref_rate[b], ref_rate[c]))
             out[a], out[b], out[c] = pd_torque(gains, command, (q[a], q[b], q[c]),

@@ -203,7 +203,8 @@ class FrameLayout:
                               f'{len(self.signals)} signals')
         if not self._has_big:      # the fast path: little-endian signals, every value in range
             little = 0
-            for (lo, hi, mask, shift), value in zip(self._encode_fast, values):
+            plan = self._encode_fast
+            for (lo, hi, mask, shift), value in zip(plan, values, strict=True):
                 if not lo <= value <= hi:
                     return self._encode(values)
                 little |= (value & mask) << shift
