@@ -79,9 +79,13 @@ def pd_torque(gains: JointGains, command: JointCommand, q: Sequence[float],
     """Joint torques [N m] of the PD + feed-forward law, clipped to ``tau_max``."""
     kp, kd, limit = gains.kp, gains.kd, gains.tau_max
     q_ref, qd_ref, tau_ff = command.q_ref, command.qd_ref, command.tau_ff
-    return (_clip(kp[0] * (q_ref[0] - q[0]) + kd[0] * (qd_ref[0] - qd[0]) + tau_ff[0], limit[0]),
-            _clip(kp[1] * (q_ref[1] - q[1]) + kd[1] * (qd_ref[1] - qd[1]) + tau_ff[1], limit[1]),
-            _clip(kp[2] * (q_ref[2] - q[2]) + kd[2] * (qd_ref[2] - qd[2]) + tau_ff[2], limit[2]))
+    t0 = kp[0] * (q_ref[0] - q[0]) + kd[0] * (qd_ref[0] - qd[0]) + tau_ff[0]
+    t1 = kp[1] * (q_ref[1] - q[1]) + kd[1] * (qd_ref[1] - qd[1]) + tau_ff[1]
+    t2 = kp[2] * (q_ref[2] - q[2]) + kd[2] * (qd_ref[2] - qd[2]) + tau_ff[2]
+    if -limit[0] <= t0 <= limit[0] and -limit[1] <= t1 <= limit[1] and \
+            -limit[2] <= t2 <= limit[2]:
+        return (t0, t1, t2)            # within the limits: what _clip returns, without calls
+    return (_clip(t0, limit[0]), _clip(t1, limit[1]), _clip(t2, limit[2]))
 
 
 def _clip(tau: float, limit: float) -> float:
