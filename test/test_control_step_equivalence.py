@@ -144,7 +144,8 @@ def tracker_inputs(draw: st.DrawFn) -> tuple:
     n = draw(st.integers(1, 6))
     dt = draw(st.sampled_from([0.001, 0.005, 0.02]))
     ref = [draw(finite) for _ in range(n)]
-    rate = [draw(st.floats(-20.0, 20.0)) for _ in range(n)]
+    rate = [draw(st.one_of(st.floats(-20.0, 20.0), st.sampled_from([0.0, -0.0])))
+            for _ in range(n)]
     goal, goal_rate = [], []
     for k in range(n):
         kind = draw(st.sampled_from(['near', 'far', 'same', 'odd']))
@@ -154,7 +155,8 @@ def tracker_inputs(draw: st.DrawFn) -> tuple:
             goal.append(ref[k])
         else:
             goal.append(draw(any_float if kind == 'odd' else finite))
-        goal_rate.append(draw(st.one_of(st.floats(-30.0, 30.0), st.just(0.0), any_float)))
+        goal_rate.append(draw(st.one_of(st.floats(-30.0, 30.0), st.sampled_from([0.0, -0.0]),
+                                        any_float)))
     speed = [draw(positive) for _ in range(n)]
     accel = [draw(st.floats(1.0, 500.0)) for _ in range(n)]
     return ref, rate, goal, goal_rate, speed, accel, dt
