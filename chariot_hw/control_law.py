@@ -141,6 +141,7 @@ class ControlLaw:
         ref, ref_rate = self.ref, self.ref_rate
         goal, goal_rate = self._goal, self._goal_rate
         speeds = self.limits.joint_speed
+        sa, sb, sc = speeds
         gains, robot = self.gains, self.robot
         for i, (kin, a, b, c) in enumerate(self._legs):
             if targets is None:            # hold: the references are their own goals
@@ -154,11 +155,12 @@ class ControlLaw:
             else:
                 point = ik_point_at(leg, now - targets.t, robot)
                 ik = targets.ik[i] if point == own else self._ik_at(i, kin, point)
-            ik, wanted = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
-            # clamp_rates keeps zeros as they are
-            rates = wanted if wanted == _ZERO else clamp_rates(wanted, speeds)
+            ik, rates = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
+            ra, rb, rc = rates
+            if not (-sa <= ra <= sa and -sb <= rb <= sb and -sc <= rc <= sc):
+                ra, rb, rc = clamp_rates(rates, speeds)    # (it keeps rates within as they are)
             goal[a], goal[b], goal[c] = ik.q
-            goal_rate[a], goal_rate[b], goal_rate[c] = rates
+            goal_rate[a], goal_rate[b], goal_rate[c] = ra, rb, rc
         if track_joints(ref, ref_rate, goal, goal_rate, self._speed, self._accel,
                         self.config.control_period, self._leg_order):
             self.counters.joint_slew_limited += 1
