@@ -24,10 +24,10 @@ Three stages keep a leg within physical bounds whatever a foot-target message sa
    Sec. 2.2 / Fig. 5 of the paper, then the reach of the IK); within that distance it is
    clamped (velocity dropped), within ``clamp_tolerance`` accepted as it is.  Every verdict
    other than accepted carries its cause, for the diagnostics.
-2. :func:`slew`, every control cycle: a reference (joint angles, or torques at a transition)
-   moves towards its goal by at most a given step per cycle; the joint speed limits make the
-   steps of the joint references, so a leg never moves faster than configured, even right
-   after a reset from a pose far from the targets.
+2. :func:`track` (and its in-place multi-joint form :func:`track_joints`), every control
+   cycle: the joint references move towards their goals within the joint speed and
+   acceleration limits, so a leg never moves faster than configured, even right after a
+   reset from a pose far from the targets (:func:`slew`: a plain step-limited reference).
 3. :func:`govern_speed`, every control cycle on the torques: the references are bounded, but
    a lightly damped joint loop overshoots them and a load can drive a joint faster than any
    reference; the governor cuts the torque in the direction of motion near the joint speed
@@ -36,10 +36,11 @@ Three stages keep a leg within physical bounds whatever a foot-target message sa
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 import enum
 import math
+from typing import NamedTuple
 
 from chariot_model.feet import clamp_to_workspace
 from chariot_model.geometry import LegGeometry, RobotGeometry
@@ -87,9 +88,13 @@ class TargetStatus(enum.Enum):
     REJECTED = 'rejected'        # not to be used (cause says why)
 
 
-@dataclass(frozen=True)
-class FootCheck:
-    """Verdict on one foot target: the target to use (if any) and why it changed."""
+class FootCheck(NamedTuple):
+    """
+    Verdict on one foot target: the target to use (if any) and why it changed.
+
+    An immutable named tuple rather than a dataclass (as :class:`IKResult`): one per leg of
+    every foot-target message.
+    """
 
     status: TargetStatus
     position: Vec3               # [m] base_link, the caller's z convention
@@ -98,8 +103,8 @@ class FootCheck:
     ik: IKResult | None = None   # the IK of exactly ``position`` (+ z_offset), when known
 
 
-def _norm(v: Sequence[float]) -> float:
-    return math.sqrt(sum(c * c for c in v))
+def _norm(x: float, y: float, z: float) -> float:
+    return math.sqrt(sum((x * x, y * y, z * z)))     # sum(): the same rounding as it had
 
 
 def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[float],
@@ -111,28 +116,31 @@ def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[f
     ``z_offset`` [m] is added to z for the IK (the foot-sphere radius when ``position`` is the
     contact point); the returned position is in the caller's convention.
     """
-    pos = (float(position[0]), float(position[1]), float(position[2]))
-    vel = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
-    if not all(math.isfinite(c) for c in pos + vel):
+    pos = px, py, pz = (float(position[0]), float(position[1]), float(position[2]))
+    vel = vx, vy, vz = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
+    isfinite = math.isfinite
+    if not (isfinite(px) and isfinite(py) and isfinite(pz) and isfinite(vx) and isfinite(vy)
+            and isfinite(vz)):
         return FootCheck(TargetStatus.REJECTED, pos, vel, 'not finite')
-    speed = _norm(vel)
+    speed = _norm(vx, vy, vz)
     if speed > limits.foot_speed:
         return FootCheck(TargetStatus.REJECTED, pos, vel,
                          f'foot speed {speed:.3g} m/s over the {limits.foot_speed} m/s limit')
-    x, y, _ = clamp_to_workspace(leg, pos[0], pos[1])
-    ik = kin.inverse(x, y, pos[2] + z_offset)
-    reached = (ik.target[0], ik.target[1], ik.target[2] - z_offset)
-    off = _norm([a - b for a, b in zip(reached, pos, strict=True)])
+    x, y, _ = clamp_to_workspace(leg, px, py)
+    ik = kin.inverse(x, y, pz + z_offset)
+    tx, ty, tz = ik.target
+    reached = (tx, ty, tz - z_offset)
+    off = _norm(tx - px, ty - py, reached[2] - pz)
     if off > limits.reject_distance:
-        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        where = 'outside the workspace' if (x, y) != (px, py) else 'out of reach'
         far = f'{off:.3g} m' if math.isfinite(off) else 'beyond 1e150 m'   # 1e308: overflow
         return FootCheck(TargetStatus.REJECTED, pos, vel,
                          f'{far} {where} (reject beyond {limits.reject_distance} m)')
     if off > limits.clamp_tolerance:
-        where = 'outside the workspace' if (x, y) != (pos[0], pos[1]) else 'out of reach'
+        where = 'outside the workspace' if (x, y) != (px, py) else 'out of reach'
         return FootCheck(TargetStatus.CLAMPED, reached, (0.0, 0.0, 0.0),
                          f'{off:.3g} m {where}: clamped')
-    exact = ik if (x, y) == (pos[0], pos[1]) else None     # the IK ran at the target itself
+    exact = ik if (x, y) == (px, py) else None     # the IK ran at the target itself
     return FootCheck(TargetStatus.ACCEPTED, pos, vel, ik=exact)
 
 
@@ -173,37 +181,59 @@ def track(ref: Sequence[float], rate: Sequence[float], goal: Sequence[float],
     rate (the catch-up term ``e / dt`` is never a velocity reference).  Return the new
     references, their rates and whether a limit acted.
     A non-finite goal element holds its reference (rate zero, limited).
+    The arithmetic is :func:`track_joints` (one definition), on copies of ``ref`` and ``rate``.
     """
-    refs, rates = [], []
+    n = len(ref)
+    if not len(rate) == len(goal) == len(goal_rate) == len(max_speed) == len(max_accel) == n:
+        raise ValueError('track: ref, rate, goal, goal_rate, max_speed and max_accel must have '
+                         'the same length')
+    refs, rates = list(ref), list(rate)
+    limited = track_joints(refs, rates, goal, goal_rate, max_speed, max_accel, dt, range(n))
+    return tuple(refs), tuple(rates), limited
+
+
+def track_joints(ref: list[float], rate: list[float], goal: Sequence[float],
+                 goal_rate: Sequence[float], max_speed: Sequence[float],
+                 max_accel: Sequence[float], dt: float, joints: Iterable[int]) -> bool:
+    """
+    :func:`track`, in place, for the entries ``joints`` of flat per-joint sequences.
+
+    The multi-joint form for a control loop (the bridge's, every leg joint in one call):
+    ``ref[j]`` and ``rate[j]`` advance towards ``goal[j]`` (moving at ``goal_rate[j]``) within
+    ``max_speed[j]`` / ``max_accel[j]``, for every ``j`` in ``joints``; the other entries are
+    not read or written.  Return whether a limit acted on any of them.
+    """
+    isfinite, sqrt, copysign = math.isfinite, math.sqrt, math.copysign
     limited = False
-    for r, v, g, gv, vmax, amax in zip(ref, rate, goal, goal_rate, max_speed, max_accel,
-                                       strict=True):
-        if not (math.isfinite(g) and math.isfinite(gv)):
-            refs.append(r)
-            rates.append(0.0)
+    for j in joints:
+        g, gv = goal[j], goal_rate[j]
+        if not (isfinite(g) and isfinite(gv)):
+            rate[j] = 0.0               # hold the reference
             limited = True
             continue
+        r, vmax, amax = ref[j], max_speed[j], max_accel[j]
         e = g - r
         ae = abs(e)
-        stop = math.sqrt(2.0 * amax * ae)     # the rate that still stops at the goal
-        catch = ae / dt                       # the rate that reaches it within the step
+        stop = sqrt(2.0 * amax * ae)    # the rate that still stops at the goal
+        catch = ae / dt                 # the rate that reaches it within the step
         # min / max spelt out exactly as the builtins pick (max(a, b) = b if b > a else a)
         close = catch if catch < stop else stop
-        wanted = gv + math.copysign(close, e)
+        wanted = gv + copysign(close, e)
         want = -vmax if -vmax > wanted else wanted
         want = vmax if vmax < want else want
+        v = rate[j]
         low, high = v - amax * dt, v + amax * dt
         new = low if low > want else want
         new = high if high < new else new
         if abs(new - wanted) <= 1e-9 and catch <= stop:
-            refs.append(g)              # reached within this step: the goal and its own rate
+            ref[j] = g                  # reached within this step: the goal and its own rate
             own = -vmax if -vmax > gv else gv
-            rates.append(vmax if vmax < own else own)
+            rate[j] = vmax if vmax < own else own
             continue
         limited = True
-        refs.append(r + new * dt)
-        rates.append(new)
-    return tuple(refs), tuple(rates), limited
+        ref[j] = r + new * dt
+        rate[j] = new
+    return limited
 
 
 def clamp_rates(rates: Sequence[float], limits: Sequence[float]) -> tuple[float, ...]:
