@@ -58,6 +58,7 @@ ISSUE_BYTES = 1024                # text capacities [bytes of UTF-8], longer tex
 REASON_BYTES = 2048
 BUS_STATE_BYTES = 64
 BOARD_FAULT_BYTES = 256
+LEG_VALUES = 16                   # per leg in the inputs: target (6), IK (7), IK point (3)
 _COUNTER = struct.Struct('<Q')
 _CRC = struct.Struct('<I')
 _MODES = tuple(Mode)
@@ -170,7 +171,8 @@ class Shape:
 
     def inputs_struct(self) -> struct.Struct:
         """Layout of the inputs (see :meth:`Exchange.write_inputs`)."""
-        leg = 'dddddd' + 'ddd?ddd'       # target position + velocity; IK q, reachable, point
+        # target position + velocity; IK q, reachable, point; the IK point (TargetSet.points)
+        leg = 'dddddd' + 'ddd?ddd' + 'ddd'
         return struct.Struct('<?d' + leg * self.legs + '?ddd' + _text(ISSUE_BYTES) * 2)
 
     def snapshot_struct(self) -> struct.Struct:
@@ -237,11 +239,11 @@ class Exchange:
         values += [targets is not None, targets.t if targets is not None else 0.0]
         for i in range(self.shape.legs):
             if targets is None:
-                values += [0.0] * 9 + [False, 0.0, 0.0, 0.0]
+                values += [0.0] * 9 + [False] + [0.0] * 6
                 continue
             leg, ik = targets.legs[i], targets.ik[i]
             values += [leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz, *ik.q, ik.reachable,
-                       *ik.target]
+                       *ik.target, *targets.points[i]]
         wheels = inputs.wheels
         values += ([True, wheels.t, wheels.v, wheels.omega] if wheels is not None
                    else [False, 0.0, 0.0, 0.0])
@@ -257,13 +259,14 @@ class Exchange:
         seq, v = got
         targets = None
         if v[0]:
-            legs, iks = [], []
+            legs, iks, points = [], [], []
             for i in range(self.shape.legs):
-                x = v[2 + 13 * i:15 + 13 * i]
+                x = v[2 + LEG_VALUES * i:2 + LEG_VALUES * (i + 1)]
                 legs.append(FootTarget(*x[:6]))
                 iks.append(IKResult((x[6], x[7], x[8]), x[9], (x[10], x[11], x[12])))
-            targets = TargetSet(v[1], tuple(legs), tuple(iks))
-        k = 2 + 13 * self.shape.legs
+                points.append((x[13], x[14], x[15]))
+            targets = TargetSet(v[1], tuple(legs), tuple(iks), tuple(points))
+        k = 2 + LEG_VALUES * self.shape.legs
         wheels = WheelCommand(v[k + 1], v[k + 2], v[k + 3]) if v[k] else None
         return seq, Inputs(targets, wheels, decode_text(v[k + 4], v[k + 5]),
                            decode_text(v[k + 6], v[k + 7]))

@@ -65,12 +65,13 @@ def exchange() -> Iterator[Exchange]:
 
 
 def test_inputs_round_trip(exchange: Exchange) -> None:
-    """Targets with their IK, the wheel command and both texts come back as written."""
+    """Targets with their IK and IK points, the wheel command and both texts come back."""
     assert exchange.read_inputs() is None                 # nothing written yet
     legs = tuple(FootTarget(0.1 * i, -0.2, -0.3, 0.01, 0.02 * i, -0.03) for i in range(4))
     iks = tuple(IKResult((0.1, -0.2 * i, 1.3), i % 2 == 0, (0.5, 0.6, -0.7 * i))
                 for i in range(4))
-    inputs = Inputs(TargetSet(12.5, legs, iks), WheelCommand(12.25, 0.3, -0.1),
+    points = tuple((0.1 * i, -0.2, -0.25 + 0.01 * i) for i in range(4))
+    inputs = Inputs(TargetSet(12.5, legs, iks, points), WheelCommand(12.25, 0.3, -0.1),
                     'rejected: fl: foot speed 12 m/s', 'second gait source (publication 3)')
     seq = exchange.write_inputs(inputs)
     got = exchange.read_inputs()
