@@ -18,8 +18,8 @@ Time faults of the gait node on sim time, over DDS: sim restarts and a stopped /
 A sim restart sends the clock back: the last command must not come back when the new clock
 reaches its old stamp (the ghost command), and the gait restarts.  A /clock that stops while
 commands arrive is reported on /diagnostics by a wall-clock watchdog.  A second publisher on
-foot_targets is named on /diagnostics.  The gait restarts its stance when the bridge reports
-leaving its safe state (bridge_mode).
+foot_targets is named on /diagnostics.  (The re-sync with the bridge's
+safe state is test_gait_resync.py's.)
 """
 
 from __future__ import annotations
@@ -29,13 +29,9 @@ from pathlib import Path
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from rclpy.qos import DurabilityPolicy, QoSProfile
-from ros_helpers import CONFIG, environment, shifted_domain
-from std_msgs.msg import String
+from ros_helpers import environment, shifted_domain
 from test_gait_node_clock import FROZEN, sim_clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-
-from chariot_gait.config import load_config
 
 DOMAIN_ID = shifted_domain(76)
 SECOND_DOMAIN_ID = shifted_domain(77)
@@ -104,39 +100,6 @@ def test_a_second_gait_source_is_named(tmp_path: Path) -> None:
         assert status is not None
         assert status.level == DiagnosticStatus.ERROR
         assert '2 publishers on foot_targets' in status.message, status.message
-
-
-def test_gait_restarts_its_stance_when_the_bridge_leaves_safe(tmp_path: Path) -> None:
-    """bridge_mode safe -> active (a ~/reset): the gait restarts from its stance."""
-    with sim_clock(shifted_domain(79), tmp_path) as rig:
-        probe = rig.probe
-        with environment({'ROS_DOMAIN_ID': str(shifted_domain(79))}):
-            mode = probe.node.create_publisher(String, 'bridge_mode', QoSProfile(
-                depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-        for _ in range(60):                  # walk 0.6 s of sim time (unrestricted)
-            rig.t_ns += TICK_NS
-            rig.command(0.1)
-        mode.publish(String(data='safe'))
-        probe.spin(0.3)
-        mode.publish(String(data='active'))
-        probe.spin(0.3)
-        probe.clear()
-        rig.t_ns += TICK_NS
-        rig.command(0.0)                     # one step from the restarted stance
-        targets = probe.last('foot_targets').points[0].transforms
-        feet = [(t.translation.x, t.translation.y) for t in targets]
-        home = [leg.workspace.centre for leg in load_config(CONFIG).robot.legs]
-        worst = max(math.hypot(f[0] - h[0], f[1] - h[1])
-                    for f, h in zip(feet, home, strict=True))
-        print(f'after the re-sync the feet are {worst * 1e3:.1f} mm from the stance')
-        assert worst < 0.005
-        for _ in range(110):                 # a diagnostics period of sim time
-            rig.t_ns += TICK_NS
-            rig.tick()
-            probe.spin(0.01)
-        status = gait_status(probe)
-        assert status is not None
-        assert {kv.key: kv.value for kv in status.values}['bridge_resyncs'] == '1'
 
 
 def test_one_step_per_command_on_sim_time(tmp_path: Path) -> None:

@@ -53,6 +53,36 @@ def displaced_pose() -> dict[str, float]:
     return pose
 
 
+def feet_after_resync(domain_id: int, tmp_path: Path,
+                      pose: dict[str, float] | None) -> list[tuple[float, float]]:
+    """
+    Walk the node 0.3 s of sim time, then bridge_mode safe -> active; return the next feet.
+
+    With ``pose``, joint_states of it are published while the bridge is safe.
+    """
+    with sim_clock(domain_id, tmp_path) as rig:
+        probe = rig.probe
+        with environment({'ROS_DOMAIN_ID': str(domain_id)}):
+            mode = probe.node.create_publisher(String, 'bridge_mode', QoSProfile(
+                depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
+            states = probe.node.create_publisher(JointState, 'joint_states', 10)
+        for _ in range(30):                  # walk 0.3 s of sim time
+            rig.t_ns += TICK_NS
+            rig.command(0.1)
+        mode.publish(String(data='safe'))
+        probe.spin(0.3)
+        if pose is not None:
+            states.publish(JointState(name=list(pose), position=list(pose.values())))
+            probe.spin(0.3)
+        mode.publish(String(data='active'))
+        probe.spin(0.3)
+        probe.clear()
+        rig.t_ns += TICK_NS
+        rig.command(0.0)                     # one step from the restarted stance
+        targets = probe.last('foot_targets').points[0].transforms
+        return [(t.translation.x, t.translation.y) for t in targets]
+
+
 def test_a_stance_outside_the_workspace_is_clamped_on_request() -> None:
     cfg = load_config(CONFIG)
     robot = cfg.robot
@@ -107,28 +137,17 @@ def test_gait_restarts_from_the_measured_stance_over_dds(tmp_path: Path) -> None
     moved = max(math.hypot(e[0] - leg.workspace.centre[0], e[1] - leg.workspace.centre[1])
                 for e, leg in zip(expected, robot.legs, strict=True))
     assert moved > 0.02                      # the nominal stance would be far off
-    with sim_clock(DOMAIN_ID, tmp_path) as rig:
-        probe = rig.probe
-        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
-            mode = probe.node.create_publisher(String, 'bridge_mode', QoSProfile(
-                depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-            states = probe.node.create_publisher(JointState, 'joint_states', 10)
-        for _ in range(30):                  # walk 0.3 s of sim time
-            rig.t_ns += TICK_NS
-            rig.command(0.1)
-        mode.publish(String(data='safe'))
-        probe.spin(0.3)
-        states.publish(JointState(name=list(pose), position=list(pose.values())))
-        probe.spin(0.3)
-        mode.publish(String(data='active'))
-        probe.spin(0.3)
-        probe.clear()
-        rig.t_ns += TICK_NS
-        rig.command(0.0)                     # one step from the restarted stance
-        targets = probe.last('foot_targets').points[0].transforms
-        feet = [(t.translation.x, t.translation.y) for t in targets]
-        worst = max(math.hypot(f[0] - e[0], f[1] - e[1])
-                    for f, e in zip(feet, expected, strict=True))
-        print(f'after the re-sync the feet are {worst * 1e3:.2f} mm from the measured stance '
-              f'(which is {moved * 1e3:.0f} mm from the nominal one)')
-        assert worst < 0.001
+    feet = feet_after_resync(DOMAIN_ID, tmp_path, pose)
+    worst = max(math.hypot(f[0] - e[0], f[1] - e[1]) for f, e in zip(feet, expected, strict=True))
+    print(f'after the re-sync the feet are {worst * 1e3:.2f} mm from the measured stance '
+          f'(which is {moved * 1e3:.0f} mm from the nominal one)')
+    assert worst < 0.001
+
+
+def test_gait_restarts_from_the_nominal_stance_without_joint_states(tmp_path: Path) -> None:
+    """bridge_mode safe -> active with no joint_states heard: the workspace centres."""
+    feet = feet_after_resync(shifted_domain(79), tmp_path, None)
+    home = [leg.workspace.centre for leg in load_config(CONFIG).robot.legs]
+    worst = max(math.hypot(f[0] - h[0], f[1] - h[1]) for f, h in zip(feet, home, strict=True))
+    print(f'after the re-sync the feet are {worst * 1e3:.1f} mm from the stance')
+    assert worst < 0.005
