@@ -92,7 +92,7 @@ GAIT_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('free_va.landing_spread_deg', 0.0,
               '[deg] velocity-aware free gait: landing must hold for turns this far (VA-3)',
               0.0, 90.0),
-    ParamSpec('free_va.landing_min_gain', 0.02,
+    ParamSpec('free_va.landing_min_gain', 0.005,
               '[-] velocity-aware free gait: land by (VA-2) only where its k beats the '
               "centre landing's by this fraction", 0.0, 1.0),
     ParamSpec('free_va.steady_tolerance_deg', 3.0,
@@ -101,6 +101,13 @@ GAIT_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('free_va.steady_time', 1.0,
               '[s] velocity-aware free gait: steady this long before landing by (VA-2)',
               0.0, 60.0),
+    ParamSpec('free_va.margin_slack', 0.003,
+              '[m] velocity-aware free gait: a (VA-2) landing path may keep its foot this much '
+              "nearer the support polygon's edge than the centre landing's path (VA-5)",
+              0.0, 1.0),
+    ParamSpec('free_va.land_early_gain', 0.25,
+              '[-] velocity-aware free gait: a swinging leg places where it is once that '
+              'raises its group\'s bound on the speed by this fraction (VA-6)', 0.0, 10.0),
     ParamSpec('lift_rule_speed', 'max_previous_allowed',
               'speed of the lift rule: ' + ' | '.join(LIFT_RULE_SPEEDS),
               choices=LIFT_RULE_SPEEDS),
@@ -177,6 +184,8 @@ class GaitParams:
     landing_min_gain: float = _default('free_va.landing_min_gain')         # [-]
     steady_tolerance_deg: float = _default('free_va.steady_tolerance_deg')  # [deg] (VA-4)
     steady_time: float = _default('free_va.steady_time')                   # [s]
+    margin_slack: float = _default('free_va.margin_slack')                 # [m] (VA-5)
+    land_early_gain: float = _default('free_va.land_early_gain')           # [-] (VA-6)
     swing_path: str = SWING_PATHS[0]     # rectangular (Eq. 3) | blended
     blend_clearance: float = _default('free_va.blend_clearance')           # [m]
     blend_run: float = _default('free_va.blend_run')                       # [m]
@@ -236,6 +245,12 @@ class GaitParams:
                 f'{self.name}.blend_clearance must be > 0, got {self.blend_clearance}')
         finite('blend_run', self.blend_run)
         require(self.blend_run > 0.0, f'{self.name}.blend_run must be > 0, got {self.blend_run}')
+        finite('margin_slack', self.margin_slack)
+        require(0.0 <= self.margin_slack <= 1.0,
+                f'{self.name}.margin_slack must be in [0, 1] m, got {self.margin_slack}')
+        finite('land_early_gain', self.land_early_gain)
+        require(0.0 <= self.land_early_gain <= 10.0,
+                f'{self.name}.land_early_gain must be in [0, 10], got {self.land_early_gain}')
         finite('steady_time', self.steady_time)
         require(0.0 <= self.steady_time <= 60.0,
                 f'{self.name}.steady_time must be in [0, 60] s, got {self.steady_time}')
@@ -306,8 +321,8 @@ def _groups(value: Any, key: str) -> tuple[tuple[str, ...], ...]:
 
 GAIT_OPTIONS = ('lift_rule', 'landing_candidates', 'landing_inset', 'landing_shift',
                 'direction_bin_deg', 'landing_spread_deg', 'landing_min_gain',
-                'steady_tolerance_deg', 'steady_time', 'swing_path', 'blend_clearance',
-                'blend_run')
+                'steady_tolerance_deg', 'steady_time', 'margin_slack', 'land_early_gain',
+                'swing_path', 'blend_clearance', 'blend_run')
 
 
 def _option(params: Mapping[str, Any], name: str, key: str) -> Any:

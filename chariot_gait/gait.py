@@ -209,6 +209,7 @@ class FreeGait:
                                                       params.steady_time)
                             if params.lift_rule == 'velocity_aware' else None)
         self._va_active = False     # velocity_aware: the command is steady, land by (VA-2)
+        self._va_support = velocity_aware.support_of(robot)      # (VA-5)
         self._blended = blended_path(swing, params)
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
@@ -240,7 +241,8 @@ class FreeGait:
         cached = self._va_cache.get(key)
         if cached is None:
             cached = [velocity_aware.landing_point(leg.workspace, key[0], self.swing,
-                                                   self._blended, self.params, key[1])
+                                                   self._blended, self.params, key[1],
+                                                   self._va_support)
                       for leg in self.robot.legs]
             self._va_cache[key] = cached
         return cached
@@ -294,6 +296,8 @@ class FreeGait:
                 scale_before = self._limit(cycle)     # the new swing legs restrict too
             scale = min(scale_before, 1.0)
             scale = self._halt_remedy(cycle, scale)
+            if self._steadiness is not None:
+                scale = self._land_early_va(cycle, scale)
         else:
             for group in self._groups:
                 group.pending_lift = False
@@ -480,6 +484,38 @@ class FreeGait:
             leg = self.legs[swing_i]
             traj = self._trajectory_here(leg, cycle.direction)
             if traj.inside and traj.l_max - traj.l >= params.land_early_stroke:
+                leg.phase = Phase.PLACE
+                changed = True
+        return min(self._limit(cycle), 1.0) if changed else scale
+
+    def _land_early_va(self, cycle: _Cycle, scale: float) -> float:
+        """(VA-6): a swinging leg places where it is when that raises its group's bound."""
+        changed = False
+        for group in self._groups:
+            swing_i = self._swing_leg(group)
+            if swing_i is None or group.limit >= 1.0 or \
+                    self.legs[swing_i].phase is not Phase.SWING:
+                continue
+            leg = self.legs[swing_i]
+            here = self._trajectory_here(leg, cycle.direction)
+            support = self._support_by_tm(group)
+            if not support or not here.inside or \
+                    here.l_max - here.l < self.params.land_early_stroke:
+                continue
+            partner = self.legs[support[0]]
+            assert partner.trajectory is not None
+            xd = cycle.landing[support[0]]
+            dist = math.hypot(xd[0] - partner.x, xd[1] - partner.y)
+            swing = (t_r_complete('lift', 0.0, dist, self.swing, self.params.t_cr)
+                     if self._blended is None else
+                     self._blended.full_time(dist) + self.params.t_cr)
+            bound = velocity_aware.early_landing_bound(
+                partner.remaining(), partner.trajectory.speed * cycle.magnitude,
+                leg.z / self.swing.v_down, here.l_max - here.l, here.speed * cycle.magnitude,
+                swing, self.params.t_cr)
+            if bound > group.limit * (1.0 + self.params.land_early_gain) and \
+                    velocity_aware.keeps_margin(here, leg.geometry.workspace, cycle.direction,
+                                                self._va_support, self.params):
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale

@@ -53,10 +53,56 @@ import math
 
 from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import GaitParams, SwingParams
+from chariot_gait.restriction import speed_scale_limit
 from chariot_gait.trajectory import Direction, momentary_trajectory, Trajectory
-from chariot_model.geometry import Workspace
+from chariot_model.geometry import RobotGeometry, Workspace
 
 LANDING_CACHE_SIZE = 16384   # (workspace, direction bin) tables kept per process
+MARGIN_SAMPLES = 16          # (VA-5) points per candidate path at which the margin is checked
+
+Point = tuple[float, float]
+
+
+@dataclass(frozen=True)
+class Support:
+    """The fixed part of the support polygon (wheel contacts) and the CoG, for (VA-5)."""
+
+    wheels: tuple[Point, ...]    # [m] base_link
+    cog: Point                   # [m]
+
+
+def support_of(robot: RobotGeometry) -> Support:
+    """Return the wheel contacts and CoG of ``robot`` (those of ``FreeGait.support_margin``)."""
+    return Support(wheels=((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread)),
+                   cog=(robot.cog_x, robot.cog_y))
+
+
+def foot_margin(x: float, y: float, support: Support) -> float:
+    """
+    (VA-5): d(p), the least distance [m] from the CoG to a line from a wheel to foot p.
+
+    With one foot per group on the ground the support polygon is the hull of the two wheel
+    contacts and two feet, and its edge through a foot is the line to the wheel on the far
+    side (the nearer wheel's line passes farther from the CoG), so d(p) is the margin that
+    polygon has where p is the foot that binds.  0 for a foot on a wheel.
+    """
+    cx, cy = support.cog
+    least = math.inf
+    for wx, wy in support.wheels:
+        dx, dy = x - wx, y - wy
+        norm = math.hypot(dx, dy)
+        if norm == 0.0:
+            return 0.0
+        least = min(least, abs(dx * (cy - wy) - dy * (cx - wx)) / norm)
+    return least
+
+
+def path_margin(traj: Trajectory, support: Support) -> float:
+    """(VA-5): the least d(p) over the trajectory's piece Q..R (``MARGIN_SAMPLES`` points)."""
+    if not traj.inside:
+        return -math.inf
+    return min(foot_margin(*traj.point_at(traj.l_max * k / MARGIN_SAMPLES), support)
+               for k in range(MARGIN_SAMPLES + 1))
 
 
 def swing_time(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
@@ -90,6 +136,22 @@ def candidate_points(ws: Workspace, count: int, inset: float) -> list[tuple[floa
             phi = ws.zero_angle + ws.turn * (a_lo + (a_hi - a_lo) * j / (count - 1))
             points.append((ws.base_x + r * math.cos(phi), ws.base_y + r * math.sin(phi)))
     return points
+
+
+@lru_cache(maxsize=LANDING_CACHE_SIZE)
+def margin_floor(ws: Workspace, index: int, bin_deg: float, support: Support,
+                 slack: float) -> float:
+    """(VA-5): the least d(p) a path may have under bin ``index``: the centre path's - slack."""
+    centre = momentary_trajectory(ws, bin_direction(index, bin_deg), *ws.centre)
+    return path_margin(centre, support) - slack
+
+
+def keeps_margin(traj: Trajectory, ws: Workspace, direction: Direction, support: Support,
+                 params: GaitParams) -> bool:
+    """(VA-5) for a path through any point: d(p) over Q..R at least the centre path's - slack."""
+    index = direction_bin(direction, params.direction_bin_deg)
+    return path_margin(traj, support) >= margin_floor(ws, index, params.direction_bin_deg,
+                                                      support, params.margin_slack)
 
 
 def direction_bin(direction: Direction, bin_deg: float) -> int:
@@ -128,7 +190,8 @@ def ahead_scale(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
 def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
                   path: BlendedPath | None, t_cr: float, count: int, inset: float,
                   shift: float, spread_deg: float, min_stroke: float,
-                  min_gain: float) -> tuple[float, float]:
+                  min_gain: float, support: Support | None,
+                  margin_slack: float) -> tuple[float, float]:
     direction = bin_direction(index, bin_deg)
     spreads = {0.0, 0.5 * bin_deg, -0.5 * bin_deg, spread_deg, -spread_deg}
     directions = [_turned(direction, spread) for spread in sorted(spreads)]
@@ -145,9 +208,14 @@ def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
     centre = centre_landing(ws, index, bin_deg, shift)
     k_centre = robust(centre)
     best_k, best = k_centre * (1.0 + min_gain), centre
+    floor = -math.inf      # (VA-5): no path nearer the polygon's edge than the paper's
+    if support is not None:
+        floor = margin_floor(ws, index, bin_deg, support, margin_slack)
     for x, y in candidate_points(ws, count, inset):
         traj = momentary_trajectory(ws, direction, x, y)
         if sustained_scale(traj, swing, path, t_cr) <= best_k:
+            continue
+        if support is not None and path_margin(traj, support) < floor:
             continue
         here = traj.point_at(min(shift, 0.5 * traj.l_max))   # ``shift`` past Q(c)
         k = robust(here)
@@ -157,23 +225,43 @@ def _best_landing(ws: Workspace, index: int, bin_deg: float, swing: SwingParams,
 
 
 def landing_point(ws: Workspace, index: int, swing: SwingParams, path: BlendedPath | None,
-                  params: GaitParams, steady: bool) -> tuple[float, float]:
+                  params: GaitParams, steady: bool,
+                  support: Support | None = None) -> tuple[float, float]:
     """
     x_d of the velocity-aware rule: (VA-2) once the command is steady, else the centre's.
 
     ``index`` is the :func:`direction_bin` of the command (bins of ``direction_bin_deg``);
-    both landings lie ``landing_shift`` past Q of the bin's direction.
+    both landings lie ``landing_shift`` past Q of the bin's direction.  With ``support`` the
+    (VA-2) candidates are held to (VA-5) (``margin_slack``); without, (VA-2)-(VA-3) alone.
     """
     if not steady:
         return centre_landing(ws, index, params.direction_bin_deg, params.landing_shift)
     return _best_landing(ws, index, params.direction_bin_deg, swing, path, params.t_cr,
                          params.landing_candidates, params.landing_inset, params.landing_shift,
                          params.landing_spread_deg, params.land_early_stroke,
-                         params.landing_min_gain)
+                         params.landing_min_gain, support, params.margin_slack)
+
+
+def early_landing_bound(partner_left: float, partner_speed: float, place_time: float,
+                        stroke_here: float, speed_here: float, partner_swing: float,
+                        t_cr: float) -> float:
+    """
+    (VA-6): the group's bound on the command scale k if its swinging leg places now.
+
+    While the leg places (``place_time`` = z / v_down [s]) its partner, ``partner_left`` [m]
+    from its limit at ``partner_speed`` = l_dot [m/s] of Eq. 1 at the full command, still
+    carries the body: k1 = partner_left / (partner_speed (place_time + T_cr)) (Eqs. 8-10 for a
+    placing leg).  The partner then lifts and returns (``partner_swing`` = Eq. 3 or (B-1) plus
+    T_cr [s]) while the landed foot carries the body over the ``stroke_here`` [m] ahead of it
+    at ``speed_here``: k2 = stroke_here / (speed_here partner_swing) (Eq. 9 in steady state,
+    VA-1).  Returns min(k1, k2); infinite when nothing moves.
+    """
+    return min(speed_scale_limit(partner_left, partner_speed, place_time + t_cr),
+               speed_scale_limit(stroke_here, speed_here, partner_swing))
 
 
 def prepare(workspaces: Sequence[Workspace], swing: SwingParams, path: BlendedPath | None,
-            params: GaitParams) -> int:
+            params: GaitParams, support: Support | None = None) -> int:
     """
     Tabulate every bin of both landings now (start-up cost, instead of ~10 ms per new bin).
 
@@ -183,7 +271,7 @@ def prepare(workspaces: Sequence[Workspace], swing: SwingParams, path: BlendedPa
     for index in range(-bins, bins + 1):
         for ws in workspaces:
             for steady in (False, True):
-                landing_point(ws, index, swing, path, params, steady)
+                landing_point(ws, index, swing, path, params, steady, support)
     return 2 * bins + 1
 
 
