@@ -33,7 +33,7 @@ import time
 
 from chariot_gait.config import load_config
 from chariot_gait.gait import blended_path, FreeGait
-from chariot_gait.velocity_aware import prepare
+from chariot_gait.velocity_aware import prepare, support_of
 from chariot_model.resources import default_config_path
 from chariot_sim.scenario import main as scenario_main
 from chariot_sim.sweep_families import commands
@@ -122,7 +122,7 @@ def main() -> None:
     va = cfg.gait('free_va')
     start = time.perf_counter()
     bins = prepare([leg.workspace for leg in cfg.robot.legs], cfg.swing,
-                   blended_path(cfg.swing, va), va)
+                   blended_path(cfg.swing, va), va, support_of(cfg.robot))
     print(f'free_va landing tables: {bins} direction bins x {len(cfg.robot.legs)} legs '
           f'tabulated in {time.perf_counter() - start:.2f} s at start-up (once per process)')
     for gait_name in ('free', 'free_va'):

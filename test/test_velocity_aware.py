@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The velocity-aware rule of gait ``free_va``: Eqs. VA-1, VA-2, VA-4 and its sustained speeds."""
+"""The velocity-aware rule of gait ``free_va``: Eqs. VA-1 to VA-6 and its sustained speeds."""
 
 from __future__ import annotations
 
@@ -23,12 +23,15 @@ import pytest
 
 from chariot_gait.config import ChariotConfig, ConfigError, GaitParams, load_config, SwingParams
 from chariot_gait.gait import blended_path, FreeGait
-from chariot_gait.stability import worst_margin
+from chariot_gait.stability import stability_margin, worst_margin
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
 from chariot_gait.velocity_aware import (bin_direction, candidate_points, centre_landing,
-                                         direction_bin, landing_point as va_landing,
-                                         prepare, Steadiness, sustained_scale, swing_time)
+                                         direction_bin, early_landing_bound, foot_margin,
+                                         keeps_margin, landing_point as va_landing,
+                                         margin_floor, MARGIN_SAMPLES, path_margin, prepare,
+                                         Steadiness, support_of, sustained_scale, swing_time)
 from chariot_sim.paper import run, window_mean
+from chariot_sim.profiles import CommandProfile
 
 SWING = SwingParams(h_lift=0.15, v_up=0.5, v_r=0.5, v_down=0.5)
 DIRECTIONS = [Direction.of(1.0, 0.0), Direction.of(-1.0, 0.0), Direction.of(0.0, 1.0),
@@ -135,7 +138,9 @@ def test_config_rejects_bad_settings(cfg: ChariotConfig) -> None:
     base = cfg.gait('free_va')
     for change in ({'lift_rule': 'fast'}, {'swing_path': 'round'}, {'landing_candidates': 1},
                    {'landing_inset': 0.0}, {'landing_shift': 0.2}, {'direction_bin_deg': 0.0},
-                   {'steady_time': -1.0}, {'blend_clearance': 0.0}, {'blend_run': -0.1}):
+                   {'steady_time': -1.0}, {'blend_clearance': 0.0}, {'blend_run': -0.1},
+                   {'margin_slack': -0.001}, {'margin_slack': math.nan},
+                   {'land_early_gain': -0.1}, {'land_early_gain': math.inf}):
         with pytest.raises(ConfigError):
             dataclasses.replace(base, **change)
 
@@ -198,3 +203,122 @@ def test_worst_margin_is_the_papers_minimum(cfg: ChariotConfig) -> None:
     assert min(row[3] for row in rows) >= bound - 1e-9
     with pytest.raises(ValueError, match='too many'):
         worst_margin(cfg.robot, cfg.gait('creep').groups, 13)
+
+
+def test_foot_margin_by_hand(cfg: ChariotConfig) -> None:
+    """(VA-5): d(p) is the distance from the CoG to the line from the far wheel to the foot."""
+    support = support_of(cfg.robot)
+    assert support.wheels == ((0.0, 0.29), (0.0, -0.29)) and support.cog == (0.0, 0.0)
+    x, y = 0.37, 0.79                      # front-left foot; far wheel (0, -0.29)
+    assert foot_margin(x, y, support) == pytest.approx(0.29 * x / math.hypot(x, y + 0.29))
+    assert foot_margin(x, -y, support) == pytest.approx(foot_margin(x, y, support))
+    assert foot_margin(0.0, 0.29, support) == 0.0
+
+
+@pytest.mark.parametrize('foot', [(0.37, 0.79), (0.26, 0.76), (0.70, 0.45), (0.55, -0.62)])
+def test_foot_margin_is_the_polygon_margin_it_binds(cfg: ChariotConfig,
+                                                    foot: tuple[float, float]) -> None:
+    """A foot with its diagonal partner (one foot per group): the polygon's margin is d(p)."""
+    support = support_of(cfg.robot)
+    x, y = foot
+    polygon = [*support.wheels, (x, y), (-x, -y)]
+    assert stability_margin(polygon, support.cog) == pytest.approx(foot_margin(x, y, support))
+
+
+def test_path_margin_is_the_least_over_the_path(cfg: ChariotConfig) -> None:
+    """(VA-5): path_margin is the least d(p) over Q..R; -inf for a path outside."""
+    support = support_of(cfg.robot)
+    ws = cfg.robot.legs[0].workspace
+    traj = momentary_trajectory(ws, Direction.of(0.0, 1.0), *ws.centre)
+    samples = [foot_margin(*traj.point_at(traj.l_max * k / MARGIN_SAMPLES), support)
+               for k in range(MARGIN_SAMPLES + 1)]
+    assert path_margin(traj, support) == min(samples)
+    assert path_margin(traj, support) <= foot_margin(*ws.centre, support)
+    # turning in place the paper's arc binds at its inner end: the 0.094 m of the sweeps
+    assert path_margin(traj, support) == pytest.approx(0.0935, abs=0.001)
+    outside = momentary_trajectory(ws, Direction.of(1.0, 0.0), 0.0, 0.0)
+    assert path_margin(outside, support) == -math.inf
+
+
+@pytest.mark.parametrize('direction', DIRECTIONS, ids=str)
+def test_va_landing_keeps_the_centre_paths_margin(cfg: ChariotConfig,
+                                                  direction: Direction) -> None:
+    """(VA-5): every (VA-2) landing's path has d(p) >= the centre path's - margin_slack."""
+    params = cfg.gait('free_va')
+    support = support_of(cfg.robot)
+    path = blended_path(cfg.swing, params)
+    index = direction_bin(direction, params.direction_bin_deg)
+    exact = bin_direction(index, params.direction_bin_deg)
+    for leg in cfg.robot.legs:
+        ws = leg.workspace
+        xd = va_landing(ws, index, cfg.swing, path, params, True, support)
+        traj = momentary_trajectory(ws, exact, *xd)
+        centre = momentary_trajectory(ws, exact, *ws.centre)
+        floor = margin_floor(ws, index, params.direction_bin_deg, support, params.margin_slack)
+        assert floor == pytest.approx(path_margin(centre, support) - params.margin_slack)
+        assert path_margin(traj, support) >= floor - 1e-12, leg.name
+        assert keeps_margin(traj, ws, exact, support, params)
+
+
+def test_margin_floor_binds_turning_in_place(cfg: ChariotConfig) -> None:
+    """Without (VA-5) the longest in-place arc passes 24 mm nearer the edge than the paper's."""
+    params = cfg.gait('free_va')
+    support = support_of(cfg.robot)
+    path = blended_path(cfg.swing, params)
+    ws = cfg.robot.legs[0].workspace
+    index = direction_bin(Direction.of(0.0, 1.0), params.direction_bin_deg)
+    exact = bin_direction(index, params.direction_bin_deg)
+    centre = path_margin(momentary_trajectory(ws, exact, *ws.centre), support)
+    free = va_landing(ws, index, cfg.swing, path, params, True)          # (VA-2)-(VA-3) only
+    held = va_landing(ws, index, cfg.swing, path, params, True, support)
+    assert path_margin(momentary_trajectory(ws, exact, *free), support) < centre - 0.02
+    kept = momentary_trajectory(ws, exact, *held)
+    assert path_margin(kept, support) >= centre - params.margin_slack
+    assert sustained_scale(kept, cfg.swing, path, params.t_cr) >= sustained_scale(
+        momentary_trajectory(ws, exact, *centre_landing(ws, index, 1.0, 0.005)), cfg.swing,
+        path, params.t_cr)
+
+
+def test_early_landing_bound_by_hand() -> None:
+    """(VA-6): min of the partner's bound while the leg places and the landed leg's stroke."""
+    # partner 0.05 m from its limit at 0.12 m/s; place 0.3 s; T_cr 0.06 s
+    k1 = 0.05 / (0.12 * (0.3 + 0.06))
+    # landed foot 0.30 m of stroke at 0.12 m/s, partner's return 1.5 s
+    k2 = 0.30 / (0.12 * 1.5)
+    assert early_landing_bound(0.05, 0.12, 0.3, 0.30, 0.12, 1.5, 0.06) == pytest.approx(
+        min(k1, k2))
+    assert early_landing_bound(0.5, 0.12, 0.3, 0.05, 0.12, 1.5, 0.06) == pytest.approx(
+        0.05 / (0.12 * 1.5))
+    assert early_landing_bound(0.05, 0.0, 0.3, 0.3, 0.0, 1.5, 0.06) == math.inf
+
+
+def fig9_mean_speed(cfg: ChariotConfig, params: GaitParams, start: float,
+                    end: float) -> float:
+    """Mean restricted straight speed of the Fig. 9 profile over [start, end] s."""
+    profile = CommandProfile.builtin('paper-fig9')
+    gait = FreeGait(cfg.robot, cfg.swing, params)
+    speeds = []
+    for k in range(1, round(40.0 / params.period) + 1):
+        out = gait.step(*profile.command_at((k - 1) * params.period), params.period)
+        if start <= k * params.period <= end:
+            speeds.append(out.v)
+    return sum(speeds) / len(speeds)
+
+
+def test_early_landing_after_the_fig9_curve(cfg: ChariotConfig) -> None:
+    """
+    (VA-6) on Fig. 9's straight after the 10 s right curve (25-28 s, 0.12 m/s commanded).
+
+    Before (VA-5)-(VA-6) free_va ran it at 0.078 m/s: the hind support leg had 5 cm of
+    straight stroke left while its partner flew 1.3 s to the new landing point.
+    """
+    params = cfg.gait('free_va')
+    assert fig9_mean_speed(cfg, cfg.gait('free'), 25.0, 28.0) == pytest.approx(0.12, abs=1e-3)
+    assert fig9_mean_speed(cfg, params, 25.0, 28.0) >= 0.115
+    assert fig9_mean_speed(cfg, params, 0.0, 40.0) >= fig9_mean_speed(cfg, cfg.gait('free'),
+                                                                      0.0, 40.0)
+    # (VA-6) alone fixes it; without (VA-5) and (VA-6) the stall of the straight is back
+    no_floor = dataclasses.replace(params, margin_slack=1.0)
+    assert fig9_mean_speed(cfg, no_floor, 25.0, 28.0) >= 0.115
+    neither = dataclasses.replace(no_floor, land_early_gain=10.0)
+    assert fig9_mean_speed(cfg, neither, 25.0, 28.0) < 0.09
