@@ -19,7 +19,9 @@ Both gaits: never two legs of one group off the ground, never more swinging legs
 no supporting foot outside its workspace (guard on); the free gait never halts (restricted
 speed below 1% of a nonzero command for more than 1 s).  The velocity-aware gait ``free_va``
 (with its blended swing and with the rectangular one) keeps every invariant of ``free``, and
-its minimum stability margin stays within 5 mm of the paper's rule's under the same commands.
+its minimum stability margin stays within 5 mm of the paper's rule's under the same commands:
+of the bound of Fig. 2 in general, and of the paper's own margin when it turns in place, where
+the paper's arcs keep 0.094 m (VA-5).
 """
 
 from __future__ import annotations
@@ -34,6 +36,8 @@ import pytest
 
 from chariot_gait.config import ChariotConfig, GaitParams
 from chariot_gait.stability import worst_margin
+from chariot_gait.trajectory import Direction, momentary_trajectory
+from chariot_gait.velocity_aware import path_margin, support_of
 from chariot_model.geometry import RobotGeometry
 
 SPEED = st.floats(min_value=-1.2, max_value=1.2, allow_nan=False)
@@ -137,3 +141,27 @@ def test_velocity_aware_joystick(cfg: ChariotConfig, steps: list[tuple[float, fl
         v, omega = max(-1.2, min(1.2, v + dv)), max(-1.5, min(1.5, omega + domega))
         segments.append((0.03, v, omega))
     check_free_invariants(run_segments(cfg, cfg.gait('free_va'), segments + [(2.0, 0.3, 0.0)]))
+
+
+SPIN = st.lists(st.tuples(st.floats(min_value=0.5, max_value=3.0),
+                          st.floats(min_value=0.2, max_value=1.5)), min_size=1, max_size=6)
+
+
+def paper_spin_margin(cfg: ChariotConfig) -> float:
+    """The least d(p) of (VA-5) over the paper's in-place arcs (through the centres): 0.094 m."""
+    support = support_of(cfg.robot)
+    return min(path_margin(momentary_trajectory(leg.workspace, Direction.of(0.0, sense),
+                                                *leg.workspace.centre), support)
+               for leg in cfg.robot.legs for sense in (1.0, -1.0))
+
+
+@VA_PROPERTY
+@given(spins=SPIN)
+def test_velocity_aware_spin_keeps_the_papers_margin(
+        cfg: ChariotConfig, spins: list[tuple[float, float]]) -> None:
+    """Turn-in-place flips: free_va's margin within 5 mm of what the paper's arcs keep."""
+    segments = [(duration, 0.0, rate if k % 2 == 0 else -rate)
+                for k, (duration, rate) in enumerate(spins)]
+    va = run_segments(cfg, cfg.gait('free_va'), segments)
+    check_free_invariants(va)
+    assert min(o.stability_margin for o in va.outputs) >= paper_spin_margin(cfg) - 0.005
