@@ -296,8 +296,8 @@ class FreeGait:
                 scale_before = self._limit(cycle)     # the new swing legs restrict too
             scale = min(scale_before, 1.0)
             scale = self._halt_remedy(cycle, scale)
-            if self._steadiness is not None:
-                scale = self._land_early_va(cycle, scale)
+            if self._steadiness is not None and not self._va_active:
+                scale = self._land_early_va(cycle, scale)     # (VA-6), after a change
         else:
             for group in self._groups:
                 group.pending_lift = False
