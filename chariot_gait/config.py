@@ -107,7 +107,7 @@ GAIT_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 1.0),
     ParamSpec('free_va.land_early_gain', 0.25,
               '[-] velocity-aware free gait: a swinging leg places where it is once that '
-              'raises its group\'s bound on the speed by this fraction (VA-6)', 0.0, 10.0),
+              "raises its group's bound on the speed by this fraction (VA-6)", 0.0, 10.0),
     ParamSpec('lift_rule_speed', 'max_previous_allowed',
               'speed of the lift rule: ' + ' | '.join(LIFT_RULE_SPEEDS),
               choices=LIFT_RULE_SPEEDS),

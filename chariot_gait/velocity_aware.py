@@ -42,6 +42,15 @@ tabulated per ``direction_bin_deg`` bin of atan2(omega, v), one table per proces
 the rule uses it only once the commanded direction has stayed within ``steady_tolerance_deg``
 for ``steady_time``; while the command changes it lands at the paper's x_d (of the bin's
 direction).  The lift decision itself is Eqs. 3-7 with (VA-2)'s landing points in Eq. 3.
+
+(VA-5), :func:`foot_margin`, :func:`path_margin`, :func:`margin_floor`: with one foot per
+group on the ground the polygon's edge through a foot p is the line to the far wheel, so its
+margin is d(p) = min_W |(p - W) x (G - W)| / |p - W|; a (VA-2) candidate c is admitted only if
+min over Q(c)..R(c) of d >= that of the paper's centre path of the bin - ``margin_slack``.
+
+(VA-6), :func:`early_landing_bound`: while the command is not steady, a swinging leg whose
+group restricts places at once where it is if the group's bound then, min(k_1, k_2), beats
+the current one by ``land_early_gain`` (docs/free-gait.md).
 """
 
 from __future__ import annotations

@@ -76,8 +76,8 @@
       landing_min_gain: 0.005    # [-] (VA-2) only where its k beats the centre landing's by this
       steady_tolerance_deg: 3.0  # [deg] (VA-4) band of atan2(omega, v) a steady command stays in
       steady_time: 1.0           # [s] (VA-4) steady this long: land by (VA-2), else at the centre
-      margin_slack: 0.003        # [m] (VA-5) a (VA-2) path may pass this much nearer the polygon edge than the centre's
-      land_early_gain: 0.25      # [-] (VA-6) a swing leg places where it is when that lifts its group's speed bound this much
+      margin_slack: 0.003        # [m] (VA-5) landing paths this much nearer the edge than the centre's
+      land_early_gain: 0.25      # [-] (VA-6) place early when the group's speed bound rises this much
       # Swing path: rectangular (Eq. 3: lift, move at v_r, place) | blended (moves toward x_d
       # once the foot clears blend_clearance and places while still moving; never faster than
       # max(v_up, v_r, v_down), h_lift held over the middle of the path; docs/free-gait.md).

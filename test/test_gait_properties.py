@@ -148,7 +148,7 @@ SPIN = st.lists(st.tuples(st.floats(min_value=0.5, max_value=3.0),
 
 
 def paper_spin_margin(cfg: ChariotConfig) -> float:
-    """The least d(p) of (VA-5) over the paper's in-place arcs (through the centres): 0.094 m."""
+    """Return the least d(p) of (VA-5) over the paper's in-place arcs (0.094 m)."""
     support = support_of(cfg.robot)
     return min(path_margin(momentary_trajectory(leg.workspace, Direction.of(0.0, sense),
                                                 *leg.workspace.centre), support)
