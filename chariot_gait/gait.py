@@ -491,31 +491,36 @@ class FreeGait:
     def _land_early_va(self, cycle: _Cycle, scale: float) -> float:
         """(VA-6): a swinging leg places where it is when that raises its group's bound."""
         changed = False
+        params, swing = self.params, self.swing
         for group in self._groups:
             swing_i = self._swing_leg(group)
             if swing_i is None or group.limit >= 1.0 or \
                     self.legs[swing_i].phase is not Phase.SWING:
                 continue
-            leg = self.legs[swing_i]
-            here = self._trajectory_here(leg, cycle.direction)
             support = self._support_by_tm(group)
-            if not support or not here.inside or \
-                    here.l_max - here.l < self.params.land_early_stroke:
+            if not support:
                 continue
-            partner = self.legs[support[0]]
+            leg, partner = self.legs[swing_i], self.legs[support[0]]
             assert partner.trajectory is not None
+            needed = group.limit * (1.0 + params.land_early_gain)
+            partner_speed = partner.trajectory.speed * cycle.magnitude
+            place = leg.z / swing.v_down
+            if speed_scale_limit(partner.remaining(), partner_speed,
+                                 place + params.t_cr) <= needed:
+                continue                      # k_1 of (VA-6) alone fails: no trajectory needed
+            here = self._trajectory_here(leg, cycle.direction)
+            if not here.inside or here.l_max - here.l < params.land_early_stroke:
+                continue
             xd = cycle.landing[support[0]]
             dist = math.hypot(xd[0] - partner.x, xd[1] - partner.y)
-            swing = (t_r_complete('lift', 0.0, dist, self.swing, self.params.t_cr)
-                     if self._blended is None else
-                     self._blended.full_time(dist) + self.params.t_cr)
+            partner_swing = (t_r_complete('lift', 0.0, dist, swing, params.t_cr)
+                             if self._blended is None else
+                             self._blended.full_time(dist) + params.t_cr)
             bound = velocity_aware.early_landing_bound(
-                partner.remaining(), partner.trajectory.speed * cycle.magnitude,
-                leg.z / self.swing.v_down, here.l_max - here.l, here.speed * cycle.magnitude,
-                swing, self.params.t_cr)
-            if bound > group.limit * (1.0 + self.params.land_early_gain) and \
-                    velocity_aware.keeps_margin(here, leg.geometry.workspace, cycle.direction,
-                                                self._va_support, self.params):
+                partner.remaining(), partner_speed, place, here.l_max - here.l,
+                here.speed * cycle.magnitude, partner_swing, params.t_cr)
+            if bound > needed and velocity_aware.keeps_margin(
+                    here, leg.geometry.workspace, cycle.direction, self._va_support, params):
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale
