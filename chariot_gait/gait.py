@@ -264,6 +264,7 @@ class FreeGait:
                                                       params.steady_time)
                             if params.lift_rule == 'velocity_aware' else None)
         self._va_active = False     # velocity_aware: the command is steady, land by (VA-2)
+        self._va_support = velocity_aware.support_of(robot)      # (VA-5)
         self._blended = blended_path(swing, params)
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
@@ -303,7 +304,8 @@ class FreeGait:
         cached = self._va_cache.get(key)
         if cached is None:
             cached = [velocity_aware.landing_point(leg.workspace, key[0], self.swing,
-                                                   self._blended, self.params, key[1])
+                                                   self._blended, self.params, key[1],
+                                                   self._va_support)
                       for leg in self.robot.legs]
             self._va_cache[key] = cached
         return cached
@@ -375,6 +377,8 @@ class FreeGait:
                 scale_before = self._limit(cycle)     # the new swing legs restrict too
             scale = min(scale_before, 1.0)
             scale = self._halt_remedy(cycle, scale)
+            if self._steadiness is not None and not self._va_active:
+                scale = self._land_early_va(cycle, scale)     # (VA-6), after a change
         else:
             for group in self._groups:
                 group.pending_lift = False
@@ -587,6 +591,43 @@ class FreeGait:
             leg = self.legs[swing_i]
             traj = self._trajectory_here(leg, cycle)
             if traj.inside and traj.l_max - traj.l >= params.land_early_stroke:
+                leg.phase = Phase.PLACE
+                changed = True
+        return min(self._limit(cycle), 1.0) if changed else scale
+
+    def _land_early_va(self, cycle: _Cycle, scale: float) -> float:
+        """(VA-6): a swinging leg places where it is when that raises its group's bound."""
+        changed = False
+        params, swing = self.params, self.swing
+        for group in self._groups:
+            swing_i = self._swing_leg(group)
+            if swing_i is None or group.limit >= 1.0 or \
+                    self.legs[swing_i].phase is not Phase.SWING:
+                continue
+            support = self._support_by_tm(group)
+            if not support:
+                continue
+            leg, partner = self.legs[swing_i], self.legs[support[0]]
+            assert partner.trajectory is not None
+            needed = group.limit * (1.0 + params.land_early_gain)
+            partner_speed = partner.trajectory.speed * cycle.magnitude
+            place = leg.z / swing.v_down
+            if speed_scale_limit(partner.remaining(), partner_speed,
+                                 place + params.t_cr) <= needed:
+                continue                      # k_1 of (VA-6) alone fails: no trajectory needed
+            here = self._trajectory_here(leg, cycle.direction)
+            if not here.inside or here.l_max - here.l < params.land_early_stroke:
+                continue
+            xd = cycle.landing[support[0]]
+            dist = math.hypot(xd[0] - partner.x, xd[1] - partner.y)
+            partner_swing = (t_r_complete('lift', 0.0, dist, swing, params.t_cr)
+                             if self._blended is None else
+                             self._blended.full_time(dist) + params.t_cr)
+            bound = velocity_aware.early_landing_bound(
+                partner.remaining(), partner_speed, place, here.l_max - here.l,
+                here.speed * cycle.magnitude, partner_swing, params.t_cr)
+            if bound > needed and velocity_aware.keeps_margin(
+                    here, leg.geometry.workspace, cycle.direction, self._va_support, params):
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale
