@@ -52,8 +52,9 @@ from typing import NamedTuple
 from chariot_gait import velocity_aware
 from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import GaitParams, SwingParams
-from chariot_gait.restriction import guard_scale_limit
+from chariot_gait.restriction import guard_scale_limit, speed_scale_limit
 from chariot_gait.stability import stability_margin
+from chariot_gait.timing import t_r_complete
 from chariot_gait.trajectory import (Border, border_landing, border_trajectory, Direction,
                                      direction_components, Trajectory, workspace_border)
 from chariot_model.feet import clamp_to_workspace
@@ -604,7 +605,7 @@ class FreeGait:
             if swing_i is None or group.limit >= 1.0 or \
                     self.legs[swing_i].phase is not Phase.SWING:
                 continue
-            support = self._support_by_tm(group)
+            support = _support_order(self.legs, group.members)
             if not support:
                 continue
             leg, partner = self.legs[swing_i], self.legs[support[0]]
@@ -615,7 +616,7 @@ class FreeGait:
             if speed_scale_limit(partner.remaining(), partner_speed,
                                  place + params.t_cr) <= needed:
                 continue                      # k_1 of (VA-6) alone fails: no trajectory needed
-            here = self._trajectory_here(leg, cycle.direction)
+            here = self._trajectory_here(leg, cycle)
             if not here.inside or here.l_max - here.l < params.land_early_stroke:
                 continue
             xd = cycle.landing[support[0]]
@@ -626,8 +627,10 @@ class FreeGait:
             bound = velocity_aware.early_landing_bound(
                 partner.remaining(), partner_speed, place, here.l_max - here.l,
                 here.speed * cycle.magnitude, partner_swing, params.t_cr)
+            direction = self.direction
+            assert direction is not None               # a command moves: it has a direction
             if bound > needed and velocity_aware.keeps_margin(
-                    here, leg.geometry.workspace, cycle.direction, self._va_support, params):
+                    here, leg.geometry.workspace, direction, self._va_support, params):
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale
