@@ -160,11 +160,13 @@ def inject(name: str, chain: Chain) -> dict[str, Callable[..., None]]:
 
 
 def far_point(chain: Chain) -> tuple[float, float, float]:
-    """Return a foot point of leg 0 4.5 cm beyond its workspace (clamped, not rejected)."""
-    ws = chain.ctrl.robot.legs[0].workspace
+    """Return a foot point of leg 0 on the ground 4.5 cm beyond its workspace (clamped)."""
+    robot = chain.ctrl.robot
+    ws = robot.legs[0].workspace
     cx, cy = ws.centre
     scale = (ws.r_max + 0.045) / math.hypot(cx - ws.base_x, cy - ws.base_y)
-    return (ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale, -0.2)
+    return (ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale,
+            robot.ground_z)
 
 
 FAULTS = ('clamped target (4.5 cm out)', 'gait node killed', 'second gait source',

@@ -129,7 +129,7 @@ class Intake:
         for name, pos, vel in zip(names, positions, vels, strict=False):
             i = self._legs[name]
             check = check_foot_target(robot.legs[i], kinematics[i], pos, vel, limits,
-                                      robot.foot_radius)
+                                      robot.foot_radius, robot.ground_z)
             if check.status is TargetStatus.REJECTED:
                 if check.cause.startswith('foot speed'):
                     self.counters.targets_rejected_speed += 1

@@ -86,8 +86,12 @@ def grounded(target: FootTarget, robot: RobotGeometry,
     Placing: moving down; supporting: on the ground and not rising.  For the gait's output
     this is exactly its phase PLACE or SUPPORT (LIFT rises, SWING is ``h_lift`` up).
     """
-    above = target.z - robot.ground_z
-    return target.vz < -tol or (above <= tol and target.vz <= tol)
+    return grounded_at(target.z, target.vz, robot.ground_z, tol)
+
+
+def grounded_at(z: float, vz: float, ground_z: float, tol: float = GROUNDED_TOLERANCE) -> bool:
+    """Return :func:`grounded` for a contact point at height ``z`` moving at ``vz``."""
+    return vz < -tol or (z - ground_z <= tol and vz <= tol)
 
 
 def _advanced(target: FootTarget, age: float, limit: float) -> Vec3:

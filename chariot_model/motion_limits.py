@@ -42,7 +42,7 @@ import enum
 import math
 from typing import NamedTuple
 
-from chariot_model.feet import clamp_to_workspace
+from chariot_model.feet import clamp_to_workspace, grounded_at
 from chariot_model.geometry import LegGeometry, RobotGeometry
 from chariot_model.kinematics import IKResult, LegKinematics
 
@@ -109,12 +109,17 @@ def _norm(x: float, y: float, z: float) -> float:
 
 def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[float],
                       velocity: Sequence[float], limits: MotionLimits,
-                      z_offset: float = 0.0) -> FootCheck:
+                      z_offset: float = 0.0, ground_z: float | None = None) -> FootCheck:
     """
     Validate one foot target of ``leg`` against the physical bounds in ``limits``.
 
     ``z_offset`` [m] is added to z for the IK (the foot-sphere radius when ``position`` is the
-    contact point); the returned position is in the caller's convention.
+    contact point); the returned position is in the caller's convention.  With ``ground_z``
+    (the contact points' ground height) a foot in the air (not grounded, by the rule of
+    :func:`chariot_model.feet.grounded`) is bounded by the reach of the IK alone: the
+    workspace sector of Fig. 5 bounds the feet that support or place, and the rectangular
+    swing's straight horizontal run between two of its points may cut the sector's inner arc
+    (by 3 cm in a joystick soak, more after a halt remedy's new landing point).
     """
     pos = px, py, pz = (float(position[0]), float(position[1]), float(position[2]))
     vel = vx, vy, vz = (float(velocity[0]), float(velocity[1]), float(velocity[2]))
@@ -126,7 +131,10 @@ def check_foot_target(leg: LegGeometry, kin: LegKinematics, position: Sequence[f
     if speed > limits.foot_speed:
         return FootCheck(TargetStatus.REJECTED, pos, vel,
                          f'foot speed {speed:.3g} m/s over the {limits.foot_speed} m/s limit')
-    x, y, _ = clamp_to_workspace(leg, px, py)
+    if ground_z is not None and not grounded_at(pz, vz, ground_z):
+        x, y = px, py                   # in the air: the reach alone
+    else:
+        x, y, _ = clamp_to_workspace(leg, px, py)
     ik = kin.inverse(x, y, pz + z_offset)
     tx, ty, tz = ik.target
     reached = (tx, ty, tz - z_offset)

@@ -219,7 +219,7 @@ class ChariotSim:
         for leg, target in zip(self._legs, targets, strict=True):
             name = leg.kin.name
             check = check_foot_target(leg.geometry, leg.kin, target.position, target.velocity,
-                                      self.limits, self.robot.foot_radius)
+                                      self.limits, self.robot.foot_radius, self.robot.ground_z)
             if check.status is TargetStatus.REJECTED:
                 ignored.append(name)
                 causes.append(f'{name}: {check.cause}')

@@ -133,7 +133,7 @@ def test_bad_targets_mid_walk_rejected_and_bounded(bench: Bench) -> None:
 
 def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Bench) -> None:
     """
-    A target 4.5 cm outside the workspace, 19.5 cm from the foot: clamped, not rejected.
+    A target on the ground 4.5 cm outside the workspace: clamped, not rejected.
 
     The joint references move at most at the joint speed limit, and so do the physical
     joints: the unloaded leg used to ring above the references with the 5 ms gains (knee at
@@ -143,7 +143,8 @@ def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Ben
     ws = bench.robot.legs[0].workspace
     cx, cy = ws.centre
     scale = (ws.r_max + 0.045) / math.hypot(cx - ws.base_x, cy - ws.base_y)
-    far = [(ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale, -0.2)]
+    far = [(ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale,
+            -bench.robot.wheel_radius)]          # on the ground: the workspace bounds it
     far += [(*leg.workspace.centre, -bench.robot.wheel_radius) for leg in bench.robot.legs[1:]]
     speed, reference = 0.0, 0.0
     for _ in range(200):

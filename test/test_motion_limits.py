@@ -18,11 +18,14 @@ from __future__ import annotations
 
 from dataclasses import replace
 import math
+import random
 
 import pytest
 from ros_helpers import CONFIG
 
 from chariot_gait.config import load_config
+from chariot_gait.gait import FreeGait
+from chariot_model.feet import clamp_to_workspace
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.motion_limits import check_foot_target, MotionLimits, TargetStatus, track
 
@@ -104,3 +107,48 @@ def test_limits_validated() -> None:
     with pytest.raises(ValueError):
         replace(LIMITS, clamp_tolerance=0.1, reject_distance=0.05)
     assert LIMITS.joint_speed == ROBOT.joint_speed_max[:3]     # the robot's, shared
+
+
+def test_the_gaits_swing_may_cut_the_workspace_but_not_the_reach() -> None:
+    """
+    A swinging foot outside its workspace sector is in the air: bounded by the reach alone.
+
+    The rectangular swing runs straight between two points of an annular sector, so it can
+    pass inside the inner arc; the bridge (and the sim) clamped such targets (beyond 2 cm) and
+    rejected them beyond 5 cm, latching a healthy robot into its safe state (a DDS soak met a
+    6 cm chord after 30 minutes).  On the ground the sector still bounds a target.
+    """
+    cfg = load_config(CONFIG)
+    gait = FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))
+    limits = MotionLimits.of(ROBOT)
+    kins = robot_kinematics(ROBOT)
+    rng = random.Random(29)        # a curvy random command whose swings cut an inner arc
+    v = omega = 0.0
+    widest = 0.0
+    for k in range(1500):
+        if k % 100 == 0:
+            goal_v, goal_w = rng.uniform(-0.3, 0.4), rng.uniform(-0.4, 0.4)
+        v += max(-0.03, min(0.03, goal_v - v))
+        omega += max(-0.03, min(0.03, goal_w - omega))
+        out = gait.step(v, omega, 0.03)
+        for leg, kin, foot in zip(ROBOT.legs, kins, out.legs, strict=True):
+            position = (foot.x, foot.y, foot.z + ROBOT.ground_z)
+            check = check_foot_target(leg, kin, position, (foot.vx, foot.vy, foot.vz), limits,
+                                      ROBOT.foot_radius, ROBOT.ground_z)
+            assert check.status is TargetStatus.ACCEPTED, (k, leg.name, check.cause)
+            x, y, inside = clamp_to_workspace(leg, foot.x, foot.y)
+            if not inside:
+                assert foot.z > 0.0, 'a supporting foot outside its workspace'
+                widest = max(widest, math.hypot(x - foot.x, y - foot.y))
+    assert widest > limits.clamp_tolerance          # the case is there
+    leg, kin = ROBOT.legs[0], kins[0]
+    ws = leg.workspace
+    cx, cy = ws.centre
+    scale = (ws.r_min - 0.03) / math.hypot(cx - ws.base_x, cy - ws.base_y)
+    inner = (ws.base_x + (cx - ws.base_x) * scale, ws.base_y + (cy - ws.base_y) * scale)
+    up = check_foot_target(leg, kin, (*inner, ROBOT.ground_z + cfg.swing.h_lift), (0, 0, 0),
+                           limits, ROBOT.foot_radius, ROBOT.ground_z)
+    down = check_foot_target(leg, kin, (*inner, ROBOT.ground_z), (0, 0, 0), limits,
+                             ROBOT.foot_radius, ROBOT.ground_z)
+    assert up.status is TargetStatus.ACCEPTED
+    assert down.status is TargetStatus.CLAMPED and 'outside the workspace' in down.cause
