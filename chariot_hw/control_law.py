@@ -43,7 +43,7 @@ from chariot_model.feet import ik_point_at
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointCommand, JointGains, leg_reference, pd_torque
 from chariot_model.kinematics import IKResult, LegKinematics
-from chariot_model.motion_limits import (clamp_rates, govern_speed, MotionLimits,
+from chariot_model.motion_limits import (clamp_rates, govern_joints, MotionLimits,
                                          SpeedGovernor, track_joints)
 from chariot_model.wheels import wheel_rates
 
@@ -96,6 +96,8 @@ class ControlLaw:
                                       gain=config.speed_governor_gain,
                                       lookahead=config.speed_governor_lookahead)
         self._qd_before = [0.0] * count             # measured speeds of the last cycle
+        self._governed_speeds: list[float] = []     # governor limits per joint (first use)
+        self._recovery_governed: list[float] = []   # and during the blend
         self._govern = False                        # this cycle's torques: governed
         self._recovering = False                    # blending after activate / reset
         # the joint speed limits of that blend, per kind and flat per joint index
@@ -221,11 +223,6 @@ class ControlLaw:
         f, speeds = self.config.recovery_speed, self.limits.joint_speed
         return (f * speeds[0], f * speeds[1], f * speeds[2])
 
-    def recovery_governed(self) -> tuple[float, ...]:
-        """Speeds [rad/s] the governor holds the leg joints to during the blend (per kind)."""
-        f, speeds = self.config.recovery_governor_speed, self.limits.joint_speed
-        return (f * speeds[0], f * speeds[1], f * speeds[2])
-
     def governed(self, torques: list[float], joints: Sequence[Joint]) -> None:
         """
         Bound the leg torques in place by the joint speed governor (position-holding modes).
@@ -238,21 +235,25 @@ class ControlLaw:
         remembered every cycle.
         """
         legs = self._leg_order
-        qd = [joints[j].qd for j in legs]
+        qd = [joint.qd for joint in joints]
         if self._govern:
-            limits = self.recovery_governed() if self._recovering else self.limits.joint_speed
-            taus, cut = govern_speed([torques[j] for j in legs], qd,
-                                     [self._qd_before[j] for j in legs],
-                                     [limits[joints[j].kind] for j in legs], self.governor,
-                                     self.config.control_period)
-            if cut:
+            if not self._governed_speeds:          # the first call: the kinds never change
+                f = self.config.recovery_governor_speed
+                speeds = self.limits.joint_speed
+                self._governed_speeds = [speeds[joint.kind] if joint.kind < 3 else 0.0
+                                         for joint in joints]
+                self._recovery_governed = [f * v for v in self._governed_speeds]
+            limits = self._recovery_governed if self._recovering else self._governed_speeds
+            if govern_joints(torques, qd, self._qd_before, limits, self.governor,
+                             self.config.control_period, legs):
                 self.counters.joint_speed_governed += 1
                 tau_max = self.config.tau_max
-                for j, tau in zip(legs, taus, strict=True):
-                    limit = tau_max[joints[j].kind]
+                for j in legs:
+                    tau, limit = torques[j], tau_max[joints[j].kind]
                     torques[j] = -limit if tau < -limit else (limit if tau > limit else tau)
-        for j, v in zip(legs, qd, strict=True):
-            self._qd_before[j] = v
+        before = self._qd_before
+        for j in legs:
+            before[j] = qd[j]
         self._govern = False
 
     def clamp(self, torques: list[float], joints: Sequence[Joint]) -> list[float]:

@@ -296,26 +296,39 @@ def govern_speed(torques: Sequence[float], qd: Sequence[float], qd_before: Seque
     noisy acceleration: it rang in the HIL).  A torque that already brakes harder is kept.
     Return the torques and whether the governor cut any.
     """
-    out = []
+    out = list(torques)
+    cut = govern_joints(out, qd, qd_before, max_speed, governor, dt, range(len(out)))
+    return tuple(out), cut
+
+
+def govern_joints(torques: list[float], qd: Sequence[float], qd_before: Sequence[float],
+                  max_speed: Sequence[float], governor: SpeedGovernor, dt: float,
+                  joints: Iterable[int]) -> bool:
+    """
+    :func:`govern_speed` in place on the entries ``joints`` of flat per-joint lists.
+
+    The control loops' form (no per-cycle lists); return whether the governor cut any.
+    """
     cut = False
     k = governor.lookahead / dt
-    for tau, v, v0, vmax in zip(torques, qd, qd_before, max_speed, strict=True):
-        ahead = k * (v - v0)
+    onset, gain = governor.onset, governor.gain
+    for j in joints:
+        v = qd[j]
+        vmax = max_speed[j]
+        ahead = k * (v - qd_before[j])
         w = v + ahead if ahead * v > 0.0 else v     # never later than on the speed itself
         aw = abs(w)
-        if aw <= governor.onset * vmax:
-            out.append(tau)
+        if aw <= onset * vmax:
             continue
-        ceiling = governor.gain * (vmax - aw)
+        ceiling = gain * (vmax - aw)
         if ceiling < 0.0:
             speed = abs(v)
-            ceiling = governor.gain * (vmax - speed) if speed > vmax else 0.0
+            ceiling = gain * (vmax - speed) if speed > vmax else 0.0
+        tau = torques[j]
         if w > 0.0 and tau > ceiling:
-            out.append(ceiling)
+            torques[j] = ceiling
             cut = True
         elif w < 0.0 and tau < -ceiling:
-            out.append(-ceiling)
+            torques[j] = -ceiling
             cut = True
-        else:
-            out.append(tau)
-    return tuple(out), cut
+    return cut

@@ -16,9 +16,11 @@
 
 from __future__ import annotations
 
+import random
+
 import pytest
 
-from chariot_model.motion_limits import govern_speed, SpeedGovernor
+from chariot_model.motion_limits import govern_joints, govern_speed, SpeedGovernor
 
 DT = 0.005
 GOV = SpeedGovernor(onset=0.5, gain=5.0, lookahead=0.01)     # extrapolates 2 cycles
@@ -72,3 +74,23 @@ def test_per_joint_limits_and_validation() -> None:
         SpeedGovernor(onset=0.0)
     with pytest.raises(ValueError):
         SpeedGovernor(gain=float('nan'))
+
+
+def test_the_in_place_form_governs_only_its_joints_as_govern_speed_does() -> None:
+    """govern_joints (the control loop's form) on some entries of flat lists."""
+    rng = random.Random(3)
+    for _ in range(2000):
+        n = 8
+        taus = [rng.uniform(-80.0, 80.0) for _ in range(n)]
+        qd = [rng.uniform(-14.0, 14.0) for _ in range(n)]
+        before = [v + rng.uniform(-2.0, 2.0) for v in qd]
+        limits = [rng.choice([10.0, 7.0, 20.0]) for _ in range(n)]
+        chosen = sorted(rng.sample(range(n), 5))
+        flat = list(taus)
+        cut = govern_joints(flat, qd, before, limits, GOV, DT, chosen)
+        expected, expected_cut = govern_speed([taus[j] for j in chosen], [qd[j] for j in chosen],
+                                              [before[j] for j in chosen],
+                                              [limits[j] for j in chosen], GOV, DT)
+        assert cut == expected_cut
+        assert [flat[j] for j in chosen] == list(expected)
+        assert all(flat[j] == taus[j] for j in range(n) if j not in chosen)
