@@ -91,7 +91,10 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', 0.0, 1e4, RO),
     ParamSpec('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', 0.0, 100000.0, RO),
     ParamSpec('target_timeout', 0.2,
-              '[s] foot targets older than this: latched damping', 0.01, 10.0, RO),
+              '[s] foot targets older than this: latched posture hold', 0.01, 10.0, RO),
+    ParamSpec('clamp_timeout', 0.5,
+              '[s] foot targets clamped (outside the workspace or the reach) for longer: '
+              'rejected, so they go stale and the posture hold latches', 0.0, 10.0, RO),
     ParamSpec('feedback_timeout_cycles', 3,
               'cycles without feedback before a board counts as lost', 1, 100, RO),
     ParamSpec('max_joint_speed', 20.0,
@@ -177,6 +180,7 @@ class HwConfig:
     recovery_governor_speed: float = _default('recovery_governor_speed')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
+    clamp_timeout: float = _default('clamp_timeout')
     feedback_timeout_cycles: int = _default('feedback_timeout_cycles')
     max_joint_speed: float = _default('max_joint_speed')
     send_error_limit: int = _default('send_error_limit')

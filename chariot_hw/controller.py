@@ -145,7 +145,7 @@ class Controller:
         self.kinematics: tuple[LegKinematics, ...] = robot_kinematics(robot)
         self.counters = Counters()
         self.intake = Intake(robot, self.kinematics, clock, self.counters,
-                             config.target_timeout)
+                             config.target_timeout, config.clamp_timeout)
         self._joints: list[Joint] = []
         self._boards: list[Board] = []
         self._by_feedback: dict[int, tuple[Board, list[Joint]]] = {}   # with its joints

@@ -76,11 +76,13 @@ class Intake:
 
     def __init__(self, robot: RobotGeometry, kinematics: Sequence[LegKinematics],
                  clock: Callable[[], float], counters: Counters,
-                 target_timeout: float) -> None:
+                 target_timeout: float, clamp_timeout: float) -> None:
         """Accept targets for the legs of ``robot``, stamped with ``clock()`` [s]."""
         self.robot = robot
         self.limits = MotionLimits.of(robot)
         self.target_timeout = target_timeout
+        self.clamp_timeout = clamp_timeout
+        self._clamped_since: float | None = None   # first of the messages clamped in a row
         self.issue = ''                  # cause of the last rejected or clamped target
         self.source_fault = ''           # a second gait source seen (until restart)
         self._sequence: tuple[int, float] | None = None   # last publication number, time
@@ -106,7 +108,10 @@ class Intake:
         ``sequence`` number (rclpy message info) that does not increase within
         ``target_timeout`` of the last: a second gait source, also a fault
         (:attr:`source_fault`).  Clamped: nearer, outside the workspace or the reach
-        (velocity dropped).  :attr:`issue` names the cause of the last one not accepted.
+        (velocity dropped); messages clamped in a row for longer than ``clamp_timeout`` are
+        rejected (a gait source that keeps a foot where the leg cannot follow: the targets
+        go stale and the posture hold latches, naming the clamp).  :attr:`issue` names the
+        cause of the last one not accepted.
         """
         now = self.clock()
         if sorted(names) != self._sorted_legs or len(positions) != len(names):
@@ -143,6 +148,14 @@ class Intake:
             # the IK of the target's own point, once: the cycle reuses it while it stays put
             point = points[i] = ik_point(target, robot)
             iks[i] = check.ik or kinematics[i].inverse(*point)
+        if issues:                    # clamped: for too long in a row, rejected (no refresh)
+            since = self._clamped_since = (now if self._clamped_since is None
+                                           else self._clamped_since)
+            if now - since > self.clamp_timeout:
+                self.counters.targets_rejected_distance += 1
+                return self._reject(f'clamped for {now - since:.3f} s '
+                                    f'(clamp_timeout {self.clamp_timeout} s): '
+                                    + '; '.join(issues))
         self.targets = TargetSet(now, tuple(leg for leg in legs if leg is not None),
                                  tuple(ik for ik in iks if ik is not None),
                                  tuple(point for point in points if point is not None))
@@ -150,12 +163,14 @@ class Intake:
             self.issue = '; '.join(issues)
             self.counters.targets_clamped += 1
             return Verdict.CLAMPED
+        self._clamped_since = None
         self.counters.targets_accepted += 1
         return Verdict.ACCEPTED
 
     def restart(self) -> None:
         """Forget the publication numbers and a second-source fault (activation, reset)."""
         self._sequence, self.source_fault = None, ''
+        self._clamped_since = None
 
     def _reject(self, cause: str) -> Verdict:
         self.counters.targets_rejected += 1

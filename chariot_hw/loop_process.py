@@ -338,7 +338,7 @@ class ProcessController:
         self.names = self.shape.names
         self.counters = Counters()
         self.intake = Intake(robot, robot_kinematics(robot), clock, self.counters,
-                             config.target_timeout)
+                             config.target_timeout, config.clamp_timeout)
         self.on_level_change: Callable[[], None] | None = None
         self.protocol_name = ''
         self.failure = ''                 # why the control process is gone ('' : running)

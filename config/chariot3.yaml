@@ -176,7 +176,8 @@
     kd: [4.0, 4.0, 2.0]          # [N m s/rad] leg PD: yaw, hip, knee
     damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] damping safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
-    target_timeout: 0.2          # [s] foot targets older: latched damping (ERROR)
+    target_timeout: 0.2          # [s] foot targets older: latched posture hold (ERROR)
+    clamp_timeout: 0.5           # [s] targets clamped this long: rejected (then stale: hold)
     feedback_timeout_cycles: 3   # cycles without feedback: board lost (ERROR)
     max_joint_speed: 20.0        # [rad/s] faster encoder changes are jumps (ERROR)
     # Bounded motion: robot.joint_speed_max, joint_accel_max, foot_speed_max and

@@ -133,7 +133,10 @@ def test_bad_targets_mid_walk_rejected_and_bounded(bench: Bench) -> None:
 
 def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Bench) -> None:
     """
-    A target on the ground 4.5 cm outside the workspace: clamped, not rejected.
+    A target on the ground 4.5 cm outside the workspace: clamped, then held by the hold.
+
+    Clamped, not rejected, for up to ``clamp_timeout``; then rejected (the leg cannot be
+    where the gait thinks it is), so the targets go stale and the posture hold latches.
 
     The joint references move at most at the joint speed limit, and so do the physical
     joints: the unloaded leg used to ring above the references with the 5 ms gains (knee at
@@ -147,18 +150,24 @@ def test_a_far_clamped_target_is_reached_within_the_joint_speed_limit(bench: Ben
             -bench.robot.wheel_radius)]          # on the ground: the workspace bounds it
     far += [(*leg.workspace.centre, -bench.robot.wheel_radius) for leg in bench.robot.legs[1:]]
     speed, reference = 0.0, 0.0
-    for _ in range(200):
+    clamp_cycles = round(bench.hw.clamp_timeout / bench.hw.control_period)
+    for k in range(200):
         bench.ctrl.offer_targets(names, far, [(0.0, 0.0, 0.0)] * 4)
         snap = bench.ctrl.step()
         speed = max(speed, physics(bench))
         reference = max(reference, max(abs(r) for r in bench.ctrl.reference_rates))
+        if k == clamp_cycles - 1:
+            clamped = snap                   # within clamp_timeout: followed, clamped
     limit = max(bench.robot.joint_speed_max[:3])
     print(f'far target: {snap.target_issue}; peak joint reference rate {reference:.2f} rad/s '
           f'(limit {limit}), peak physical leg joint speed {speed:.2f} rad/s, '
           f'{snap.counters["joint_slew_limited"]} speed-limited cycles, '
           f'{snap.counters.get("joint_speed_governed")} governed')
-    assert snap.mode is Mode.ACTIVE, snap.reason
-    assert 'clamped' in snap.target_issue
+    assert clamped.mode is Mode.ACTIVE, clamped.reason
+    assert 'clamped' in clamped.target_issue and 'rejected' not in clamped.target_issue
+    # clamped for longer than clamp_timeout: rejected, stale, the posture hold names it
+    assert snap.mode is Mode.SAFE and snap.safe_kind is SafeKind.HOLD, snap.reason
+    assert 'stale' in snap.reason and 'clamped for' in snap.reason, snap.reason
     assert snap.counters['joint_slew_limited'] > 0
     assert reference <= limit + 1e-9
     assert speed <= limit
