@@ -93,7 +93,7 @@ def main() -> None:
     command = JoystickCommand(rng)
     dead = Pose2D(0.0, 0.0, 0.0)
     start = sim.base()
-    x0, y0, yaw0 = start.position[0], start.position[1], start.yaw
+    origin = Pose2D(start.position[0], start.position[1], start.yaw)
     path, nonfinite, sent = 0.0, 0, 0
     wall0 = time.perf_counter()
     mem0 = rss_mb()
@@ -117,10 +117,8 @@ def main() -> None:
                 nonfinite += 1
             if (k + 1) % round(60.0 / GAIT_PERIOD) == 0 or k + 1 == total:
                 base = sim.base()
-                c0, s0 = math.cos(-yaw0), math.sin(-yaw0)
-                gx = c0 * (base.position[0] - x0) - s0 * (base.position[1] - y0)
-                gy = s0 * (base.position[0] - x0) + c0 * (base.position[1] - y0)
-                gyaw = math.remainder(base.yaw - yaw0, math.tau)
+                truth = Pose2D(base.position[0], base.position[1], base.yaw).relative_to(origin)
+                gx, gy, gyaw = truth.x, truth.y, truth.yaw
                 odom = snap.odom
                 print(f'{(k + 1) * GAIT_PERIOD / 60.0:5.1f} min: mode {snap.mode.value}, '
                       f'faults {ctrl.counters.faults}, non-finite {nonfinite}, rss '

@@ -46,7 +46,7 @@ from bench_gait_node import memory_kib
 from bench_soak import JoystickCommand
 from diagnostic_msgs.msg import DiagnosticStatus
 
-from chariot_model.odometry import Pose2D
+from chariot_model.odometry import Pose2D, quaternion_tilt, quaternion_yaw
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
@@ -62,22 +62,13 @@ def stamp_s(msg: Any) -> float:
 def planar(msg: Any) -> Pose2D:
     """Return an Odometry message's pose as (x, y, yaw)."""
     p, q = msg.pose.pose.position, msg.pose.pose.orientation
-    return Pose2D(p.x, p.y, math.atan2(2.0 * (q.w * q.z + q.x * q.y),
-                                       1.0 - 2.0 * (q.y * q.y + q.z * q.z)))
-
-
-def relative(start: Pose2D, pose: Pose2D) -> Pose2D:
-    """Return ``pose`` in the frame of ``start``."""
-    c, s = math.cos(-start.yaw), math.sin(-start.yaw)
-    dx, dy = pose.x - start.x, pose.y - start.y
-    turn = math.remainder(pose.yaw - start.yaw, math.tau)
-    return Pose2D(c * dx - s * dy, s * dx + c * dy, turn)
+    return Pose2D(p.x, p.y, quaternion_yaw(q.x, q.y, q.z, q.w))
 
 
 def tilt_deg(msg: Any) -> float:
     """Return the angle [deg] between the body's z axis and the vertical."""
     q = msg.pose.pose.orientation
-    return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (q.x * q.x + q.y * q.y)))))
+    return math.degrees(quaternion_tilt(q.x, q.y, q.z, q.w))
 
 
 @dataclass
@@ -222,8 +213,8 @@ def main() -> int:
             alive = all(p.poll() is None for p in procs.values())
             elapsed = stamp_s(watch.truth) - t_start
             if elapsed >= 60.0 * next_report or not alive or elapsed >= 60.0 * args.minutes:
-                truth = relative(watch.truth0, planar(watch.truth))
-                wheels = relative(watch.wheels0, planar(watch.wheels))
+                truth = planar(watch.truth).relative_to(watch.truth0)
+                wheels = planar(watch.wheels).relative_to(watch.wheels0)
                 dead = watch.dead
                 mem = ', '.join(f'{name} {rss_mb(p.pid):.1f} MB (start {mem0[name]:.1f})'
                                 for name, p in procs.items() if p.poll() is None)

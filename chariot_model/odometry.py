@@ -51,3 +51,20 @@ class Pose2D:
         dx, dy, dyaw = arc_delta(v, omega, dt)
         c, s = math.cos(self.yaw), math.sin(self.yaw)
         return Pose2D(self.x + c * dx - s * dy, self.y + s * dx + c * dy, self.yaw + dyaw)
+
+    def relative_to(self, start: Pose2D) -> Pose2D:
+        """Return this pose in the frame of ``start`` (heading wrapped to [-pi, pi])."""
+        c, s = math.cos(-start.yaw), math.sin(-start.yaw)
+        dx, dy = self.x - start.x, self.y - start.y
+        return Pose2D(c * dx - s * dy, s * dx + c * dy,
+                      math.remainder(self.yaw - start.yaw, math.tau))
+
+
+def quaternion_yaw(x: float, y: float, z: float, w: float) -> float:
+    """Return the heading [rad] of an orientation quaternion (rotation about z first)."""
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def quaternion_tilt(x: float, y: float, z: float, w: float) -> float:
+    """Return the angle [rad] between the rotated z axis and the vertical."""
+    return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (x * x + y * y))))

@@ -68,6 +68,7 @@ from chariot_model.joint_control import JointCommand, JointGains, leg_command, p
 from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.motion_limits import (check_foot_target, clamp_rates, MotionLimits,
                                          TargetStatus, track)
+from chariot_model.odometry import quaternion_tilt, quaternion_yaw
 from chariot_model.urdf import build_urdf
 from chariot_model.wheels import WHEEL_NAMES, wheel_rates
 from chariot_sim.landing import LandingSearch
@@ -123,14 +124,12 @@ class BaseState:
     @property
     def yaw(self) -> float:
         """Heading [rad]."""
-        x, y, z, w = self.orientation
-        return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return quaternion_yaw(*self.orientation)
 
     @property
     def tilt(self) -> float:
         """Angle [rad] between the body's z axis and the vertical."""
-        x, y, z, w = self.orientation
-        return math.acos(min(1.0, max(-1.0, 1.0 - 2.0 * (x * x + y * y))))
+        return quaternion_tilt(*self.orientation)
 
 
 class ChariotSim:

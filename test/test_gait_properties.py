@@ -58,14 +58,7 @@ VA_PROPERTY = settings(max_examples=30, deadline=None,
 def test_free_gait_properties(cfg: ChariotConfig,
                               sequence: list[tuple[float, float, float]]) -> None:
     """Two-leg-returning free gait under arbitrary commands."""
-    stats = run_segments(cfg, cfg.gait('free'), sequence + [(2.0, 0.3, 0.0)])
-    assert stats.group_violations == 0
-    assert stats.max_swing <= 2
-    assert stats.workspace_violations == 0
-    assert stats.longest_halt <= 1.0, f'halted {stats.longest_halt:.2f} s'
-    for out in stats.outputs:
-        assert abs(out.v) <= abs(out.cmd_v) and abs(out.omega) <= abs(out.cmd_omega)
-        assert out.stability_margin > 0.0
+    check_free_invariants(run_segments(cfg, cfg.gait('free'), sequence + [(2.0, 0.3, 0.0)]))
 
 
 @PROPERTY

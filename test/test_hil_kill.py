@@ -32,13 +32,15 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from ros_helpers import robot_chain, shifted_domain, stamp_s
 
+from chariot_model.odometry import quaternion_tilt
+
 DOMAIN_ID = shifted_domain(81)
 
 
 def tilt_deg(msg: Odometry) -> float:
     """Return the angle [deg] between the body's z axis and the vertical."""
     q = msg.pose.pose.orientation
-    return math.degrees(math.acos(max(-1.0, min(1.0, 1.0 - 2.0 * (q.x * q.x + q.y * q.y)))))
+    return math.degrees(quaternion_tilt(q.x, q.y, q.z, q.w))
 
 
 def test_gait_node_killed_mid_walk_body_stays_level(tmp_path: Path) -> None:
