@@ -39,6 +39,7 @@ LIFT_RULES = ('paper', 'velocity_aware')
 SWING_PATHS = ('rectangular', 'blended')
 LIFT_RULE_SPEEDS = ('max_previous_allowed', 'restricted', 'command')
 HALT_REMEDIES = ('none', 'land_early')
+LAND_EARLY_PAIRINGS = ('same_side', 'any')   # (VA-7); any: (VA-6) alone
 
 # The gait's parameters (the ``gait:`` section); the gait node adds its own
 # (chariot_ros.params.NODE_PARAMETERS).  Per-gait keys are ``<gait>.<key>``.
@@ -108,6 +109,11 @@ GAIT_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('free_va.land_early_gain', 0.25,
               '[-] velocity-aware free gait: a swinging leg places where it is once that '
               "raises its group's bound on the speed by this fraction (VA-6)", 0.0, 10.0),
+    ParamSpec('free_va.land_early_pairing', 'same_side',
+              'velocity-aware free gait: (VA-6) places a leg early only if its partner then '
+              "lifts on the same side as the other group's swinging leg (same_side, VA-7), "
+              'or whatever the pair (any): ' + ' | '.join(LAND_EARLY_PAIRINGS),
+              choices=LAND_EARLY_PAIRINGS),
     ParamSpec('lift_rule_speed', 'max_previous_allowed',
               'speed of the lift rule: ' + ' | '.join(LIFT_RULE_SPEEDS),
               choices=LIFT_RULE_SPEEDS),
@@ -186,6 +192,7 @@ class GaitParams:
     steady_time: float = _default('free_va.steady_time')                   # [s]
     margin_slack: float = _default('free_va.margin_slack')                 # [m] (VA-5)
     land_early_gain: float = _default('free_va.land_early_gain')           # [-] (VA-6)
+    land_early_pairing: str = _default('free_va.land_early_pairing')       # (VA-7)
     swing_path: str = SWING_PATHS[0]     # rectangular (Eq. 3) | blended
     blend_clearance: float = _default('free_va.blend_clearance')           # [m]
     blend_run: float = _default('free_va.blend_run')                       # [m]
@@ -251,6 +258,9 @@ class GaitParams:
         finite('land_early_gain', self.land_early_gain)
         require(0.0 <= self.land_early_gain <= 10.0,
                 f'{self.name}.land_early_gain must be in [0, 10], got {self.land_early_gain}')
+        require(self.land_early_pairing in LAND_EARLY_PAIRINGS,
+                f'{self.name}.land_early_pairing must be one of {LAND_EARLY_PAIRINGS}, '
+                f'got {self.land_early_pairing!r}')
         finite('steady_time', self.steady_time)
         require(0.0 <= self.steady_time <= 60.0,
                 f'{self.name}.steady_time must be in [0, 60] s, got {self.steady_time}')
@@ -322,6 +332,7 @@ def _groups(value: Any, key: str) -> tuple[tuple[str, ...], ...]:
 GAIT_OPTIONS = ('lift_rule', 'landing_candidates', 'landing_inset', 'landing_shift',
                 'direction_bin_deg', 'landing_spread_deg', 'landing_min_gain',
                 'steady_tolerance_deg', 'steady_time', 'margin_slack', 'land_early_gain',
+                'land_early_pairing',
                 'swing_path', 'blend_clearance', 'blend_run')
 
 

@@ -606,7 +606,7 @@ class FreeGait:
                     self.legs[swing_i].phase is not Phase.SWING:
                 continue
             support = _support_order(self.legs, group.members)
-            if not support:
+            if not support or not self._pairing_allows(group, support[0]):    # (VA-7)
                 continue
             leg, partner = self.legs[swing_i], self.legs[support[0]]
             assert partner.trajectory is not None
@@ -634,6 +634,14 @@ class FreeGait:
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale
+
+    def _pairing_allows(self, group: _GroupState, lifting: int) -> bool:
+        """(VA-7): leg ``lifting`` of ``group`` may start to swing beside the others' swings."""
+        if self.params.land_early_pairing == 'any':
+            return True
+        swinging = [self.legs[i].geometry for other in self._groups if other is not group
+                    for i in other.members if self.legs[i].phase is not _SUPPORT]
+        return velocity_aware.same_side_pairing(self.legs[lifting].geometry, swinging)
 
     def _advance(self, cycle: _Cycle, v: float, omega: float, scale: float) -> None:
         """Move support feet with the ground and swing feet along the rectangular swing."""

@@ -51,11 +51,16 @@ min over Q(c)..R(c) of d >= that of the paper's centre path of the bin - ``margi
 (VA-6), :func:`early_landing_bound`: while the command is not steady, a swinging leg whose
 group restricts places at once where it is if the group's bound then, min(k_1, k_2), beats
 the current one by ``land_early_gain`` (docs/free-gait.md).
+
+(VA-7), :func:`diagonal_pair`, :func:`same_side_pairing`: it does so only if the partner that
+then lifts does not swing in a diagonal pair (fl + hr, fr + hl) with another group's swinging
+leg; an early landing shifts its group's phase against the other's, and a diagonal phase, once
+set, holds for the rest of a steady run (``land_early_pairing``, docs/free-gait.md).
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 import math
@@ -64,7 +69,7 @@ from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import GaitParams, SwingParams
 from chariot_gait.restriction import speed_scale_limit
 from chariot_gait.trajectory import Direction, momentary_trajectory, Trajectory
-from chariot_model.geometry import RobotGeometry, Workspace
+from chariot_model.geometry import LegGeometry, RobotGeometry, Workspace
 
 LANDING_CACHE_SIZE = 16384   # (workspace, direction bin) tables kept per process
 MARGIN_SAMPLES = 16          # (VA-5) points per candidate path at which the margin is checked
@@ -267,6 +272,26 @@ def early_landing_bound(partner_left: float, partner_speed: float, place_time: f
     """
     return min(speed_scale_limit(partner_left, partner_speed, place_time + t_cr),
                speed_scale_limit(stroke_here, speed_here, partner_swing))
+
+
+def diagonal_pair(a: LegGeometry, b: LegGeometry) -> bool:
+    """
+    (VA-7): whether legs ``a`` and ``b`` sit at opposite ends and on opposite sides.
+
+    With the yaw axes at (x_a, y_a) and (x_b, y_b) in base_link the pair is diagonal when
+    x_a x_b < 0 and y_a y_b < 0 (fl + hr, fr + hl of Table 1's layout).
+    """
+    return a.base_x * b.base_x < 0.0 and a.base_y * b.base_y < 0.0
+
+
+def same_side_pairing(lifting: LegGeometry, swinging: Iterable[LegGeometry]) -> bool:
+    """
+    (VA-7): True unless ``lifting`` would swing in a diagonal pair with a ``swinging`` leg.
+
+    ``lifting`` is the support leg that lifts once (VA-6) has placed its group's swinging leg;
+    ``swinging`` are the legs of the other groups off the ground now.
+    """
+    return not any(diagonal_pair(lifting, other) for other in swinging)
 
 
 def prepare(workspaces: Sequence[Workspace], swing: SwingParams, path: BlendedPath | None,

@@ -78,6 +78,7 @@
       steady_time: 1.0           # [s] (VA-4) steady this long: land by (VA-2), else at the centre
       margin_slack: 0.003        # [m] (VA-5) landing paths this much nearer the edge than the centre's
       land_early_gain: 0.25      # [-] (VA-6) place early when the group's speed bound rises this much
+      land_early_pairing: same_side  # (VA-7) place early only into a same-side swinging pair | any
       # Swing path: rectangular (Eq. 3: lift, move at v_r, place) | blended (moves toward x_d
       # once the foot clears blend_clearance and places while still moving; never faster than
       # max(v_up, v_r, v_down), h_lift held over the middle of the path; docs/free-gait.md).

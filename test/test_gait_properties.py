@@ -21,7 +21,8 @@ speed below 1% of a nonzero command for more than 1 s).  The velocity-aware gait
 (with its blended swing and with the rectangular one) keeps every invariant of ``free``, and
 its minimum stability margin stays within 5 mm of the paper's rule's under the same commands:
 of the bound of Fig. 2 in general, and of the paper's own margin when it turns in place, where
-the paper's arcs keep 0.094 m (VA-5).
+the paper's arcs keep 0.094 m (VA-5).  Every early landing of (VA-6) lifts a partner on the
+same side as the other group's swinging leg, never into a diagonal pair (VA-7).
 """
 
 from __future__ import annotations
@@ -35,9 +36,10 @@ from hypothesis import given, HealthCheck, settings, strategies as st
 import pytest
 
 from chariot_gait.config import ChariotConfig, GaitParams
+from chariot_gait.gait import FreeGait, Phase
 from chariot_gait.stability import worst_margin
 from chariot_gait.trajectory import Direction, momentary_trajectory
-from chariot_gait.velocity_aware import path_margin, support_of
+from chariot_gait.velocity_aware import diagonal_pair, path_margin, support_of
 from chariot_model.geometry import RobotGeometry
 
 SPEED = st.floats(min_value=-1.2, max_value=1.2, allow_nan=False)
@@ -158,3 +160,42 @@ def test_velocity_aware_spin_keeps_the_papers_margin(
     va = run_segments(cfg, cfg.gait('free_va'), segments)
     check_free_invariants(va)
     assert min(o.stability_margin for o in va.outputs) >= paper_spin_margin(cfg) - 0.005
+
+
+class EarlyLandings(FreeGait):
+    """free_va that records every (VA-6) early landing: (placed leg, legs off the ground)."""
+
+    def __init__(self, *args, **kwargs) -> None:  # noqa: ANN002, ANN003
+        """Build the gait with an empty record."""
+        super().__init__(*args, **kwargs)
+        self.landings: list[tuple[int, list[int]]] = []
+
+    def _land_early_va(self, cycle, scale):  # noqa: ANN001, ANN202
+        swinging = [i for i, leg in enumerate(self.legs) if leg.phase is Phase.SWING]
+        off_ground = [i for i, leg in enumerate(self.legs) if leg.phase is not Phase.SUPPORT]
+        scale = super()._land_early_va(cycle, scale)
+        self.landings += [(i, off_ground) for i in swinging if self.legs[i].phase is Phase.PLACE]
+        return scale
+
+
+@VA_PROPERTY
+@given(sequence=SEQUENCES)
+@pytest.mark.parametrize('pairing', ['same_side', 'any'])
+def test_early_landing_keeps_same_side_pairs(cfg: ChariotConfig, pairing: str,
+                                             sequence: list[tuple[float, float, float]]) -> None:
+    """(VA-7): the partner an early landing lets lift is never diagonal to another's swing."""
+    params = dataclasses.replace(cfg.gait('free_va'), land_early_pairing=pairing)
+    gait = EarlyLandings(cfg.robot, cfg.swing, params)
+    check_free_invariants(run_segments(cfg, params, [(1.2, 2.0, 0.0)] + sequence, gait=gait))
+    legs = cfg.robot.legs
+    group_of = {i: members for members in ((0, 1), (2, 3)) for i in members}
+    assert [leg.name for leg in legs] == ['fl', 'fr', 'hl', 'hr']
+    diagonal = []
+    for placed, off_ground in gait.landings:
+        partner = next(i for i in group_of[placed] if i != placed)
+        others = [i for i in off_ground if i not in group_of[placed]]
+        diagonal += [any(diagonal_pair(legs[partner], legs[i]) for i in others)]
+    if pairing == 'same_side':
+        assert not any(diagonal)
+    else:         # (VA-6) alone: the standing start at 2 m/s lands hl early beside fl
+        assert any(diagonal)

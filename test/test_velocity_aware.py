@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The velocity-aware rule of gait ``free_va``: Eqs. VA-1 to VA-6 and its sustained speeds."""
+"""The velocity-aware rule of gait ``free_va``: Eqs. VA-1 to VA-7 and its sustained speeds."""
 
 from __future__ import annotations
 
@@ -22,14 +22,16 @@ import math
 import pytest
 
 from chariot_gait.config import ChariotConfig, ConfigError, GaitParams, load_config, SwingParams
-from chariot_gait.gait import blended_path, FreeGait
+from chariot_gait.gait import blended_path, FreeGait, Phase
 from chariot_gait.stability import stability_margin, worst_margin
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
 from chariot_gait.velocity_aware import (bin_direction, candidate_points, centre_landing,
-                                         direction_bin, early_landing_bound, foot_margin,
-                                         keeps_margin, landing_point as va_landing,
-                                         margin_floor, MARGIN_SAMPLES, path_margin, prepare,
-                                         Steadiness, support_of, sustained_scale, swing_time)
+                                         diagonal_pair, direction_bin, early_landing_bound,
+                                         foot_margin, keeps_margin,
+                                         landing_point as va_landing, margin_floor,
+                                         MARGIN_SAMPLES, path_margin, prepare,
+                                         same_side_pairing, Steadiness, support_of,
+                                         sustained_scale, swing_time)
 from chariot_sim.paper import run, window_mean
 from chariot_sim.profiles import CommandProfile
 
@@ -140,7 +142,8 @@ def test_config_rejects_bad_settings(cfg: ChariotConfig) -> None:
                    {'landing_inset': 0.0}, {'landing_shift': 0.2}, {'direction_bin_deg': 0.0},
                    {'steady_time': -1.0}, {'blend_clearance': 0.0}, {'blend_run': -0.1},
                    {'margin_slack': -0.001}, {'margin_slack': math.nan},
-                   {'land_early_gain': -0.1}, {'land_early_gain': math.inf}):
+                   {'land_early_gain': -0.1}, {'land_early_gain': math.inf},
+                   {'land_early_pairing': 'diagonal'}):
         with pytest.raises(ConfigError):
             dataclasses.replace(base, **change)
 
@@ -322,3 +325,52 @@ def test_early_landing_after_the_fig9_curve(cfg: ChariotConfig) -> None:
     assert fig9_mean_speed(cfg, no_floor, 25.0, 28.0) >= 0.115
     neither = dataclasses.replace(no_floor, land_early_gain=10.0)
     assert fig9_mean_speed(cfg, neither, 25.0, 28.0) < 0.09
+
+
+def test_diagonal_pair_by_hand(cfg: ChariotConfig) -> None:
+    """(VA-7): x_a x_b < 0 and y_a y_b < 0: fl + hr and fr + hl, nothing else."""
+    legs = {leg.name: leg for leg in cfg.robot.legs}
+    diagonal = {frozenset(('fl', 'hr')), frozenset(('fr', 'hl'))}
+    for a in legs:
+        for b in legs:
+            assert diagonal_pair(legs[a], legs[b]) == (frozenset((a, b)) in diagonal), (a, b)
+    assert same_side_pairing(legs['fl'], [legs['hl']])
+    assert same_side_pairing(legs['fl'], [])
+    assert not same_side_pairing(legs['fl'], [legs['hr']])
+    assert not same_side_pairing(legs['hl'], [legs['hl'], legs['fr']])
+
+
+def diagonal_fraction(cfg: ChariotConfig, params: GaitParams, v: float,
+                      omega: float) -> tuple[float, float]:
+    """Share of the cycles of 20-40 s that swing a diagonal pair; mean restricted speed."""
+    gait = FreeGait(cfg.robot, cfg.swing, params)
+    legs = {leg.name: leg for leg in cfg.robot.legs}
+    diagonal, speeds = 0, []
+    cycles = round(40.0 / params.period)
+    for k in range(cycles):
+        out = gait.step(v, omega, params.period)
+        if k >= cycles // 2:
+            swinging = [legs[leg.name] for leg in out.legs if leg.phase is not Phase.SUPPORT]
+            diagonal += len(swinging) == 2 and diagonal_pair(*swinging)
+            speeds.append(math.hypot(out.v, out.omega))
+    return diagonal / len(speeds), sum(speeds) / len(speeds)
+
+
+def test_same_side_pairing_from_a_standing_start(cfg: ChariotConfig) -> None:
+    """
+    (VA-7) at 2 m/s from the standing start: the groups keep swinging on the same side.
+
+    With (VA-6) alone an early landing in the first second swings hr beside fl, and the
+    groups then swing diagonal pairs in about 40% of the steady cycles (the PyBullet body
+    tilts on them), against 8% without (VA-6); (VA-7) keeps the 8% and the speed.
+    """
+    params = cfg.gait('free_va')
+    assert params.land_early_pairing == 'same_side'
+    paired, speed = diagonal_fraction(cfg, params, 2.0, 0.0)
+    alone, speed_alone = diagonal_fraction(
+        cfg, dataclasses.replace(params, land_early_pairing='any'), 2.0, 0.0)
+    off, _ = diagonal_fraction(cfg, dataclasses.replace(params, land_early_gain=10.0,
+                                                        land_early_pairing='any'), 2.0, 0.0)
+    assert alone > 0.3
+    assert paired <= off + 1e-9 and paired < 0.15
+    assert speed >= 0.40 and speed >= speed_alone - 0.001
