@@ -36,7 +36,6 @@ computed once per direction and reused while the restriction of Sec. 2.3 changes
 from __future__ import annotations
 
 from bisect import bisect_left, bisect_right
-from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import lru_cache
 import math
@@ -194,6 +193,8 @@ _new_trajectory = tuple.__new__   # builds a Trajectory from its 14 fields, with
 _U_HIGH = TWO_PI - _EPS_PARAM
 _CONTAINS_TOL = 1e-6   # [m] the default ``tol`` of Workspace.contains
 _PI = math.pi
+_acos, _atan2, _cos, _hypot = math.acos, math.atan2, math.cos, math.hypot
+_sin, _sqrt = math.sin, math.sqrt
 
 
 @lru_cache(maxsize=256)
@@ -267,70 +268,104 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
     alpha0, are u = (sense * (angle about O - alpha0)) mod 2 pi, kept sorted and unique inside
     (EPS, 2 pi - EPS); the piece is followed from u = 0 across them, forward and then (unless
     the whole circle is inside) backward, while the middle of each arc stays inside.  One
-    function with the walks inline: it runs several times per gait cycle.
+    function with the loops over the two radii and the two lines unrolled and both walks
+    inline (the same test in each): it runs several times per gait cycle.  Each walk tests
+    the line sides before the radius; either failing ends it, so the order does not change
+    the answer (``test_gait_golden`` pins it against ``test/reference_trajectory.py``).
     """
-    rho = math.hypot(x, y - oy)          # O = (0, oy): x - 0.0 is x
+    rho = _hypot(x, y - oy)              # O = (0, oy): x - 0.0 is x
     if rho <= 1e-12:
         return None
-    atan2, cos, sin, hypot = math.atan2, math.cos, math.sin, math.hypot
+    atan2 = _atan2
     alpha0 = atan2(y - oy, x)
+    (base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max, _, _, ((ux0, uy0), (ux1, uy1)),
+     _, ((r0, r0_sq), (r1, r1_sq)), (px, py), (qx, qy)) = b
     turns: list[float] = []
-    bx, by = b.base_x, b.base_y - oy     # B - O
-    d = hypot(bx, by)
+    push = turns.append
+    bx, by = base_x, base_y - oy         # B - O
+    d = _hypot(bx, by)
     if d > 0.0:
         beta = atan2(by, bx)
         rho2, d2, two_d_rho = rho * rho, d * d, 2 * d * rho
-        for r, r2 in b.radii:
-            if abs(rho - r) < d < rho + r:
-                c = (rho2 - r2 + d2) / two_d_rho
-                c = c if c < 1.0 else 1.0                # max(-1, min(1, c)), nan -> 1
-                gamma = math.acos(c if c > -1.0 else -1.0)
-                turns.append((sense * ((beta + gamma) - alpha0)) % TWO_PI)
-                turns.append((sense * ((beta - gamma) - alpha0)) % TWO_PI)
+        if abs(rho - r0) < d < rho + r0:     # the r_min arc
+            c = (rho2 - r0_sq + d2) / two_d_rho
+            c = c if c < 1.0 else 1.0                # max(-1, min(1, c)), nan -> 1
+            gamma = _acos(c if c > -1.0 else -1.0)
+            push((sense * ((beta + gamma) - alpha0)) % TWO_PI)
+            push((sense * ((beta - gamma) - alpha0)) % TWO_PI)
+        if abs(rho - r1) < d < rho + r1:     # the r_max arc
+            c = (rho2 - r1_sq + d2) / two_d_rho
+            c = c if c < 1.0 else 1.0
+            gamma = _acos(c if c > -1.0 else -1.0)
+            push((sense * ((beta + gamma) - alpha0)) % TWO_PI)
+            push((sense * ((beta - gamma) - alpha0)) % TWO_PI)
     far = bx * bx + by * by - rho * rho
-    for ux, uy in b.lines:
-        half_b = bx * ux + by * uy
-        disc = half_b * half_b - far
-        if disc > 0.0:
-            root = math.sqrt(disc)
-            t = -half_b + root
-            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
-            t = -half_b - root
-            turns.append((sense * (atan2(by + t * uy, bx + t * ux) - alpha0)) % TWO_PI)
+    half_b = bx * ux0 + by * uy0             # the a_min line
+    disc = half_b * half_b - far
+    if disc > 0.0:
+        root = _sqrt(disc)
+        t = -half_b + root
+        push((sense * (atan2(by + t * uy0, bx + t * ux0) - alpha0)) % TWO_PI)
+        t = -half_b - root
+        push((sense * (atan2(by + t * uy0, bx + t * ux0) - alpha0)) % TWO_PI)
+    half_b = bx * ux1 + by * uy1             # the a_max line
+    disc = half_b * half_b - far
+    if disc > 0.0:
+        root = _sqrt(disc)
+        t = -half_b + root
+        push((sense * (atan2(by + t * uy1, bx + t * ux1) - alpha0)) % TWO_PI)
+        t = -half_b - root
+        push((sense * (atan2(by + t * uy1, bx + t * ux1) - alpha0)) % TWO_PI)
     # sorted and unique, inside (EPS, 2 pi - EPS): the sort leaves those outside at the ends
     cross = sorted(set(turns))
     cross = cross[bisect_right(cross, _EPS_PARAM):bisect_left(cross, _U_HIGH)]
-    base_x, base_y, r_lo, r_hi, zero, turn, mid, a_min, a_max = b[:9]
-    (px, py), (qx, qy) = b.past_min, b.before_max
+    cos, sin, hypot = _cos, _sin, _hypot
     sure_in, sure_out = _SURE_IN, -_SURE_OUT
-    ends = [0.0, 0.0]
-    breaks: Iterable[float] = cross + [TWO_PI]     # forward: the crossings, then 2 pi
-    for side in (0, 1):
-        if side:
-            if ends[0] >= TWO_PI:        # the whole circle is inside
+    cross.append(TWO_PI)                 # forward: the crossings, then 2 pi
+    prev = 0.0
+    for u in cross:
+        a = alpha0 + sense * (0.5 * (prev + u))
+        dx = rho * cos(a) - base_x           # Workspace.contains at the arc's middle, inline
+        dy = oy + rho * sin(a) - base_y
+        s1 = px * dx + py * dy               # the quick angle test
+        s2 = qx * dx + qy * dy
+        if s1 < sure_out or s2 < sure_out:
+            break
+        r = hypot(dx, dy)
+        if r < r_lo or r > r_hi:
+            break
+        if s1 <= sure_in or s2 <= sure_in:
+            w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
+            slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
+            if not a_min - slack <= w <= a_max + slack:
                 break
-            # backward: u - 2 pi (= u + (-2 pi) exactly) of the crossings, then -2 pi
-            breaks = [*map(_MINUS_TWO_PI.__add__, reversed(cross)), -TWO_PI]
-        prev = 0.0
-        for u in breaks:
-            a = alpha0 + sense * (0.5 * (prev + u))
-            dx = rho * cos(a) - base_x       # Workspace.contains at the arc's middle, inline
-            dy = oy + rho * sin(a) - base_y
-            r = hypot(dx, dy)
-            if r < r_lo or r > r_hi:
+        prev = u
+    u_r = prev
+    if u_r >= TWO_PI:                    # the whole circle is inside
+        return rho, alpha0, 0.0, u_r
+    cross[-1] = 0.0                      # backward: -2 pi + u of the crossings, then -2 pi
+    cross.reverse()
+    cross.append(cross.pop(0))
+    prev = 0.0
+    for u in cross:
+        u = _MINUS_TWO_PI + u
+        a = alpha0 + sense * (0.5 * (prev + u))
+        dx = rho * cos(a) - base_x
+        dy = oy + rho * sin(a) - base_y
+        s1 = px * dx + py * dy
+        s2 = qx * dx + qy * dy
+        if s1 < sure_out or s2 < sure_out:
+            break
+        r = hypot(dx, dy)
+        if r < r_lo or r > r_hi:
+            break
+        if s1 <= sure_in or s2 <= sure_in:
+            w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
+            slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)
+            if not a_min - slack <= w <= a_max + slack:
                 break
-            s1 = px * dx + py * dy               # the quick angle test
-            s2 = qx * dx + qy * dy
-            if s1 < sure_out or s2 < sure_out:
-                break
-            if s1 <= sure_in or s2 <= sure_in:
-                w = (((atan2(dy, dx) - zero) * turn - mid + _PI) % TWO_PI - _PI) + mid
-                slack = _CONTAINS_TOL / (1e-9 if r < 1e-9 else r)     # max(r, 1e-9)
-                if not a_min - slack <= w <= a_max + slack:
-                    break
-            prev = u
-        ends[side] = prev
-    return rho, alpha0, ends[1], ends[0]
+        prev = u
+    return rho, alpha0, prev, u_r
 
 
 def momentary_trajectory(ws: Workspace, direction: Direction,
