@@ -266,6 +266,10 @@ class FreeGait:
                             if params.lift_rule == 'velocity_aware' else None)
         self._va_active = False     # velocity_aware: the command is steady, land by (VA-2)
         self._va_support = velocity_aware.support_of(robot)      # (VA-5)
+        self._va_terms = velocity_aware.wheel_terms(self._va_support)
+        # (VA-5) margin_floor per (leg, direction bin), at most 4 x 361 (its lru_cache hashes
+        # the Workspace and Support dataclasses on every call)
+        self._va_floors: dict[tuple[int, int], float] = {}
         self._blended = blended_path(swing, params)
         self._scale_prev = 0.0
         self._wheels = ((0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread))
@@ -627,13 +631,23 @@ class FreeGait:
             bound = velocity_aware.early_landing_bound(
                 partner.remaining(), partner_speed, place, here.l_max - here.l,
                 here.speed * cycle.magnitude, partner_swing, params.t_cr)
-            direction = self.direction
-            assert direction is not None               # a command moves: it has a direction
-            if bound > needed and velocity_aware.keeps_margin(
-                    here, leg.geometry.workspace, direction, self._va_support, params):
+            if bound > needed and self._keeps_margin(swing_i, here):
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale
+
+    def _keeps_margin(self, i: int, here: Trajectory) -> bool:
+        """(VA-5) ``velocity_aware.keeps_margin`` for leg ``i``, its floor cached per bin."""
+        direction = self.direction
+        assert direction is not None               # a command moves: it has a direction
+        params = self.params
+        index = velocity_aware.direction_bin(direction, params.direction_bin_deg)
+        floor = self._va_floors.get((i, index))
+        if floor is None:
+            floor = self._va_floors[(i, index)] = velocity_aware.margin_floor(
+                self.legs[i].geometry.workspace, index, params.direction_bin_deg,
+                self._va_support, params.margin_slack)
+        return velocity_aware.path_keeps_floor(here, floor, self._va_terms)
 
     def _advance(self, cycle: _Cycle, v: float, omega: float, scale: float) -> None:
         """Move support feet with the ground and swing feet along the rectangular swing."""

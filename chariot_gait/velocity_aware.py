@@ -46,7 +46,9 @@ direction).  The lift decision itself is Eqs. 3-7 with (VA-2)'s landing points i
 (VA-5), :func:`foot_margin`, :func:`path_margin`, :func:`margin_floor`: with one foot per
 group on the ground the polygon's edge through a foot p is the line to the far wheel, so its
 margin is d(p) = min_W |(p - W) x (G - W)| / |p - W|; a (VA-2) candidate c is admitted only if
-min over Q(c)..R(c) of d >= that of the paper's centre path of the bin - ``margin_slack``.
+min over Q(c)..R(c) of d >= that of the paper's centre path of the bin - ``margin_slack``;
+:func:`path_keeps_floor` answers :func:`keeps_margin`'s comparison sooner, for the gait's
+(VA-6) step (issue 12).
 
 (VA-6), :func:`early_landing_bound`: while the command is not steady, a swinging leg whose
 group restricts places at once where it is if the group's bound then, min(k_1, k_2), beats
@@ -112,6 +114,55 @@ def path_margin(traj: Trajectory, support: Support) -> float:
         return -math.inf
     return min(foot_margin(*traj.point_at(traj.l_max * k / MARGIN_SAMPLES), support)
                for k in range(MARGIN_SAMPLES + 1))
+
+
+WheelTerms = tuple[tuple[float, float, float, float], ...]
+# (VA-5) sample order of path_keeps_floor: both ends first (on the sweep's joystick family the
+# least d(p) of a path lies at Q or R), then the points between them
+_MARGIN_ORDER = (0, MARGIN_SAMPLES, *range(1, MARGIN_SAMPLES))
+
+
+def wheel_terms(support: Support) -> WheelTerms:
+    """Return the constants of :func:`foot_margin` per wheel: (wx, wy, cy - wy, cx - wx)."""
+    cx, cy = support.cog
+    return tuple((wx, wy, cy - wy, cx - wx) for wx, wy in support.wheels)
+
+
+def path_keeps_floor(traj: Trajectory, floor: float, terms: WheelTerms) -> bool:
+    """
+    Return ``path_margin(traj, support) >= floor`` (``terms`` = ``wheel_terms(support)``), sooner.
+
+    The least of the finite samples d(x(l_max k / MARGIN_SAMPLES)) is at least ``floor`` iff
+    none is below it, so the samples are taken in ``_MARGIN_ORDER`` (ends first) and the
+    answer is False at the first below ``floor``; each sample is ``Trajectory.point_at`` and
+    :func:`foot_margin` inline, the same operations in the same order
+    (``test_path_keeps_floor_is_path_margin``).
+    """
+    (px, py, turning, ox, oy, rho, alpha0, sense, _, u_q, _, scale, _, l_max) = traj
+    if not l_max > 0.0:                  # not traj.inside: path_margin is -inf
+        return -math.inf >= floor
+    cos, sin, hypot = math.cos, math.sin, math.hypot
+    for k in _MARGIN_ORDER:
+        length = l_max * k / MARGIN_SAMPLES
+        u = u_q + length / scale if scale > 0.0 else 0.0
+        if turning:
+            a = alpha0 + sense * u
+            x, y = ox + rho * cos(a), oy + rho * sin(a)
+        else:
+            x, y = px + sense * u, py
+        least = math.inf
+        for wx, wy, gy, gx in terms:
+            dx, dy = x - wx, y - wy
+            norm = hypot(dx, dy)
+            if norm == 0.0:
+                least = 0.0
+                break
+            d = abs(dx * gy - dy * gx) / norm
+            if d < least:                # min(least, d)
+                least = d
+        if least < floor:
+            return False
+    return True
 
 
 def swing_time(traj: Trajectory, swing: SwingParams, path: BlendedPath | None,
