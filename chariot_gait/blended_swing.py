@@ -96,33 +96,44 @@ class BlendedPath:
         """Horizontal run [m] of the descent: a, at most half the distance left at the peak."""
         return min(self.run, 0.5 * peak)
 
+    @cached_property
+    def _consts(self) -> tuple[float, float, float, float, float, float, float, float, float]:
+        """h_lift, V, a, s, the ramp's (vh, vz), h_c, h_lift - eps, h_lift - h_c (held once)."""
+        vh, vz = self._ramp
+        return (self.h_lift, self.speed, self.run, self.slope, vh, vz, self.h_clear,
+                self.h_lift - _EPS, self.h_lift - self.h_clear)
+
     def air_time(self, rem: float, z: float, peak: float) -> float:
         """Time [s] from (rem, z >= h_c) in the air to (x_d, h_c): steps 2-4."""
         # Each rising piece ends in a new state and adds its time in front of the rest's:
         # t_1 + (t_2 + (... + t_last)), summed innermost first below (a loop, not recursion;
-        # ramps(), ramp_start() and descent_run() inline).
+        # ramps(), ramp_start() and descent_run() inline, min / max as the conditionals they
+        # evaluate, min(a, b) = b if b < a else a, max(a, b) = b if b > a else a).
+        h_lift, speed, run_a, slope, vh, vz, h_clear, top, _ = self._consts
         terms = []
-        h_lift, speed = self.h_lift, self.speed
-        while peak < 0.0 and z < h_lift - _EPS:              # rising: ramp, or straight up
-            if rem >= self.run + (h_lift - z) / self.slope - _EPS:          # ramps(rem, z)
-                vh, vz = self._ramp
+        while peak < 0.0 and z < top:                        # rising: ramp, or straight up
+            if rem >= run_a + (h_lift - z) / slope - _EPS:                  # ramps(rem, z)
                 t = (h_lift - z) / vz
                 terms.append(t)
                 rem = peak = rem - vh * t
                 z = h_lift
                 continue
-            z_next = min(h_lift, max(z, h_lift - self.slope * (rem - self.run)))
-            if z_next >= h_lift - _EPS:
+            low = h_lift - slope * (rem - run_a)
+            z_next = low if low > z else z                   # max(z, low)
+            if not z_next < h_lift:                          # min(h_lift, z_next)
+                z_next = h_lift
+            if z_next >= top:
                 terms.append((h_lift - z) / speed)
                 z, peak = h_lift, rem
             else:
                 terms.append((z_next - z) / speed)
                 z = z_next + _EPS
-        run = min(self.run, 0.5 * max(peak, 0.0))           # descent_run(max(peak, 0))
-        if rem > run + _EPS and z >= h_lift - _EPS:           # cruise, then descend
-            total = (rem - run + math.hypot(run, h_lift - self.h_clear)) / speed
+        half = 0.5 * (0.0 if 0.0 > peak else peak)           # descent_run(max(peak, 0))
+        run = half if half < run_a else run_a
+        if rem > run + _EPS and z >= top:                     # cruise, then descend
+            total = (rem - run + math.hypot(run, h_lift - h_clear)) / speed
         else:
-            total = math.hypot(rem, z - self.h_clear) / speed
+            total = math.hypot(rem, z - h_clear) / speed
         for term in reversed(terms):
             total = term + total
         return total
@@ -153,36 +164,38 @@ class BlendedPath:
 
     def remaining_time(self, phase: str, z: float, distance: float, peak: float) -> float:
         """Time [s] left to touch-down from phase ``lift`` / ``swing`` / ``place``."""
+        h_clear = self.h_clear
         if phase == 'place':
-            return max(z, 0.0) / self.v_down
+            return (0.0 if 0.0 > z else z) / self.v_down                # max(z, 0.0)
         if phase == 'lift':
-            up = max(self.h_clear - z, 0.0) / self.v_up
-            return up + self.air_time(distance, max(z, self.h_clear), -1.0) \
-                + self.h_clear / self.v_down
-        return self.air_time(distance, max(z, self.h_clear), peak) + \
-            self.h_clear / self.v_down
+            rise = h_clear - z
+            up = (0.0 if 0.0 > rise else rise) / self.v_up               # max(rise, 0.0)
+            return up + self.air_time(distance, h_clear if h_clear > z else z, -1.0) \
+                + h_clear / self.v_down
+        return self.air_time(distance, h_clear if h_clear > z else z, peak) + \
+            h_clear / self.v_down
 
     def velocity(self, phase: str, x: float, y: float, z: float, peak: float,
                  target: tuple[float, float]) -> tuple[float, float, float]:
         """Return the foot's velocity [m/s] relative to the body in ``phase`` at (x, y, z)."""
-        if phase == 'lift' and z < self.h_clear:
+        h_lift, speed, run_a, slope, vh, vz, h_clear, top, _ = self._consts
+        if phase == 'lift' and z < h_clear:
             return 0.0, 0.0, self.v_up
         if phase == 'place':
             return 0.0, 0.0, -self.v_down
         ex, ey = target[0] - x, target[1] - y
         rem = math.hypot(ex, ey)
         ux, uy = (ex / rem, ey / rem) if rem > 0.0 else (0.0, 0.0)
-        if peak < 0.0 and z < self.h_lift - _EPS:
-            if rem >= self.run + (self.h_lift - z) / self.slope - _EPS:     # ramps(rem, z)
-                vh, vz = self._ramp
+        if peak < 0.0 and z < top:
+            if rem >= run_a + (h_lift - z) / slope - _EPS:                  # ramps(rem, z)
                 return ux * vh, uy * vh, vz
-            return 0.0, 0.0, self.speed
-        if (rem > min(self.run, 0.5 * max(peak, 0.0)) + _EPS       # descent_run, inline
-                and z >= self.h_lift - _EPS):
-            return ux * self.speed, uy * self.speed, 0.0
-        d3 = math.hypot(rem, z - self.h_clear)
-        k = self.speed / d3 if d3 > 0.0 else 0.0
-        return ex * k, ey * k, (self.h_clear - z) * k
+            return 0.0, 0.0, speed
+        half = 0.5 * (0.0 if 0.0 > peak else peak)           # descent_run, inline
+        if rem > (half if half < run_a else run_a) + _EPS and z >= top:
+            return ux * speed, uy * speed, 0.0
+        d3 = math.hypot(rem, z - h_clear)
+        k = speed / d3 if d3 > 0.0 else 0.0
+        return ex * k, ey * k, (h_clear - z) * k
 
     def advance(self, phase: str, x: float, y: float, z: float, peak: float,
                 target: tuple[float, float],
@@ -221,33 +234,38 @@ class BlendedPath:
     def _air(self, x: float, y: float, z: float, peak: float, target: tuple[float, float],
              left: float) -> tuple[str, float, float, float, float, float]:
         """One event-to-event piece of steps 2-4."""
-        ex, ey = target[0] - x, target[1] - y
+        h_lift, speed, run_a, slope, vh, vz, h_clear, top, _ = self._consts
+        tx, ty = target
+        ex, ey = tx - x, ty - y
         rem = math.hypot(ex, ey)
         ux, uy = (ex / rem, ey / rem) if rem > 0.0 else (0.0, 0.0)
-        if peak < 0.0 and z < self.h_lift - _EPS:          # step 2 (or straight up)
-            if rem >= self.run + (self.h_lift - z) / self.slope - _EPS:     # ramps(rem, z)
-                vh, vz = self._ramp
-                z_end = self.h_lift
-            else:                                               # ramp_start(rem), inline
-                vh, vz = 0.0, self.speed
-                z_end = min(self.h_lift, max(z, self.h_lift - self.slope * (rem - self.run))
-                            + _EPS)
+        if peak < 0.0 and z < top:                           # step 2 (or straight up)
+            if rem >= run_a + (h_lift - z) / slope - _EPS:                  # ramps(rem, z)
+                z_end = h_lift
+            else:                                            # ramp_start(rem), inline
+                vh, vz = 0.0, speed
+                low = h_lift - slope * (rem - run_a)
+                z_end = (low if low > z else z) + _EPS                      # max(z, low)
+                if not z_end < h_lift:                                      # min(h_lift, .)
+                    z_end = h_lift
             t_end = (z_end - z) / vz
             if t_end <= left:
                 nx, ny = x + ux * vh * t_end, y + uy * vh * t_end
-                done = z_end >= self.h_lift - _EPS
                 return ('swing', nx, ny, z_end,
-                        math.hypot(target[0] - nx, target[1] - ny) if done else -1.0,
+                        math.hypot(tx - nx, ty - ny) if z_end >= top else -1.0,
                         left - t_end)
             return 'swing', x + ux * vh * left, y + uy * vh * left, z + vz * left, -1.0, 0.0
-        run = min(self.run, 0.5 * max(peak, 0.0))            # descent_run, inline
-        if rem > run + _EPS and z >= self.h_lift - _EPS:      # step 3
-            t = min((rem - run) / self.speed, left)
-            step = self.speed * t
-            return 'swing', x + ux * step, y + uy * step, self.h_lift, peak, left - t
-        d3 = math.hypot(rem, z - self.h_clear)                # step 4
-        need = d3 / self.speed
+        half = 0.5 * (0.0 if 0.0 > peak else peak)           # descent_run, inline
+        run = half if half < run_a else run_a
+        if rem > run + _EPS and z >= top:                     # step 3
+            t = (rem - run) / speed
+            if left < t:                                     # min(t, left)
+                t = left
+            step = speed * t
+            return 'swing', x + ux * step, y + uy * step, h_lift, peak, left - t
+        d3 = math.hypot(rem, z - h_clear)                     # step 4
+        need = d3 / speed
         if need <= left:
-            return 'place', target[0], target[1], self.h_clear, peak, left - need
-        f = self.speed * left / d3
-        return 'swing', x + ex * f, y + ey * f, z + (self.h_clear - z) * f, peak, 0.0
+            return 'place', tx, ty, h_clear, peak, left - need
+        f = speed * left / d3
+        return 'swing', x + ex * f, y + ey * f, z + (h_clear - z) * f, peak, 0.0

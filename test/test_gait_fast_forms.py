@@ -25,7 +25,10 @@ from __future__ import annotations
 import math
 
 from hypothesis import given, HealthCheck, settings, strategies as st
+from reference_blended import (ref_advance, ref_air_time, ref_full_time, ref_remaining_time,
+                               ref_velocity)
 
+from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import ChariotConfig
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
 from chariot_gait.velocity_aware import (foot_margin, MARGIN_SAMPLES, path_keeps_floor,
@@ -75,3 +78,73 @@ def test_path_keeps_floor_is_path_margin(cfg: ChariotConfig, leg: int, v: float,
               margin + offset, *ends, -math.inf, math.inf]
     for floor in floors:
         assert path_keeps_floor(traj, floor, terms) is (margin >= floor), floor
+
+
+def _bits(values: object) -> object:
+    """Every float as its exact bits (tells -0.0 from 0.0), for tuples of them too."""
+    if isinstance(values, float):
+        return values.hex()
+    if isinstance(values, tuple):
+        return tuple(_bits(v) for v in values)
+    return values
+
+
+@st.composite
+def blended_paths(draw: st.DrawFn) -> BlendedPath:
+    """Draw a blended swing of any valid shape (config/chariot3.yaml's among them)."""
+    if draw(st.booleans()):
+        return BlendedPath(h_lift=0.15, h_clear=0.03, run=0.25, v_up=0.5, v_down=0.5, speed=0.5)
+    h_lift = draw(st.floats(min_value=0.02, max_value=0.4))
+    h_clear = h_lift * draw(st.floats(min_value=0.05, max_value=0.95))
+    v_up, v_r, v_down = (draw(st.floats(min_value=0.05, max_value=2.0)) for _ in range(3))
+    return BlendedPath(h_lift=h_lift, h_clear=h_clear,
+                       run=draw(st.floats(min_value=0.005, max_value=0.6)), v_up=v_up,
+                       v_down=v_down, speed=max(v_up, v_r, v_down))
+
+
+@st.composite
+def swing_states(draw: st.DrawFn, path: BlendedPath) -> tuple[float, float, float]:
+    """Draw (rem, z, peak) anywhere in a swing, on its events' edges too."""
+    rem = draw(st.one_of(st.floats(min_value=0.0, max_value=1.5),
+                         st.sampled_from([0.0, path.run, 2.0 * path.run, 1e-12])))
+    z = draw(st.one_of(st.floats(min_value=-0.01, max_value=path.h_lift + 0.01),
+                       st.sampled_from([0.0, path.h_clear, path.h_lift, path.h_lift - 1e-9,
+                                        path.h_lift - 2e-9, path.h_clear + 1e-9])))
+    peak = draw(st.one_of(st.just(-1.0), st.floats(min_value=0.0, max_value=1.5),
+                          st.sampled_from([0.0, rem, path.run, 2.0 * path.run])))
+    return rem, z, peak
+
+
+@FAST
+@given(data=st.data())
+def test_blended_timing_is_the_reference(data: st.DataObject) -> None:
+    """air_time, full_time and remaining_time return the reference's floats, bit for bit."""
+    path = data.draw(blended_paths())
+    rem, z, peak = data.draw(swing_states(path))
+    high = max(z, path.h_clear)
+    assert _bits(path.air_time(rem, high, peak)) == _bits(ref_air_time(path, rem, high, peak))
+    assert _bits(path.full_time(rem)) == _bits(ref_full_time(path, rem))
+    for phase in ('lift', 'swing', 'place'):
+        assert _bits(path.remaining_time(phase, z, rem, peak)) == _bits(
+            ref_remaining_time(path, phase, z, rem, peak)), phase
+
+
+@FAST
+@given(data=st.data(), heading=st.floats(min_value=-math.pi, max_value=math.pi),
+       dt=st.sampled_from([0.03, 0.001, 0.5]))
+def test_blended_path_is_the_reference(data: st.DataObject, heading: float, dt: float) -> None:
+    """BlendedPath.velocity and advance (its event pieces) give the reference's floats."""
+    path = data.draw(blended_paths())
+    rem, z, peak = data.draw(swing_states(path))
+    x, y = 0.3, -0.2
+    target = (x + rem * math.cos(heading), y + rem * math.sin(heading))
+    for phase in ('lift', 'swing', 'place'):
+        assert _bits(path.velocity(phase, x, y, z, peak, target)) == _bits(
+            ref_velocity(path, phase, x, y, z, peak, target)), phase
+        state = (phase, x, y, max(z, 0.0), peak)
+        for _ in range(200):          # a whole swing, cycle by cycle
+            got = path.advance(*state, target, dt)
+            assert _bits(got) == _bits(ref_advance(path, *state, target, dt)), (phase, state)
+            if got[0] == 'support':
+                break
+            state = got[:5]
