@@ -628,10 +628,10 @@ class FreeGait:
             partner_swing = (t_r_complete('lift', 0.0, dist, swing, params.t_cr)
                              if self._blended is None else
                              self._blended.full_time(dist) + params.t_cr)
-            bound = velocity_aware.early_landing_bound(
-                partner.remaining(), partner_speed, place, here.l_max - here.l,
-                here.speed * cycle.magnitude, partner_swing, params.t_cr)
-            if bound > needed and self._keeps_margin(swing_i, here):
+            # velocity_aware.early_landing_bound is min(k_1, k_2) > needed, and k_1 > needed
+            # (the same expression, above): k_2 alone decides
+            if speed_scale_limit(here.l_max - here.l, here.speed * cycle.magnitude,
+                                 partner_swing) > needed and self._keeps_margin(swing_i, here):
                 leg.phase = Phase.PLACE
                 changed = True
         return min(self._limit(cycle), 1.0) if changed else scale

@@ -56,21 +56,54 @@ def convex_hull(points: Iterable[Point]) -> list[Point]:
 
 
 def stability_margin(support: Sequence[Point], cog: Point) -> float:
-    """Signed distance [m] from ``cog`` to the nearest edge of the hull of ``support``."""
-    hull = convex_hull(support)
-    if len(hull) < 3:
+    """
+    Signed distance [m] from ``cog`` to the nearest edge of the hull of ``support``.
+
+    :func:`convex_hull`'s lower and upper chains, built as it builds them (each chain's loop
+    written out: the gait asks every cycle), give its edges in its order, the lower chain
+    left to right and then the upper one back, so the margin is taken over them without the
+    hull's list (``test_gait_fast_forms`` checks it against the hull's edges).
+    """
+    pts = sorted(support)
+    if len(pts) <= 2:
         return -math.inf
+    lower = [pts[0], pts[1]]         # keep only left turns
+    pop, push = lower.pop, lower.append
+    for p in pts[2:]:
+        px, py = p
+        while True:
+            (ox, oy), (ax, ay) = lower[-2], lower[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
+                break
+            pop()
+            if len(lower) < 2:
+                break
+        push(p)
+    upper = [pts[-1], pts[-2]]
+    pop, push = upper.pop, upper.append
+    for p in pts[-3::-1]:
+        px, py = p
+        while True:
+            (ox, oy), (ax, ay) = upper[-2], upper[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
+                break
+            pop()
+            if len(upper) < 2:
+                break
+        push(p)
+    if len(lower) + len(upper) < 5:  # a hull of fewer than 3 points (each chain ends where
+        return -math.inf             # the other starts)
     margin = math.inf
     cx, cy = cog
     hypot = math.hypot
-    ax, ay = hull[0]
-    hull.append(hull[0])
-    for bx, by in hull[1:]:  # edges hull[0] -> hull[1], ..., hull[-1] -> hull[0], in order
-        # left of a counter-clockwise edge is inside: positive distance
-        dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / hypot(bx - ax, by - ay)
-        if dist < margin:    # min(margin, dist)
-            margin = dist
-        ax, ay = bx, by
+    ax, ay = lower[0]
+    for chain in (lower, upper):     # edges hull[0] -> hull[1], ..., hull[-1] -> hull[0]
+        for bx, by in chain[1:]:
+            # left of a counter-clockwise edge is inside: positive distance
+            dist = ((bx - ax) * (cy - ay) - (by - ay) * (cx - ax)) / hypot(bx - ax, by - ay)
+            if dist < margin:        # min(margin, dist)
+                margin = dist
+            ax, ay = bx, by
     return margin
 
 

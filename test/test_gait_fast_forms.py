@@ -30,6 +30,7 @@ from reference_blended import (ref_advance, ref_air_time, ref_full_time, ref_rem
 
 from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import ChariotConfig
+from chariot_gait.stability import convex_hull, stability_margin
 from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
 from chariot_gait.velocity_aware import (foot_margin, MARGIN_SAMPLES, path_keeps_floor,
                                          path_margin, support_of, wheel_terms)
@@ -148,3 +149,34 @@ def test_blended_path_is_the_reference(data: st.DataObject, heading: float, dt: 
             if got[0] == 'support':
                 break
             state = got[:5]
+
+
+def _hull_margin(support: list[tuple[float, float]], cog: tuple[float, float]) -> float:
+    """Return the margin as defined: the least signed distance to convex_hull's edges."""
+    hull = convex_hull(support)
+    if len(hull) < 3:
+        return -math.inf
+    margin = math.inf
+    for (ax, ay), (bx, by) in zip(hull, hull[1:] + hull[:1], strict=True):
+        dist = (((bx - ax) * (cog[1] - ay) - (by - ay) * (cog[0] - ax))
+                / math.hypot(bx - ax, by - ay))
+        if dist < margin:
+            margin = dist
+    return margin
+
+
+COORD = st.one_of(st.floats(min_value=-1.0, max_value=1.0, allow_nan=False),
+                  st.sampled_from([0.0, 0.29, -0.29, 0.5, -0.5]))
+
+
+@FAST
+@given(feet=st.lists(st.tuples(COORD, COORD), max_size=6), repeat=st.booleans(),
+       cog=st.tuples(COORD, COORD))
+def test_stability_margin_is_the_hull_margin(feet: list[tuple[float, float]], repeat: bool,
+                                             cog: tuple[float, float]) -> None:
+    """stability_margin equals the margin over convex_hull's edges bit for bit, any points."""
+    support = [(0.0, 0.29), (0.0, -0.29), *feet]
+    if repeat and feet:
+        support.append(feet[0])        # a repeated point, and collinear ones from the grid
+    assert _bits(stability_margin(support, cog)) == _bits(_hull_margin(support, cog))
+    assert _bits(stability_margin(feet, cog)) == _bits(_hull_margin(feet, cog))
