@@ -116,7 +116,7 @@ def path_margin(traj: Trajectory, support: Support) -> float:
                for k in range(MARGIN_SAMPLES + 1))
 
 
-WheelTerms = tuple[tuple[float, float, float, float], ...]
+WheelTerms = tuple[tuple[float, float, float, float], tuple[float, float, float, float]]
 # (VA-5) sample order of path_keeps_floor: both ends first (on the sweep's joystick family the
 # least d(p) of a path lies at Q or R), then the points between them
 _MARGIN_ORDER = (0, MARGIN_SAMPLES, *range(1, MARGIN_SAMPLES))
@@ -124,8 +124,11 @@ _MARGIN_ORDER = (0, MARGIN_SAMPLES, *range(1, MARGIN_SAMPLES))
 
 def wheel_terms(support: Support) -> WheelTerms:
     """Return the constants of :func:`foot_margin` per wheel: (wx, wy, cy - wy, cx - wx)."""
+    if len(support.wheels) != 2:
+        raise ValueError(f'(VA-5) needs the two wheel contacts, got {len(support.wheels)}')
     cx, cy = support.cog
-    return tuple((wx, wy, cy - wy, cx - wx) for wx, wy in support.wheels)
+    (w0x, w0y), (w1x, w1y) = support.wheels
+    return (w0x, w0y, cy - w0y, cx - w0x), (w1x, w1y, cy - w1y, cx - w1x)
 
 
 def path_keeps_floor(traj: Trajectory, floor: float, terms: WheelTerms) -> bool:
@@ -135,13 +138,14 @@ def path_keeps_floor(traj: Trajectory, floor: float, terms: WheelTerms) -> bool:
     The least of the finite samples d(x(l_max k / MARGIN_SAMPLES)) is at least ``floor`` iff
     none is below it, so the samples are taken in ``_MARGIN_ORDER`` (ends first) and the
     answer is False at the first below ``floor``; each sample is ``Trajectory.point_at`` and
-    :func:`foot_margin` inline, the same operations in the same order
-    (``test_path_keeps_floor_is_path_margin``).
+    :func:`foot_margin` inline (its loop over the two wheels written out), the same
+    operations in the same order (``test_path_keeps_floor_is_path_margin``).
     """
     (px, py, turning, ox, oy, rho, alpha0, sense, _, u_q, _, scale, _, l_max) = traj
     if not l_max > 0.0:                  # not traj.inside: path_margin is -inf
         return -math.inf >= floor
     cos, sin, hypot = math.cos, math.sin, math.hypot
+    (w0x, w0y, g0y, g0x), (w1x, w1y, g1y, g1x) = terms
     for k in _MARGIN_ORDER:
         length = l_max * k / MARGIN_SAMPLES
         u = u_q + length / scale if scale > 0.0 else 0.0
@@ -150,16 +154,20 @@ def path_keeps_floor(traj: Trajectory, floor: float, terms: WheelTerms) -> bool:
             x, y = ox + rho * cos(a), oy + rho * sin(a)
         else:
             x, y = px + sense * u, py
-        least = math.inf
-        for wx, wy, gy, gx in terms:
-            dx, dy = x - wx, y - wy
+        dx, dy = x - w0x, y - w0y
+        norm = hypot(dx, dy)
+        if norm == 0.0:                  # a foot on a wheel: d = 0
+            least = 0.0
+        else:
+            least = abs(dx * g0y - dy * g0x) / norm       # min(inf, d) is d
+            dx, dy = x - w1x, y - w1y
             norm = hypot(dx, dy)
             if norm == 0.0:
                 least = 0.0
-                break
-            d = abs(dx * gy - dy * gx) / norm
-            if d < least:                # min(least, d)
-                least = d
+            else:
+                d = abs(dx * g1y - dy * g1x) / norm
+                if d < least:            # min(least, d)
+                    least = d
         if least < floor:
             return False
     return True
