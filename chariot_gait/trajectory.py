@@ -265,9 +265,9 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
     Return rho, alpha0, u_q, u_r of the circle about O = (0, oy) through (x, y) (None: at O).
 
     The crossings of the circle (O, rho) with the workspace's border lines, downstream of
-    alpha0, are u = (sense * (angle about O - alpha0)) mod 2 pi, kept sorted and unique inside
-    (EPS, 2 pi - EPS); the piece is followed from u = 0 across them, forward and then (unless
-    the whole circle is inside) backward, while the middle of each arc stays inside.  One
+    alpha0, are u = (sense * (angle about O - alpha0)) mod 2 pi, sorted, inside (EPS, 2 pi -
+    EPS) and each walked once; the piece is followed from u = 0 across them, forward and then
+    (unless the whole circle is inside) backward, while the middle of each arc stays inside.  One
     function with the loops over the two radii and the two lines unrolled and both walks
     inline (the same test in each): it runs several times per gait cycle.  Each walk tests
     the line sides before the radius; either failing ends it, so the order does not change
@@ -316,14 +316,18 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
         push((sense * (atan2(by + t * uy1, bx + t * ux1) - alpha0)) % TWO_PI)
         t = -half_b - root
         push((sense * (atan2(by + t * uy1, bx + t * ux1) - alpha0)) % TWO_PI)
-    # sorted and unique, inside (EPS, 2 pi - EPS): the sort leaves those outside at the ends
-    cross = sorted(set(turns))
-    cross = cross[bisect_right(cross, _EPS_PARAM):bisect_left(cross, _U_HIGH)]
+    # sorted, inside (EPS, 2 pi - EPS): the sort leaves those outside at the ends.  Unique
+    # as well (the reference walks a set): each walk skips a crossing equal to the one before
+    # it, which costs less than building the set
+    turns.sort()
+    cross = turns[bisect_right(turns, _EPS_PARAM):bisect_left(turns, _U_HIGH)]
     cos, sin, hypot = _cos, _sin, _hypot
     sure_in, sure_out = _SURE_IN, -_SURE_OUT
     cross.append(TWO_PI)                 # forward: the crossings, then 2 pi
     prev = 0.0
     for u in cross:
+        if u == prev:                    # a repeated crossing (prev is the one before it)
+            continue
         a = alpha0 + sense * (0.5 * (prev + u))
         dx = rho * cos(a) - base_x           # Workspace.contains at the arc's middle, inline
         dy = oy + rho * sin(a) - base_y
@@ -346,9 +350,12 @@ def _circle_piece(b: Border, oy: float, sense: float, x: float,
     cross[-1] = 0.0                      # backward: -2 pi + u of the crossings, then -2 pi
     cross.reverse()
     cross.append(cross.pop(0))
-    prev = 0.0
-    for u in cross:
-        u = _MINUS_TWO_PI + u
+    prev, last = 0.0, TWO_PI             # last: the crossing before (2 pi: none is)
+    for c in cross:
+        if c == last:                    # repeated: compared before the shift, as the set
+            continue
+        last = c
+        u = _MINUS_TWO_PI + c
         a = alpha0 + sense * (0.5 * (prev + u))
         dx = rho * cos(a) - base_x
         dy = oy + rho * sin(a) - base_y

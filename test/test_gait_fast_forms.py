@@ -22,16 +22,19 @@ answers must be equal bit for bit.  test_gait_golden.py pins the gait's outputs 
 
 from __future__ import annotations
 
+import itertools
 import math
 
 from hypothesis import given, HealthCheck, settings, strategies as st
 from reference_blended import (ref_advance, ref_air_time, ref_full_time, ref_remaining_time,
                                ref_velocity)
+from reference_trajectory import _ref_circle_crossings, reference_trajectory
 
 from chariot_gait.blended_swing import BlendedPath
 from chariot_gait.config import ChariotConfig
 from chariot_gait.stability import convex_hull, stability_margin
-from chariot_gait.trajectory import Direction, landing_point, momentary_trajectory
+from chariot_gait.trajectory import (_EPS_PARAM, Direction, landing_point, momentary_trajectory,
+                                     TWO_PI)
 from chariot_gait.velocity_aware import (foot_margin, MARGIN_SAMPLES, path_keeps_floor,
                                          path_margin, support_of, wheel_terms)
 
@@ -180,3 +183,37 @@ def test_stability_margin_is_the_hull_margin(feet: list[tuple[float, float]], re
         support.append(feet[0])        # a repeated point, and collinear ones from the grid
     assert _bits(stability_margin(support, cog)) == _bits(_hull_margin(support, cog))
     assert _bits(stability_margin(feet, cog)) == _bits(_hull_margin(feet, cog))
+
+
+def test_repeated_crossings_equal_the_reference(cfg: ChariotConfig) -> None:
+    """
+    Circles a few ulps from tangent to a border arc: every field as the reference's.
+
+    There acos clamps to 0 and a crossing comes twice (the reference walks a set, the fast
+    walk skips a crossing equal to the one before); the grid makes sure such cases occur.
+    """
+    repeated = 0
+    for leg in cfg.robot.legs:
+        ws = leg.workspace
+        for centre, turn in itertools.product((-2.0, -0.5, 0.0, 0.3, 1.5, 3.0), (1.0, -1.0)):
+            direction = Direction.of(centre * turn, turn)
+            oy = direction.v / direction.omega             # the centre border_trajectory uses
+            sense = -1.0 if direction.omega > 0.0 else 1.0
+            d = math.hypot(ws.base_x, ws.base_y - oy)
+            for tangent, steps, k in itertools.product(
+                    (d + ws.r_min, abs(d - ws.r_min), d + ws.r_max, abs(d - ws.r_max)),
+                    range(-3, 4), range(6)):
+                rho = tangent
+                for _ in range(abs(steps)):
+                    rho = math.nextafter(rho, math.copysign(math.inf, steps))
+                angle = -math.pi + k * math.tau / 6 + 0.1
+                x, y = rho * math.cos(angle), oy + rho * math.sin(angle)
+                alpha0 = math.atan2(y - oy, x)
+                turns = [(sense * (a - alpha0)) % TWO_PI for a in
+                         _ref_circle_crossings(ws, 0.0, oy, math.hypot(x, y - oy))]
+                turns = [u for u in turns if _EPS_PARAM < u < TWO_PI - _EPS_PARAM]
+                repeated += len(set(turns)) < len(turns)
+                got = momentary_trajectory(ws, direction, x, y)
+                want = reference_trajectory(ws, direction, x, y)
+                assert _bits(tuple(got)) == _bits(tuple(want)), (leg.name, x, y)
+    assert repeated > 100
