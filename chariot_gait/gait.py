@@ -38,7 +38,11 @@ and the guard (``Trajectory.time_to_limit``, ``point_at``, :mod:`chariot_gait.ti
 :mod:`chariot_gait.restriction`, which stay the reference definitions) with the same
 operations in the same order, each support leg's l_max - l and unit-speed t_m are computed
 once per step (``LegState.ahead``, ``t_unit``), and outputs are built without NamedTuple
-frames; ``test/test_gait_golden.py`` pins every output bit for bit.
+frames; ``test/test_gait_golden.py`` pins every output bit for bit.  (VA-6) holds its margin
+floors per (leg, direction bin) and asks :func:`chariot_gait.velocity_aware.path_keeps_floor`
+(ends first, stopping at the first sample below the floor) instead of ``keeps_margin``, and
+decides on k_2 once k_1 has passed; ``test/test_gait_fast_forms.py`` checks each fast form
+against its reference definition.
 """
 
 from __future__ import annotations
