@@ -39,6 +39,7 @@ from chariot_sim.scenario import main as scenario_main
 from chariot_sim.sweep_families import commands
 
 DT = 0.03
+REPEATS = 3          # timed runs of the joystick family per rule
 
 
 def percentiles(samples: list[float]) -> tuple[float, float, float]:
@@ -126,15 +127,24 @@ def main() -> None:
     print(f'free_va landing tables: {bins} direction bins x {len(cfg.robot.legs)} legs '
           f'tabulated in {time.perf_counter() - start:.2f} s at start-up (once per process)')
     for gait_name in ('free', 'free_va'):
-        ref = percentiles(time_reference(20000))
-        samples = time_steps(gait_name, family.__getitem__, len(family))
-        med, p99, worst = percentiles(samples[200:])
-        print(f'gait step [{gait_name}, chariot-sweep joystick family]: median '
-              f'{med * 1e6:.1f} us, '
-              f'p99 {p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us over {len(samples) - 200} '
-              f'steps (target p99 <= 100 us); reference median {ref[0] * 1e6:.1f} / p99 '
-              f'{ref[1] * 1e6:.1f} us: median / reference median = {med / ref[0]:.2f}, '
-              f'p99 / reference p99 = {p99 / ref[1]:.1f}')
+        rows = []
+        for _ in range(REPEATS):     # the machine's stalls differ run to run: the median run
+            ref = percentiles(time_reference(20000))
+            med, p99, worst = percentiles(time_steps(gait_name, family.__getitem__,
+                                                     len(family))[200:])
+            rows.append((p99, med, worst, ref))
+        for p99, med, worst, ref in sorted(rows):
+            print(f'gait step [{gait_name}, chariot-sweep joystick family]: median '
+                  f'{med * 1e6:.1f} us, '
+                  f'p99 {p99 * 1e6:.1f} us, max {worst * 1e6:.1f} us over {len(family) - 200} '
+                  f'steps (target p99 <= 100 us); reference median {ref[0] * 1e6:.1f} / p99 '
+                  f'{ref[1] * 1e6:.1f} us: median / reference median = {med / ref[0]:.2f}, '
+                  f'p99 / reference p99 = {p99 / ref[1]:.1f}')
+        p99, med, _, ref = sorted(rows)[len(rows) // 2]
+        print(f'gait step [{gait_name}, chariot-sweep joystick family], median of {REPEATS} '
+              f'runs: median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us (target p99 <= 100 us: '
+              f'{"met" if p99 <= 100e-6 else "NOT met"}), {med / ref[0]:.2f} / '
+              f'{p99 / ref[1]:.1f} references')
     runs, totals = [], []
     with tempfile.TemporaryDirectory() as out:
         for _ in range(5):
