@@ -41,7 +41,7 @@ from chariot_hw.joints import Joint
 from chariot_hw.safe_state import HoldPlan, SafeKind
 from chariot_model.feet import ik_point_at
 from chariot_model.geometry import RobotGeometry
-from chariot_model.joint_control import JointCommand, JointGains, leg_reference, pd_torque
+from chariot_model.joint_control import JointGains, pd_joints
 from chariot_model.kinematics import IKResult, LegKinematics
 from chariot_model.motion_limits import (clamp_rates, govern_joints, MotionLimits,
                                          SpeedGovernor, track_joints)
@@ -83,6 +83,13 @@ class ControlLaw:
                 self._speed[j] = self.limits.joint_speed[k]
                 self._accel[j] = self.limits.joint_accel[k]
         self._goal, self._goal_rate = [0.0] * count, [0.0] * count    # scratch, per cycle
+        # the PD gains and torque limits of the legs, flat per joint index (joint_control)
+        self._kp, self._kd, self._tau_legs = [0.0] * count, [0.0] * count, [0.0] * count
+        for idx in self.leg_joints:
+            for k, j in enumerate(idx):
+                self._kp[j], self._kd[j] = self.gains.kp[k], self.gains.kd[k]
+                self._tau_legs[j] = self.gains.tau_max[k]
+        self._qd: list[float] | None = None         # this cycle's measured speeds (active)
         # the last extrapolated IK point of each leg and its IK (the same point: no new IK)
         self._last_ik: list[tuple[tuple[float, float, float], IKResult] | None] = \
             [None] * len(self._legs)
@@ -149,53 +156,76 @@ class ControlLaw:
         out = [0.0] * n
         self._govern = True
         q = [joint.q for joint in joints]
-        qd = [joint.qd for joint in joints]
+        qd = self._qd = [joint.qd for joint in joints]     # governed() reads them too
         if self.ref is None:               # blend from the measured pose, at rest
             self.ref = list(q)
             self.ref_rate = [0.0] * n
         ref, ref_rate = self.ref, self.ref_rate
         goal, goal_rate = self._goal, self._goal_rate
+        legs = self._leg_order
         recovering = self._recovering
-        speeds = self._recovery_speeds if recovering else self.limits.joint_speed
-        sa, sb, sc = speeds
-        gains, robot = self.gains, self.robot
-        for i, (kin, a, b, c) in enumerate(self._legs):
-            if targets is None:            # hold: the references are their own goals
-                goal[a], goal[b], goal[c] = ref[a], ref[b], ref[c]
-                goal_rate[a] = goal_rate[b] = goal_rate[c] = 0.0
-                continue
-            leg = targets.legs[i]
-            velocity, own = (leg.vx, leg.vy, leg.vz), targets.points[i]
-            if velocity == _ZERO:          # standing: extrapolating gives the own point
-                point, ik = own, targets.ik[i]
-            else:
-                point = ik_point_at(leg, now - targets.t, robot)
-                ik = targets.ik[i] if point == own else self._ik_at(i, kin, point)
-            ik, rates = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
-            ra, rb, rc = rates
-            if not (-sa <= ra <= sa and -sb <= rb <= sb and -sc <= rc <= sc):
-                ra, rb, rc = clamp_rates(rates, speeds)    # (it keeps rates within as they are)
-            goal[a], goal[b], goal[c] = ik.q
-            goal_rate[a], goal_rate[b], goal_rate[c] = ra, rb, rc
+        if targets is None:                # hold: the references are their own goals
+            for j in legs:
+                goal[j] = ref[j]
+                goal_rate[j] = 0.0
+        else:
+            self._goals(targets, q, now,
+                        self._recovery_speeds if recovering else self.limits.joint_speed)
         if track_joints(ref, ref_rate, goal, goal_rate,
                         self._recovery_speed if recovering else self._speed, self._accel,
-                        self.config.control_period, self._leg_order):
+                        self.config.control_period, legs):
             self.counters.joint_slew_limited += 1
         elif targets is not None:
             self._recovering = False        # on target: the blend is over
-        for _, a, b, c in self._legs:
-            command = JointCommand((ref[a], ref[b], ref[c]),
-                                   (ref_rate[a], ref_rate[b], ref_rate[c]))
-            out[a], out[b], out[c] = pd_torque(gains, command, (q[a], q[b], q[c]),
-                                               (qd[a], qd[b], qd[c]))
+        pd_joints(out, self._kp, self._kd, self._tau_legs, ref, ref_rate, q, qd, legs)
         v, omega = (wheels.v, wheels.omega) if wheels is not None else (0.0, 0.0)
         kp = self.config.wheel_kp
-        for j, rate in zip(self.wheel_joints, wheel_rates(robot, v, omega), strict=True):
+        for j, rate in zip(self.wheel_joints, wheel_rates(self.robot, v, omega), strict=True):
             out[j] = kp * (rate - qd[j])
         return out
 
-    def _ik_at(self, leg: int, kin: LegKinematics, point: tuple[float, float, float]) -> IKResult:
-        """Return the IK of an extrapolated ``point`` (that of last cycle if the same point)."""
+    def _goals(self, targets: TargetSet, q: Sequence[float], now: float,
+               speeds: tuple[float, float, float]) -> None:
+        """
+        Set the joint goals and their rates of every leg from its target, at time ``now``.
+
+        Per leg: the IK of the target's point (advanced by its velocity since it arrived,
+        :func:`chariot_model.feet.ik_point_at`) and the joint rates of its velocity at the
+        measured pose ``q`` (:func:`chariot_model.joint_control.leg_reference`'s rule),
+        clamped to ``speeds``.
+        """
+        goal, goal_rate = self._goal, self._goal_rate
+        sa, sb, sc = speeds
+        age, robot = now - targets.t, self.robot
+        feedforward = self.gains.velocity_feedforward
+        velocities, points, ik_at = targets.velocities, targets.points, self._ik_at
+        for i, (kin, a, b, c) in enumerate(self._legs):
+            velocity = velocities[i]
+            if velocity == _ZERO:          # standing: extrapolating gives the own point
+                ik = ik_at(i, kin, points[i], targets)
+                ra = rb = rc = 0.0
+            else:
+                ik = ik_at(i, kin, ik_point_at(targets.legs[i], age, robot), targets)
+                if feedforward and ik.reachable:
+                    ra, rb, rc = rates = kin.joint_velocities((q[a], q[b], q[c]), velocity)
+                    if not (-sa <= ra <= sa and -sb <= rb <= sb and -sc <= rc <= sc):
+                        ra, rb, rc = clamp_rates(rates, speeds)    # (it keeps rates within)
+                else:
+                    ra = rb = rc = 0.0
+            goal[a], goal[b], goal[c] = ik.q
+            goal_rate[a], goal_rate[b], goal_rate[c] = ra, rb, rc
+
+    def _ik_at(self, leg: int, kin: LegKinematics, point: tuple[float, float, float],
+               targets: TargetSet) -> IKResult:
+        """
+        Return the IK of ``point`` for ``leg``: cached when it is the target's own point.
+
+        The IK computed on arrival (:attr:`TargetSet.ik`) when the point is the target's own,
+        that of last cycle when it is the same extrapolated point (the age clipped), else
+        computed now.
+        """
+        if point == targets.points[leg]:
+            return targets.ik[leg]
         last = self._last_ik[leg]
         if last is not None and last[0] == point:    # the age clipped: the same point
             return last[1]
@@ -235,7 +265,8 @@ class ControlLaw:
         remembered every cycle.
         """
         legs = self._leg_order
-        qd = [joint.qd for joint in joints]
+        qd = self._qd if self._qd is not None else [joint.qd for joint in joints]
+        self._qd = None
         if self._govern:
             if not self._governed_speeds:          # the first call: the kinds never change
                 f = self.config.recovery_governor_speed
@@ -251,9 +282,7 @@ class ControlLaw:
                 for j in legs:
                     tau, limit = torques[j], tau_max[joints[j].kind]
                     torques[j] = -limit if tau < -limit else (limit if tau > limit else tau)
-        before = self._qd_before
-        for j in legs:
-            before[j] = qd[j]
+        self._qd_before = qd           # a list of this cycle's, never changed after
         self._govern = False
 
     def clamp(self, torques: list[float], joints: Sequence[Joint]) -> list[float]:

@@ -26,7 +26,7 @@ message never refreshes the targets, so the target watchdog sees it as missing.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 import enum
 import math
 
@@ -53,13 +53,21 @@ class TargetSet:
     ``points`` are, per leg, the target's own point for the IK (its sphere centre,
     :func:`chariot_model.feet.ik_point`) and ``ik`` caches their inverse kinematics, computed
     once on arrival: the cycle steers to exactly that point while the target is not
-    extrapolated (zero velocity, or age 0).
+    extrapolated (zero velocity, or age 0).  ``velocities`` are the legs' (vx, vy, vz),
+    derived once here for the cycles that extrapolate them.
     """
 
     t: float
     legs: tuple[FootTarget, ...]
     ik: tuple[IKResult, ...]
     points: tuple[tuple[float, float, float], ...]
+    velocities: tuple[tuple[float, float, float], ...] = field(init=False, repr=False,
+                                                               compare=False)
+
+    def __post_init__(self) -> None:
+        """Derive :attr:`velocities` from the targets (frozen: set once, here)."""
+        object.__setattr__(self, 'velocities',
+                           tuple((leg.vx, leg.vy, leg.vz) for leg in self.legs))
 
 
 @dataclass(frozen=True)

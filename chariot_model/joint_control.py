@@ -32,7 +32,7 @@ the torque limits are the robot's (``robot.joint_torque_max``).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 import math
 from typing import NamedTuple
@@ -86,6 +86,24 @@ def pd_torque(gains: JointGains, command: JointCommand, q: Sequence[float],
             -limit[2] <= t2 <= limit[2]:
         return (t0, t1, t2)            # within the limits: what _clip returns, without calls
     return (_clip(t0, limit[0]), _clip(t1, limit[1]), _clip(t2, limit[2]))
+
+
+def pd_joints(out: list[float], kp: Sequence[float], kd: Sequence[float],
+              tau_max: Sequence[float], q_ref: Sequence[float], qd_ref: Sequence[float],
+              q: Sequence[float], qd: Sequence[float], joints: Iterable[int]) -> None:
+    """
+    :func:`pd_torque` without feed-forward, in place, for the entries ``joints`` of flat lists.
+
+    The control loops' form (every leg joint of the bridge in one pass, no
+    :class:`JointCommand` built): ``out[j]`` becomes the clipped PD torque of joint ``j``
+    from its gains ``kp[j]``, ``kd[j]`` and limit ``tau_max[j]``; the other entries are not
+    read or written.  The same floats as :func:`pd_torque` with a zero ``tau_ff`` (its
+    ``+ 0.0`` kept: it turns a -0.0 sum into 0.0).
+    """
+    for j in joints:
+        t = kp[j] * (q_ref[j] - q[j]) + kd[j] * (qd_ref[j] - qd[j]) + 0.0
+        limit = tau_max[j]
+        out[j] = t if -limit <= t <= limit else _clip(t, limit)
 
 
 def _clip(tau: float, limit: float) -> float:

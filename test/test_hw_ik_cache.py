@@ -139,16 +139,13 @@ def test_frames_identical_with_and_without_the_cache(monkeypatch: pytest.MonkeyP
         near = just_outside(rig)
         return lambda k: (near, [(0.1, 0.0, 0.0)] * 4) if k % 6 == 0 else None
 
-    leg_reference = control_law.leg_reference
-
-    def uncached(kin: LegKinematics, gains: Any, q: Any, target: Any,
-                 velocity: Any = (0.0, 0.0, 0.0), ik: Any = None) -> Any:
-        return leg_reference(kin, gains, q, target, velocity)    # the cached IK dropped
+    def uncached(law: Any, leg: int, kin: LegKinematics, point: Any, targets: Any) -> Any:
+        return kin.inverse(*point)    # the cached IKs dropped
 
     frames = []
     for cached in (True, False):
         if not cached:   # every cycle computes its own IK, as before the cache
-            monkeypatch.setattr(control_law, 'leg_reference', uncached)
+            monkeypatch.setattr(control_law.ControlLaw, '_ik_at', uncached)
         gen = active_rig()
         rig = next(gen)
         try:
