@@ -37,7 +37,7 @@ container) messages, either byte order; anything else is rejected when the layou
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 import math
 from typing import Any
@@ -150,12 +150,12 @@ class FrameLayout:
     _decode_plan: tuple[tuple[int, int, int, int, bool], ...] = field(
         init=False, repr=False, compare=False)
     _has_big: bool = field(init=False, repr=False, compare=False)
-    # the little-endian-only fast paths: (raw_min, raw_max, mask, shift) and (shift, mask) per
-    # signal, and (index, sign bit, span) per signed signal
-    _encode_fast: tuple[tuple[int, int, int, int], ...] = field(
+    # the little-endian-only fast paths, compiled from the plans (:func:`_compile_pack`,
+    # :func:`_compile_unpack`); None with a big-endian signal
+    _pack: Callable[[Sequence[int]], bytes | None] | None = field(
         init=False, repr=False, compare=False)
-    _decode_fast: tuple[tuple[int, int], ...] = field(init=False, repr=False, compare=False)
-    _signed: tuple[tuple[int, int, int], ...] = field(init=False, repr=False, compare=False)
+    _unpack: Callable[[int], tuple[int, ...]] | None = field(
+        init=False, repr=False, compare=False)
 
     @classmethod
     def from_message(cls, message: Any, order: Sequence[str]) -> FrameLayout:
@@ -184,13 +184,11 @@ class FrameLayout:
         object.__setattr__(self, '_decode_plan', tuple(
             (s.shift, s.mask, (1 << (s.length - 1)) if s.signed else 0, 1 << s.length,
              s.big_endian) for s in self.signals))
-        object.__setattr__(self, '_has_big', any(s.big_endian for s in self.signals))
-        object.__setattr__(self, '_encode_fast', tuple(
-            (s.raw_min, s.raw_max, s.mask, s.shift) for s in self.signals))
-        object.__setattr__(self, '_decode_fast', tuple((s.shift, s.mask) for s in self.signals))
-        object.__setattr__(self, '_signed', tuple(
-            (i, 1 << (s.length - 1), 1 << s.length) for i, s in enumerate(self.signals)
-            if s.signed))
+        has_big = any(s.big_endian for s in self.signals)
+        object.__setattr__(self, '_has_big', has_big)
+        object.__setattr__(self, '_pack',
+                           None if has_big else _compile_pack(self.signals, self.length))
+        object.__setattr__(self, '_unpack', None if has_big else _compile_unpack(self.signals))
 
     def encode(self, values: Sequence[int]) -> bytes:
         """
@@ -201,14 +199,10 @@ class FrameLayout:
         if len(values) != len(self.signals):
             raise EncodeError(f'{self.name}: {len(values)} values for '
                               f'{len(self.signals)} signals')
-        if not self._has_big:      # the fast path: little-endian signals, every value in range
-            little = 0
-            plan = self._encode_fast
-            for (lo, hi, mask, shift), value in zip(plan, values, strict=True):
-                if not lo <= value <= hi:
-                    return self._encode(values)
-                little |= (value & mask) << shift
-            return little.to_bytes(self.length, 'little')
+        if self._pack is not None:   # the fast path: little-endian signals, every value in range
+            packed = self._pack(values)
+            if packed is not None:
+                return packed
         return self._encode(values)
 
     def _encode(self, values: Sequence[int]) -> bytes:
@@ -232,13 +226,13 @@ class FrameLayout:
         """Unpack the raw signal values (the layout's order) of a frame of ``length`` bytes."""
         if len(data) != self.length:
             raise ValueError(f'{self.name}: {len(data)} bytes instead of {self.length}')
+        if self._unpack is not None:   # the fast path: little-endian signals
+            return self._unpack(int.from_bytes(data, 'little'))
+        return self._decode(data)
+
+    def _decode(self, data: bytes | bytearray) -> tuple[int, ...]:
+        """Unpack every signal by its plan, either byte order (:meth:`decode`)."""
         little = int.from_bytes(data, 'little')
-        if not self._has_big:      # the fast path: little-endian signals
-            values = [(little >> shift) & mask for shift, mask in self._decode_fast]
-            for i, sign, span in self._signed:
-                if values[i] & sign:
-                    values[i] -= span
-            return tuple(values)
         big = int.from_bytes(data, 'big')
         out = []
         for shift, mask, sign, span, is_big in self._decode_plan:
@@ -247,3 +241,53 @@ class FrameLayout:
                 value -= span
             out.append(value)
         return tuple(out)
+
+
+def _compile(source: str, name: str) -> Callable[..., Any]:
+    """Compile the generated ``source`` of function ``name`` (integer literals only)."""
+    namespace: dict[str, Any] = {}
+    exec(compile(source, f'<frame layout: {name}>', 'exec'), namespace)
+    function: Callable[..., Any] = namespace[name]
+    return function
+
+
+def _compile_pack(signals: Sequence[SignalLayout], length: int) -> Callable[..., bytes | None]:
+    """
+    Compile :meth:`FrameLayout._encode` for little-endian signals, every value in its range.
+
+    One function, as ``dataclasses`` makes its ``__init__``: the values unpacked, one chained
+    range check, the fields OR-ed into one integer (``(value & mask) << shift`` per signal,
+    the plan's arithmetic) and its bytes; None when a value is outside its raw range (the
+    plan's path then accepts a value-table entry or raises).  Generated from the layout's
+    integers alone.
+    """
+    names = [f'v{i}' for i in range(len(signals))]
+    checks = ' and '.join(f'{s.raw_min} <= {v} <= {s.raw_max}' for s, v in zip(signals, names,
+                                                                                strict=True))
+    fields = ' | '.join(f'(({v} & {s.mask}) << {s.shift})' for s, v in zip(signals, names,
+                                                                           strict=True))
+    source = (f'def pack(values):\n'
+              f'    {", ".join(names)}, = values\n'
+              f'    if {checks}:\n'
+              f'        return ({fields}).to_bytes({length}, "little")\n'
+              f'    return None\n')
+    return _compile(source, 'pack')
+
+
+def _compile_unpack(signals: Sequence[SignalLayout]) -> Callable[[int], tuple[int, ...]]:
+    """
+    Compile :meth:`FrameLayout._decode` for little-endian signals, on the frame's integer.
+
+    One tuple expression: ``(little >> shift) & mask`` per signal, and for a signed one of
+    sign bit ``b`` that value ``^ b`` then ``- b`` (the value less ``2 b`` when its sign bit is
+    set, as the plan subtracts the span; test/test_hw_layout.py checks the two agree).
+    """
+    fields = []
+    for s in signals:
+        value = f'((little >> {s.shift}) & {s.mask})'
+        if s.signed:
+            sign = 1 << (s.length - 1)
+            value = f'(({value} ^ {sign}) - {sign})'
+        fields.append(value)
+    source = f'def unpack(little):\n    return ({", ".join(fields)},)\n'
+    return _compile(source, 'unpack')

@@ -166,6 +166,46 @@ def test_mixed_byte_orders_scales_and_choices() -> None:
     decodes()
 
 
+LITTLE_DBC = """VERSION ""
+BS_:
+BU_: A
+BO_ 292 LITTLE: 5 A
+ SG_ OddSigned : 3|9@1- (2,1) [-300|300] "" A
+ SG_ Wide : 12|13@1- (1,0) [-4096|4095] "" A
+ SG_ Narrow : 25|3@1+ (1,0) [0|5] "" A
+ SG_ Mode : 28|5@1+ (1,0) [0|3] "" A
+ SG_ Tail : 33|7@1- (1,0) [-64|63] "" A
+VAL_ 292 Mode 0 "OFF" 1 "ON" 30 "SPECIAL" ;
+"""
+
+
+def compiled_layouts() -> list[tuple[Any, FrameLayout]]:
+    """The three protocol frames and a little-endian DBC of odd signed signals and choices."""
+    message = cantools.database.load_string(LITTLE_DBC, 'dbc').get_message_by_name('LITTLE')
+    little = FrameLayout.from_message(message, ('Tail', 'OddSigned', 'Mode', 'Wide', 'Narrow'))
+    return [(PROTOCOL.db.get_message_by_name(MESSAGES[kind]), PROTOCOL.layouts[kind])
+            for kind in sorted(ORDERS)] + [(message, little)]
+
+
+@pytest.mark.parametrize('which', range(4))
+@settings(max_examples=500, deadline=None)
+@given(data=st.data())
+def test_compiled_paths_equal_the_plans(which: int, data: st.DataObject) -> None:
+    """The compiled little-endian pack / unpack equal the plan loops (and cantools)."""
+    message, layout = compiled_layouts()[which]
+    assert layout._pack is not None and layout._unpack is not None    # compiled: little-endian
+    values = data.draw(raw_values(message, layout))
+    try:
+        planned: bytes | None = layout._encode(values)
+    except EncodeError:
+        planned = None
+    assert layout_encode(layout, values) == planned
+    check_encode(message, layout, values)
+    payload = data.draw(st.binary(min_size=layout.length, max_size=layout.length))
+    assert layout.decode(payload) == layout._decode(payload)
+    check_decode(message, layout, payload)
+
+
 def test_layouts_reject_what_they_do_not_compile() -> None:
     message = PROTOCOL.db.get_message_by_name('BOARD_HB')
     with pytest.raises(ValueError, match='signals'):
