@@ -258,8 +258,8 @@ class Controller:
         self.mode = Mode.DISABLED
         self.reason = 'disabled'
         self.law.stop()
-        for board, channels in self._outputs:
-            self._send(board, channels, None, enable=False)
+        self._send_all(None, False, False, off=True)
+        for board in self._boards:
             board.expect = False
         self._publish_snapshot(self.clock())
 
@@ -296,12 +296,7 @@ class Controller:
                                       clearing, self.intake.targets, self._armed_at,
                                       self.mode is Mode.ACTIVE, now, self.intake.issue,
                                       self.intake.source_fault))
-        torques = self._torques(now)
-        active = self.mode is Mode.ACTIVE
-        for board, channels in self._outputs:
-            enable = active or not board.lost
-            board.expect = self._send(board, channels, torques if enable else None, enable,
-                                      clearing)
+        self._send_all(self._torques(now), self.mode is Mode.ACTIVE, clearing)
         if clearing:
             self._clear_cycles -= 1
         self._counter = codec.next_counter(self._counter)
@@ -367,29 +362,30 @@ class Controller:
         self.health.error_this_cycle = False
         for board in self._boards:
             board.fresh = False
-        recv, frame = self.bus.recv, self._frame
+        recv, by_feedback, feedback_raw = self.bus.recv, self._by_feedback, \
+            self.protocol.feedback_raw
         for _ in range(MAX_FRAMES_PER_CYCLE):
-            msg = recv(timeout=0.0)
+            msg = recv(0.0)
             if msg is None:
                 break
-            frame(msg)
-
-    def _frame(self, msg: can.Message) -> None:
-        if msg.is_error_frame:
-            self.counters.error_frames += 1
-            self.health.error_frame(msg.arbitration_id)
-            return
-        plain = not msg.is_extended_id and not msg.is_remote_frame
-        fed = self._by_feedback.get(msg.arbitration_id)
-        if fed is not None and plain:
-            raw = self.protocol.feedback_raw(msg)
+            fed = by_feedback.get(msg.arbitration_id)
+            if fed is None or msg.is_error_frame or msg.is_extended_id or msg.is_remote_frame:
+                self._frame(msg)        # every frame but a plain feedback frame
+                continue
+            raw = feedback_raw(msg)
             if raw is None:
                 self._malformed(fed[0])
             else:
                 self._feedback(fed[0], fed[1], raw)
+
+    def _frame(self, msg: can.Message) -> None:
+        """Take a frame other than a plain feedback frame (:meth:`_read` takes those)."""
+        if msg.is_error_frame:
+            self.counters.error_frames += 1
+            self.health.error_frame(msg.arbitration_id)
             return
         board = self._by_heartbeat.get(msg.arbitration_id)
-        if board is not None and plain:
+        if board is not None and not msg.is_extended_id and not msg.is_remote_frame:
             if self.protocol.decode_heartbeat(msg) is None:
                 self._malformed(board)
             else:
@@ -417,30 +413,42 @@ class Controller:
                 self.counters.encoder_jumps += 1
                 board.fault = board.fault or f'encoder jump of {jump} counts on {joint.name}'
 
-    def _send(self, board: Board, channels: Sequence[tuple[int, Joint]],
-              torques: Sequence[float] | None, enable: bool, clear: bool = False) -> bool:
-        """Send the command frame of ``board`` (its ``channels``): ``torques[j]`` (None: 0)."""
-        # per joint: codec.joint_to_motor_torque, torque_to_raw (saturating), then the joint
-        # torque the raw value applies (raw_to_torque, motor_to_joint_torque), inlined
-        raws = [0, 0, 0]
+    def _send_all(self, torques: Sequence[float] | None, active: bool, clear: bool,
+                  off: bool = False) -> None:
+        """
+        Send every board its command frame: ``torques[j]`` of its joints (None: zero).
+
+        A board is enabled when ``active`` or not lost (a lost board gets zero torque with
+        its drivers disabled), none with ``off``; ``board.expect`` says whether its frame
+        went out.  Per joint: codec.joint_to_motor_torque, torque_to_raw (saturating), then
+        the joint torque the raw value applies (raw_to_torque, motor_to_joint_torque), inlined.
+        """
         lsb = self.config.torque_lsb
-        to_raw = codec.torque_to_raw
-        for c, (j, joint) in enumerate(channels):
-            gear = joint.gear
-            raw = to_raw((0.0 if torques is None else torques[j]) / gear, lsb, joint.raw_limit)
-            raws[c] = raw
-            joint.effort = raw * lsb * gear
-        msg = self.protocol.command_frame(board.command_id, raws[0], raws[1], raws[2],
-                                          board.enable_mask if enable else 0, 1 if clear else 0,
-                                          self._counter)
-        try:
-            self.bus.send(msg, timeout=SEND_TIMEOUT)
-        except can.CanError:
-            self.counters.send_errors += 1
-            self.health.send_failures += 1
-            return False
-        self.health.send_failures = 0
-        return True
+        to_raw, command_frame, send = codec.torque_to_raw, self.protocol.command_frame, \
+            self.bus.send
+        counter, clear_bit = self._counter, 1 if clear else 0
+        raws = [0, 0, 0]
+        for board, channels in self._outputs:
+            enable = not off and (active or not board.lost)
+            wanted = torques if enable else None
+            for c, (j, joint) in enumerate(channels):
+                gear = joint.gear
+                raw = to_raw((0.0 if wanted is None else wanted[j]) / gear, lsb,
+                             joint.raw_limit)
+                raws[c] = raw
+                joint.effort = raw * lsb * gear
+            msg = command_frame(board.command_id, raws[0], raws[1], raws[2],
+                                board.enable_mask if enable else 0, clear_bit, counter)
+            raws[0] = raws[1] = raws[2] = 0
+            try:
+                send(msg, timeout=SEND_TIMEOUT)
+            except can.CanError:
+                self.counters.send_errors += 1
+                self.health.send_failures += 1
+                board.expect = False
+                continue
+            self.health.send_failures = 0
+            board.expect = True
 
     # -- outputs ---------------------------------------------------------------------------
 
