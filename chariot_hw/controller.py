@@ -128,7 +128,12 @@ class Snapshot:
         if self.mode is Mode.SAFE:
             return ERROR
         t, period = self.t, self.heartbeat_period
-        return max([board_level(state, t, period) for state in self.board_states] + [OK])
+        level = OK
+        for state in self.board_states:       # the worst board (max, without a list)
+            board = board_level(state, t, period)
+            if board > level:
+                level = board
+        return level
 
 
 class Controller:
@@ -176,6 +181,7 @@ class Controller:
         self._odometry_input: tuple[float, float, float, float] | None = None
         leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
         self._wheel_joints = [self.names.index(name) for name in WHEEL_NAMES]
+        self._wheels = (self._joints[self._wheel_joints[0]], self._joints[self._wheel_joints[1]])
         self.law = ControlLaw(robot, self.kinematics, config, self.counters, leg_joints,
                               self._wheel_joints)
         self.odometry = WheelOdometry(robot)
@@ -459,7 +465,7 @@ class Controller:
 
     def _snapshot(self, now: float) -> Snapshot:
         joints = self._joints
-        left, right = (joints[j] for j in self._wheel_joints)
+        left, right = self._wheels
         if left.raw is not None and right.raw is not None:
             wheels = (left.q, right.q, left.qd, right.qd)
             if wheels != self._odometry_input:     # the same input again: the same odometry
@@ -467,8 +473,8 @@ class Controller:
                 self._odometry_input = wheels
         targets = self.intake.targets
         config = self.config
-        states = (tuple(b.capture(now, config.diagnostics_period) for b in self._boards)
-                  if now > 0.0 else ())
+        period = config.diagnostics_period
+        states = tuple([b.capture(now, period) for b in self._boards]) if now > 0.0 else ()
         return Snapshot(
             t=now, mode=self.mode, reason=self.reason, names=self.names,
             position=tuple([j.q for j in joints]), velocity=tuple([j.qd for j in joints]),

@@ -34,6 +34,7 @@ from chariot_hw.intake import TargetSet
 from chariot_hw.safe_state import Fault
 
 CAN_ERR_BUSOFF = 0x40            # SocketCAN error class bit of bus-off (linux/can/error.h)
+_STATE_NAMES = {state: state.name.lower() for state in can.BusState}   # as published
 
 
 @dataclass
@@ -59,7 +60,9 @@ class BusHealth:
         """Return the bus state as published (``bus-off``, ``active``, ...)."""
         if self.bus_off:
             return 'bus-off'
-        return getattr(bus, 'state', can.BusState.ACTIVE).name.lower()
+        state = getattr(bus, 'state', can.BusState.ACTIVE)
+        name = _STATE_NAMES.get(state)        # the names of python-can's states, made once
+        return name if name is not None else state.name.lower()
 
 
 def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,

@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from chariot_hw import codec
 
 JUMP_MARGIN = 1.5                # allowed change = margin * max_joint_speed * elapsed + 2
+_MODULUS, _HALF = codec.ENCODER_MODULUS, codec.ENCODER_MODULUS // 2
 
 
 @dataclass(slots=True)
@@ -59,13 +60,14 @@ class Joint:
             self.q = self.home + self.unwrapped / self.per_rad
             return None
         per_rad, last = self.per_rad, self.t
-        delta = codec.counts_delta(raw, self.raw)
+        # codec.counts_delta(raw, self.raw), spelt out: the cycle reads every joint
+        delta = (raw - self.raw + _HALF) % _MODULUS - _HALF
         elapsed = now - last
         if elapsed < min_elapsed:
             elapsed = min_elapsed
         self.raw = raw
-        self.unwrapped += delta
-        self.q = self.home + self.unwrapped / per_rad
+        unwrapped = self.unwrapped = self.unwrapped + delta
+        self.q = self.home + unwrapped / per_rad
         self.t = now
         if abs(delta) > JUMP_MARGIN * max_speed * elapsed * per_rad + 2:
             self.qd = 0.0

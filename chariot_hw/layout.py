@@ -262,10 +262,9 @@ def _compile_pack(signals: Sequence[SignalLayout], length: int) -> Callable[...,
     integers alone.
     """
     names = [f'v{i}' for i in range(len(signals))]
-    checks = ' and '.join(f'{s.raw_min} <= {v} <= {s.raw_max}' for s, v in zip(signals, names,
-                                                                                strict=True))
-    fields = ' | '.join(f'(({v} & {s.mask}) << {s.shift})' for s, v in zip(signals, names,
-                                                                           strict=True))
+    pairs = list(zip(signals, names, strict=True))
+    checks = ' and '.join(f'{s.raw_min} <= {v} <= {s.raw_max}' for s, v in pairs)
+    fields = ' | '.join(f'(({v} & {s.mask}) << {s.shift})' for s, v in pairs)
     source = (f'def pack(values):\n'
               f'    {", ".join(names)}, = values\n'
               f'    if {checks}:\n'

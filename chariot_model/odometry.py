@@ -38,6 +38,19 @@ def arc_delta(v: float, omega: float, dt: float) -> tuple[float, float, float]:
     return radius * math.sin(dyaw), radius * (1.0 - math.cos(dyaw)), dyaw
 
 
+def integrate_pose(x: float, y: float, yaw: float, v: float, omega: float,
+                   dt: float) -> tuple[float, float, float]:
+    """
+    Return :meth:`Pose2D.integrate` of the pose (x, y, yaw) as plain numbers.
+
+    The form for a loop that keeps its pose in floats (the bridge's wheel odometry, every
+    control cycle): no pose object built.
+    """
+    dx, dy, dyaw = arc_delta(v, omega, dt)
+    c, s = math.cos(yaw), math.sin(yaw)
+    return x + c * dx - s * dy, y + s * dx + c * dy, yaw + dyaw
+
+
 @dataclass(frozen=True)
 class Pose2D:
     """Body pose in the world: position [m] and yaw [rad]."""
@@ -48,9 +61,7 @@ class Pose2D:
 
     def integrate(self, v: float, omega: float, dt: float) -> Pose2D:
         """Pose after moving at (v [m/s], omega [rad/s]) for ``dt`` [s], exactly on the arc."""
-        dx, dy, dyaw = arc_delta(v, omega, dt)
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        return Pose2D(self.x + c * dx - s * dy, self.y + s * dx + c * dy, self.yaw + dyaw)
+        return Pose2D(*integrate_pose(self.x, self.y, self.yaw, v, omega, dt))
 
     def relative_to(self, start: Pose2D) -> Pose2D:
         """Return this pose in the frame of ``start`` (heading wrapped to [-pi, pi])."""

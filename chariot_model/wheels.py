@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import math
 
 from chariot_model.geometry import RobotGeometry
-from chariot_model.odometry import Pose2D
+from chariot_model.odometry import integrate_pose
 
 WHEEL_NAMES = ('wheel_left', 'wheel_right')
 
@@ -59,7 +59,7 @@ class WheelOdometry:
         """Start at the origin of odom, before any reading."""
         self.robot = robot
         self.state = WheelOdometryState()
-        self._pose = Pose2D()
+        self._pose = (0.0, 0.0, 0.0)     # x, y, yaw (unwrapped) of odom
         self._angles: tuple[float, float] | None = None
 
     def update(self, left: float, right: float, left_rate: float,
@@ -67,14 +67,14 @@ class WheelOdometry:
         """Take new wheel angles and rates [rad, rad/s]; return the odometry."""
         radius, tread = self.robot.wheel_radius, self.robot.tread
         prev, self._angles = self._angles, (left, right)
+        x, y, yaw = self._pose
         if prev is not None:
             d_left = (left - prev[0]) * radius
             d_right = (right - prev[1]) * radius
             # ds and dyaw over the interval, as (v, omega) over a unit time: the exact arc
-            self._pose = self._pose.integrate(0.5 * (d_left + d_right),
-                                              (d_right - d_left) / tread, 1.0)
-        yaw = math.atan2(math.sin(self._pose.yaw), math.cos(self._pose.yaw))
-        self.state = WheelOdometryState(x=self._pose.x, y=self._pose.y, yaw=yaw,
-                                        v=0.5 * (left_rate + right_rate) * radius,
-                                        omega=(right_rate - left_rate) * radius / tread)
+            x, y, yaw = self._pose = integrate_pose(x, y, yaw, 0.5 * (d_left + d_right),
+                                                    (d_right - d_left) / tread, 1.0)
+        self.state = WheelOdometryState(x, y, math.atan2(math.sin(yaw), math.cos(yaw)),
+                                        0.5 * (left_rate + right_rate) * radius,
+                                        (right_rate - left_rate) * radius / tread)
         return self.state

@@ -29,6 +29,7 @@ test/test_hw_frames.py pins the same over the whole bridge.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import replace
 import math
 
 from hypothesis import given, settings
@@ -36,9 +37,23 @@ from hypothesis import strategies as st
 from ros_helpers import CONFIG
 
 from chariot_gait.config import load_config
+from chariot_hw import codec
+from chariot_hw.config import load_hw_config
+from chariot_hw.control_law import ControlLaw
+from chariot_hw.controller import Controller
+from chariot_hw.counters import Counters
+from chariot_hw.intake import TargetSet, WheelCommand
+from chariot_hw.joints import Joint
 from chariot_model.feet import extrapolate, FootTarget, ik_point, ik_point_at
-from chariot_model.kinematics import LegKinematics, MIN_HORIZONTAL, REACH_MARGIN, robot_kinematics
-from chariot_model.motion_limits import _norm, track, track_joints
+from chariot_model.geometry import RobotGeometry
+from chariot_model.joint_control import (JointCommand, JointGains, leg_reference, pd_joints,
+                                         pd_torque)
+from chariot_model.kinematics import (IKResult, LegKinematics, MIN_HORIZONTAL, REACH_MARGIN,
+                                      robot_kinematics)
+from chariot_model.motion_limits import (_norm, clamp_rates, govern_joints, track,
+                                         track_joints)
+from chariot_model.odometry import arc_delta, Pose2D
+from chariot_model.wheels import wheel_rates, WheelOdometry, WheelOdometryState
 
 ROBOT = load_config(CONFIG).robot
 KINS = robot_kinematics(ROBOT)
@@ -235,3 +250,209 @@ def test_ik_point_at_equals_the_extrapolated_ik_point(values: tuple, age: float,
 @given(any_float, any_float, any_float)
 def test_norm_sums_as_before(x: float, y: float, z: float) -> None:
     assert repr(_norm(x, y, z)) == repr(math.sqrt(sum(c * c for c in (x, y, z))))
+
+
+# -- the control law, the joints and the odometry (issue 13, the moving-target step) -------
+
+class ReferenceLaw(ControlLaw):
+    """:class:`ControlLaw` with ``active`` and ``governed`` as they were before (reference)."""
+
+    def active(self, joints: Sequence[Joint], targets: TargetSet | None,
+               wheels: WheelCommand | None, now: float) -> list[float]:
+        n = len(joints)
+        out = [0.0] * n
+        self._govern = True
+        q = [joint.q for joint in joints]
+        qd = [joint.qd for joint in joints]
+        if self.ref is None:
+            self.ref = list(q)
+            self.ref_rate = [0.0] * n
+        ref, ref_rate = self.ref, self.ref_rate
+        goal, goal_rate = self._goal, self._goal_rate
+        recovering = self._recovering
+        speeds = self._recovery_speeds if recovering else self.limits.joint_speed
+        sa, sb, sc = speeds
+        gains, robot = self.gains, self.robot
+        for i, (kin, a, b, c) in enumerate(self._legs):
+            if targets is None:
+                goal[a], goal[b], goal[c] = ref[a], ref[b], ref[c]
+                goal_rate[a] = goal_rate[b] = goal_rate[c] = 0.0
+                continue
+            leg = targets.legs[i]
+            velocity, own = (leg.vx, leg.vy, leg.vz), targets.points[i]
+            if velocity == (0.0, 0.0, 0.0):
+                point, ik = own, targets.ik[i]
+            else:
+                point = ik_point_at(leg, now - targets.t, robot)
+                ik = targets.ik[i] if point == own else self._reference_ik_at(i, kin, point)
+            ik, rates = leg_reference(kin, gains, (q[a], q[b], q[c]), point, velocity, ik)
+            ra, rb, rc = rates
+            if not (-sa <= ra <= sa and -sb <= rb <= sb and -sc <= rc <= sc):
+                ra, rb, rc = clamp_rates(rates, speeds)
+            goal[a], goal[b], goal[c] = ik.q
+            goal_rate[a], goal_rate[b], goal_rate[c] = ra, rb, rc
+        if track_joints(ref, ref_rate, goal, goal_rate,
+                        self._recovery_speed if recovering else self._speed, self._accel,
+                        self.config.control_period, self._leg_order):
+            self.counters.joint_slew_limited += 1
+        elif targets is not None:
+            self._recovering = False
+        for _, a, b, c in self._legs:
+            command = JointCommand((ref[a], ref[b], ref[c]),
+                                   (ref_rate[a], ref_rate[b], ref_rate[c]))
+            out[a], out[b], out[c] = pd_torque(gains, command, (q[a], q[b], q[c]),
+                                               (qd[a], qd[b], qd[c]))
+        v, omega = (wheels.v, wheels.omega) if wheels is not None else (0.0, 0.0)
+        kp = self.config.wheel_kp
+        for j, rate in zip(self.wheel_joints, wheel_rates(robot, v, omega), strict=True):
+            out[j] = kp * (rate - qd[j])
+        return out
+
+    def _reference_ik_at(self, leg: int, kin: LegKinematics,
+                         point: tuple[float, float, float]) -> IKResult:
+        last = self._last_ik[leg]
+        if last is not None and last[0] == point:
+            return last[1]
+        ik = kin.inverse(*point)
+        self._last_ik[leg] = (point, ik)
+        return ik
+
+    def governed(self, torques: list[float], joints: Sequence[Joint]) -> None:
+        legs = self._leg_order
+        qd = [joint.qd for joint in joints]
+        if self._govern:
+            if not self._governed_speeds:
+                f = self.config.recovery_governor_speed
+                speeds = self.limits.joint_speed
+                self._governed_speeds = [speeds[joint.kind] if joint.kind < 3 else 0.0
+                                         for joint in joints]
+                self._recovery_governed = [f * v for v in self._governed_speeds]
+            limits = self._recovery_governed if self._recovering else self._governed_speeds
+            if govern_joints(torques, qd, self._qd_before, limits, self.governor,
+                             self.config.control_period, legs):
+                self.counters.joint_speed_governed += 1
+                tau_max = self.config.tau_max
+                for j in legs:
+                    tau, limit = torques[j], tau_max[joints[j].kind]
+                    torques[j] = -limit if tau < -limit else (limit if tau > limit else tau)
+        before = self._qd_before
+        for j in legs:
+            before[j] = qd[j]
+        self._govern = False
+
+
+HW = load_hw_config(CONFIG, ROBOT)
+RIG = Controller(None, lambda: 0.0, HW, ROBOT)   # type: ignore[arg-type]  # its joints only
+speeds = st.one_of(st.floats(-3.0, 3.0), st.floats(-30.0, 30.0), st.sampled_from([0.0, -0.0]))
+foot_speed = st.one_of(st.floats(-0.4, 0.4), st.floats(-3.0, 3.0))   # fast: rates clamped
+velocity = st.one_of(st.just((0.0, 0.0, 0.0)), st.tuples(foot_speed, foot_speed, foot_speed))
+
+
+@st.composite
+def target_sets(draw: st.DrawFn, t: float) -> TargetSet | None:
+    """Foot targets around each workspace centre (some out of reach), some moving."""
+    if draw(st.integers(0, 5)) == 0:
+        return None
+    legs, iks, points = [], [], []
+    for leg, kin in zip(ROBOT.legs, KINS, strict=True):
+        x, y = leg.workspace.centre
+        spread = draw(st.sampled_from([0.1, 0.6]))
+        target = FootTarget(x + draw(st.floats(-spread, spread)),
+                            y + draw(st.floats(-spread, spread)),
+                            ROBOT.ground_z + draw(st.floats(-0.1, spread)), *draw(velocity))
+        point = ik_point(target, ROBOT)
+        legs.append(target)
+        points.append(point)
+        iks.append(kin.inverse(*point))
+    return TargetSet(t, tuple(legs), tuple(iks), tuple(points))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.data())
+def test_control_law_equals_the_reference(data: st.DataObject) -> None:
+    """Active cycles (targets moving, standing, none; the governor, the fade) as before."""
+    laws = [cls(ROBOT, KINS, HW, Counters(), RIG.law.leg_joints, RIG.law.wheel_joints)
+            for cls in (ControlLaw, ReferenceLaw)]
+    joints = [[replace(j) for j in RIG._joints] for _ in laws]
+    now = 10.0
+    for law in laws:
+        law.restart(now)
+    targets = data.draw(target_sets(now))
+    wheels = data.draw(st.one_of(st.none(), st.builds(WheelCommand, st.just(now),
+                                                      st.floats(-1.0, 1.0),
+                                                      st.floats(-2.0, 2.0))))
+    for cycle in range(data.draw(st.integers(1, 8))):
+        if cycle and data.draw(st.integers(0, 3)) == 0:
+            targets = data.draw(target_sets(now))
+        states = [(data.draw(st.floats(-0.3, 0.3)), data.draw(speeds)) for _ in joints[0]]
+        outputs = []
+        for law, own in zip(laws, joints, strict=True):
+            for joint, (dq, qd) in zip(own, states, strict=True):
+                joint.q, joint.qd = joint.home + dq, qd
+            outputs.append(repr((law.finish(law.active(own, targets, wheels, now), own, now),
+                                 law.ref, law.ref_rate, law._recovering,
+                                 law.counters.values())))
+        assert outputs[0] == outputs[1]
+        now += data.draw(st.sampled_from([0.005, 0.004, 0.03, 0.2]))
+
+
+limits = st.one_of(st.floats(0.5, 200.0), st.sampled_from([1e-3, 1e6]))
+odd = st.one_of(st.floats(-10.0, 10.0), st.sampled_from([INF, -INF, NAN, 0.0, -0.0]))
+
+
+@settings(max_examples=500, deadline=None)
+@given(st.lists(st.tuples(limits, limits, st.floats(0.1, 300.0), odd, odd, odd, odd),
+                min_size=3, max_size=12).filter(lambda rows: len(rows) % 3 == 0))
+def test_pd_joints_equals_pd_torque(rows: list[tuple[float, ...]]) -> None:
+    """The flat PD pass equals pd_torque of each leg (zero feed-forward), NaN and -0.0 too."""
+    kp, kd, tau_max, q_ref, qd_ref, q, qd = (list(column) for column in zip(*rows, strict=True))
+    out = [7.0] * (len(rows) + 1)
+    pd_joints(out, kp, kd, tau_max, q_ref, qd_ref, q, qd, range(len(rows)))
+    want = []
+    for a in range(0, len(rows), 3):
+        leg = slice(a, a + 3)
+        gains = JointGains(kp=tuple(kp[leg]), kd=tuple(kd[leg]), tau_max=tuple(tau_max[leg]))
+        want += pd_torque(gains, JointCommand(tuple(q_ref[leg]), tuple(qd_ref[leg])), q[leg],
+                          qd[leg])
+    assert repr(out) == repr(want + [7.0])
+
+
+@given(st.lists(st.integers(0, codec.ENCODER_MODULUS - 1), min_size=2, max_size=20),
+       st.sampled_from([1e9, 2.0]))
+def test_joint_read_unwraps_by_counts_delta(counts: list[int], max_speed: float) -> None:
+    """Joint.read's spelt-out delta is codec.counts_delta (every wrap, every jump)."""
+    joint = replace(RIG._joints[0])
+    joint.read(counts[0], 0.0, 0.005, max_speed)
+    for k, (old, new) in enumerate(zip(counts, counts[1:], strict=False), 1):
+        before = joint.unwrapped
+        jump = joint.read(new, 0.005 * k, 0.005, max_speed)
+        assert joint.unwrapped - before == codec.counts_delta(new, old)
+        assert jump is None or jump == codec.counts_delta(new, old)
+
+
+def reference_odometry(robot: RobotGeometry, readings: list[tuple[float, ...]]) -> list:
+    """WheelOdometry.update as it was (Pose2D.integrate's arithmetic on a Pose2D)."""
+    pose, prev, states = Pose2D(), None, []
+    radius, tread = robot.wheel_radius, robot.tread
+    for left, right, left_rate, right_rate in readings:
+        if prev is not None:
+            d_left, d_right = (left - prev[0]) * radius, (right - prev[1]) * radius
+            dx, dy, dyaw = arc_delta(0.5 * (d_left + d_right), (d_right - d_left) / tread, 1.0)
+            c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+            pose = Pose2D(pose.x + c * dx - s * dy, pose.y + s * dx + c * dy, pose.yaw + dyaw)
+        prev = (left, right)
+        yaw = math.atan2(math.sin(pose.yaw), math.cos(pose.yaw))
+        states.append(WheelOdometryState(x=pose.x, y=pose.y, yaw=yaw,
+                                         v=0.5 * (left_rate + right_rate) * radius,
+                                         omega=(right_rate - left_rate) * radius / tread))
+    return states
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(st.tuples(st.floats(-1e3, 1e3), st.floats(-1e3, 1e3), odd, odd), min_size=1,
+                max_size=30))
+def test_wheel_odometry_equals_the_reference(readings: list[tuple[float, ...]]) -> None:
+    """The odometry keeps its pose in floats (integrate_pose): the same states as before."""
+    odometry = WheelOdometry(ROBOT)
+    got = [odometry.update(*reading) for reading in readings]
+    assert repr(got) == repr(reference_odometry(ROBOT, readings))

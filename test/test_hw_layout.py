@@ -180,7 +180,7 @@ VAL_ 292 Mode 0 "OFF" 1 "ON" 30 "SPECIAL" ;
 
 
 def compiled_layouts() -> list[tuple[Any, FrameLayout]]:
-    """The three protocol frames and a little-endian DBC of odd signed signals and choices."""
+    """Return the three protocol frames and a little-endian frame of odd signed signals."""
     message = cantools.database.load_string(LITTLE_DBC, 'dbc').get_message_by_name('LITTLE')
     little = FrameLayout.from_message(message, ('Tail', 'OddSigned', 'Mode', 'Wide', 'Narrow'))
     return [(PROTOCOL.db.get_message_by_name(MESSAGES[kind]), PROTOCOL.layouts[kind])
