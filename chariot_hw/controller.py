@@ -175,8 +175,10 @@ class Controller:
             self._by_heartbeat[self.protocol.heartbeat_id(spec.board_id)] = board
         self.names = tuple(j.name for j in self._joints)
         self._all_read = False         # every joint read since power-up / rehome
-        # every board with its joints as (index, Joint): what the send loop runs over
-        self._outputs = [(b, tuple((j, self._joints[j]) for j in b.joints)) for b in self._boards]
+        # every board with its joints as (index, Joint, gear, raw limit): the send loop's
+        self._outputs = [(b, tuple((j, self._joints[j], self._joints[j].gear,
+                                    min(self._joints[j].raw_limit, codec.TORQUE_RAW_MAX))
+                                   for j in b.joints)) for b in self._boards]
         self._board_names = tuple((b.name, b.board_id) for b in self._boards)
         self._odometry_input: tuple[float, float, float, float] | None = None
         leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
@@ -426,8 +428,9 @@ class Controller:
 
         A board is enabled when ``active`` or not lost (a lost board gets zero torque with
         its drivers disabled), none with ``off``; ``board.expect`` says whether its frame
-        went out.  Per joint: codec.joint_to_motor_torque, torque_to_raw (saturating), then
-        the joint torque the raw value applies (raw_to_torque, motor_to_joint_torque), inlined.
+        went out.  Per joint: codec.joint_to_motor_torque, torque_to_raw (saturating; its
+        common case, within the limit, spelt out), then the joint torque the raw value applies
+        (raw_to_torque, motor_to_joint_torque), inlined.
         """
         lsb = self.config.torque_lsb
         to_raw, command_frame, send = codec.torque_to_raw, self.protocol.command_frame, \
@@ -437,10 +440,11 @@ class Controller:
         for board, channels in self._outputs:
             enable = not off and (active or not board.lost)
             wanted = torques if enable else None
-            for c, (j, joint) in enumerate(channels):
-                gear = joint.gear
-                raw = to_raw((0.0 if wanted is None else wanted[j]) / gear, lsb,
-                             joint.raw_limit)
+            for c, (j, joint, gear, limit) in enumerate(channels):
+                motor = (0.0 if wanted is None else wanted[j]) / gear
+                raw = motor / lsb
+                # torque_to_raw(motor, lsb, limit): limit <= TORQUE_RAW_MAX, False for NaN
+                raw = round(raw) if -limit < raw < limit else to_raw(motor, lsb, limit)
                 raws[c] = raw
                 joint.effort = raw * lsb * gear
             msg = command_frame(board.command_id, raws[0], raws[1], raws[2],

@@ -58,6 +58,10 @@ REACH_MARGIN = 1e-4    # [m]
 MIN_HORIZONTAL = 1e-3  # [m]
 # Knee angles kept strictly inside (0, pi) so the knee-up branch is unique.
 KNEE_MIN = 1e-3        # [rad]
+# the functions and constants of the control loops' IK and Jacobian, bound once
+_isfinite, _hypot, _atan2, _acos = math.isfinite, math.hypot, math.atan2, math.acos
+_cos, _sin, _PI, _TWO_PI = math.cos, math.sin, math.pi, 2.0 * math.pi
+_new_tuple = tuple.__new__
 
 
 class IKResult(NamedTuple):
@@ -155,16 +159,17 @@ class LegKinematics:
 
     def inverse(self, x: float, y: float, z: float) -> IKResult:
         """Joint angles (knee up) reaching the foot target (x, y, z) [m], clamped if needed."""
-        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+        if not (_isfinite(x) and _isfinite(y) and _isfinite(z)):
             neutral = self.neutral()
             return IKResult(q=neutral, reachable=False, target=self.forward(neutral))
         (l0, l1, l2, l1_sq, l2_sq, two_l1_l2, d_min, d_max, bx, by, bz, zero, lo, hi, mid,
          hip_lo, hip_hi, knee_lo, knee_hi) = self._ik
-        pi, two_pi = math.pi, 2.0 * math.pi
+        pi, two_pi = _PI, _TWO_PI
+        hypot, atan2 = _hypot, _atan2
         reachable = True
         dx, dy = x - bx, y - by
-        r = math.hypot(dx, dy)
-        heading = math.atan2(dy, dx)
+        r = hypot(dx, dy)
+        heading = atan2(dy, dx)
         if r < MIN_HORIZONTAL:           # on the yaw axis: keep the neutral direction
             reachable = r > 0.0 and reachable
             phi = zero + mid if r == 0.0 else heading
@@ -175,21 +180,21 @@ class LegKinematics:
             reachable = False
             q0 = lo if (q0 - mid + pi) % two_pi - pi < 0.0 else hi
         phi = zero + q0
-        u = r * math.cos(phi - heading) - l0 if r > 0.0 else -l0
+        u = r * _cos(phi - heading) - l0 if r > 0.0 else -l0
         s = bz - z                       # depth below the hip, positive down
-        d = math.hypot(u, s)
+        d = hypot(u, s)
         if d < d_min or d > d_max:
             reachable = False
             if d < 1e-12:
                 u, s, d = d_min, 0.0, d_min
             scale = min(max(d, d_min), d_max) / d
             u, s = u * scale, s * scale
-            d = math.hypot(u, s)
+            d = hypot(u, s)
         cos_knee = (d * d - l1_sq - l2_sq) / two_l1_l2
         if not -1.0 <= cos_knee <= 1.0:  # min(1.0, max(-1.0, c)) as the builtins pick (NaN: -1)
             cos_knee = 1.0 if cos_knee > 1.0 else -1.0
-        q2 = math.acos(cos_knee)
-        q1 = math.atan2(s, u) - math.atan2(l2 * math.sin(q2), l1 + l2 * math.cos(q2))
+        q2 = _acos(cos_knee)
+        q1 = atan2(s, u) - atan2(l2 * _sin(q2), l1 + l2 * _cos(q2))
         q1 = (q1 + pi) % two_pi - pi
         if not hip_lo <= q1 <= hip_hi:
             reachable = False
@@ -198,7 +203,9 @@ class LegKinematics:
             reachable = False
             q2 = min(max(q2, knee_lo), knee_hi)
         result = (q0, q1, q2)
-        return IKResult(result, reachable, (x, y, z) if reachable else self.forward(result))
+        # IKResult(result, reachable, target), as its __new__ makes it (without the call)
+        return _new_tuple(IKResult, (result, reachable,
+                                     (x, y, z) if reachable else self.forward(result)))
 
     def joint_velocities(self, q: Sequence[float],
                          foot_velocity: tuple[float, float, float],
@@ -210,13 +217,15 @@ class LegKinematics:
         2x2 block); damped near the singular poses and never NaN.
         """
         vx, vy, vz = foot_velocity
-        if not (math.isfinite(vx) and math.isfinite(vy) and math.isfinite(vz)):
+        if not (_isfinite(vx) and _isfinite(vy) and _isfinite(vz)):
             return (0.0, 0.0, 0.0)
         l0, l1, l2 = self.links
-        phi = self.zero_angle + q[0]
-        c, s = math.cos(phi), math.sin(phi)
-        a12 = q[1] + q[2]
-        s1, c1, s12, c12 = math.sin(q[1]), math.cos(q[1]), math.sin(a12), math.cos(a12)
+        q0, q1, q2 = q[0], q[1], q[2]
+        cos, sin = _cos, _sin
+        phi = self.zero_angle + q0
+        c, s = cos(phi), sin(phi)
+        a12 = q1 + q2
+        s1, c1, s12, c12 = sin(q1), cos(q1), sin(a12), cos(a12)
         u = l0 + l1 * c1 + l2 * c12
         v_radial = vx * c + vy * s
         v_tangent = -vx * s + vy * c

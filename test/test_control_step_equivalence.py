@@ -32,6 +32,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 import math
 
+import can
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from ros_helpers import CONFIG
@@ -456,3 +457,39 @@ def test_wheel_odometry_equals_the_reference(readings: list[tuple[float, ...]]) 
     odometry = WheelOdometry(ROBOT)
     got = [odometry.update(*reading) for reading in readings]
     assert repr(got) == repr(reference_odometry(ROBOT, readings))
+
+
+class Frames:
+    """A bus that keeps what is sent."""
+
+    def __init__(self) -> None:
+        """Start empty."""
+        self.sent: list[can.Message] = []
+
+    def send(self, msg: can.Message, timeout: float | None = None) -> None:
+        """Keep ``msg``."""
+        self.sent.append(msg)
+
+
+torque = st.one_of(st.floats(-50.0, 50.0), st.floats(-1e6, 1e6),
+                   st.sampled_from([INF, -INF, NAN, 0.0, -0.0, 1e308]))
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.lists(torque, min_size=len(RIG._joints), max_size=len(RIG._joints)), st.booleans())
+def test_sent_raw_torques_are_torque_to_raw(torques: list[float], lost: bool) -> None:
+    """The send loop's spelt-out torque_to_raw: the raw values and efforts it always gave."""
+    bus = Frames()
+    ctrl = Controller(bus, lambda: 0.0, HW, ROBOT)    # type: ignore[arg-type]
+    ctrl._boards[0].lost = lost                       # a lost board: zero, disabled
+    ctrl._send_all(torques, False, False)
+    assert len(bus.sent) == len(ctrl._boards)
+    for board, msg in zip(ctrl._boards, bus.sent, strict=True):
+        command = ctrl.protocol.decode_command(msg)
+        assert command is not None
+        for c, j in enumerate(board.joints):
+            joint = ctrl._joints[j]
+            tau = 0.0 if board.lost else torques[j]
+            raw = codec.torque_to_raw(tau / joint.gear, HW.torque_lsb, joint.raw_limit)
+            assert command.torques[c] == raw
+            assert repr(joint.effort) == repr(raw * HW.torque_lsb * joint.gear)
