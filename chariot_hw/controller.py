@@ -180,6 +180,7 @@ class Controller:
                                     min(self._joints[j].raw_limit, codec.TORQUE_RAW_MAX))
                                    for j in b.joints)) for b in self._boards]
         self._board_names = tuple((b.name, b.board_id) for b in self._boards)
+        self._read_limits = (config.control_period, config.max_joint_speed)   # Joint.read's
         self._odometry_input: tuple[float, float, float, float] | None = None
         leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
         self._wheel_joints = [self.names.index(name) for name in WHEEL_NAMES]
@@ -413,7 +414,7 @@ class Controller:
         board.fresh = True
         board.feedback_raw = raw
         board.faulted = Feedback.raw_faulted(raw)
-        period, max_speed = self.config.control_period, self.config.max_joint_speed
+        period, max_speed = self._read_limits
         for joint, count in zip(joints, raw, strict=False):
             jump = joint.read(count, now, period, max_speed)
             if jump is not None:

@@ -179,8 +179,9 @@ class Protocol:
         ``frame_id`` is :meth:`command_id` of the board; ``clear`` is 0 or 1.
         """
         data = self._cmd_layout.encode((t0, t1, t2, enable, clear, counter, 0))
-        return can.Message(arbitration_id=frame_id, data=self._seal(frame_id, data),
-                           is_extended_id=False)
+        payload = bytearray(data)      # _seal(frame_id, data), without the call
+        payload[-1] = checksum(frame_id, data[:-1])
+        return can.Message(arbitration_id=frame_id, data=payload, is_extended_id=False)
 
     def decode_command(self, msg: can.Message) -> Command | None:
         """Parse a command frame; None if malformed."""
@@ -206,8 +207,8 @@ class Protocol:
 
     def feedback_raw(self, msg: can.Message) -> tuple[int, ...] | None:
         """Parse a feedback frame into its raw signals, ``FB_SIGNALS`` order; None if malformed."""
-        data = msg.data
-        if not self._intact(msg.arbitration_id, data, self._fb_length):
+        data = msg.data                # _intact(msg.arbitration_id, data, length), inlined
+        if len(data) != self._fb_length or data[-1] != checksum(msg.arbitration_id, data[:-1]):
             return None
         return self._fb_layout.decode(data)
 
