@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import enum
 from functools import cached_property
 import threading
+from typing import Any
 
 import can
 
@@ -67,6 +68,7 @@ from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.wheels import WHEEL_NAMES, WheelOdometry, WheelOdometryState
 
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
+_new_object = object.__new__
 SEND_TIMEOUT = 0.001             # [s] a full transmit queue fails the send, never blocks
 
 
@@ -104,6 +106,20 @@ class Snapshot:
     counter_values: tuple[int, ...] = field(repr=False)
     safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
     target_issue: str = ''                 # cause of the last rejected / clamped target
+
+    @classmethod
+    def of(cls, **fields: Any) -> Snapshot:
+        """
+        Make a snapshot of every field by name, as the generated ``__init__`` would.
+
+        The cycle's constructor (every 5 ms): the fields set in one update of the instance's
+        dictionary instead of a frozen ``object.__setattr__`` per field (a third of the
+        cost); every field must be named (test/test_control_step_equivalence.py checks the
+        cycle's snapshot against the generated constructor).
+        """
+        snap = _new_object(cls)
+        vars(snap).update(fields)
+        return snap
 
     @cached_property
     def boards(self) -> tuple[BoardReport, ...]:
@@ -480,7 +496,7 @@ class Controller:
         config = self.config
         period = config.diagnostics_period
         states = tuple([b.capture(now, period) for b in self._boards]) if now > 0.0 else ()
-        return Snapshot(
+        return Snapshot.of(
             t=now, mode=self.mode, reason=self.reason, names=self.names,
             position=tuple([j.q for j in joints]), velocity=tuple([j.qd for j in joints]),
             effort=tuple([j.effort for j in joints]), odom=self.odometry.state,

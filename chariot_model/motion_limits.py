@@ -211,11 +211,11 @@ def track_joints(ref: list[float], rate: list[float], goal: Sequence[float],
     ``max_speed[j]`` / ``max_accel[j]``, for every ``j`` in ``joints``; the other entries are
     not read or written.  Return whether a limit acted on any of them.
     """
-    isfinite, sqrt, copysign = math.isfinite, math.sqrt, math.copysign
+    sqrt, copysign = math.sqrt, math.copysign
     limited = False
     for j in joints:
         g, gv = goal[j], goal_rate[j]
-        if not (isfinite(g) and isfinite(gv)):
+        if not (g - g == 0.0 and gv - gv == 0.0):     # isfinite(g) and isfinite(gv), no calls
             rate[j] = 0.0               # hold the reference
             limited = True
             continue
@@ -233,7 +233,7 @@ def track_joints(ref: list[float], rate: list[float], goal: Sequence[float],
         low, high = v - amax * dt, v + amax * dt
         new = low if low > want else want
         new = high if high < new else new
-        if abs(new - wanted) <= 1e-9 and catch <= stop:
+        if -1e-9 <= new - wanted <= 1e-9 and catch <= stop:     # abs(new - wanted) <= 1e-9
             ref[j] = g                  # reached within this step: the goal and its own rate
             own = -vmax if -vmax > gv else gv
             rate[j] = vmax if vmax < own else own

@@ -29,7 +29,7 @@ test/test_hw_frames.py pins the same over the whole bridge.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import fields, replace
 import math
 
 import can
@@ -41,7 +41,7 @@ from chariot_gait.config import load_config
 from chariot_hw import codec
 from chariot_hw.config import load_hw_config
 from chariot_hw.control_law import ControlLaw
-from chariot_hw.controller import Controller
+from chariot_hw.controller import Controller, Snapshot
 from chariot_hw.counters import Counters
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.joints import Joint
@@ -470,6 +470,10 @@ class Frames:
         """Keep ``msg``."""
         self.sent.append(msg)
 
+    def recv(self, timeout: float | None = None) -> can.Message | None:
+        """Return nothing (no board answers)."""
+        return None
+
 
 torque = st.one_of(st.floats(-50.0, 50.0), st.floats(-1e6, 1e6),
                    st.sampled_from([INF, -INF, NAN, 0.0, -0.0, 1e308]))
@@ -493,3 +497,20 @@ def test_sent_raw_torques_are_torque_to_raw(torques: list[float], lost: bool) ->
             raw = codec.torque_to_raw(tau / joint.gear, HW.torque_lsb, joint.raw_limit)
             assert command.torques[c] == raw
             assert repr(joint.effort) == repr(raw * HW.torque_lsb * joint.gear)
+
+
+def test_cycle_snapshot_is_the_generated_constructors() -> None:
+    """Snapshot.of (the cycle's) sets every field: equal to Snapshot(...), repr and hash too."""
+    ctrl = Controller(Frames(), lambda: 5.0, HW, ROBOT)    # type: ignore[arg-type]
+    ctrl.enable()
+    for _ in range(3):
+        ctrl.step()
+        snap = ctrl.snapshot
+        names = [f.name for f in fields(Snapshot)]
+        assert set(vars(snap)) - set(names) <= {'level', 'boards', 'counters'}   # cached
+        made = Snapshot(**{name: getattr(snap, name) for name in names})
+        assert snap == made
+        assert repr(snap) == repr(made)
+        assert hash(snap) == hash(made)
+        assert (snap.level, snap.boards, snap.counters) == (made.level, made.boards,
+                                                            made.counters)
