@@ -68,8 +68,8 @@ from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.wheels import WHEEL_NAMES, WheelOdometry, WheelOdometryState
 
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
-_new_object = object.__new__
 SEND_TIMEOUT = 0.001             # [s] a full transmit queue fails the send, never blocks
+_new_object = object.__new__     # Snapshot.of's
 
 
 class Mode(enum.Enum):
