@@ -46,6 +46,7 @@ from dataclasses import dataclass, field
 import enum
 from functools import cached_property
 import threading
+from typing import Any
 
 import can
 
@@ -68,6 +69,7 @@ from chariot_model.wheels import WHEEL_NAMES, WheelOdometry, WheelOdometryState
 
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
 SEND_TIMEOUT = 0.001             # [s] a full transmit queue fails the send, never blocks
+_new_object = object.__new__     # Snapshot.of's
 
 
 class Mode(enum.Enum):
@@ -105,6 +107,20 @@ class Snapshot:
     safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
     target_issue: str = ''                 # cause of the last rejected / clamped target
 
+    @classmethod
+    def of(cls, **fields: Any) -> Snapshot:
+        """
+        Make a snapshot of every field by name, as the generated ``__init__`` would.
+
+        The cycle's constructor (every 5 ms): the fields set in one update of the instance's
+        dictionary instead of a frozen ``object.__setattr__`` per field (a third of the
+        cost); every field must be named (test/test_control_step_equivalence.py checks the
+        cycle's snapshot against the generated constructor).
+        """
+        snap = _new_object(cls)
+        vars(snap).update(fields)
+        return snap
+
     @cached_property
     def boards(self) -> tuple[BoardReport, ...]:
         """Return the health of every board (:func:`chariot_hw.boards.board_report`)."""
@@ -128,7 +144,12 @@ class Snapshot:
         if self.mode is Mode.SAFE:
             return ERROR
         t, period = self.t, self.heartbeat_period
-        return max([board_level(state, t, period) for state in self.board_states] + [OK])
+        level = OK
+        for state in self.board_states:       # the worst board (max, without a list)
+            board = board_level(state, t, period)
+            if board > level:
+                level = board
+        return level
 
 
 class Controller:
@@ -170,12 +191,16 @@ class Controller:
             self._by_heartbeat[self.protocol.heartbeat_id(spec.board_id)] = board
         self.names = tuple(j.name for j in self._joints)
         self._all_read = False         # every joint read since power-up / rehome
-        # every board with its joints as (index, Joint): what the send loop runs over
-        self._outputs = [(b, tuple((j, self._joints[j]) for j in b.joints)) for b in self._boards]
+        # every board with its joints as (index, Joint, gear, raw limit): the send loop's
+        self._outputs = [(b, tuple((j, self._joints[j], self._joints[j].gear,
+                                    min(self._joints[j].raw_limit, codec.TORQUE_RAW_MAX))
+                                   for j in b.joints)) for b in self._boards]
         self._board_names = tuple((b.name, b.board_id) for b in self._boards)
+        self._read_limits = (config.control_period, config.max_joint_speed)   # Joint.read's
         self._odometry_input: tuple[float, float, float, float] | None = None
         leg_joints = [[self.names.index(j) for j in kin.joint_names] for kin in self.kinematics]
         self._wheel_joints = [self.names.index(name) for name in WHEEL_NAMES]
+        self._wheels = (self._joints[self._wheel_joints[0]], self._joints[self._wheel_joints[1]])
         self.law = ControlLaw(robot, self.kinematics, config, self.counters, leg_joints,
                               self._wheel_joints)
         self.odometry = WheelOdometry(robot)
@@ -258,8 +283,8 @@ class Controller:
         self.mode = Mode.DISABLED
         self.reason = 'disabled'
         self.law.stop()
-        for board, channels in self._outputs:
-            self._send(board, channels, None, enable=False)
+        self._send_all(None, False, False, off=True)
+        for board in self._boards:
             board.expect = False
         self._publish_snapshot(self.clock())
 
@@ -296,12 +321,7 @@ class Controller:
                                       clearing, self.intake.targets, self._armed_at,
                                       self.mode is Mode.ACTIVE, now, self.intake.issue,
                                       self.intake.source_fault))
-        torques = self._torques(now)
-        active = self.mode is Mode.ACTIVE
-        for board, channels in self._outputs:
-            enable = active or not board.lost
-            board.expect = self._send(board, channels, torques if enable else None, enable,
-                                      clearing)
+        self._send_all(self._torques(now), self.mode is Mode.ACTIVE, clearing)
         if clearing:
             self._clear_cycles -= 1
         self._counter = codec.next_counter(self._counter)
@@ -367,29 +387,30 @@ class Controller:
         self.health.error_this_cycle = False
         for board in self._boards:
             board.fresh = False
-        recv, frame = self.bus.recv, self._frame
+        recv, by_feedback, feedback_raw = self.bus.recv, self._by_feedback, \
+            self.protocol.feedback_raw
         for _ in range(MAX_FRAMES_PER_CYCLE):
-            msg = recv(timeout=0.0)
+            msg = recv(0.0)
             if msg is None:
                 break
-            frame(msg)
-
-    def _frame(self, msg: can.Message) -> None:
-        if msg.is_error_frame:
-            self.counters.error_frames += 1
-            self.health.error_frame(msg.arbitration_id)
-            return
-        plain = not msg.is_extended_id and not msg.is_remote_frame
-        fed = self._by_feedback.get(msg.arbitration_id)
-        if fed is not None and plain:
-            raw = self.protocol.feedback_raw(msg)
+            fed = by_feedback.get(msg.arbitration_id)
+            if fed is None or msg.is_error_frame or msg.is_extended_id or msg.is_remote_frame:
+                self._frame(msg)        # every frame but a plain feedback frame
+                continue
+            raw = feedback_raw(msg)
             if raw is None:
                 self._malformed(fed[0])
             else:
                 self._feedback(fed[0], fed[1], raw)
+
+    def _frame(self, msg: can.Message) -> None:
+        """Take a frame other than a plain feedback frame (:meth:`_read` takes those)."""
+        if msg.is_error_frame:
+            self.counters.error_frames += 1
+            self.health.error_frame(msg.arbitration_id)
             return
         board = self._by_heartbeat.get(msg.arbitration_id)
-        if board is not None and plain:
+        if board is not None and not msg.is_extended_id and not msg.is_remote_frame:
             if self.protocol.decode_heartbeat(msg) is None:
                 self._malformed(board)
             else:
@@ -409,7 +430,7 @@ class Controller:
         board.fresh = True
         board.feedback_raw = raw
         board.faulted = Feedback.raw_faulted(raw)
-        period, max_speed = self.config.control_period, self.config.max_joint_speed
+        period, max_speed = self._read_limits
         for joint, count in zip(joints, raw, strict=False):
             jump = joint.read(count, now, period, max_speed)
             if jump is not None:
@@ -417,30 +438,44 @@ class Controller:
                 self.counters.encoder_jumps += 1
                 board.fault = board.fault or f'encoder jump of {jump} counts on {joint.name}'
 
-    def _send(self, board: Board, channels: Sequence[tuple[int, Joint]],
-              torques: Sequence[float] | None, enable: bool, clear: bool = False) -> bool:
-        """Send the command frame of ``board`` (its ``channels``): ``torques[j]`` (None: 0)."""
-        # per joint: codec.joint_to_motor_torque, torque_to_raw (saturating), then the joint
-        # torque the raw value applies (raw_to_torque, motor_to_joint_torque), inlined
-        raws = [0, 0, 0]
+    def _send_all(self, torques: Sequence[float] | None, active: bool, clear: bool,
+                  off: bool = False) -> None:
+        """
+        Send every board its command frame: ``torques[j]`` of its joints (None: zero).
+
+        A board is enabled when ``active`` or not lost (a lost board gets zero torque with
+        its drivers disabled), none with ``off``; ``board.expect`` says whether its frame
+        went out.  Per joint: codec.joint_to_motor_torque, torque_to_raw (saturating; its
+        common case, within the limit, spelt out), then the joint torque the raw value applies
+        (raw_to_torque, motor_to_joint_torque), inlined.
+        """
         lsb = self.config.torque_lsb
-        to_raw = codec.torque_to_raw
-        for c, (j, joint) in enumerate(channels):
-            gear = joint.gear
-            raw = to_raw((0.0 if torques is None else torques[j]) / gear, lsb, joint.raw_limit)
-            raws[c] = raw
-            joint.effort = raw * lsb * gear
-        msg = self.protocol.command_frame(board.command_id, raws[0], raws[1], raws[2],
-                                          board.enable_mask if enable else 0, 1 if clear else 0,
-                                          self._counter)
-        try:
-            self.bus.send(msg, timeout=SEND_TIMEOUT)
-        except can.CanError:
-            self.counters.send_errors += 1
-            self.health.send_failures += 1
-            return False
-        self.health.send_failures = 0
-        return True
+        to_raw, command_frame, send = codec.torque_to_raw, self.protocol.command_frame, \
+            self.bus.send
+        counter, clear_bit = self._counter, 1 if clear else 0
+        raws = [0, 0, 0]
+        for board, channels in self._outputs:
+            enable = not off and (active or not board.lost)
+            wanted = torques if enable else None
+            for c, (j, joint, gear, limit) in enumerate(channels):
+                motor = (0.0 if wanted is None else wanted[j]) / gear
+                raw = motor / lsb
+                # torque_to_raw(motor, lsb, limit): limit <= TORQUE_RAW_MAX, False for NaN
+                raw = round(raw) if -limit < raw < limit else to_raw(motor, lsb, limit)
+                raws[c] = raw
+                joint.effort = raw * lsb * gear
+            msg = command_frame(board.command_id, raws[0], raws[1], raws[2],
+                                board.enable_mask if enable else 0, clear_bit, counter)
+            raws[0] = raws[1] = raws[2] = 0
+            try:
+                send(msg, timeout=SEND_TIMEOUT)
+            except can.CanError:
+                self.counters.send_errors += 1
+                self.health.send_failures += 1
+                board.expect = False
+                continue
+            self.health.send_failures = 0
+            board.expect = True
 
     # -- outputs ---------------------------------------------------------------------------
 
@@ -451,7 +486,7 @@ class Controller:
 
     def _snapshot(self, now: float) -> Snapshot:
         joints = self._joints
-        left, right = (joints[j] for j in self._wheel_joints)
+        left, right = self._wheels
         if left.raw is not None and right.raw is not None:
             wheels = (left.q, right.q, left.qd, right.qd)
             if wheels != self._odometry_input:     # the same input again: the same odometry
@@ -459,9 +494,9 @@ class Controller:
                 self._odometry_input = wheels
         targets = self.intake.targets
         config = self.config
-        states = (tuple(b.capture(now, config.diagnostics_period) for b in self._boards)
-                  if now > 0.0 else ())
-        return Snapshot(
+        period = config.diagnostics_period
+        states = tuple([b.capture(now, period) for b in self._boards]) if now > 0.0 else ()
+        return Snapshot.of(
             t=now, mode=self.mode, reason=self.reason, names=self.names,
             position=tuple([j.q for j in joints]), velocity=tuple([j.qd for j in joints]),
             effort=tuple([j.effort for j in joints]), odom=self.odometry.state,
