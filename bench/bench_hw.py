@@ -26,10 +26,12 @@ split into the time spent inside python-can's virtual bus (its ``send`` deep-cop
 frame; SocketCAN on the robot does not) and the rest, and timed again on an in-process bus that
 hands the frame objects over without copying, with targets standing still (re-offered every
 cycle, as the bench always did) and moving (new targets with a velocity every 30 ms, as the gait
-node sends them).  ``offer_targets`` (the ROS thread's work, once per foot_targets message) is
-timed apart; ``offer + step`` is the figure this bench printed as ``controller.step`` before.
-Every figure is printed beside a reference workload (fixed Python arithmetic, bench_gait's)
-timed in the same cycles, so the ratio travels to other machines.
+node sends them), each on the default scheduler and on SCHED_FIFO (``--priority``, the
+bridge's ``sched_priority``, which it asks for by default).  ``offer_targets`` (the ROS
+thread's work, once per foot_targets message) is timed apart; ``offer + step`` is the figure
+this bench printed as ``controller.step`` before.  Every figure is printed beside a reference
+workload (fixed Python arithmetic, bench_gait's) timed in the same cycles, so the ratio travels
+to other machines.
 """
 
 from __future__ import annotations
@@ -242,11 +244,14 @@ def jitter(cycles: int, priority: int, channel: str) -> None:
     print('    ' + describe('reference workload (fixed arithmetic, same cycles)', ref, ref))
 
 
-def step_cost(cycles: int, moving: bool) -> None:
+def step_cost(cycles: int, moving: bool, priority: int) -> None:
     """Run the loop on the non-copying in-process bus; print the step-cost figures."""
-    _, _, samples, ctrl = run_cycles(direct_pair(), cycles, 0, moving, time_bus=False)
+    _, stats, samples, ctrl = run_cycles(direct_pair(), cycles, priority, moving,
+                                         time_bus=False)
     what = ('standing targets, offered every cycle' if not moving else
             'moving targets, new every 30 ms')
+    what += ', SCHED_FIFO %d' % priority if stats.realtime else ', default scheduler'
+
     step = samples['step']
     verdict = 'met' if statistics.median(step) <= 150e-6 and percentile(step, 0.99) <= 300e-6 \
         else 'NOT met'
@@ -307,8 +312,9 @@ def main() -> int:
     codec_cost(len(hw.boards))
     jitter(args.cycles, 0, 'bench-hw-0')
     jitter(args.cycles, args.priority, 'bench-hw-1')
-    step_cost(args.step_cycles, moving=False)
-    step_cost(args.step_cycles, moving=True)
+    for priority in (0, args.priority):     # the bridge asks for SCHED_FIFO (sched_priority)
+        step_cost(args.step_cycles, moving=False, priority=priority)
+        step_cost(args.step_cycles, moving=True, priority=priority)
     return 0
 
 
