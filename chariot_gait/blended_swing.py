@@ -97,11 +97,11 @@ class BlendedPath:
         return min(self.run, 0.5 * peak)
 
     @cached_property
-    def _consts(self) -> tuple[float, float, float, float, float, float, float, float, float]:
-        """h_lift, V, a, s, the ramp's (vh, vz), h_c, h_lift - eps, h_lift - h_c (held once)."""
+    def _consts(self) -> tuple[float, float, float, float, float, float, float, float]:
+        """h_lift, V, a, s, the ramp's (vh, vz), h_c and h_lift - eps (held once)."""
         vh, vz = self._ramp
         return (self.h_lift, self.speed, self.run, self.slope, vh, vz, self.h_clear,
-                self.h_lift - _EPS, self.h_lift - self.h_clear)
+                self.h_lift - _EPS)
 
     def air_time(self, rem: float, z: float, peak: float) -> float:
         """Time [s] from (rem, z >= h_c) in the air to (x_d, h_c): steps 2-4."""
@@ -109,7 +109,7 @@ class BlendedPath:
         # t_1 + (t_2 + (... + t_last)), summed innermost first below (a loop, not recursion;
         # ramps(), ramp_start() and descent_run() inline, min / max as the conditionals they
         # evaluate, min(a, b) = b if b < a else a, max(a, b) = b if b > a else a).
-        h_lift, speed, run_a, slope, vh, vz, h_clear, top, _ = self._consts
+        h_lift, speed, run_a, slope, vh, vz, h_clear, top = self._consts
         terms = []
         while peak < 0.0 and z < top:                        # rising: ramp, or straight up
             if rem >= run_a + (h_lift - z) / slope - _EPS:                  # ramps(rem, z)
@@ -178,7 +178,7 @@ class BlendedPath:
     def velocity(self, phase: str, x: float, y: float, z: float, peak: float,
                  target: tuple[float, float]) -> tuple[float, float, float]:
         """Return the foot's velocity [m/s] relative to the body in ``phase`` at (x, y, z)."""
-        h_lift, speed, run_a, slope, vh, vz, h_clear, top, _ = self._consts
+        h_lift, speed, run_a, slope, vh, vz, h_clear, top = self._consts
         if phase == 'lift' and z < h_clear:
             return 0.0, 0.0, self.v_up
         if phase == 'place':
@@ -234,7 +234,7 @@ class BlendedPath:
     def _air(self, x: float, y: float, z: float, peak: float, target: tuple[float, float],
              left: float) -> tuple[str, float, float, float, float, float]:
         """One event-to-event piece of steps 2-4."""
-        h_lift, speed, run_a, slope, vh, vz, h_clear, top, _ = self._consts
+        h_lift, speed, run_a, slope, vh, vz, h_clear, top = self._consts
         tx, ty = target
         ex, ey = tx - x, ty - y
         rem = math.hypot(ex, ey)

@@ -32,65 +32,44 @@ Point = tuple[float, float]
 MAX_COMBINATIONS = 2_000_000   # worst_margin refuses grids larger than this
 
 
+def _chain(points: Sequence[Point]) -> list[Point]:
+    """One chain of Andrew's monotone chain: ``points`` in their order, left turns only."""
+    chain: list[Point] = []
+    pop, push = chain.pop, chain.append
+    for p in points:
+        px, py = p
+        while len(chain) >= 2:
+            ox, oy = chain[-2]
+            ax, ay = chain[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
+                break
+            pop()
+        push(p)
+    return chain
+
+
 def convex_hull(points: Iterable[Point]) -> list[Point]:
     """Counter-clockwise convex hull (Andrew's monotone chain), collinear points dropped."""
     pts = sorted(points)
     if len(pts) <= 2:
         return pts
-    hull: list[Point] = []
-    for half in (pts, pts[::-1]):    # lower, then upper chain: keep only left turns
-        chain: list[Point] = []
-        pop, push = chain.pop, chain.append
-        for p in half:
-            px, py = p
-            while len(chain) >= 2:
-                ox, oy = chain[-2]
-                ax, ay = chain[-1]
-                if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
-                    break
-                pop()
-            push(p)
-        chain.pop()                  # each chain ends where the other starts
-        hull += chain
-    return hull
+    # the lower, then the upper chain; each ends where the other starts
+    return _chain(pts)[:-1] + _chain(pts[::-1])[:-1]
 
 
 def stability_margin(support: Sequence[Point], cog: Point) -> float:
     """
     Signed distance [m] from ``cog`` to the nearest edge of the hull of ``support``.
 
-    :func:`convex_hull`'s lower and upper chains, built as it builds them (each chain's loop
-    written out: the gait asks every cycle), give its edges in its order, the lower chain
-    left to right and then the upper one back, so the margin is taken over them without the
-    hull's list (``test_gait_fast_forms`` checks it against the hull's edges).
+    :func:`convex_hull`'s lower and upper chains give its edges in its order, the lower chain
+    left to right and then the upper one back, so the margin is taken over them without
+    joining them into the hull's list (the gait asks every cycle; ``test_gait_fast_forms``
+    checks it against the hull's edges).
     """
     pts = sorted(support)
     if len(pts) <= 2:
         return -math.inf
-    lower = [pts[0], pts[1]]         # keep only left turns
-    pop, push = lower.pop, lower.append
-    for p in pts[2:]:
-        px, py = p
-        while True:
-            (ox, oy), (ax, ay) = lower[-2], lower[-1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
-                break
-            pop()
-            if len(lower) < 2:
-                break
-        push(p)
-    upper = [pts[-1], pts[-2]]
-    pop, push = upper.pop, upper.append
-    for p in pts[-3::-1]:
-        px, py = p
-        while True:
-            (ox, oy), (ax, ay) = upper[-2], upper[-1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > 0.0:
-                break
-            pop()
-            if len(upper) < 2:
-                break
-        push(p)
+    lower, upper = _chain(pts), _chain(pts[::-1])
     if len(lower) + len(upper) < 5:  # a hull of fewer than 3 points (each chain ends where
         return -math.inf             # the other starts)
     margin = math.inf
