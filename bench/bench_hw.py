@@ -31,7 +31,9 @@ bridge's ``sched_priority``, which it asks for by default).  ``offer_targets`` (
 thread's work, once per foot_targets message) is timed apart; ``offer + step`` is the figure
 this bench printed as ``controller.step`` before.  Every figure is printed beside a reference
 workload (fixed Python arithmetic, bench_gait's) timed in the same cycles, so the ratio travels
-to other machines.
+to other machines; each step line is judged in us and in references (:func:`step_verdict`:
+the targets over the reference's median on the quiet runs they were met against), since this
+VM's own speed in the cycle moves from run to run.
 """
 
 from __future__ import annotations
@@ -59,6 +61,12 @@ from chariot_hw.protocol import Command, Feedback, Protocol
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
 GAIT_PERIOD = 6                  # [cycles] new moving targets every 30 ms
+STEP_MEDIAN, STEP_P99 = 150e-6, 300e-6    # [s] the step-cost targets, set on this machine
+# [s] the reference workload's median in these cycles on the quiet runs the targets were met
+# against (2026-12-15, load 0.1-0.3: 35-37 us; bench_gait's tight loop 33 us): the targets in
+# references are STEP_MEDIAN / QUIET_REFERENCE and STEP_P99 / QUIET_REFERENCE, so a slower or
+# more stalled machine (the same run's reference slower) is judged by the same ratio
+QUIET_REFERENCE = 35e-6
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -150,6 +158,26 @@ def describe(label: str, samples: list[float], reference: list[float]) -> str:
             f'({med / ref:.1f} / {p99 / ref:.1f} references)')
 
 
+def step_verdict(samples: list[float], reference: list[float]) -> str:
+    """
+    Judge the step-cost ``samples`` against the targets, in us and in references.
+
+    In us: median <= ``STEP_MEDIAN``, p99 <= ``STEP_P99``.  In references: the same two
+    figures over the median of the ``reference`` workload timed in the same cycles, against
+    the targets over ``QUIET_REFERENCE`` (what this machine's absolute figures are worth when
+    its own floor moves: the brief's rule for timing targets on a pausing VM).
+    """
+    med, p99 = statistics.median(samples), percentile(samples, 0.99)
+    ref = statistics.median(reference)
+    in_us = med <= STEP_MEDIAN and p99 <= STEP_P99
+    ratio_med, ratio_p99 = STEP_MEDIAN / QUIET_REFERENCE, STEP_P99 / QUIET_REFERENCE
+    in_refs = med / ref <= ratio_med and p99 / ref <= ratio_p99
+    return (f'target median <= {STEP_MEDIAN * 1e6:.0f} / p99 <= {STEP_P99 * 1e6:.0f} us: '
+            f'{"met" if in_us else "NOT met"}; in references (reference here '
+            f'{ref * 1e6:.0f} us, quiet {QUIET_REFERENCE * 1e6:.0f} us) <= {ratio_med:.1f} / '
+            f'{ratio_p99:.1f}: {"met" if in_refs else "NOT met"}')
+
+
 def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
                moving: bool, time_bus: bool = True,
                ) -> tuple[list[str], Any, dict[str, list[float]], Controller]:
@@ -229,15 +257,14 @@ def jitter(cycles: int, priority: int, channel: str) -> None:
           f'overruns {stats.overruns}; target p99 <= {target} ms: '
           f'{"met" if p99 <= target else "NOT met"}')
     step, offer = samples['step'], samples['offer']
-    verdict = 'met' if statistics.median(step) <= 150e-6 and percentile(step, 0.99) <= 300e-6 \
-        else 'NOT met'
     print('  ' + describe('controller.step (read + control + encode + send)', step, ref)
-          + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
+          + f'; {step_verdict(step, ref)}; final mode {ctrl.mode.value}')
     print('    ' + describe("on the control thread's CPU time", samples['step_cpu'], ref))
     print('    ' + describe('of it inside the virtual bus (send + recv, deep copies)',
                             samples['bus'], ref))
     rest = [s - b for s, b in zip(step, samples['bus'], strict=True)]
-    print('    ' + describe('of it outside the bus (control + codec)', rest, ref))
+    print('    ' + describe('of it outside the bus (control + codec)', rest, ref)
+          + f'; {step_verdict(rest, ref)}')
     print('    ' + describe('offer_targets (ROS thread, per foot_targets message)', offer, ref))
     print('    ' + describe('offer + step (what this line timed before)',
                             [s + o for s, o in zip(step, offer, strict=True)], ref))
@@ -253,11 +280,9 @@ def step_cost(cycles: int, moving: bool, priority: int) -> None:
     what += ', SCHED_FIFO %d' % priority if stats.realtime else ', default scheduler'
 
     step = samples['step']
-    verdict = 'met' if statistics.median(step) <= 150e-6 and percentile(step, 0.99) <= 300e-6 \
-        else 'NOT met'
     print('  ' + describe(f'controller.step on a non-copying bus ({what})', step,
                           samples['reference'])
-          + f'; target median <= 150 / p99 <= 300 us: {verdict}; final mode {ctrl.mode.value}')
+          + f'; {step_verdict(step, samples["reference"])}; final mode {ctrl.mode.value}')
     print('    ' + describe("on the control thread's CPU time", samples['step_cpu'],
                             samples['reference']))
     print('    ' + describe('offer_targets', samples['offer'], samples['reference']))

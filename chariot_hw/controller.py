@@ -118,7 +118,11 @@ class Snapshot:
         cycle's snapshot against the generated constructor).
         """
         snap = _new_object(cls)
-        vars(snap).update(fields)
+        state = vars(snap)
+        state.update(fields)
+        # :attr:`level` cached at once: the cycle reads it, and a cached_property's first read
+        # takes a lock (Python 3.11: one per property, shared with the ROS thread's readers)
+        state['level'] = snap._level()
         return snap
 
     @cached_property
@@ -139,8 +143,12 @@ class Snapshot:
         Overall level: ERROR in the safe state, else the worst board.
 
         From the captured states (:func:`chariot_hw.boards.board_level`, what
-        :attr:`boards` reports), so the cycle's level check builds no reports.
+        :attr:`boards` reports), so the cycle's level check builds no reports.  The cycle's
+        snapshots hold it from :meth:`of` on.
         """
+        return self._level()
+
+    def _level(self) -> int:
         if self.mode is Mode.SAFE:
             return ERROR
         t, period = self.t, self.heartbeat_period

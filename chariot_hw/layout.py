@@ -154,7 +154,13 @@ class FrameLayout:
     # :func:`_compile_unpack`); None with a big-endian signal
     _pack: Callable[[Sequence[int]], bytes | None] | None = field(
         init=False, repr=False, compare=False)
-    _unpack: Callable[[int], tuple[int, ...]] | None = field(
+    _unpack: Callable[[bytes | bytearray], tuple[int, ...]] | None = field(
+        init=False, repr=False, compare=False)
+    # :meth:`encode` / :meth:`decode` without their length checks, for callers that pass
+    # exactly ``len(signals)`` values / ``length`` bytes (the control cycle's frames): the
+    # compiled path where there is one, else the plan's
+    pack: Callable[[Sequence[int]], bytes] = field(init=False, repr=False, compare=False)
+    unpack: Callable[[bytes | bytearray], tuple[int, ...]] = field(
         init=False, repr=False, compare=False)
 
     @classmethod
@@ -189,6 +195,9 @@ class FrameLayout:
         object.__setattr__(self, '_pack',
                            None if has_big else _compile_pack(self.signals, self.length))
         object.__setattr__(self, '_unpack', None if has_big else _compile_unpack(self.signals))
+        object.__setattr__(self, 'pack', self._encode if has_big else
+                           _compile_pack(self.signals, self.length, self._encode))
+        object.__setattr__(self, 'unpack', self._unpack or self._decode)
 
     def encode(self, values: Sequence[int]) -> bytes:
         """
@@ -199,11 +208,7 @@ class FrameLayout:
         if len(values) != len(self.signals):
             raise EncodeError(f'{self.name}: {len(values)} values for '
                               f'{len(self.signals)} signals')
-        if self._pack is not None:   # the fast path: little-endian signals, every value in range
-            packed = self._pack(values)
-            if packed is not None:
-                return packed
-        return self._encode(values)
+        return self.pack(values)
 
     def _encode(self, values: Sequence[int]) -> bytes:
         """Pack every signal with its range and value-table checks (:meth:`encode`)."""
@@ -226,9 +231,7 @@ class FrameLayout:
         """Unpack the raw signal values (the layout's order) of a frame of ``length`` bytes."""
         if len(data) != self.length:
             raise ValueError(f'{self.name}: {len(data)} bytes instead of {self.length}')
-        if self._unpack is not None:   # the fast path: little-endian signals
-            return self._unpack(int.from_bytes(data, 'little'))
-        return self._decode(data)
+        return self.unpack(data)
 
     def _decode(self, data: bytes | bytearray) -> tuple[int, ...]:
         """Unpack every signal by its plan, either byte order (:meth:`decode`)."""
@@ -243,23 +246,25 @@ class FrameLayout:
         return tuple(out)
 
 
-def _compile(source: str, name: str) -> Callable[..., Any]:
-    """Compile the generated ``source`` of function ``name`` (integer literals only)."""
-    namespace: dict[str, Any] = {}
+def _compile(source: str, name: str, **names: Any) -> Callable[..., Any]:
+    """Compile the generated ``source`` of function ``name`` (integer literals, ``names``)."""
+    namespace: dict[str, Any] = dict(names)
     exec(compile(source, f'<frame layout: {name}>', 'exec'), namespace)
     function: Callable[..., Any] = namespace[name]
     return function
 
 
-def _compile_pack(signals: Sequence[SignalLayout], length: int) -> Callable[..., bytes | None]:
+def _compile_pack(signals: Sequence[SignalLayout], length: int,
+                  fallback: Callable[[Sequence[int]], bytes] | None = None,
+                  ) -> Callable[..., Any]:
     """
     Compile :meth:`FrameLayout._encode` for little-endian signals, every value in its range.
 
     One function, as ``dataclasses`` makes its ``__init__``: the values unpacked, one chained
     range check, the fields OR-ed into one integer (``(value & mask) << shift`` per signal,
-    the plan's arithmetic) and its bytes; None when a value is outside its raw range (the
-    plan's path then accepts a value-table entry or raises).  Generated from the layout's
-    integers alone.
+    the plan's arithmetic) and its bytes; when a value is outside its raw range, None, or
+    ``fallback(values)`` if given (the plan's path, which accepts a value-table entry or
+    raises).  Generated from the layout's integers alone.
     """
     names = [f'v{i}' for i in range(len(signals))]
     pairs = list(zip(signals, names, strict=True))
@@ -269,13 +274,14 @@ def _compile_pack(signals: Sequence[SignalLayout], length: int) -> Callable[...,
               f'    {", ".join(names)}, = values\n'
               f'    if {checks}:\n'
               f'        return ({fields}).to_bytes({length}, "little")\n'
-              f'    return None\n')
-    return _compile(source, 'pack')
+              f'    return {"None" if fallback is None else "fallback(values)"}\n')
+    return _compile(source, 'pack', fallback=fallback)
 
 
-def _compile_unpack(signals: Sequence[SignalLayout]) -> Callable[[int], tuple[int, ...]]:
+def _compile_unpack(signals: Sequence[SignalLayout],
+                    ) -> Callable[[bytes | bytearray], tuple[int, ...]]:
     """
-    Compile :meth:`FrameLayout._decode` for little-endian signals, on the frame's integer.
+    Compile :meth:`FrameLayout._decode` for little-endian signals, on the frame's bytes.
 
     One tuple expression: ``(little >> shift) & mask`` per signal, and for a signed one of
     sign bit ``b`` that value ``^ b`` then ``- b`` (the value less ``2 b`` when its sign bit is
@@ -288,5 +294,7 @@ def _compile_unpack(signals: Sequence[SignalLayout]) -> Callable[[int], tuple[in
             sign = 1 << (s.length - 1)
             value = f'(({value} ^ {sign}) - {sign})'
         fields.append(value)
-    source = f'def unpack(little):\n    return ({", ".join(fields)},)\n'
+    source = (f'def unpack(data):\n'
+              f'    little = int.from_bytes(data, "little")\n'
+              f'    return ({", ".join(fields)},)\n')
     return _compile(source, 'unpack')

@@ -123,6 +123,14 @@ class Protocol:
         self._fb_layout = self.layouts['fb']
         self._hb_layout = self.layouts['hb']
         self._fb_length = self._fb.length
+        self._cmd_pack = self._cmd_layout.pack       # the cycle's: no length checks
+        self._fb_unpack = self._fb_layout.unpack
+        for kind in ('cmd', 'fb'):
+            layout = self.layouts[kind]
+            last = layout.signals[-1]
+            if last.name != 'Checksum' or (last.shift, last.length) != (8 * layout.length - 8, 8):
+                raise ValueError(f'{path}: the {kind} frame must end in its 8-bit Checksum '
+                                 'signal (the last byte)')
         self.path = path
 
     # -- IDs -------------------------------------------------------------------------------
@@ -178,9 +186,9 @@ class Protocol:
 
         ``frame_id`` is :meth:`command_id` of the board; ``clear`` is 0 or 1.
         """
-        data = self._cmd_layout.encode((t0, t1, t2, enable, clear, counter, 0))
-        payload = bytearray(data)      # _seal(frame_id, data), without the call
-        payload[-1] = checksum(frame_id, data[:-1])
+        data = self._cmd_pack((t0, t1, t2, enable, clear, counter, 0))
+        payload = bytearray(data)      # _seal(frame_id, data), without the call and the slice:
+        payload[-1] = checksum(frame_id, data)     # the checksum byte is packed as 0
         return can.Message(arbitration_id=frame_id, data=payload, is_extended_id=False)
 
     def decode_command(self, msg: can.Message) -> Command | None:
@@ -210,7 +218,7 @@ class Protocol:
         data = msg.data                # _intact(msg.arbitration_id, data, length), inlined
         if len(data) != self._fb_length or data[-1] != checksum(msg.arbitration_id, data[:-1]):
             return None
-        return self._fb_layout.decode(data)
+        return self._fb_unpack(data)   # the layout's decode, its length checked here
 
     def encode_heartbeat(self, board_id: int, hb: Heartbeat) -> can.Message:
         """Build the heartbeat frame of ``board_id``."""

@@ -31,6 +31,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import fields, replace
 import math
+import threading
 
 import can
 from hypothesis import given, settings
@@ -514,3 +515,39 @@ def test_cycle_snapshot_is_the_generated_constructors() -> None:
         assert hash(snap) == hash(made)
         assert (snap.level, snap.boards, snap.counters) == (made.level, made.boards,
                                                             made.counters)
+
+
+def test_cycle_never_waits_for_a_snapshot_property_lock() -> None:
+    """
+    The cycle's snapshot holds its level from the start: no cached_property lock in the cycle.
+
+    On Python 3.11 a cached_property's first read takes a lock shared by every instance, so a
+    ROS thread computing ``level`` of another snapshot could hold up the SCHED_FIFO cycle.
+    The test holds that lock (where the Python version has one) in another thread while the
+    cycle runs and reads its level.
+    """
+    ctrl = Controller(Frames(), lambda: 5.0, HW, ROBOT)    # type: ignore[arg-type]
+    ctrl.enable()
+    lock = getattr(vars(Snapshot)['level'], 'lock', None)
+    held, release = threading.Event(), threading.Event()
+
+    def hold() -> None:
+        assert lock is not None
+        with lock:
+            held.set()
+            release.wait(10.0)
+
+    holder = threading.Thread(target=hold, daemon=True)
+    if lock is not None:
+        holder.start()
+        assert held.wait(5.0)
+    levels: list[int] = []
+    cycle = threading.Thread(target=lambda: levels.extend(ctrl.step().level for _ in range(3)),
+                             daemon=True)
+    cycle.start()
+    cycle.join(5.0)
+    release.set()
+    assert not cycle.is_alive() and len(levels) == 3
+    assert 'level' in vars(ctrl.snapshot)
+    made = Snapshot(**{f.name: getattr(ctrl.snapshot, f.name) for f in fields(Snapshot)})
+    assert made.level == ctrl.snapshot.level == levels[-1]

@@ -162,3 +162,20 @@ def test_malformed_frames_decode_to_none(protocol: Protocol) -> None:
     assert protocol.decode_heartbeat(can.Message(arbitration_id=0x701, data=b'\x09\0\0\0',
                                                  is_extended_id=False)) is None
     assert protocol.classify(0x123 + 0x100) is None
+
+
+def test_a_dbc_without_a_last_byte_checksum_is_rejected(tmp_path) -> None:
+    """The cycle seals and checks frames by their last byte: a DBC placing it elsewhere fails."""
+    source = Protocol().path.read_text()
+    assert source.count(' SG_ Checksum : 56|8@1+') == 2
+    for start, length in ((48, 8), (57, 7)):
+        changed = tmp_path / f'moved_{start}.dbc'
+        text = source.replace(' SG_ Checksum : 56|8@1+', f' SG_ Checksum : {start}|{length}@1+',
+                              1)
+        if start == 48:     # the command frame's byte 6 is Enable / ClearFaults / Counter
+            text = text.replace(' SG_ Enable : 48|3@1+', ' SG_ Enable : 56|3@1+', 1) \
+                .replace(' SG_ ClearFaults : 51|1@1+', ' SG_ ClearFaults : 59|1@1+', 1) \
+                .replace(' SG_ Counter : 52|4@1+', ' SG_ Counter : 60|4@1+', 1)
+        changed.write_text(text)
+        with pytest.raises(ValueError, match='Checksum'):
+            Protocol(changed)
