@@ -10,6 +10,8 @@ CODE_DIRS = $(PACKAGES) test launch bench setup.py
 export FASTDDS_BUILTIN_TRANSPORTS ?= SHM
 export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 57
+# Ray (chariot-sweep --ray, its test) never reports usage to the internet.
+export RAY_USAGE_STATS_ENABLED ?= 0
 
 .PHONY: venv install install-pkg demo test bench lint clean
 
@@ -26,9 +28,10 @@ venv: $(STAMP)
 install: venv
 	$(MAKE) --no-print-directory install-pkg
 
-# setuptools leaves build/lib behind, and would ship modules deleted since: drop it first.
+# setuptools leaves build/lib (build/lib.<platform> with the compiled cycle) behind, and would
+# ship modules deleted since: drop it first.
 install-pkg:
-	rm -rf build/lib build/bdist.* chariot.egg-info
+	rm -rf build/lib build/lib.* build/bdist.* chariot.egg-info
 	$(PY) -m pip install --disable-pip-version-check -q --no-deps --no-build-isolation .
 
 demo: install

@@ -14,12 +14,15 @@
 
 """Install script of the chariot ament_python package (colcon build / pip install)."""
 
+import configparser
 from glob import glob
 import os
+import sys
 
 from setuptools import find_packages, setup
 
 PACKAGE_NAME = 'chariot'
+HERE = os.path.dirname(os.path.abspath(__file__))
 
 # Every executable of the package, in one place: installed into lib/chariot (ros2 run chariot
 # NAME, see setup.cfg) by colcon, and into the venv's bin/ by pip.
@@ -41,6 +44,32 @@ def _files(pattern):
     return sorted(p for p in glob(pattern) if os.path.isfile(p))
 
 
+def compiled_modules():
+    """Return the module files of setup.cfg's ``[chariot.compiled]`` list."""
+    parser = configparser.ConfigParser()
+    parser.read(os.path.join(HERE, 'setup.cfg'), encoding='utf-8')
+    return parser.get('chariot.compiled', 'modules').split()
+
+
+def ext_modules():
+    """
+    Return the mypyc extensions of the control cycle's modules, or none.
+
+    None with ``CHARIOT_PURE_PYTHON`` set (not 0), without mypyc, or for an in-place
+    (develop / editable, colcon --symlink-install) install, where a compiled module would
+    shadow its edited source.
+    """
+    if os.environ.get('CHARIOT_PURE_PYTHON', '0') != '0':
+        return []
+    if {'develop', 'editable_wheel'} & set(sys.argv[1:]):
+        return []
+    try:
+        from mypyc.build import mypycify
+    except ImportError:
+        return []
+    return mypycify(compiled_modules(), opt_level='3')
+
+
 DATA_FILES = [
     ('share/ament_index/resource_index/packages', ['resource/' + PACKAGE_NAME]),
     ('share/' + PACKAGE_NAME, ['package.xml']),
@@ -56,10 +85,11 @@ setup(
     # every top-level package (chariot_gait, chariot_hw, chariot_sim, ...), never the tests
     packages=find_packages(exclude=['test', 'test.*']),
     data_files=DATA_FILES,
+    ext_modules=ext_modules(),
     install_requires=['setuptools'],
     # chariot-sweep --ray: run campaigns on a Ray cluster (pip install "chariot[ray]")
     extras_require={'ray': ['ray==2.60.0']},
-    zip_safe=True,
+    zip_safe=False,      # the compiled modules are shared libraries
     maintainer='Chariot contributors',
     maintainer_email='chariot@example.com',
     description='Free gait for the leg-wheel hybrid robot Chariot 3 (ROS 2 Jazzy).',

@@ -48,7 +48,7 @@ import sys
 import time
 from typing import Any
 
-from bench_gait import reference_work
+from bench_gait import reference_work, time_reference
 import can
 
 from chariot_gait.config import load_config
@@ -305,8 +305,10 @@ def codec_cost(boards: int, repeat: int = 2000) -> None:
         for msg in frames:
             protocol.decode_feedback(msg)
     per_cycle = (time.perf_counter() - t0) / repeat
+    ref = statistics.median(time_reference(repeat))
     print(f'  encode {boards} commands + decode {boards} feedback frames: '
-          f'{per_cycle * 1e6:.0f} us per cycle')
+          f'{per_cycle * 1e6:.0f} us per cycle ({per_cycle / ref:.2f} references of '
+          f'{ref * 1e6:.0f} us, timed next)')
 
 
 def bus_load(boards: int, period: float, heartbeat: float, bitrate: float) -> None:

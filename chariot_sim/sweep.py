@@ -266,6 +266,8 @@ def run_pool(specs: Sequence[RunSpec], workers: int,
 def run_ray(specs: Sequence[RunSpec], address: str, workers: int,
             progress: Callable[[int], None]) -> list[dict[str, Any]]:
     """Run ``specs`` on a Ray cluster at ``address`` (``local``: start one here)."""
+    # Ray reports usage to its makers unless told not to; a user's own setting is kept
+    os.environ.setdefault('RAY_USAGE_STATS_ENABLED', '0')
     try:
         import ray
     except ImportError:

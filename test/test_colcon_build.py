@@ -15,6 +15,7 @@
 """colcon builds the package as ament_python and installs what `ros2 run`/launch need."""
 
 import ast
+import importlib.util
 import os
 from pathlib import Path
 import shutil
@@ -22,6 +23,7 @@ import subprocess
 import sys
 
 import pytest
+from test_compiled import compiled_modules
 
 ROOT = Path(__file__).resolve().parent.parent
 IGNORED = ('.venv', '.git', 'build', 'install', 'log', 'out', '*.egg-info', '__pycache__',
@@ -86,3 +88,9 @@ def test_colcon_build(tmp_path: Path) -> None:
     # the launch files import the shared description from the installed package
     site = list((install / 'chariot' / 'lib').glob('python3*/site-packages'))
     assert site and (site[0] / 'chariot_ros' / 'bringup.py').is_file(), site
+    # the control cycle compiled by mypyc where it is installed (setup.cfg [chariot.compiled])
+    if importlib.util.find_spec('mypyc') is not None and \
+            os.environ.get('CHARIOT_PURE_PYTHON', '0') == '0':
+        for module in compiled_modules():
+            stem = site[0] / module[:-3]
+            assert list(stem.parent.glob(stem.name + '.*.so')), f'{module} not compiled'

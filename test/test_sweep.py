@@ -19,7 +19,9 @@ from __future__ import annotations
 import io
 import json
 import math
+import os
 from pathlib import Path
+import sys
 
 import pytest
 
@@ -139,6 +141,20 @@ def test_ray_local_cluster_equals_pool(tmp_path: Path, monkeypatch: pytest.Monke
     assert code == 0, err
     assert rayed['executor'] == 'ray'
     assert untimed(rayed) == untimed(pooled)
+
+
+def test_ray_usage_reporting_is_off_unless_the_user_says(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """--ray sets RAY_USAGE_STATS_ENABLED=0 before Ray is imported; a user's value is kept."""
+    monkeypatch.setitem(sys.modules, 'ray', None)      # import ray fails: no cluster started
+    monkeypatch.delenv('RAY_USAGE_STATS_ENABLED', raising=False)
+    with pytest.raises(sweep.UsageError, match='needs Ray'):
+        sweep.run_ray([], 'local', 1, lambda done: None)
+    assert os.environ['RAY_USAGE_STATS_ENABLED'] == '0'
+    monkeypatch.setenv('RAY_USAGE_STATS_ENABLED', '1')
+    with pytest.raises(sweep.UsageError):
+        sweep.run_ray([], 'local', 1, lambda done: None)
+    assert os.environ['RAY_USAGE_STATS_ENABLED'] == '1'
 
 
 @pytest.mark.parametrize('args, message', [

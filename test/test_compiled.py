@@ -1,0 +1,116 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The compiled control cycle (setup.cfg ``[chariot.compiled]``, built by setup.py with mypyc).
+
+The suite imports the sources; these tests run the golden frames of test/test_hw_frames.py
+through the *installed* package (what ``make install`` / colcon build put in place: compiled
+where mypyc was found), so the compiled cycle is held to the same bits as the source.
+"""
+
+from __future__ import annotations
+
+import configparser
+import importlib.util
+import json
+import os
+from pathlib import Path
+import subprocess
+import sys
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+ROS_FREE = ('chariot_model', 'chariot_hw')
+
+
+def compiled_modules() -> list[str]:
+    """Return setup.cfg's list of compiled module files."""
+    parser = configparser.ConfigParser()
+    parser.read(ROOT / 'setup.cfg', encoding='utf-8')
+    return parser.get('chariot.compiled', 'modules').split()
+
+
+def installed(code: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    """
+    Run ``code`` with this interpreter away from the sources: the installed package.
+
+    Run in ``cwd`` (not the checkout), with the checkout left off ``PYTHONPATH`` and the test
+    helpers (test/, no package of chariot's) put on it.
+    """
+    paths = [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep)
+             if p and Path(p).resolve() != ROOT]
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths + [str(ROOT / 'test')]))
+    return subprocess.run([sys.executable, '-c', code], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=120)
+
+
+def test_the_compiled_modules_are_ros_free_sources() -> None:
+    modules = compiled_modules()
+    assert modules and len(set(modules)) == len(modules)
+    for module in modules:
+        assert (ROOT / module).is_file(), module
+        assert module.split('/')[0] in ROS_FREE, f'{module}: not a ROS-free package'
+
+
+@pytest.mark.timeout(180)
+def test_installed_cycle_gives_the_golden_frames(tmp_path: Path) -> None:
+    """The installed (compiled) modules give test_hw_frames' recorded frames and snapshots."""
+    names = [m[:-3].replace('/', '.') for m in compiled_modules()]
+    where = installed('import importlib, json\n'
+                      'print(json.dumps([importlib.import_module(n).__file__\n'
+                      f'                  for n in {names!r}]))', tmp_path)
+    if where.returncode != 0 and "No module named 'chariot" in where.stderr:
+        pytest.skip('chariot is not installed (make install)')
+    assert where.returncode == 0, where.stderr
+    files = [Path(f) for f in json.loads(where.stdout)]
+    assert all(f.parent.parent != ROOT for f in files), files    # not the sources
+    pure = os.environ.get('CHARIOT_PURE_PYTHON', '0') != '0'
+    if importlib.util.find_spec('mypyc') is not None and not pure:
+        assert all(f.suffix == '.so' for f in files), files      # compiled where mypyc is
+    check = installed(
+        'import json\n'
+        'from test_hw_frames import GOLDEN, scripted_run\n'
+        'recorded = json.loads(GOLDEN.read_text(encoding="utf-8"))\n'
+        'got = scripted_run()\n'
+        'bad = [name for name in recorded if got.get(name) != recorded[name]]\n'
+        'assert list(got) == list(recorded) and not bad, bad\n'
+        'import chariot_hw.joints\n'
+        'print("golden ok", chariot_hw.joints.__file__)\n', tmp_path)
+    assert check.returncode == 0, check.stderr[-3000:]
+    assert check.stdout.startswith('golden ok') and str(files[names.index(
+        'chariot_hw.joints')]) in check.stdout
+
+
+@pytest.mark.timeout(180)
+def test_installed_gait_gives_the_golden_fig7_runs(tmp_path: Path) -> None:
+    """The gait on the installed modules (feet and odometry compiled) hashes as recorded."""
+    check = installed(
+        'import json\n'
+        'from gait_recording import GAITS, GOLDEN, record_run, run_sources\n'
+        'from chariot_gait.config import load_config\n'
+        'import chariot_model.feet\n'
+        f'cfg = load_config({str(ROOT / "config" / "chariot3.yaml")!r})\n'
+        'want = json.loads(GOLDEN.read_text(encoding="utf-8"))["runs"]\n'
+        'run = dict(run_sources())["fig7"]\n'
+        'bad = [g for g in GAITS if record_run(cfg, g, run)["sha256"] != '
+        'want[g + "/fig7"]["sha256"]]\n'
+        'assert not bad, bad\n'
+        'print("golden ok", chariot_model.feet.__file__)\n', tmp_path)
+    if check.returncode != 0 and "No module named 'chariot" in check.stderr:
+        pytest.skip('chariot is not installed (make install)')
+    assert check.returncode == 0, check.stderr[-3000:]
+    assert check.stdout.startswith('golden ok') and ROOT / 'chariot_model' not in \
+        Path(check.stdout.split()[-1]).parents
