@@ -43,8 +43,9 @@ from chariot_gait.gait import FreeGait
 from chariot_hil.lockstep import Hil
 from chariot_hw.boards import ERROR
 from chariot_hw.config import load_hw_config
-from chariot_hw.controller import Controller, Mode
+from chariot_hw.controller import Controller
 from chariot_hw.faults import CAN_ERR_BUSOFF
+from chariot_hw.snapshot import Mode
 from chariot_sim.params import SimParams
 from chariot_sim.physics import ChariotSim
 

@@ -36,7 +36,7 @@ import time
 
 from bench_faults import GAIT_PERIOD, make_chain
 
-from chariot_hw.controller import Mode
+from chariot_hw.snapshot import Mode
 from chariot_model.odometry import Pose2D
 
 RAMP = 1.0           # [m/s^2] and [rad/s^2]: joystick-like changes

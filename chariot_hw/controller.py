@@ -34,130 +34,37 @@ call it by hand):
 
 ROS callbacks only hand over validated, immutable inputs (:mod:`chariot_hw.intake`, bounded
 by :mod:`chariot_model.motion_limits`), picked up at the start of the next cycle; the cycle
-publishes an immutable :class:`Snapshot` and calls :attr:`Controller.on_level_change` when
-its level, mode or safe state changes.  The fault list and the safe states are documented in
-docs/hardware.md.
+publishes an immutable :class:`chariot_hw.snapshot.Snapshot` and calls
+:attr:`Controller.on_level_change` when its level, mode or safe state changes.  The fault
+list and the safe states are documented in docs/hardware.md.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
-import enum
-from functools import cached_property
 import threading
-from typing import Any
 
 import can
 
 from chariot_hw import codec
 from chariot_hw import safe_state
-from chariot_hw.boards import (Board, board_level, board_report, BoardReport, BoardState, ERROR,
-                               OK)
+from chariot_hw.boards import Board, BoardReport
 from chariot_hw.config import HwConfig
 from chariot_hw.control_law import ControlLaw
-from chariot_hw.counters import COUNTER_NAMES, Counters
+from chariot_hw.counters import Counters
 from chariot_hw.faults import BusHealth, check_faults
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.joints import Joint
 from chariot_hw.protocol import Feedback, Protocol
 from chariot_hw.safe_state import Fault, HoldPlan, SafeKind
+from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics, robot_kinematics
-from chariot_model.wheels import WHEEL_NAMES, WheelOdometry, WheelOdometryState
+from chariot_model.wheels import WHEEL_NAMES, WheelOdometry
 
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
 SEND_TIMEOUT = 0.001             # [s] a full transmit queue fails the send, never blocks
-_new_object = object.__new__     # Snapshot.of's
-
-
-class Mode(enum.Enum):
-    """State of the bridge's output."""
-
-    DISABLED = 'disabled'        # drivers off, nothing sent
-    ACTIVE = 'active'            # tracking the foot targets
-    SAFE = 'safe'                # latched hold or damping; left by reset() or enable()
-
-
-@dataclass(frozen=True)
-class Snapshot:
-    """
-    Everything the node publishes, as of the end of one cycle.
-
-    The cycle captures the boards' state and the counters as plain tuples;
-    :attr:`boards` and :attr:`counters` are built from them when first read (the diagnostics
-    read them once a second, the cycle runs every 5 ms).
-    """
-
-    t: float
-    mode: Mode
-    reason: str
-    names: tuple[str, ...]
-    position: tuple[float, ...]
-    velocity: tuple[float, ...]
-    effort: tuple[float, ...]
-    odom: WheelOdometryState
-    bus_state: str
-    waiting_for_targets: bool
-    board_names: tuple[tuple[str, int], ...] = field(repr=False)    # (name, board_id)
-    board_states: tuple[BoardState, ...] = field(repr=False)
-    heartbeat_period: float = field(repr=False)
-    counter_values: tuple[int, ...] = field(repr=False)
-    safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
-    target_issue: str = ''                 # cause of the last rejected / clamped target
-
-    @classmethod
-    def of(cls, **fields: Any) -> Snapshot:
-        """
-        Make a snapshot of every field by name, as the generated ``__init__`` would.
-
-        The cycle's constructor (every 5 ms): the fields set in one update of the instance's
-        dictionary instead of a frozen ``object.__setattr__`` per field (a third of the
-        cost); every field must be named (test/test_control_step_equivalence.py checks the
-        cycle's snapshot against the generated constructor).
-        """
-        snap = _new_object(cls)
-        state = vars(snap)
-        state.update(fields)
-        # :attr:`level` cached at once: the cycle reads it, and a cached_property's first read
-        # takes a lock (Python 3.11: one per property, shared with the ROS thread's readers)
-        state['level'] = snap._level()
-        return snap
-
-    @cached_property
-    def boards(self) -> tuple[BoardReport, ...]:
-        """Return the health of every board (:func:`chariot_hw.boards.board_report`)."""
-        return tuple(board_report(name, board_id, state, self.t, self.heartbeat_period)
-                     for (name, board_id), state in zip(self.board_names, self.board_states,
-                                                        strict=True))
-
-    @cached_property
-    def counters(self) -> dict[str, int]:
-        """Return the event counters by name (:class:`chariot_hw.counters.Counters`)."""
-        return dict(zip(COUNTER_NAMES, self.counter_values, strict=True))
-
-    @cached_property
-    def level(self) -> int:
-        """
-        Overall level: ERROR in the safe state, else the worst board.
-
-        From the captured states (:func:`chariot_hw.boards.board_level`, what
-        :attr:`boards` reports), so the cycle's level check builds no reports.  The cycle's
-        snapshots hold it from :meth:`of` on.
-        """
-        return self._level()
-
-    def _level(self) -> int:
-        if self.mode is Mode.SAFE:
-            return ERROR
-        t, period = self.t, self.heartbeat_period
-        level = OK
-        for state in self.board_states:       # the worst board (max, without a list)
-            board = board_level(state, t, period)
-            if board > level:
-                level = board
-        return level
 
 
 class Controller:
@@ -467,9 +374,9 @@ class Controller:
             wanted = torques if enable else None
             for c, (j, joint, gear, limit) in enumerate(channels):
                 motor = (0.0 if wanted is None else wanted[j]) / gear
-                raw = motor / lsb
+                scaled = motor / lsb
                 # torque_to_raw(motor, lsb, limit): limit <= TORQUE_RAW_MAX, False for NaN
-                raw = round(raw) if -limit < raw < limit else to_raw(motor, lsb, limit)
+                raw = round(scaled) if -limit < scaled < limit else to_raw(motor, lsb, limit)
                 raws[c] = raw
                 joint.effort = raw * lsb * gear
             msg = command_frame(board.command_id, raws[0], raws[1], raws[2],

@@ -65,12 +65,13 @@ from typing import Any
 import can
 
 from chariot_hw.config import HwConfig
-from chariot_hw.controller import Controller, Mode, Snapshot
+from chariot_hw.controller import Controller
 from chariot_hw.counters import COUNTER_NAMES, Counters
 from chariot_hw.emulator import BoardEmulator, SimplePlant
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.loop import ControlLoop, LoopStats
 from chariot_hw.shared_state import Exchange, Inputs, Shape
+from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import home_pose
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.kinematics import robot_kinematics

@@ -21,7 +21,7 @@ One :class:`multiprocessing.shared_memory.SharedMemory` holds two blocks with a 
 
 - the inputs (node -> control process): the validated foot targets (with their cached IK),
   the wheel command, and the intake's last issue and second-source fault;
-- the snapshot (control process -> node): what :class:`chariot_hw.controller.Snapshot` holds,
+- the snapshot (control process -> node): what :class:`chariot_hw.snapshot.Snapshot` holds,
   plus the loop's cadence (:class:`chariot_hw.loop.LoopStats`).
 
 Each block is a sequence lock (:class:`SeqBlock`): the writer stores a begin counter, the
@@ -43,12 +43,12 @@ import zlib
 
 from chariot_hw.boards import BoardState
 from chariot_hw.config import HwConfig
-from chariot_hw.controller import Mode, Snapshot
 from chariot_hw.counters import COUNTER_NAMES
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.loop import LoopStats
 from chariot_hw.protocol import FB_SIGNALS
 from chariot_hw.safe_state import SafeKind
+from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import FootTarget
 from chariot_model.kinematics import IKResult
 from chariot_model.wheels import WheelOdometryState

@@ -68,10 +68,11 @@ from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_hw.config import hw_from_params, HW_PARAMETERS, HwConfig
-from chariot_hw.controller import Controller, Mode, Snapshot
+from chariot_hw.controller import Controller
 from chariot_hw.intake import Verdict
 from chariot_hw.loop import ControlLoop, LoopStats
 from chariot_hw.loop_process import BusFactory, ControlProcessError, open_bus, ProcessController
+from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.schema import nest

@@ -33,9 +33,10 @@ import can
 
 from chariot_gait.config import load_config
 from chariot_hw.config import HwConfig, load_hw_config
-from chariot_hw.controller import Controller, Snapshot
+from chariot_hw.controller import Controller
 from chariot_hw.emulator import BoardEmulator, SimplePlant
 from chariot_hw.protocol import Command, Protocol
+from chariot_hw.snapshot import Snapshot
 from chariot_model.geometry import RobotGeometry
 
 ROOT = Path(__file__).resolve().parent.parent

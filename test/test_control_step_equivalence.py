@@ -42,10 +42,11 @@ from chariot_gait.config import load_config
 from chariot_hw import codec
 from chariot_hw.config import load_hw_config
 from chariot_hw.control_law import ControlLaw
-from chariot_hw.controller import Controller, Snapshot
+from chariot_hw.controller import Controller
 from chariot_hw.counters import Counters
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.joints import Joint
+from chariot_hw.snapshot import Snapshot
 from chariot_model.feet import extrapolate, FootTarget, ik_point, ik_point_at
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import (JointCommand, JointGains, leg_reference, pd_joints,

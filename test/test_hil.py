@@ -51,8 +51,9 @@ from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
 from chariot_hil.lockstep import Hil
 from chariot_hw.config import HwConfig, load_hw_config
-from chariot_hw.controller import Controller, Mode, Snapshot
+from chariot_hw.controller import Controller
 from chariot_hw.loop import ControlLoop
+from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.geometry import RobotGeometry
 from chariot_sim.params import SimParams
 from chariot_sim.physics import ChariotSim

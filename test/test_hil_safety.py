@@ -33,8 +33,8 @@ from test_hil import Bench, CONFIG, make_bench
 
 from chariot_gait.config import load_config
 from chariot_gait.gait import FreeGait
-from chariot_hw.controller import Mode
 from chariot_hw.safe_state import SafeKind
+from chariot_hw.snapshot import Mode
 
 GAIT_PERIOD = 0.03   # [s]
 

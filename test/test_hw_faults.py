@@ -31,11 +31,11 @@ import pytest
 
 from chariot_hw import codec
 from chariot_hw.boards import ERROR, OK, WARN
-from chariot_hw.controller import Mode
 from chariot_hw.faults import CAN_ERR_BUSOFF
 from chariot_hw.intake import Verdict
 from chariot_hw.protocol import Feedback
 from chariot_hw.safe_state import SafeKind
+from chariot_hw.snapshot import Mode
 
 
 @pytest.fixture

@@ -45,7 +45,7 @@ from typing import Any
 import can
 from hw_rig import make_rig, Rig
 
-from chariot_hw.controller import Snapshot
+from chariot_hw.snapshot import Snapshot
 
 GOLDEN = Path(__file__).resolve().parent / 'data' / 'hw_frames_golden.json'
 BOARDS_EVERY = 5                  # [cycles] the board reports are read this often

@@ -30,9 +30,9 @@ from hw_rig import active_rig, Rig
 import pytest
 
 from chariot_hw import control_law
-from chariot_hw.controller import Mode
 from chariot_hw.intake import Verdict
 from chariot_hw.protocol import Command
+from chariot_hw.snapshot import Mode
 from chariot_model.kinematics import IKResult, LegKinematics
 
 Targets = tuple[list[tuple[float, float, float]], list[tuple[float, float, float]]]

@@ -23,8 +23,8 @@ import time
 from hw_rig import active_rig, FakeClock
 import pytest
 
-from chariot_hw.controller import Mode
 from chariot_hw.loop import ControlLoop, request_fifo
+from chariot_hw.snapshot import Mode
 
 
 def test_cadence_and_overruns() -> None:

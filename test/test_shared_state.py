@@ -35,13 +35,14 @@ import pytest
 
 from chariot_gait.config import load_config
 from chariot_hw.config import HwConfig, load_hw_config
-from chariot_hw.controller import Controller, Mode
+from chariot_hw.controller import Controller
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.loop import LoopStats
 from chariot_hw.loop_process import emulated_bus
 from chariot_hw.safe_state import SafeKind
 from chariot_hw.shared_state import (decode_text, encode_text, Exchange, Inputs, SeqBlock,
                                      Shape)
+from chariot_hw.snapshot import Mode
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import IKResult
