@@ -40,6 +40,11 @@ from chariot_sim.sweep_families import commands
 
 DT = 0.03
 REPEATS = 3          # timed runs of the joystick family per rule
+STEP_P99 = 100e-6    # [s] the gait step's target
+# [s] the reference workload's median on the quiet runs the target was met against
+# (2026-12-15: 32.8-33.0 us): the p99 target in references is STEP_P99 / QUIET_REFERENCE, so
+# a slower machine (the same run's reference slower) is judged by the same ratio
+QUIET_REFERENCE = 33e-6
 
 
 def percentiles(samples: list[float]) -> tuple[float, float, float]:
@@ -141,9 +146,13 @@ def main() -> None:
                   f'{ref[1] * 1e6:.1f} us: median / reference median = {med / ref[0]:.2f}, '
                   f'p99 / reference p99 = {p99 / ref[1]:.1f}')
         p99, med, _, ref = sorted(rows)[len(rows) // 2]
+        limit = STEP_P99 / QUIET_REFERENCE
         print(f'gait step [{gait_name}, chariot-sweep joystick family], median of {REPEATS} '
-              f'runs: median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us (target p99 <= 100 us: '
-              f'{"met" if p99 <= 100e-6 else "NOT met"}), {med / ref[0]:.2f} / '
+              f'runs: median {med * 1e6:.1f} us, p99 {p99 * 1e6:.1f} us (target p99 <= '
+              f'{STEP_P99 * 1e6:.0f} us: {"met" if p99 <= STEP_P99 else "NOT met"}; in '
+              f'references of the median, reference here {ref[0] * 1e6:.1f} us, quiet '
+              f'{QUIET_REFERENCE * 1e6:.0f} us, <= {limit:.1f}: '
+              f'{"met" if p99 / ref[0] <= limit else "NOT met"}), {med / ref[0]:.2f} / '
               f'{p99 / ref[1]:.1f} references')
     runs, totals = [], []
     with tempfile.TemporaryDirectory() as out:

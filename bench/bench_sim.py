@@ -21,7 +21,9 @@ time on flat ground and 10 s on rough ground; prints the real-time factor and th
 physics step (including the kinematics and joint control), with the machine named, beside a
 reference workload (bench_gait's fixed Python arithmetic) timed in the same run, so the ratio
 travels to other machines.  Each step's cost is split into PyBullet's own ``stepSimulation``
-and the rest (the gait, the sim's control in Python and its other PyBullet calls).
+and the rest (the gait, the sim's control in Python and its other PyBullet calls).  The
+target is judged in real time and in references (the step cost it allows over the reference's
+median on the quiet runs it was set against), since this VM's speed moves from run to run.
 """
 
 import math
@@ -83,6 +85,13 @@ def run(terrain: str, seconds: float) -> tuple[float, float, float, float]:
     return seconds / wall, 1e6 * wall / steps, seconds / cpu, 1e6 * timed.seconds / steps
 
 
+TARGET_RTF = 5.0                 # [x real time] at 1 ms physics steps
+# [us] bench_gait's reference workload on the quiet runs the target was set against
+# (2026-12-15: 32.8-33.0 us): the target as a step cost in references is
+# 1000 / TARGET_RTF / QUIET_REFERENCE, so a slower machine is judged by the same ratio
+QUIET_REFERENCE = 33.0
+
+
 def reference(runs: int = 2000) -> float:
     """Return the median time [us] of bench_gait's reference workload."""
     samples = []
@@ -101,10 +110,13 @@ def main() -> None:
     for terrain, seconds in (('flat', 20.0), ('rough', 10.0)):
         rtf, cost, cpu_rtf, stepping = run(terrain, seconds)
         refs.append(reference())
-        verdict = 'ok' if rtf >= 5.0 else 'BELOW TARGET'
-        print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= 5x, '
-              f'{verdict}), {cost:6.1f} us per 1 ms physics step '
-              f'({cost / statistics.median(refs):.1f} references; PyBullet stepSimulation '
+        verdict = 'ok' if rtf >= TARGET_RTF else 'BELOW TARGET'
+        in_refs = cost / statistics.median(refs)
+        limit = 1000.0 / TARGET_RTF / QUIET_REFERENCE
+        print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= '
+              f'{TARGET_RTF:g}x, {verdict}), {cost:6.1f} us per 1 ms physics step '
+              f'({in_refs:.1f} references, target <= {limit:.1f}: '
+              f'{"ok" if in_refs <= limit else "BELOW TARGET"}; PyBullet stepSimulation '
               f'{stepping:.1f} us, the rest {cost - stepping:.1f} us); on CPU time '
               f'{cpu_rtf:.1f}x')
         assert math.isfinite(rtf)
