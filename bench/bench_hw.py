@@ -62,11 +62,11 @@ from chariot_hw.protocol import Command, Feedback, Protocol
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
 GAIT_PERIOD = 6                  # [cycles] new moving targets every 30 ms
 STEP_MEDIAN, STEP_P99 = 150e-6, 300e-6    # [s] the step-cost targets, set on this machine
-# [s] the reference workload's median in these cycles on the quiet runs the targets were met
-# against (2026-12-15, load 0.1-0.3: 35-37 us; bench_gait's tight loop 33 us): the targets in
-# references are STEP_MEDIAN / QUIET_REFERENCE and STEP_P99 / QUIET_REFERENCE, so a slower or
-# more stalled machine (the same run's reference slower) is judged by the same ratio
-QUIET_REFERENCE = 35e-6
+# [s] the reference workload's median in these cycles (not bench_gait's tight loop, 33 us) on
+# the quiet runs the targets were met against (2026-12-15, load 0.1-0.3: 35-37 us): the
+# targets in references are STEP_MEDIAN and STEP_P99 over it, so a slower or more stalled
+# machine (the same run's reference slower) is judged by the same ratio
+QUIET_CYCLE_REFERENCE = 35e-6
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -164,18 +164,18 @@ def step_verdict(samples: list[float], reference: list[float]) -> str:
 
     In us: median <= ``STEP_MEDIAN``, p99 <= ``STEP_P99``.  In references: the same two
     figures over the median of the ``reference`` workload timed in the same cycles, against
-    the targets over ``QUIET_REFERENCE`` (what this machine's absolute figures are worth when
-    its own floor moves: the brief's rule for timing targets on a pausing VM).
+    the targets over ``QUIET_CYCLE_REFERENCE`` (what this machine's absolute figures are worth
+    when its own floor moves: the brief's rule for timing targets on a pausing VM).
     """
     med, p99 = statistics.median(samples), percentile(samples, 0.99)
     ref = statistics.median(reference)
     in_us = med <= STEP_MEDIAN and p99 <= STEP_P99
-    ratio_med, ratio_p99 = STEP_MEDIAN / QUIET_REFERENCE, STEP_P99 / QUIET_REFERENCE
+    ratio_med, ratio_p99 = STEP_MEDIAN / QUIET_CYCLE_REFERENCE, STEP_P99 / QUIET_CYCLE_REFERENCE
     in_refs = med / ref <= ratio_med and p99 / ref <= ratio_p99
     return (f'target median <= {STEP_MEDIAN * 1e6:.0f} / p99 <= {STEP_P99 * 1e6:.0f} us: '
             f'{"met" if in_us else "NOT met"}; in references (reference here '
-            f'{ref * 1e6:.0f} us, quiet {QUIET_REFERENCE * 1e6:.0f} us) <= {ratio_med:.1f} / '
-            f'{ratio_p99:.1f}: {"met" if in_refs else "NOT met"}')
+            f'{ref * 1e6:.0f} us, quiet {QUIET_CYCLE_REFERENCE * 1e6:.0f} us) <= '
+            f'{ratio_med:.1f} / {ratio_p99:.1f}: {"met" if in_refs else "NOT met"}')
 
 
 def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,

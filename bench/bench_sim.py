@@ -34,7 +34,7 @@ import time
 from types import ModuleType
 from typing import Any
 
-from bench_gait import reference_work
+from bench_gait import QUIET_REFERENCE, reference_work
 
 from chariot_gait.config import load_config
 from chariot_model.resources import default_config_path
@@ -86,10 +86,9 @@ def run(terrain: str, seconds: float) -> tuple[float, float, float, float]:
 
 
 TARGET_RTF = 5.0                 # [x real time] at 1 ms physics steps
-# [us] bench_gait's reference workload on the quiet runs the target was set against
-# (2026-12-15: 32.8-33.0 us): the target as a step cost in references is
-# 1000 / TARGET_RTF / QUIET_REFERENCE, so a slower machine is judged by the same ratio
-QUIET_REFERENCE = 33.0
+# the target as a step cost in references, over bench_gait's quiet reference (its
+# QUIET_REFERENCE), so a slower machine is judged by the same ratio
+LIMIT_IN_REFERENCES = 1e-3 / TARGET_RTF / QUIET_REFERENCE
 
 
 def reference(runs: int = 2000) -> float:
@@ -112,7 +111,7 @@ def main() -> None:
         refs.append(reference())
         verdict = 'ok' if rtf >= TARGET_RTF else 'BELOW TARGET'
         in_refs = cost / statistics.median(refs)
-        limit = 1000.0 / TARGET_RTF / QUIET_REFERENCE
+        limit = LIMIT_IN_REFERENCES
         print(f'gait + physics, {terrain:5s}: real-time factor {rtf:5.1f}x (target >= '
               f'{TARGET_RTF:g}x, {verdict}), {cost:6.1f} us per 1 ms physics step '
               f'({in_refs:.1f} references, target <= {limit:.1f}: '

@@ -150,15 +150,11 @@ class FrameLayout:
     _decode_plan: tuple[tuple[int, int, int, int, bool], ...] = field(
         init=False, repr=False, compare=False)
     _has_big: bool = field(init=False, repr=False, compare=False)
-    # the little-endian-only fast paths, compiled from the plans (:func:`_compile_pack`,
-    # :func:`_compile_unpack`); None with a big-endian signal
-    _pack: Callable[[Sequence[int]], bytes | None] | None = field(
-        init=False, repr=False, compare=False)
-    _unpack: Callable[[bytes | bytearray], tuple[int, ...]] | None = field(
-        init=False, repr=False, compare=False)
     # :meth:`encode` / :meth:`decode` without their length checks, for callers that pass
-    # exactly ``len(signals)`` values / ``length`` bytes (the control cycle's frames): the
-    # compiled path where there is one, else the plan's
+    # exactly ``len(signals)`` values / ``length`` bytes (the control cycle's frames): for
+    # little-endian signals the functions compiled from the plans (:func:`_compile_pack`,
+    # which falls back on :meth:`_encode` out of range, and :func:`_compile_unpack`), else
+    # the plans' own methods
     pack: Callable[[Sequence[int]], bytes] = field(init=False, repr=False, compare=False)
     unpack: Callable[[bytes | bytearray], tuple[int, ...]] = field(
         init=False, repr=False, compare=False)
@@ -192,12 +188,10 @@ class FrameLayout:
              s.big_endian) for s in self.signals))
         has_big = any(s.big_endian for s in self.signals)
         object.__setattr__(self, '_has_big', has_big)
-        object.__setattr__(self, '_pack',
-                           None if has_big else _compile_pack(self.signals, self.length))
-        object.__setattr__(self, '_unpack', None if has_big else _compile_unpack(self.signals))
         object.__setattr__(self, 'pack', self._encode if has_big else
                            _compile_pack(self.signals, self.length, self._encode))
-        object.__setattr__(self, 'unpack', self._unpack or self._decode)
+        object.__setattr__(self, 'unpack', self._decode if has_big else
+                           _compile_unpack(self.signals))
 
     def encode(self, values: Sequence[int]) -> bytes:
         """
@@ -255,16 +249,15 @@ def _compile(source: str, name: str, **names: Any) -> Callable[..., Any]:
 
 
 def _compile_pack(signals: Sequence[SignalLayout], length: int,
-                  fallback: Callable[[Sequence[int]], bytes] | None = None,
-                  ) -> Callable[..., Any]:
+                  fallback: Callable[[Sequence[int]], bytes]) -> Callable[..., bytes]:
     """
     Compile :meth:`FrameLayout._encode` for little-endian signals, every value in its range.
 
     One function, as ``dataclasses`` makes its ``__init__``: the values unpacked, one chained
     range check, the fields OR-ed into one integer (``(value & mask) << shift`` per signal,
-    the plan's arithmetic) and its bytes; when a value is outside its raw range, None, or
-    ``fallback(values)`` if given (the plan's path, which accepts a value-table entry or
-    raises).  Generated from the layout's integers alone.
+    the plan's arithmetic) and its bytes; when a value is outside its raw range,
+    ``fallback(values)`` (the plan's path, which accepts a value-table entry or raises).
+    Generated from the layout's integers alone.
     """
     names = [f'v{i}' for i in range(len(signals))]
     pairs = list(zip(signals, names, strict=True))
@@ -274,7 +267,7 @@ def _compile_pack(signals: Sequence[SignalLayout], length: int,
               f'    {", ".join(names)}, = values\n'
               f'    if {checks}:\n'
               f'        return ({fields}).to_bytes({length}, "little")\n'
-              f'    return {"None" if fallback is None else "fallback(values)"}\n')
+              f'    return fallback(values)\n')
     return _compile(source, 'pack', fallback=fallback)
 
 

@@ -193,7 +193,7 @@ def compiled_layouts() -> list[tuple[Any, FrameLayout]]:
 def test_compiled_paths_equal_the_plans(which: int, data: st.DataObject) -> None:
     """The compiled little-endian pack / unpack equal the plan loops (and cantools)."""
     message, layout = compiled_layouts()[which]
-    assert layout._pack is not None and layout._unpack is not None    # compiled: little-endian
+    assert layout.pack != layout._encode and layout.unpack != layout._decode   # compiled
     values = data.draw(raw_values(message, layout))
     try:
         planned: bytes | None = layout._encode(values)
