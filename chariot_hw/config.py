@@ -31,7 +31,7 @@ from pathlib import Path
 from typing import Any
 
 from chariot_hw.codec import counts_per_radian, ENCODER_MODULUS, TORQUE_RAW_MAX
-from chariot_model.frames import ODOM_FRAME_PARAMETERS
+from chariot_model.frames import ODOM_COVARIANCE_PARAMETERS, ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.params_file import node_section, read_parameter_file
 from chariot_model.schema import check_values, default_of, ParamSpec
@@ -128,7 +128,10 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'consecutive failed sends before the safe state', 1, 1000, RO),
     ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
     ParamSpec('diagnostics_period', 1.0, '[s] between /diagnostics', 0.01, 60.0, RO),
-) + ODOM_FRAME_PARAMETERS     # the node's frames and /tf (chariot_model.frames validates them)
+    ParamSpec('imu_timeout', 0.05, '[s] no valid imu/data sample this long: the IMU is stale '
+              '(leg-wheel mode: reported on /diagnostics only)', 0.001, 10.0, RO),
+) + ODOM_FRAME_PARAMETERS + ODOM_COVARIANCE_PARAMETERS
+# the node's frames, /tf and odom's covariances (chariot_model.frames validates them)
 
 
 def _default(name: str) -> Any:
@@ -186,6 +189,7 @@ class HwConfig:
     send_error_limit: int = _default('send_error_limit')
     publish_period: float = _default('publish_period')
     diagnostics_period: float = _default('diagnostics_period')
+    imu_timeout: float = _default('imu_timeout')
 
     def __post_init__(self) -> None:
         """Check the combinations a single value cannot (ranges, encodings)."""

@@ -85,6 +85,8 @@ ROBOT_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 0.5, True),
     ParamSpec('robot.foot_radius', 0.025, '[m] contact sphere of each foot; foot targets '
               'are its bottom, the IK reaches its centre', 0.0, 0.2, True),
+    ParamSpec('robot.imu_offset', [0.0, 0.0, 0.0], '[m] origin of imu_link in base_link (axes '
+              "base_link's; the body centre: the wheel-axle midpoint)", -2.0, 2.0, True),
 )
 
 
@@ -182,6 +184,8 @@ class RobotGeometry:
     joint_torque_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_torque_max')
     # [rad/s] yaw, hip, knee, wheel
     joint_speed_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_speed_max')
+    # [m] imu_link in base_link
+    imu_offset: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.imu_offset')
 
     def __post_init__(self) -> None:
         """Validate the robot."""
@@ -207,6 +211,8 @@ class RobotGeometry:
         finite('robot.foot_radius', self.foot_radius)
         require(0.0 <= self.foot_radius < 0.5 * min(self.link_lengths[1:]),
                 f'robot.foot_radius must be in [0, half a link), got {self.foot_radius}')
+        require(len(self.imu_offset) == 3 and all(math.isfinite(v) for v in self.imu_offset),
+                f'robot.imu_offset must be three finite values (x, y, z), got {self.imu_offset}')
 
     @property
     def ground_z(self) -> float:
@@ -277,7 +283,8 @@ def robot_from_params(params: Mapping[str, Any]) -> RobotGeometry:
         joint_accel_max=tuple(v['robot.joint_accel_max']),
         foot_speed_max=v['robot.foot_speed_max'],
         target_reject_distance=v['robot.target_reject_distance'],
-        target_clamp_tolerance=v['robot.target_clamp_tolerance'])
+        target_clamp_tolerance=v['robot.target_clamp_tolerance'],
+        imu_offset=tuple(v['robot.imu_offset']))
 
 
 def load_robot(path: str | Path) -> RobotGeometry:

@@ -29,7 +29,8 @@ from dataclasses import dataclass, fields
 import math
 from typing import Any
 
-from chariot_model.frames import ODOM_FRAME_PARAMETERS
+from chariot_model.frames import ODOM_COVARIANCE_PARAMETERS, ODOM_FRAME_PARAMETERS
+from chariot_model.imu import IMU_PARAMETERS
 from chariot_model.schema import check_values, default_of, ParamSpec
 from chariot_model.validation import ConfigError
 
@@ -76,7 +77,8 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               0.001, 1.0, RO),
     ParamSpec('diagnostics_period', 1.0, '[s] of sim time between /diagnostics',
               0.01, 60.0, RO),
-) + ODOM_FRAME_PARAMETERS     # the node's frames and /tf (chariot_model.frames validates them)
+) + IMU_PARAMETERS + ODOM_FRAME_PARAMETERS + ODOM_COVARIANCE_PARAMETERS
+# imu.*: the simulated IMU (chariot_model.imu); frames, /tf, odom's covariances (frames.py)
 
 
 def _default(name: str) -> Any:

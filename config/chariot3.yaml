@@ -41,6 +41,7 @@
       target_clamp_tolerance: 0.02               # [m]
       foot_radius: 0.025                         # [m] contact sphere of each foot; foot targets
                                                  # are its bottom, the IK reaches its centre
+      imu_offset: [0.0, 0.0, 0.0]                # [m] imu_link in base_link (the body centre)
 
 /**/gait:
   ros__parameters:
@@ -144,11 +145,28 @@
     target_timeout: 0.5          # [s] no foot_targets / cmd_vel_limited: hold legs, stop wheels
     publish_period: 0.01         # [s] of sim time between joint_states / odom / clock
     diagnostics_period: 1.0      # [s] of sim time between /diagnostics
+    # The simulated IMU (imu/data, sensor_msgs/Imu in imu_link; chariot_model/imu.py): a Bosch
+    # BMI088 (datasheet: gyro 0.014 deg/s/sqrt(Hz), accel 175 ug/sqrt(Hz), zero-g offset 20 mg)
+    # behind an attitude filter; also run by chariot-hil.
+    imu:
+      rate_hz: 400.0             # [Hz] on the sim clock (>= 200; at most one per physics step)
+      latency: 0.002             # [s] published this long after the measurement (its stamp)
+      gyro_noise_density: 0.000244   # [rad/s/sqrt(Hz)] white noise (std x sqrt(rate_hz))
+      accel_noise_density: 0.00172   # [m/s^2/sqrt(Hz)]
+      gyro_bias_stddev: 0.00175  # [rad/s] constant bias per axis, drawn at start (0.1 deg/s)
+      gyro_bias_walk: 0.00002    # [rad/s^2/sqrt(Hz)] bias random walk
+      accel_bias_stddev: 0.196   # [m/s^2] constant bias per axis, drawn at start (20 mg)
+      accel_bias_walk: 0.0004    # [m/s^3/sqrt(Hz)] bias random walk
+      orientation_noise: 0.00175 # [rad] white, per axis (the attitude filter's; 0.1 deg)
+      seed: 0                    # seed of the noise and the biases
     # Frames (REP 105), as on hw_bridge: odom -> base_link on /tf with the stamp of odom.
     odom_frame_id: odom
     base_frame_id: base_link
     tf_prefix: ''                # e.g. r1/ (as robot_state_publisher's frame_prefix)
     enable_odom_tf: true         # false: odom topic only (as diff_drive_controller)
+    # odom's covariance diagonals (x, y, z, roll, pitch, yaw), as diff_drive_controller's
+    pose_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]
+    twist_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]
 
 # ---- hardware bridge (chariot_ros/bridge_node.py, chariot-hil); see docs/hardware.md.
 # Per-joint-kind lists: [yaw, hip, knee, wheel].  Frame IDs: config/chariot3_can.dbc + board ID.
@@ -200,8 +218,12 @@
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics
+    imu_timeout: 0.05            # [s] no valid imu/data this long: stale (leg-wheel: reported)
     # Frames (REP 105), as on the sim node: odom -> base_link on /tf with the stamp of odom.
     odom_frame_id: odom
     base_frame_id: base_link
     tf_prefix: ''                # e.g. r1/ (as robot_state_publisher's frame_prefix)
     enable_odom_tf: true         # false: odom topic only (as diff_drive_controller)
+    # odom's covariance diagonals (x, y, z, roll, pitch, yaw), as diff_drive_controller's
+    pose_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]
+    twist_covariance_diagonal: [0.001, 0.001, 0.001, 0.001, 0.001, 0.01]

@@ -46,7 +46,7 @@ def test_frames_default_prefixed_and_rejected() -> None:
     assert frames_from_params({}) == Frames('odom', 'base_link', True)
     got = frames_from_params({'tf_prefix': 'r1/', 'odom_frame_id': 'wheel_odom',
                               'enable_odom_tf': False})
-    assert got == Frames('r1/wheel_odom', 'r1/base_link', False)
+    assert got == Frames('r1/wheel_odom', 'r1/base_link', False, 'r1/imu_link')
     for bad, words in (({'tf_prefix': '/r1/'}, 'tf_prefix'), ({'odom_frame_id': ''}, 'odom'),
                        ({'base_frame_id': 'base link'}, 'base_frame_id'),
                        ({'enable_odom_tf': 'yes'}, 'enable_odom_tf'),
