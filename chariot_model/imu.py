@@ -44,13 +44,13 @@ density 175 ug/sqrt(Hz) (1.72e-3 m/s^2/sqrt(Hz)), zero-g offset +-20 mg (0.196 m
 data rate up to 2 kHz (gyroscope) / 1.6 kHz (accelerometer), run here at 400 Hz.  The
 gyroscope's constant bias defaults to 0.1 deg/s (1.75e-3 rad/s, 1 sigma): what is left of the
 +-1 deg/s offset after the at-rest calibration every IMU driver does at start-up; the
-accelerometer's is the datasheet's 20 mg, uncalibrated.  The random walks (2e-5 rad/s^2/sqrt(Hz)
-and 4e-4 m/s^3/sqrt(Hz)) are not datasheet figures but typical of MEMS IMUs of this class
-(e.g. the Kalibr IMU noise-model examples).  The chip gives no orientation: ``imu/data``'s is
-that of an attitude filter (e.g. imu_filter_madgwick) behind it, modelled as the true
-orientation turned by a white small rotation of ``orientation_noise`` (0.1 deg, 1 sigma) per
-axis; its yaw does not drift.  The latency (2 ms) stands for the sensor's filter delay and
-the driver's transport.
+accelerometer's is the datasheet's 20 mg, uncalibrated.  The random walks (1e-4
+rad/s^2/sqrt(Hz) and 4e-4 m/s^3/sqrt(Hz)) are no datasheet figures: values of the order
+calibrations of MEMS IMUs of this class find (Allan variance), on the pessimistic side.
+The chip gives no orientation: ``imu/data``'s is that of an attitude filter (e.g.
+imu_filter_madgwick) behind it, modelled as the true orientation turned by a white small
+rotation of ``orientation_noise`` (0.1 deg, 1 sigma) per axis; its yaw does not drift.  The
+latency (2 ms) stands for the sensor's filter delay and the driver's transport.
 
 Noise model (as Kalibr's): white noise of density ``N`` sampled at ``rate_hz`` has the
 standard deviation ``N * sqrt(rate_hz)`` per sample; a bias random walk of density ``W`` moves
@@ -94,7 +94,7 @@ IMU_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('imu.gyro_bias_stddev', 1.75e-3, '[rad/s] spread (1 sigma) of the constant '
               'gyroscope bias drawn per axis at start (0.1 deg/s: after start-up '
               'calibration)', 0.0, 0.5, True),
-    ParamSpec('imu.gyro_bias_walk', 2.0e-5, '[rad/s^2/sqrt(Hz)] gyroscope bias random walk',
+    ParamSpec('imu.gyro_bias_walk', 1.0e-4, '[rad/s^2/sqrt(Hz)] gyroscope bias random walk',
               0.0, 0.1, True),
     ParamSpec('imu.accel_bias_stddev', 0.196, '[m/s^2] spread (1 sigma) of the constant '
               'accelerometer bias drawn per axis at start (BMI088 zero-g offset 20 mg)',

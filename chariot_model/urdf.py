@@ -32,6 +32,8 @@ Links and joints (all names are part of the interface):
   ``<leg>_foot`` whose origin is the foot point (a sphere of ``robot.foot_radius`` makes the
   contact; the ground touches it ``foot_radius`` below that point)
 - links ``<leg>_coxa`` (0.08 m), ``<leg>_thigh`` (0.30 m), ``<leg>_shank`` (0.38 m)
+- ``imu_link`` (:data:`chariot_model.imu.IMU_FRAME`): the IMU, fixed (``imu_joint``) to
+  ``base_link`` at ``robot.imu_offset`` (the body centre), axes those of base_link; no mass
 
 The masses add up to the robot's total mass (65 kg): each leg and wheel a fixed share, the
 body the rest.
@@ -46,6 +48,7 @@ from pathlib import Path
 import sys
 
 from chariot_model.geometry import load_robot, RobotGeometry
+from chariot_model.imu import IMU_FRAME
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.resources import default_config_path
 from chariot_model.wheels import WHEEL_NAMES
@@ -189,6 +192,12 @@ def build_urdf(robot: RobotGeometry, masses: MassModel | None = None) -> str:
                             limits=(*limits[2], tau[2], speed[2])))
         parts.append(_joint(f'{leg}_foot_joint', 'fixed', f'{leg}_shank', f'{leg}_foot',
                             (l2, 0.0, 0.0)))
+    # the IMU: a frame only; its mass is zero (PyBullet would give a link without an
+    # inertial 1 kg), so the dynamics are the robot's without it
+    parts.append(f'  <link name="{IMU_FRAME}"><inertial><mass value="0"/><inertia ixx="0" '
+                 'ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>\n')
+    parts.append(_joint('imu_joint', 'fixed', 'base_link', IMU_FRAME,
+                        (robot.imu_offset[0], robot.imu_offset[1], robot.imu_offset[2])))
     parts.append('</robot>\n')
     return ''.join(parts)
 

@@ -154,7 +154,7 @@
       gyro_noise_density: 0.000244   # [rad/s/sqrt(Hz)] white noise (std x sqrt(rate_hz))
       accel_noise_density: 0.00172   # [m/s^2/sqrt(Hz)]
       gyro_bias_stddev: 0.00175  # [rad/s] constant bias per axis, drawn at start (0.1 deg/s)
-      gyro_bias_walk: 0.00002    # [rad/s^2/sqrt(Hz)] bias random walk
+      gyro_bias_walk: 0.0001     # [rad/s^2/sqrt(Hz)] bias random walk
       accel_bias_stddev: 0.196   # [m/s^2] constant bias per axis, drawn at start (20 mg)
       accel_bias_walk: 0.0004    # [m/s^3/sqrt(Hz)] bias random walk
       orientation_noise: 0.00175 # [rad] white, per axis (the attitude filter's; 0.1 deg)

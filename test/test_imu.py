@@ -28,7 +28,9 @@ import math
 
 import numpy as np
 import pytest
+import yaml
 
+from chariot_model.frames import ODOM_COVARIANCE_PARAMETERS
 from chariot_model.imu import (BodyState, check_rate, GRAVITY, imu_from_params,
                                IMU_PARAMETERS, ImuModel, ImuParams, ImuSample, pitch_of,
                                pitch_rate, quaternion_from_rpy, quaternion_multiply, roll_of,
@@ -73,6 +75,17 @@ def test_defaults_are_the_schema_and_valid() -> None:
     with pytest.raises(ConfigError, match='physics step of at most'):
         check_rate(ImuParams(rate_hz=2000.0), 0.001)
     check_rate(params, 0.001)
+
+
+def test_defaults_survive_rclpy_parameter_files() -> None:
+    """
+    Every float default reads back from a parameter file as that float, through rclpy.
+
+    rclpy's parameter_dict_from_yaml_file re-reads str(value) as YAML: '2e-05' is a string.
+    """
+    for spec in IMU_PARAMETERS + ODOM_COVARIANCE_PARAMETERS:
+        for value in spec.default if spec.is_list else [spec.default]:
+            assert yaml.safe_load(str(value)) == value, spec.name
 
 
 def test_rate_is_exact_per_sim_second() -> None:

@@ -188,4 +188,9 @@
     <parent link="hr_shank"/><child link="hr_foot"/>
     <origin xyz="0.38 0 0" rpy="0 0 0"/>
   </joint>
+  <link name="imu_link"><inertial><mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/></inertial></link>
+  <joint name="imu_joint" type="fixed">
+    <parent link="base_link"/><child link="imu_link"/>
+    <origin xyz="0 0 0" rpy="0 0 0"/>
+  </joint>
 </robot>
