@@ -33,7 +33,9 @@ call it by hand):
 5. encode (:mod:`chariot_hw.codec`, saturating) and send one command frame per board.
 
 ROS callbacks only hand over validated, immutable inputs (:mod:`chariot_hw.intake`, bounded
-by :mod:`chariot_model.motion_limits`), picked up at the start of the next cycle; the cycle
+by :mod:`chariot_model.motion_limits`; the IMU's samples through :mod:`chariot_hw.imu_intake`,
+read with :attr:`Controller.imu` and :meth:`Controller.imu_stale`), picked up at the start of
+the next cycle; the cycle
 publishes an immutable :class:`chariot_hw.snapshot.Snapshot` and calls
 :attr:`Controller.on_level_change` when its level, mode or safe state changes.  The fault
 list and the safe states are documented in docs/hardware.md.
@@ -53,6 +55,7 @@ from chariot_hw.config import HwConfig
 from chariot_hw.control_law import ControlLaw
 from chariot_hw.counters import Counters
 from chariot_hw.faults import BusHealth, check_faults
+from chariot_hw.imu_intake import ImuInput, ImuIntake
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.joints import Joint
 from chariot_hw.protocol import Feedback, Protocol
@@ -60,6 +63,7 @@ from chariot_hw.safe_state import Fault, HoldPlan, SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import home_pose
 from chariot_model.geometry import RobotGeometry
+from chariot_model.imu import ImuSample
 from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.wheels import WHEEL_NAMES, WheelOdometry
 
@@ -82,6 +86,7 @@ class Controller:
         self.counters = Counters()
         self.intake = Intake(robot, self.kinematics, clock, self.counters,
                              config.target_timeout, config.clamp_timeout)
+        self.imu_intake = ImuIntake(clock, config.imu_timeout)
         self._joints: list[Joint] = []
         self._boards: list[Board] = []
         self._by_feedback: dict[int, tuple[Board, list[Joint]]] = {}   # with its joints
@@ -155,6 +160,19 @@ class Controller:
         """Hand the body velocity for the wheels to the next cycle; False if not finite."""
         return self.intake.offer_wheels(v, omega)
 
+    def offer_imu(self, sample: ImuSample, sequence: int | None = None) -> bool:
+        """Hand an imu/data sample to the cycle (:meth:`ImuIntake.offer`); False: rejected."""
+        return self.imu_intake.offer(sample, sequence)
+
+    @property
+    def imu(self) -> ImuInput | None:
+        """Return the newest accepted IMU sample and its receive time (None: none yet)."""
+        return self.imu_intake.latest
+
+    def imu_stale(self, now: float) -> bool:
+        """Tell whether no IMU sample was accepted within ``imu_timeout`` of ``now`` [s]."""
+        return self.imu_intake.stale(now)
+
     def request_reset(self, timeout: float = 0.0) -> bool:
         """Ask the next cycle to leave the safe state; wait up to ``timeout`` [s] for it."""
         self._reset_done.clear()
@@ -211,6 +229,7 @@ class Controller:
         self.law.restart(now)          # blend from the measured pose, torques cross-faded
         self.safe_kind, self._plan = None, None
         self.intake.restart()
+        self.imu_intake.restart()
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
         self.health.clear()
         for board in self._boards:

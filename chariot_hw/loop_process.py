@@ -30,11 +30,15 @@ Intake runs on the node's side: every foot_targets message is validated in the R
 (:class:`chariot_hw.intake.Intake`: the motion limits, the publication numbers and the
 second-source fault, the counters, the issue text) exactly as in-process, and the accepted
 inputs (targets with their cached IK, wheel command, issue, source fault) are written to the
-shared memory; each cycle takes the latest complete write.  The node publishes the intake's
+shared memory; each cycle takes the latest complete write.  The ``imu/data`` samples likewise:
+checked by the node's :class:`chariot_hw.imu_intake.ImuIntake`, the newest accepted one and
+its receive time written to the IMU block, which the cycle hands to the controller
+(:attr:`Controller.imu`).  The node publishes the intake's
 counters and issue itself, the rest of the snapshot comes from the control process.
 
 Rare events go through a pipe: ``enable``, ``disable``, ``reset`` (replied after the cycle
-that took it), ``record`` / ``stats`` (the loop's lateness, for the bench) and ``stop``;
+that took it), ``record`` / ``stats`` (the loop's lateness, for the bench), ``imu`` (what the
+controller holds of the IMU, for the tests) and ``stop``;
 the control process sends ``level`` (a level / mode change, after the snapshot that shows it
 is written) and ``log`` lines on a second pipe.
 
@@ -68,12 +72,14 @@ from chariot_hw.config import HwConfig
 from chariot_hw.controller import Controller
 from chariot_hw.counters import COUNTER_NAMES, Counters
 from chariot_hw.emulator import BoardEmulator, SimplePlant
+from chariot_hw.imu_intake import ImuInput, ImuIntake
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.loop import ControlLoop, LoopStats
 from chariot_hw.shared_state import Exchange, Inputs, Shape
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import home_pose
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
+from chariot_model.imu import ImuSample
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.schema import nest
 from chariot_model.wheels import WheelOdometryState
@@ -188,6 +194,7 @@ class ControlProcess:
     parent_pid: int
     loop: ControlLoop = field(init=False)
     _inputs_seen: int = 0
+    _imu_seen: int = 0
     _level_changed: bool = False
     _replies: list[tuple[Any, ...]] = field(default_factory=list)
     stop_reason: str = ''
@@ -231,6 +238,10 @@ class ControlProcess:
                 intake = ctrl.intake
                 intake.targets, intake.wheels = inputs.targets, inputs.wheels
                 intake.issue, intake.source_fault = inputs.issue, inputs.source_fault
+        if self.exchange.imu.version() != self._imu_seen:
+            imu = self.exchange.read_imu()
+            if imu is not None:
+                self._imu_seen, ctrl.imu_intake.latest, ctrl.imu_intake.source_fault = imu
         ctrl.step()
         self.exchange.write_snapshot(ctrl.snapshot, self.loop.stats)
         if self._replies:
@@ -265,6 +276,8 @@ class ControlProcess:
             elif name == 'stats':
                 stats = self.loop.stats
                 reply = (name, rid, replace(stats, lateness=list(stats.lateness)))
+            elif name == 'imu':
+                reply = (name, rid, (ctrl.imu, ctrl.imu_intake.source_fault))
             elif name == 'stop':
                 self.stop('stopped by the node')
             else:
@@ -340,6 +353,7 @@ class ProcessController:
         self.counters = Counters()
         self.intake = Intake(robot, robot_kinematics(robot), clock, self.counters,
                              config.target_timeout, config.clamp_timeout)
+        self.imu_intake = ImuIntake(clock, config.imu_timeout)
         self.on_level_change: Callable[[], None] | None = None
         self.protocol_name = ''
         self.failure = ''                 # why the control process is gone ('' : running)
@@ -486,12 +500,35 @@ class ProcessController:
         """Cause of the last rejected or clamped foot target ('' if none yet)."""
         return self.intake.issue
 
+    def _write_imu(self) -> None:
+        self._exchange.write_imu(self.imu_intake.latest, self.imu_intake.source_fault)
+
+    def offer_imu(self, sample: ImuSample, sequence: int | None = None) -> bool:
+        """Check an imu/data sample here (:meth:`ImuIntake.offer`) and pass it on if taken."""
+        with self._inputs_lock:
+            fault = self.imu_intake.source_fault
+            accepted = self.imu_intake.offer(sample, sequence)
+            if accepted or self.imu_intake.source_fault != fault:
+                self._write_imu()
+        return accepted
+
+    @property
+    def imu(self) -> ImuInput | None:
+        """Return the newest accepted IMU sample and its receive time (None: none yet)."""
+        return self.imu_intake.latest
+
+    def imu_stale(self, now: float) -> bool:
+        """Tell whether no IMU sample was accepted within ``imu_timeout`` of ``now`` [s]."""
+        return self.imu_intake.stale(now)
+
     # -- rare events -----------------------------------------------------------------------
 
     def _restart_intake(self) -> None:
         with self._inputs_lock:
             self.intake.restart()
             self._write_inputs()
+            self.imu_intake.restart()
+            self._write_imu()
 
     def enable(self) -> None:
         """Start driving (as :meth:`Controller.enable`); the loop's figures restart."""
@@ -511,6 +548,11 @@ class ProcessController:
     def record(self, on: bool) -> None:
         """Record (or not) the lateness of every cycle from now on (bench)."""
         self._request('record', on)
+
+    def control_imu(self) -> tuple[ImuInput | None, str] | None:
+        """Return the IMU input and source fault the control process holds (None: no answer)."""
+        held: tuple[ImuInput | None, str] | None = self._request('imu')
+        return held
 
     def loop_stats(self) -> LoopStats | None:
         """Return the loop's figures with the recorded lateness (None: no answer)."""

@@ -16,13 +16,15 @@
 """
 The shared memory between the bridge node and its control process (ROS-free).
 
-One :class:`multiprocessing.shared_memory.SharedMemory` holds two blocks with a fixed
+One :class:`multiprocessing.shared_memory.SharedMemory` holds three blocks with a fixed
 ``struct`` layout, each with a single writer:
 
 - the inputs (node -> control process): the validated foot targets (with their cached IK),
   the wheel command, and the intake's last issue and second-source fault;
 - the snapshot (control process -> node): what :class:`chariot_hw.snapshot.Snapshot` holds,
-  plus the loop's cadence (:class:`chariot_hw.loop.LoopStats`).
+  plus the loop's cadence (:class:`chariot_hw.loop.LoopStats`);
+- the IMU (node -> control process): the newest accepted ``imu/data`` sample with its receive
+  time (:class:`chariot_hw.imu_intake.ImuInput`) and the IMU intake's second-source fault.
 
 Each block is a sequence lock (:class:`SeqBlock`): the writer stores a begin counter, the
 payload, its CRC-32 and an end counter; the reader loads the end counter, copies the payload,
@@ -44,12 +46,14 @@ import zlib
 from chariot_hw.boards import BoardState
 from chariot_hw.config import HwConfig
 from chariot_hw.counters import COUNTER_NAMES
+from chariot_hw.imu_intake import ImuInput
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.loop import LoopStats
 from chariot_hw.protocol import FB_SIGNALS
 from chariot_hw.safe_state import SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import FootTarget
+from chariot_model.imu import covariance, ImuSample
 from chariot_model.kinematics import IKResult
 from chariot_model.wheels import WheelOdometryState
 
@@ -59,6 +63,7 @@ REASON_BYTES = 2048
 BUS_STATE_BYTES = 64
 BOARD_FAULT_BYTES = 256
 LEG_VALUES = 16                   # per leg in the inputs: target (6), IK (7), IK point (3)
+IMU_VALUES = 39                   # received, stamp, orientation (4), rates (3), accel (3), 3 x 9
 _COUNTER = struct.Struct('<Q')
 _CRC = struct.Struct('<I')
 _MODES = tuple(Mode)
@@ -184,6 +189,11 @@ class Shape:
             + 'ddddd' + '?' + board * len(self.board_names) + 'q' * len(COUNTER_NAMES)
             + 'qqdd?')
 
+    @staticmethod
+    def imu_struct() -> struct.Struct:
+        """Layout of the IMU block (see :meth:`Exchange.write_imu`)."""
+        return struct.Struct('<?' + 'd' * IMU_VALUES + _text(ISSUE_BYTES))
+
 
 class Exchange:
     """The two blocks of one bridge in a shared memory segment (see the module docstring)."""
@@ -198,12 +208,15 @@ class Exchange:
         inputs, snapshot = shape.inputs_struct(), shape.snapshot_struct()
         self.inputs = SeqBlock(buf, 0, inputs)
         self.snapshot = SeqBlock(buf, SeqBlock.size_of(inputs), snapshot)
+        self.imu = SeqBlock(buf, SeqBlock.size_of(inputs) + SeqBlock.size_of(snapshot),
+                            shape.imu_struct())
         self._no_raw = (0,) * len(FB_SIGNALS)
 
     @staticmethod
     def size(shape: Shape) -> int:
         """Return the bytes the segment needs."""
-        return SeqBlock.size_of(shape.inputs_struct()) + SeqBlock.size_of(shape.snapshot_struct())
+        return (SeqBlock.size_of(shape.inputs_struct()) + SeqBlock.size_of(shape.snapshot_struct())
+                + SeqBlock.size_of(shape.imu_struct()))
 
     @classmethod
     def create(cls, shape: Shape) -> Exchange:
@@ -225,7 +238,7 @@ class Exchange:
 
     def close(self) -> None:
         """Unmap the segment; the creator also removes it."""
-        self.inputs = self.snapshot = None  # type: ignore[assignment]  # drop the views
+        self.inputs = self.snapshot = self.imu = None  # type: ignore[assignment]  # the views
         self.memory.close()
         if self._owner:
             self.memory.unlink()
@@ -270,6 +283,37 @@ class Exchange:
         wheels = WheelCommand(v[k + 1], v[k + 2], v[k + 3]) if v[k] else None
         return seq, Inputs(targets, wheels, decode_text(v[k + 4], v[k + 5]),
                            decode_text(v[k + 6], v[k + 7]))
+
+    # -- the IMU: node -> control process --------------------------------------------------
+
+    def write_imu(self, latest: ImuInput | None, source_fault: str) -> int:
+        """Write the newest accepted IMU sample (None: none) and the source fault."""
+        if latest is None:
+            values: list[Any] = [False] + [0.0] * IMU_VALUES
+        else:
+            s = latest.sample
+            values = [True, latest.received, s.stamp, *s.orientation, *s.angular_velocity,
+                      *s.linear_acceleration, *s.orientation_covariance,
+                      *s.angular_velocity_covariance, *s.linear_acceleration_covariance]
+        values += [*encode_text(source_fault, ISSUE_BYTES)]
+        return self.imu.write(values)
+
+    def read_imu(self) -> tuple[int, ImuInput | None, str] | None:
+        """Return (sequence number, IMU input, source fault) of the last write (None: none)."""
+        got = self.imu.read()
+        if got is None:
+            return None
+        seq, v = got
+        fault = decode_text(v[1 + IMU_VALUES], v[2 + IMU_VALUES])
+        if not v[0]:
+            return seq, None, fault
+        sample = ImuSample(stamp=v[2], orientation=(v[3], v[4], v[5], v[6]),
+                           angular_velocity=(v[7], v[8], v[9]),
+                           linear_acceleration=(v[10], v[11], v[12]),
+                           orientation_covariance=covariance(v[13:22]),
+                           angular_velocity_covariance=covariance(v[22:31]),
+                           linear_acceleration_covariance=covariance(v[31:40]))
+        return seq, ImuInput(sample, v[1]), fault
 
     # -- snapshot: control process -> node -------------------------------------------------
 
