@@ -41,7 +41,12 @@ the wheel encoders, ``odom`` -> ``base_link``; the same transform on ``/tf`` wit
 ``enable_odom_tf``), ``/diagnostics`` (at once on a change of level, then every
 ``diagnostics_period``) and ``bridge_mode`` (std_msgs/String, transient local: ``active`` /
 ``safe`` / ``disabled`` on every change; the gait node restarts its stance when the bridge
-leaves ``safe``) out.  ``~/reset``
+leaves ``safe``) out.  ``imu/data`` (sensor_msgs/Imu, from the robot's IMU driver; from the
+physics in chariot-hil) in: each sample is checked (:mod:`chariot_hw.imu_intake`: not finite
+or from a second publisher, rejected without refreshing the watchdog) and the newest handed to
+the control cycle (through the shared memory with ``loop_process``); the status ``hw_bridge:
+imu`` on /diagnostics says fresh / stale (``imu_timeout``) / missing, the rejections and the
+publishers of imu/data (in leg-wheel mode a stale IMU is reported, not a fault).  ``~/reset``
 (std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
 at start-up.
 """
@@ -61,8 +66,8 @@ from nav_msgs.msg import Odometry as OdometryMsg
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
-from rclpy.qos import DurabilityPolicy, QoSProfile
-from sensor_msgs.msg import JointState
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -76,7 +81,7 @@ from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.schema import nest
-from chariot_ros.messages import joint_state_msg, odometry_msg
+from chariot_ros.messages import imu_sample, joint_state_msg, odometry_msg
 from chariot_ros.odom_tf import OdomTf
 from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
@@ -84,6 +89,7 @@ from chariot_ros.process import ros_process
 NODE_NAME = 'hw_bridge'
 WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
+IMU_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -130,6 +136,9 @@ class BridgeNode(LifecycleNode):
         self._mode_sent = ''
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
+        # best effort (an IMU driver's sensor-data QoS and a reliable publisher alike), deeper
+        # than the sensor-data profile's 5: a 400 Hz stream outruns a busy executor
+        self.create_subscription(Imu, 'imu/data', self._on_imu, IMU_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._status = 'unconfigured'
         if self.config.autostart:
@@ -322,7 +331,11 @@ class BridgeNode(LifecycleNode):
 
     def _target_publishers(self) -> list[str]:
         """Return the nodes publishing foot_targets (namespace/name)."""
-        topic = self.resolve_topic_name('foot_targets')
+        return self._publisher_names('foot_targets')
+
+    def _publisher_names(self, name: str) -> list[str]:
+        """Return the nodes publishing topic ``name`` (namespace/name)."""
+        topic = self.resolve_topic_name(name)
         return [f'{p.node_namespace.rstrip("/")}/{p.node_name}'
                 for p in self.get_publishers_info_by_topic(topic)]
 
@@ -330,6 +343,19 @@ class BridgeNode(LifecycleNode):
         ctrl = self.controller
         if ctrl is not None and not ctrl.offer_wheels(msg.twist.linear.x, msg.twist.angular.z):
             self.get_logger().warn('non-finite cmd_vel_limited ignored',
+                                   throttle_duration_sec=WARN_THROTTLE)
+
+    def _on_imu(self, msg: Imu, info: Any) -> None:
+        ctrl = self.controller
+        if ctrl is None:
+            return
+        sequence = info.get('publication_sequence_number') if isinstance(info, dict) else None
+        if not ctrl.offer_imu(imu_sample(msg), sequence if isinstance(sequence, int) else None):
+            issue = ctrl.imu_intake.issue
+            extra = ''
+            if 'second publisher' in issue:
+                extra = f' (publishers: {", ".join(self._publisher_names("imu/data"))})'
+            self.get_logger().warn(f'imu/data {issue}{extra}',
                                    throttle_duration_sec=WARN_THROTTLE)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
@@ -384,8 +410,29 @@ class BridgeNode(LifecycleNode):
             self._pub_diag.publish(msg)
             return
         snap = ctrl.snapshot
-        msg.status = [self._bridge_status(snap)] + self._board_statuses(snap)
+        msg.status = [self._bridge_status(snap), self._imu_status(ctrl)] + \
+            self._board_statuses(snap)
         self._pub_diag.publish(msg)
+
+    def _imu_status(self, ctrl: Controller | ProcessController) -> DiagnosticStatus:
+        """Return the IMU's status: fresh / stale / missing, rejections, imu/data's publishers."""
+        intake = ctrl.imu_intake
+        values = intake.report(self._hw_clock())
+        publishers = self._publisher_names('imu/data')
+        values['imu_publishers'] = ', '.join(publishers)
+        status = DiagnosticStatus(name=f'{NODE_NAME}: imu', hardware_id='imu/data')
+        problems = []
+        if values['imu'] != 'fresh':
+            problems.append(f'IMU {values["imu"]} (imu_timeout {intake.timeout:g} s)')
+        if len(publishers) > 1:
+            problems.append(f'imu/data has {len(publishers)} publishers: '
+                            + ', '.join(publishers))
+        if intake.source_fault:
+            problems.append(intake.source_fault)
+        status.level = DiagnosticStatus.WARN if problems else DiagnosticStatus.OK
+        status.message = '; '.join(problems) if problems else 'fresh'
+        status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
+        return status
 
     def _bridge_status(self, snap: Snapshot) -> DiagnosticStatus:
         cfg = self.config

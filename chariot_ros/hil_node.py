@@ -27,9 +27,10 @@ topics of :mod:`chariot_ros.sim_node`:
   (remapped), so that ``odom`` means what it means with the sim node;
 - ``sim`` (:class:`HilNode`, the physics and the boards): publishes ``odom`` (ground truth,
   ``odom`` -> ``base_link``, also on ``/tf`` as the sim node; the bridge's TF is off here),
-  ``robot_description`` (transient local), ``/diagnostics`` and,
-  with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published from the
-  executor (woken by a guard condition).
+  ``robot_description`` (transient local), ``/diagnostics``, ``imu/data`` (the IMU model of
+  the sim node, :mod:`chariot_model.imu`, on the HIL clock: the bridge subscribes it over DDS
+  as on the robot) and, with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL
+  thread, published from the executor (woken by guard conditions).
 
 Physics and boards step in lockstep in a thread of their own (:class:`Hil`): every
 ``physics_dt`` of the HIL clock the physics advances one step under the torques the boards
@@ -52,6 +53,7 @@ creating a node stalls the other threads of the interpreter.  Parameters: the ``
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass, replace
 import math
 import sys
@@ -66,8 +68,10 @@ from rclpy.parameter import Parameter
 
 from chariot_hil.lockstep import Hil
 from chariot_model.feet import home_pose
-from chariot_model.frames import frames_from_params, ODOM_FRAME_PARAMETERS
+from chariot_model.frames import (frames_from_params, ODOM_COVARIANCE_PARAMETERS,
+                                  ODOM_FRAME_PARAMETERS)
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
+from chariot_model.imu import check_rate, imu_from_params, IMU_PARAMETERS, ImuModel, ImuSample
 from chariot_model.schema import nest, ParamSpec
 from chariot_ros.bridge_node import BridgeNode
 from chariot_ros.params import declare_all
@@ -85,7 +89,8 @@ HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home
 SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'rough_cell',
                          'solver_iterations', 'friction', 'publish_period',
                          'diagnostics_period') + tuple(
-                             spec.name for spec in ODOM_FRAME_PARAMETERS)
+                             spec.name for spec in IMU_PARAMETERS + ODOM_FRAME_PARAMETERS
+                             + ODOM_COVARIANCE_PARAMETERS)
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(
     s for s in SIM_PARAMETERS if s.name in SHARED_SIM_PARAMETERS) + (
     ParamSpec('real_time_factor', 1.0, '[-] HIL time over the wall clock, at most 1',
@@ -135,6 +140,9 @@ class HilNode(Node):
                                           / self.params.physics_dt))
         self.diagnostics_every = max(1, round(float(values['diagnostics_period'])
                                               / self.params.physics_dt))
+        imu = imu_from_params(values)
+        check_rate(imu, self.params.physics_dt)
+        self.imu = ImuModel(imu, self.robot.imu_offset)
         self.sim = ChariotSim(self.robot, self.params)
         self.hil: Hil | None = None
         self._bus: can.BusABC | None = None
@@ -143,6 +151,8 @@ class HilNode(Node):
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
         self._diagnostics_due = False
         self._wake = self.create_guard_condition(self._publish_sample)
+        self._imu_samples: deque[tuple[float, ImuSample]] = deque()   # (release time, sample)
+        self._imu_wake = self.create_guard_condition(self._publish_imu)
 
     def attach(self, bridge: BridgeNode) -> Hil:
         """Put the emulated boards of the bridge's configuration on its (virtual) bus."""
@@ -166,6 +176,12 @@ class HilNode(Node):
     # -- outputs: sampled in the HIL thread, published by the executor --------------------
 
     def _after_step(self, steps: int) -> None:
+        hil = self.hil
+        assert hil is not None
+        released = self.imu.update(hil.clock.t, self.sim.body_state)
+        if released:
+            self._imu_samples.extend((hil.clock.t, sample) for sample in released)
+            self._imu_wake.trigger()
         diagnostics = steps % self.diagnostics_every == 0
         if steps % self.publish_every == 0 or diagnostics:
             self._sample = self.take_sample()
@@ -184,6 +200,12 @@ class HilNode(Node):
                          commands=sum(b.commands for b in hil.emulator.boards.values()),
                          measured_rtf=hil.measured_rtf, lag_resets=hil.lag_resets,
                          lockstep_timeouts=hil.lockstep_timeouts)
+
+    def _publish_imu(self) -> None:
+        queue = self._imu_samples
+        while queue:
+            t, sample = queue.popleft()
+            self.outputs.publish_imu(t, (sample,))
 
     def _publish_sample(self) -> None:
         sample = self._sample
@@ -217,7 +239,9 @@ class HilNode(Node):
                   'feet_in_contact': str(sample.feet_in_contact),
                   'boards_enabled': ' '.join(sample.enabled) or 'none',
                   'board_timeout_ms': f'{self.board_timeout * 1e3:g}',
-                  'board_commands': str(sample.commands)}
+                  'board_commands': str(sample.commands),
+                  'imu_rate_hz': f'{self.imu.params.rate_hz:g}',
+                  'imu_published': str(self.outputs.imu_published)}
         self.outputs.publish_status(sample.t, status, values)
 
     def stop(self) -> None:

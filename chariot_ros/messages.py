@@ -16,7 +16,9 @@
 Message builders shared by the nodes that stand for the robot (sim, HIL, hardware bridge).
 
 ``sim_node``, ``chariot-hil`` and ``hw_bridge`` publish the same ``joint_states`` and
-``odom`` contract; building the messages in one place keeps them identical.
+``odom`` contract (``odom`` with the covariances of the node's :class:`Frames`); building the
+messages in one place keeps them identical.  ``imu/data`` (sensor_msgs/Imu, REP 145) is built
+from and read back into :class:`chariot_model.imu.ImuSample` here too.
 """
 
 from __future__ import annotations
@@ -25,9 +27,10 @@ from collections.abc import Sequence
 
 from builtin_interfaces.msg import Time as TimeMsg
 from nav_msgs.msg import Odometry
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import Imu, JointState
 
 from chariot_model.frames import Frames
+from chariot_model.imu import covariance, ImuSample
 
 
 def stamp_msg(seconds: float) -> TimeMsg:
@@ -63,4 +66,39 @@ def odometry_msg(stamp: TimeMsg, position: Sequence[float], orientation: Sequenc
     twist = msg.twist.twist
     twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
     twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
+    msg.pose.covariance = frames.pose_covariance
+    msg.twist.covariance = frames.twist_covariance
     return msg
+
+
+def seconds_of(stamp: TimeMsg) -> float:
+    """Return a builtin_interfaces/Time as seconds."""
+    return stamp.sec + stamp.nanosec * 1e-9
+
+
+def imu_msg(sample: ImuSample, stamp: TimeMsg, frame_id: str) -> Imu:
+    """Return sensor_msgs/Imu of ``sample`` in ``frame_id`` (``imu_link``), stamped ``stamp``."""
+    msg = Imu()
+    msg.header.stamp = stamp
+    msg.header.frame_id = frame_id
+    o = msg.orientation
+    o.x, o.y, o.z, o.w = sample.orientation
+    w = msg.angular_velocity
+    w.x, w.y, w.z = sample.angular_velocity
+    a = msg.linear_acceleration
+    a.x, a.y, a.z = sample.linear_acceleration
+    msg.orientation_covariance = sample.orientation_covariance
+    msg.angular_velocity_covariance = sample.angular_velocity_covariance
+    msg.linear_acceleration_covariance = sample.linear_acceleration_covariance
+    return msg
+
+
+def imu_sample(msg: Imu) -> ImuSample:
+    """Return the :class:`ImuSample` of a sensor_msgs/Imu (values as they are, unchecked)."""
+    o, w, a = msg.orientation, msg.angular_velocity, msg.linear_acceleration
+    return ImuSample(
+        stamp=seconds_of(msg.header.stamp), orientation=(o.x, o.y, o.z, o.w),
+        angular_velocity=(w.x, w.y, w.z), linear_acceleration=(a.x, a.y, a.z),
+        orientation_covariance=covariance(msg.orientation_covariance),
+        angular_velocity_covariance=covariance(msg.angular_velocity_covariance),
+        linear_acceleration_covariance=covariance(msg.linear_acceleration_covariance))

@@ -24,7 +24,11 @@ Topics (relative names, so namespaces and remapping apply):
 - ``cmd_vel_limited`` (in): geometry_msgs/TwistStamped, the body velocity for the wheels
 - ``joint_states``: sensor_msgs/JointState, ``<leg>_yaw``, ``<leg>_hip``, ``<leg>_knee`` for
   each leg and ``wheel_left``, ``wheel_right`` (rad, rad/s, N m)
-- ``odom``: nav_msgs/Odometry, ``odom`` -> ``base_link``, ground truth
+- ``odom``: nav_msgs/Odometry, ``odom`` -> ``base_link``, ground truth, with the
+  covariances of ``pose_covariance_diagonal`` / ``twist_covariance_diagonal``
+- ``imu/data``: sensor_msgs/Imu in ``imu_link`` (REP 145): the IMU model
+  (:mod:`chariot_model.imu`, the ``imu.*`` parameters: noise, bias, latency) run on the
+  physics every step, ``imu.rate_hz`` samples per second of sim time
 - ``/tf``: the same ``odom`` -> ``base_link`` with the same stamp (``enable_odom_tf``; frame
   IDs ``tf_prefix`` + ``odom_frame_id`` / ``base_frame_id``; off where tf2_msgs is missing)
 - ``robot_description``: std_msgs/String (transient local), the URDF
@@ -54,6 +58,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from chariot_model.feet import FootTarget
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
+from chariot_model.imu import check_rate, imu_from_params, ImuModel
 from chariot_model.schema import nest
 from chariot_ros.messages import joint_state_msg
 from chariot_ros.params import declare_all
@@ -79,6 +84,9 @@ class SimNode(Node):
         self.rtf = float(values['real_time_factor'])
         self.publish_period = float(values['publish_period'])
         self.diagnostics_period = float(values['diagnostics_period'])
+        imu = imu_from_params(values)
+        check_rate(imu, self.params.physics_dt)
+        self.imu = ImuModel(imu, self.robot.imu_offset)
         self.sim = ChariotSim(self.robot, self.params)
         self._leg_names = list(self.robot.leg_names)
         self._clamped = 0
@@ -132,6 +140,13 @@ class SimNode(Node):
 
     # -- outputs -----------------------------------------------------------------------
 
+    def step(self) -> None:
+        """Advance the physics one step; publish the IMU samples it releases."""
+        self.sim.step()
+        samples = self.imu.update(self.sim.t, self.sim.body_state)
+        if samples:
+            self.outputs.publish_imu(self.sim.t, samples)
+
     def publish_state(self) -> None:
         """Publish joint_states, odom and (with use_sim_time) /clock."""
         stamp = self.outputs.publish_state(self.sim.t, self.sim.base())
@@ -153,7 +168,9 @@ class SimNode(Node):
                   'clamped_target_messages': str(self._clamped),
                   'ignored_target_messages': str(self._ignored),
                   'tilt_deg': f'{math.degrees(base.tilt):.2f}',
-                  'feet_in_contact': str(sum(self.sim.foot_contacts()))}
+                  'feet_in_contact': str(sum(self.sim.foot_contacts())),
+                  'imu_rate_hz': f'{self.imu.params.rate_hz:g}',
+                  'imu_published': str(self.outputs.imu_published)}
         self.outputs.publish_status(self.sim.t, status, values)
 
     # -- the loop ----------------------------------------------------------------------
@@ -169,7 +186,7 @@ class SimNode(Node):
         while rclpy.ok(context=self.context):
             executor.spin_once(timeout_sec=0.0)
             for _ in range(batch):
-                self.sim.step()
+                self.step()
             self.publish_state()
             k += 1
             elapsed = time.monotonic() - wall0

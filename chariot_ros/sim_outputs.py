@@ -20,24 +20,30 @@ What a simulated robot publishes besides its joints, for the sim node and chario
 (nav_msgs/Odometry, the ground truth from the start pose, ``odom`` -> ``base_link``),
 ``/clock`` (rosgraph_msgs/Clock, only with ``use_sim_time``: the simulation is the clock),
 ``/diagnostics``, and ``odom`` again on ``/tf`` (:mod:`chariot_ros.odom_tf`), all stamped
-with the simulated time under ``use_sim_time``, else the node's clock.  One class, so the two
-nodes that stand for the robot in simulation cannot drift apart.
+with the simulated time under ``use_sim_time``, else the node's clock.  ``imu/data``
+(sensor_msgs/Imu in ``imu_link``, REP 145) carries the samples of the IMU model
+(:class:`chariot_model.imu.ImuModel`, run on the sim clock by its owner): each stamped with its
+measurement time (under ``use_sim_time``; else the node clock less the sample's age).  One
+class, so the two nodes that stand for the robot in simulation cannot drift apart.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from nav_msgs.msg import Odometry
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
 from chariot_model.frames import Frames
-from chariot_ros.messages import odometry_msg, stamp_msg
+from chariot_model.imu import ImuSample
+from chariot_ros.messages import imu_msg, odometry_msg, stamp_msg
 from chariot_ros.odom_tf import OdomTf
 from chariot_sim.physics import BaseState
 
@@ -65,6 +71,8 @@ class SimOutputs:
         self._tf = OdomTf(node, frames)
         self._diag = node.create_publisher(DiagnosticArray, '/diagnostics', 10)
         self._clock = node.create_publisher(Clock, '/clock', 10) if self.sim_time else None
+        self._imu = node.create_publisher(Imu, 'imu/data', 50)
+        self.imu_published = 0
 
     def stamp(self, sim_t: float) -> TimeMsg:
         """Return the stamp of outputs: ``sim_t`` [s] with use_sim_time, else the node clock."""
@@ -81,6 +89,17 @@ class SimOutputs:
         self._odom.publish(odom)
         self._tf.publish(odom)
         return stamp
+
+    def publish_imu(self, sim_t: float, samples: Iterable[ImuSample]) -> None:
+        """Publish IMU samples released at sim time ``sim_t`` [s] on ``imu/data``."""
+        for sample in samples:
+            if self.sim_time:
+                stamp = stamp_msg(sample.stamp)
+            else:
+                age = Duration(nanoseconds=round((sim_t - sample.stamp) * 1e9))
+                stamp = (self.node.get_clock().now() - age).to_msg()
+            self._imu.publish(imu_msg(sample, stamp, self.frames.imu))
+            self.imu_published += 1
 
     def publish_status(self, sim_t: float, status: DiagnosticStatus,
                        values: Mapping[str, str]) -> None:

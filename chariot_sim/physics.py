@@ -64,6 +64,7 @@ import pybullet
 
 from chariot_model.feet import FootTarget, grounded, ik_point, stance
 from chariot_model.geometry import LegGeometry, RobotGeometry
+from chariot_model.imu import BodyState
 from chariot_model.joint_control import JointCommand, JointGains, leg_command, pd_torque
 from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.motion_limits import (check_foot_target, clamp_rates, MotionLimits,
@@ -395,6 +396,25 @@ class ChariotSim:
         return BaseState(position=tuple(pos), orientation=tuple(orn),
                          linear=(float(lin_b[0]), float(lin_b[1]), float(lin_b[2])),
                          angular=(float(ang_b[0]), float(ang_b[1]), float(ang_b[2])))
+
+    def body_state(self) -> BodyState:
+        """
+        Ground truth of base_link's own origin for the IMU: world pose, world velocities.
+
+        PyBullet's base pose is its centre of mass (the URDF's inertial frame); base_link's
+        origin is found through that frame's offset, its velocity is the COM's plus w x arm.
+        """
+        p, cid = self._p, self._cid
+        pos, orn = p.getBasePositionAndOrientation(self.body, physicsClientId=cid)
+        lin, ang = p.getBaseVelocity(self.body, physicsClientId=cid)
+        info = p.getDynamicsInfo(self.body, -1, physicsClientId=cid)
+        origin, frame = p.multiplyTransforms(pos, orn, *p.invertTransform(info[3], info[4]))
+        arm = np.subtract(origin, pos)
+        v = np.add(lin, np.cross(ang, arm))
+        return BodyState(position=(origin[0], origin[1], origin[2]),
+                         orientation=(frame[0], frame[1], frame[2], frame[3]),
+                         linear_velocity=(float(v[0]), float(v[1]), float(v[2])),
+                         angular_velocity=(ang[0], ang[1], ang[2]))
 
     def foot_positions(self) -> list[tuple[float, float, float]]:
         """Foot points (contact sphere bottom) in base_link, config order."""
