@@ -254,6 +254,9 @@ def test_same_topics_as_the_sim_node(harness: Harness) -> None:
             assert hw_pubs[topic] == sim_pubs[topic], topic
         sim_subs = topics(graph.get_subscriber_names_and_types_by_node, 'sim')
         hw_subs = topics(graph.get_subscriber_names_and_types_by_node, 'hw_bridge')
+        # the bridge also takes imu/data (the robot's IMU driver; the sim publishes its own)
+        imu = hw_subs.pop('/imu/data')
+        assert imu == sim_pubs['/imu/data'] == ['sensor_msgs/msg/Imu']
         assert sim_subs == hw_subs
         assert harness.node.controller is not None
         assert harness.node.controller.names == sim.sim.joint_names
