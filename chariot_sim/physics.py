@@ -409,12 +409,13 @@ class ChariotSim:
         lin, ang = p.getBaseVelocity(self.body, physicsClientId=cid)
         info = p.getDynamicsInfo(self.body, -1, physicsClientId=cid)
         origin, frame = p.multiplyTransforms(pos, orn, *p.invertTransform(info[3], info[4]))
-        arm = np.subtract(origin, pos)
-        v = np.add(lin, np.cross(ang, arm))
+        ax, ay, az = origin[0] - pos[0], origin[1] - pos[1], origin[2] - pos[2]   # COM -> origin
+        wx, wy, wz = ang
         return BodyState(position=(origin[0], origin[1], origin[2]),
                          orientation=(frame[0], frame[1], frame[2], frame[3]),
-                         linear_velocity=(float(v[0]), float(v[1]), float(v[2])),
-                         angular_velocity=(ang[0], ang[1], ang[2]))
+                         linear_velocity=(lin[0] + wy * az - wz * ay, lin[1] + wz * ax - wx * az,
+                                          lin[2] + wx * ay - wy * ax),
+                         angular_velocity=(wx, wy, wz))
 
     def foot_positions(self) -> list[tuple[float, float, float]]:
         """Foot points (contact sphere bottom) in base_link, config order."""

@@ -25,18 +25,23 @@ from __future__ import annotations
 
 from dataclasses import replace
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 import yaml
 
 from chariot_model.frames import ODOM_COVARIANCE_PARAMETERS
+from chariot_model.geometry import load_robot
 from chariot_model.imu import (BodyState, check_rate, GRAVITY, imu_from_params,
                                IMU_PARAMETERS, ImuModel, ImuParams, ImuSample, pitch_of,
                                pitch_rate, quaternion_from_rpy, quaternion_multiply, roll_of,
                                roll_pitch_yaw, rotation_matrix)
 from chariot_model.validation import ConfigError
+from chariot_sim.params import SimParams
+from chariot_sim.physics import ChariotSim
 
+ROOT = Path(__file__).resolve().parent.parent
 DT = 0.001                           # [s] the physics step
 LEVEL = (0.0, 0.0, 0.0, 1.0)
 NO_BIAS = dict(gyro_bias_stddev=0.0, gyro_bias_walk=0.0, accel_bias_stddev=0.0,
@@ -263,3 +268,28 @@ def test_non_finite_samples_are_told() -> None:
     assert sample.is_finite()
     assert not replace(sample, angular_velocity=(0.0, math.nan, 0.0)).is_finite()
     assert not replace(sample, orientation=(0.0, 0.0, math.inf, 1.0)).is_finite()
+
+
+def test_physics_body_state_is_base_link_and_the_imu_reads_it() -> None:
+    """ChariotSim.body_state: base_link's origin (PyBullet's base pose is the COM's)."""
+    robot = load_robot(ROOT / 'config' / 'chariot3.yaml')
+    for cog_x in (0.0, 0.05):
+        sim = ChariotSim(replace(robot, cog_x=cog_x), SimParams())
+        try:
+            sim.run(1.0)
+            base, body = sim.base(), sim.body_state()
+            rows = rotation_matrix(base.orientation)
+            arm = [sum(rows[i][j] * (cog_x, 0.0, 0.0)[j] for j in range(3)) for i in range(3)]
+            assert body.position == pytest.approx(
+                [base.position[i] - arm[i] for i in range(3)], abs=1e-6)
+            assert body.orientation == pytest.approx(base.orientation, abs=1e-6)
+            model = ImuModel(replace(ImuParams(), latency=0.0), robot.imu_offset)
+            samples = []
+            for _ in range(1000):
+                sim.step()
+                samples += model.update(sim.t, sim.body_state)
+            accel = np.mean([s.linear_acceleration for s in samples[1:]], axis=0)
+            print(f'cog_x {cog_x}: mean acceleration {accel}, bias {model.accel_bias}')
+            assert accel[2] == pytest.approx(GRAVITY + model.accel_bias[2], abs=0.05)
+        finally:
+            sim.close()
