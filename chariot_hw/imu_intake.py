@@ -67,6 +67,7 @@ class ImuIntake:
         self.issue = ''                   # cause of the last rejected sample
         self.source_fault = ''            # a second publisher seen (until restart)
         self._sequence: int | None = None    # publication number of the last accepted
+        self.gap_max = 0.0                # [s] longest between two accepted, since the report
 
     def offer(self, sample: ImuSample, sequence: int | None = None) -> bool:
         """
@@ -84,6 +85,8 @@ class ImuIntake:
             self.rejected_nonfinite += 1
             self.issue = 'rejected: imu/data sample not finite (NaN or Inf)'
             return False
+        if self.latest is not None:
+            self.gap_max = max(self.gap_max, now - self.latest.received)
         self.latest = ImuInput(sample, now)
         self._sequence = sequence
         self.accepted += 1
@@ -110,10 +113,17 @@ class ImuIntake:
         self.source_fault = ''
 
     def report(self, now: float) -> dict[str, str]:
-        """Return the key/values of the IMU's /diagnostics status."""
+        """
+        Return the key/values of the IMU's /diagnostics status.
+
+        ``imu_gap_max_ms`` is the longest time between two accepted samples since the last
+        report (it restarts here).
+        """
         age = self.age(now)
         state = 'missing' if age is None else ('stale' if age > self.timeout else 'fresh')
+        gap, self.gap_max = self.gap_max, 0.0
         return {'imu': state, 'imu_age_ms': '' if age is None else f'{age * 1e3:.1f}',
+                'imu_gap_max_ms': f'{gap * 1e3:.1f}',
                 'imu_timeout_ms': f'{self.timeout * 1e3:g}',
                 'imu_accepted': str(self.accepted),
                 'imu_rejected_nonfinite': str(self.rejected_nonfinite),

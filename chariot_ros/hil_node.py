@@ -29,8 +29,9 @@ topics of :mod:`chariot_ros.sim_node`:
   ``odom`` -> ``base_link``, also on ``/tf`` as the sim node; the bridge's TF is off here),
   ``robot_description`` (transient local), ``/diagnostics``, ``imu/data`` (the IMU model of
   the sim node, :mod:`chariot_model.imu`, on the HIL clock: the bridge subscribes it over DDS
-  as on the robot) and, with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL
-  thread, published from the executor (woken by guard conditions).
+  as on the robot; released and published in the HIL thread, so no executor stall delays it)
+  and, with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published
+  from the executor (woken by a guard condition).
 
 Physics and boards step in lockstep in a thread of their own (:class:`Hil`): every
 ``physics_dt`` of the HIL clock the physics advances one step under the torques the boards
@@ -53,7 +54,6 @@ creating a node stalls the other threads of the interpreter.  Parameters: the ``
 
 from __future__ import annotations
 
-from collections import deque
 from dataclasses import dataclass, replace
 import math
 import sys
@@ -71,7 +71,7 @@ from chariot_model.feet import home_pose
 from chariot_model.frames import (frames_from_params, ODOM_COVARIANCE_PARAMETERS,
                                   ODOM_FRAME_PARAMETERS)
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
-from chariot_model.imu import check_rate, imu_from_params, IMU_PARAMETERS, ImuModel, ImuSample
+from chariot_model.imu import check_rate, imu_from_params, IMU_PARAMETERS, ImuModel
 from chariot_model.schema import nest, ParamSpec
 from chariot_ros.bridge_node import BridgeNode
 from chariot_ros.params import declare_all
@@ -151,8 +151,6 @@ class HilNode(Node):
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
         self._diagnostics_due = False
         self._wake = self.create_guard_condition(self._publish_sample)
-        self._imu_samples: deque[tuple[float, ImuSample]] = deque()   # (release time, sample)
-        self._imu_wake = self.create_guard_condition(self._publish_imu)
 
     def attach(self, bridge: BridgeNode) -> Hil:
         """Put the emulated boards of the bridge's configuration on its (virtual) bus."""
@@ -179,9 +177,8 @@ class HilNode(Node):
         hil = self.hil
         assert hil is not None
         released = self.imu.update(hil.clock.t, self.sim.body_state)
-        if released:
-            self._imu_samples.extend((hil.clock.t, sample) for sample in released)
-            self._imu_wake.trigger()
+        if released:      # published from this thread: no wait for the executor (rcl_publish
+            self.outputs.publish_imu(hil.clock.t, released)    # is thread-safe)
         diagnostics = steps % self.diagnostics_every == 0
         if steps % self.publish_every == 0 or diagnostics:
             self._sample = self.take_sample()
@@ -200,12 +197,6 @@ class HilNode(Node):
                          commands=sum(b.commands for b in hil.emulator.boards.values()),
                          measured_rtf=hil.measured_rtf, lag_resets=hil.lag_resets,
                          lockstep_timeouts=hil.lockstep_timeouts)
-
-    def _publish_imu(self) -> None:
-        queue = self._imu_samples
-        while queue:
-            t, sample = queue.popleft()
-            self.outputs.publish_imu(t, (sample,))
 
     def _publish_sample(self) -> None:
         sample = self._sample

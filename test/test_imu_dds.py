@@ -145,7 +145,7 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
     try:
         def fresh_for_a_while() -> bool:
             status = bridge_imu(probe)
-            return (status is not None and int(status_values(status)['imu_accepted']) > 800) \
+            return (status is not None and int(status_values(status)['imu_accepted']) > 1200) \
                 or not node.alive()
         assert probe.wait_for(fresh_for_a_while, 90.0) and node.alive(), node.output()
         status = bridge_imu(probe)
@@ -162,6 +162,30 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
         check_imu_messages(imu, params, 'imu_link')
         check_odom_covariances(odom[-1])
         check_odom_covariances(wheel_odom[-1])           # the bridge's, from the encoders
+        # what the bridge took follows what the physics published (same sim-time stamps)
+        counts_at: dict[str, dict[float, int]] = {'sim: physics': {}, 'hw_bridge: imu': {}}
+        keys = {'sim: physics': 'imu_published', 'hw_bridge: imu': 'imu_accepted'}
+        for received in probe.msgs['/diagnostics']:
+            for s in received.msg.status:
+                if s.name in counts_at:
+                    counts_at[s.name][round(stamp_s(received.msg), 3)] = int(
+                        status_values(s)[keys[s.name]])
+        # (from the first report with samples taken on: before its configure the bridge drops
+        # them, and discovery takes a while)
+        physics, bridge = counts_at['sim: physics'], counts_at['hw_bridge: imu']
+        common = sorted(t for t in set(physics) & set(bridge) if bridge[t] > 0)
+        assert len(common) >= 2, counts_at
+        t0, t1 = common[0], common[-1]
+        published, accepted = physics[t1] - physics[t0], bridge[t1] - bridge[t0]
+        print(f'chariot-hil from sim time {t0} to {t1} s: {published} imu/data published, '
+              f'{accepted} accepted by the bridge')
+        assert published >= 0.9 * 400 * (t1 - t0)
+        # (the bridge reports on its ROS clock, /clock, a little behind the HIL's)
+        assert 0.9 * published <= accepted <= 1.1 * published
+        gaps = [float(status_values(s)['imu_gap_max_ms']) for r in probe.msgs['/diagnostics']
+                for s in r.msg.status if s.name == 'hw_bridge: imu']
+        print(f'chariot-hil: longest gap between two samples the bridge took, per report: '
+              f'{gaps} ms')
         # a second node publishes NaN samples on imu/data
         with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
             intruder = probe.node.create_publisher(Imu, 'imu/data', 10)
@@ -169,6 +193,7 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
         bad.header.frame_id = 'imu_link'
         bad.angular_velocity.y = math.nan
         bad.orientation.w = 1.0
+        taken_before = int(values['imu_accepted'])
 
         def reported() -> bool:
             intruder.publish(bad)
@@ -177,7 +202,7 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
                 return False
             v = status_values(status)
             return int(v['imu_rejected_nonfinite']) + int(v['imu_rejected_second_source']) \
-                >= 5 and ',' in v['imu_publishers']
+                >= 5 and ',' in v['imu_publishers'] and int(v['imu_accepted']) > taken_before
         assert probe.wait_for(reported, 30.0), node.output()
         status = bridge_imu(probe)
         assert status is not None
@@ -186,7 +211,8 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
               f'{values}')
         assert status.level == DiagnosticStatus.WARN
         assert 'imu/data has 2 publishers' in status.message
-        assert values['imu'] == 'fresh'           # the physics' IMU goes on being taken
+        # the physics' IMU goes on being taken (the count grows), the intruder's never is
+        assert int(values['imu_accepted']) > taken_before
         assert node.alive(), node.output()
     finally:
         probe.close()

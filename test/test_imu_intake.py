@@ -74,6 +74,8 @@ def test_missing_fresh_stale(clock: FakeClock) -> None:
     assert intake.offer(sample(1.0), sequence=2)
     assert not intake.stale(clock())
     assert intake.latest == ImuInput(sample(1.0), clock())
+    assert intake.report(clock())['imu_gap_max_ms'] == '51.0'    # the gap, once
+    assert intake.report(clock())['imu_gap_max_ms'] == '0.0'
 
 
 @pytest.mark.parametrize('bad', [
