@@ -40,7 +40,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from multiprocessing import shared_memory
 import struct
-from typing import Any
+from typing import Any, cast
 import zlib
 
 from chariot_hw.boards import BoardState
@@ -53,7 +53,7 @@ from chariot_hw.protocol import FB_SIGNALS
 from chariot_hw.safe_state import SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import FootTarget
-from chariot_model.imu import covariance, ImuSample
+from chariot_model.imu import Cov9, ImuSample
 from chariot_model.kinematics import IKResult
 from chariot_model.wheels import WheelOdometryState
 
@@ -64,6 +64,7 @@ BUS_STATE_BYTES = 64
 BOARD_FAULT_BYTES = 256
 LEG_VALUES = 16                   # per leg in the inputs: target (6), IK (7), IK point (3)
 IMU_VALUES = 39                   # received, stamp, orientation (4), rates (3), accel (3), 3 x 9
+IMU_FAULT_BYTES = 256             # the IMU's source fault (short: the block is read each cycle)
 _COUNTER = struct.Struct('<Q')
 _CRC = struct.Struct('<I')
 _MODES = tuple(Mode)
@@ -192,7 +193,7 @@ class Shape:
     @staticmethod
     def imu_struct() -> struct.Struct:
         """Layout of the IMU block (see :meth:`Exchange.write_imu`)."""
-        return struct.Struct('<?' + 'd' * IMU_VALUES + _text(ISSUE_BYTES))
+        return struct.Struct('<?' + 'd' * IMU_VALUES + _text(IMU_FAULT_BYTES))
 
 
 class Exchange:
@@ -295,7 +296,7 @@ class Exchange:
             values = [True, latest.received, s.stamp, *s.orientation, *s.angular_velocity,
                       *s.linear_acceleration, *s.orientation_covariance,
                       *s.angular_velocity_covariance, *s.linear_acceleration_covariance]
-        values += [*encode_text(source_fault, ISSUE_BYTES)]
+        values += [*encode_text(source_fault, IMU_FAULT_BYTES)]
         return self.imu.write(values)
 
     def read_imu(self) -> tuple[int, ImuInput | None, str] | None:
@@ -310,9 +311,9 @@ class Exchange:
         sample = ImuSample(stamp=v[2], orientation=(v[3], v[4], v[5], v[6]),
                            angular_velocity=(v[7], v[8], v[9]),
                            linear_acceleration=(v[10], v[11], v[12]),
-                           orientation_covariance=covariance(v[13:22]),
-                           angular_velocity_covariance=covariance(v[22:31]),
-                           linear_acceleration_covariance=covariance(v[31:40]))
+                           orientation_covariance=cast(Cov9, v[13:22]),
+                           angular_velocity_covariance=cast(Cov9, v[22:31]),
+                           linear_acceleration_covariance=cast(Cov9, v[31:40]))
         return seq, ImuInput(sample, v[1]), fault
 
     # -- snapshot: control process -> node -------------------------------------------------
