@@ -18,9 +18,9 @@ The robot model of Chariot 3, ROS-free: the bottom layer every other package sta
 
 Geometry from Table 1 (:mod:`.geometry`), leg kinematics (:mod:`.kinematics`), the joint
 control law (:mod:`.joint_control`), the URDF (:mod:`.urdf`), the foot-target contract and
-wheel kinematics (:mod:`.feet`, :mod:`.wheels`), planar odometry (:mod:`.odometry`), the
-parameter-file reader and schema (:mod:`.params_file`, :mod:`.schema`) and the installed data
-files (:mod:`.resources`).
+wheel kinematics (:mod:`.feet`, :mod:`.wheels`), planar odometry (:mod:`.odometry`), the IMU
+model and quaternion angles (:mod:`.imu`), the parameter-file reader and schema
+(:mod:`.params_file`, :mod:`.schema`) and the installed data files (:mod:`.resources`).
 
 May import: the standard library, numpy and PyYAML.  Never another ``chariot_*`` package,
 never rclpy.
