@@ -119,6 +119,26 @@ class Board:
     reported_t: float = 0.0
     rate: float = 0.0
     fault: str = ''
+    sent_counters: tuple[int, int] = (-1, -1)   # counters of its last two commands sent
+    answered: int = -1           # the counter echoed by the last feedback taken
+
+    def answers(self, echo: int) -> bool:
+        """
+        Tell whether feedback echoing ``echo`` answers a command not yet answered; take it.
+
+        A board answers each valid command once: the newest one sent, or the one before it
+        while neither was answered (an answer one cycle late).  Anything else (a replayed or
+        spoofed frame, a second answer) is not the board's answer and must not move the
+        joints: the 16-bit counts are unwrapped frame by frame, so a few foreign frames
+        between two answers could shift a joint by whole revolutions of counts.
+        """
+        before, last = self.sent_counters
+        answered = self.answered
+        if (echo == last and answered != last) or (echo == before and answered != before
+                                                   and answered != last):
+            self.answered = echo
+            return True
+        return False
 
     @property
     def feedback(self) -> Feedback | None:

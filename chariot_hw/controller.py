@@ -313,7 +313,7 @@ class Controller:
                 self._frame(msg)        # every frame but a plain feedback frame
                 continue
             raw = feedback_raw(msg)
-            if raw is None:
+            if raw is None or not fed[0].answers(raw[7]):    # raw[7]: CounterEcho
                 self._malformed(fed[0])
             else:
                 self._feedback(fed[0], fed[1], raw)
@@ -391,6 +391,7 @@ class Controller:
                 continue
             self.health.send_failures = 0
             board.expect = True
+            board.sent_counters = (board.sent_counters[1], counter)
 
     # -- outputs ---------------------------------------------------------------------------
 
