@@ -51,8 +51,9 @@ def new_gait(v: float, omega: float) -> GaitStep:
 def report(fig: FuzzFigures) -> str:
     """Return the printed figures."""
     rate = fig.total_frames / fig.wall_time if fig.wall_time > 0.0 else 0.0
-    lines = [f'frames injected (reaching {fig.reach}): {fig.total_frames} in {fig.fuzz_cycles} fuzz cycles '
-             f'({fig.frames_per_cycle} per 5 ms cycle, bursts of {fig.burst_cycles} cycles), '
+    lines = [f'frames injected (reaching {fig.reach}): {fig.total_frames} in '
+             f'{fig.fuzz_cycles} fuzz cycles ({fig.frames_per_cycle} per 5 ms cycle, bursts of '
+             f'{fig.burst_cycles} cycles), '
              f'{fig.cycles} cycles in all, {fig.sim_time:.1f} s of HIL time, '
              f'{fig.wall_time:.1f} s wall, {rate:.0f} frames/s',
              f'walked {fig.walked:.2f} m, resets {fig.resets}, peak tilt {fig.peak_tilt:.2f} deg',

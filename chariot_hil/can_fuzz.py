@@ -21,9 +21,9 @@ The chain of bench/bench_faults.py, stepped by hand on the HIL clock: the bridge
 (:class:`chariot_hil.lockstep.Hil`) on one python-can ``virtual`` channel, fed the foot targets
 and the wheel command of the caller's gait (the free gait in bench/bench_can_fuzz.py and
 test/test_can_fuzz.py) as the gait node sends them
-(:func:`chariot_sim.pybullet_engine.foot_targets`).  A third bus on the channel sniffs the real frames and injects the
-fuzz of :class:`FrameFuzzer` (seeded, deterministic) at random physics steps within each
-control cycle, in bursts of one kind of :data:`KINDS`:
+(:func:`chariot_sim.pybullet_engine.foot_targets`).  A third bus on the channel sniffs the
+real frames and injects the fuzz of :class:`FrameFuzzer` (seeded, deterministic) at random
+physics steps within each control cycle, in bursts of one kind of :data:`KINDS`:
 
 - ``random_id``: any 11-bit ID (a tenth 29-bit), DLC 0-8, random payload;
 - ``own_id``: the boards' own command, feedback and heartbeat IDs, DLC 0-8, random payload;
@@ -35,7 +35,10 @@ control cycle, in bursts of one kind of :data:`KINDS`:
   sent again as it was (its counter replayed);
 - ``flag_flip``: a real frame sent as a 29-bit, a remote or an error frame.
 
-The frames reach the bridge and the boards alike, as on a real bus.  Checked every cycle (the
+With ``reach='bridge'`` (the default) the frames reach the bridge only (the boards' bus drops
+them, :class:`BoardSide`): the bridge is what is fuzzed.  With ``reach='all'`` they reach the
+boards too, as on a shared bus, where a command frame with a valid checksum and a fresh
+counter drives the motors whatever the bridge does.  Checked every cycle (the
 bridge) and every physics step (the robot), :meth:`FuzzFigures.passed`: nothing raises; the
 bridge's joint states and the torques it computes and sends are finite and within
 ``tau_max``; the physics' joints stay within their position limits (the legs' IK ranges,
@@ -110,7 +113,7 @@ class BoardSide(can.BusABC):
         """Wrap the boards' ``inner`` bus."""
         self.inner = inner
         self.injected = injected
-        super().__init__(channel=None)
+        super().__init__(channel=inner.channel_info)
 
     def send(self, msg: can.Message, timeout: float | None = None) -> None:
         """Send on the inner bus."""
@@ -470,7 +473,7 @@ class FuzzRun:
                 send(msg)
 
     def _check_bridge(self) -> None:
-        """The bridge's joint states and torques: finite, the torques within tau_max."""
+        """Check the bridge's joint states and torques: finite, the torques within tau_max."""
         fig, snap = self.figures, self.ctrl.snapshot
         values = (*snap.position, *snap.velocity, *snap.effort, *self.ctrl.law.last)
         if not all(map(math.isfinite, values)):
@@ -482,7 +485,7 @@ class FuzzRun:
         fig.peak_tilt = max(fig.peak_tilt, math.degrees(self.sim.base().tilt))
 
     def _check_physics(self) -> None:
-        """The robot's joints: finite, within their ranges and speed limits; the boards' torques."""
+        """Check the robot's joints (finite, within range and speed) and the boards' torques."""
         fig = self.figures
         joints = self.sim.joints()
         position, velocity = joints.position, joints.velocity

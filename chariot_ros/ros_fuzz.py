@@ -202,7 +202,8 @@ class RosFuzzer:
             leg = self.robot.leg(name)
             cx, cy = leg.workspace.centre
             jitter = 0.05 if rng.random() < 0.9 else 0.5
-            return Vector3(x=cx + rng.uniform(-jitter, jitter), y=cy + rng.uniform(-jitter, jitter),
+            return Vector3(x=cx + rng.uniform(-jitter, jitter),
+                           y=cy + rng.uniform(-jitter, jitter),
                            z=-self.robot.wheel_radius + rng.uniform(0.0, jitter))
         return Vector3(x=self.number(), y=self.number(), z=self.number())
 
