@@ -43,6 +43,7 @@ ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
 AFTER = 5.0              # [s] of wall time the bridge has to publish again after the fuzz
 UP_TIMEOUT = 60.0        # [s] for chariot-hil to come up
+SPIN_EVERY = 20          # messages between two spins of the probe's executor when behind
 
 
 def main() -> int:
@@ -99,7 +100,8 @@ def main() -> int:
             while time.monotonic() < next_send:
                 executor.spin_once(timeout_sec=max(0.0, next_send - time.monotonic()))
             fuzzer.send(args.services)
-            executor.spin_once(timeout_sec=0.0)
+            if i % SPIN_EVERY == 0:       # a spin costs more than a message (~0.3 ms)
+                executor.spin_once(timeout_sec=0.0)
             next_send += 1.0 / args.rate
             if i % 1000 == 0 and proc.poll() is not None:
                 alive = False

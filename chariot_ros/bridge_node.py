@@ -58,9 +58,11 @@ import can
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import TwistStamped
 from nav_msgs.msg import Odometry as OdometryMsg
+from rcl_interfaces.msg import SetParametersResult
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
+from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
@@ -101,6 +103,7 @@ class BridgeNode(LifecycleNode):
         function (pickled), e.g. :func:`chariot_hw.loop_process.emulated_bus` for benches.
         """
         super().__init__(NODE_NAME, **kwargs)
+        self._guard_change_state()
         self._hw_clock: Callable[[], float] = time.monotonic      # see set_timebase
         self._loop_sleep: Callable[[float], None] = time.sleep
         shared = declare_all(self, ROBOT_PARAMETERS)   # the shared geometry, as the other nodes
@@ -132,9 +135,48 @@ class BridgeNode(LifecycleNode):
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.create_service(Trigger, '~/reset', self._on_reset)
         self._status = 'unconfigured'
+        self.add_on_set_parameters_callback(self._on_set_parameters)
         if self.config.autostart:
             if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
                 self.trigger_activate()
+
+    def _guard_change_state(self) -> None:
+        """
+        Refuse a ``~/change_state`` request for a transition the current state does not have.
+
+        rclpy's lifecycle service raises RCLError for such an id out of the executor's spin,
+        which ended the node's process (found by bench/bench_ros_fuzz.py); a request with a
+        label it cannot resolve it refuses itself.  (rclpy's own attributes: the service
+        and the state machine of LifecycleNodeMixin.)
+        """
+        service = self._service_change_state
+        change = service.callback
+
+        def checked(request: Any, response: Any) -> Any:
+            available = {t[0] for t in self._state_machine.available_transitions}
+            if not request.transition.label and request.transition.id not in available:
+                self.get_logger().warn(
+                    f'~/change_state: no transition {request.transition.id} from state '
+                    f'{self._state_machine.current_state[1]} (available: '
+                    f'{", ".join(str(t) for t in sorted(available))}); refused',
+                    throttle_duration_sec=WARN_THROTTLE)
+                response.success = False
+                return response
+            return change(request, response)
+        service.callback = checked
+
+    def _on_set_parameters(self, params: list[Parameter]) -> SetParametersResult:
+        """
+        Refuse ``use_sim_time`` at run time (the other parameters are read-only).
+
+        Switched on without a /clock its timers stop: no joint_states, no /diagnostics (found
+        by bench/bench_ros_fuzz.py).  It is set at start-up, as chariot-hil and the launch
+        files do.
+        """
+        if any(p.name == 'use_sim_time' for p in params):
+            return SetParametersResult(successful=False, reason='use_sim_time is set at '
+                                       'start-up only: without /clock the outputs would stop')
+        return SetParametersResult(successful=True)
 
     def set_timebase(self, clock: Callable[[], float],
                      loop_sleep: Callable[[float], None]) -> None:

@@ -69,6 +69,7 @@ BRING_UP = {'unconfigured': Transition.TRANSITION_CONFIGURE,
             'inactive': Transition.TRANSITION_ACTIVATE}
 KINDS = ('foot_targets', 'cmd_vel_limited', 'reset', 'get_state', 'change_state',
          'set_parameters', 'get_parameters')
+SERVICE_WEIGHTS = (3, 2, 2, 2, 1)       # of the services of KINDS[2:]
 
 
 def joint_kind(name: str) -> int:
@@ -277,7 +278,7 @@ class RosFuzzer:
         rng = self.rng
         pick = rng.random()
         if pick < service_share:
-            kind = rng.choice(KINDS[2:])
+            kind = rng.choices(KINDS[2:], SERVICE_WEIGHTS)[0]
             client = self.clients[kind]
             if client.service_is_ready():
                 self._pending.append((kind, client.call_async(self.request(kind))))

@@ -18,8 +18,10 @@ ROS-side fuzzing of hw_bridge in chariot-hil (:mod:`chariot_ros.ros_fuzz`, bench
 
 chariot-hil in a process of its own (ROS_DOMAIN_ID ``shifted_domain(171)``), a few hundred
 random foot_targets, cmd_vel_limited and service calls from a probe: the process stays up, its
-joint_states stay finite and within tau_max, and it publishes again after the fuzz.  The
-output checks are tried on bad messages first, so the test would notice a broken bound.
+joint_states stay finite and within tau_max, and it publishes again after the fuzz.  First the
+two requests the fuzz found fatal: a lifecycle transition the state does not have and
+use_sim_time at run time.  The output checks are tried on bad messages first, so the test
+would notice a broken bound.
 """
 
 from __future__ import annotations
@@ -28,6 +30,10 @@ import math
 from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticArray
+from lifecycle_msgs.msg import Transition
+from lifecycle_msgs.srv import ChangeState
+from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
+from rcl_interfaces.srv import SetParameters
 from ros_helpers import CONFIG, Probe, shifted_domain, spawn_node
 from sensor_msgs.msg import JointState
 
@@ -73,6 +79,18 @@ def test_fuzzed_bridge_stays_up_and_bounded(tmp_path: Path) -> None:
         fuzzer = RosFuzzer(probe.node, robot, seed=2)
         assert probe.wait_for(lambda: watch.joint_states > 0 or not hil.alive(), 60.0), \
             hil.output()
+        # regressions found by the fuzz: a transition the state does not have ended the
+        # process (rclpy raised out of the executor); use_sim_time stopped every output
+        bad = ChangeState.Request()
+        bad.transition.id = Transition.TRANSITION_ON_CONFIGURE_SUCCESS
+        assert fuzzer.call(probe.executor, 'change_state', bad).success is False
+        sim_time = SetParameters.Request()
+        sim_time.parameters = [Parameter(name='use_sim_time', value=ParameterValue(
+            type=ParameterType.PARAMETER_BOOL, bool_value=True))]
+        result = fuzzer.call(probe.executor, 'set_parameters', sim_time)
+        assert result.results[0].successful is False
+        before = watch.joint_states
+        assert probe.wait_for(lambda: watch.joint_states > before + 20, 10.0), hil.output()
         for _ in range(MESSAGES):
             fuzzer.send(service_share=0.05)
             probe.spin(1.0 / RATE)
