@@ -20,8 +20,10 @@ chariot-hil (``python -m chariot_ros.hil_node``, config/chariot3.yaml: the uncha
 ``hw_bridge`` node on emulated boards and PyBullet, lockstep) in a process of its own, and in
 this process the fuzzer node of :mod:`chariot_ros.ros_fuzz` (seeded): ``--messages`` messages
 (5,000 in ``make bench``; the full run ``--messages 100000``) at ``--rate`` per second of the
-wall clock, a ``--services`` share of them service calls.  Then the bridge is brought back to
-active (lifecycle transitions as needed, ``~/reset``) and must publish again.  Passes when the
+wall clock, a ``--services`` share of them service calls (lifecycle transitions among them:
+every 1,000 messages the bridge is brought back to active, so that most of the fuzz meets an
+active bridge).  Then the bridge is brought back to active (lifecycle transitions as needed,
+``~/reset``) and must publish again.  Passes when the
 process stays alive throughout, every joint_states message is finite with its efforts within
 ``robot.joint_torque_max``, and joint_states and the bridge's /diagnostics arrive after the
 fuzz.  Prints the counts; ``--out`` writes them as JSON.
@@ -30,6 +32,7 @@ fuzz.  Prints the counts; ``--out`` writes them as JSON.
 from __future__ import annotations
 
 import argparse
+from collections import Counter
 import json
 import os
 from pathlib import Path
@@ -43,7 +46,8 @@ ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
 AFTER = 5.0              # [s] of wall time the bridge has to publish again after the fuzz
 UP_TIMEOUT = 60.0        # [s] for chariot-hil to come up
-SPIN_EVERY = 20          # messages between two spins of the probe's executor when behind
+RESTORE_EVERY = 1000     # messages between two returns to active (lifecycle, ~/reset)
+SPIN_EVERY = 5           # messages between two spins of the probe's executor when behind
 
 
 def main() -> int:
@@ -94,6 +98,7 @@ def main() -> int:
             print(f'chariot-hil did not come up; see {logs}')
             return 1
         alive = True
+        restored: Counter[str] = Counter()        # the states bring_up found
         wall0 = time.monotonic()
         next_send = wall0
         for i in range(args.messages):
@@ -103,9 +108,12 @@ def main() -> int:
             if i % SPIN_EVERY == 0:       # a spin costs more than a message (~0.3 ms)
                 executor.spin_once(timeout_sec=0.0)
             next_send += 1.0 / args.rate
-            if i % 1000 == 0 and proc.poll() is not None:
-                alive = False
-                break
+            if i % RESTORE_EVERY == 0:
+                if proc.poll() is not None:
+                    alive = False
+                    break
+                restored[fuzzer.bring_up(executor)] += 1
+                next_send = max(next_send, time.monotonic())
         fuzz_wall = time.monotonic() - wall0
         during = watch.joint_states
         alive = alive and proc.poll() is None
@@ -129,6 +137,7 @@ def main() -> int:
             'over_tau': watch.over_tau, 'peak_effort_ratio': watch.peak_effort_ratio,
             'bridge_levels': {str(k): v for k, v in watch.bridge_levels.items()},
             'bridge_counters': counters, 'lifecycle_before_bring_up': state,
+            'restored_from': dict(restored), 'targets_seen': watch.targets_seen,
             'bridge_message': watch.last_message}
         passed = alive and watch.bounded() and after > 0 and diag_after > 0
         figures['passed'] = passed
@@ -142,7 +151,10 @@ def main() -> int:
               f'the {AFTER:.0f} s after (lifecycle was {state}), bridge /diagnostics {diag_after} '
               f'after; non-finite joint_states {watch.nonfinite}, effort over tau_max '
               f'{watch.over_tau} (peak |effort| / tau_max {watch.peak_effort_ratio:.3f})')
-        print('bridge counters: ' + ', '.join(f'{k} {v}' for k, v in counters.items()))
+        print(f'foot_targets the bridge counted (most before a cleanup): {watch.targets_seen}; '
+              f'brought back to active every {RESTORE_EVERY} messages from: '
+              + ', '.join(f'{k} {v}' for k, v in sorted(restored.items())))
+        print('bridge counters at the end: ' + ', '.join(f'{k} {v}' for k, v in counters.items()))
         print(f'bridge status: {watch.last_message}')
         print('PASS' if passed else f'FAIL; see {logs}')
         return 0 if passed else 1

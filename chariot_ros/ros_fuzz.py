@@ -69,7 +69,7 @@ BRING_UP = {'unconfigured': Transition.TRANSITION_CONFIGURE,
             'inactive': Transition.TRANSITION_ACTIVATE}
 KINDS = ('foot_targets', 'cmd_vel_limited', 'reset', 'get_state', 'change_state',
          'set_parameters', 'get_parameters')
-SERVICE_WEIGHTS = (3, 2, 2, 2, 1)       # of the services of KINDS[2:]
+SERVICE_WEIGHTS = (4, 2, 1, 2, 1)       # of the services of KINDS[2:]
 
 
 def joint_kind(name: str) -> int:
