@@ -18,7 +18,8 @@ CAN fuzzing: random and mutated frames on the virtual bus while the HIL chain wa
 
 Hand-stepped and ROS-free (:mod:`chariot_hil.can_fuzz`: the bridge's controller, the emulated
 boards and PyBullet on the HIL clock, the free gait walking at ``--v`` feeding the foot
-targets): ``--frames`` frames (20,000 in ``make bench``; the full run ``--frames 1000000``) in
+targets): ``--frames`` frames (22,000 in ``make bench``, a burst of each kind; the full run
+``--frames 1000000``) in
 bursts of ``--burst`` cycles of one kind with ``--per-cycle`` frames per 5 ms control cycle,
 then ``~/reset``'s path and a restarted gait after every burst that latched the safe state.
 Prints the frames per kind, exceptions, non-finite values, limits crossed, the faults latched
@@ -83,7 +84,7 @@ def report(fig: FuzzFigures) -> str:
 def main() -> int:
     """Run the fuzz, print the figures, write them with --out; 1 if it did not pass."""
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
-    parser.add_argument('--frames', type=int, default=20000,
+    parser.add_argument('--frames', type=int, default=22000,
                         help='frames to inject (the full run: 1000000)')
     parser.add_argument('--per-cycle', type=int, default=100,
                         help='frames injected per 5 ms control cycle of a burst')

@@ -195,8 +195,8 @@ class BoardEmulator:
 
     def _receive(self, msg: can.Message, now: float) -> None:
         board = self._by_command.get(msg.arbitration_id)
-        if board is None or board.silent or msg.is_error_frame:
-            return
+        if board is None or board.silent or msg.is_error_frame or msg.is_extended_id:
+            return      # (a 29-bit ID is another frame, whatever its number)
         cmd = self.protocol.decode_command(msg)
         if cmd is None or cmd.counter == board.last_counter:
             board.rejected += 1

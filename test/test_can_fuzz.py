@@ -185,3 +185,26 @@ def test_feedback_answering_no_command_leaves_the_joints_alone() -> None:
         assert all(abs(measured[j] - rig.plant.q[j]) < 0.01 for j in board.joints)
     finally:
         rig.close()
+
+
+def test_boards_ignore_a_29_bit_copy_of_their_command() -> None:
+    """Regression (found by the fuzz, flag_flip): the emulated boards took 29-bit frames."""
+    rig = make_rig()
+    try:
+        rig.emu.step()
+        assert rig.ctrl.wait_for_boards(0.0) == []
+        rig.ctrl.enable()
+        rig.feed(5)
+        board = rig.emu.boards['fl']
+        before = (list(board.torques_raw), board.commands)
+        frame = rig.protocol.encode_command(rig.hw.board('fl').board_id, Command(
+            (20000, 20000, 20000), 7, False, (board.last_counter + 3) % 16))
+        rig.sniffer.send(can.Message(arbitration_id=frame.arbitration_id, data=frame.data,
+                                     is_extended_id=True))
+        rig.emu.step()
+        assert (board.torques_raw, board.commands) == before
+        rig.sniffer.send(frame)                          # the same as an 11-bit frame: taken
+        rig.emu.step()
+        assert board.torques_raw == [20000, 20000, 20000]
+    finally:
+        rig.close()
