@@ -138,6 +138,7 @@ def main() -> int:
             'bridge_levels': {str(k): v for k, v in watch.bridge_levels.items()},
             'bridge_counters': counters, 'lifecycle_before_bring_up': state,
             'restored_from': dict(restored), 'targets_seen': watch.targets_seen,
+            'targets_total': watch.targets_total,
             'bridge_message': watch.last_message}
         passed = alive and watch.bounded() and after > 0 and diag_after > 0
         figures['passed'] = passed
@@ -151,7 +152,8 @@ def main() -> int:
               f'the {AFTER:.0f} s after (lifecycle was {state}), bridge /diagnostics {diag_after} '
               f'after; non-finite joint_states {watch.nonfinite}, effort over tau_max '
               f'{watch.over_tau} (peak |effort| / tau_max {watch.peak_effort_ratio:.3f})')
-        print(f'foot_targets the bridge counted (most before a cleanup): {watch.targets_seen}; '
+        print(f'foot_targets the bridge counted: at least {watch.targets_total} (its counters '
+              f'restart with a cleanup; most between two: {watch.targets_seen}); '
               f'brought back to active every {RESTORE_EVERY} messages from: '
               + ', '.join(f'{k} {v}' for k, v in sorted(restored.items())))
         print('bridge counters at the end: ' + ', '.join(f'{k} {v}' for k, v in counters.items()))

@@ -313,8 +313,10 @@ class Controller:
                 self._frame(msg)        # every frame but a plain feedback frame
                 continue
             raw = feedback_raw(msg)
-            if raw is None or not fed[0].answers(raw[7]):    # raw[7]: CounterEcho
+            if raw is None:
                 self._malformed(fed[0])
+            elif not fed[0].answers(raw[7]):     # raw[7]: CounterEcho; no answer of ours
+                self.counters.unknown_frames += 1
             else:
                 self._feedback(fed[0], fed[1], raw)
 

@@ -93,6 +93,8 @@ class OutputWatch:
     last_bridge: dict[str, str] = field(default_factory=dict)   # its last key/values
     last_message: str = ''
     targets_seen: int = 0              # most foot_targets the bridge counted (any verdict)
+    targets_total: int = 0             # the sum over its restarts (at least: a cleanup
+    _targets_last: int = 0             # loses what it counted since the last status)
 
     def on_joints(self, msg: JointState) -> None:
         """Check one joint_states message."""
@@ -117,6 +119,9 @@ class OutputWatch:
                 self.last_message = status.message
                 seen = sum(int(values.get(k, '0')) for k in TARGET_COUNTERS)
                 self.targets_seen = max(self.targets_seen, seen)
+                self.targets_total += seen - self._targets_last if seen >= self._targets_last \
+                    else seen               # the counters restarted (cleanup, configure)
+                self._targets_last = seen
 
     def bounded(self) -> bool:
         """Tell whether every joint state was finite and every effort within tau_max."""

@@ -178,9 +178,11 @@ def test_feedback_answering_no_command_leaves_the_joints_alone() -> None:
         rig.sniffer.send(rig.protocol.encode_feedback(board.board_id, Feedback(
             counts=counts, enabled=True, watchdog_tripped=False, driver_fault=False,
             encoder_fault=False, counter_echo=(echo + 7) % 16)))   # a replay of another cycle
+        unknown = rig.ctrl.counters.unknown_frames
         snap = rig.feed(5)
         assert snap.mode is Mode.ACTIVE, snap.reason
-        assert rig.ctrl.counters.malformed_frames == 3 and rig.ctrl.counters.encoder_jumps == 0
+        assert rig.ctrl.counters.unknown_frames == unknown + 3      # counted, not read
+        assert rig.ctrl.counters.malformed_frames == rig.ctrl.counters.encoder_jumps == 0
         measured = dict(zip(snap.names, snap.position, strict=True))
         assert all(abs(measured[j] - rig.plant.q[j]) < 0.01 for j in board.joints)
     finally:
