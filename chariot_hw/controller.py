@@ -334,6 +334,8 @@ class Controller:
             raw = feedback_raw(msg)
             if raw is None:
                 self._malformed(fed[0])
+            elif not fed[0].answers(raw[7]):     # raw[7]: CounterEcho; no answer of ours
+                self.counters.unknown_frames += 1
             else:
                 self._feedback(fed[0], fed[1], raw)
 
@@ -410,6 +412,7 @@ class Controller:
                 continue
             self.health.send_failures = 0
             board.expect = True
+            board.sent_counters = (board.sent_counters[1], counter)
 
     # -- outputs ---------------------------------------------------------------------------
 
