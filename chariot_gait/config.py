@@ -25,13 +25,15 @@ offending key.
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from chariot_model.balance import balance_from_params, BalanceParams, WHEEL_MODE_PARAMETERS
 from chariot_model.geometry import robot_from_params, RobotGeometry
+from chariot_model.modes import MODE_PARAMETERS, ModeParams, modes_from_params
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
-from chariot_model.schema import default_of, ParamSpec
+from chariot_model.schema import check_values, default_of, flatten, ParamSpec
 from chariot_model.validation import ConfigError, finite, get, positive, require
 
 GAIT_TYPES = ('free', 'creep', 'free_va')
@@ -281,6 +283,9 @@ class ChariotConfig:
     swing: SwingParams
     gaits: Mapping[str, GaitParams]
     default_gait: str = 'free'
+    # wheel mode (the shared section's wheel_mode block): the balance law, the mode machine
+    balance: BalanceParams = field(default_factory=BalanceParams)
+    modes: ModeParams = field(default_factory=ModeParams)
 
     def gait(self, name: str | None = None) -> GaitParams:
         """Return the settings of gait ``name`` (default: the file's ``gait_type``)."""
@@ -394,6 +399,11 @@ def config_from_document(doc: Mapping[str, Any]) -> ChariotConfig:
     shared = node_section(doc, SHARED)
     gait_params = node_section(doc, 'gait')
     robot = robot_from_params(shared)
+    wheel_mode = shared.get('wheel_mode', {})
+    require(isinstance(wheel_mode, Mapping), f'wheel_mode must be a mapping, got {wheel_mode!r}')
+    check_values(WHEEL_MODE_PARAMETERS + MODE_PARAMETERS,
+                 flatten(wheel_mode, 'wheel_mode.'), 'wheel_mode')     # unknown names
+    balance, modes = balance_from_params(shared), modes_from_params(shared)
     swing = swing_from_params(gait_params)
     gaits = {name: gait_from_params(gait_params, name, robot)
              for name in GAIT_TYPES if name in gait_params}
@@ -404,7 +414,8 @@ def config_from_document(doc: Mapping[str, Any]) -> ChariotConfig:
                 f'swing.h_lift ({swing.h_lift} m)')
     default = str(get(gait_params, 'gait_type', _default('gait_type')))
     require(default in gaits, f'gait_type {default!r} is not defined; known: {sorted(gaits)}')
-    return ChariotConfig(robot=robot, swing=swing, gaits=gaits, default_gait=default)
+    return ChariotConfig(robot=robot, swing=swing, gaits=gaits, default_gait=default,
+                         balance=balance, modes=modes)
 
 
 def load_config(path: str | Path) -> ChariotConfig:

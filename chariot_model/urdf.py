@@ -64,6 +64,9 @@ class MassModel:
     foot: float = 0.4
     wheel: float = 3.0
     body_size: tuple[float, float, float] = (1.0, 0.38, 0.12)   # [m] box of the body
+    # [m] the body's centre of mass moved from (cog_x, cog_y, 0): a physics with another mass
+    # distribution than the model's (docs/wheel-mode.md, model error); zero in the URDF file
+    body_com_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
     def body(self, robot: RobotGeometry) -> float:
         """Body mass [kg]: the total minus the legs and wheels."""
@@ -127,6 +130,7 @@ def build_urdf(robot: RobotGeometry, masses: MassModel | None = None) -> str:
     masses = masses or MassModel()
     tau, speed = robot.joint_torque_max, robot.joint_speed_max
     bx, by, bz = masses.body_size
+    dx, dy, dz = masses.body_com_offset
     body = masses.body(robot)
     radius = robot.wheel_radius
     parts = ['<?xml version="1.0"?>\n',
@@ -137,7 +141,8 @@ def build_urdf(robot: RobotGeometry, masses: MassModel | None = None) -> str:
              '  <material name="leg"><color rgba="0.8 0.5 0.1 1"/></material>\n',
              '  <material name="wheel"><color rgba="0.15 0.15 0.15 1"/></material>\n',
              '  <link name="base_link">\n'
-             f'    <inertial><origin xyz="{_f(robot.cog_x)} {_f(robot.cog_y)} 0"/>'
+             f'    <inertial><origin xyz="{_f(robot.cog_x + dx)} {_f(robot.cog_y + dy)} '
+             f'{_f(dz)}"/>'
              f'<mass value="{_f(body)}"/>{_box_inertia(body, bx, by, bz)}</inertial>\n'
              f'    <visual><geometry><box size="{_f(bx)} {_f(by)} {_f(bz)}"/></geometry>'
              '<material name="body"/></visual>\n'

@@ -39,6 +39,10 @@ class EngineStep:
     x: float    # [m] body pose in the world
     y: float    # [m]
     yaw: float  # [rad]
+    mode: str = 'leg_wheel'      # locomotion mode after the step (chariot_model.modes.Mode)
+    pitch: float = 0.0           # [rad] body pitch (the kinematic engine: level ground)
+    roll: float = 0.0            # [rad]
+    body_contact: bool = False   # the body touched the ground during the step
 
 
 class Engine(Protocol):

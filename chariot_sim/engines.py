@@ -36,13 +36,17 @@ def make_kinematic(config: ChariotConfig, gait_name: str) -> KinematicEngine:
     return KinematicEngine(gait, Pose2D(0.0, 0.0, 0.0))
 
 
-def make_pybullet(config: ChariotConfig, gait_name: str) -> Engine:
-    """Build the PyBullet engine (gait + physics, :mod:`chariot_sim.pybullet_engine`)."""
+def make_pybullet(config: ChariotConfig, gait_name: str, wheel_mode: bool = False) -> Engine:
+    """
+    Build the PyBullet engine (gait + physics, :mod:`chariot_sim.pybullet_engine`).
+
+    ``wheel_mode``: the run requests locomotion modes (round wheels, docs/wheel-mode.md).
+    """
     from chariot_sim.pybullet_engine import PyBulletEngine
-    return PyBulletEngine(config, gait_name)
+    return PyBulletEngine(config, gait_name, wheel_mode=wheel_mode)
 
 
-EngineFactory = Callable[[ChariotConfig, str], Engine]
+EngineFactory = Callable[..., Engine]   # (config, gait name[, wheel_mode=...]) -> engine
 ENGINES: Mapping[str, EngineFactory] = {
     'kinematic': make_kinematic,
     'pybullet': make_pybullet,

@@ -24,6 +24,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Sequence
 import math
+from typing import Any
 
 from chariot_sim.trace import SUPPORT, TraceRow
 
@@ -153,3 +154,46 @@ def min_stability_margin(rows: Sequence[TraceRow]) -> float:
 def max_swing_legs(rows: Sequence[TraceRow]) -> int:
     """Largest number of legs off the ground in one cycle."""
     return max((row.swing_count for row in rows), default=0)
+
+
+def falls(rows: Sequence[TraceRow]) -> int:
+    """Times the body came down on the ground (rows where a body contact starts)."""
+    count, before = 0, False
+    for row in rows:
+        if row.body_contact and not before:
+            count += 1
+        before = row.body_contact
+    return count
+
+
+def mode_summary(rows: Sequence[TraceRow]) -> dict[str, Any]:
+    """
+    Per locomotion mode: time, mean speed, max |pitch|, falls (``summary.json``'s ``modes``).
+
+    The speed is measured: the body's travel along its heading over each step.
+    """
+    stats: dict[str, dict[str, float]] = {}
+    previous = (0.0, 0.0, 0.0, 0.0)     # t, x, y of the row before
+    before: TraceRow | None = None
+    for row in rows:
+        t0, x0, y0, _ = previous
+        length = row.t - t0
+        entry = stats.setdefault(row.mode, {'time_s': 0.0, 'distance_m': 0.0,
+                                            'max_abs_pitch_rad': 0.0, 'falls': 0})
+        entry['time_s'] += length
+        entry['distance_m'] += (row.x - x0) * math.cos(row.yaw) + \
+            (row.y - y0) * math.sin(row.yaw)
+        entry['max_abs_pitch_rad'] = max(entry['max_abs_pitch_rad'], abs(row.pitch))
+        if row.body_contact and not (before is not None and before.body_contact):
+            entry['falls'] += 1
+        previous = (row.t, row.x, row.y, row.yaw)
+        before = row
+    modes = {}
+    for mode, entry in stats.items():
+        time = entry['time_s']
+        modes[mode] = {'time_s': time,
+                       'mean_speed_mps': entry['distance_m'] / time if time > 0.0 else None,
+                       'max_abs_pitch_deg': math.degrees(entry['max_abs_pitch_rad']),
+                       'falls': int(entry['falls'])}
+    return {'modes': modes, 'falls': falls(rows),
+            'body_contact': any(row.body_contact for row in rows)}

@@ -34,6 +34,7 @@ from chariot_model.schema import check_values, default_of, ParamSpec
 from chariot_model.validation import ConfigError
 
 TERRAINS = ('flat', 'rough')
+WHEEL_COLLISIONS = ('hull', 'cylinder')
 RO = True   # every sim parameter is set at start-up
 
 SIM_PARAMETERS: tuple[ParamSpec, ...] = (
@@ -56,6 +57,12 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('rough_size', 16.0, '[m] side of the rough square, centred on the start',
               1.0, 200.0, RO),
     ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
+    ParamSpec('wheel_collision', 'hull', "wheel collision shape: hull (PyBullet's convex hull "
+              'of the cylinder: the walking physics of the goldens) or cylinder (round, with '
+              'wheel_spinning_friction: wheel mode; chariot-scenario uses it for a profile with '
+              'modes)', read_only=RO, choices=WHEEL_COLLISIONS),
+    ParamSpec('wheel_spinning_friction', 0.01, "[m] torsional friction of a tyre's contact patch "
+              '(wheel_collision cylinder only; a point contact has none)', 0.0, 1.0, RO),
     ParamSpec('kp', [800.0, 2500.0, 2500.0],
               "[N m/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e5, RO),
     ParamSpec('kd', [20.0, 40.0, 30.0],
@@ -96,6 +103,8 @@ class SimParams:
     rough_bump: float = _default('rough_bump')                    # [m]
     rough_size: float = _default('rough_size')                    # [m]
     friction: float = _default('friction')                        # [-]
+    wheel_collision: str = _default('wheel_collision')            # hull | cylinder
+    wheel_spinning_friction: float = _default('wheel_spinning_friction')   # [m]
     kp: tuple[float, float, float] = _default('kp')               # [N m/rad]
     kd: tuple[float, float, float] = _default('kd')               # [N m s/rad]
     landing_speed: float = _default('landing_speed')              # [m/s]
@@ -107,6 +116,9 @@ class SimParams:
 
     def __post_init__(self) -> None:
         """Validate the settings."""
+        if self.wheel_collision not in WHEEL_COLLISIONS:
+            raise ConfigError(f'wheel_collision must be one of {WHEEL_COLLISIONS}, got '
+                              f'{self.wheel_collision!r}')
         if self.terrain not in TERRAINS:
             raise ConfigError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
         for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size',
@@ -114,7 +126,8 @@ class SimParams:
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'{key} must be > 0, got {value!r}')
-        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload'):
+        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload',
+                    'wheel_spinning_friction'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f'{key} must be >= 0, got {value!r}')

@@ -69,7 +69,7 @@ from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.motion_limits import (check_foot_target, clamp_rates, MotionLimits,
                                          TargetStatus, track)
 from chariot_model.odometry import quaternion_tilt, quaternion_yaw
-from chariot_model.urdf import build_urdf
+from chariot_model.urdf import build_urdf, MassModel
 from chariot_model.wheels import WHEEL_NAMES, wheel_rates
 from chariot_sim.landing import LandingSearch
 from chariot_sim.params import SimParams
@@ -136,12 +136,18 @@ class ChariotSim:
     """The PyBullet world with the robot standing at the origin, feet at ``stance``."""
 
     def __init__(self, robot: RobotGeometry, params: SimParams,
-                 feet: Sequence[tuple[float, float]] | None = None) -> None:
-        """Connect (DIRECT, or GUI with ``params.gui``), build the terrain and the robot."""
+                 feet: Sequence[tuple[float, float]] | None = None,
+                 masses: MassModel | None = None) -> None:
+        """
+        Connect (DIRECT, or GUI with ``params.gui``), build the terrain and the robot.
+
+        ``masses`` (default :class:`chariot_model.urdf.MassModel`) changes the physics'
+        mass distribution only (the model error of docs/wheel-mode.md).
+        """
         self.robot = robot
         self.params = params
         self.t = 0.0
-        self.urdf = build_urdf(robot)
+        self.urdf = build_urdf(robot, masses)
         self.limits = MotionLimits.of(robot)      # the bridge's bounds (robot.* parameters)
         self.gains = JointGains(kp=params.kp, kd=params.kd, tau_max=(
             robot.joint_torque_max[0], robot.joint_torque_max[1], robot.joint_torque_max[2]))
@@ -157,7 +163,9 @@ class ChariotSim:
             path = Path(tmp) / 'chariot3.urdf'
             path.write_text(self.urdf, encoding='utf-8')
             self.body = p.loadURDF(str(path), [0.0, 0.0, ground_top + robot.wheel_radius + 0.002],
-                                   flags=p.URDF_USE_INERTIA_FROM_FILE,
+                                   flags=p.URDF_USE_INERTIA_FROM_FILE | (
+                                       p.URDF_USE_IMPLICIT_CYLINDER
+                                       if params.wheel_collision == 'cylinder' else 0),
                                    physicsClientId=self._cid)
         index = {p.getJointInfo(self.body, i, physicsClientId=self._cid)[1].decode(): i
                  for i in range(p.getNumJoints(self.body, physicsClientId=self._cid))}
@@ -187,6 +195,10 @@ class ChariotSim:
                              physicsClientId=self._cid)
         p.changeDynamics(self.ground, -1, lateralFriction=params.friction,
                          physicsClientId=self._cid)
+        if params.wheel_collision == 'cylinder':
+            for link in self._wheels:
+                p.changeDynamics(self.body, link, spinningFriction=params.wheel_spinning_friction,
+                                 physicsClientId=self._cid)
         self._wheel_cmd = (0.0, 0.0)
         self._t_wheels = 0.0
         self._t_targets = 0.0
@@ -197,6 +209,15 @@ class ChariotSim:
         self._external = False    # the last step took its torques from step_torques()
         # physics steps between two updates of a leg's references, minus one
         self._coast_steps = max(0, round(params.reference_period / params.physics_dt) - 1)
+        # wheel mode (set_leg_joints, set_wheel_torques, push); None: the walking control
+        self._joint_goals: list[tuple[float, float, float]] | None = None
+        self._joint_refs: list[list[float]] = []
+        self._joint_speed = 0.0
+        self._stop_on_contact = False
+        self._landed = [False] * len(self._legs)
+        self._wheel_torques: tuple[float, float] | None = None
+        self._wheels_free = False         # the wheel velocity motors are released
+        self._push: tuple[tuple[float, float, float], float] | None = None   # force, until
 
     def close(self) -> None:
         """Disconnect from PyBullet."""
@@ -256,7 +277,8 @@ class ChariotSim:
         states = p.getJointStates(self.body, self._leg_joints, physicsClientId=cid)
         timeout = self.params.target_timeout
         legs = self._legs
-        if not self._holding and self.t - self._t_targets > timeout:
+        joint_space = self._joint_goals is not None
+        if not joint_space and not self._holding and self.t - self._t_targets > timeout:
             self._holding = True
             for k, leg in enumerate(legs):
                 held = [states[3 * k + i][0] for i in range(3)]
@@ -265,7 +287,9 @@ class ChariotSim:
         gains = self.gains
         torques: list[float] = []
         rows = iter(states)          # three joint states (yaw, hip, knee) per leg
-        if self._holding:
+        if joint_space:
+            torques = self._joint_space_torques(states)
+        elif self._holding:
             for leg, s0, s1, s2 in zip(legs, rows, rows, rows, strict=True):
                 assert leg.command is not None
                 torques.extend(pd_torque(gains, leg.command, (s0[0], s1[0], s2[0]),
@@ -303,16 +327,27 @@ class ChariotSim:
                 torques.extend(pd_torque(gains, command, q, (s0[1], s1[1], s2[1])))
         p.setJointMotorControlArray(self.body, self._leg_joints, p.TORQUE_CONTROL,
                                     forces=torques, physicsClientId=cid)
-        wheel_cmd = self._wheel_cmd if self.t - self._t_wheels <= timeout else (0.0, 0.0)
-        if self._external or wheel_cmd != self._wheel_sent:    # the motors keep their setting
-            p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
-                                        targetVelocities=wheel_rates(self.robot, *wheel_cmd),
-                                        forces=[self.robot.joint_torque_max[3]] * 2,
-                                        physicsClientId=cid)
-            self._wheel_sent = wheel_cmd
+        wheel_torques = self._wheel_torques
+        if wheel_torques is not None:
+            if not self._wheels_free:             # release the velocity motors once
+                p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
+                                            forces=[0.0, 0.0], physicsClientId=cid)
+                self._wheels_free = True
+            p.setJointMotorControlArray(self.body, list(self._wheels), p.TORQUE_CONTROL,
+                                        forces=list(wheel_torques), physicsClientId=cid)
+        else:
+            wheel_cmd = self._wheel_cmd if self.t - self._t_wheels <= timeout else (0.0, 0.0)
+            if self._external or wheel_cmd != self._wheel_sent:    # the motors keep it
+                p.setJointMotorControlArray(self.body, list(self._wheels), p.VELOCITY_CONTROL,
+                                            targetVelocities=wheel_rates(self.robot, *wheel_cmd),
+                                            forces=[self.robot.joint_torque_max[3]] * 2,
+                                            physicsClientId=cid)
+                self._wheel_sent = wheel_cmd
+        if self._push is not None:
+            self._apply_push()
         p.stepSimulation(physicsClientId=cid)
         self._contacts = None
-        torques.extend((0.0, 0.0))
+        torques.extend(wheel_torques if wheel_torques is not None else (0.0, 0.0))
         self._tau = torques
         self._external = False
         self.t += self.params.physics_dt
@@ -358,6 +393,129 @@ class ChariotSim:
         self._tau = taus
         self._external = True
         self.t += self.params.physics_dt
+
+    # -- wheel mode: legs in joint space, wheels by torque, pushes ------------------------
+
+    def set_leg_joints(self, goals: Sequence[Sequence[float]], speed: float,
+                       stop_on_contact: bool = False) -> None:
+        """
+        Move every leg's joint references to ``goals`` (config order) at ``speed`` [rad/s].
+
+        The foot targets and the target timeout are set aside (:meth:`release_legs` takes
+        them back); the references start where the legs are (or where the last call left
+        them) and move at most ``speed``, within ``robot.joint_speed_max``, the same PD law
+        turning them into torques.  With ``stop_on_contact`` a leg whose foot touches the
+        ground holds its references from then on (landing on contact, in joint space).
+        """
+        limit = min(float(speed), *self.robot.joint_speed_max[:3])
+        if not (math.isfinite(limit) and limit > 0.0):
+            raise ValueError(f'joint speed must be > 0, got {speed!r}')
+        checked = []
+        for leg, goal in zip(self._legs, goals, strict=True):
+            clipped = []
+            for value, (low, high) in zip(goal, leg.kin.limits, strict=True):
+                if not math.isfinite(value):
+                    raise ValueError(f'leg {leg.kin.name}: joint goal not finite: {goal!r}')
+                clipped.append(min(max(float(value), low), high))
+            checked.append((clipped[0], clipped[1], clipped[2]))
+        if self._joint_goals is None:
+            states = self._p.getJointStates(self.body, self._leg_joints,
+                                            physicsClientId=self._cid)
+            self._joint_refs = [[states[3 * k + i][0] for i in range(3)]
+                                for k in range(len(self._legs))]
+        if stop_on_contact and not self._stop_on_contact:
+            self._landed = [False] * len(self._legs)
+        self._joint_goals = checked
+        self._joint_speed = limit
+        self._stop_on_contact = stop_on_contact
+
+    def hold_legs(self) -> None:
+        """Hold every leg's joint references where they are now (joint space)."""
+        if self._joint_goals is None:
+            self.set_leg_joints(self.leg_angles(), self.robot.joint_speed_max[0])
+        self._joint_goals = [(r[0], r[1], r[2]) for r in self._joint_refs]
+
+    def release_legs(self) -> None:
+        """Give the legs back to the foot targets (the next :meth:`set_targets`)."""
+        if self._joint_goals is None:
+            return
+        for leg, ref in zip(self._legs, self._joint_refs, strict=True):
+            leg.command = JointCommand(q_ref=(ref[0], ref[1], ref[2]))
+            leg.rate = (0.0, 0.0, 0.0)
+            leg.coast = 0
+            leg.grounded = False          # the next grounded target searches for contact
+            leg.landing.restart()
+        self._joint_goals = None
+        self._holding = False
+        self._t_targets = self.t
+
+    def legs_landed(self) -> list[bool]:
+        """Whether each leg has touched down since ``set_leg_joints(stop_on_contact=True)``."""
+        return list(self._landed)
+
+    def _joint_space_torques(self, states: Sequence[Any]) -> list[float]:
+        assert self._joint_goals is not None
+        dt, speed = self.params.physics_dt, self._joint_speed
+        step = speed * dt
+        contacts = self.touching() if self._stop_on_contact else set()
+        torques: list[float] = []
+        for k, (leg, goal, ref) in enumerate(zip(self._legs, self._joint_goals,
+                                                 self._joint_refs, strict=True)):
+            if self._stop_on_contact and not self._landed[k] and leg.foot in contacts:
+                self._landed[k] = True
+            rate = [0.0, 0.0, 0.0]
+            if not (self._stop_on_contact and self._landed[k]):
+                for i in range(3):
+                    move = min(max(goal[i] - ref[i], -step), step)
+                    ref[i] += move
+                    rate[i] = move / dt
+            q = (states[3 * k][0], states[3 * k + 1][0], states[3 * k + 2][0])
+            qd = (states[3 * k][1], states[3 * k + 1][1], states[3 * k + 2][1])
+            command = JointCommand(q_ref=(ref[0], ref[1], ref[2]),
+                                   qd_ref=(rate[0], rate[1], rate[2]))
+            torques.extend(pd_torque(self.gains, command, q, qd))
+        return torques
+
+    def set_wheel_torques(self, left: float, right: float) -> bool:
+        """
+        Drive the wheels by torque [N m] from now on (the balance law); False if not finite.
+
+        Clipped to the wheel torque limit; :meth:`set_wheels` gives them back to their
+        velocity loop.
+        """
+        if not (math.isfinite(left) and math.isfinite(right)):
+            return False
+        limit = self.robot.joint_torque_max[3]
+        self._wheel_torques = (min(max(float(left), -limit), limit),
+                               min(max(float(right), -limit), limit))
+        return True
+
+    def wheel_velocity_loop(self) -> None:
+        """Give the wheels back to their velocity loop (the last :meth:`set_wheels`)."""
+        if self._wheel_torques is not None:
+            self._wheel_torques = None
+            self._wheels_free = False
+            self._wheel_sent = None       # the velocity motors are set again next step
+
+    def push(self, force: Sequence[float], duration: float) -> None:
+        """Push the body at its origin with ``force`` [N] (world frame) for ``duration``."""
+        self._push = ((float(force[0]), float(force[1]), float(force[2])), self.t + duration)
+
+    def _apply_push(self) -> None:
+        assert self._push is not None
+        force, until = self._push
+        if self.t >= until - 1e-9:
+            self._push = None
+            return
+        pos, _ = self._p.getBasePositionAndOrientation(self.body, physicsClientId=self._cid)
+        self._p.applyExternalForce(self.body, -1, force, pos, self._p.WORLD_FRAME,
+                                   physicsClientId=self._cid)
+
+    def leg_angles(self) -> list[tuple[float, float, float]]:
+        """Measured joint angles [rad] of every leg (yaw, hip, knee), config order."""
+        states = self._p.getJointStates(self.body, self._leg_joints, physicsClientId=self._cid)
+        return [(states[3 * k][0], states[3 * k + 1][0], states[3 * k + 2][0])
+                for k in range(len(self._legs))]
 
     def run(self, seconds: float) -> None:
         """Step for ``seconds`` of sim time."""

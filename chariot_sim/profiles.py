@@ -23,7 +23,10 @@ starting within :data:`TIME_TOLERANCE` after the queried time already counts as 
 boundary that falls on a cycle time ``k * dt`` is not missed by float rounding.
 
 CSV files have the header ``t,v,omega``; ``t`` must be non-negative and strictly increasing and
-all values finite.  The default duration of a CSV profile is its last ``t`` + 10 s.
+all values finite.  The default duration of a CSV profile is its last ``t`` + 10 s.  A fourth
+column ``mode`` (header ``t,v,omega,mode``, values ``leg_wheel`` / ``wheel``) requests that
+locomotion mode from the row's ``t`` on (:meth:`CommandProfile.mode_at`; the pybullet engine
+runs it, docs/wheel-mode.md); speeds of ``wheel`` rows are bounded by the wheel mode's.
 
 Builtin profiles (each sets its own default duration):
 
@@ -63,7 +66,9 @@ from pathlib import Path
 TIME_TOLERANCE = 1e-9  # [s]
 CSV_HEADER = ('t', 'v', 'omega')
 CSV_EXTRA_DURATION = 10.0  # [s] default run length after the last CSV row
-BUILTIN_NAMES = ('paper-fig7', 'paper-fig9')
+CSV_MODE_HEADER = ('t', 'v', 'omega', 'mode')
+MODES = ('leg_wheel', 'wheel')
+BUILTIN_NAMES = ('paper-fig7', 'paper-fig9', 'modes')
 
 
 class ProfileError(ValueError):
@@ -77,6 +82,7 @@ class Segment:
     t: float
     v: float
     omega: float
+    mode: str | None = None     # the locomotion mode requested from ``t`` on (None: no change)
 
 
 @dataclass(frozen=True)
@@ -104,6 +110,9 @@ class CommandProfile:
                 raise ProfileError(f'profile {self.name}: segment {i}: t must be strictly '
                                    f'increasing, got {seg.t} after {previous}')
             previous = seg.t
+            if seg.mode is not None and seg.mode not in MODES:
+                raise ProfileError(f'profile {self.name}: segment {i}: mode must be one of '
+                                   f'{", ".join(MODES)}, got {seg.mode!r}')
         if not (math.isfinite(self.default_duration) and self.default_duration > 0.0):
             raise ProfileError(f'profile {self.name}: default duration must be finite and > 0')
         object.__setattr__(self, '_starts', tuple(seg.t for seg in self.segments))
@@ -115,6 +124,16 @@ class CommandProfile:
             return (0.0, 0.0)
         seg = self.segments[index]
         return (seg.v, seg.omega)
+
+    @property
+    def has_modes(self) -> bool:
+        """Tell whether any segment requests a locomotion mode."""
+        return any(seg.mode is not None for seg in self.segments)
+
+    def mode_at(self, t: float) -> str | None:
+        """Return the mode requested by the segment in force at ``t`` [s] (None: none)."""
+        index = bisect.bisect_right(self._starts, t + TIME_TOLERANCE) - 1
+        return self.segments[index].mode if index >= 0 else None
 
     def windows(self, end: float) -> list[tuple[float, float, Segment]]:
         """Return ``(start, stop, segment)`` for every segment that starts before ``end``."""
@@ -141,18 +160,22 @@ class CommandProfile:
         if not rows:
             raise ProfileError(f'profile {path} is empty (expected header t,v,omega)')
         header = tuple(cell.strip() for cell in rows[0])
-        if header != CSV_HEADER:
-            raise ProfileError(f'profile {path}: header must be t,v,omega, got '
-                               f'{",".join(header)}')
+        if header not in (CSV_HEADER, CSV_MODE_HEADER):
+            raise ProfileError(f'profile {path}: header must be t,v,omega or t,v,omega,mode, '
+                               f'got {",".join(header)}')
         if len(rows) < 2:
             raise ProfileError(f'profile {path}: no command rows after the header')
         segments: list[Segment] = []
         for line, row in enumerate(rows[1:], start=2):
-            if len(row) != len(CSV_HEADER):
-                raise ProfileError(f'profile {path}: line {line}: expected 3 values, '
-                                   f'got {len(row)}')
+            if len(row) != len(header):
+                raise ProfileError(f'profile {path}: line {line}: expected {len(header)} '
+                                   f'values, got {len(row)}')
+            mode = row[3].strip() if len(header) == 4 else None
+            if mode is not None and mode not in MODES:
+                raise ProfileError(f'profile {path}: line {line}: mode must be one of '
+                                   f'{", ".join(MODES)}, got {mode!r}')
             values = []
-            for key, cell in zip(CSV_HEADER, row, strict=True):
+            for key, cell in zip(CSV_HEADER, row[:3], strict=True):
                 try:
                     value = float(cell)
                 except ValueError:
@@ -168,7 +191,7 @@ class CommandProfile:
             if segments and t <= segments[-1].t:
                 raise ProfileError(f'profile {path}: line {line}: t must be strictly '
                                    f'increasing, got {t} after {segments[-1].t}')
-            segments.append(Segment(t, v, omega))
+            segments.append(Segment(t, v, omega, mode))
         return cls(name=str(path), segments=tuple(segments),
                    default_duration=segments[-1].t + CSV_EXTRA_DURATION)
 
@@ -190,8 +213,25 @@ class CommandProfile:
                 Segment(25.0, 0.12, 0.0),
                 *ramp,
                 Segment(33.0, 0.06, 0.0)))
+        if name == 'modes':
+            return cls(name=name, default_duration=MODES_DURATION, segments=MODES_PROFILE)
         raise ProfileError(f'unknown profile {name!r}; builtins: {", ".join(BUILTIN_NAMES)}, '
                            'or a path to a .csv file')
+
+
+# ``modes``: walk, switch to wheel mode at rest, drive fast with turns, stop, switch back, walk
+MODES_PROFILE = (
+    Segment(0.0, 0.2, 0.0, 'leg_wheel'),
+    Segment(5.0, 0.0, 0.0, 'wheel'),
+    Segment(9.0, 2.0, 0.0, 'wheel'),
+    Segment(30.0, 1.5, 0.5, 'wheel'),
+    Segment(36.0, 1.5, -0.5, 'wheel'),
+    Segment(42.0, 0.0, 2.0, 'wheel'),
+    Segment(46.0, 0.0, 0.0, 'wheel'),
+    Segment(66.0, 0.0, 0.0, 'leg_wheel'),
+    Segment(70.0, 0.2, 0.0, 'leg_wheel'),
+)
+MODES_DURATION = 78.0   # [s]
 
 
 def load_profile(spec: str) -> CommandProfile:

@@ -25,15 +25,20 @@ foot links in the body frame (``z`` above the nominal ground plane ``-wheel_radi
 
 from __future__ import annotations
 
+from dataclasses import replace
+import math
 from pathlib import Path
 
 from chariot_gait.config import ChariotConfig
-from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
+from chariot_model.modes import Decision, Mode, Phase, TransitionRecord
+from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
 from chariot_sim.physics import BaseState, ChariotSim
+from chariot_sim.wheel_mode import quaternion_pitch_roll, WheelModeDriver
 
 
 def foot_targets(out: GaitOutput, robot: RobotGeometry) -> list[FootTarget]:
@@ -48,32 +53,123 @@ class PyBulletEngine:
     name = 'pybullet'
 
     def __init__(self, config: ChariotConfig, gait_name: str,
-                 params: SimParams | None = None) -> None:
-        """Build the gait ``gait_name`` of ``config`` and the simulated robot."""
+                 params: SimParams | None = None, masses: MassModel | None = None,
+                 wheel_mode: bool = False) -> None:
+        """
+        Build the gait ``gait_name`` of ``config`` and the simulated robot.
+
+        ``wheel_mode``: the run will request modes, so the wheels are round cylinders
+        (``sim.wheel_collision`` = ``cylinder``); ``masses`` changes the physics' mass
+        distribution only (the model error of docs/wheel-mode.md).
+        """
         self.config = config
+        self.gait_name = gait_name
         self.gait = FreeGait(config.robot, config.swing, config.gait(gait_name))
-        self.sim = ChariotSim(config.robot, params or SimParams())
+        params = params or SimParams()
+        if wheel_mode:
+            params = replace(params, wheel_collision='cylinder')
+        self.sim = ChariotSim(config.robot, params, masses=masses)
         self.max_tilt = 0.0            # [rad] largest body tilt seen
         self.body_touched = False      # the body box touched the ground
         self.last_output: GaitOutput | None = None   # the gait's own output (the targets)
+        # wheel mode: built at the first mode request (a leg-wheel run never builds it)
+        self.driver: WheelModeDriver | None = None
+        self.transitions: list[TransitionRecord] = []
+        self.refusals: list[tuple[float, str, str]] = []   # (t, mode, reason)
+        self.max_joint_speed_ratio = 0.0   # largest |leg joint rate| / its limit (mode runs)
+
+    def request_mode(self, mode: str) -> Decision:
+        """Ask for locomotion mode ``mode`` (``leg_wheel`` or ``wheel``)."""
+        if self.driver is None:
+            if mode == Mode.LEG_WHEEL.value:
+                return Decision(True, 'already in leg_wheel')
+            self.driver = WheelModeDriver(self.sim, self.config.robot, self.config.balance,
+                                          self.config.modes)
+        decision = self.driver.request(mode)
+        if not decision.accepted:
+            self.refusals.append((self.sim.t, mode, decision.reason))
+        return decision
+
+    @property
+    def mode(self) -> str:
+        """Return the current locomotion mode."""
+        return Mode.LEG_WHEEL.value if self.driver is None else self.driver.machine.mode.value
 
     def step(self, cmd_v: float, cmd_omega: float, dt: float) -> EngineStep:
-        """Run one gait cycle and ``dt`` of physics; report the simulated state."""
-        out = self.gait.step(cmd_v, cmd_omega, dt)
-        self.last_output = out
-        robot = self.config.robot
-        self.sim.set_targets(foot_targets(out, robot))
-        self.sim.set_wheels(out.v, out.omega)
-        for _ in range(max(1, round(dt / self.sim.params.physics_dt))):
-            self.sim.step()
-            self.body_touched = self.body_touched or self.sim.body_ground_contact()
+        """Run one gait cycle (or ``dt`` of wheel mode) and of physics; report the state."""
+        driver = self.driver
+        steps = max(1, round(dt / self.sim.params.physics_dt))
+        touched = False
+        if driver is None or driver.phase in (Phase.WALK, Phase.SETTLE):
+            settle = driver is not None and driver.phase is Phase.SETTLE
+            out = self.gait.step(0.0 if settle else cmd_v, 0.0 if settle else cmd_omega, dt)
+            self.last_output = out
+            robot = self.config.robot
+            self.sim.set_targets(foot_targets(out, robot))
+            self.sim.set_wheels(out.v, out.omega)
+            for _ in range(steps):
+                self.sim.step()
+                touched = touched or self.sim.body_ground_contact()
+            if driver is not None:
+                self.transitions += driver.gait_step(out.swing_count > 0, dt)
+                self._watch_joints()
+            feet = self.sim.foot_positions()
+            legs = tuple(leg._replace(x=fx, y=fy, z=fz - robot.ground_z)
+                         for leg, (fx, fy, fz) in zip(out.legs, feet, strict=True))
+            out = out._replace(legs=legs)
+        else:
+            out, touched = self._wheel_step(driver, cmd_v, cmd_omega, steps)
+        self.body_touched = self.body_touched or touched
         base = self.sim.base()
         self.max_tilt = max(self.max_tilt, base.tilt)
+        pitch, roll = quaternion_pitch_roll(*base.orientation)
+        return EngineStep(gait=out, x=base.position[0], y=base.position[1], yaw=base.yaw,
+                          mode=self.mode, pitch=pitch, roll=roll, body_contact=touched)
+
+    def _wheel_step(self, driver: WheelModeDriver, cmd_v: float, cmd_omega: float,
+                    steps: int) -> tuple[GaitOutput, bool]:
+        """``steps`` physics steps of the balancing and holding phases."""
+        touched = False
+        for k in range(steps):
+            if driver.phase is Phase.WALK:    # back on the legs: the gait restarts next cycle
+                break
+            if k % driver.control_steps == 0:
+                self.transitions += driver.tick(cmd_v, cmd_omega)
+                if driver.phase is Phase.WALK:
+                    self._restart_gait(driver)
+            self.sim.step()
+            touched = touched or self.sim.body_ground_contact()
+            self._watch_joints()
+        robot = self.config.robot
         feet = self.sim.foot_positions()
-        legs = tuple(leg._replace(x=fx, y=fy, z=fz - robot.ground_z)
-                     for leg, (fx, fy, fz) in zip(out.legs, feet, strict=True))
-        return EngineStep(gait=out._replace(legs=legs), x=base.position[0],
-                          y=base.position[1], yaw=base.yaw)
+        last = driver.last
+        phase = LegPhase.SUPPORT if driver.phase in (Phase.SHARE, Phase.HOLD, Phase.WALK) \
+            else LegPhase.SWING
+        legs = tuple(LegOutput(name=name, phase=phase, x=fx, y=fy, z=fz - robot.ground_z,
+                               vx=0.0, vy=0.0, vz=0.0, l_norm=math.nan, t_m=math.inf,
+                               t_r=math.inf)
+                     for name, (fx, fy, fz) in zip(robot.leg_names, feet, strict=True))
+        v = last.v if last is not None else 0.0
+        omega = last.omega if last is not None else 0.0
+        out = GaitOutput(cmd_v=cmd_v, cmd_omega=cmd_omega, v=v, omega=omega, scale=1.0,
+                         legs=legs, groups=(), stability_margin=math.nan, swing_count=0,
+                         guard_active=False)
+        return out, touched
+
+    def _restart_gait(self, driver: WheelModeDriver) -> None:
+        """The gait restarts from the measured stance (the legs back to their targets)."""
+        config = self.config
+        self.gait = FreeGait(config.robot, config.swing, config.gait(self.gait_name),
+                             stance=driver.stance_feet(), clamp_stance=True)
+        self.sim.release_legs()
+        self.sim.set_targets(foot_targets(self.gait.step(0.0, 0.0, 1e-3), config.robot))
+        self.sim.set_wheels(0.0, 0.0)
+
+    def _watch_joints(self) -> None:
+        limits = self.config.robot.joint_speed_max
+        rates = self.sim.joints().velocity[:-2]
+        ratio = max(abs(w) / limits[i % 3] for i, w in enumerate(rates))
+        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio)
 
     def base(self) -> BaseState:
         """Ground-truth state of the simulated body."""

@@ -136,12 +136,15 @@ class Scenario:
     out: Path
 
 
-def check_command_limits(profile: CommandProfile, config_path: str | Path) -> None:
+def check_command_limits(profile: CommandProfile, config_path: str | Path,
+                         config: ChariotConfig | None = None) -> None:
     """
     Reject a profile whose commands exceed the gait node's own limits (never clamp).
 
     The node would clamp such a command; a scenario that asks for it measures something
-    else than it says, so it is refused with the segment named.
+    else than it says, so it is refused with the segment named.  Segments in wheel mode
+    (``mode`` = ``wheel``, or after one) are bounded by ``wheel_mode.speed_max`` and
+    ``yaw_rate_max`` instead.
     """
     try:
         params = node_section(read_parameter_file(config_path), 'gait')
@@ -153,8 +156,21 @@ def check_command_limits(profile: CommandProfile, config_path: str | Path) -> No
                 not math.isfinite(limit) or limit <= 0.0:
             raise UsageError(f'bad configuration: gait.{key} must be a number > 0, '
                              f'got {limit!r}')
+        wheel_limit = None
+        if config is not None:
+            wheel_limit = (config.balance.speed_max if field_name == 'v'
+                           else config.balance.yaw_rate_max)
+        mode = None
         for i, seg in enumerate(profile.segments):
+            mode = seg.mode or mode
             value = getattr(seg, field_name)
+            if mode == 'wheel' and wheel_limit is not None:
+                if abs(value) > wheel_limit:
+                    raise UsageError(
+                        f'profile {profile.name}: segment {i} (t = {seg.t:g} s): {field_name} '
+                        f'{value:g} {unit} beyond wheel_mode speed limit {wheel_limit:g} '
+                        '(rejected, not clamped)')
+                continue
             if abs(value) > limit:
                 raise UsageError(
                     f'profile {profile.name}: segment {i} (t = {seg.t:g} s): {field_name} '
@@ -177,7 +193,10 @@ def resolve(args: argparse.Namespace) -> Scenario:
         gait_params = config.gait(args.gait)
     except ConfigError as exc:
         raise UsageError(f'bad configuration: {exc}') from None
-    check_command_limits(profile, config_path)
+    check_command_limits(profile, config_path, config)
+    if profile.has_modes and args.engine != 'pybullet':
+        raise UsageError(f'profile {profile.name} requests locomotion modes: they need '
+                         '--engine pybullet')
     duration = args.duration if args.duration is not None else profile.default_duration
     dt = args.dt if args.dt is not None else gait_params.period
     if dt > duration:
@@ -233,15 +252,25 @@ def record(t: float, cmd_v: float, cmd_omega: float, step: Any) -> TraceRow:
     return TraceRow(t=t, cmd_v=cmd_v, cmd_omega=cmd_omega, v=float(out.v),
                     omega=float(out.omega), x=step.x, y=step.y, yaw=step.yaw, legs=legs,
                     stability_margin=float(out.stability_margin),
-                    swing_count=int(out.swing_count))
+                    swing_count=int(out.swing_count), mode=step.mode,
+                    pitch=float(step.pitch), roll=float(step.roll),
+                    body_contact=bool(step.body_contact))
 
 
 def simulate(engine: Engine, profile: CommandProfile, dt: float, cycles: int,
              progress: Progress | None = None) -> list[TraceRow]:
     """Run ``cycles`` steps of ``dt`` [s] under ``profile``; return one row per cycle."""
     rows = []
+    asked = pending = None
     for k in range(1, cycles + 1):
         cmd_v, cmd_omega = profile.command_at((k - 1) * dt)
+        mode = profile.mode_at((k - 1) * dt)
+        if mode is not None and mode != asked:
+            asked = pending = mode
+        if pending is not None:      # a request refused as busy is asked again next cycle
+            decision = engine.request_mode(pending)   # type: ignore[attr-defined]  # resolve
+            if decision.accepted or not decision.reason.startswith('busy'):
+                pending = None
         step = engine.step(cmd_v, cmd_omega, dt)
         t = k * dt
         rows.append(record(t, cmd_v, cmd_omega, step))
@@ -280,17 +309,18 @@ def summarize(scenario: Scenario, rows: Sequence[TraceRow], wall_time: float) ->
         })
     last = rows[-1]
     longest = metrics.longest_halt(rows)
-    return {
+    walking = [row for row in rows if row.mode == 'leg_wheel']   # the gait's own metrics
+    summary = {
         'gait': scenario.gait,
         'profile': scenario.profile_spec,
         'duration_s': scenario.duration,
         'cycles': len(rows),
         'mean_v': _finite_or_none(metrics.mean_v(rows)),
         'mean_abs_omega': _finite_or_none(metrics.mean_abs_omega(rows)),
-        'min_stability_margin_m': _finite_or_none(metrics.min_stability_margin(rows)),
+        'min_stability_margin_m': _finite_or_none(metrics.min_stability_margin(walking)),
         'max_swing_legs': metrics.max_swing_legs(rows),
-        'group_violations': metrics.group_violations(rows, gait_params.groups),
-        'workspace_violations': metrics.workspace_violations(rows, contains),
+        'group_violations': metrics.group_violations(walking, gait_params.groups),
+        'workspace_violations': metrics.workspace_violations(walking, contains),
         'workspace_tolerance_m': tolerance,
         'halted': longest > metrics.HALT_MIN_TIME,
         'wall_time_s': round(wall_time, 3),
@@ -307,6 +337,9 @@ def summarize(scenario: Scenario, rows: Sequence[TraceRow], wall_time: float) ->
         'groups': [list(group) for group in gait_params.groups],
         'windows': windows,
     }
+    if scenario.profile.has_modes:
+        summary.update(metrics.mode_summary(rows))
+    return summary
 
 
 def write_outputs(scenario: Scenario, rows: Sequence[TraceRow],
@@ -385,7 +418,8 @@ def run(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
 def _run_into(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
     """Run the scenario, writing its outputs into ``scenario.out`` (an empty folder)."""
     try:
-        engine = ENGINES[scenario.engine](scenario.config, scenario.gait)
+        options = {'wheel_mode': True} if scenario.profile.has_modes else {}
+        engine = ENGINES[scenario.engine](scenario.config, scenario.gait, **options)
     except ConfigError as exc:
         raise UsageError(f'bad configuration: {exc}') from None
     progress = Progress(scenario.cycles, stderr)

@@ -31,6 +31,9 @@ from pathlib import Path
 
 BODY_COLUMNS = ('t', 'cmd_v', 'cmd_omega', 'v', 'omega', 'x', 'y', 'yaw')
 LEG_FIELDS = ('phase', 'x', 'y', 'z', 'lnorm')
+# after the legs: locomotion mode, body pitch and roll [rad] (measured through PyBullet; 0 for
+# the kinematic engine) and whether the body touched the ground in the step (0/1)
+MODE_COLUMNS = ('mode', 'pitch', 'roll', 'body_contact')
 SUPPORT = 'support'
 
 
@@ -61,6 +64,10 @@ class TraceRow:
     legs: tuple[LegSample, ...]
     stability_margin: float  # [m]
     swing_count: int
+    mode: str = 'leg_wheel'
+    pitch: float = 0.0       # [rad]
+    roll: float = 0.0        # [rad]
+    body_contact: bool = False
 
     def phase(self, leg: str) -> str:
         """Phase name of leg ``leg`` in this row."""
@@ -75,6 +82,7 @@ def trace_header(leg_names: Sequence[str]) -> list[str]:
     header = list(BODY_COLUMNS)
     for name in leg_names:
         header.extend(f'{name}_{key}' for key in LEG_FIELDS)
+    header.extend(MODE_COLUMNS)
     return header
 
 
@@ -90,6 +98,7 @@ def trace_line(row: TraceRow) -> list[str]:
     for sample in row.legs:
         cells.extend([sample.phase, _num(sample.x), _num(sample.y), _num(sample.z),
                       _num(sample.l_norm)])
+    cells.extend([row.mode, _num(row.pitch), _num(row.roll), str(int(row.body_contact))])
     return cells
 
 

@@ -41,6 +41,45 @@
       target_clamp_tolerance: 0.02               # [m]
       foot_radius: 0.025                         # [m] contact sphere of each foot; foot targets
                                                  # are its bottom, the IK reaches its centre
+    # Wheel mode (docs/wheel-mode.md): the balance law (chariot_model/balance.py, a discrete
+    # LQR from the URDF's masses at the tucked pose) and the mode machine and kickstand
+    # (chariot_model/modes.py); the same for the sim, the bridge and the gait node.
+    wheel_mode:
+      control_period: 0.005      # [s] period of the balance law (the bridge's 5 ms cycle)
+      q_balance: [400.0, 10.0, 20.0, 40.0]   # LQR weights: pitch, pitch rate, position, speed
+      r_balance: 0.02            # LQR weight of the summed wheel torque
+      q_yaw: [5.0, 20.0]         # LQR weights: heading error, yaw-rate error
+      r_yaw: 0.01                # LQR weight of the differential wheel torque
+      accel_max: 1.0             # [m/s^2] reference acceleration bound (lean, torque may lower it)
+      yaw_accel_max: 4.0         # [rad/s^2] reference yaw acceleration bound
+      jerk_max: 2.0              # [m/s^3] reference acceleration rate bound
+      speed_time_constant: 0.5   # [s] the reference speed approaches the command
+      lean_max_deg: 4.0          # [deg] largest steady lean of the acceleration feed-forward
+      speed_max: 2.5             # [m/s] largest reference speed
+      yaw_rate_max: 2.5          # [rad/s] largest reference yaw rate
+      torque_headroom: 0.6       # [-] of the wheel torque limit for the feed-forward
+      speed_headroom: 0.8        # [-] of the wheel speed limit for the reference
+      trim_gain: 0.3             # [1/s] balance-pitch trim rate (0: off)
+      trim_max_deg: 10.0         # [deg] balance-pitch trim bound
+      position_error_max: 0.5    # [m] position-error state bound (anti-windup)
+      tuck_hip: -1.4             # [rad] tucked pose: thigh up (each leg keeps its stance yaw)
+      tuck_knee: 0.3             # [rad] tucked pose: shank relative to the thigh
+      tuck_tolerance: 0.03       # [rad] every leg joint this near the tuck: tucked
+      unload_speed: 0.5          # [rad/s] leg joint rate while unloading
+      lift_speed: 3.0            # [rad/s] leg joint rate lifting to the tuck
+      lower_speed: 3.0           # [rad/s] leg joint rate lowering to the stance
+      kickstand_speed: 8.0       # [rad/s] leg joint rate of the kickstand
+      lower_depth: 0.03          # [m] lowering aims this far below the ground, stops at contact
+      settle_time: 0.1           # [s] every foot down this long before unloading
+      unload_time: 0.3           # [s] unloading before the lift
+      share_time: 0.2            # [s] feet down, wheels in their velocity loop, then the gait
+      stop_speed: 0.05           # [m/s] slowing ends below this speed
+      switch_speed_max: 2.5      # [m/s] requests while faster are refused (too fast)
+      transition_timeout: 5.0    # [s] settle / lift / lower longer: give up / kickstand
+      pitch_limit_deg: 12.0      # [deg] kickstand: pitch this far from the balance pitch
+      saturation_time: 0.3       # [s] kickstand: wheel torque saturated this long
+      imu_timeout: 0.05          # [s] kickstand: no IMU sample this long
+      command_timeout: 0.5       # [s] kickstand: no command this long
 
 /**/gait:
   ros__parameters:
@@ -132,6 +171,9 @@
     rough_bump: 0.4              # [m] spacing of the random bump heights
     rough_size: 16.0             # [m] side of the rough square, centred on the start
     friction: 1.0                # [-] feet, wheels and ground
+    wheel_collision: hull        # hull (PyBullet's convex hull of the cylinder, the walking
+                                 # physics) | cylinder (round: wheel mode, docs/wheel-mode.md)
+    wheel_spinning_friction: 0.01   # [m] tyre patch torsional friction (cylinder wheels only)
     # The sim's leg PD for its 1 kHz loop (the bridge has its own for 5 ms): yaw, hip, knee
     kp: [800.0, 2500.0, 2500.0]  # [N m/rad]
     kd: [20.0, 40.0, 30.0]       # [N m s/rad]

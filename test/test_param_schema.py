@@ -29,7 +29,9 @@ import pytest
 
 from chariot_gait.config import config_from_document, GAIT_PARAMETERS
 from chariot_hw.config import HW_PARAMETERS
+from chariot_model.balance import WHEEL_MODE_PARAMETERS
 from chariot_model.geometry import ROBOT_PARAMETERS
+from chariot_model.modes import MODE_PARAMETERS
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
 from chariot_model.schema import check_values, flatten, ParamSpec
 from chariot_model.validation import ConfigError
@@ -38,7 +40,7 @@ from chariot_sim.params import SIM_PARAMETERS
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
 SECTIONS = {
-    SHARED: ROBOT_PARAMETERS,
+    SHARED: ROBOT_PARAMETERS + WHEEL_MODE_PARAMETERS + MODE_PARAMETERS,
     'gait': GAIT_PARAMETERS + NODE_PARAMETERS,
     'sim': SIM_PARAMETERS,
     'hw_bridge': HW_PARAMETERS,

@@ -1,0 +1,450 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode's balance law (ROS-free, shared by the sim and the bridge): a discrete LQR.
+
+With the legs tucked the robot stands on its two coaxial wheels (the paper's "wheel mode",
+Sec. 1; READING.md): a wheeled pendulum.  The model (docs/wheel-mode.md) takes the body and
+the four tucked legs as ONE rigid body about the wheel axle, its mass ``M``, signed centre-of-
+mass distance ``l`` from the axle (> 0 above: inverted, < 0 below: hanging; both work) and
+pitch inertia about the axle ``J``, and the two wheels (mass ``m_w``, axial inertia ``I_w``,
+radius ``r``), all from the URDF's own ``<inertial>`` entries at the tucked pose
+(:mod:`chariot_model.mass_properties`).  Linearised at the balance pitch ``theta_0`` (the
+centre of mass straight over / under the axle), with ``x`` the axle's forward travel and ``u``
+the summed wheel torque (the body gets ``-u``)::
+
+    (M + 2 m_w + 2 I_w / r^2) x'' + M l theta''          = u / r          (B-1)
+    M l x''                  + J theta'' - M g l theta    = -u             (B-2)
+
+State ``s = (theta - theta_ref, theta', p, v - v_ref)``: pitch error, pitch rate, forward
+position error ``p`` (the integral of the speed error) and speed error against the reference
+speed; ``s' = A s + B u`` from (B-1, B-2).  Yaw, decoupled (``tau_d = tau_right - tau_left``,
+``I_z`` the whole robot's yaw inertia, ``b`` the tread)::
+
+    (I_z + I_w b^2 / (2 r^2)) psi'' = b tau_d / (2 r)                  (B-3)
+
+with state ``(integral of the yaw-rate error, yaw-rate error)``.  Both are discretised with
+a zero-order hold at the control period (``wheel_mode.control_period``, the bridge's 5 ms
+cycle) and their gains come from ``scipy.linalg.solve_discrete_are`` once at start-up (weights
+``wheel_mode.q_balance``, ``r_balance``, ``q_yaw``, ``r_yaw``):
+``K = (R + B_d^T P B_d)^-1 B_d^T P A_d``, ``u = u_ff - K s``.
+
+The reference: the commanded ``(v, omega)`` is clamped to the mode's speeds and to the wheel
+speed headroom (``speed_headroom`` x the wheel speed limit, the yaw share included), then
+followed at a bounded acceleration.  Holding an acceleration ``a`` needs a steady lean and
+torque (B-1, B-2 with ``theta'' = 0``)::
+
+    u_a = r (M + 2 m_w + 2 I_w / r^2) a,   theta_a = (M l + u_a / a) a / (M g l)   (B-4)
+
+fed forward (``theta_ref = theta_0 + trim + theta_a``, ``u_ff = u_a``); so the acceleration
+is bounded by ``accel_max``, by the lean (``|theta_a| <= lean_max_deg``) and by the torque
+headroom (``|u_a| <= torque_headroom`` x twice the wheel torque limit): the command is
+limited before the wheels saturate.  The final torques are clipped to the wheel limit (then
+:attr:`BalanceOutput.saturated`).
+
+The integral trim (the real centre of mass is not where the model puts it): at rest a pitch
+reference ``delta`` off the true balance pitch leaves a steady position error
+``p = -K_theta delta / K_p``; ``trim' = trim_gain x (-K_p / K_theta) p`` moves the reference
+onto the balance pitch (bounded by ``trim_max_deg``).
+
+Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields
+import math
+from typing import Any
+
+import numpy as np
+
+from chariot_model.feet import ik_point, stance
+from chariot_model.geometry import RobotGeometry
+from chariot_model.kinematics import robot_kinematics
+from chariot_model.mass_properties import composite, link_masses
+from chariot_model.schema import check_values, default_of, flatten, ParamSpec
+from chariot_model.validation import require
+from chariot_model.wheels import WHEEL_NAMES
+
+GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
+NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
+
+# Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
+# the bridge run the same law, the gait node the same mode machine).
+WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
+    ParamSpec('wheel_mode.control_period', 0.005, '[s] period of the balance law (the '
+              "bridge's 5 ms cycle); the gains are discretised at it", 0.0005, 0.05, True),
+    ParamSpec('wheel_mode.q_balance', [400.0, 10.0, 20.0, 40.0],
+              'LQR state weights: pitch [1/rad^2], pitch rate [s^2/rad^2], position error '
+              '[1/m^2], speed error [s^2/m^2]', 0.0, 1e8, True),
+    ParamSpec('wheel_mode.r_balance', 0.02, '[1/(N m)^2] LQR weight of the summed wheel torque',
+              1e-8, 1e6, True),
+    ParamSpec('wheel_mode.q_yaw', [5.0, 20.0],
+              'LQR yaw weights: heading error [1/rad^2], yaw-rate error [s^2/rad^2]',
+              0.0, 1e8, True),
+    ParamSpec('wheel_mode.r_yaw', 0.01, '[1/(N m)^2] LQR weight of the differential torque',
+              1e-8, 1e6, True),
+    ParamSpec('wheel_mode.accel_max', 1.0, '[m/s^2] bound on the reference acceleration '
+              '(the lean and torque headroom may bound it lower)', 0.01, 20.0, True),
+    ParamSpec('wheel_mode.yaw_accel_max', 4.0, '[rad/s^2] bound on the reference yaw '
+              'acceleration', 0.01, 100.0, True),
+    ParamSpec('wheel_mode.jerk_max', 2.0, '[m/s^3] the reference acceleration changes no '
+              'faster (the lean feed-forward follows it)', 0.01, 1000.0, True),
+    ParamSpec('wheel_mode.speed_time_constant', 0.5, '[s] the reference speed approaches the '
+              'command with this time constant (within the acceleration bound)',
+              0.01, 10.0, True),
+    ParamSpec('wheel_mode.lean_max_deg', 4.0, '[deg] largest steady lean the acceleration '
+              'feed-forward may ask for (bounds the acceleration, Eq. B-4)', 0.1, 30.0, True),
+    ParamSpec('wheel_mode.speed_max', 2.5, '[m/s] largest reference speed in wheel mode',
+              0.0, 20.0, True),
+    ParamSpec('wheel_mode.yaw_rate_max', 2.5, '[rad/s] largest reference yaw rate in wheel '
+              'mode', 0.0, 50.0, True),
+    ParamSpec('wheel_mode.torque_headroom', 0.6, '[-] fraction of the wheel torque limit the '
+              'acceleration feed-forward may use (the rest balances)', 0.05, 1.0, True),
+    ParamSpec('wheel_mode.speed_headroom', 0.8, '[-] fraction of the wheel speed limit the '
+              'reference may use (the rest balances)', 0.05, 1.0, True),
+    ParamSpec('wheel_mode.trim_gain', 0.3, '[1/s] rate of the balance-pitch trim (0: off)',
+              0.0, 10.0, True),
+    ParamSpec('wheel_mode.trim_max_deg', 10.0, '[deg] bound on the balance-pitch trim',
+              0.0, 45.0, True),
+    ParamSpec('wheel_mode.position_error_max', 0.5, '[m] bound on the position error state '
+              '(anti-windup)', 0.01, 100.0, True),
+)
+
+
+def _default(name: str) -> Any:
+    return default_of(WHEEL_MODE_PARAMETERS, name)
+
+
+@dataclass(frozen=True)
+class BalanceParams:
+    """The balance law's settings (``wheel_mode.*`` of :data:`WHEEL_MODE_PARAMETERS`)."""
+
+    control_period: float = _default('wheel_mode.control_period')          # [s]
+    q_balance: tuple[float, ...] = _default('wheel_mode.q_balance')
+    r_balance: float = _default('wheel_mode.r_balance')
+    q_yaw: tuple[float, ...] = _default('wheel_mode.q_yaw')
+    r_yaw: float = _default('wheel_mode.r_yaw')
+    accel_max: float = _default('wheel_mode.accel_max')                    # [m/s^2]
+    yaw_accel_max: float = _default('wheel_mode.yaw_accel_max')            # [rad/s^2]
+    jerk_max: float = _default('wheel_mode.jerk_max')                      # [m/s^3]
+    speed_time_constant: float = _default('wheel_mode.speed_time_constant')   # [s]
+    lean_max_deg: float = _default('wheel_mode.lean_max_deg')              # [deg]
+    speed_max: float = _default('wheel_mode.speed_max')                    # [m/s]
+    yaw_rate_max: float = _default('wheel_mode.yaw_rate_max')              # [rad/s]
+    torque_headroom: float = _default('wheel_mode.torque_headroom')        # [-]
+    speed_headroom: float = _default('wheel_mode.speed_headroom')          # [-]
+    trim_gain: float = _default('wheel_mode.trim_gain')                    # [1/s]
+    trim_max_deg: float = _default('wheel_mode.trim_max_deg')              # [deg]
+    position_error_max: float = _default('wheel_mode.position_error_max')  # [m]
+
+    def __post_init__(self) -> None:
+        """Validate: four pitch and two yaw weights >= 0, positive periods and bounds."""
+        require(len(self.q_balance) == 4 and all(math.isfinite(q) and q >= 0.0
+                                                 for q in self.q_balance),
+                f'wheel_mode.q_balance must be four weights >= 0, got {self.q_balance!r}')
+        require(len(self.q_yaw) == 2 and all(math.isfinite(q) and q >= 0.0 for q in self.q_yaw),
+                f'wheel_mode.q_yaw must be two weights >= 0, got {self.q_yaw!r}')
+        for key in ('control_period', 'r_balance', 'r_yaw', 'accel_max', 'yaw_accel_max',
+                    'jerk_max', 'speed_time_constant', 'lean_max_deg', 'torque_headroom',
+                    'speed_headroom', 'position_error_max'):
+            value = getattr(self, key)
+            require(math.isfinite(value) and value > 0.0,
+                    f'wheel_mode.{key} must be > 0, got {value!r}')
+
+
+def balance_from_params(params: Mapping[str, Any]) -> BalanceParams:
+    """Build :class:`BalanceParams` from a nested ``/**`` section (its ``wheel_mode`` block)."""
+    block = params.get('wheel_mode', {})
+    require(isinstance(block, Mapping), f'wheel_mode must be a mapping, got {block!r}')
+    names = {spec.name for spec in WHEEL_MODE_PARAMETERS}
+    mine = {k: v for k, v in flatten(block, 'wheel_mode.').items() if k in names}
+    checked = check_values(WHEEL_MODE_PARAMETERS, mine, 'wheel_mode')
+    return BalanceParams(**{f.name: _tuple(checked[f'wheel_mode.{f.name}'])
+                            for f in fields(BalanceParams)})
+
+
+def _tuple(value: Any) -> Any:
+    return tuple(value) if isinstance(value, list) else value
+
+
+@dataclass(frozen=True)
+class PendulumModel:
+    """The wheeled pendulum of (B-1)-(B-3): the tucked robot as body + two wheels."""
+
+    mass: float               # [kg] M: body and legs (everything but the wheels)
+    com: tuple[float, float]  # [m] (x, z) of their centre of mass in base_link
+    pitch_inertia: float      # [kg m^2] J: about the wheel axle
+    wheel_mass: float         # [kg] m_w, each wheel
+    wheel_inertia: float      # [kg m^2] I_w, each wheel about its axle
+    wheel_radius: float       # [m] r
+    tread: float              # [m] b
+    yaw_inertia: float        # [kg m^2] I_z: the whole robot about the vertical through the axle
+
+    @property
+    def balance_pitch(self) -> float:
+        """theta_0 [rad]: the pitch with the centre of mass straight over (or under) the axle."""
+        cx, cz = self.com
+        if cz == 0.0:
+            require(cx == 0.0, f'centre of mass at axle height {cx:+.3f} m off the axle: no '
+                    'balance pitch near level')
+            return 0.0
+        return math.atan(-cx / cz)
+
+    @property
+    def com_height(self) -> float:
+        """l [m]: signed distance of the centre of mass from the axle (> 0: above)."""
+        cx, cz = self.com
+        return math.copysign(math.hypot(cx, cz), cz) if cz != 0.0 else 0.0
+
+    @property
+    def forward_mass(self) -> float:
+        """M + 2 m_w + 2 I_w / r^2 [kg]: the forward inertia of (B-1)."""
+        r = self.wheel_radius
+        return self.mass + 2.0 * self.wheel_mass + 2.0 * self.wheel_inertia / (r * r)
+
+    def pitch_system(self) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous ``A`` (4x4), ``B`` (4x1) of (B-1, B-2); state (theta, theta', p, v)."""
+        r, m, l_ = self.wheel_radius, self.mass, self.com_height
+        mass_matrix = np.array([[self.forward_mass, m * l_], [m * l_, self.pitch_inertia]])
+        inv = np.linalg.inv(mass_matrix)      # rows: x'', theta''
+        mgl = m * GRAVITY * l_
+        torque = inv @ np.array([1.0 / r, -1.0])
+        a = np.zeros((4, 4))
+        a[0, 1] = 1.0
+        a[1, 0] = inv[1, 1] * mgl
+        a[2, 3] = 1.0
+        a[3, 0] = inv[0, 1] * mgl
+        b = np.array([[0.0], [torque[1]], [0.0], [torque[0]]])
+        return a, b
+
+    def yaw_system(self) -> tuple[np.ndarray, np.ndarray]:
+        """Continuous ``A`` (2x2), ``B`` (2x1) of (B-3); state (yaw error, yaw-rate error)."""
+        r, b = self.wheel_radius, self.tread
+        inertia = self.yaw_inertia + self.wheel_inertia * b * b / (2.0 * r * r)
+        return np.array([[0.0, 1.0], [0.0, 0.0]]), np.array([[0.0], [b / (2.0 * r * inertia)]])
+
+    def yaw_torque(self, alpha: float) -> float:
+        """Differential torque [N m] of a yaw acceleration ``alpha`` [rad/s^2] (B-3)."""
+        _, b = self.yaw_system()
+        return alpha / float(b[1, 0])
+
+    def acceleration_torque(self, accel: float) -> float:
+        """u_a [N m]: the summed torque of a steady forward acceleration (B-4)."""
+        return self.wheel_radius * self.forward_mass * accel
+
+    def lean_per_accel(self) -> float:
+        """theta_a / a [rad s^2/m] of (B-4); inf with the centre of mass on the axle."""
+        mgl = self.mass * GRAVITY * self.com_height
+        if abs(mgl) < NEUTRAL_MGL:
+            return math.inf
+        return (self.mass * self.com_height + self.wheel_radius * self.forward_mass) / mgl
+
+
+def tucked_positions(robot: RobotGeometry, hip: float, knee: float) -> dict[str, float]:
+    """Joint angles of the tucked pose: each leg at its stance yaw, ``hip`` and ``knee``."""
+    positions = {}
+    for kin, target in zip(robot_kinematics(robot), stance(robot), strict=True):
+        yaw = kin.inverse(*ik_point(target, robot)).q[0]
+        for name, q in zip(kin.joint_names, (yaw, hip, knee), strict=True):
+            positions[name] = q
+    return positions
+
+
+def pendulum_model(robot: RobotGeometry, urdf: str,
+                   positions: Mapping[str, float]) -> PendulumModel:
+    """
+    The :class:`PendulumModel` of the URDF ``urdf`` at the joint angles ``positions``.
+
+    Every link but the wheels' is one rigid body (the body and the tucked legs) about the
+    axle (base_link's origin); the wheel links give ``m_w`` and ``I_w``.
+    """
+    links = link_masses(urdf, positions)
+    wheel_links = [f'{name}_link' for name in WHEEL_NAMES]
+    rigid = [b for name, b in links.items() if name not in wheel_links]
+    body = composite(rigid)
+    wheel = links[wheel_links[0]]
+    everything = composite(rigid + [links[name] for name in wheel_links])
+    origin = (0.0, 0.0, 0.0)      # base_link's origin: the wheel-axle midpoint
+    return PendulumModel(
+        mass=body.mass, com=(float(body.com[0]), float(body.com[2])),
+        pitch_inertia=float(body.inertia_about(origin)[1, 1]),
+        wheel_mass=wheel.mass, wheel_inertia=float(wheel.inertia[1, 1]),
+        wheel_radius=robot.wheel_radius, tread=robot.tread,
+        yaw_inertia=float(everything.inertia_about(origin)[2, 2]))
+
+
+def discretise(a: np.ndarray, b: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """Zero-order-hold discretisation of ``s' = A s + B u`` at period ``dt``."""
+    import scipy.linalg     # here: the parameters above are read without scipy
+    n, m = a.shape[0], b.shape[1]
+    block = np.zeros((n + m, n + m))
+    block[:n, :n] = a
+    block[:n, n:] = b
+    exp = scipy.linalg.expm(block * dt)
+    return exp[:n, :n], exp[:n, n:]
+
+
+def dlqr(ad: np.ndarray, bd: np.ndarray, q: np.ndarray, r: np.ndarray) -> np.ndarray:
+    """Discrete LQR gain ``K`` (u = -K s) from ``scipy.linalg.solve_discrete_are``."""
+    import scipy.linalg
+    p = scipy.linalg.solve_discrete_are(ad, bd, q, r)
+    return np.linalg.solve(r + bd.T @ p @ bd, bd.T @ p @ ad)
+
+
+@dataclass(frozen=True)
+class BalanceGains:
+    """The discrete systems and LQR gains, computed once (:func:`balance_gains`)."""
+
+    dt: float
+    pitch_a: np.ndarray     # discrete (4x4), (4x1)
+    pitch_b: np.ndarray
+    pitch_k: np.ndarray     # (4,) u = u_ff - K s
+    yaw_a: np.ndarray       # discrete (2x2), (2x1)
+    yaw_b: np.ndarray
+    yaw_k: np.ndarray       # (2,)
+
+    def closed_loop_poles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Eigenvalues of ``A_d - B_d K`` (pitch, yaw); all inside the unit circle."""
+        return (np.linalg.eigvals(self.pitch_a - self.pitch_b @ self.pitch_k[None, :]),
+                np.linalg.eigvals(self.yaw_a - self.yaw_b @ self.yaw_k[None, :]))
+
+
+def balance_gains(model: PendulumModel, params: BalanceParams) -> BalanceGains:
+    """Discretise (B-1)-(B-3) at the control period and solve both discrete LQRs."""
+    dt = params.control_period
+    pa, pb = discretise(*model.pitch_system(), dt)
+    ya, yb = discretise(*model.yaw_system(), dt)
+    pk = dlqr(pa, pb, np.diag(params.q_balance), np.array([[params.r_balance]]))
+    yk = dlqr(ya, yb, np.diag(params.q_yaw), np.array([[params.r_yaw]]))
+    return BalanceGains(dt=dt, pitch_a=pa, pitch_b=pb, pitch_k=pk[0], yaw_a=ya, yaw_b=yb,
+                        yaw_k=yk[0])
+
+
+@dataclass(frozen=True)
+class BalanceInput:
+    """One control period's measurements."""
+
+    pitch: float                        # [rad] measured (IMU), about +y (nose down positive)
+    pitch_rate: float                   # [rad/s] measured (IMU gyro y)
+    wheel_rates: tuple[float, float]    # [rad/s] left, right, relative to the body (encoders)
+
+
+@dataclass(frozen=True)
+class BalanceOutput:
+    """The wheel torques of one period and the law's internal references."""
+
+    torques: tuple[float, float]   # [N m] left, right (clipped to the wheel torque limit)
+    saturated: bool                # a torque was clipped
+    v: float                       # [m/s] measured forward speed of the axle
+    omega: float                   # [rad/s] measured yaw rate (from the wheels)
+    v_ref: float                   # [m/s]
+    omega_ref: float               # [rad/s]
+    accel_ref: float               # [m/s^2]
+    pitch_ref: float               # [rad] theta_0 + trim + lean feed-forward
+    trim: float                    # [rad]
+
+
+class BalanceLaw:
+    """The law of the module docstring, stepped once per ``control_period``."""
+
+    def __init__(self, robot: RobotGeometry, model: PendulumModel,
+                 params: BalanceParams) -> None:
+        """Compute the gains (once) and the reference bounds of ``model``."""
+        self.robot = robot
+        self.model = model
+        self.params = params
+        self.gains = balance_gains(model, params)
+        self.tau_max = robot.joint_torque_max[3]
+        lean = model.lean_per_accel()
+        headroom = params.torque_headroom * 2.0 * self.tau_max
+        bounds = [params.accel_max, headroom / abs(model.acceleration_torque(1.0))]
+        bounds.append(math.radians(params.lean_max_deg) / abs(lean) if math.isfinite(lean)
+                      else 0.0)
+        self.accel_limit = min(bounds)         # [m/s^2] what the reference accelerates at
+        self.lean_gain = lean if math.isfinite(lean) else 0.0
+        self.yaw_accel_limit = min(params.yaw_accel_max,
+                                   headroom / abs(model.yaw_torque(1.0)))
+        self.reset()
+
+    def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
+        """Start from rest (or ``v``, ``omega``): no position error, no trim, no acceleration."""
+        self.v_ref, self.omega_ref, self.accel_ref = v, omega, 0.0
+        self.position_error = 0.0
+        self.heading_error = 0.0
+        self.trim = 0.0
+
+    def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
+        """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
+        p, r, half = self.params, self.model.wheel_radius, 0.5 * self.model.tread
+        v = min(max(v, -p.speed_max), p.speed_max)
+        omega = min(max(omega, -p.yaw_rate_max), p.yaw_rate_max)
+        wheel = (abs(v) + abs(omega) * half) / r
+        limit = p.speed_headroom * self.robot.joint_speed_max[3]
+        if wheel > limit:
+            scale = limit / wheel
+            v, omega = v * scale, omega * scale
+        return v, omega
+
+    def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float) -> BalanceOutput:
+        """One period: references, LQR, feed-forward, trim; the two wheel torques."""
+        p, g, model = self.params, self.gains, self.model
+        dt = g.dt
+        if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
+            cmd_v, cmd_omega = 0.0, 0.0
+        cmd_v, cmd_omega = self.speed_bounds(cmd_v, cmd_omega)
+        # reference speed: first order towards the command, bounded acceleration and jerk
+        want = (cmd_v - self.v_ref) / max(p.speed_time_constant, dt)
+        want = min(max(want, -self.accel_limit), self.accel_limit)
+        step = p.jerk_max * dt
+        self.accel_ref += min(max(want - self.accel_ref, -step), step)
+        self.v_ref += self.accel_ref * dt
+        yaw_want = (cmd_omega - self.omega_ref) / max(p.speed_time_constant, dt)
+        yaw_accel = min(max(yaw_want, -self.yaw_accel_limit), self.yaw_accel_limit)
+        self.omega_ref += yaw_accel * dt
+        # measurements: axle speed (wheel rates are relative to the body) and yaw rate
+        r, half = model.wheel_radius, 0.5 * model.tread
+        left, right = measured.wheel_rates
+        v = r * (0.5 * (left + right) + measured.pitch_rate)
+        omega = r * (right - left) / (2.0 * half)
+        bound = p.position_error_max
+        self.position_error = min(max(self.position_error + (v - self.v_ref) * dt, -bound),
+                                  bound)
+        self.heading_error = min(max(self.heading_error + (omega - self.omega_ref) * dt,
+                                     -bound), bound)
+        k = g.pitch_k
+        if p.trim_gain > 0.0 and k[0] != 0.0:
+            trim_max = math.radians(p.trim_max_deg)
+            delta = -k[2] / k[0] * self.position_error
+            self.trim = min(max(self.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
+        pitch_ref = model.balance_pitch + self.trim + self.lean_gain * self.accel_ref
+        s = (measured.pitch - pitch_ref, measured.pitch_rate, self.position_error,
+             v - self.v_ref)
+        u = model.acceleration_torque(self.accel_ref) - (
+            k[0] * s[0] + k[1] * s[1] + k[2] * s[2] + k[3] * s[3])
+        ky = g.yaw_k
+        tau_d = model.yaw_torque(yaw_accel) - (ky[0] * self.heading_error
+                                              + ky[1] * (omega - self.omega_ref))
+        if not (math.isfinite(u) and math.isfinite(tau_d)):
+            u, tau_d = 0.0, 0.0
+        limit = self.tau_max
+        raw = (0.5 * (u - tau_d), 0.5 * (u + tau_d))
+        torques = (min(max(raw[0], -limit), limit), min(max(raw[1], -limit), limit))
+        return BalanceOutput(torques=torques, saturated=torques != raw, v=v, omega=omega,
+                             v_ref=self.v_ref, omega_ref=self.omega_ref,
+                             accel_ref=self.accel_ref, pitch_ref=pitch_ref, trim=self.trim)
+

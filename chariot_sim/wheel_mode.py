@@ -1,0 +1,180 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode on the PyBullet robot: the mode machine, the balance law and the tucked legs.
+
+:class:`WheelModeDriver` runs, every ``wheel_mode.control_period`` (5 ms, the bridge's cycle),
+what the bridge will run on the robot: the shared mode machine and kickstand
+(:mod:`chariot_model.modes`) and the shared balance law (:mod:`chariot_model.balance`) on the
+measured pitch and pitch rate (:meth:`WheelModeDriver.measure`) and the wheel encoder rates,
+the wheels torque-controlled (:meth:`chariot_sim.physics.ChariotSim.set_wheel_torques`), the
+legs moved in joint space to the tucked pose and back down to the stance until each foot
+touches (:meth:`chariot_sim.physics.ChariotSim.set_leg_joints`).  The walking phases
+(``walk``, ``settle``) stay with the gait (:mod:`chariot_sim.pybullet_engine`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+import math
+
+from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, BalanceParams,
+                                   pendulum_model, tucked_positions)
+from chariot_model.feet import FootTarget, ik_point, stance
+from chariot_model.geometry import RobotGeometry
+from chariot_model.kinematics import robot_kinematics
+from chariot_model.modes import (Decision, KickstandInputs, KickstandMonitor, ModeInputs,
+                                 ModeMachine, ModeParams, Phase, TransitionRecord)
+from chariot_model.urdf import build_urdf
+from chariot_sim.physics import ChariotSim
+
+Angles = tuple[float, float, float]
+
+
+def quaternion_pitch_roll(x: float, y: float, z: float, w: float) -> tuple[float, float]:
+    """Pitch (about y, nose down positive) and roll [rad] of a quaternion (ZYX Euler)."""
+    sin_pitch = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
+    return (math.asin(sin_pitch),
+            math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)))
+
+
+@dataclass(frozen=True)
+class Measurement:
+    """What the balance law is given: IMU pitch and pitch rate, its age and health."""
+
+    pitch: float         # [rad]
+    pitch_rate: float    # [rad/s]
+    age: float = 0.0     # [s] of the newest sample
+    finite: bool = True
+
+
+class WheelModeDriver:
+    """The mode machine, kickstand and balance law driving a :class:`ChariotSim`."""
+
+    def __init__(self, sim: ChariotSim, robot: RobotGeometry, balance: BalanceParams,
+                 modes: ModeParams) -> None:
+        """Build the model from the nominal URDF (not the physics' own) at the tucked pose."""
+        self.sim = sim
+        self.robot = robot
+        self.params = modes
+        self.machine = ModeMachine(modes)
+        self.monitor = KickstandMonitor(modes)
+        positions = tucked_positions(robot, modes.tuck_hip, modes.tuck_knee)
+        kins = robot_kinematics(robot)
+        self.tuck: list[Angles] = [(positions[k.joint_names[0]], positions[k.joint_names[1]],
+                                    positions[k.joint_names[2]]) for k in kins]
+        low = [FootTarget(t.x, t.y, t.z - modes.lower_depth) for t in stance(robot)]
+        self.down: list[Angles] = [k.inverse(*ik_point(t, robot)).q
+                                   for k, t in zip(kins, low, strict=True)]
+        self.model = pendulum_model(robot, build_urdf(robot), positions)
+        self.law = BalanceLaw(robot, self.model, balance)
+        dt = sim.params.physics_dt
+        self.control_period = balance.control_period
+        self.control_steps = max(1, round(balance.control_period / dt))
+        self.last: BalanceOutput | None = None
+        self.measured = Measurement(0.0, 0.0)
+        self._imu_off = False        # the kickstand was called by the IMU: wheels not balanced
+
+    @property
+    def phase(self) -> Phase:
+        """Return the machine's phase."""
+        return self.machine.phase
+
+    def speed(self) -> float:
+        """Measured forward speed [m/s] (the law's in wheel mode, the body's otherwise)."""
+        if self.phase.balancing and self.last is not None:
+            return self.last.v
+        return self.sim.base().linear[0]
+
+    def request(self, mode: str) -> Decision:
+        """Ask the machine for ``mode``."""
+        return self.machine.request(mode, ModeInputs(speed=self.speed()))
+
+    def measure(self) -> Measurement:
+        """The IMU's pitch and pitch rate (ground truth of the physics until the IMU model)."""
+        base = self.sim.base()
+        pitch, _ = quaternion_pitch_roll(*base.orientation)
+        return Measurement(pitch=pitch, pitch_rate=base.angular[1])
+
+    def legs_tucked(self) -> bool:
+        """Whether every leg joint is within ``tuck_tolerance`` of the tucked pose."""
+        tol = self.params.tuck_tolerance
+        return all(abs(q - g) <= tol for angles, goal in zip(self.sim.leg_angles(), self.tuck,
+                                                              strict=True)
+                   for q, g in zip(angles, goal, strict=True))
+
+    def gait_step(self, swinging: bool, dt: float) -> list[TransitionRecord]:
+        """Step the machine after a gait cycle (``walk``, ``settle``); enter what follows."""
+        inputs = ModeInputs(speed=self.sim.base().linear[0],
+                            feet_down=all(self.sim.foot_contacts()), swinging=swinging)
+        return self._advance(inputs, dt)
+
+    def tick(self, cmd_v: float, cmd_omega: float) -> list[TransitionRecord]:
+        """One control period of the balancing and holding phases (call every period)."""
+        sim, phase = self.sim, self.phase
+        fault = None
+        if phase.balancing and not self._imu_off:
+            measured = self.measured = self.measure()
+            rates = sim.joints().velocity[-2:]
+            moving = phase is Phase.BALANCE
+            out = self.last = self.law.step(
+                BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1])),
+                cmd_v if moving else 0.0, cmd_omega if moving else 0.0)
+            sim.set_wheel_torques(*out.torques)
+            if phase is not Phase.KICKSTAND:
+                fault = self.monitor.check(KickstandInputs(
+                    imu_age=measured.age, imu_finite=measured.finite,
+                    pitch_error=measured.pitch - self.model.balance_pitch - out.trim,
+                    saturated=out.saturated), self.control_period)
+        feet = all(sim.legs_landed()) if phase in (Phase.LOWER, Phase.KICKSTAND) else \
+            all(sim.foot_contacts())
+        inputs = ModeInputs(speed=self.speed(), feet_down=feet,
+                            legs_tucked=phase is Phase.LIFT and self.legs_tucked(), fault=fault)
+        return self._advance(inputs, self.control_period)
+
+    def _advance(self, inputs: ModeInputs, dt: float) -> list[TransitionRecord]:
+        before = self.phase
+        records = self.machine.step(inputs, dt)
+        if self.phase is not before:
+            self._enter(self.phase, inputs)
+        return records
+
+    def _enter(self, phase: Phase, inputs: ModeInputs) -> None:
+        sim, p = self.sim, self.params
+        if phase is Phase.UNLOAD:
+            self.law.reset()
+            self.monitor.reset()
+            self._imu_off = False
+            sim.set_leg_joints(self.tuck, p.unload_speed)
+        elif phase is Phase.LIFT:
+            sim.set_leg_joints(self.tuck, p.lift_speed)
+        elif phase is Phase.LOWER:
+            sim.set_leg_joints(self.down, p.lower_speed, stop_on_contact=True)
+        elif phase is Phase.KICKSTAND:
+            sim.set_leg_joints(self.down, p.kickstand_speed, stop_on_contact=True)
+            if inputs.fault is not None and inputs.fault.startswith('IMU'):
+                self._imu_off = True          # no pitch to balance on: wheels hold still
+                sim.wheel_velocity_loop()
+                sim.set_wheels(0.0, 0.0)
+        elif phase in (Phase.SHARE, Phase.HOLD):
+            sim.hold_legs()
+            sim.wheel_velocity_loop()
+            sim.set_wheels(0.0, 0.0)
+
+    def stance_feet(self) -> Sequence[tuple[float, float]]:
+        """The measured feet (x, y) in base_link: where the gait restarts."""
+        return [(x, y) for x, y, _ in self.sim.foot_positions()]
