@@ -35,7 +35,6 @@ from chariot_model.schema import check_values, default_of, ParamSpec
 from chariot_model.validation import ConfigError
 
 TERRAINS = ('flat', 'rough')
-WHEEL_COLLISIONS = ('hull', 'cylinder')
 RO = True   # every sim parameter is set at start-up
 
 SIM_PARAMETERS: tuple[ParamSpec, ...] = (
@@ -58,12 +57,11 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('rough_size', 16.0, '[m] side of the rough square, centred on the start',
               1.0, 200.0, RO),
     ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
-    ParamSpec('wheel_collision', 'hull', "wheel collision shape: hull (PyBullet's convex hull "
-              'of the cylinder: the walking physics of the goldens) or cylinder (round, with '
-              'wheel_spinning_friction: wheel mode; chariot-scenario uses it for a profile with '
-              'modes)', read_only=RO, choices=WHEEL_COLLISIONS),
-    ParamSpec('wheel_spinning_friction', 0.01, "[m] torsional friction of a tyre's contact patch "
-              '(wheel_collision cylinder only; a point contact has none)', 0.0, 1.0, RO),
+    ParamSpec('wheel_mode_physics', False, "wheel mode's physics: round wheels (PyBullet's "
+              'implicit cylinder, not its convex hull, whose flats rock a balancing robot) and '
+              "no default velocity damping (PyBullet's 0.04 on every link, a drag the balance "
+              'would lean against); false: the walking physics of the goldens; '
+              'chariot-scenario sets it for a profile with modes', read_only=RO),
     ParamSpec('kp', [800.0, 2500.0, 2500.0],
               "[N m/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e5, RO),
     ParamSpec('kd', [20.0, 40.0, 30.0],
@@ -105,8 +103,7 @@ class SimParams:
     rough_bump: float = _default('rough_bump')                    # [m]
     rough_size: float = _default('rough_size')                    # [m]
     friction: float = _default('friction')                        # [-]
-    wheel_collision: str = _default('wheel_collision')            # hull | cylinder
-    wheel_spinning_friction: float = _default('wheel_spinning_friction')   # [m]
+    wheel_mode_physics: bool = _default('wheel_mode_physics')
     kp: tuple[float, float, float] = _default('kp')               # [N m/rad]
     kd: tuple[float, float, float] = _default('kd')               # [N m s/rad]
     landing_speed: float = _default('landing_speed')              # [m/s]
@@ -118,9 +115,6 @@ class SimParams:
 
     def __post_init__(self) -> None:
         """Validate the settings."""
-        if self.wheel_collision not in WHEEL_COLLISIONS:
-            raise ConfigError(f'wheel_collision must be one of {WHEEL_COLLISIONS}, got '
-                              f'{self.wheel_collision!r}')
         if self.terrain not in TERRAINS:
             raise ConfigError(f'terrain must be one of {TERRAINS}, got {self.terrain!r}')
         for key in ('physics_dt', 'rough_cell', 'rough_bump', 'rough_size',
@@ -128,8 +122,7 @@ class SimParams:
             value = getattr(self, key)
             if not (math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'{key} must be > 0, got {value!r}')
-        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload',
-                    'wheel_spinning_friction'):
+        for key in ('rough_height', 'friction', 'landing_max_depth', 'landing_preload'):
             value = getattr(self, key)
             if not (math.isfinite(value) and value >= 0.0):
                 raise ConfigError(f'{key} must be >= 0, got {value!r}')

@@ -165,7 +165,7 @@ class ChariotSim:
             self.body = p.loadURDF(str(path), [0.0, 0.0, ground_top + robot.wheel_radius + 0.002],
                                    flags=p.URDF_USE_INERTIA_FROM_FILE | (
                                        p.URDF_USE_IMPLICIT_CYLINDER
-                                       if params.wheel_collision == 'cylinder' else 0),
+                                       if params.wheel_mode_physics else 0),
                                    physicsClientId=self._cid)
         index = {p.getJointInfo(self.body, i, physicsClientId=self._cid)[1].decode(): i
                  for i in range(p.getNumJoints(self.body, physicsClientId=self._cid))}
@@ -195,9 +195,9 @@ class ChariotSim:
                              physicsClientId=self._cid)
         p.changeDynamics(self.ground, -1, lateralFriction=params.friction,
                          physicsClientId=self._cid)
-        if params.wheel_collision == 'cylinder':
-            for link in self._wheels:
-                p.changeDynamics(self.body, link, spinningFriction=params.wheel_spinning_friction,
+        if params.wheel_mode_physics:     # no artificial drag (docs/wheel-mode.md)
+            for link in range(-1, p.getNumJoints(self.body, physicsClientId=self._cid)):
+                p.changeDynamics(self.body, link, linearDamping=0.0, angularDamping=0.0,
                                  physicsClientId=self._cid)
         self._wheel_cmd = (0.0, 0.0)
         self._t_wheels = 0.0

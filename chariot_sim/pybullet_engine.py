@@ -59,7 +59,7 @@ class PyBulletEngine:
         Build the gait ``gait_name`` of ``config`` and the simulated robot.
 
         ``wheel_mode``: the run will request modes, so the wheels are round cylinders
-        (``sim.wheel_collision`` = ``cylinder``); ``masses`` changes the physics' mass
+        and no default damping (``sim.wheel_mode_physics``); ``masses`` changes the physics' mass
         distribution only (the model error of docs/wheel-mode.md).
         """
         self.config = config
@@ -67,7 +67,7 @@ class PyBulletEngine:
         self.gait = FreeGait(config.robot, config.swing, config.gait(gait_name))
         params = params or SimParams()
         if wheel_mode:
-            params = replace(params, wheel_collision='cylinder')
+            params = replace(params, wheel_mode_physics=True)
         self.sim = ChariotSim(config.robot, params, masses=masses)
         self.max_tilt = 0.0            # [rad] largest body tilt seen
         self.body_touched = False      # the body box touched the ground
@@ -109,6 +109,8 @@ class PyBulletEngine:
             self.sim.set_wheels(out.v, out.omega)
             for _ in range(steps):
                 self.sim.step()
+                if driver is not None:
+                    driver.sense()
                 touched = touched or self.sim.body_ground_contact()
             if driver is not None:
                 self.transitions += driver.gait_step(out.swing_count > 0, dt)
@@ -138,6 +140,7 @@ class PyBulletEngine:
                 if driver.phase is Phase.WALK:
                     self._restart_gait(driver)
             self.sim.step()
+            driver.sense()
             touched = touched or self.sim.body_ground_contact()
             self._watch_joints()
         robot = self.config.robot

@@ -19,7 +19,9 @@ Wheel mode on the PyBullet robot: the mode machine, the balance law and the tuck
 :class:`WheelModeDriver` runs, every ``wheel_mode.control_period`` (5 ms, the bridge's cycle),
 what the bridge will run on the robot: the shared mode machine and kickstand
 (:mod:`chariot_model.modes`) and the shared balance law (:mod:`chariot_model.balance`) on the
-measured pitch and pitch rate (:meth:`WheelModeDriver.measure`) and the wheel encoder rates,
+pitch and pitch rate of the IMU model (:mod:`chariot_model.imu`: noisy, biased, delayed
+samples of the physics' true state, fed every physics step by :meth:`WheelModeDriver.sense`)
+and the wheel encoder rates,
 the wheels torque-controlled (:meth:`chariot_sim.physics.ChariotSim.set_wheel_torques`), the
 legs moved in joint space to the tucked pose and back down to the stance until each foot
 touches (:meth:`chariot_sim.physics.ChariotSim.set_leg_joints`).  The walking phases
@@ -36,6 +38,7 @@ from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, Bala
                                    pendulum_model, tucked_positions)
 from chariot_model.feet import FootTarget, ik_point, stance
 from chariot_model.geometry import RobotGeometry
+from chariot_model.imu import BodyState, ImuModel, ImuParams, ImuSample
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.modes import (Decision, KickstandInputs, KickstandMonitor, ModeInputs,
                                  ModeMachine, ModeParams, Phase, TransitionRecord)
@@ -43,6 +46,19 @@ from chariot_model.urdf import build_urdf
 from chariot_sim.physics import ChariotSim
 
 Angles = tuple[float, float, float]
+
+
+def _rotation(q: Sequence[float]) -> tuple[Angles, Angles, Angles]:
+    x, y, z, w = q
+    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
+            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
+            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
+
+
+def _turn(rows: tuple[Angles, Angles, Angles], v: Sequence[float]) -> Angles:
+    return (rows[0][0] * v[0] + rows[0][1] * v[1] + rows[0][2] * v[2],
+            rows[1][0] * v[0] + rows[1][1] * v[1] + rows[1][2] * v[2],
+            rows[2][0] * v[0] + rows[2][1] * v[1] + rows[2][2] * v[2])
 
 
 def quaternion_pitch_roll(x: float, y: float, z: float, w: float) -> tuple[float, float]:
@@ -66,9 +82,16 @@ class WheelModeDriver:
     """The mode machine, kickstand and balance law driving a :class:`ChariotSim`."""
 
     def __init__(self, sim: ChariotSim, robot: RobotGeometry, balance: BalanceParams,
-                 modes: ModeParams) -> None:
-        """Build the model from the nominal URDF (not the physics' own) at the tucked pose."""
+                 modes: ModeParams, imu: ImuParams | None = None) -> None:
+        """
+        Build the model from the nominal URDF (not the physics' own) at the tucked pose.
+
+        ``imu`` (default: :class:`chariot_model.imu.ImuParams`' defaults, a BMI088) sets
+        the IMU's noise, bias and latency.
+        """
         self.sim = sim
+        self.imu = ImuModel(imu or ImuParams(), robot.imu_offset)
+        self.sample: ImuSample | None = None     # the newest released IMU sample
         self.robot = robot
         self.params = modes
         self.machine = ModeMachine(modes)
@@ -88,6 +111,7 @@ class WheelModeDriver:
         self.last: BalanceOutput | None = None
         self.measured = Measurement(0.0, 0.0)
         self._imu_off = False        # the kickstand was called by the IMU: wheels not balanced
+        self._wheel_angles: tuple[float, float] | None = None   # at the last balancing tick
 
     @property
     def phase(self) -> Phase:
@@ -104,11 +128,26 @@ class WheelModeDriver:
         """Ask the machine for ``mode``."""
         return self.machine.request(mode, ModeInputs(speed=self.speed()))
 
+    def sense(self) -> None:
+        """Run the IMU after a physics step (every step: it samples at its own rate)."""
+        for sample in self.imu.update(self.sim.t, self._true_state):
+            self.sample = sample
+
+    def _true_state(self) -> BodyState:
+        base = self.sim.base()      # twist in base_link: turned back into the world
+        q = base.orientation
+        rows = _rotation(q)
+        return BodyState(position=base.position, orientation=q,
+                         linear_velocity=_turn(rows, base.linear),
+                         angular_velocity=_turn(rows, base.angular))
+
     def measure(self) -> Measurement:
-        """The IMU's pitch and pitch rate (ground truth of the physics until the IMU model)."""
-        base = self.sim.base()
-        pitch, _ = quaternion_pitch_roll(*base.orientation)
-        return Measurement(pitch=pitch, pitch_rate=base.angular[1])
+        """The newest IMU sample's pitch and pitch rate, its age and whether it is finite."""
+        sample = self.sample
+        if sample is None:
+            return Measurement(0.0, 0.0, age=math.inf)
+        return Measurement(pitch=sample.pitch, pitch_rate=sample.pitch_rate,
+                           age=self.sim.t - sample.stamp, finite=sample.is_finite())
 
     def legs_tucked(self) -> bool:
         """Whether every leg joint is within ``tuck_tolerance`` of the tucked pose."""
@@ -129,7 +168,7 @@ class WheelModeDriver:
         fault = None
         if phase.balancing and not self._imu_off:
             measured = self.measured = self.measure()
-            rates = sim.joints().velocity[-2:]
+            rates = self._encoder_rates()
             moving = phase is Phase.BALANCE
             out = self.last = self.law.step(
                 BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1])),
@@ -146,6 +185,16 @@ class WheelModeDriver:
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(), fault=fault)
         return self._advance(inputs, self.control_period)
 
+    def _encoder_rates(self) -> tuple[float, float]:
+        """Wheel rates [rad/s] as the bridge has them: angle change over the period."""
+        angles = self.sim.joints().position[-2:]
+        previous, self._wheel_angles = self._wheel_angles, (angles[0], angles[1])
+        if previous is None:
+            rates = self.sim.joints().velocity[-2:]
+            return (rates[0], rates[1])
+        dt = self.control_period
+        return ((angles[0] - previous[0]) / dt, (angles[1] - previous[1]) / dt)
+
     def _advance(self, inputs: ModeInputs, dt: float) -> list[TransitionRecord]:
         before = self.phase
         records = self.machine.step(inputs, dt)
@@ -157,6 +206,7 @@ class WheelModeDriver:
         sim, p = self.sim, self.params
         if phase is Phase.UNLOAD:
             self.law.reset()
+            self._wheel_angles = None
             self.monitor.reset()
             self._imu_off = False
             sim.set_leg_joints(self.tuck, p.unload_speed)

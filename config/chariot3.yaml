@@ -172,9 +172,8 @@
     rough_bump: 0.4              # [m] spacing of the random bump heights
     rough_size: 16.0             # [m] side of the rough square, centred on the start
     friction: 1.0                # [-] feet, wheels and ground
-    wheel_collision: hull        # hull (PyBullet's convex hull of the cylinder, the walking
-                                 # physics) | cylinder (round: wheel mode, docs/wheel-mode.md)
-    wheel_spinning_friction: 0.01   # [m] tyre patch torsional friction (cylinder wheels only)
+    wheel_mode_physics: false    # true: round wheels, no PyBullet default damping (wheel mode,
+                                 # docs/wheel-mode.md); chariot-scenario sets it for modes
     # The sim's leg PD for its 1 kHz loop (the bridge has its own for 5 ms): yaw, hip, knee
     kp: [800.0, 2500.0, 2500.0]  # [N m/rad]
     kd: [20.0, 40.0, 30.0]       # [N m s/rad]
