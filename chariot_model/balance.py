@@ -119,7 +119,7 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'reference may use (the rest balances)', 0.05, 1.0, True),
     ParamSpec('wheel_mode.trim_gain', 0.3, '[1/s] rate of the balance-pitch trim (0: off)',
               0.0, 10.0, True),
-    ParamSpec('wheel_mode.trim_max_deg', 10.0, '[deg] bound on the balance-pitch trim',
+    ParamSpec('wheel_mode.trim_max_deg', 20.0, '[deg] bound on the balance-pitch trim',
               0.0, 45.0, True),
     ParamSpec('wheel_mode.position_error_max', 0.5, '[m] bound on the position error state '
               '(anti-windup)', 0.01, 100.0, True),

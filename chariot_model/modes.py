@@ -256,7 +256,7 @@ class KickstandMonitor:
         if not abs(inputs.pitch_error) <= math.radians(p.pitch_limit_deg):
             return (f'pitch {math.degrees(inputs.pitch_error):+.1f} deg beyond '
                     f'{p.pitch_limit_deg:g} deg')
-        if self._saturated_for > p.saturation_time:
+        if self._saturated_for > p.saturation_time + 1e-9:
             return f'wheel torque saturated for {self._saturated_for:.2f} s'
         if not inputs.wheel_board_ok:
             return 'wheel board lost'
@@ -299,13 +299,13 @@ class TransitionRecord:
 class ModeMachine:
     """Run :data:`TRANSITIONS`: :meth:`request` a mode, :meth:`step` every control period."""
 
-    def __init__(self, params: ModeParams) -> None:
-        """Start in leg-wheel mode, walking, at ``t = 0``."""
+    def __init__(self, params: ModeParams, t: float = 0.0) -> None:
+        """Start in leg-wheel mode, walking, at time ``t`` [s]."""
         self.params = params
         self.phase = Phase.WALK
-        self.t = 0.0
-        self._phase_since = 0.0
-        self._mode_since = 0.0
+        self.t = t
+        self._phase_since = t
+        self._mode_since = t
         self._feet_down_for = 0.0
         self._requested: Mode | None = None
         self.fault: str | None = None          # latched until clear_fault()

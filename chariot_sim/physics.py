@@ -215,6 +215,7 @@ class ChariotSim:
         self._joint_speed = 0.0
         self._stop_on_contact = False
         self._landed = [False] * len(self._legs)
+        self.leg_speed_ratio = 0.0     # largest |leg joint rate| / its limit in joint space
         self._wheel_torques: tuple[float, float] | None = None
         self._wheels_free = False         # the wheel velocity motors are released
         self._push: tuple[tuple[float, float, float], float] | None = None   # force, until
@@ -454,26 +455,37 @@ class ChariotSim:
         return list(self._landed)
 
     def _joint_space_torques(self, states: Sequence[Any]) -> list[float]:
+        """The PD torques of the joint-space references (they move towards their goals)."""
         assert self._joint_goals is not None
-        dt, speed = self.params.physics_dt, self._joint_speed
-        step = speed * dt
-        contacts = self.touching() if self._stop_on_contact else set()
+        dt = self.params.physics_dt
+        step = self._joint_speed * dt
+        landing = self._stop_on_contact
+        contacts = self.touching() if landing else set()
+        gains = self.gains
+        kp, kd, limit = gains.kp, gains.kd, gains.tau_max
+        speed_max = self.robot.joint_speed_max
         torques: list[float] = []
+        ratio = self.leg_speed_ratio
         for k, (leg, goal, ref) in enumerate(zip(self._legs, self._joint_goals,
                                                  self._joint_refs, strict=True)):
-            if self._stop_on_contact and not self._landed[k] and leg.foot in contacts:
+            if landing and not self._landed[k] and leg.foot in contacts:
                 self._landed[k] = True
-            rate = [0.0, 0.0, 0.0]
-            if not (self._stop_on_contact and self._landed[k]):
-                for i in range(3):
-                    move = min(max(goal[i] - ref[i], -step), step)
+            frozen = landing and self._landed[k]
+            for i in range(3):
+                state = states[3 * k + i]
+                rate = 0.0
+                if not frozen:
+                    move = goal[i] - ref[i]
+                    move = step if move > step else (-step if move < -step else move)
                     ref[i] += move
-                    rate[i] = move / dt
-            q = (states[3 * k][0], states[3 * k + 1][0], states[3 * k + 2][0])
-            qd = (states[3 * k][1], states[3 * k + 1][1], states[3 * k + 2][1])
-            command = JointCommand(q_ref=(ref[0], ref[1], ref[2]),
-                                   qd_ref=(rate[0], rate[1], rate[2]))
-            torques.extend(pd_torque(self.gains, command, q, qd))
+                    rate = move / dt
+                tau = kp[i] * (ref[i] - state[0]) + kd[i] * (rate - state[1])
+                torques.append(tau if -limit[i] <= tau <= limit[i] else
+                               math.copysign(limit[i], tau) if math.isfinite(tau) else 0.0)
+                speed = abs(state[1]) / speed_max[i]
+                if speed > ratio:
+                    ratio = speed
+        self.leg_speed_ratio = ratio
         return torques
 
     def set_wheel_torques(self, left: float, right: float) -> bool:

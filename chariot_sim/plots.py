@@ -25,6 +25,8 @@ The paper's plots of a scenario run (matplotlib, Agg backend, never a display).
   momentary trajectory, Sec. 3.1), so such a discontinuity shows as a gap.
 - :func:`plot_cog_trace`: Fig. 9(b), x-y trace of the centre of gravity in the world, equal
   axes, the start marked and a marker every few seconds.
+- :func:`plot_modes`: a run with locomotion modes (docs/wheel-mode.md): measured speed and
+  pitch against time, each mode's stretch shaded.
 """
 
 from __future__ import annotations
@@ -191,4 +193,53 @@ def plot_cog_trace(rows: Sequence[TraceRow], path: str | Path, title: str = '',
     axis.set_title(title + ('\n' if title else '') + f'markers every {step:g} s',
                    fontsize='medium')
     figure.tight_layout()
+    return _save(figure, Path(path))
+
+
+MODE_COLOURS = {'leg_wheel': '#ffffff', 'to_wheel': '#fde0b0', 'wheel': '#cfe3f7',
+                'to_leg_wheel': '#f7d0d0'}
+
+
+def mode_spans(rows: Sequence[TraceRow]) -> list[tuple[float, float, str]]:
+    """Return ``(start, stop, mode)`` of every stretch of rows in one locomotion mode."""
+    spans: list[tuple[float, float, str]] = []
+    previous = 0.0
+    for row in rows:
+        if spans and spans[-1][2] == row.mode:
+            spans[-1] = (spans[-1][0], row.t, row.mode)
+        else:
+            spans.append((previous, row.t, row.mode))
+        previous = row.t
+    return spans
+
+
+def plot_modes(rows: Sequence[TraceRow], path: str | Path, title: str = '') -> Path:
+    """
+    Write the wheel-mode plot: speed (top) and pitch (bottom) over time, modes shaded.
+
+    The speed is the measured one (the body's travel along its heading per step).
+    """
+    plt = _pyplot()
+    figure, (top, bottom) = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    t = [row.t for row in rows]
+    speed, previous = [], (0.0, 0.0, 0.0)
+    for row in rows:
+        length = row.t - previous[0]
+        ds = (row.x - previous[1]) * math.cos(row.yaw) + \
+            (row.y - previous[2]) * math.sin(row.yaw)
+        speed.append(ds / length if length > 0.0 else 0.0)
+        previous = (row.t, row.x, row.y)
+    for start, stop, mode in mode_spans(rows):
+        for axis in (top, bottom):
+            axis.axvspan(start, stop, color=MODE_COLOURS.get(mode, '#eeeeee'), lw=0)
+    top.plot(t, [row.cmd_v for row in rows], 'k:', label='command')
+    top.plot(t, speed, 'b-', label='measured')
+    top.set_ylabel('v [m/s]')
+    top.legend(loc='upper right')
+    bottom.plot(t, [math.degrees(row.pitch) for row in rows], 'r-')
+    bottom.set_ylabel('pitch [deg]')
+    bottom.set_xlabel('t [s]')
+    handles = [plt.Rectangle((0, 0), 1, 1, color=c, ec='grey') for c in MODE_COLOURS.values()]
+    bottom.legend(handles, list(MODE_COLOURS), loc='upper right', fontsize='small', ncol=4)
+    top.set_title(title)
     return _save(figure, Path(path))

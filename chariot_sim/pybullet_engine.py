@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import replace
 import math
 from pathlib import Path
+from typing import Any
 
 from chariot_gait.config import ChariotConfig
 from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
@@ -45,6 +46,9 @@ def foot_targets(out: GaitOutput, robot: RobotGeometry) -> list[FootTarget]:
     """Turn a gait output into foot targets: exactly what the gait node's foot_targets carry."""
     return [FootTarget.from_height(leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz, robot)
             for leg in out.legs]
+
+
+RENDER_AFTER = 1.0   # [s] in a mode before its render is kept (robot_<mode>.png)
 
 
 class PyBulletEngine:
@@ -77,6 +81,8 @@ class PyBulletEngine:
         self.transitions: list[TransitionRecord] = []
         self.refusals: list[tuple[float, str, str]] = []   # (t, mode, reason)
         self.max_joint_speed_ratio = 0.0   # largest |leg joint rate| / its limit (mode runs)
+        self.renders: dict[str, Any] = {}    # mode -> image of the robot in it (mode runs)
+        self._mode_seen, self._mode_since = Mode.LEG_WHEEL.value, 0.0
 
     def request_mode(self, mode: str) -> Decision:
         """Ask for locomotion mode ``mode`` (``leg_wheel`` or ``wheel``)."""
@@ -86,7 +92,8 @@ class PyBulletEngine:
             self.driver = WheelModeDriver(self.sim, self.config.robot, self.config.balance,
                                           self.config.modes)
         decision = self.driver.request(mode)
-        if not decision.accepted:
+        if not decision.accepted and (not self.refusals or
+                                      self.refusals[-1][1:] != (mode, decision.reason)):
             self.refusals.append((self.sim.t, mode, decision.reason))
         return decision
 
@@ -114,7 +121,6 @@ class PyBulletEngine:
                 touched = touched or self.sim.body_ground_contact()
             if driver is not None:
                 self.transitions += driver.gait_step(out.swing_count > 0, dt)
-                self._watch_joints()
             feet = self.sim.foot_positions()
             legs = tuple(leg._replace(x=fx, y=fy, z=fz - robot.ground_z)
                          for leg, (fx, fy, fz) in zip(out.legs, feet, strict=True))
@@ -122,6 +128,9 @@ class PyBulletEngine:
         else:
             out, touched = self._wheel_step(driver, cmd_v, cmd_omega, steps)
         self.body_touched = self.body_touched or touched
+        if driver is not None:
+            self._watch_joints()
+            self._render_modes()
         base = self.sim.base()
         self.max_tilt = max(self.max_tilt, base.tilt)
         pitch, roll = quaternion_pitch_roll(*base.orientation)
@@ -142,7 +151,6 @@ class PyBulletEngine:
             self.sim.step()
             driver.sense()
             touched = touched or self.sim.body_ground_contact()
-            self._watch_joints()
         robot = self.config.robot
         feet = self.sim.foot_positions()
         last = driver.last
@@ -168,11 +176,34 @@ class PyBulletEngine:
         self.sim.set_targets(foot_targets(self.gait.step(0.0, 0.0, 1e-3), config.robot))
         self.sim.set_wheels(0.0, 0.0)
 
+    def _render_modes(self) -> None:
+        """Keep a render of the robot in each mode, once it has held it for a second."""
+        mode = self.mode
+        if mode != self._mode_seen:
+            self._mode_seen, self._mode_since = mode, self.sim.t
+        if mode in (Mode.LEG_WHEEL.value, Mode.WHEEL.value) and mode not in self.renders \
+                and self.sim.t - self._mode_since >= RENDER_AFTER and self.transitions:
+            self.renders[mode] = self.sim.render()
+
+    def mode_report(self) -> dict[str, Any]:
+        """The mode changes of the run, for summary.json (``transitions``, ``refusals``)."""
+        return {
+            'transitions': [{'from': r.source, 'to': r.target, 't': round(r.t, 6),
+                             'duration_s': round(r.duration, 6), 'cause': r.cause}
+                            for r in self.transitions],
+            'refusals': [{'t': round(t, 6), 'mode': mode, 'reason': reason}
+                         for t, mode, reason in self.refusals],
+            'max_leg_joint_speed_ratio': round(self.max_joint_speed_ratio, 4),
+            'kickstand': self.driver.machine.fault if self.driver is not None else None,
+        }
+
     def _watch_joints(self) -> None:
+        """The fastest leg joint against its limit: joint space every step, walking per cycle."""
         limits = self.config.robot.joint_speed_max
         rates = self.sim.joints().velocity[:-2]
         ratio = max(abs(w) / limits[i % 3] for i, w in enumerate(rates))
-        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio)
+        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio,
+                                         self.sim.leg_speed_ratio)
 
     def base(self) -> BaseState:
         """Ground-truth state of the simulated body."""
@@ -185,7 +216,11 @@ class PyBulletEngine:
         from matplotlib import pyplot
         path = out / 'robot.png'
         pyplot.imsave(path, self.sim.render())
-        return [path]
+        written = [path]
+        for mode, image in self.renders.items():
+            written.append(out / f'robot_{mode}.png')
+            pyplot.imsave(written[-1], image)
+        return written
 
     def close(self) -> None:
         """Disconnect the physics."""

@@ -71,7 +71,8 @@ COMMAND_LIMITS = (('max_linear_speed', 'v', 'm/s', 1.0),
                   ('max_angular_speed', 'omega', 'rad/s', 1.0))
 # What a run writes into --out; a failed run leaves none of them behind.
 OUTPUT_FILES = ('summary.json', 'trace.csv', 'velocity.png', 'foot_positions.png',
-                'cog_trace.png', 'robot.png')
+                'cog_trace.png', 'robot.png', 'modes.png', 'robot_leg_wheel.png',
+                'robot_wheel.png')
 
 
 class UsageError(Exception):
@@ -360,6 +361,8 @@ def write_outputs(scenario: Scenario, rows: Sequence[TraceRow],
                                              title))
     written.append(plots.plot_cog_trace(rows, out / 'cog_trace.png', title,
                                         cog=(robot.cog_x, robot.cog_y)))
+    if scenario.profile.has_modes:
+        written.append(plots.plot_modes(rows, out / 'modes.png', title))
     return written
 
 
@@ -383,6 +386,17 @@ def report(summary: dict[str, Any], out: Path, stream: TextIO) -> None:
         f'(longest {summary["longest_halt_s"]:.2f} s)\n'
         f'  wrote {out}/: summary.json trace.csv velocity.png foot_positions.png '
         f'cog_trace.png{"".join(" " + name for name in summary.get("extra_outputs", []))}\n')
+    if 'modes' in summary:
+        for mode, entry in summary['modes'].items():
+            stream.write(f'  {mode:12s} {entry["time_s"]:7.2f} s, mean speed '
+                         f'{fmt(entry["mean_speed_mps"])} m/s, max |pitch| '
+                         f'{entry["max_abs_pitch_deg"]:.2f} deg, falls {entry["falls"]}\n')
+        for change in summary.get('transitions', []):
+            stream.write(f'  {change["t"]:7.2f} s {change["from"]} -> {change["to"]} '
+                         f'(after {change["duration_s"]:.2f} s: {change["cause"]})\n')
+        for refusal in summary.get('refusals', []):
+            stream.write(f'  {refusal["t"]:7.2f} s {refusal["mode"]} refused: '
+                         f'{refusal["reason"]}\n')
 
 
 def run(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
@@ -429,6 +443,9 @@ def _run_into(scenario: Scenario, stderr: TextIO) -> dict[str, Any]:
         wall = time.perf_counter() - start
         progress.finish()
         summary = summarize(scenario, rows, wall)
+        report = getattr(engine, 'mode_report', None)   # the pybullet engine's mode changes
+        if scenario.profile.has_modes and report is not None:
+            summary.update(report())
         try:
             write_outputs(scenario, rows, summary)
             extra = getattr(engine, 'write_outputs', None)  # e.g. the pybullet robot.png

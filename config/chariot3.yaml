@@ -61,7 +61,7 @@
       torque_headroom: 0.6       # [-] of the wheel torque limit for the feed-forward
       speed_headroom: 0.8        # [-] of the wheel speed limit for the reference
       trim_gain: 0.3             # [1/s] balance-pitch trim rate (0: off)
-      trim_max_deg: 10.0         # [deg] balance-pitch trim bound
+      trim_max_deg: 20.0         # [deg] balance-pitch trim bound
       position_error_max: 0.5    # [m] position-error state bound (anti-windup)
       tuck_hip: -1.4             # [rad] tucked pose: thigh up (each leg keeps its stance yaw)
       tuck_knee: 0.3             # [rad] tucked pose: shank relative to the thigh

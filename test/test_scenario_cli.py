@@ -212,6 +212,7 @@ def test_end_to_end_trace(fig7_run: Path) -> None:
     expected = ['t', 'cmd_v', 'cmd_omega', 'v', 'omega', 'x', 'y', 'yaw']
     for leg in LEGS:
         expected += [f'{leg}_phase', f'{leg}_x', f'{leg}_y', f'{leg}_z', f'{leg}_lnorm']
+    expected += ['mode', 'pitch', 'roll', 'body_contact']
     assert trace_header(LEGS) == expected
     with (fig7_run / 'trace.csv').open(newline='', encoding='utf-8') as stream:
         rows = list(csv.reader(stream))
@@ -220,7 +221,8 @@ def test_end_to_end_trace(fig7_run: Path) -> None:
     assert len(body) == round(20.0 / 0.03)
     assert float(body[0][0]) == pytest.approx(0.03)
     assert float(body[-1][0]) == pytest.approx(len(body) * 0.03)
-    phases = {cell for r in body for cell in r[8::5]}
+    phases = {cell for r in body for cell in r[8:-4:5]}
+    assert {r[-4] for r in body} == {'leg_wheel'} and {r[-1] for r in body} == {'0'}
     assert phases <= {'support', 'lift', 'swing', 'place'}
     assert 'support' in phases and len(phases) > 1
     for r in body:

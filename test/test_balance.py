@@ -1,0 +1,213 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+The balance law (chariot_model/balance.py): model, gains, bounds, trim.
+
+The model comes from the URDF at the tucked pose; the gains from scipy's discrete Riccati
+solver.  The closed loop must be stable with the centre of mass above and below the axle, the
+gains must be the LQR of the discretised model (recomputed here by iterating the Riccati
+difference equation, independently of scipy), the command is bounded before the wheels
+saturate, and the trim finds the balance pitch of a plant whose centre of mass is not where
+the model puts it (the plant here: the exact discrete model with a shifted centre of mass).
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from chariot_gait.config import load_config
+from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
+                                   pendulum_model, PendulumModel, tucked_positions)
+from chariot_model.mass_properties import composite, link_masses
+from chariot_model.urdf import build_urdf, MassModel
+
+CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
+
+
+@pytest.fixture(scope='module')
+def config():  # noqa: ANN201
+    return load_config(CONFIG)
+
+
+def model_at(config, hip: float, knee: float, masses: MassModel | None = None  # noqa: ANN001
+             ) -> PendulumModel:
+    robot = config.robot
+    return pendulum_model(robot, build_urdf(robot, masses),
+                          tucked_positions(robot, hip, knee))
+
+
+def test_the_urdf_masses_add_up(config) -> None:  # noqa: ANN001
+    """Every link's mass is read; the whole robot weighs robot.mass."""
+    links = link_masses(build_urdf(config.robot))
+    assert composite(links.values()).mass == pytest.approx(config.robot.mass)
+    assert {'base_link', 'wheel_left_link', 'wheel_right_link'} <= set(links)
+
+
+def test_the_default_tuck_puts_the_centre_of_mass_above_the_axle(config) -> None:  # noqa: ANN001
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    assert m.mass == pytest.approx(config.robot.mass - 2 * m.wheel_mass)
+    assert 0.03 < m.com_height < 0.2
+    assert abs(m.balance_pitch) < 1e-4      # symmetric legs: the CoM over the axle
+    assert m.pitch_inertia > m.mass * m.com_height ** 2    # about the axle: plus its own
+
+
+@pytest.mark.parametrize('hip, knee, above', [(-1.4, 0.3, True), (0.9, 1.2, False)])
+def test_closed_loop_is_stable_above_and_below(config, hip: float, knee: float,  # noqa: ANN001
+                                               above: bool) -> None:
+    """Eigenvalues of A_d - B_d K inside the unit circle, the CoM above or below the axle."""
+    m = model_at(config, hip, knee)
+    assert bool(m.com_height > 0.0) == above
+    a, _ = m.pitch_system()
+    assert bool(a[1, 0] > 0.0) == above        # inverted: unstable open loop; hanging: stable
+    law = BalanceLaw(config.robot, m, config.balance)
+    pitch_poles, yaw_poles = law.gains.closed_loop_poles()
+    assert np.all(np.abs(pitch_poles) < 1.0)
+    assert np.all(np.abs(yaw_poles) < 1.0)
+    if above:
+        open_loop = np.linalg.eigvals(law.gains.pitch_a)
+        assert np.max(np.abs(open_loop)) > 1.0
+
+
+def test_gains_are_the_lqr_of_the_discretised_model(config) -> None:  # noqa: ANN001
+    """K equals the fixed point of the Riccati difference equation, iterated by hand."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    params = config.balance
+    law = BalanceLaw(config.robot, m, params)
+    a, b = discretise(*m.pitch_system(), params.control_period)
+    # the ZOH discretisation against a fine Euler integration of the same system
+    ca, cb = m.pitch_system()
+    phi, gamma, n = np.eye(4), np.zeros((4, 1)), 2000
+    h = params.control_period / n
+    for _ in range(n):
+        gamma = gamma + h * phi @ cb
+        phi = phi + h * ca @ phi
+    assert np.allclose(a, phi, atol=1e-5) and np.allclose(b, gamma, atol=1e-7)
+    q, r = np.diag(params.q_balance), np.array([[params.r_balance]])
+    p = q.copy()
+    for _ in range(200000):
+        k = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)
+        nxt = q + a.T @ p @ (a - b @ k)
+        if np.max(np.abs(nxt - p)) < 1e-9 * np.max(np.abs(p)):
+            break
+        p = nxt
+    k = np.linalg.solve(r + b.T @ p @ b, b.T @ p @ a)[0]
+    assert np.allclose(law.gains.pitch_k, k, rtol=1e-4)
+
+
+def test_gains_follow_the_weights(config) -> None:  # noqa: ANN001
+    """A cheaper torque (smaller R) gives larger gains."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    soft = BalanceLaw(config.robot, m, config.balance)
+    stiff = BalanceLaw(config.robot, m, replace(config.balance, r_balance=0.002))
+    assert abs(stiff.gains.pitch_k[0]) > abs(soft.gains.pitch_k[0])
+
+
+def test_the_acceleration_is_bounded_by_the_lean_and_the_torque(config) -> None:  # noqa: ANN001
+    """The reference accelerates no faster than the lean bound (Eq. B-4) and accel_max."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(config.robot, m, config.balance)
+    lean = math.radians(config.balance.lean_max_deg) / abs(m.lean_per_accel())
+    assert law.accel_limit == pytest.approx(min(lean, config.balance.accel_max))
+    fast = BalanceLaw(config.robot, m, replace(config.balance, lean_max_deg=30.0,
+                                               torque_headroom=0.03))
+    torque = 0.03 * 2 * config.robot.joint_torque_max[3] / m.acceleration_torque(1.0)
+    assert fast.accel_limit == pytest.approx(min(torque, config.balance.accel_max))
+    refs = []
+    for _ in range(400):
+        out = law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 2.0, 0.0)
+        refs.append(out.v_ref)
+    steps = np.diff(refs) / config.balance.control_period
+    assert np.max(steps) <= law.accel_limit * (1 + 1e-9)
+
+
+def test_the_command_is_limited_before_the_wheels_saturate(config) -> None:  # noqa: ANN001
+    """Speeds beyond the headroom are scaled down; a torque beyond the limit is clipped."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    params = replace(config.balance, speed_max=20.0, yaw_rate_max=50.0)
+    law = BalanceLaw(config.robot, m, params)
+    v, omega = law.speed_bounds(10.0, 5.0)
+    wheel = (abs(v) + abs(omega) * 0.5 * config.robot.tread) / config.robot.wheel_radius
+    assert wheel == pytest.approx(params.speed_headroom * config.robot.joint_speed_max[3])
+    assert v / omega == pytest.approx(2.0)            # the direction is kept
+    out = law.step(BalanceInput(2.0, 0.0, (0.0, 0.0)), 0.0, 0.0)    # far off balance
+    assert out.saturated
+    assert max(abs(t) for t in out.torques) == config.robot.joint_torque_max[3]
+    calm = BalanceLaw(config.robot, m, params).step(BalanceInput(0.001, 0.0, (0.0, 0.0)),
+                                                    0.0, 0.0)
+    assert not calm.saturated
+    nan = law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), math.nan, 0.0)
+    assert all(math.isfinite(t) for t in nan.torques)
+
+
+def plant(m: PendulumModel, dt: float):  # noqa: ANN201
+    """The exact discrete model (ZOH) of ``m``: state (theta, theta', x, v) -> next."""
+    a, b = discretise(*m.pitch_system(), dt)
+    return lambda x, u: a @ x + b[:, 0] * u
+
+
+@pytest.mark.parametrize('trim_gain', [0.3])
+def test_the_trim_finds_the_balance_pitch(config, trim_gain: float) -> None:  # noqa: ANN001
+    """
+    A plant with its body's CoM 1 cm forward: the trim moves the reference onto its balance pitch.
+
+    The plant is the linearised model of the offset robot about ITS balance pitch; the law
+    keeps the nominal model (balance pitch 0).  Without the trim the robot stands off with a
+    position error; with it, the reference converges to the plant's balance pitch and the
+    position error vanishes.
+    """
+    robot = config.robot
+    nominal = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    offset = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee,
+                      MassModel(body_com_offset=(0.01, 0.0, 0.0)))
+    step = plant(offset, config.balance.control_period)
+    theta0 = offset.balance_pitch
+    assert theta0 < -0.01                  # the CoM forward: balance leaning back
+    params = replace(config.balance, trim_gain=trim_gain)
+    law = BalanceLaw(robot, nominal, params)
+    dt = params.control_period
+    x = np.array([theta0, 0.0, 0.0, 0.0])   # absolute pitch, rate, position, speed
+    for _ in range(int(60.0 / dt)):
+        rate = x[1]
+        rel = x[3] / robot.wheel_radius - rate      # what the encoders see
+        out = law.step(BalanceInput(float(x[0]), float(rate), (rel, rel)), 0.0, 0.0)
+        u = out.torques[0] + out.torques[1]
+        dev = np.array([x[0] - theta0, x[1], x[2], x[3]])
+        dev = step(dev, u)
+        x = np.array([dev[0] + theta0, dev[1], dev[2], dev[3]])
+    assert law.trim == pytest.approx(theta0, abs=math.radians(0.05))
+    assert abs(law.position_error) < 0.005
+    assert abs(x[0] - theta0) < math.radians(0.05)
+    off = BalanceLaw(robot, nominal, replace(params, trim_gain=0.0))
+    x = np.array([theta0, 0.0, 0.0, 0.0])
+    for _ in range(int(30.0 / dt)):
+        rel = x[3] / robot.wheel_radius - x[1]
+        out = off.step(BalanceInput(float(x[0]), float(x[1]), (rel, rel)), 0.0, 0.0)
+        dev = step(np.array([x[0] - theta0, x[1], x[2], x[3]]),
+                   out.torques[0] + out.torques[1])
+        x = np.array([dev[0] + theta0, dev[1], dev[2], dev[3]])
+    assert abs(off.position_error) > 0.01      # without the trim: a standing position error
+
+
+def test_parameters_are_checked() -> None:
+    with pytest.raises(Exception, match='q_balance'):
+        BalanceParams(q_balance=(1.0, 2.0))
+    with pytest.raises(Exception, match='control_period'):
+        BalanceParams(control_period=0.0)

@@ -1,0 +1,154 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""The mode machine and the kickstand (chariot_model/modes.py), ROS-free, as a table."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+from chariot_model.modes import (KickstandInputs, KickstandMonitor, Mode, ModeInputs,
+                                 ModeMachine, ModeParams, Phase, PHASE_MODE, TRANSITIONS)
+
+DT = 0.005
+P = ModeParams()
+
+
+def run(machine: ModeMachine, inputs: ModeInputs, seconds: float) -> list:  # noqa: ANN001
+    records = []
+    for _ in range(round(seconds / DT)):
+        records += machine.step(inputs, DT)
+    return records
+
+
+def test_the_table_covers_every_phase_and_reaches_every_phase() -> None:
+    sources = {row.source for row in TRANSITIONS}
+    targets = {row.target for row in TRANSITIONS}
+    assert sources == set(Phase) and targets == set(Phase)
+    assert set(PHASE_MODE.values()) == set(Mode)
+    assert [m.value for m in Mode] == ['leg_wheel', 'to_wheel', 'wheel', 'to_leg_wheel']
+
+
+def test_the_whole_cycle_leg_wheel_to_wheel_and_back() -> None:
+    m = ModeMachine(P)
+    assert m.mode is Mode.LEG_WHEEL and m.phase is Phase.WALK
+    assert m.request('wheel', ModeInputs()).accepted
+    records = run(m, ModeInputs(swinging=True), 0.05)      # a leg still swings: settle waits
+    assert m.phase is Phase.SETTLE and [r.target for r in records] == ['to_wheel']
+    run(m, ModeInputs(), P.settle_time + 2 * DT)
+    assert m.phase is Phase.UNLOAD
+    run(m, ModeInputs(), P.unload_time + 2 * DT)
+    assert m.phase is Phase.LIFT
+    run(m, ModeInputs(legs_tucked=False), 0.1)
+    assert m.phase is Phase.LIFT
+    records = run(m, ModeInputs(legs_tucked=True), DT)
+    assert m.mode is Mode.WHEEL and records[0].source == 'to_wheel'
+    assert records[0].duration == pytest.approx(P.settle_time + P.unload_time + 0.2, abs=0.03)
+    assert m.request('leg_wheel', ModeInputs(speed=1.0)).accepted     # slows first
+    run(m, ModeInputs(speed=1.0), 0.1)
+    assert m.phase is Phase.SLOW
+    run(m, ModeInputs(speed=0.0, feet_down=False), DT)
+    assert m.phase is Phase.LOWER
+    run(m, ModeInputs(feet_down=False), 0.1)
+    assert m.phase is Phase.LOWER
+    run(m, ModeInputs(feet_down=True), DT)
+    assert m.phase is Phase.SHARE
+    records = run(m, ModeInputs(), P.share_time + 2 * DT)
+    assert m.phase is Phase.WALK and records[-1].target == 'leg_wheel'
+    assert [r.target for r in m.history] == ['to_wheel', 'wheel', 'to_leg_wheel', 'leg_wheel']
+
+
+@pytest.mark.parametrize('inputs, words', [
+    (ModeInputs(active=False), 'bridge not active'),
+    (ModeInputs(speed=3.0), 'too fast'),
+])
+def test_requests_that_cannot_be_served_are_refused(inputs: ModeInputs, words: str) -> None:
+    m = ModeMachine(P)
+    decision = m.request('wheel', inputs)
+    assert not decision.accepted and words in decision.reason
+    run(m, ModeInputs(), 0.1)
+    assert m.phase is Phase.WALK
+
+
+def test_unknown_busy_and_latched_requests() -> None:
+    m = ModeMachine(P)
+    assert not m.request('flying', ModeInputs()).accepted
+    assert not m.request('to_wheel', ModeInputs()).accepted
+    assert m.request('leg_wheel', ModeInputs()).reason == 'already in leg_wheel'
+    m.request('wheel', ModeInputs())
+    run(m, ModeInputs(), DT)
+    busy = m.request('leg_wheel', ModeInputs())
+    assert not busy.accepted and busy.reason.startswith('busy')
+    run(m, ModeInputs(), P.settle_time + P.unload_time + 0.1)
+    run(m, ModeInputs(fault='IMU stale (0.100 s > 0.05 s)'), DT)
+    assert m.phase is Phase.KICKSTAND and m.fault is not None
+    run(m, ModeInputs(feet_down=True), DT)
+    assert m.phase is Phase.HOLD and m.mode is Mode.LEG_WHEEL
+    refused = m.request('wheel', ModeInputs())
+    assert not refused.accepted and 'fault latched: IMU stale' in refused.reason
+    assert not m.request('leg_wheel', ModeInputs()).accepted     # the hold stays
+    m.clear_fault()
+    assert m.request('leg_wheel', ModeInputs()).accepted
+    run(m, ModeInputs(), DT)
+    assert m.phase is Phase.WALK
+
+
+def test_every_balancing_phase_calls_the_kickstand_on_a_fault() -> None:
+    for phase in (Phase.UNLOAD, Phase.LIFT, Phase.BALANCE, Phase.SLOW, Phase.LOWER):
+        m = ModeMachine(P)
+        m.phase = phase
+        run(m, ModeInputs(fault='wheel board lost', feet_down=False), DT)
+        assert m.phase is Phase.KICKSTAND, phase
+        assert m.fault == 'wheel board lost'
+
+
+def test_a_lift_that_never_ends_times_out_into_the_kickstand() -> None:
+    m = ModeMachine(P)
+    m.phase = Phase.LIFT
+    run(m, ModeInputs(legs_tucked=False, feet_down=False), P.transition_timeout + 0.1)
+    assert m.phase is Phase.KICKSTAND and m.fault == 'lift timed out'
+
+
+def test_a_settle_that_never_ends_gives_up_without_latching() -> None:
+    m = ModeMachine(P)
+    m.request('wheel', ModeInputs())
+    run(m, ModeInputs(swinging=True), P.transition_timeout + 0.1)
+    assert m.phase is Phase.WALK and m.fault is None
+
+
+@pytest.mark.parametrize('inputs, words', [
+    (KickstandInputs(imu_age=0.2), 'IMU stale'),
+    (KickstandInputs(imu_age=math.nan), 'IMU stale'),
+    (KickstandInputs(imu_finite=False), 'not finite'),
+    (KickstandInputs(imu_publishers=2), '2 publishers'),
+    (KickstandInputs(pitch_error=math.radians(20.0)), 'pitch +20.0 deg'),
+    (KickstandInputs(wheel_board_ok=False), 'wheel board lost'),
+    (KickstandInputs(command_age=1.0), 'commands stale'),
+])
+def test_the_fault_table(inputs: KickstandInputs, words: str) -> None:
+    cause = KickstandMonitor(P).check(inputs, DT)
+    assert cause is not None and words in cause
+
+
+def test_saturation_must_last() -> None:
+    monitor = KickstandMonitor(P)
+    steps = round(P.saturation_time / DT)
+    for _ in range(steps):
+        assert monitor.check(KickstandInputs(saturated=True), DT) is None
+    assert 'saturated' in (monitor.check(KickstandInputs(saturated=True), DT) or '')
+    assert monitor.check(KickstandInputs(), DT) is None
+    assert monitor.check(KickstandInputs(saturated=True), DT) is None     # the clock restarts
