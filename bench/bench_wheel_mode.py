@@ -37,6 +37,7 @@ import sys
 import time
 
 from bench_gait import QUIET_REFERENCE, reference_work
+import bench_sim
 
 from chariot_gait.config import load_config
 from chariot_model.resources import default_config_path
@@ -326,15 +327,16 @@ def reference(runs: int = 2000) -> float:
 
 
 def real_time(seconds: float = 10.0) -> list[Row]:
-    """Real-time factor of wheel mode (balancing at 1.5 m/s with a turn)."""
+    """Real-time factor of wheel mode (0.5 m/s with a turn), beside walking in the same run."""
     run = Run()
     run.switch('wheel')
     ref_before = reference()
     start = time.perf_counter()
     run.drive(seconds, 0.5, 0.3)
     wall = time.perf_counter() - start
-    refs = statistics.median([ref_before, reference()])
     run.close()
+    walk_rtf, walk_step, _, _ = bench_sim.run('flat', seconds)
+    refs = statistics.median([ref_before, reference()])
     rtf = seconds / wall
     step = wall / (seconds / 1e-3)
     in_refs = step / refs
@@ -342,7 +344,9 @@ def real_time(seconds: float = 10.0) -> list[Row]:
     return [('PyBullet in wheel mode: real-time factor', f'{rtf:.1f}x', '>= 5x', rtf >= 5.0),
             ('  one 1 ms physics step', f'{1e6 * step:.1f} us = {in_refs:.1f} references '
              f'(reference {1e6 * refs:.1f} us)', f'<= {limit:.1f} references',
-             in_refs <= limit)]
+             in_refs <= limit),
+            ('  walking (bench_sim flat) in the same run', f'{walk_rtf:.1f}x, '
+             f'{walk_step:.1f} us per step', '-', True)]
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -274,6 +274,7 @@ class ModeInputs:
     swinging: bool = False         # the gait has a leg off the ground (leg-wheel mode)
     legs_tucked: bool = False      # every leg joint within tuck_tolerance of the tuck
     active: bool = True            # the bridge is active (the sim: always)
+    still: bool = True             # the balance law's reference is at rest (no lean asked)
     fault: str | None = None       # the kickstand's cause this step (KickstandMonitor)
 
 
@@ -371,7 +372,7 @@ class ModeMachine:
         if condition == 'legs tucked':
             return inputs.legs_tucked
         if condition == 'stopped':
-            return abs(inputs.speed) < p.stop_speed
+            return abs(inputs.speed) < p.stop_speed and inputs.still
         if condition == 'feet touch':
             return inputs.feet_down
         if condition == 'share_time elapsed':

@@ -63,7 +63,7 @@ from chariot_sim import metrics
 from chariot_sim.engine import Engine, KinematicEngine
 from chariot_sim.engines import ENGINES
 from chariot_sim.scenario import record
-from chariot_sim.sweep_families import commands, FAMILIES
+from chariot_sim.sweep_families import commands, FAMILIES, MODE_FAMILIES, mode_requests
 
 PROG = 'chariot-sweep'
 WORKSPACE_TOLERANCE = {'kinematic': 0.002, 'pybullet': 0.01}   # [m]
@@ -116,7 +116,8 @@ def _engine(spec: RunSpec, timed: Callable[[FreeGait], TimedGait]) -> tuple[Engi
     if spec.engine == 'kinematic':
         gait = timed(FreeGait(config.robot, config.swing, config.gait(spec.gait)))
         return KinematicEngine(gait, Pose2D(0.0, 0.0, 0.0)), gait
-    engine = ENGINES[spec.engine](config, spec.gait)
+    options = {'wheel_mode': True} if spec.family in MODE_FAMILIES else {}
+    engine = ENGINES[spec.engine](config, spec.gait, **options)
     gait = timed(engine.gait)    # type: ignore[attr-defined]
     engine.gait = gait           # type: ignore[attr-defined]
     return engine, gait
@@ -146,10 +147,22 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     distance = cmd_distance = turn = cmd_turn = restricted_distance = restricted_turn = 0.0
     prev = (0.0, 0.0, 0.0)
     finite = True
+    requests = mode_requests(spec.family, spec.seed, spec.index, cycles, dt)
+    asked = pending = None
+    falls, before = 0, False
     try:
         for k, (cmd_v, cmd_omega) in enumerate(commands(spec.family, spec.seed, spec.index,
                                                         cycles, dt), start=1):
+            mode = requests[k - 1]
+            if mode is not None and mode != asked:
+                asked = pending = mode
+            if pending is not None:     # asked again while a transition is under way
+                decision = engine.request_mode(pending)   # type: ignore[attr-defined]
+                if decision.accepted or not decision.reason.startswith('busy'):
+                    pending = None
             step = engine.step(cmd_v, cmd_omega, dt)
+            falls += step.body_contact and not before
+            before = step.body_contact
             out = step.gait
             finite = finite and math.isfinite(out.v) and math.isfinite(out.omega)
             rows.append(record(k * dt, cmd_v, cmd_omega, step))
@@ -162,6 +175,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
             restricted_turn += abs(out.omega) * dt
         extra = {'body_contact': bool(getattr(engine, 'body_touched', False)),
                  'max_tilt_rad': float(getattr(engine, 'max_tilt', 0.0))}
+        if spec.family in MODE_FAMILIES:
+            extra.update(_mode_row(engine, falls))
     finally:
         close = getattr(engine, 'close', None)
         if close is not None:
@@ -189,6 +204,20 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         'step_p99_us': quantile(gait.samples, 0.99) * 1e6,
         **extra,
     }
+
+
+def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
+    """The mode figures of a run: falls, transitions and their longest durations."""
+    report = engine.mode_report()
+    durations: dict[str, float] = {}
+    for change in report['transitions']:
+        key = f'max_{change["from"]}_s'
+        durations[key] = max(durations.get(key, 0.0), change['duration_s'])
+    return {'falls': falls, 'transitions': len(report['transitions']),
+            'max_to_wheel_s': durations.get('max_to_wheel_s'),
+            'max_to_leg_wheel_s': durations.get('max_to_leg_wheel_s'),
+            'kickstand': report['kickstand'], 'refusals': len(report['refusals']),
+            'max_leg_joint_speed_ratio': report['max_leg_joint_speed_ratio']}
 
 
 TIMING_KEYS = ('step_p50_us', 'step_p99_us')
@@ -219,6 +248,16 @@ def aggregate(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
             'step_p99_us': statistics.median(r['step_p99_us'] for r in members),
             'step_p99_max_us': max(r['step_p99_us'] for r in members),
         }
+        if family in MODE_FAMILIES:
+            result[gait][family].update({
+                'falls': sum(r['falls'] for r in members),
+                'runs_kickstand': sum(r['kickstand'] is not None for r in members),
+                'transitions': sum(r['transitions'] for r in members),
+                'max_to_wheel_s': max((r['max_to_wheel_s'] or 0.0) for r in members),
+                'max_to_leg_wheel_s': max((r['max_to_leg_wheel_s'] or 0.0) for r in members),
+                'max_leg_joint_speed_ratio': max(r['max_leg_joint_speed_ratio']
+                                                 for r in members),
+            })
     return result
 
 
@@ -400,6 +439,8 @@ def main(argv: list[str] | None = None, stderr: TextIO | None = None) -> int:
         except OSError as exc:
             raise UsageError(f'cannot create output directory {args.out}: '
                              f'{exc.strerror}') from None
+        if args.engine != 'pybullet' and set(args.family) & set(MODE_FAMILIES):
+            raise UsageError('the modes family needs --engine pybullet')
         workers = args.workers or os.cpu_count() or 1
         specs = plan(args.gait, args.family, args.runs, args.duration, args.engine, args.seed,
                      document)
@@ -441,6 +482,12 @@ def print_summary(report: Mapping[str, Any], out: Path, stream: TextIO) -> None:
                 f'min margin {agg["min_margin_m"]:.3f} m, tracking distance '
                 f'{fmt(agg["tracking_distance"])} turn {fmt(agg["tracking_turn"])}, step p50 '
                 f'{fmt(agg["step_p50_us"], ".0f")} p99 {fmt(agg["step_p99_us"], ".0f")} us\n')
+            if 'falls' in agg:
+                stream.write(
+                    f'{"":8s} {"":10s} falls {agg["falls"]}, kickstands {agg["runs_kickstand"]},'
+                    f' transitions {agg["transitions"]}, longest to_wheel '
+                    f'{agg["max_to_wheel_s"]:.2f} s, to_leg_wheel {agg["max_to_leg_wheel_s"]:.2f}'
+                    f' s, fastest leg joint {agg["max_leg_joint_speed_ratio"]:.2f} of its limit\n')
     stream.write(f'wrote {out}/sweep.json ({report["wall_time_s"]:.1f} s wall, '
                  f'{report["executor"]})\n')
 

@@ -27,7 +27,11 @@ it runs.
 - ``reversal``: abrupt sign changes of a straight or curved command every 1-4 s;
 - ``spin_flip``: turn in place, flipping the sense every 0.5-3 s (|omega| 0.2-1.5 rad/s);
 - ``saturation``: the sustained-speed commands of ``chariot-paper`` (even runs straight at
-  2.0 m/s, odd runs turning in place at 3.0 rad/s), for the physics check of a gait.
+  2.0 m/s, odd runs turning in place at 3.0 rad/s), for the physics check of a gait;
+- ``modes``: random locomotion-mode requests (docs/wheel-mode.md) with random commands:
+  segments of 3-8 s, each asking ``leg_wheel`` (|v| <= 0.3 m/s, |omega| <= 0.4 rad/s) or
+  ``wheel`` (|v| <= 2.0 m/s, |omega| <= 1.5 rad/s), the first one ``leg_wheel``; the
+  requests are :func:`mode_requests` (the pybullet engine only).
 """
 
 from __future__ import annotations
@@ -101,16 +105,50 @@ def saturation(rng: random.Random, cycles: int, dt: float, index: int) -> list[C
     return [(2.0, 0.0) if index % 2 == 0 else (0.0, 3.0)] * cycles
 
 
+def _mode_plan(rng: random.Random, cycles: int, dt: float) -> list[tuple[Command, str]]:
+    """The ``modes`` family: (command, requested mode) of every cycle."""
+    out: list[tuple[Command, str]] = []
+    mode = 'leg_wheel'
+    while len(out) < cycles:
+        span = max(1, round(rng.uniform(3.0, 8.0) / dt))
+        if out:
+            mode = 'wheel' if rng.random() < 0.6 else 'leg_wheel'
+        if mode == 'wheel':
+            v = 0.0 if rng.random() < 0.2 else rng.uniform(-2.0, 2.0)
+            omega = 0.0 if rng.random() < 0.4 else rng.uniform(-1.5, 1.5)
+        else:
+            v = 0.0 if rng.random() < 0.2 else rng.uniform(-0.3, 0.3)
+            omega = 0.0 if rng.random() < 0.5 else rng.uniform(-0.4, 0.4)
+        out.extend([((v, omega), mode)] * span)
+    return out[:cycles]
+
+
+def modes(rng: random.Random, cycles: int, dt: float, index: int) -> list[Command]:
+    """Random commands under random mode requests (:func:`mode_requests`)."""
+    return [command for command, _ in _mode_plan(rng, cycles, dt)]
+
+
 FAMILIES: dict[str, Generator] = {
     'piecewise': piecewise,
     'joystick': joystick,
     'reversal': reversal,
     'spin_flip': spin_flip,
     'saturation': saturation,
+    'modes': modes,
 }
+MODE_FAMILIES = ('modes',)     # families that request locomotion modes (pybullet engine)
 
 
 def commands(family: str, seed: int, index: int, cycles: int, dt: float) -> list[Command]:
     """Return the command of every cycle of run ``index`` of ``family`` under ``seed``."""
     rng = random.Random(f'{seed}:{family}:{index}')
     return FAMILIES[family](rng, cycles, dt, index)
+
+
+def mode_requests(family: str, seed: int, index: int, cycles: int, dt: float
+                  ) -> list[str | None]:
+    """Return the mode requested at every cycle of run ``index`` (None: the family has none)."""
+    if family not in MODE_FAMILIES:
+        return [None] * cycles
+    rng = random.Random(f'{seed}:{family}:{index}')
+    return [mode for _, mode in _mode_plan(rng, cycles, dt)]

@@ -38,7 +38,7 @@ from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, Bala
                                    pendulum_model, tucked_positions)
 from chariot_model.feet import FootTarget, ik_point, stance
 from chariot_model.geometry import RobotGeometry
-from chariot_model.imu import BodyState, ImuModel, ImuParams, ImuSample
+from chariot_model.imu import ImuModel, ImuParams, ImuSample
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.modes import (Decision, KickstandInputs, KickstandMonitor, ModeInputs,
                                  ModeMachine, ModeParams, Phase, TransitionRecord)
@@ -46,19 +46,6 @@ from chariot_model.urdf import build_urdf
 from chariot_sim.physics import ChariotSim
 
 Angles = tuple[float, float, float]
-
-
-def _rotation(q: Sequence[float]) -> tuple[Angles, Angles, Angles]:
-    x, y, z, w = q
-    return ((1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)),
-            (2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)),
-            (2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)))
-
-
-def _turn(rows: tuple[Angles, Angles, Angles], v: Sequence[float]) -> Angles:
-    return (rows[0][0] * v[0] + rows[0][1] * v[1] + rows[0][2] * v[2],
-            rows[1][0] * v[0] + rows[1][1] * v[1] + rows[1][2] * v[2],
-            rows[2][0] * v[0] + rows[2][1] * v[1] + rows[2][2] * v[2])
 
 
 def quaternion_pitch_roll(x: float, y: float, z: float, w: float) -> tuple[float, float]:
@@ -110,7 +97,7 @@ class WheelModeDriver:
         self.control_steps = max(1, round(balance.control_period / dt))
         self.last: BalanceOutput | None = None
         self.measured = Measurement(0.0, 0.0)
-        self._imu_off = False        # the kickstand was called by the IMU: wheels not balanced
+        self._imu_off = False        # wheels not balanced (IMU fault, or a foot down again)
         self._wheel_angles: tuple[float, float] | None = None   # at the last balancing tick
 
     @property
@@ -130,16 +117,8 @@ class WheelModeDriver:
 
     def sense(self) -> None:
         """Run the IMU after a physics step (every step: it samples at its own rate)."""
-        for sample in self.imu.update(self.sim.t, self._true_state):
+        for sample in self.imu.update(self.sim.t, self.sim.body_state):
             self.sample = sample
-
-    def _true_state(self) -> BodyState:
-        base = self.sim.base()      # twist in base_link: turned back into the world
-        q = base.orientation
-        rows = _rotation(q)
-        return BodyState(position=base.position, orientation=q,
-                         linear_velocity=_turn(rows, base.linear),
-                         angular_velocity=_turn(rows, base.angular))
 
     def measure(self) -> Measurement:
         """The newest IMU sample's pitch and pitch rate, its age and whether it is finite."""
@@ -166,6 +145,11 @@ class WheelModeDriver:
         """One control period of the balancing and holding phases (call every period)."""
         sim, phase = self.sim, self.phase
         fault = None
+        if phase in (Phase.LOWER, Phase.KICKSTAND) and not self._imu_off and \
+                any(sim.legs_landed()):
+            self._imu_off = True          # a foot carries the pitch now: wheels hold still
+            sim.wheel_velocity_loop()
+            sim.set_wheels(0.0, 0.0)
         if phase.balancing and not self._imu_off:
             measured = self.measured = self.measure()
             rates = self._encoder_rates()
@@ -181,7 +165,9 @@ class WheelModeDriver:
                     saturated=out.saturated), self.control_period)
         feet = all(sim.legs_landed()) if phase in (Phase.LOWER, Phase.KICKSTAND) else \
             all(sim.foot_contacts())
-        inputs = ModeInputs(speed=self.speed(), feet_down=feet,
+        last = self.last
+        still = last is None or (abs(last.v_ref) < 1e-3 and abs(last.accel_ref) < 1e-3)
+        inputs = ModeInputs(speed=self.speed(), feet_down=feet, still=still,
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(), fault=fault)
         return self._advance(inputs, self.control_period)
 

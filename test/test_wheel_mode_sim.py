@@ -1,0 +1,139 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode in PyBullet: it must balance (tests, not timings; the figures are bench's).
+
+One robot per test, 1 ms physics, the default IMU noise: switch to wheel mode at rest,
+stand, drive, switch back and walk; a profile with a ``mode`` column through
+chariot-scenario.  These fail if the balance law, the mode machine or the sim's wheel mode
+stop working.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from chariot_gait.config import load_config
+from chariot_sim.profiles import CommandProfile, ProfileError
+from chariot_sim.pybullet_engine import PyBulletEngine
+from chariot_sim.scenario import main
+
+CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
+DT = 0.03
+
+
+def drive(engine: PyBulletEngine, seconds: float, v: float = 0.0, omega: float = 0.0
+          ) -> list:  # noqa: ANN001
+    return [engine.step(v, omega, DT) for _ in range(round(seconds / DT))]
+
+
+@pytest.fixture(scope='module')
+def engine():  # noqa: ANN201
+    e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
+    yield e
+    e.close()
+
+
+def test_wheel_mode_balances_standing_and_at_speed(engine: PyBulletEngine) -> None:
+    assert engine.request_mode('wheel').accepted
+    steps = drive(engine, 2.0)
+    assert steps[-1].mode == 'wheel'
+    assert engine.driver is not None and engine.driver.legs_tucked()
+    feet = engine.sim.foot_positions()
+    assert min(z for _, _, z in feet) > engine.config.robot.ground_z + 0.2   # well up
+    standing = drive(engine, 5.0)
+    assert max(abs(s.pitch) for s in standing) < math.radians(0.5)
+    x0 = standing[0].x
+    assert abs(standing[-1].x - x0) < 0.05
+    law = engine.driver.law
+    moving = drive(engine, 0.5 / law.accel_limit + 4.0, 0.5)
+    assert max(abs(s.pitch) for s in moving) < math.radians(6.0)
+    tail = moving[-30:]
+    speed = (tail[-1].x - tail[0].x) / (DT * (len(tail) - 1))
+    assert speed == pytest.approx(0.5, rel=0.05)
+    assert all(s.mode == 'wheel' for s in moving)
+    assert not any(s.body_contact for s in standing + moving)
+
+
+def test_back_on_the_legs_the_gait_walks_on(engine: PyBulletEngine) -> None:
+    drive(engine, 0.5 / engine.driver.law.accel_limit + 3.0)     # stop first
+    assert engine.request_mode('leg_wheel').accepted
+    steps = drive(engine, 2.0)
+    assert steps[-1].mode == 'leg_wheel'
+    assert all(engine.sim.foot_contacts())
+    walk = drive(engine, 4.0, 0.2)
+    assert walk[-1].x - walk[0].x > 0.4
+    assert not any(s.body_contact for s in steps + walk)
+    assert max(abs(s.pitch) for s in steps + walk) < math.radians(5.0)
+    changes = [(r.source, r.target) for r in engine.transitions]
+    assert changes == [('leg_wheel', 'to_wheel'), ('to_wheel', 'wheel'),
+                       ('wheel', 'to_leg_wheel'), ('to_leg_wheel', 'leg_wheel')]
+    assert all(r.duration <= 2.0 for r in engine.transitions if r.source.startswith('to_'))
+
+
+def test_a_push_it_cannot_absorb_calls_the_kickstand() -> None:
+    e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
+    try:
+        e.request_mode('wheel')
+        drive(e, 2.0)
+        e.sim.push((500.0, 0.0, 0.0), 0.1)
+        steps = drive(e, 2.0)
+        assert e.driver is not None and e.driver.machine.fault is not None
+        assert 'pitch' in e.driver.machine.fault
+        assert steps[-1].mode == 'leg_wheel' and e.driver.phase.value == 'hold'
+        assert not any(s.body_contact for s in steps)
+        refused = e.request_mode('wheel')
+        assert not refused.accepted and 'fault latched' in refused.reason
+    finally:
+        e.close()
+
+
+def test_a_profile_mode_column(tmp_path: Path) -> None:
+    path = tmp_path / 'modes.csv'
+    path.write_text('t,v,omega,mode\n0,0,0,leg_wheel\n0.3,0,0,wheel\n3,0,0,leg_wheel\n',
+                    encoding='utf-8')
+    profile = CommandProfile.from_csv(path)
+    assert profile.has_modes and profile.mode_at(1.0) == 'wheel'
+    out = tmp_path / 'out'
+    assert main(['--gait', 'free', '--profile', str(path), '--engine', 'pybullet',
+                 '--duration', '5', '--config', str(CONFIG), '--out', str(out)]) == 0
+    summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
+    assert set(summary['modes']) == {'leg_wheel', 'to_wheel', 'wheel', 'to_leg_wheel'}
+    assert summary['falls'] == 0 and not summary['body_contact']
+    assert [c['to'] for c in summary['transitions']] == ['to_wheel', 'wheel', 'to_leg_wheel',
+                                                         'leg_wheel']
+    assert summary['transitions'][0]['t'] == pytest.approx(0.33, abs=0.04)
+    header = (out / 'trace.csv').read_text(encoding='utf-8').splitlines()[0].split(',')
+    assert header[-4:] == ['mode', 'pitch', 'roll', 'body_contact']
+    assert (out / 'modes.png').read_bytes()[:4] == b'\x89PNG'
+    assert (out / 'robot_wheel.png').exists()
+
+
+def test_a_mode_column_needs_the_pybullet_engine_and_known_modes(tmp_path: Path) -> None:
+    path = tmp_path / 'modes.csv'
+    path.write_text('t,v,omega,mode\n0,0,0,wheel\n', encoding='utf-8')
+    assert main(['--gait', 'free', '--profile', str(path), '--config', str(CONFIG),
+                 '--out', str(tmp_path / 'o')]) == 2
+    path.write_text('t,v,omega,mode\n0,0,0,hover\n', encoding='utf-8')
+    with pytest.raises(ProfileError, match='mode must be one of'):
+        CommandProfile.from_csv(path)
+    path.write_text('t,v,omega,mode\n0,0,0,leg_wheel\n1,3.0,0,wheel\n', encoding='utf-8')
+    assert main(['--gait', 'free', '--profile', str(path), '--engine', 'pybullet',
+                 '--config', str(CONFIG), '--out', str(tmp_path / 'o')]) == 2   # too fast
