@@ -118,7 +118,7 @@ class Run:
 
 
 def window(trace: Trace, start: float, stop: float = math.inf) -> list[int]:
-    """Indices of the samples with ``start <= t < stop``."""
+    """Return the indices of the samples with ``start <= t < stop``."""
     return [i for i, t in enumerate(trace.t) if start <= t < stop]
 
 
@@ -133,7 +133,7 @@ Row = tuple[str, str, str, bool]   # figure, value, target, ok
 
 
 def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
-    """Sustained straight speed, pitch at steady speed and while accelerating."""
+    """Measure the sustained straight speed and the pitch at speed and accelerating."""
     run = Run()
     run.switch('wheel')
     law = run.engine.driver.law
@@ -164,7 +164,7 @@ def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
 
 
 def turning(rate: float = 2.0, hold: float = 5.0) -> list[Row]:
-    """Turning in place."""
+    """Measure turning in place."""
     run = Run()
     run.switch('wheel')
     t0 = run.engine.sim.t
@@ -182,7 +182,7 @@ def turning(rate: float = 2.0, hold: float = 5.0) -> list[Row]:
 
 def standing(seconds: float, masses: MassModel | None = None, label: str = '',
              pitch_rms_max: float = 0.3, drift_max: float = 0.05) -> list[Row]:
-    """Standing still: pitch RMS and drift."""
+    """Measure standing still: pitch RMS and drift."""
     run = Run(masses)
     run.switch('wheel')
     run.drive(2.0)
@@ -205,7 +205,7 @@ def standing(seconds: float, masses: MassModel | None = None, label: str = '',
 
 
 def transitions() -> list[Row]:
-    """Both transitions from standstill; then the gait walks on."""
+    """Measure both transitions from standstill; then the gait walks on."""
     run = Run()
     run.drive(0.3)
     up = run.switch('wheel')
@@ -231,7 +231,7 @@ def transitions() -> list[Row]:
 
 
 def moving_requests() -> list[Row]:
-    """Requests while moving: walking at 0.2 m/s -> wheel; wheel at 2.0 m/s -> leg_wheel."""
+    """Request modes while moving: walking 0.2 m/s -> wheel; wheel 2.0 m/s -> leg_wheel."""
     run = Run()
     run.drive(3.0, 0.2)
     up = run.switch('wheel', 0.2)
@@ -249,7 +249,7 @@ def moving_requests() -> list[Row]:
 
 
 def push(speed: float, force: float, duration: float, expect_kickstand: bool) -> list[Row]:
-    """A push at the body, standing or at ``speed``."""
+    """Push the body, standing or at ``speed``."""
     run = Run()
     run.switch('wheel')
     law = run.engine.driver.law
@@ -277,8 +277,8 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
     label = f'push {force * duration:g} N s ({force:g} N x {duration:g} s) at {speed:g} m/s'
     if expect_kickstand:
         caught = 'leg_wheel' in modes and machine.fault is not None
-        return [(f'{label}: kickstand', f'{"caught: " + str(machine.fault) if caught else "not called"}',
-                 'caught', caught),
+        verdict = f'caught: {machine.fault}' if caught else 'not called'
+        return [(f'{label}: kickstand', verdict, 'caught', caught),
                 ('  body-ground contact', 'yes' if contact else 'no', 'no', not contact),
                 ('  peak pitch', f'{peak:.1f} deg', '-', True)]
     return [(f'{label}: balanced again (pitch within 1 deg) after', f'{settled:.2f} s',
@@ -289,7 +289,7 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
 
 
 def model_error(seconds: float, drive: float) -> list[Row]:
-    """The body's centre of mass 5 cm up and 3 cm forward in the physics only."""
+    """Move the body's centre of mass 5 cm up and 3 cm forward in the physics only."""
     masses = MassModel(body_com_offset=(0.03, 0.0, 0.05))
     rows = standing(seconds, masses, 'CoM +3 cm x, +5 cm z: ', 0.6, 0.10)
     run = Run(masses)
@@ -317,7 +317,7 @@ def model_error(seconds: float, drive: float) -> list[Row]:
 
 
 def reference(runs: int = 2000) -> float:
-    """Median time [s] of bench_gait's reference workload."""
+    """Return the median time [s] of bench_gait's reference workload."""
     samples = []
     for _ in range(runs):
         start = time.perf_counter()
@@ -327,7 +327,7 @@ def reference(runs: int = 2000) -> float:
 
 
 def real_time(seconds: float = 10.0) -> list[Row]:
-    """Real-time factor of wheel mode (0.5 m/s with a turn), beside walking in the same run."""
+    """Measure the real-time factor of wheel mode (0.5 m/s, turning), beside walking."""
     run = Run()
     run.switch('wheel')
     ref_before = reference()

@@ -65,7 +65,7 @@ Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`c
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import dataclass, fields
 import math
 from typing import Any
@@ -197,7 +197,7 @@ class PendulumModel:
 
     @property
     def balance_pitch(self) -> float:
-        """theta_0 [rad]: the pitch with the centre of mass straight over (or under) the axle."""
+        """Balance pitch theta_0 [rad]: the centre of mass straight over (or under) the axle."""
         cx, cz = self.com
         if cz == 0.0:
             require(cx == 0.0, f'centre of mass at axle height {cx:+.3f} m off the axle: no '
@@ -207,13 +207,13 @@ class PendulumModel:
 
     @property
     def com_height(self) -> float:
-        """l [m]: signed distance of the centre of mass from the axle (> 0: above)."""
+        """Signed distance l [m] of the centre of mass from the axle (> 0: above)."""
         cx, cz = self.com
         return math.copysign(math.hypot(cx, cz), cz) if cz != 0.0 else 0.0
 
     @property
     def forward_mass(self) -> float:
-        """M + 2 m_w + 2 I_w / r^2 [kg]: the forward inertia of (B-1)."""
+        """Forward inertia M + 2 m_w + 2 I_w / r^2 [kg] of (B-1)."""
         r = self.wheel_radius
         return self.mass + 2.0 * self.wheel_mass + 2.0 * self.wheel_inertia / (r * r)
 
@@ -244,11 +244,11 @@ class PendulumModel:
         return alpha / float(b[1, 0])
 
     def acceleration_torque(self, accel: float) -> float:
-        """u_a [N m]: the summed torque of a steady forward acceleration (B-4)."""
+        """Return u_a [N m], the summed torque of a steady forward acceleration (B-4)."""
         return self.wheel_radius * self.forward_mass * accel
 
     def lean_per_accel(self) -> float:
-        """theta_a / a [rad s^2/m] of (B-4); inf with the centre of mass on the axle."""
+        """Return theta_a / a [rad s^2/m] of (B-4); inf with the centre of mass on the axle."""
         mgl = self.mass * GRAVITY * self.com_height
         if abs(mgl) < NEUTRAL_MGL:
             return math.inf
@@ -268,7 +268,7 @@ def tucked_positions(robot: RobotGeometry, hip: float, knee: float) -> dict[str,
 def pendulum_model(robot: RobotGeometry, urdf: str,
                    positions: Mapping[str, float]) -> PendulumModel:
     """
-    The :class:`PendulumModel` of the URDF ``urdf`` at the joint angles ``positions``.
+    Build the :class:`PendulumModel` of the URDF ``urdf`` at the joint angles ``positions``.
 
     Every link but the wheels' is one rigid body (the body and the tucked legs) about the
     axle (base_link's origin); the wheel links give ``m_w`` and ``I_w``.
@@ -437,8 +437,8 @@ class BalanceLaw:
         u = model.acceleration_torque(self.accel_ref) - (
             k[0] * s[0] + k[1] * s[1] + k[2] * s[2] + k[3] * s[3])
         ky = g.yaw_k
-        tau_d = model.yaw_torque(yaw_accel) - (ky[0] * self.heading_error
-                                              + ky[1] * (omega - self.omega_ref))
+        tau_d = model.yaw_torque(yaw_accel) - (
+            ky[0] * self.heading_error + ky[1] * (omega - self.omega_ref))
         if not (math.isfinite(u) and math.isfinite(tau_d)):
             u, tau_d = 0.0, 0.0
         limit = self.tau_max
@@ -447,4 +447,3 @@ class BalanceLaw:
         return BalanceOutput(torques=torques, saturated=torques != raw, v=v, omega=omega,
                              v_ref=self.v_ref, omega_ref=self.omega_ref,
                              accel_ref=self.accel_ref, pitch_ref=pitch_ref, trim=self.trim)
-

@@ -14,7 +14,7 @@
 
 
 """
-The locomotion mode machine and the kickstand (ROS-free: the gait node, chariot-scenario, the bridge).
+The locomotion mode machine and the kickstand (ROS-free: gait node, chariot-scenario, bridge).
 
 The paper's two modes (Sec. 1): ``leg_wheel`` (the free gait) and ``wheel`` (legs lifted, the
 body balanced on its wheels by :mod:`chariot_model.balance`), and the two transitions between

@@ -157,7 +157,7 @@ def max_swing_legs(rows: Sequence[TraceRow]) -> int:
 
 
 def falls(rows: Sequence[TraceRow]) -> int:
-    """Times the body came down on the ground (rows where a body contact starts)."""
+    """Count the times the body came down on the ground (rows where a contact starts)."""
     count, before = 0, False
     for row in rows:
         if row.body_contact and not before:
@@ -168,7 +168,7 @@ def falls(rows: Sequence[TraceRow]) -> int:
 
 def mode_summary(rows: Sequence[TraceRow]) -> dict[str, Any]:
     """
-    Per locomotion mode: time, mean speed, max |pitch|, falls (``summary.json``'s ``modes``).
+    Summarise each locomotion mode: time, mean speed, max |pitch|, falls (``modes``).
 
     The speed is measured: the body's travel along its heading over each step.
     """

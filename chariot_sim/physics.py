@@ -456,7 +456,7 @@ class ChariotSim:
         return list(self._landed)
 
     def _joint_space_torques(self, states: Sequence[Any]) -> list[float]:
-        """The PD torques of the joint-space references (they move towards their goals)."""
+        """Return the PD torques of the joint-space references (moved towards their goals)."""
         assert self._joint_goals is not None
         dt = self.params.physics_dt
         step = self._joint_speed * dt

@@ -139,14 +139,14 @@ class PyBulletEngine:
 
     def _wheel_step(self, driver: WheelModeDriver, cmd_v: float, cmd_omega: float,
                     steps: int) -> tuple[GaitOutput, bool]:
-        """``steps`` physics steps of the balancing and holding phases."""
+        """Run ``steps`` physics steps of the balancing and holding phases."""
         touched = False
         for k in range(steps):
-            if driver.phase is Phase.WALK:    # back on the legs: the gait restarts next cycle
+            if driver.walking():          # back on the legs: the gait restarts next cycle
                 break
             if k % driver.control_steps == 0:
                 self.transitions += driver.tick(cmd_v, cmd_omega)
-                if driver.phase is Phase.WALK:
+                if driver.walking():
                     self._restart_gait(driver)
             self.sim.step()
             driver.sense()
@@ -168,7 +168,7 @@ class PyBulletEngine:
         return out, touched
 
     def _restart_gait(self, driver: WheelModeDriver) -> None:
-        """The gait restarts from the measured stance (the legs back to their targets)."""
+        """Restart the gait from the measured stance (the legs back to their targets)."""
         config = self.config
         self.gait = FreeGait(config.robot, config.swing, config.gait(self.gait_name),
                              stance=driver.stance_feet(), clamp_stance=True)
@@ -186,7 +186,7 @@ class PyBulletEngine:
             self.renders[mode] = self.sim.render()
 
     def mode_report(self) -> dict[str, Any]:
-        """The mode changes of the run, for summary.json (``transitions``, ``refusals``)."""
+        """Return the mode changes of the run for summary.json (``transitions``, ...)."""
         return {
             'transitions': [{'from': r.source, 'to': r.target, 't': round(r.t, 6),
                              'duration_s': round(r.duration, 6), 'cause': r.cause}
@@ -198,7 +198,7 @@ class PyBulletEngine:
         }
 
     def _watch_joints(self) -> None:
-        """The fastest leg joint against its limit: joint space every step, walking per cycle."""
+        """Track the fastest leg joint against its limit (joint space every step)."""
         limits = self.config.robot.joint_speed_max
         rates = self.sim.joints().velocity[:-2]
         ratio = max(abs(w) / limits[i % 3] for i, w in enumerate(rates))

@@ -207,7 +207,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 
 def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
-    """The mode figures of a run: falls, transitions and their longest durations."""
+    """Return the mode figures of a run: falls, transitions, their longest durations."""
     report = engine.mode_report()
     durations: dict[str, float] = {}
     for change in report['transitions']:

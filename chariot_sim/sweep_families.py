@@ -106,7 +106,7 @@ def saturation(rng: random.Random, cycles: int, dt: float, index: int) -> list[C
 
 
 def _mode_plan(rng: random.Random, cycles: int, dt: float) -> list[tuple[Command, str]]:
-    """The ``modes`` family: (command, requested mode) of every cycle."""
+    """Return the ``modes`` family's (command, requested mode) of every cycle."""
     out: list[tuple[Command, str]] = []
     mode = 'leg_wheel'
     while len(out) < cycles:

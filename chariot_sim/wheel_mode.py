@@ -105,6 +105,10 @@ class WheelModeDriver:
         """Return the machine's phase."""
         return self.machine.phase
 
+    def walking(self) -> bool:
+        """Tell whether the machine is back in the gait's own phase (``walk``)."""
+        return self.machine.phase is Phase.WALK
+
     def speed(self) -> float:
         """Measured forward speed [m/s] (the law's in wheel mode, the body's otherwise)."""
         if self.phase.balancing and self.last is not None:
@@ -121,7 +125,7 @@ class WheelModeDriver:
             self.sample = sample
 
     def measure(self) -> Measurement:
-        """The newest IMU sample's pitch and pitch rate, its age and whether it is finite."""
+        """Return the newest IMU sample's pitch and pitch rate, age and finiteness."""
         sample = self.sample
         if sample is None:
             return Measurement(0.0, 0.0, age=math.inf)
@@ -131,8 +135,8 @@ class WheelModeDriver:
     def legs_tucked(self) -> bool:
         """Whether every leg joint is within ``tuck_tolerance`` of the tucked pose."""
         tol = self.params.tuck_tolerance
-        return all(abs(q - g) <= tol for angles, goal in zip(self.sim.leg_angles(), self.tuck,
-                                                              strict=True)
+        pairs = zip(self.sim.leg_angles(), self.tuck, strict=True)
+        return all(abs(q - g) <= tol for angles, goal in pairs
                    for q, g in zip(angles, goal, strict=True))
 
     def gait_step(self, swinging: bool, dt: float) -> list[TransitionRecord]:
@@ -172,7 +176,7 @@ class WheelModeDriver:
         return self._advance(inputs, self.control_period)
 
     def _encoder_rates(self) -> tuple[float, float]:
-        """Wheel rates [rad/s] as the bridge has them: angle change over the period."""
+        """Return the wheel rates [rad/s] as the bridge has them: angle change per period."""
         angles = self.sim.joints().position[-2:]
         previous, self._wheel_angles = self._wheel_angles, (angles[0], angles[1])
         if previous is None:
@@ -212,5 +216,5 @@ class WheelModeDriver:
             sim.set_wheels(0.0, 0.0)
 
     def stance_feet(self) -> Sequence[tuple[float, float]]:
-        """The measured feet (x, y) in base_link: where the gait restarts."""
+        """Return the measured feet (x, y) in base_link: where the gait restarts."""
         return [(x, y) for x, y, _ in self.sim.foot_positions()]

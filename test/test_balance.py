@@ -158,7 +158,7 @@ def test_the_command_is_limited_before_the_wheels_saturate(config) -> None:  # n
 
 
 def plant(m: PendulumModel, dt: float):  # noqa: ANN201
-    """The exact discrete model (ZOH) of ``m``: state (theta, theta', x, v) -> next."""
+    """Return the exact discrete model (ZOH) of ``m``: state (theta, theta', x, v) -> next."""
     a, b = discretise(*m.pitch_system(), dt)
     return lambda x, u: a @ x + b[:, 0] * u
 
