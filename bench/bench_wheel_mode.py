@@ -46,7 +46,7 @@ from chariot_sim.pybullet_engine import PyBulletEngine
 
 DT = 0.03                        # [s] engine step (the gait period)
 DEG = 180.0 / math.pi
-KICK_FORCE = 500.0               # [N] for 0.1 s: a push the balance cannot absorb (50 N s)
+KICK_FORCE = 700.0               # [N] for 0.1 s: a push the balance cannot absorb (70 N s)
 
 
 @dataclass
@@ -261,11 +261,14 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
     tr = run.trace
     after = window(tr, t0)
     peak = max(abs(tr.pitch[i] - before) for i in after) * DEG
-    settled = recovered = math.nan
-    for i in after:       # from here on within 1 deg of the pitch before the push
-        if all(abs(tr.pitch[j] - before) * DEG <= 1.0 for j in after if tr.t[j] >= tr.t[i]):
-            settled = tr.t[i] - t0
-            break
+    settled = {1.0: math.nan, 2.0: math.nan}
+    recovered = math.nan
+    for bound in settled:     # from here on within ``bound`` deg of the pitch before the push
+        for i in after:
+            if all(abs(tr.pitch[j] - before) * DEG <= bound for j in after
+                   if tr.t[j] >= tr.t[i]):
+                settled[bound] = tr.t[i] - t0
+                break
     for i in after:       # from here on within 0.1 m/s of the command
         if all(abs(tr.v[j] - speed) <= 0.1 for j in after if tr.t[j] >= tr.t[i]):
             recovered = tr.t[i] - t0
@@ -281,8 +284,9 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
         return [(f'{label}: kickstand', verdict, 'caught', caught),
                 ('  body-ground contact', 'yes' if contact else 'no', 'no', not contact),
                 ('  peak pitch', f'{peak:.1f} deg', '-', True)]
-    return [(f'{label}: balanced again (pitch within 1 deg) after', f'{settled:.2f} s',
-             '<= 2 s', settled <= 2.0 and modes == {'wheel'}),
+    return [(f'{label}: balanced again (pitch within 1 deg) after', f'{settled[1.0]:.2f} s '
+             f'(within 2 deg: {settled[2.0]:.2f} s)', '<= 2 s',
+             settled[1.0] <= 2.0 and modes == {'wheel'}),
             ('  peak pitch', f'{peak:.2f} deg', '<= 10 deg', peak <= 10.0),
             ('  speed back within 0.1 m/s of the command after', f'{recovered:.2f} s', '-',
              True)]

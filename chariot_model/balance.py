@@ -88,7 +88,7 @@ NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the ax
 WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('wheel_mode.control_period', 0.005, '[s] period of the balance law (the '
               "bridge's 5 ms cycle); the gains are discretised at it", 0.0005, 0.05, True),
-    ParamSpec('wheel_mode.q_balance', [400.0, 10.0, 20.0, 40.0],
+    ParamSpec('wheel_mode.q_balance', [2000.0, 10.0, 5.0, 40.0],
               'LQR state weights: pitch [1/rad^2], pitch rate [s^2/rad^2], position error '
               '[1/m^2], speed error [s^2/m^2]', 0.0, 1e8, True),
     ParamSpec('wheel_mode.r_balance', 0.02, '[1/(N m)^2] LQR weight of the summed wheel torque',

@@ -36,8 +36,10 @@ from rclpy.parameter import Parameter
 
 from chariot_gait.config import (gait_from_params, GAIT_PARAMETERS, GAIT_TYPES, GaitParams,
                                  swing_from_params, SwingParams)
+from chariot_model.balance import WHEEL_MODE_PARAMETERS
 from chariot_model.frames import BASE_FRAME_PARAMETERS, Frames, frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
+from chariot_model.modes import MODE_PARAMETERS
 from chariot_model.schema import default_of, nest, ParamSpec
 from chariot_model.validation import ConfigError
 
@@ -89,8 +91,9 @@ NODE_PARAMETERS: tuple[ParamSpec, ...] = (
 
 
 def param_specs() -> tuple[ParamSpec, ...]:
-    """All parameters of the gait node, shared geometry first."""
-    return ROBOT_PARAMETERS + GAIT_PARAMETERS + NODE_PARAMETERS
+    """All parameters of the gait node, shared geometry (and wheel mode's block) first."""
+    return ROBOT_PARAMETERS + WHEEL_MODE_PARAMETERS + MODE_PARAMETERS + GAIT_PARAMETERS + \
+        NODE_PARAMETERS
 
 
 def _number(value: Any) -> bool:

@@ -66,6 +66,10 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
               "[N m/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e5, RO),
     ParamSpec('kd', [20.0, 40.0, 30.0],
               "[N m s/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e4, RO),
+    ParamSpec('tuck_kd', [10.0, 15.0, 10.0],
+              "[N m s/rad] the sim's leg damping in joint space (wheel mode: tuck, lowering, "
+              'kickstand; kp as kp): the walking kd chatter at the step rate with the legs up',
+              0.0, 1e4, RO),
     ParamSpec('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
               0.01, 5.0, RO),
     ParamSpec('landing_max_depth', 0.08, '[m] deepest contact search below the target',
@@ -106,6 +110,7 @@ class SimParams:
     wheel_mode_physics: bool = _default('wheel_mode_physics')
     kp: tuple[float, float, float] = _default('kp')               # [N m/rad]
     kd: tuple[float, float, float] = _default('kd')               # [N m s/rad]
+    tuck_kd: tuple[float, float, float] = _default('tuck_kd')     # [N m s/rad] joint space
     landing_speed: float = _default('landing_speed')              # [m/s]
     landing_max_depth: float = _default('landing_max_depth')      # [m]
     landing_preload: float = _default('landing_preload')          # [m]
@@ -128,7 +133,7 @@ class SimParams:
                 raise ConfigError(f'{key} must be >= 0, got {value!r}')
         if not 1 <= self.solver_iterations <= 1000:
             raise ConfigError(f'solver_iterations must be 1..1000, got {self.solver_iterations!r}')
-        for key in ('kp', 'kd'):
+        for key in ('kp', 'kd', 'tuck_kd'):
             values = getattr(self, key)
             if len(values) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in values):
                 raise ConfigError(f'{key} must be three finite values >= 0, got {values!r}')

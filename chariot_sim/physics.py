@@ -217,6 +217,7 @@ class ChariotSim:
         self._stop_on_contact = False
         self._landed = [False] * len(self._legs)
         self.leg_speed_ratio = 0.0     # largest |leg joint rate| / its limit in joint space
+        self.tuck_gains = JointGains(kp=params.kp, kd=params.tuck_kd, tau_max=self.gains.tau_max)
         self._wheel_torques: tuple[float, float] | None = None
         self._wheels_free = False         # the wheel velocity motors are released
         self._push: tuple[tuple[float, float, float], float] | None = None   # force, until
@@ -405,9 +406,11 @@ class ChariotSim:
 
         The foot targets and the target timeout are set aside (:meth:`release_legs` takes
         them back); the references start where the legs are (or where the last call left
-        them) and move at most ``speed``, within ``robot.joint_speed_max``, the same PD law
-        turning them into torques.  With ``stop_on_contact`` a leg whose foot touches the
-        ground holds its references from then on (landing on contact, in joint space).
+        them) and move at most ``speed``, within ``robot.joint_speed_max``, the PD law
+        turning them into torques with ``sim.kp`` and ``sim.tuck_kd`` (the walking ``kd``
+        chatter at the step rate with the legs up).  With ``stop_on_contact`` a leg whose
+        foot touches the ground holds its references from then on (landing on contact, in
+        joint space).
         """
         limit = min(float(speed), *self.robot.joint_speed_max[:3])
         if not (math.isfinite(limit) and limit > 0.0):
@@ -462,7 +465,7 @@ class ChariotSim:
         step = self._joint_speed * dt
         landing = self._stop_on_contact
         contacts = self.touching() if landing else set()
-        gains = self.gains
+        gains = self.tuck_gains
         kp, kd, limit = gains.kp, gains.kd, gains.tau_max
         speed_max = self.robot.joint_speed_max
         torques: list[float] = []

@@ -53,6 +53,23 @@ default duration 40 s:
                 steps every 0.5 s
     33 - 40     0.06 (straight)              0
     =========== ============================ ================================
+
+``modes`` (docs/wheel-mode.md: walk, switch, fast drive with turns, switch back, walk; the
+pybullet engine; wheel mode accelerates at 0.117 m/s^2: 2.0 m/s after 17 s), 78 s:
+    =========== ============ ================ ============
+    t [s]       v [m/s]      omega [rad/s]    mode
+    =========== ============ ================ ============
+    0 - 5       0.2          0                leg_wheel
+    5 - 9       0            0                wheel
+    9 - 32      2.0          0                wheel
+    32 - 40     1.0          +0.5             wheel
+    40 - 48     1.0          -0.5             wheel
+    48 - 58     0            0                wheel
+    58 - 64     0            +2.0 (in place)  wheel
+    64 - 66     0            0                wheel
+    66 - 70     0            0                leg_wheel
+    70 - 78     0.2          0                leg_wheel
+    =========== ============ ================ ============
 """
 
 from __future__ import annotations
@@ -224,10 +241,11 @@ MODES_PROFILE = (
     Segment(0.0, 0.2, 0.0, 'leg_wheel'),
     Segment(5.0, 0.0, 0.0, 'wheel'),
     Segment(9.0, 2.0, 0.0, 'wheel'),
-    Segment(30.0, 1.5, 0.5, 'wheel'),
-    Segment(36.0, 1.5, -0.5, 'wheel'),
-    Segment(42.0, 0.0, 2.0, 'wheel'),
-    Segment(46.0, 0.0, 0.0, 'wheel'),
+    Segment(32.0, 1.0, 0.5, 'wheel'),
+    Segment(40.0, 1.0, -0.5, 'wheel'),
+    Segment(48.0, 0.0, 0.0, 'wheel'),
+    Segment(58.0, 0.0, 2.0, 'wheel'),
+    Segment(64.0, 0.0, 0.0, 'wheel'),
     Segment(66.0, 0.0, 0.0, 'leg_wheel'),
     Segment(70.0, 0.2, 0.0, 'leg_wheel'),
 )

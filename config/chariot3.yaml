@@ -47,7 +47,7 @@
     # (chariot_model/modes.py); the same for the sim, the bridge and the gait node.
     wheel_mode:
       control_period: 0.005      # [s] period of the balance law (the bridge's 5 ms cycle)
-      q_balance: [400.0, 10.0, 20.0, 40.0]   # LQR weights: pitch, pitch rate, position, speed
+      q_balance: [2000.0, 10.0, 5.0, 40.0]   # LQR weights: pitch, pitch rate, position, speed
       r_balance: 0.02            # LQR weight of the summed wheel torque
       q_yaw: [5.0, 20.0]         # LQR weights: heading error, yaw-rate error
       r_yaw: 0.01                # LQR weight of the differential wheel torque
@@ -177,6 +177,8 @@
     # The sim's leg PD for its 1 kHz loop (the bridge has its own for 5 ms): yaw, hip, knee
     kp: [800.0, 2500.0, 2500.0]  # [N m/rad]
     kd: [20.0, 40.0, 30.0]       # [N m s/rad]
+    tuck_kd: [10.0, 15.0, 10.0]  # [N m s/rad] leg damping in joint space (wheel mode's tuck,
+                                 # lowering, kickstand): the kd above chatter with legs up
     landing_speed: 0.5           # [m/s] lowering speed of a foot searching for contact
     landing_max_depth: 0.08      # [m] deepest search below the target
     landing_preload: 0.005       # [m] a landed foot is held this far below its touchdown

@@ -93,7 +93,7 @@ def test_a_push_it_cannot_absorb_calls_the_kickstand() -> None:
     try:
         e.request_mode('wheel')
         drive(e, 2.0)
-        e.sim.push((500.0, 0.0, 0.0), 0.1)
+        e.sim.push((700.0, 0.0, 0.0), 0.1)
         steps = drive(e, 2.0)
         assert e.driver is not None and e.driver.machine.fault is not None
         assert 'pitch' in e.driver.machine.fault
@@ -137,3 +137,19 @@ def test_a_mode_column_needs_the_pybullet_engine_and_known_modes(tmp_path: Path)
     path.write_text('t,v,omega,mode\n0,0,0,leg_wheel\n1,3.0,0,wheel\n', encoding='utf-8')
     assert main(['--gait', 'free', '--profile', str(path), '--engine', 'pybullet',
                  '--config', str(CONFIG), '--out', str(tmp_path / 'o')]) == 2   # too fast
+
+
+def test_the_sweep_family_modes_is_seeded_and_needs_pybullet(tmp_path: Path) -> None:
+    from chariot_sim.sweep import main as sweep
+    from chariot_sim.sweep_families import commands, mode_requests
+    cycles = round(60.0 / DT)
+    modes = mode_requests('modes', 3, 1, cycles, DT)
+    assert modes == mode_requests('modes', 3, 1, cycles, DT)
+    assert len(modes) == len(commands('modes', 3, 1, cycles, DT)) == cycles
+    assert modes[0] == 'leg_wheel' and set(modes) == {'leg_wheel', 'wheel'}
+    for (v, omega), mode in zip(commands('modes', 3, 1, cycles, DT), modes, strict=True):
+        assert abs(v) <= (2.0 if mode == 'wheel' else 0.3)
+        assert abs(omega) <= (1.5 if mode == 'wheel' else 0.4)
+    assert mode_requests('piecewise', 3, 1, 10, DT) == [None] * 10
+    assert sweep(['--gait', 'free', '--family', 'modes', '--runs', '1', '--config', str(CONFIG),
+                  '--out', str(tmp_path)]) == 2
