@@ -19,9 +19,11 @@ The robot model of Chariot 3, ROS-free: the bottom layer every other package sta
 Geometry from Table 1 (:mod:`.geometry`), leg kinematics (:mod:`.kinematics`), the joint
 control law (:mod:`.joint_control`), the URDF (:mod:`.urdf`), the foot-target contract and
 wheel kinematics (:mod:`.feet`, :mod:`.wheels`), planar odometry (:mod:`.odometry`), the
-parameter-file reader and schema (:mod:`.params_file`, :mod:`.schema`) and the installed data
-files (:mod:`.resources`).
+parameter-file reader and schema (:mod:`.params_file`, :mod:`.schema`), the installed data
+files (:mod:`.resources`), and wheel mode: the URDF's mass properties
+(:mod:`.mass_properties`), the balance law (:mod:`.balance`) and the mode machine with the
+kickstand (:mod:`.modes`).
 
-May import: the standard library, numpy and PyYAML.  Never another ``chariot_*`` package,
+May import: the standard library, numpy, PyYAML and scipy (:mod:`.balance`'s Riccati solver).  Never another ``chariot_*`` package,
 never rclpy.
 """

@@ -16,6 +16,8 @@
 """
 The simulated Chariot 3, ROS-free: PyBullet physics, terrain, the scenario runner and plots.
 
+Wheel mode on the physics (the shared mode machine and balance law): :mod:`.wheel_mode`.
+
 May import: the standard library, numpy, pybullet, matplotlib, :mod:`chariot_model` and
 :mod:`chariot_gait` (the scenario runner runs the gait).  Never chariot_hw, chariot_hil,
 chariot_ros or rclpy.
