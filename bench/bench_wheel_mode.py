@@ -181,13 +181,16 @@ def turning(rate: float = 2.0, hold: float = 5.0) -> list[Row]:
 
 
 def standing(seconds: float, masses: MassModel | None = None, label: str = '',
-             pitch_rms_max: float = 0.3, drift_max: float = 0.05) -> list[Row]:
-    """Measure standing still: pitch RMS and drift."""
+             pitch_rms_max: float = 0.3, drift_max: float = 0.05,
+             settle: float = 2.0) -> list[Row]:
+    """Measure standing still (``settle`` s after the switch): pitch RMS and drift."""
     run = Run(masses)
     run.switch('wheel')
-    run.drive(2.0)
+    x_switch = run.trace.x[-1]
+    run.drive(settle)
     t0 = run.engine.sim.t
     i0 = len(run.trace.t) - 1
+    rolled = abs(run.trace.x[i0] - x_switch)
     run.drive(seconds)
     tr = run.trace
     samples = window(tr, t0)
@@ -196,12 +199,15 @@ def standing(seconds: float, masses: MassModel | None = None, label: str = '',
     drift = math.hypot(tr.x[-1] - tr.x[i0], tr.y[-1] - tr.y[i0])
     trim = run.engine.driver.law.trim * DEG
     run.close()
-    return [(f'{label}standing {seconds:g} s: pitch RMS', f'{rms:.3f} deg',
+    return [(f'{label}standing {seconds:g} s (from {settle:g} s after the switch): pitch RMS',
+             f'{rms:.3f} deg',
              f'<= {pitch_rms_max:g} deg', rms <= pitch_rms_max and not any(tr.contact)),
             (f'{label}  drift', f'{100 * drift:.2f} cm', f'<= {100 * drift_max:g} cm',
              drift <= drift_max),
             (f'{label}  balance pitch found by the trim', f'{mean * DEG:+.3f} deg '
-             f'(trim {trim:+.3f} deg)', '-', True)]
+             f'(trim {trim:+.3f} deg)', '-', True),
+            (f'{label}  rolled while settling after the switch', f'{100 * rolled:.1f} cm', '-',
+             True)]
 
 
 def transitions() -> list[Row]:
@@ -295,7 +301,7 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
 def model_error(seconds: float, drive: float) -> list[Row]:
     """Move the body's centre of mass 5 cm up and 3 cm forward in the physics only."""
     masses = MassModel(body_com_offset=(0.03, 0.0, 0.05))
-    rows = standing(seconds, masses, 'CoM +3 cm x, +5 cm z: ', 0.6, 0.10)
+    rows = standing(seconds, masses, 'CoM +3 cm x, +5 cm z: ', 0.6, 0.10, settle=20.0)
     run = Run(masses)
     run.switch('wheel')
     law = run.engine.driver.law

@@ -55,10 +55,11 @@ headroom (``|u_a| <= torque_headroom`` x twice the wheel torque limit): the comm
 limited before the wheels saturate.  The final torques are clipped to the wheel limit (then
 :attr:`BalanceOutput.saturated`).
 
-The integral trim (the real centre of mass is not where the model puts it): at rest a pitch
-reference ``delta`` off the true balance pitch leaves a steady position error
-``p = -K_theta delta / K_p``; ``trim' = trim_gain x (-K_p / K_theta) p`` moves the reference
-onto the balance pitch (bounded by ``trim_max_deg``).
+The integral trim (the real centre of mass is not where the model puts it): a pitch
+reference ``delta`` off the true balance pitch is held by the position and speed terms
+(at rest ``K_theta delta + K_p p + K_v e_v = 0``); ``trim' = trim_gain x (-(K_p p + K_v e_v)
+/ K_theta)`` moves the reference onto the balance pitch (bounded by ``trim_max_deg``; the
+speed term keeps it moving when the position error is at its anti-windup bound).
 
 Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
 """
@@ -400,8 +401,13 @@ class BalanceLaw:
             v, omega = v * scale, omega * scale
         return v, omega
 
-    def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float) -> BalanceOutput:
-        """One period: references, LQR, feed-forward, trim; the two wheel torques."""
+    def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
+             trim: bool = True) -> BalanceOutput:
+        """
+        One period: references, LQR, feed-forward, trim; the two wheel torques.
+
+        ``trim`` false holds the trim (the feet still carry weight: nothing to learn).
+        """
         p, g, model = self.params, self.gains, self.model
         dt = g.dt
         if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
@@ -427,9 +433,10 @@ class BalanceLaw:
         self.heading_error = min(max(self.heading_error + (omega - self.omega_ref) * dt,
                                      -bound), bound)
         k = g.pitch_k
-        if p.trim_gain > 0.0 and k[0] != 0.0:
+        if trim and p.trim_gain > 0.0 and k[0] != 0.0:
             trim_max = math.radians(p.trim_max_deg)
-            delta = -k[2] / k[0] * self.position_error
+            # the pitch offset the position and speed terms stand for (module docstring)
+            delta = -(k[2] * self.position_error + k[3] * (v - self.v_ref)) / k[0]
             self.trim = min(max(self.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
         pitch_ref = model.balance_pitch + self.trim + self.lean_gain * self.accel_ref
         s = (measured.pitch - pitch_ref, measured.pitch_rate, self.position_error,

@@ -24,8 +24,9 @@ the whole machine as an explicit table (phase, condition, next phase), which
 :meth:`ModeMachine.step` runs and docs/wheel-mode.md draws:
 
 - to wheel: the gait brings every foot down (``settle``: zero command until no leg swings and
-  every foot touches), the balance law takes the pitch while the legs unload (``unload``:
-  the feet rise slowly), the legs lift to the tucked pose (``lift``), then ``wheel``
+  every foot touches), the legs unload (``unload``: the feet rise slowly, the wheels hold
+  still: while the feet grip the ground a wheel torque would only spin the wheels), the
+  balance law takes the pitch as the legs lift to the tucked pose (``lift``), then ``wheel``
   (``balance``);
 - to leg-wheel: the robot slows to a stop (``slow``), the legs come down to the stance until
   every foot touches (``lower``, landing on contact), the weight is shared with the wheels back
@@ -70,8 +71,8 @@ class Phase(str, enum.Enum):
     WALK = 'walk'              # leg_wheel: the gait runs, wheels in their velocity loop
     HOLD = 'hold'              # leg_wheel after the kickstand: legs hold, wheels stopped
     SETTLE = 'settle'          # to_wheel: zero command until every foot is down
-    UNLOAD = 'unload'          # to_wheel: the balance law takes the pitch, feet rise slowly
-    LIFT = 'lift'              # to_wheel: the legs go to the tucked pose
+    UNLOAD = 'unload'          # to_wheel: wheels hold still, the feet rise slowly (unload)
+    LIFT = 'lift'              # to_wheel: the balance law takes the pitch, legs to the tuck
     BALANCE = 'balance'        # wheel: balancing, following (v, omega)
     SLOW = 'slow'              # to_leg_wheel: balancing, reference speed to zero
     LOWER = 'lower'            # to_leg_wheel: legs to the stance until every foot touches
@@ -86,8 +87,7 @@ class Phase(str, enum.Enum):
     @property
     def balancing(self) -> bool:
         """Tell whether the balance law drives the wheels in this phase."""
-        return self in (Phase.UNLOAD, Phase.LIFT, Phase.BALANCE, Phase.SLOW, Phase.LOWER,
-                        Phase.KICKSTAND)
+        return self in (Phase.LIFT, Phase.BALANCE, Phase.SLOW, Phase.LOWER, Phase.KICKSTAND)
 
 
 PHASE_MODE: dict[Phase, Mode] = {

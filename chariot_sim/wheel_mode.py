@@ -158,9 +158,11 @@ class WheelModeDriver:
             measured = self.measured = self.measure()
             rates = self._encoder_rates()
             moving = phase is Phase.BALANCE
+            airborne = phase is Phase.LIFT and not any(sim.foot_contacts())
             out = self.last = self.law.step(
                 BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1])),
-                cmd_v if moving else 0.0, cmd_omega if moving else 0.0)
+                cmd_v if moving else 0.0, cmd_omega if moving else 0.0,
+                trim=airborne or phase in (Phase.BALANCE, Phase.SLOW))
             sim.set_wheel_torques(*out.torques)
             if phase is not Phase.KICKSTAND:
                 fault = self.monitor.check(KickstandInputs(
@@ -195,12 +197,13 @@ class WheelModeDriver:
     def _enter(self, phase: Phase, inputs: ModeInputs) -> None:
         sim, p = self.sim, self.params
         if phase is Phase.UNLOAD:
+            self._imu_off = False
+            sim.set_leg_joints(self.tuck, p.unload_speed)
+            sim.set_wheels(0.0, 0.0)
+        elif phase is Phase.LIFT:
             self.law.reset()
             self._wheel_angles = None
             self.monitor.reset()
-            self._imu_off = False
-            sim.set_leg_joints(self.tuck, p.unload_speed)
-        elif phase is Phase.LIFT:
             sim.set_leg_joints(self.tuck, p.lift_speed)
         elif phase is Phase.LOWER:
             sim.set_leg_joints(self.down, p.lower_speed, stop_on_contact=True)
