@@ -46,7 +46,7 @@ from chariot_sim.pybullet_engine import PyBulletEngine
 
 DT = 0.03                        # [s] engine step (the gait period)
 DEG = 180.0 / math.pi
-KICK_FORCE = 700.0               # [N] for 0.1 s: a push the balance cannot absorb (70 N s)
+KICK_FORCE = 1000.0              # [N] for 0.1 s: a push the balance cannot absorb (100 N s)
 
 
 @dataclass

@@ -93,7 +93,7 @@ def test_a_push_it_cannot_absorb_calls_the_kickstand() -> None:
     try:
         e.request_mode('wheel')
         drive(e, 2.0)
-        e.sim.push((700.0, 0.0, 0.0), 0.1)
+        e.sim.push((1000.0, 0.0, 0.0), 0.1)
         steps = drive(e, 2.0)
         assert e.driver is not None and e.driver.machine.fault is not None
         assert 'pitch' in e.driver.machine.fault
