@@ -24,6 +24,6 @@ files (:mod:`.resources`), and wheel mode: the URDF's mass properties
 (:mod:`.mass_properties`), the balance law (:mod:`.balance`) and the mode machine with the
 kickstand (:mod:`.modes`).
 
-May import: the standard library, numpy, PyYAML and scipy (:mod:`.balance`'s Riccati solver).  Never another ``chariot_*`` package,
-never rclpy.
+May import: the standard library, numpy, PyYAML and scipy (:mod:`.balance`'s Riccati
+solver).  Never another ``chariot_*`` package, never rclpy.
 """

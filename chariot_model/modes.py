@@ -300,13 +300,14 @@ class TransitionRecord:
 class ModeMachine:
     """Run :data:`TRANSITIONS`: :meth:`request` a mode, :meth:`step` every control period."""
 
-    def __init__(self, params: ModeParams, t: float = 0.0) -> None:
-        """Start in leg-wheel mode, walking, at time ``t`` [s]."""
+    def __init__(self, params: ModeParams, t: float = 0.0,
+                 walking_since: float | None = None) -> None:
+        """Start in leg-wheel mode, walking, at time ``t`` [s] (walking since then, or before)."""
         self.params = params
         self.phase = Phase.WALK
         self.t = t
         self._phase_since = t
-        self._mode_since = t
+        self._mode_since = t if walking_since is None else walking_since
         self._feet_down_for = 0.0
         self._requested: Mode | None = None
         self.fault: str | None = None          # latched until clear_fault()

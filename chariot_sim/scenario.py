@@ -387,6 +387,7 @@ def report(summary: dict[str, Any], out: Path, stream: TextIO) -> None:
         f'  wrote {out}/: summary.json trace.csv velocity.png foot_positions.png '
         f'cog_trace.png{"".join(" " + name for name in summary.get("extra_outputs", []))}\n')
     if 'modes' in summary:
+        stream.write('  and modes.png; per mode:\n')
         for mode, entry in summary['modes'].items():
             stream.write(f'  {mode:12s} {entry["time_s"]:7.2f} s, mean speed '
                          f'{fmt(entry["mean_speed_mps"])} m/s, max |pitch| '

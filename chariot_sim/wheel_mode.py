@@ -81,7 +81,7 @@ class WheelModeDriver:
         self.sample: ImuSample | None = None     # the newest released IMU sample
         self.robot = robot
         self.params = modes
-        self.machine = ModeMachine(modes, sim.t)
+        self.machine = ModeMachine(modes, sim.t, walking_since=0.0)   # walking from the start
         self.monitor = KickstandMonitor(modes)
         positions = tucked_positions(robot, modes.tuck_hip, modes.tuck_knee)
         kins = robot_kinematics(robot)

@@ -30,7 +30,7 @@ ROOT = Path(__file__).resolve().parent.parent
 PYTHON_KEYS = {'can': 'python3-can', 'cantools': 'python3-cantools-pip',
                'bitstruct': 'python3-cantools-pip',
                'pybullet': 'python3-pybullet-pip', 'pybullet_data': 'python3-pybullet-pip',
-               'numpy': 'python3-numpy', 'yaml': 'python3-yaml',
+               'numpy': 'python3-numpy', 'scipy': 'python3-scipy', 'yaml': 'python3-yaml',
                'matplotlib': 'python3-matplotlib', 'pytest': 'python3-pytest',
                'hypothesis': 'python3-hypothesis', 'mypy': 'python3-mypy'}
 DYNAMIC = {'tf2_msgs'}            # imported by name (chariot_ros/odom_tf.py) where installed
