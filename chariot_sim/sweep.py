@@ -182,6 +182,7 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         if close is not None:
             close()
     robot = config.robot
+    rows = [row for row in rows if row.mode == 'leg_wheel']   # the gait's figures: walking
     longest = metrics.longest_halt(rows)
     return {
         'gait': spec.gait, 'family': spec.family, 'index': spec.index, 'seed': spec.seed,

@@ -33,7 +33,7 @@ from typing import Any
 from chariot_gait.config import ChariotConfig, load_config
 from chariot_gait.gait import FreeGait, GaitOutput
 from chariot_sim.profiles import CommandProfile
-from chariot_sim.sweep_families import commands, FAMILIES
+from chariot_sim.sweep_families import commands, FAMILIES, MODE_FAMILIES
 
 ROOT = Path(__file__).resolve().parent.parent
 GOLDEN = ROOT / 'test' / 'data' / 'gait_golden.json'
@@ -79,6 +79,8 @@ def run_sources() -> list[tuple[str, list[tuple[float, float]]]]:
     """Return (name, commands) of every recorded run, per gait."""
     out = [('fig7', fig7_commands())]
     for family in FAMILIES:
+        if family in MODE_FAMILIES:     # mode requests: a physics run, not the gait's alone
+            continue
         for index in range(RUNS_PER_FAMILY.get(family, 2)):
             out.append((f'{family}:{index}', commands(family, 0, index, CYCLES, DT)))
     return out
