@@ -20,8 +20,10 @@ Geometry from Table 1 (:mod:`.geometry`), leg kinematics (:mod:`.kinematics`), t
 control law (:mod:`.joint_control`), the URDF (:mod:`.urdf`), the foot-target contract and
 wheel kinematics (:mod:`.feet`, :mod:`.wheels`), planar odometry (:mod:`.odometry`), the IMU
 model and quaternion angles (:mod:`.imu`), the parameter-file reader and schema
-(:mod:`.params_file`, :mod:`.schema`) and the installed data files (:mod:`.resources`).
+(:mod:`.params_file`, :mod:`.schema`), the installed data files (:mod:`.resources`), and
+wheel mode: the URDF's mass properties (:mod:`.mass_properties`), the balance law
+(:mod:`.balance`) and the mode machine with the kickstand (:mod:`.modes`).
 
-May import: the standard library, numpy and PyYAML.  Never another ``chariot_*`` package,
-never rclpy.
+May import: the standard library, numpy, PyYAML and scipy (:mod:`.balance`'s Riccati
+solver).  Never another ``chariot_*`` package, never rclpy.
 """

@@ -57,10 +57,19 @@ SIM_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('rough_size', 16.0, '[m] side of the rough square, centred on the start',
               1.0, 200.0, RO),
     ParamSpec('friction', 1.0, '[-] friction of feet, wheels and ground', 0.0, 5.0, RO),
+    ParamSpec('wheel_mode_physics', False, "wheel mode's physics: round wheels (PyBullet's "
+              'implicit cylinder, not its convex hull, whose flats rock a balancing robot) and '
+              "no default velocity damping (PyBullet's 0.04 on every link, a drag the balance "
+              'would lean against); false: the walking physics of the goldens; '
+              'chariot-scenario sets it for a profile with modes', read_only=RO),
     ParamSpec('kp', [800.0, 2500.0, 2500.0],
               "[N m/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e5, RO),
     ParamSpec('kd', [20.0, 40.0, 30.0],
               "[N m s/rad] the sim's leg PD for its 1 kHz loop: yaw, hip, knee", 0.0, 1e4, RO),
+    ParamSpec('tuck_kd', [10.0, 15.0, 10.0],
+              "[N m s/rad] the sim's leg damping in joint space (wheel mode: tuck, lowering, "
+              'kickstand; kp as kp): the walking kd chatter at the step rate with the legs up',
+              0.0, 1e4, RO),
     ParamSpec('landing_speed', 0.5, '[m/s] lowering speed of a foot searching for contact',
               0.01, 5.0, RO),
     ParamSpec('landing_max_depth', 0.08, '[m] deepest contact search below the target',
@@ -98,8 +107,10 @@ class SimParams:
     rough_bump: float = _default('rough_bump')                    # [m]
     rough_size: float = _default('rough_size')                    # [m]
     friction: float = _default('friction')                        # [-]
+    wheel_mode_physics: bool = _default('wheel_mode_physics')
     kp: tuple[float, float, float] = _default('kp')               # [N m/rad]
     kd: tuple[float, float, float] = _default('kd')               # [N m s/rad]
+    tuck_kd: tuple[float, float, float] = _default('tuck_kd')     # [N m s/rad] joint space
     landing_speed: float = _default('landing_speed')              # [m/s]
     landing_max_depth: float = _default('landing_max_depth')      # [m]
     landing_preload: float = _default('landing_preload')          # [m]
@@ -122,7 +133,7 @@ class SimParams:
                 raise ConfigError(f'{key} must be >= 0, got {value!r}')
         if not 1 <= self.solver_iterations <= 1000:
             raise ConfigError(f'solver_iterations must be 1..1000, got {self.solver_iterations!r}')
-        for key in ('kp', 'kd'):
+        for key in ('kp', 'kd', 'tuck_kd'):
             values = getattr(self, key)
             if len(values) != 3 or not all(math.isfinite(v) and v >= 0.0 for v in values):
                 raise ConfigError(f'{key} must be three finite values >= 0, got {values!r}')
