@@ -37,8 +37,21 @@ def _kv(key: str, value: str) -> KeyValue:
     return KeyValue(key=key, value=value)
 
 
-def gait_state(out: GaitOutput, stamp: Time) -> DiagnosticArray:
-    """Build the ``gait_state`` message: one status per leg, one per group and one for the body."""
+def mode_status(mode: str, phase: str, fault: str | None) -> DiagnosticStatus:
+    """Build the ``locomotion`` status of ``gait_state``: the mode machine's mode, phase, fault."""
+    return DiagnosticStatus(
+        level=DiagnosticStatus.OK if fault is None else DiagnosticStatus.WARN,
+        name='locomotion', hardware_id=HARDWARE_ID, message=mode,
+        values=[_kv('mode', mode), _kv('phase', phase), _kv('fault', fault or '')])
+
+
+def gait_state(out: GaitOutput, stamp: Time,
+               mode: DiagnosticStatus | None = None) -> DiagnosticArray:
+    """
+    Build the ``gait_state`` message: one status per leg, one per group and one for the body.
+
+    ``mode`` (:func:`mode_status`) comes last, when given.
+    """
     msg = DiagnosticArray()
     msg.header.stamp = stamp
     statuses = []
@@ -66,6 +79,8 @@ def gait_state(out: GaitOutput, stamp: Time) -> DiagnosticArray:
                 _kv('stability_margin', fmt(out.stability_margin)),
                 _kv('swing_count', str(out.swing_count)),
                 _kv('guard_active', 'true' if out.guard_active else 'false')]))
+    if mode is not None:
+        statuses.append(mode)
     msg.status = statuses
     return msg
 
@@ -93,6 +108,10 @@ class Summary:
     time_jumps: int = 0         # backward clock jumps (sim restarts): command and gait reset
     target_publishers: int = 1  # publishers on foot_targets (more: another gait source)
     resyncs: int = 0            # gait restarts because the bridge left its safe state
+    mode: str = 'leg_wheel'     # the locomotion mode (chariot_model.modes.Mode)
+    phase: str = 'walk'         # the mode machine's phase
+    mode_fault: str | None = None   # latched by the kickstand (the robot's fault)
+    mode_refused: int = 0       # mode requests refused
 
 
 def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
@@ -105,6 +124,9 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
         level, message = DiagnosticStatus.WARN, (
             f'clock stopped for {s.clock_stalled:.1f} s while commands arrive (/clock '
             'not advancing?)')
+    elif s.mode_fault is not None:
+        level, message = DiagnosticStatus.WARN, (
+            f'kickstand: {s.mode_fault}; the legs caught the body (leg-wheel hold)')
     elif s.new_errors:
         level, message = DiagnosticStatus.ERROR, f'{s.new_errors} gait steps failed'
     elif s.new_rejected:
@@ -132,7 +154,11 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
                 _kv('clock_stalled', fmt(s.clock_stalled)),
                 _kv('time_jumps', str(s.time_jumps)),
                 _kv('foot_targets_publishers', str(s.target_publishers)),
-                _kv('bridge_resyncs', str(s.resyncs))])
+                _kv('bridge_resyncs', str(s.resyncs)),
+                _kv('locomotion_mode', s.mode),
+                _kv('locomotion_phase', s.phase),
+                _kv('mode_fault', s.mode_fault or ''),
+                _kv('mode_requests_refused', str(s.mode_refused))])
 
 
 def summary_array(status: DiagnosticStatus, stamp: Time) -> DiagnosticArray:

@@ -37,6 +37,19 @@ Topics (all relative, so namespaces and remapping apply):
   leaves its safe state (``safe`` -> ``active``) the gait restarts from the measured stance:
   the feet of the latest ``joint_states`` (in, sensor_msgs/JointState) through the forward
   kinematics, clamped into each leg's workspace (the nominal stance without joint states)
+- wheel mode (:mod:`chariot_ros.locomotion`): the service ``~/wheel_mode`` (std_srvs/SetBool:
+  true = wheel, false = leg-wheel; the response says accepted or why not) and, with
+  ``mode_button`` >= 0, that button of ``joy`` (sensor_msgs/Joy, in; toggles on its press)
+  ask the mode machine (:class:`chariot_model.modes.ModeMachine`, the one chariot-scenario
+  runs) for a mode; its mode goes out on ``locomotion_mode`` (std_msgs/String, reliable,
+  transient local, depth 1), which the robot (sim node, bridge) follows.  The machine steps
+  with every gait step on what the robot measured (``locomotion_state``, in:
+  diagnostic_msgs/DiagnosticStatus).  In ``settle`` the gait runs at zero command; in the
+  wheel-mode phases the gait stands aside: ``foot_targets`` carry the tucked pose (``unload``,
+  ``lift``, ``balance``, ``slow``) or the stance (``lower``, ``share``, ``kickstand``,
+  ``hold``), ``cmd_vel_limited`` the command within wheel mode's bounds (``balance``; zero
+  otherwise); back in ``walk`` the gait restarts from the measured stance.  ``gait_state``,
+  ``/diagnostics`` and the markers carry the mode.
 
 ``gait_state`` and ``foot_markers`` are built only while something subscribes to them.
 """
@@ -59,17 +72,24 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import String
+from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
-from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
+from chariot_model.balance import BalanceLaw, pendulum_model, tucked_positions
 from chariot_model.feet import FootTarget
 from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.modes import Decision, Mode, ModeInputs, ModeMachine, Phase
+from chariot_model.urdf import build_urdf
 from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
+from chariot_ros.locomotion import (GAIT_PHASES, JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
+                                    mirror_inputs, report_of, RobotReport, STATE_TOPIC,
+                                    TUCKED_PHASES, wheel_mode_feet)
 from chariot_ros.markers import MarkerBuilder
 from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettings, to_python
 from chariot_ros.process import ros_process
@@ -90,12 +110,25 @@ WATCHDOG_PERIOD = 1.0    # [s] of wall time between checks that the node clock a
 COMMAND_DRIVEN_PERIODS = 1.1
 
 
-def limits_of(settings: NodeSettings) -> CommandLimits:
-    """Return the command limits of the node settings."""
-    return CommandLimits(max_linear=settings.max_linear_speed,
-                         max_angular=settings.max_angular_speed,
+def limits_of(settings: NodeSettings, wheel: NodeConfig | None = None) -> CommandLimits:
+    """
+    Return the command limits of the node settings.
+
+    With ``wheel`` (wheel mode, its configuration): commands pass up to wheel mode's speeds
+    too (``wheel_mode.speed_max`` / ``yaw_rate_max``; the balance law's bounds follow).
+    """
+    linear, angular = settings.max_linear_speed, settings.max_angular_speed
+    if wheel is not None:
+        linear = max(linear, wheel.balance.speed_max)
+        angular = max(angular, wheel.balance.yaw_rate_max)
+    return CommandLimits(max_linear=linear, max_angular=angular,
                          timeout=settings.cmd_vel_timeout,
                          ramp_time=settings.timeout_ramp_time)
+
+
+def _toward(value: float, goal: float, step: float) -> float:
+    """``value`` moved toward ``goal`` by at most ``step``."""
+    return value + min(max(goal - value, -step), step)
 
 
 def output_finite(out: GaitOutput) -> bool:
@@ -162,6 +195,16 @@ class GaitNode(Node):
         self._bridge_mode = ''
         self._clock_stalled = 0.0           # [s] of wall time, while commands arrive
         self._watch = (self.get_clock().now(), 0)   # node time, commands at the last check
+        # wheel mode: the shared mode machine, the law's command bounds, the legs' poses
+        self._machine = ModeMachine(cfg.modes)
+        self._wheel_law = BalanceLaw(cfg.robot, pendulum_model(
+            cfg.robot, build_urdf(cfg.robot),
+            tucked_positions(cfg.robot, cfg.modes.tuck_hip, cfg.modes.tuck_knee)), cfg.balance)
+        self._tucked, self._stance = wheel_mode_feet(cfg.robot, cfg.modes)
+        self._wheel_cmd = (0.0, 0.0)        # wheel mode's body command, acceleration-bounded
+        self._report: RobotReport | None = None     # the robot's, from locomotion_state
+        self._report_t: Time | None = None          # node time it arrived
+        self._mode_refused = 0
 
         self._pub_targets = self.create_publisher(MultiDOFJointTrajectory, 'foot_targets', 10)
         self._pub_limited = self.create_publisher(TwistStamped, 'cmd_vel_limited', 10)
@@ -184,6 +227,13 @@ class GaitNode(Node):
         self._kinematics = robot_kinematics(cfg.robot)
         self._joint_states: JointState | None = None    # the latest, for a re-sync
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, 10)
+        self._pub_mode = self.create_publisher(String, LOCOMOTION_TOPIC, LOCOMOTION_QOS)
+        self._pub_mode.publish(String(data=self._machine.mode.value))
+        self.create_subscription(DiagnosticStatus, STATE_TOPIC, self._on_robot_state, 10)
+        self.create_service(SetBool, '~/wheel_mode', self._on_wheel_mode)
+        self._joy = JoyToggle(cfg.settings.mode_button)
+        if cfg.settings.mode_button >= 0:
+            self.create_subscription(Joy, 'joy', self._on_joy, 10)
         # a backward jump (sim restart, bag loop) clears the command and restarts the gait
         self._jump_handle = self.get_clock().create_jump_callback(
             JumpThreshold(min_forward=None, min_backward=RclDuration(nanoseconds=-1),
@@ -225,7 +275,7 @@ class GaitNode(Node):
         self._config = cfg
         self._gait.swing = cfg.swing
         self._gait.params = cfg.gait
-        self._filter.limits = limits_of(cfg.settings)
+        self._filter.limits = self._limits()
         self.get_logger().info('parameters updated: ' + ', '.join(p.name for p in params))
 
     # -- commands --------------------------------------------------------------------------
@@ -291,15 +341,22 @@ class GaitNode(Node):
             self._overruns += 1
         self._deferred = False
         self._last_step = now
+        dt = min(elapsed, MAX_STEP_PERIODS * period)
         v, omega = self._filter.target(now.nanoseconds * 1e-9)
-        try:
-            out = self._gait.step(v, omega, min(elapsed, MAX_STEP_PERIODS * period))
-        except ValueError as exc:
-            self._fail(now, f'gait step failed: {exc}')
-            return
-        if not output_finite(out):
-            self._fail(now, 'gait step produced non-finite values')
-            return
+        phase = self._machine.phase
+        if phase in GAIT_PHASES:
+            if phase is Phase.SETTLE:       # every foot down before wheel mode
+                v = omega = 0.0
+            try:
+                out = self._gait.step(v, omega, dt)
+            except ValueError as exc:
+                self._fail(now, f'gait step failed: {exc}')
+                return
+            if not output_finite(out):
+                self._fail(now, 'gait step produced non-finite values')
+                return
+        else:
+            out = self._wheel_output(phase, v, omega, dt)
         self._cycles += 1
         self._last_out = out
         stamp = now.to_msg()
@@ -307,19 +364,149 @@ class GaitNode(Node):
         self._pub_targets.publish(self._targets(out, stamp))
         if not from_timer:  # the next periodic step is a full period after this one
             self._timer.reset()
+        self._step_mode(now, out.swing_count > 0, dt)
         self._check_level(now)
         # the per-cycle state, at most once per period however often commands arrive
         since_state = (now - self._last_state).nanoseconds * 1e-9
         if from_timer or since_state >= STATE_PERIOD_FRACTION * period:
             self._last_state = now
             if self._pub_state.get_subscription_count() > 0:   # built only when watched
-                self._pub_state.publish(diagnostics.gait_state(out, stamp))
+                machine = self._machine
+                self._pub_state.publish(diagnostics.gait_state(out, stamp, diagnostics.mode_status(
+                    machine.mode.value, machine.phase.value, machine.fault)))
 
     def _on_markers(self) -> None:
         out = self._last_out
         if out is not None and self._config.settings.publish_markers and \
                 self._pub_markers.get_subscription_count() > 0:
-            self._pub_markers.publish(self._markers.build(out, self.get_clock().now().to_msg()))
+            self._pub_markers.publish(self._markers.build(out, self.get_clock().now().to_msg(),
+                                                          self._machine.mode.value))
+
+    # -- wheel mode ------------------------------------------------------------------------
+
+    def _limits(self) -> CommandLimits:
+        """Return the command limits of the current phase (wheel mode's speeds while balancing)."""
+        cfg = self._config
+        return limits_of(cfg.settings, cfg if self._machine.phase is Phase.BALANCE else None)
+
+    def _wheel_output(self, phase: Phase, cmd_v: float, cmd_omega: float,
+                      dt: float) -> GaitOutput:
+        """
+        Return what the gait node publishes in a wheel-mode phase (the gait stands aside).
+
+        The feet: the tucked pose or the stance, as the phase asks.  The body command: in
+        ``balance`` the command within the balance law's own bounds (speeds, wheel speed
+        headroom) and its acceleration bounds; zero in every other phase (``slow``: the robot
+        stops), reached at those bounds.
+        """
+        law = self._wheel_law
+        tucked = phase in TUCKED_PHASES
+        if phase is Phase.BALANCE:
+            goal = law.speed_bounds(cmd_v, cmd_omega)
+        else:
+            goal = (0.0, 0.0)
+        v, omega = self._wheel_cmd
+        self._wheel_cmd = (_toward(v, goal[0], law.accel_limit * dt),
+                           _toward(omega, goal[1], law.yaw_accel_limit * dt))
+        ground = self._robot.ground_z
+        leg_phase = LegPhase.SWING if tucked else LegPhase.SUPPORT
+        legs = tuple(LegOutput(name=name, phase=leg_phase, x=f.x, y=f.y, z=f.z - ground,
+                               vx=0.0, vy=0.0, vz=0.0, l_norm=math.nan, t_m=math.inf,
+                               t_r=math.inf)
+                     for name, f in zip(self._leg_names, self._tucked if tucked else
+                                        self._stance, strict=True))
+        return GaitOutput(cmd_v=cmd_v, cmd_omega=cmd_omega, v=self._wheel_cmd[0],
+                          omega=self._wheel_cmd[1], scale=1.0, legs=legs, groups=(),
+                          stability_margin=math.nan, swing_count=0, guard_active=False)
+
+    def _fresh_report(self, now: Time) -> RobotReport | None:
+        """Return the robot's latest report, None when there is none within mode_state_timeout."""
+        if self._report is None or self._report_t is None:
+            return None
+        age = (now - self._report_t).nanoseconds * 1e-9
+        return self._report if age <= self._config.settings.mode_state_timeout else None
+
+    def _mode_inputs(self, now: Time, swinging: bool) -> ModeInputs:
+        """Return the machine's inputs: what the robot measured (chariot_ros.locomotion)."""
+        timeout = self._config.settings.mode_state_timeout
+        out = self._last_out
+        return mirror_inputs(self._fresh_report(now), self._machine.phase, swinging,
+                             active=self._bridge_mode in ('', 'active'),
+                             speed=out.v if out is not None else 0.0,
+                             silent=f'no locomotion_state from the robot for {timeout:g} s')
+
+    def _step_mode(self, now: Time, swinging: bool, dt: float) -> None:
+        """Step the mode machine after a gait step; publish and act on a change."""
+        machine = self._machine
+        before = machine.phase
+        records = machine.step(self._mode_inputs(now, swinging), dt)
+        if machine.phase is not before:
+            self._enter_phase(before, machine.phase)
+        for record in records:
+            self._pub_mode.publish(String(data=record.target))
+            self.get_logger().info(f'locomotion mode {record.source} -> {record.target} after '
+                                   f'{record.duration:.2f} s ({record.cause})')
+        if records:
+            self._publish_summary(now)
+
+    def _enter_phase(self, before: Phase, phase: Phase) -> None:
+        """Act on entering ``phase``: command bounds, the gait's restart."""
+        self._filter.limits = self._limits()
+        if phase is Phase.UNLOAD:
+            self._wheel_cmd = (0.0, 0.0)
+        if phase is Phase.WALK and before not in GAIT_PHASES:   # back on the legs
+            stance = self._measured_stance()
+            self._restart_gait(stance)
+            where = 'the measured stance' if stance is not None else \
+                'its nominal stance (no joint_states yet)'
+            self.get_logger().info(f'{before.value} -> walk: gait restarted from {where}')
+        if self._machine.fault is not None and phase is Phase.KICKSTAND:
+            self.get_logger().error(f'kickstand: {self._machine.fault}')
+
+    def request_mode(self, mode: str, source: str) -> Decision:
+        """Ask the machine for ``mode``; log and return its decision (the reason completed)."""
+        now = self.get_clock().now()
+        decision = self._machine.request(mode, self._mode_inputs(now, False))
+        reason = decision.reason
+        log = self.get_logger()
+        if decision.accepted:
+            log.info(f'{source}: {mode} accepted: {reason}')
+            return decision
+        self._mode_refused += 1
+        report = self._fresh_report(now)
+        if report is None:
+            reason += (' (no locomotion_state from the robot within '
+                       f'{self._config.settings.mode_state_timeout:g} s: is the sim node or a '
+                       'wheel-mode bridge running?)')
+        elif not report.available:
+            reason += f' ({report.note})'
+        elif self._bridge_mode not in ('', 'active'):
+            reason += f' (bridge_mode {self._bridge_mode})'
+        log.warn(f'{source}: {mode} refused: {reason}')
+        return Decision(False, reason)
+
+    def _on_wheel_mode(self, request: SetBool.Request,
+                       response: SetBool.Response) -> SetBool.Response:
+        decision = self.request_mode(Mode.WHEEL.value if request.data else Mode.LEG_WHEEL.value,
+                                     '~/wheel_mode')
+        response.success = decision.accepted
+        response.message = decision.reason
+        return response
+
+    def _on_joy(self, msg: Joy) -> None:
+        """Toggle the mode on the press of ``mode_button`` (not while it is held)."""
+        if self._joy.pressed(list(msg.buttons)):
+            going = self._machine.mode in (Mode.WHEEL, Mode.TO_WHEEL)
+            self.request_mode(Mode.LEG_WHEEL.value if going else Mode.WHEEL.value,
+                              f'joy button {self._joy.button}')
+
+    def _on_robot_state(self, msg: DiagnosticStatus) -> None:
+        report = report_of(msg)
+        if report is None:
+            self.get_logger().warn('malformed locomotion_state ignored',
+                                   throttle_duration_sec=WARN_THROTTLE)
+            return
+        self._report, self._report_t = report, self.get_clock().now()
 
     def _fail(self, now: Time, message: str) -> None:
         """Count a failed step, stop the body (zero restricted velocity) and log."""
@@ -359,6 +546,11 @@ class GaitNode(Node):
         self._filter.clear()
         self._command_t, self._command_interval = None, math.inf
         self._restart_gait()
+        self._machine = ModeMachine(self._config.modes)     # the robot restarted on its legs
+        self._report = self._report_t = None
+        self._wheel_cmd = (0.0, 0.0)
+        self._filter.limits = self._limits()
+        self._pub_mode.publish(String(data=self._machine.mode.value))
         now = self.get_clock().now()
         self._last_step = self._last_state = now
         self._watch = (now, self._filter.stats.received)
@@ -388,7 +580,8 @@ class GaitNode(Node):
     def _on_bridge_mode(self, msg: String) -> None:
         """Re-sync: the bridge left its safe state, the legs blend to the restarted stance."""
         before, self._bridge_mode = self._bridge_mode, msg.data
-        if msg.data == 'active' and before in ('safe', 'disabled'):
+        if msg.data == 'active' and before in ('safe', 'disabled') and \
+                self._machine.phase in GAIT_PHASES:
             self._resyncs += 1
             stance = self._measured_stance()
             self._restart_gait(stance)
@@ -451,7 +644,9 @@ class GaitNode(Node):
             new_overruns=self._overruns - prev_overruns, new_errors=self._errors - prev_errors,
             gait_type=self._config.gait.name, cycles=self._cycles,
             clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
-            resyncs=self._resyncs, target_publishers=self._target_publishers)
+            resyncs=self._resyncs, target_publishers=self._target_publishers,
+            mode=self._machine.mode.value, phase=self._machine.phase.value,
+            mode_fault=self._machine.fault, mode_refused=self._mode_refused)
         return diagnostics.summary_status(self.get_name(), summary)
 
 

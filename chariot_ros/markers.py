@@ -36,6 +36,9 @@ PHASE_COLOURS = {
     Phase.PLACE: (0.2, 0.4, 1.0),
 }
 ARC_POINTS = 12
+MODE_TEXT_HEIGHT = 0.5      # [m] above base_link: the mode's name
+MODE_COLOURS = {'leg_wheel': (0.1, 0.8, 0.1), 'wheel': (0.2, 0.4, 1.0),
+                'to_wheel': (1.0, 0.8, 0.0), 'to_leg_wheel': (1.0, 0.8, 0.0)}
 
 
 def _colour(rgb: tuple[float, float, float], alpha: float = 1.0) -> ColorRGBA:
@@ -73,8 +76,12 @@ class MarkerBuilder:
             self._sectors.append(sector)
         self._wheels = [(0.0, 0.5 * robot.tread), (0.0, -0.5 * robot.tread)]
 
-    def build(self, out: GaitOutput, stamp: Time) -> MarkerArray:
-        """Markers of ``out``: namespaces ``feet``, ``workspace``, ``support_polygon``."""
+    def build(self, out: GaitOutput, stamp: Time, mode: str | None = None) -> MarkerArray:
+        """
+        Markers of ``out``: namespaces ``feet``, ``workspace``, ``support_polygon``.
+
+        With ``mode`` (the locomotion mode) also ``mode``: its name as text above the body.
+        """
         markers = []
         for i, leg in enumerate(out.legs):
             foot = self._marker('feet', i, Marker.SPHERE, stamp)
@@ -95,6 +102,13 @@ class MarkerBuilder:
         if polygon.points:
             polygon.points.append(polygon.points[0])
         markers.append(polygon)
+        if mode is not None:
+            text = self._marker('mode', 0, Marker.TEXT_VIEW_FACING, stamp)
+            text.pose.position = Point(x=0.0, y=0.0, z=MODE_TEXT_HEIGHT)
+            text.scale.z = 0.08
+            text.color = _colour(MODE_COLOURS.get(mode, (1.0, 1.0, 1.0)))
+            text.text = mode
+            markers.append(text)
         return MarkerArray(markers=markers)
 
     def _marker(self, ns: str, marker_id: int, kind: int, stamp: Time) -> Marker:

@@ -36,8 +36,10 @@ from rclpy.parameter import Parameter
 
 from chariot_gait.config import (gait_from_params, GAIT_PARAMETERS, GAIT_TYPES, GaitParams,
                                  swing_from_params, SwingParams)
+from chariot_model.balance import balance_from_params, BalanceParams, WHEEL_MODE_PARAMETERS
 from chariot_model.frames import BASE_FRAME_PARAMETERS, Frames, frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
+from chariot_model.modes import MODE_PARAMETERS, ModeParams, modes_from_params
 from chariot_model.schema import default_of, nest, ParamSpec
 from chariot_model.validation import ConfigError
 
@@ -85,12 +87,19 @@ NODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('markers_period', 0.2,
               '[s] period of foot_markers (RViz needs a few Hz, not the gait rate)',
               0.01, 60.0, True),
+    ParamSpec('mode_button', -1,
+              'joystick button (sensor_msgs/Joy on joy, buttons index) that toggles wheel / '
+              'leg-wheel mode on its press; -1: off (no joy subscription)', -1, 127, True),
+    ParamSpec('mode_state_timeout', 0.5,
+              '[s] no locomotion_state from the robot this long: it is not following (mode '
+              'requests refused; in a balancing phase the kickstand)', 0.01, 60.0),
 ) + BASE_FRAME_PARAMETERS   # frame of foot_targets, cmd_vel_limited, markers
 
 
 def param_specs() -> tuple[ParamSpec, ...]:
-    """All parameters of the gait node, shared geometry first."""
-    return ROBOT_PARAMETERS + GAIT_PARAMETERS + NODE_PARAMETERS
+    """All parameters of the gait node, shared geometry and wheel mode first."""
+    return ROBOT_PARAMETERS + WHEEL_MODE_PARAMETERS + MODE_PARAMETERS + GAIT_PARAMETERS + \
+        NODE_PARAMETERS
 
 
 def _number(value: Any) -> bool:
@@ -109,6 +118,8 @@ class NodeSettings:
     diagnostics_period: float = default_of(NODE_PARAMETERS, 'diagnostics_period')   # [s]
     publish_markers: bool = default_of(NODE_PARAMETERS, 'publish_markers')
     markers_period: float = default_of(NODE_PARAMETERS, 'markers_period')           # [s]
+    mode_button: int = default_of(NODE_PARAMETERS, 'mode_button')     # -1: off
+    mode_state_timeout: float = default_of(NODE_PARAMETERS, 'mode_state_timeout')   # [s]
     base_frame_id: str = default_of(NODE_PARAMETERS, 'base_frame_id')
     tf_prefix: str = default_of(NODE_PARAMETERS, 'tf_prefix')
 
@@ -116,10 +127,12 @@ class NodeSettings:
         """Validate the settings; raise :class:`ConfigError` naming the parameter."""
         self.frames()
         for key in ('cmd_vel_timeout', 'max_linear_speed', 'max_angular_speed',
-                    'diagnostics_period', 'markers_period'):
+                    'diagnostics_period', 'markers_period', 'mode_state_timeout'):
             value = getattr(self, key)
             if not (_number(value) and math.isfinite(value) and value > 0.0):
                 raise ConfigError(f'{key} must be a finite number > 0, got {value!r}')
+        if not (isinstance(self.mode_button, int) and self.mode_button >= -1):
+            raise ConfigError(f'mode_button must be an integer >= -1, got {self.mode_button!r}')
         ramp = self.timeout_ramp_time
         if not (_number(ramp) and math.isfinite(ramp) and ramp >= 0.0):
             raise ConfigError(f'timeout_ramp_time must be a finite number >= 0, got {ramp!r}')
@@ -141,6 +154,8 @@ class NodeConfig:
     swing: SwingParams
     gait: GaitParams
     settings: NodeSettings
+    balance: BalanceParams          # wheel mode's law (its command bounds)
+    modes: ModeParams               # the mode machine
 
 
 def build_config(values: Mapping[str, Any]) -> NodeConfig:
@@ -156,7 +171,8 @@ def build_config(values: Mapping[str, Any]) -> NodeConfig:
         raise ConfigError(f't_cr ({gait.t_cr} s) must be >= gait_period ({gait.period} s), '
                           'or support feet can pass their limit between two cycles')
     settings = NodeSettings(**{key: values[key] for key in NODE_SETTING_KEYS})
-    return NodeConfig(robot=robot, swing=swing, gait=gait, settings=settings)
+    return NodeConfig(robot=robot, swing=swing, gait=gait, settings=settings,
+                      balance=balance_from_params(tree), modes=modes_from_params(tree))
 
 
 def declare_all(node: Node, specs: Sequence[ParamSpec] | None = None) -> dict[str, Any]:

@@ -34,6 +34,16 @@ Topics (relative names, so namespaces and remapping apply):
 - ``robot_description``: std_msgs/String (transient local), the URDF
 - ``/diagnostics``: diagnostic_msgs/DiagnosticArray
 - ``/clock``: rosgraph_msgs/Clock, when ``use_sim_time`` is true (the node is the clock)
+- ``locomotion_mode`` (in, std_msgs/String, transient local, from the gait node): followed
+  as the requests of the robot's own mode machine, run with the balance law and the kickstand
+  by :class:`chariot_sim.wheel_mode.WheelModeDriver` (the code chariot-scenario runs) every
+  ``wheel_mode.control_period`` on the pitch and pitch rate of the IMU model's samples (the
+  ones published on ``imu/data``) and the wheel encoders; in its wheel-mode phases the legs
+  move in joint space and ``foot_targets`` are not used, ``cmd_vel_limited`` is the balance
+  law's command.  Wheel mode needs ``wheel_mode_physics: true`` (round wheels, no default
+  damping); without it the robot stays on its legs and says so.
+- ``locomotion_state``: diagnostic_msgs/DiagnosticStatus, the machine's mode, phase, latched
+  fault and what it measured (:mod:`chariot_ros.locomotion`), every ``publish_period``
 
 The physics runs in the main loop, paced to ``real_time_factor`` times the wall clock; with
 ``use_sim_time`` every stamp is the simulated time.  Parameters: the ``sim:`` section of
@@ -53,19 +63,25 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from chariot_model.balance import balance_from_params, WHEEL_MODE_PARAMETERS
 from chariot_model.feet import FootTarget
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
-from chariot_model.imu import check_rate, imu_from_params, ImuModel
+from chariot_model.imu import check_rate, imu_from_params, ImuModel, ImuSample
+from chariot_model.modes import Mode, MODE_PARAMETERS, modes_from_params, Phase
 from chariot_model.schema import nest
+from chariot_ros.locomotion import (GAIT_PHASES, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
+                                    report_status, requested_mode, RobotReport, STATE_TOPIC)
 from chariot_ros.messages import joint_state_msg
 from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
 from chariot_ros.sim_outputs import SimOutputs
 from chariot_sim.params import sim_from_params, SIM_PARAMETERS
 from chariot_sim.physics import ChariotSim
+from chariot_sim.wheel_mode import WheelModeDriver
 
 NODE_NAME = 'sim'
 WARN_THROTTLE = 2.0   # [s] between repeated warnings of one kind
@@ -77,9 +93,11 @@ class SimNode(Node):
     def __init__(self, **kwargs: Any) -> None:
         """Declare and validate the parameters, build the world, create the topics."""
         super().__init__(NODE_NAME, **kwargs)
-        shared = declare_all(self, ROBOT_PARAMETERS)   # the shared geometry, as the gait node's
+        # the shared geometry and wheel mode, as the gait node's
+        shared = nest(declare_all(self, ROBOT_PARAMETERS + WHEEL_MODE_PARAMETERS
+                                  + MODE_PARAMETERS))
         values = declare_all(self, SIM_PARAMETERS)
-        self.robot = robot_from_params(nest(shared))
+        self.robot = robot_from_params(shared)
         self.params = sim_from_params(values)
         self.rtf = float(values['real_time_factor'])
         self.publish_period = float(values['publish_period'])
@@ -88,6 +106,12 @@ class SimNode(Node):
         check_rate(imu, self.params.physics_dt)
         self.imu = ImuModel(imu, self.robot.imu_offset)
         self.sim = ChariotSim(self.robot, self.params)
+        self.driver = WheelModeDriver(self.sim, self.robot, balance_from_params(shared),
+                                      modes_from_params(shared), imu)
+        self._physics_steps = 0
+        self._command = (0.0, 0.0, -math.inf)   # cmd_vel_limited: v, omega, sim time
+        self._sample: ImuSample | None = None     # the newest IMU sample released
+        self._unused_targets = 0            # foot_targets set aside in wheel-mode phases
         self._leg_names = list(self.robot.leg_names)
         self._clamped = 0
         self._ignored = 0
@@ -98,6 +122,10 @@ class SimNode(Node):
         self._pub_joints = self.create_publisher(JointState, 'joint_states', 10)
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
+        self.create_subscription(String, LOCOMOTION_TOPIC, self._on_mode, LOCOMOTION_QOS)
+        self._pub_state = self.create_publisher(DiagnosticStatus, STATE_TOPIC, 10)
+        if not self.params.wheel_mode_physics:
+            self.get_logger().info('wheel_mode_physics is false: leg-wheel mode only')
         self.get_logger().info(
             f'sim up: terrain {self.params.terrain}, physics {self.params.physics_dt * 1e3:g} ms'
             f', real_time_factor {self.rtf:g}, use_sim_time {self.outputs.sim_time}')
@@ -111,6 +139,9 @@ class SimNode(Node):
             self.get_logger().warning(message)
 
     def _on_targets(self, msg: MultiDOFJointTrajectory) -> None:
+        if self.driver.phase not in GAIT_PHASES:     # the legs move in joint space
+            self._unused_targets += 1
+            return
         if not msg.points:
             self._warn('empty', 'foot_targets without a point: ignored')
             return
@@ -135,17 +166,79 @@ class SimNode(Node):
                        + '; '.join(c for c in report.causes if 'clamped' not in c))
 
     def _on_cmd(self, msg: TwistStamped) -> None:
-        if not self.sim.set_wheels(msg.twist.linear.x, msg.twist.angular.z):
+        v, omega = msg.twist.linear.x, msg.twist.angular.z
+        if not (math.isfinite(v) and math.isfinite(omega)):
             self._warn('cmd', 'non-finite cmd_vel_limited ignored')
+            return
+        self._command = (v, omega, self.sim.t)
+        if self.driver.phase in GAIT_PHASES:
+            self.sim.set_wheels(v, omega)
+
+    def _on_mode(self, msg: String) -> None:
+        """Follow ``locomotion_mode``: ask the robot's machine for the mode it goes to."""
+        wanted = requested_mode(msg.data)
+        log = self.get_logger()
+        if wanted is None:
+            log.warning(f'locomotion_mode {msg.data!r} unknown: ignored')
+            return
+        if wanted == Mode.WHEEL.value and not self.params.wheel_mode_physics:
+            log.error('locomotion_mode asks for wheel mode, but wheel_mode_physics is false '
+                      '(the walking physics cannot balance): staying on the legs')
+            return
+        already = requested_mode(self.driver.machine.mode.value) == wanted
+        decision = self.driver.request(wanted)
+        if decision.accepted and not already:
+            log.info(f'locomotion_mode {msg.data}: {decision.reason}')
+        elif not decision.accepted and not already:
+            log.warning(f'locomotion_mode {msg.data} refused: {decision.reason}')
+
+    def _wheel_command(self) -> tuple[float, float]:
+        """Return the latest cmd_vel_limited, zero when older than ``target_timeout``."""
+        v, omega, t = self._command
+        if self.sim.t - t > self.params.target_timeout:
+            return 0.0, 0.0
+        return v, omega
+
+    def _control_tick(self) -> None:
+        """One control period of the mode machine (and of the balance law while it acts)."""
+        driver, sim = self.driver, self.sim
+        if driver.phase in GAIT_PHASES:
+            records = driver.gait_step(False, driver.control_period)
+        else:
+            records = driver.tick(*self._wheel_command())
+            if driver.phase is Phase.WALK:     # back on the legs: the foot targets again
+                sim.release_legs()
+                ground = self.robot.ground_z
+                sim.set_targets([FootTarget(x, y, ground) for x, y, _ in sim.foot_positions()])
+                sim.set_wheels(0.0, 0.0)
+        for record in records:
+            self.get_logger().info(f'{record.source} -> {record.target} after '
+                                   f'{record.duration:.3f} s ({record.cause})')
 
     # -- outputs -----------------------------------------------------------------------
 
     def step(self) -> None:
         """Advance the physics one step; publish the IMU samples it releases."""
+        if self._physics_steps % self.driver.control_steps == 0:
+            self._control_tick()
+        self._physics_steps += 1
         self.sim.step()
         samples = self.imu.update(self.sim.t, self.sim.body_state)
         if samples:
             self.outputs.publish_imu(self.sim.t, samples)
+            self._sample = self.driver.sample = samples[-1]   # the balance law's measurement
+
+    def report(self) -> RobotReport:
+        """Return the robot's mode machine and what it measured (``locomotion_state``)."""
+        driver = self.driver
+        sample = self._sample
+        available = self.params.wheel_mode_physics
+        return RobotReport(
+            phase=driver.phase, fault=driver.machine.fault, speed=driver.speed(),
+            feet_down=driver.inputs.feet_down, legs_tucked=driver.legs_tucked(),
+            pitch=sample.pitch if sample is not None else 0.0, available=available,
+            note='' if available else 'the sim runs without wheel_mode_physics: it cannot '
+            'balance (start it with wheel_mode_physics: true)')
 
     def publish_state(self) -> None:
         """Publish joint_states, odom and (with use_sim_time) /clock."""
@@ -153,13 +246,18 @@ class SimNode(Node):
         joints = self.sim.joints()
         self._pub_joints.publish(joint_state_msg(stamp, joints.names, joints.position,
                                                  joints.velocity, joints.effort))
+        self._pub_state.publish(report_status(self.report()))
 
     def publish_diagnostics(self) -> None:
         """Publish the sim's status on /diagnostics."""
         status = DiagnosticStatus(name='sim: physics', hardware_id='pybullet')
-        warn = self.sim.holding or self.sim.wheels_stopped()
-        status.level = DiagnosticStatus.WARN if warn else DiagnosticStatus.OK
+        fault = self.driver.machine.fault
+        walking = self.driver.phase in GAIT_PHASES
+        warn = walking and (self.sim.holding or self.sim.wheels_stopped())
+        status.level = DiagnosticStatus.WARN if warn or fault else DiagnosticStatus.OK
         status.message = ('inputs timed out: legs hold, wheels stopped' if warn else 'running')
+        if fault is not None:
+            status.message = f'kickstand: {fault}; on the legs (leg-wheel hold)'
         base = self.sim.base()
         values = {'sim_time': f'{self.sim.t:.3f}', 'real_time_factor': f'{self.rtf:g}',
                   'measured_real_time_factor': f'{self._measured_rtf:.2f}',
@@ -170,7 +268,11 @@ class SimNode(Node):
                   'tilt_deg': f'{math.degrees(base.tilt):.2f}',
                   'feet_in_contact': str(sum(self.sim.foot_contacts())),
                   'imu_rate_hz': f'{self.imu.params.rate_hz:g}',
-                  'imu_published': str(self.outputs.imu_published)}
+                  'imu_published': str(self.outputs.imu_published),
+                  'locomotion_mode': self.driver.machine.mode.value,
+                  'locomotion_phase': self.driver.phase.value,
+                  'mode_fault': fault or '',
+                  'foot_targets_unused_wheel_mode': str(self._unused_targets)}
         self.outputs.publish_status(self.sim.t, status, values)
 
     # -- the loop ----------------------------------------------------------------------

@@ -112,6 +112,7 @@ class WheelModeDriver:
         self.measured = Measurement(0.0, 0.0)
         self._imu_off = False        # the kickstand was called by the IMU: wheels not balanced
         self._wheel_angles: tuple[float, float] | None = None   # at the last balancing tick
+        self.inputs = ModeInputs()   # what the machine read at its last step (a report's)
 
     @property
     def phase(self) -> Phase:
@@ -197,6 +198,7 @@ class WheelModeDriver:
 
     def _advance(self, inputs: ModeInputs, dt: float) -> list[TransitionRecord]:
         before = self.phase
+        self.inputs = inputs
         records = self.machine.step(inputs, dt)
         if self.phase is not before:
             self._enter(self.phase, inputs)
