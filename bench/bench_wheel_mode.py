@@ -37,6 +37,7 @@ import sys
 import time
 
 from bench_gait import QUIET_REFERENCE, reference_work
+import bench_sim
 
 from chariot_gait.config import load_config
 from chariot_model.resources import default_config_path
@@ -117,7 +118,7 @@ class Run:
 
 
 def window(trace: Trace, start: float, stop: float = math.inf) -> list[int]:
-    """Indices of the samples with ``start <= t < stop``."""
+    """Return the indices of the samples with ``start <= t < stop``."""
     return [i for i, t in enumerate(trace.t) if start <= t < stop]
 
 
@@ -132,7 +133,7 @@ Row = tuple[str, str, str, bool]   # figure, value, target, ok
 
 
 def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
-    """Sustained straight speed, pitch at steady speed and while accelerating."""
+    """Measure the sustained straight speed and the pitch at speed and accelerating."""
     run = Run()
     run.switch('wheel')
     law = run.engine.driver.law
@@ -163,7 +164,7 @@ def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
 
 
 def turning(rate: float = 2.0, hold: float = 5.0) -> list[Row]:
-    """Turning in place."""
+    """Measure turning in place."""
     run = Run()
     run.switch('wheel')
     t0 = run.engine.sim.t
@@ -181,7 +182,7 @@ def turning(rate: float = 2.0, hold: float = 5.0) -> list[Row]:
 
 def standing(seconds: float, masses: MassModel | None = None, label: str = '',
              pitch_rms_max: float = 0.3, drift_max: float = 0.05) -> list[Row]:
-    """Standing still: pitch RMS and drift."""
+    """Measure standing still: pitch RMS and drift."""
     run = Run(masses)
     run.switch('wheel')
     run.drive(2.0)
@@ -204,7 +205,7 @@ def standing(seconds: float, masses: MassModel | None = None, label: str = '',
 
 
 def transitions() -> list[Row]:
-    """Both transitions from standstill; then the gait walks on."""
+    """Measure both transitions from standstill; then the gait walks on."""
     run = Run()
     run.drive(0.3)
     up = run.switch('wheel')
@@ -230,7 +231,7 @@ def transitions() -> list[Row]:
 
 
 def moving_requests() -> list[Row]:
-    """Requests while moving: walking at 0.2 m/s -> wheel; wheel at 2.0 m/s -> leg_wheel."""
+    """Request modes while moving: walking 0.2 m/s -> wheel; wheel 2.0 m/s -> leg_wheel."""
     run = Run()
     run.drive(3.0, 0.2)
     up = run.switch('wheel', 0.2)
@@ -248,7 +249,7 @@ def moving_requests() -> list[Row]:
 
 
 def push(speed: float, force: float, duration: float, expect_kickstand: bool) -> list[Row]:
-    """A push at the body, standing or at ``speed``."""
+    """Push the body, standing or at ``speed``."""
     run = Run()
     run.switch('wheel')
     law = run.engine.driver.law
@@ -276,8 +277,8 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
     label = f'push {force * duration:g} N s ({force:g} N x {duration:g} s) at {speed:g} m/s'
     if expect_kickstand:
         caught = 'leg_wheel' in modes and machine.fault is not None
-        return [(f'{label}: kickstand', f'{"caught: " + str(machine.fault) if caught else "not called"}',
-                 'caught', caught),
+        verdict = f'caught: {machine.fault}' if caught else 'not called'
+        return [(f'{label}: kickstand', verdict, 'caught', caught),
                 ('  body-ground contact', 'yes' if contact else 'no', 'no', not contact),
                 ('  peak pitch', f'{peak:.1f} deg', '-', True)]
     return [(f'{label}: balanced again (pitch within 1 deg) after', f'{settled:.2f} s',
@@ -288,7 +289,7 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
 
 
 def model_error(seconds: float, drive: float) -> list[Row]:
-    """The body's centre of mass 5 cm up and 3 cm forward in the physics only."""
+    """Move the body's centre of mass 5 cm up and 3 cm forward in the physics only."""
     masses = MassModel(body_com_offset=(0.03, 0.0, 0.05))
     rows = standing(seconds, masses, 'CoM +3 cm x, +5 cm z: ', 0.6, 0.10)
     run = Run(masses)
@@ -316,7 +317,7 @@ def model_error(seconds: float, drive: float) -> list[Row]:
 
 
 def reference(runs: int = 2000) -> float:
-    """Median time [s] of bench_gait's reference workload."""
+    """Return the median time [s] of bench_gait's reference workload."""
     samples = []
     for _ in range(runs):
         start = time.perf_counter()
@@ -326,15 +327,16 @@ def reference(runs: int = 2000) -> float:
 
 
 def real_time(seconds: float = 10.0) -> list[Row]:
-    """Real-time factor of wheel mode (balancing at 1.5 m/s with a turn)."""
+    """Measure the real-time factor of wheel mode (0.5 m/s, turning), beside walking."""
     run = Run()
     run.switch('wheel')
     ref_before = reference()
     start = time.perf_counter()
     run.drive(seconds, 0.5, 0.3)
     wall = time.perf_counter() - start
-    refs = statistics.median([ref_before, reference()])
     run.close()
+    walk_rtf, walk_step, _, _ = bench_sim.run('flat', seconds)
+    refs = statistics.median([ref_before, reference()])
     rtf = seconds / wall
     step = wall / (seconds / 1e-3)
     in_refs = step / refs
@@ -342,7 +344,9 @@ def real_time(seconds: float = 10.0) -> list[Row]:
     return [('PyBullet in wheel mode: real-time factor', f'{rtf:.1f}x', '>= 5x', rtf >= 5.0),
             ('  one 1 ms physics step', f'{1e6 * step:.1f} us = {in_refs:.1f} references '
              f'(reference {1e6 * refs:.1f} us)', f'<= {limit:.1f} references',
-             in_refs <= limit)]
+             in_refs <= limit),
+            ('  walking (bench_sim flat) in the same run', f'{walk_rtf:.1f}x, '
+             f'{walk_step:.1f} us per step', '-', True)]
 
 
 def main(argv: list[str] | None = None) -> int:

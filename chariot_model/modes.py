@@ -14,7 +14,7 @@
 
 
 """
-The locomotion mode machine and the kickstand (ROS-free: the gait node, chariot-scenario, the bridge).
+The locomotion mode machine and the kickstand (ROS-free: gait node, chariot-scenario, bridge).
 
 The paper's two modes (Sec. 1): ``leg_wheel`` (the free gait) and ``wheel`` (legs lifted, the
 body balanced on its wheels by :mod:`chariot_model.balance`), and the two transitions between
@@ -256,7 +256,7 @@ class KickstandMonitor:
         if not abs(inputs.pitch_error) <= math.radians(p.pitch_limit_deg):
             return (f'pitch {math.degrees(inputs.pitch_error):+.1f} deg beyond '
                     f'{p.pitch_limit_deg:g} deg')
-        if self._saturated_for > p.saturation_time:
+        if self._saturated_for > p.saturation_time + 1e-9:
             return f'wheel torque saturated for {self._saturated_for:.2f} s'
         if not inputs.wheel_board_ok:
             return 'wheel board lost'
@@ -274,6 +274,7 @@ class ModeInputs:
     swinging: bool = False         # the gait has a leg off the ground (leg-wheel mode)
     legs_tucked: bool = False      # every leg joint within tuck_tolerance of the tuck
     active: bool = True            # the bridge is active (the sim: always)
+    still: bool = True             # the balance law's reference is at rest (no lean asked)
     fault: str | None = None       # the kickstand's cause this step (KickstandMonitor)
 
 
@@ -299,13 +300,13 @@ class TransitionRecord:
 class ModeMachine:
     """Run :data:`TRANSITIONS`: :meth:`request` a mode, :meth:`step` every control period."""
 
-    def __init__(self, params: ModeParams) -> None:
-        """Start in leg-wheel mode, walking, at ``t = 0``."""
+    def __init__(self, params: ModeParams, t: float = 0.0) -> None:
+        """Start in leg-wheel mode, walking, at time ``t`` [s]."""
         self.params = params
         self.phase = Phase.WALK
-        self.t = 0.0
-        self._phase_since = 0.0
-        self._mode_since = 0.0
+        self.t = t
+        self._phase_since = t
+        self._mode_since = t
         self._feet_down_for = 0.0
         self._requested: Mode | None = None
         self.fault: str | None = None          # latched until clear_fault()
@@ -371,7 +372,7 @@ class ModeMachine:
         if condition == 'legs tucked':
             return inputs.legs_tucked
         if condition == 'stopped':
-            return abs(inputs.speed) < p.stop_speed
+            return abs(inputs.speed) < p.stop_speed and inputs.still
         if condition == 'feet touch':
             return inputs.feet_down
         if condition == 'share_time elapsed':
