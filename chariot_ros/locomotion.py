@@ -93,6 +93,7 @@ class RobotReport:
     speed: float = 0.0             # [m/s] measured forward speed
     feet_down: bool = True         # every foot touches (landed, while lowering)
     legs_tucked: bool = False      # every leg joint within tuck_tolerance of the tuck
+    still: bool = True             # the balance law's reference is at rest
     pitch: float = 0.0             # [rad] measured (the IMU), nose down positive
     available: bool = True         # the robot can balance (else: why not, in ``note``)
     note: str = ''
@@ -117,6 +118,7 @@ def report_status(report: RobotReport) -> DiagnosticStatus:
     values = {'mode': report.mode.value, 'phase': report.phase.value,
               'fault': report.fault or '', 'speed': '%.4f' % report.speed,
               'feet_down': _flag(report.feet_down), 'legs_tucked': _flag(report.legs_tucked),
+              'still': _flag(report.still),
               'pitch_deg': '%.3f' % math.degrees(report.pitch),
               'available': _flag(report.available), 'note': report.note}
     message = report.fault or report.note or report.phase.value
@@ -138,7 +140,8 @@ def report_of(msg: DiagnosticStatus) -> RobotReport | None:
         return None
     return RobotReport(phase=phase, fault=values.get('fault') or None, speed=speed,
                        feet_down=values.get('feet_down') == 'true',
-                       legs_tucked=values.get('legs_tucked') == 'true', pitch=pitch,
+                       legs_tucked=values.get('legs_tucked') == 'true',
+                       still=values.get('still', 'true') == 'true', pitch=pitch,
                        available=values.get('available', 'true') == 'true',
                        note=values.get('note', ''))
 
@@ -163,7 +166,8 @@ def mirror_inputs(report: RobotReport | None, own: Phase, swinging: bool, active
     return ModeInputs(speed=0.0 if past else report.speed,
                       feet_down=(report.feet_down and follows) or past,
                       swinging=swinging, legs_tucked=(report.legs_tucked and follows) or past,
-                      active=active and report.available, fault=report.fault)
+                      still=report.still or past, active=active and report.available,
+                      fault=report.fault)
 
 
 def wheel_mode_feet(robot: RobotGeometry,

@@ -71,7 +71,7 @@ from chariot_model.feet import FootTarget
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.imu import check_rate, imu_from_params, ImuModel, ImuSample
-from chariot_model.modes import Mode, MODE_PARAMETERS, modes_from_params, Phase
+from chariot_model.modes import Mode, MODE_PARAMETERS, modes_from_params
 from chariot_model.schema import nest
 from chariot_ros.locomotion import (GAIT_PHASES, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
                                     report_status, requested_mode, RobotReport, STATE_TOPIC)
@@ -206,7 +206,7 @@ class SimNode(Node):
             records = driver.gait_step(False, driver.control_period)
         else:
             records = driver.tick(*self._wheel_command())
-            if driver.phase is Phase.WALK:     # back on the legs: the foot targets again
+            if driver.walking():               # back on the legs: the foot targets again
                 sim.release_legs()
                 ground = self.robot.ground_z
                 sim.set_targets([FootTarget(x, y, ground) for x, y, _ in sim.foot_positions()])
@@ -236,6 +236,7 @@ class SimNode(Node):
         return RobotReport(
             phase=driver.phase, fault=driver.machine.fault, speed=driver.speed(),
             feet_down=driver.inputs.feet_down, legs_tucked=driver.legs_tucked(),
+            still=driver.inputs.still,
             pitch=sample.pitch if sample is not None else 0.0, available=available,
             note='' if available else 'the sim runs without wheel_mode_physics: it cannot '
             'balance (start it with wheel_mode_physics: true)')
