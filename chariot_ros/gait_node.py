@@ -483,6 +483,7 @@ class GaitNode(Node):
         elif self._bridge_mode not in ('', 'active'):
             reason += f' (bridge_mode {self._bridge_mode})'
         log.warn(f'{source}: {mode} refused: {reason}')
+        self._publish_summary(now)
         return Decision(False, reason)
 
     def _on_wheel_mode(self, request: SetBool.Request,

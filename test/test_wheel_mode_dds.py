@@ -1,0 +1,261 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode over DDS: the gait node's ``~/wheel_mode`` and joystick button, the sim node following.
+
+The gait node and the sim node (``wheel_mode_physics: true``, sim time) in their own
+processes, a probe in this one.  Every time is sim time (the probe's newest ``/clock``):
+
+- from standstill ``~/wheel_mode`` true: accepted; ``locomotion_mode`` goes ``to_wheel`` then
+  ``wheel`` within 2 s of the request; the body's pitch (the sim's ground-truth odom) stays
+  within 5 deg; the robot balances with its legs tucked (``locomotion_state``); then false:
+  ``to_leg_wheel`` then ``leg_wheel`` within 2 s, and the gait walks on (odom moves forward
+  under cmd_vel, legs swing);
+- refusals, with their reason: the bridge not active (``bridge_mode`` ``safe``), a transition
+  under way;
+- the joystick button (``mode_button``) toggles on its press only: held through the whole
+  transition it asks once; released and pressed again it switches back.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from dataclasses import dataclass, field
+import math
+import time
+from typing import Any
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.msg import Odometry
+import pytest
+from ros_helpers import environment, NodeProcess, Probe, shifted_domain, spawn_node, \
+    status_values, WHEEL_RADIUS
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import Joy
+from std_msgs.msg import String
+from std_srvs.srv import SetBool
+
+from chariot_model.imu import pitch_of
+from chariot_ros.locomotion import LOCOMOTION_QOS, report_of, RobotReport
+
+DOMAIN_ID = shifted_domain(66)
+BUTTON = 3
+SWITCH_TIME = 2.0        # [s] of sim time from the request to the mode (issue 19)
+TILT_MAX = 5.0           # [deg] body pitch throughout a transition from standstill
+
+
+@dataclass
+class Robot:
+    """The two processes, the probe and what it heard, each with the sim time it came at."""
+
+    sim: NodeProcess
+    gait: NodeProcess
+    probe: Probe
+    clock: list[float] = field(default_factory=lambda: [0.0])
+    modes: list[tuple[float, str]] = field(default_factory=list)
+    states: list[tuple[float, RobotReport]] = field(default_factory=list)
+    odom: list[Odometry] = field(default_factory=list)
+    pubs: dict[str, Any] = field(default_factory=dict)
+    client: Any = None
+
+    def now(self) -> float:
+        """Return the newest sim time [s]."""
+        return self.clock[0]
+
+    def alive(self) -> bool:
+        """Tell whether both processes run."""
+        return self.sim.alive() and self.gait.alive()
+
+    def output(self) -> str:
+        """Return both processes' output."""
+        return self.sim.output() + self.gait.output()
+
+    def spin_sim(self, seconds: float, wall_timeout: float = 60.0) -> None:
+        """Spin until ``seconds`` of sim time passed."""
+        t0 = self.now()
+        done = self.probe.wait_for(lambda: self.now() >= t0 + seconds or not self.alive(),
+                                   wall_timeout)
+        assert done and self.alive(), self.output()
+
+    def wait_mode(self, mode: str, since: float, within: float) -> float:
+        """Return the sim time ``mode`` came on locomotion_mode after ``since``; fail if late."""
+        def seen() -> list[float]:
+            return [t for t, m in self.modes if m == mode and t >= since]
+        self.probe.wait_for(lambda: bool(seen()) or self.now() > since + within + 1.0
+                            or not self.alive(), 60.0)
+        assert seen(), (f'{mode} not within {within} s of sim time after {since:.2f} s: '
+                        f'{self.modes}\n{self.output()[-4000:]}')
+        return seen()[0]
+
+    def request(self, wheel: bool) -> tuple[float, SetBool.Response]:
+        """Call ~/wheel_mode; return the sim time of the call and the response."""
+        t = self.now()
+        future = self.client.call_async(SetBool.Request(data=wheel))
+        assert self.probe.wait_for(future.done, 10.0), self.output()
+        return t, future.result()
+
+    def joy(self, pressed: bool, seconds: float) -> None:
+        """Publish Joy at 20 Hz (the button held or not) for ``seconds`` of sim time."""
+        t0 = self.now()
+        buttons = [0] * 8
+        buttons[BUTTON] = 1 if pressed else 0
+        while self.now() < t0 + seconds:
+            self.pubs['joy'].publish(Joy(buttons=buttons, axes=[0.0] * 4))
+            self.probe.spin(0.05)
+            assert self.alive(), self.output()
+
+    def pitches_deg(self, t0: float, t1: float) -> list[float]:
+        """Return the ground-truth pitch [deg] of every odom stamped within [t0, t1]."""
+        out = []
+        for msg in self.odom:
+            t = msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec
+            if t0 <= t <= t1:
+                q = msg.pose.pose.orientation
+                out.append(math.degrees(pitch_of((q.x, q.y, q.z, q.w))))
+        return out
+
+    def summary(self) -> dict[str, str]:
+        """Return the key/values of the gait node's newest /diagnostics summary."""
+        mine = [r.msg.status[0] for r in self.probe.msgs['/diagnostics']
+                if r.msg.status and r.msg.status[0].name == 'gait: gait']
+        assert mine, 'no gait summary on /diagnostics'
+        return status_values(mine[-1])
+
+
+@pytest.fixture(scope='module')
+def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Robot]:
+    """Start the sim node (wheel-mode physics) and the gait node (mode_button 3), sim time."""
+    logs = tmp_path_factory.mktemp('wheel_mode_dds')
+    sim = spawn_node(DOMAIN_ID, logs / 'sim.log', '-p', 'use_sim_time:=true',
+                     '-p', 'sim:real_time_factor:=1.5', '-p', 'sim:wheel_mode_physics:=true',
+                     module='chariot_ros.sim_node')
+    gait = spawn_node(DOMAIN_ID, logs / 'gait.log', '-p', 'use_sim_time:=true',
+                      '-p', f'gait:mode_button:={BUTTON}')
+    probe = Probe(DOMAIN_ID)
+    r = Robot(sim, gait, probe)
+    with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+        node = probe.node
+        node.create_subscription(Clock, '/clock', lambda m: r.clock.__setitem__(
+            0, m.clock.sec + 1e-9 * m.clock.nanosec), 10)
+        node.create_subscription(String, 'locomotion_mode',
+                                 lambda m: r.modes.append((r.now(), m.data)), LOCOMOTION_QOS)
+        node.create_subscription(DiagnosticStatus, 'locomotion_state', lambda m: r.states.append(
+            (r.now(), report_of(m))), 10)
+        node.create_subscription(Odometry, 'odom', r.odom.append, 100)
+        r.pubs['joy'] = node.create_publisher(Joy, 'joy', 10)
+        r.pubs['bridge_mode'] = node.create_publisher(String, 'bridge_mode', LOCOMOTION_QOS)
+        r.client = node.create_client(SetBool, '/gait/wheel_mode')
+    try:
+        up = probe.wait_for(lambda: (r.now() > 1.5 and r.client.service_is_ready()
+                                     and bool(r.states)) or not r.alive(), 60.0)
+        assert up and r.alive(), r.output()
+        yield r
+    finally:
+        probe.close()
+        gait.stop()
+        sim.stop()
+
+
+def test_refused_with_reason(robot: Robot) -> None:
+    # the bridge not active: refused, and nothing moves
+    robot.pubs['bridge_mode'].publish(String(data='safe'))
+    robot.spin_sim(0.2)
+    t, response = robot.request(True)
+    print(f'bridge safe: success={response.success} message={response.message!r}')
+    assert not response.success
+    assert 'bridge not active' in response.message
+    robot.pubs['bridge_mode'].publish(String(data='active'))
+    robot.spin_sim(0.3)
+    assert [m for _, m in robot.modes][-1] == 'leg_wheel'
+    assert int(robot.summary()['mode_requests_refused']) >= 1
+    # a transition under way: the second request is refused as busy
+    t, response = robot.request(True)
+    assert response.success, response.message
+    robot.wait_mode('to_wheel', t, SWITCH_TIME)
+    t2, response = robot.request(False)
+    print(f'during to_wheel: success={response.success} message={response.message!r}')
+    assert not response.success and 'to_wheel under way' in response.message
+    robot.wait_mode('wheel', t, SWITCH_TIME)
+    t, response = robot.request(False)
+    assert response.success, response.message
+    robot.wait_mode('leg_wheel', t, SWITCH_TIME)
+    robot.spin_sim(0.5)
+
+
+def test_switch_from_standstill_and_walk_on(robot: Robot) -> None:
+    robot.spin_sim(0.5)
+    assert robot.modes[-1][1] == 'leg_wheel'
+    t_request, response = robot.request(True)
+    assert response.success, response.message
+    t_to = robot.wait_mode('to_wheel', t_request, SWITCH_TIME)
+    t_wheel = robot.wait_mode('wheel', t_request, SWITCH_TIME)
+    print(f'to wheel: request {t_request:.3f} s, to_wheel +{t_to - t_request:.3f} s, wheel '
+          f'+{t_wheel - t_request:.3f} s of sim time')
+    assert t_request <= t_to <= t_wheel <= t_request + SWITCH_TIME
+    robot.spin_sim(1.0)                 # balancing on the wheels
+    last = robot.states[-1][1]
+    assert last.phase.value == 'balance' and last.legs_tucked and not last.feet_down
+    assert robot.summary()['locomotion_mode'] == 'wheel'
+    t_back, response = robot.request(False)
+    assert response.success, response.message
+    t_to_leg = robot.wait_mode('to_leg_wheel', t_back, SWITCH_TIME)
+    t_leg = robot.wait_mode('leg_wheel', t_back, SWITCH_TIME)
+    print(f'to leg-wheel: request {t_back:.3f} s, to_leg_wheel +{t_to_leg - t_back:.3f} s, '
+          f'leg_wheel +{t_leg - t_back:.3f} s of sim time')
+    assert t_back <= t_to_leg <= t_leg <= t_back + SWITCH_TIME
+    robot.spin_sim(0.3)
+    pitches = robot.pitches_deg(t_request, robot.now())
+    print(f'max |pitch| {max(abs(p) for p in pitches):.3f} deg over {len(pitches)} odom '
+          f'messages ({t_request:.2f}-{robot.now():.2f} s of sim time)')
+    assert len(pitches) > 100
+    assert max(abs(p) for p in pitches) <= TILT_MAX
+    assert robot.states[-1][1].phase.value == 'walk'
+    # the gait walks on from the measured stance
+    x0 = robot.odom[-1].pose.pose.position.x
+    t0, wall0 = robot.now(), time.monotonic()
+    while robot.now() < t0 + 3.0:
+        robot.probe.drive(0.3, 0.0, 0.1)
+        assert robot.alive(), robot.output()
+    dx = robot.odom[-1].pose.pose.position.x - x0
+    highest = max(max(t.translation.z for t in r.msg.points[0].transforms)
+                  for r in robot.probe.msgs['foot_targets'] if r.t >= wall0)
+    print(f'walking on: {dx:.3f} m in 3 s of sim time at 0.3 m/s commanded, highest foot '
+          f'target z {highest:.3f} m')
+    assert dx > 0.3
+    assert highest > -WHEEL_RADIUS + 0.05      # a foot swings (the ground: z = -wheel radius)
+    assert robot.summary()['locomotion_mode'] == 'leg_wheel'
+
+
+def test_joystick_button_toggles_on_press_only(robot: Robot) -> None:
+    robot.spin_sim(0.5)
+    assert robot.modes[-1][1] == 'leg_wheel'
+    refused = int(robot.summary()['mode_requests_refused'])
+    t0 = robot.now()
+    robot.joy(False, 0.2)
+    robot.joy(True, SWITCH_TIME + 0.5)      # held through the whole transition: one request
+    after_hold = [m for t, m in robot.modes if t >= t0]
+    print(f'button held {SWITCH_TIME + 0.5} s: {after_hold}')
+    assert after_hold == ['to_wheel', 'wheel']
+    robot.joy(False, 0.3)                   # released: nothing
+    assert [m for t, m in robot.modes if t >= t0] == ['to_wheel', 'wheel']
+    t1 = robot.now()
+    robot.joy(True, 0.2)                    # pressed again: back to leg-wheel
+    robot.joy(False, 0.1)
+    robot.wait_mode('leg_wheel', t1, SWITCH_TIME)
+    assert [m for t, m in robot.modes if t >= t1] == ['to_leg_wheel', 'leg_wheel']
+    robot.spin_sim(0.3)
+    # held button messages never asked again (no refused 'busy' requests either)
+    assert int(robot.summary()['mode_requests_refused']) == refused
