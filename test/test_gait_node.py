@@ -187,14 +187,15 @@ def test_diagnostics_summary(probe: Probe) -> None:
 
 
 def test_markers(probe: Probe) -> None:
-    """foot_markers: four feet, four workspace sectors and the support polygon."""
+    """foot_markers: four feet, four workspace sectors, the support polygon, the mode."""
     probe.spin(0.2)
     markers = probe.last('foot_markers').markers
     by_ns: dict[str, int] = {}
     for m in markers:
         by_ns[m.ns] = by_ns.get(m.ns, 0) + 1
         assert m.header.frame_id == 'base_link'
-    assert by_ns == {'feet': 4, 'workspace': 4, 'support_polygon': 1}
+    assert by_ns == {'feet': 4, 'workspace': 4, 'support_polygon': 1, 'mode': 1}
+    assert [m.text for m in markers if m.ns == 'mode'] == ['leg_wheel']
 
 
 def test_log_has_no_traceback(node: NodeProcess, tmp_path: Path) -> None:

@@ -1,0 +1,170 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+chariot_ros.locomotion without ROS processes: the report, the mirrored inputs, the button.
+
+- ``locomotion_state`` round trip, malformed messages rejected;
+- the gait node's machine, stepped on a robot's reports the way the gait node steps it, goes
+  through the same modes as the robot's machine (the robot a step ahead); a robot that did
+  not follow measures nothing, so the gait node's transition times out;
+- the tucked foot targets are the driver's tucked joint pose (inverse kinematics back);
+- the joystick toggle fires on the press edge only.
+"""
+
+from __future__ import annotations
+
+import math
+
+from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
+import pytest
+
+from chariot_gait.config import ChariotConfig
+from chariot_model.balance import tucked_positions
+from chariot_model.feet import ik_point
+from chariot_model.kinematics import robot_kinematics
+from chariot_model.modes import Mode, ModeMachine, ModeParams, Phase
+from chariot_ros.locomotion import (JoyToggle, mirror_inputs, report_of, report_status,
+                                    requested_mode, robot_past, RobotReport, wheel_mode_feet)
+
+DT = 0.03    # [s] the gait node's period
+
+
+def test_report_round_trip_and_malformed() -> None:
+    report = RobotReport(phase=Phase.LIFT, fault=None, speed=0.25, feet_down=False,
+                         legs_tucked=True, still=False, pitch=math.radians(1.5))
+    back = report_of(report_status(report))
+    assert back is not None
+    assert back.phase is Phase.LIFT and back.mode is Mode.TO_WHEEL
+    assert back.speed == pytest.approx(0.25) and back.pitch == pytest.approx(report.pitch)
+    assert (back.feet_down, back.legs_tucked, back.still) == (False, True, False)
+    assert back.fault is None
+    faulty = report_of(report_status(RobotReport(phase=Phase.KICKSTAND, fault='IMU stale')))
+    assert faulty is not None and faulty.fault == 'IMU stale'
+    assert report_of(DiagnosticStatus(name='locomotion')) is None
+    bad = report_status(report)
+    bad.values = [KeyValue(key=kv.key, value='nan' if kv.key == 'speed' else kv.value)
+                  for kv in bad.values]
+    assert report_of(bad) is None
+    bad.values = [KeyValue(key=kv.key, value='flying' if kv.key == 'phase' else kv.value)
+                  for kv in bad.values]
+    assert report_of(bad) is None
+
+
+def test_requested_mode() -> None:
+    assert requested_mode('to_wheel') == requested_mode('wheel') == 'wheel'
+    assert requested_mode('to_leg_wheel') == requested_mode('leg_wheel') == 'leg_wheel'
+    assert requested_mode('hover') is None
+
+
+def _robot_script() -> list[tuple[Phase, bool, bool, float]]:
+    """Return a robot's reports, one per gait period: phase, feet down, legs tucked, speed."""
+    script = [(Phase.WALK, True, False, 0.0)] * 3
+    script += [(Phase.SETTLE, True, False, 0.0)] * 4
+    script += [(Phase.UNLOAD, False, False, 0.0)] * 10        # feet leave at once
+    script += [(Phase.LIFT, False, False, 0.0)] * 10
+    script += [(Phase.BALANCE, False, True, 0.0)] * 20
+    script += [(Phase.SLOW, False, True, 0.3)] * 5
+    script += [(Phase.SLOW, False, True, 0.01)] * 2
+    script += [(Phase.LOWER, False, False, 0.0)] * 10
+    script += [(Phase.SHARE, True, False, 0.0)] * 8
+    script += [(Phase.WALK, True, False, 0.0)] * 20
+    return script
+
+
+def test_gait_node_machine_follows_the_robot() -> None:
+    machine = ModeMachine(ModeParams())
+    modes = [machine.mode]
+    request_at = {3: 'wheel', 47: 'leg_wheel'}
+    for k, (phase, down, tucked, speed) in enumerate(_robot_script()):
+        if k in request_at:
+            decision = machine.request(request_at[k], mirror_inputs(
+                RobotReport(phase=phase), machine.phase, False, True, 0.0, None))
+            assert decision.accepted, decision.reason
+        report = RobotReport(phase=phase, feet_down=down, legs_tucked=tucked, speed=speed)
+        machine.step(mirror_inputs(report, machine.phase, False, True, 0.0, None), DT)
+        if machine.mode is not modes[-1]:
+            modes.append(machine.mode)
+    assert modes == [Mode.LEG_WHEEL, Mode.TO_WHEEL, Mode.WHEEL, Mode.TO_LEG_WHEEL,
+                     Mode.LEG_WHEEL]
+    assert machine.fault is None and machine.phase is Phase.WALK
+    # every change came from a condition, none from a timeout
+    assert all('timed out' not in r.cause for r in machine.history), machine.history
+
+
+def test_a_robot_that_does_not_follow_measures_nothing() -> None:
+    params = ModeParams()
+    machine = ModeMachine(params)
+    walking = RobotReport(phase=Phase.WALK, feet_down=True)    # never takes the request
+    assert machine.request('wheel', mirror_inputs(walking, machine.phase, False, True, 0.0,
+                                                  None)).accepted
+    steps = int((params.transition_timeout + 1.0) / DT)
+    seen = set()
+    for _ in range(steps):
+        machine.step(mirror_inputs(walking, machine.phase, False, True, 0.0, None), DT)
+        seen.add(machine.phase)
+    assert Phase.UNLOAD not in seen          # never unloaded on a robot that is walking
+    assert machine.phase is Phase.WALK and machine.history[-1].cause == 'settle timed out'
+    assert machine.fault is None
+
+
+def test_no_report_refuses_and_is_a_fault_only_while_balancing() -> None:
+    silent = 'no locomotion_state'
+    inputs = mirror_inputs(None, Phase.WALK, False, True, 0.0, silent)
+    assert not inputs.active and inputs.fault is None
+    decision = ModeMachine(ModeParams()).request('wheel', inputs)
+    assert not decision.accepted and decision.reason == 'bridge not active'
+    assert mirror_inputs(None, Phase.BALANCE, False, True, 0.0, silent).fault == silent
+    assert mirror_inputs(None, Phase.SETTLE, False, True, 0.0, silent).fault is None
+    assert robot_past(Phase.LIFT, Phase.SETTLE) and not robot_past(Phase.SETTLE, Phase.LIFT)
+    assert not robot_past(Phase.WALK, Phase.SETTLE)     # different paths
+    assert robot_past(Phase.WALK, Phase.SLOW) and robot_past(Phase.HOLD, Phase.KICKSTAND)
+
+
+def test_robot_fault_reaches_the_gait_node() -> None:
+    machine = ModeMachine(ModeParams())
+    machine.phase = Phase.BALANCE           # as after a switch (the robot reports balance)
+    report = RobotReport(phase=Phase.KICKSTAND, fault='pitch +13.0 deg beyond 12 deg')
+    machine.step(mirror_inputs(report, machine.phase, False, True, 0.0, None), DT)
+    assert machine.phase is Phase.KICKSTAND and machine.fault == report.fault
+    held = RobotReport(phase=Phase.HOLD, fault=report.fault, feet_down=True)
+    machine.step(mirror_inputs(held, machine.phase, False, True, 0.0, None), DT)
+    assert machine.phase is Phase.HOLD
+    refused = machine.request('wheel', mirror_inputs(held, machine.phase, False, True, 0.0,
+                                                     None))
+    assert not refused.accepted and refused.reason.startswith('fault latched')
+
+
+def test_tucked_feet_are_the_drivers_joint_pose(cfg: ChariotConfig) -> None:
+    robot, params = cfg.robot, cfg.modes
+    tucked, stance = wheel_mode_feet(robot, params)
+    positions = tucked_positions(robot, params.tuck_hip, params.tuck_knee)
+    for kin, target in zip(robot_kinematics(robot), tucked, strict=True):
+        q = kin.inverse(*ik_point(target, robot)).q
+        goal = [positions[name] for name in kin.joint_names]
+        assert q == pytest.approx(goal, abs=1e-6)
+        assert target.z > robot.ground_z + 0.1            # well off the ground
+    assert all(f.z == pytest.approx(robot.ground_z) for f in stance)
+
+
+def test_joy_toggle_press_edge_only() -> None:
+    toggle = JoyToggle(2)
+    held = [0, 0, 1, 0]
+    assert [toggle.pressed(b) for b in ([0, 0, 0, 0], held, held, held)] == \
+        [False, True, False, False]
+    assert not toggle.pressed([0, 0, 0, 0])
+    assert toggle.pressed(held)
+    assert not toggle.pressed([1])                   # too short a message: not this button
+    assert not JoyToggle(-1).pressed([1, 1, 1])      # off
