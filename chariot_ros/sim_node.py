@@ -112,6 +112,8 @@ class SimNode(Node):
         self._command = (0.0, 0.0, -math.inf)   # cmd_vel_limited: v, omega, sim time
         self._sample: ImuSample | None = None     # the newest IMU sample released
         self._unused_targets = 0            # foot_targets set aside in wheel-mode phases
+        self._wanted: str | None = None     # the mode locomotion_mode asks for
+        self._refusal = ''                  # the reason of the last refused request
         self._leg_names = list(self.robot.leg_names)
         self._clamped = 0
         self._ignored = 0
@@ -175,22 +177,38 @@ class SimNode(Node):
             self.sim.set_wheels(v, omega)
 
     def _on_mode(self, msg: String) -> None:
-        """Follow ``locomotion_mode``: ask the robot's machine for the mode it goes to."""
+        """Follow ``locomotion_mode``: the mode the robot's machine is asked for from now on."""
         wanted = requested_mode(msg.data)
-        log = self.get_logger()
         if wanted is None:
-            log.warning(f'locomotion_mode {msg.data!r} unknown: ignored')
+            self.get_logger().warning(f'locomotion_mode {msg.data!r} unknown: ignored')
             return
         if wanted == Mode.WHEEL.value and not self.params.wheel_mode_physics:
-            log.error('locomotion_mode asks for wheel mode, but wheel_mode_physics is false '
-                      '(the walking physics cannot balance): staying on the legs')
+            self.get_logger().error(
+                'locomotion_mode asks for wheel mode, but wheel_mode_physics is false (the '
+                'walking physics cannot balance): staying on the legs')
             return
-        already = requested_mode(self.driver.machine.mode.value) == wanted
-        decision = self.driver.request(wanted)
-        if decision.accepted and not already:
-            log.info(f'locomotion_mode {msg.data}: {decision.reason}')
-        elif not decision.accepted and not already:
-            log.warning(f'locomotion_mode {msg.data} refused: {decision.reason}')
+        self._wanted = wanted
+        self._follow()
+
+    def _follow(self) -> None:
+        """
+        Ask the machine for the wanted mode while it is not in it or on its way there.
+
+        Asked again every control period: a request refused while a transition runs (a sim
+        restarted under a gait node in wheel mode) is served once it ended; a refusal is
+        logged when its reason changes.
+        """
+        machine = self.driver.machine
+        if self._wanted is None or requested_mode(machine.mode.value) == self._wanted:
+            return
+        decision = self.driver.request(self._wanted)
+        log = self.get_logger()
+        if decision.accepted:
+            log.info(f'locomotion_mode -> {self._wanted}: {decision.reason}')
+            self._refusal = ''
+        elif decision.reason != self._refusal:
+            self._refusal = decision.reason
+            log.warning(f'locomotion_mode -> {self._wanted} refused: {decision.reason}')
 
     def _wheel_command(self) -> tuple[float, float]:
         """Return the latest cmd_vel_limited, zero when older than ``target_timeout``."""
@@ -202,6 +220,7 @@ class SimNode(Node):
     def _control_tick(self) -> None:
         """One control period of the mode machine (and of the balance law while it acts)."""
         driver, sim = self.driver, self.sim
+        self._follow()
         if driver.phase in GAIT_PHASES:
             records = driver.gait_step(False, driver.control_period)
         else:
