@@ -41,20 +41,32 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 import pytest
-from ros_helpers import environment, NodeProcess, Probe, shifted_domain, spawn_node, \
+from ros_helpers import CONFIG, environment, NodeProcess, Probe, shifted_domain, spawn_node, \
     status_values, WHEEL_RADIUS
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
+from chariot_gait.config import load_config
+from chariot_model.balance import BalanceLaw, pendulum_model, tucked_positions
 from chariot_model.imu import pitch_of
+from chariot_model.urdf import build_urdf
 from chariot_ros.locomotion import LOCOMOTION_QOS, report_of, RobotReport
 
 DOMAIN_ID = shifted_domain(66)
 BUTTON = 3
 SWITCH_TIME = 2.0        # [s] of sim time from the request to the mode (issue 19)
 TILT_MAX = 5.0           # [deg] body pitch throughout a transition from standstill
+DRIVE_SPEED = 1.0        # [m/s] commanded in wheel mode
+
+
+def wheel_law() -> BalanceLaw:
+    """Return the balance law of config/chariot3.yaml (its acceleration bound)."""
+    cfg = load_config(CONFIG)
+    robot, modes = cfg.robot, cfg.modes
+    return BalanceLaw(robot, pendulum_model(robot, build_urdf(robot), tucked_positions(
+        robot, modes.tuck_hip, modes.tuck_knee)), cfg.balance)
 
 
 @dataclass
@@ -259,3 +271,45 @@ def test_joystick_button_toggles_on_press_only(robot: Robot) -> None:
     robot.spin_sim(0.3)
     # held button messages never asked again (no refused 'busy' requests either)
     assert int(robot.summary()['mode_requests_refused']) == refused
+
+
+def test_wheel_mode_drives_and_slows_before_the_legs_come_down(robot: Robot) -> None:
+    robot.spin_sim(0.5)
+    t_request, response = robot.request(True)
+    assert response.success, response.message
+    robot.wait_mode('wheel', t_request, SWITCH_TIME)
+    law = wheel_law()
+    duration = DRIVE_SPEED / law.accel_limit + 5.0 * law.params.speed_time_constant
+    t0, wall0 = robot.now(), time.monotonic()
+    while robot.now() < t0 + duration:
+        robot.probe.drive(DRIVE_SPEED, 0.0, 0.1)
+        assert robot.alive(), robot.output()
+    recent = [m.twist.twist.linear.x for m in robot.odom
+              if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec >= robot.now() - 1.0]
+    speed = sum(recent) / len(recent)
+    limited = [r.msg.twist.linear.x for r in robot.probe.msgs['cmd_vel_limited']
+               if r.t >= wall0]
+    pitches = robot.pitches_deg(t0, robot.now())
+    print(f'wheel mode at {DRIVE_SPEED} m/s commanded (the law accelerates at '
+          f'{law.accel_limit:.3f} m/s^2): mean odom speed {speed:.3f} m/s over the last second '
+          f'of {duration:.1f} s, cmd_vel_limited max {max(limited):.3f} m/s, max |pitch| '
+          f'{max(abs(p) for p in pitches):.2f} deg')
+    assert speed == pytest.approx(DRIVE_SPEED, rel=0.1)
+    assert max(limited) <= DRIVE_SPEED + 1e-9
+    assert max(abs(p) for p in pitches) <= TILT_MAX
+    assert robot.summary()['locomotion_mode'] == 'wheel'
+    # asked back while moving: it slows first, then the legs come down
+    t_back = robot.now()
+    wall_back = time.monotonic()
+    future = robot.client.call_async(SetBool.Request(data=False))
+    while not future.done() or robot.now() < t_back + 0.1:
+        robot.probe.drive(DRIVE_SPEED, 0.0, 0.05)
+    assert future.result().success, future.result().message
+    t_leg = robot.wait_mode('leg_wheel', t_back, duration + SWITCH_TIME)
+    slowed = [r.msg.twist.linear.x for r in robot.probe.msgs['cmd_vel_limited']
+              if r.t >= wall_back]
+    print(f'leg_wheel asked at 1 m/s: on the legs {t_leg - t_back:.2f} s of sim time later, '
+          f'max |pitch| {max(abs(p) for p in robot.pitches_deg(t_back, t_leg)):.2f} deg')
+    assert slowed[-1] == pytest.approx(0.0, abs=1e-6)
+    assert robot.states[-1][1].fault is None
+    assert robot.summary()['mode_fault'] == ''
