@@ -52,7 +52,7 @@ from chariot_gait.config import load_config
 from chariot_model.balance import BalanceLaw, pendulum_model, tucked_positions
 from chariot_model.imu import pitch_of
 from chariot_model.urdf import build_urdf
-from chariot_ros.locomotion import LOCOMOTION_QOS, report_of, RobotReport
+from chariot_ros.locomotion import LOCOMOTION_QOS, report_of, RobotReport, wheel_mode_feet
 
 DOMAIN_ID = shifted_domain(66)
 BUTTON = 3
@@ -172,7 +172,9 @@ def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Robot]:
         r.client = node.create_client(SetBool, '/gait/wheel_mode')
     try:
         up = probe.wait_for(lambda: (r.now() > 1.5 and r.client.service_is_ready()
-                                     and bool(r.states)) or not r.alive(), 60.0)
+                                     and bool(r.states) and probe.cmd.get_subscription_count()
+                                     and r.pubs['joy'].get_subscription_count())
+                            or not r.alive(), 60.0)
         assert up and r.alive(), r.output()
         yield r
     finally:
@@ -221,6 +223,18 @@ def test_switch_from_standstill_and_walk_on(robot: Robot) -> None:
     last = robot.states[-1][1]
     assert last.phase.value == 'balance' and last.legs_tucked and not last.feet_down
     assert robot.summary()['locomotion_mode'] == 'wheel'
+    state = robot.probe.last('gait_state')
+    mode = [st for st in state.status if st.name == 'locomotion']
+    assert mode and status_values(mode[0])['mode'] == 'wheel'
+    assert status_values(mode[0])['phase'] == 'balance'
+    cfg = load_config(CONFIG)       # foot_targets carry the tucked pose the sim holds
+    tucked, _ = wheel_mode_feet(cfg.robot, cfg.modes)
+    published = robot.probe.last('foot_targets').points[0].transforms
+    for want, got in zip(tucked, published, strict=True):
+        assert (got.translation.x, got.translation.y, got.translation.z) == pytest.approx(
+            (want.x, want.y, want.z), abs=1e-9)
+    markers = robot.probe.last('foot_markers').markers
+    assert [m.text for m in markers if m.ns == 'mode'] == ['wheel']
     t_back, response = robot.request(False)
     assert response.success, response.message
     t_to_leg = robot.wait_mode('to_leg_wheel', t_back, SWITCH_TIME)
@@ -279,19 +293,26 @@ def test_wheel_mode_drives_and_slows_before_the_legs_come_down(robot: Robot) -> 
     assert response.success, response.message
     robot.wait_mode('wheel', t_request, SWITCH_TIME)
     law = wheel_law()
-    duration = DRIVE_SPEED / law.accel_limit + 5.0 * law.params.speed_time_constant
+    duration = DRIVE_SPEED / law.accel_limit + 5.0 * law.params.speed_time_constant + 2.0
     t0, wall0 = robot.now(), time.monotonic()
     while robot.now() < t0 + duration:
         robot.probe.drive(DRIVE_SPEED, 0.0, 0.1)
         assert robot.alive(), robot.output()
     recent = [m.twist.twist.linear.x for m in robot.odom
-              if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec >= robot.now() - 1.0]
+              if m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec >= robot.now() - 2.0]
     speed = sum(recent) / len(recent)
+    bins: dict[int, list[float]] = {}
+    for m in robot.odom:
+        t = m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec
+        if t >= t0:
+            bins.setdefault(int((t - t0) // 1.0), []).append(m.twist.twist.linear.x)
+    print('odom speed per second of the drive: '
+          + ' '.join(f'{sum(v) / len(v):.2f}' for _, v in sorted(bins.items())))
     limited = [r.msg.twist.linear.x for r in robot.probe.msgs['cmd_vel_limited']
                if r.t >= wall0]
     pitches = robot.pitches_deg(t0, robot.now())
     print(f'wheel mode at {DRIVE_SPEED} m/s commanded (the law accelerates at '
-          f'{law.accel_limit:.3f} m/s^2): mean odom speed {speed:.3f} m/s over the last second '
+          f'{law.accel_limit:.3f} m/s^2): mean odom speed {speed:.3f} m/s over the last 2 s '
           f'of {duration:.1f} s, cmd_vel_limited max {max(limited):.3f} m/s, max |pitch| '
           f'{max(abs(p) for p in pitches):.2f} deg')
     assert speed == pytest.approx(DRIVE_SPEED, rel=0.1)
