@@ -47,7 +47,11 @@ or from a second publisher, rejected without refreshing the watchdog) and the ne
 the control cycle (through the shared memory with ``loop_process``); the status ``hw_bridge:
 imu`` on /diagnostics says fresh / stale (``imu_timeout``) / missing, the rejections and the
 publishers of imu/data (in leg-wheel mode a stale IMU is reported, not a fault).  ``~/reset``
-(std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
+(std_srvs/Trigger) leaves the latched safe state.  ``locomotion_mode`` (std_msgs/String,
+transient local, from the gait node) in and ``locomotion_state`` (DiagnosticStatus) out: the
+bridge does not balance yet, so it reports leg-wheel mode, not available, every 0.1 s (the
+gait node refuses wheel mode with that reason) and logs an error if asked for wheel mode
+anyway.  ``autostart`` configures and activates
 at start-up.
 """
 
@@ -80,7 +84,10 @@ from chariot_hw.loop_process import BusFactory, ControlProcessError, open_bus, P
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
+from chariot_model.modes import Mode as LocomotionMode, Phase
 from chariot_model.schema import nest
+from chariot_ros.locomotion import (LOCOMOTION_QOS, LOCOMOTION_TOPIC, report_status,
+                                    requested_mode, RobotReport, STATE_TOPIC)
 from chariot_ros.messages import imu_sample, joint_state_msg, odometry_msg
 from chariot_ros.odom_tf import OdomTf
 from chariot_ros.params import declare_all
@@ -90,6 +97,9 @@ NODE_NAME = 'hw_bridge'
 WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
 IMU_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+LOCOMOTION_PERIOD = 0.1   # [s] between locomotion_state reports (the gait node's timeout 0.5)
+NOT_BALANCING = ('hw_bridge does not balance yet (wheel mode runs in the sim node only): '
+                 'leg-wheel mode')
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -140,6 +150,12 @@ class BridgeNode(LifecycleNode):
         # than the sensor-data profile's 5: a 400 Hz stream outruns a busy executor
         self.create_subscription(Imu, 'imu/data', self._on_imu, IMU_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
+        # wheel mode is not in the control cycle yet: the bridge says so on locomotion_state,
+        # and the gait node refuses wheel mode with that reason (chariot_ros.locomotion)
+        self._pub_locomotion = self.create_publisher(DiagnosticStatus, STATE_TOPIC, 10)
+        self._locomotion_timer = self.create_timer(LOCOMOTION_PERIOD, self._report_locomotion)
+        self.create_subscription(String, LOCOMOTION_TOPIC, self._on_locomotion_mode,
+                                 LOCOMOTION_QOS)
         self._status = 'unconfigured'
         if self.config.autostart:
             if self.trigger_configure() == TransitionCallbackReturn.SUCCESS:
@@ -357,6 +373,19 @@ class BridgeNode(LifecycleNode):
                 extra = f' (publishers: {", ".join(self._publisher_names("imu/data"))})'
             self.get_logger().warn(f'imu/data {issue}{extra}',
                                    throttle_duration_sec=WARN_THROTTLE)
+
+    def _report_locomotion(self) -> None:
+        """Report leg-wheel mode on locomotion_state: the bridge cannot balance yet."""
+        ctrl = self.controller
+        speed = ctrl.snapshot.odom.v if ctrl is not None and self._active else 0.0
+        self._pub_locomotion.publish(report_status(RobotReport(
+            phase=Phase.WALK, speed=speed if math.isfinite(speed) else 0.0, available=False,
+            note=NOT_BALANCING)))
+
+    def _on_locomotion_mode(self, msg: String) -> None:
+        if requested_mode(msg.data) == LocomotionMode.WHEEL.value:
+            self.get_logger().error(f'locomotion_mode {msg.data}: {NOT_BALANCING}',
+                                    throttle_duration_sec=WARN_THROTTLE)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         ctrl = self.controller
