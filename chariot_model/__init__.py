@@ -18,12 +18,12 @@ The robot model of Chariot 3, ROS-free: the bottom layer every other package sta
 
 Geometry from Table 1 (:mod:`.geometry`), leg kinematics (:mod:`.kinematics`), the joint
 control law (:mod:`.joint_control`), the URDF (:mod:`.urdf`), the foot-target contract and
-wheel kinematics (:mod:`.feet`, :mod:`.wheels`), planar odometry (:mod:`.odometry`), the
-parameter-file reader and schema (:mod:`.params_file`, :mod:`.schema`), the installed data
-files (:mod:`.resources`), and wheel mode: the URDF's mass properties
-(:mod:`.mass_properties`), the balance law (:mod:`.balance`) and the mode machine with the
-kickstand (:mod:`.modes`).
+wheel kinematics (:mod:`.feet`, :mod:`.wheels`), planar odometry (:mod:`.odometry`), the IMU
+model and quaternion angles (:mod:`.imu`), the parameter-file reader and schema
+(:mod:`.params_file`, :mod:`.schema`), the installed data files (:mod:`.resources`), and
+wheel mode: the URDF's mass properties (:mod:`.mass_properties`), the balance law
+(:mod:`.balance`) and the mode machine with the kickstand (:mod:`.modes`).
 
-May import: the standard library, numpy, PyYAML and scipy (:mod:`.balance`'s Riccati solver).  Never another ``chariot_*`` package,
-never rclpy.
+May import: the standard library, numpy, PyYAML and scipy (:mod:`.balance`'s Riccati
+solver).  Never another ``chariot_*`` package, never rclpy.
 """
