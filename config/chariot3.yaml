@@ -152,7 +152,7 @@
     publish_markers: true        # foot_markers (MarkerArray) for RViz
     markers_period: 0.2          # [s] foot_markers period (RViz needs a few Hz)
     # Wheel mode (~/wheel_mode, locomotion_mode; the machine's settings: /** wheel_mode)
-    mode_button: -1              # joystick button toggling wheel / leg-wheel on its press (-1: off)
+    mode_button: -1              # joy button toggling wheel / leg-wheel on its press (-1: off)
     mode_state_timeout: 0.5      # [s] no locomotion_state from the robot: requests refused
     base_frame_id: base_link     # frame of foot_targets, cmd_vel_limited, foot_markers
     tf_prefix: ''                # put before every frame ID (e.g. r1/, as on the robot side)
