@@ -13,30 +13,56 @@ export ROS_DOMAIN_ID ?= 57
 # Ray (chariot-sweep --ray, its test) never reports usage to the internet.
 export RAY_USAGE_STATS_ENABLED ?= 0
 
-.PHONY: venv install install-pkg demo test bench lint clean
+.PHONY: venv install install-pkg demo test bench lint clean FORCE
 
-# The venv with the pinned requirements; redone only when the pins or setup.py change.
-$(STAMP): requirements.txt requirements-dev.txt setup.py
+.DEFAULT_GOAL := venv
+
+# The venv with the pinned requirements; redone only when the pins change.
+$(STAMP): requirements.txt requirements-dev.txt
 	test -x $(PY) || $(PYTHON3) -m venv $(VENV)
 	$(PY) -m pip install --disable-pip-version-check -q -r requirements-dev.txt
-	$(MAKE) --no-print-directory install-pkg
 	touch $@
 
-venv: $(STAMP)
+# The package in the venv, installed (and its control cycle compiled with mypyc) once per change
+# of what setup.py installs or how: the packages, config, launch, urdf, resource, the setup
+# files, mypy.ini (mypyc's options) and the pins.  PKG_LIST holds the list of those files and is
+# rewritten only when the list changes, so that a deleted or an added file reinstalls too.
+PKG_STAMP = $(VENV)/.chariot-package.stamp
+PKG_LIST = $(VENV)/.chariot-package.files
+PKG_FILES := $(sort $(shell find $(PACKAGES) config launch urdf resource -type f \
+	! -name '*.pyc' 2>/dev/null) setup.py setup.cfg package.xml mypy.ini)
 
-# Cheap re-install of the package itself so the venv always runs the current code.
-install: venv
-	$(MAKE) --no-print-directory install-pkg
+$(PKG_LIST): $(STAMP) FORCE
+	@echo '$(PKG_FILES)' | cmp -s - $@ || echo '$(PKG_FILES)' > $@
 
 # setuptools leaves build/lib (build/lib.<platform> with the compiled cycle) behind, and would
 # ship modules deleted since: drop it first.
-install-pkg:
+$(PKG_STAMP): $(STAMP) $(PKG_LIST) $(PKG_FILES)
 	rm -rf build/lib build/lib.* build/bdist.* chariot.egg-info
 	$(PY) -m pip install --disable-pip-version-check -q --no-deps --no-build-isolation .
+	touch $@
+
+# `make venv` (and every target that runs the package): the requirements and the package.
+venv: $(PKG_STAMP)
+
+install: $(PKG_STAMP)
+
+# Reinstall even though nothing changed (e.g. after installing by hand with other settings).
+install-pkg:
+	rm -f $(PKG_STAMP)
+	$(MAKE) --no-print-directory install
+
+FORCE:
 
 demo: install
 	$(VENV)/bin/chariot-scenario --engine pybullet --gait free --profile paper-fig9 --out out/demo
 	@echo "demo output: $(CURDIR)/out/demo (summary.json, trace.csv, *.png, robot.png)"
+	@echo "next (README.md, \"After the demo\"):"
+	@echo "  $(VENV)/bin/chariot-paper"
+	@echo "  $(VENV)/bin/chariot-sweep --gait free,free_va --family joystick,reversal --runs 2 --out out/sweep"
+	@echo "  $(VENV)/bin/chariot-run gait sim      # the gait and sim nodes on ROS 2 (PyPI); Ctrl-C ends"
+	@echo "  ros2 launch chariot sim.launch.py rviz:=true      # on a ROS 2 Jazzy install"
+	@echo "  make test"
 
 test: install
 	$(PY) -m pytest test -q
@@ -44,7 +70,7 @@ test: install
 bench: install
 	$(PY) bench/run.py
 
-lint: venv
+lint: $(STAMP)
 	$(VENV)/bin/ruff check $(CODE_DIRS)
 	$(VENV)/bin/flake8 $(CODE_DIRS)
 	$(VENV)/bin/mypy --config-file mypy.ini

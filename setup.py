@@ -51,17 +51,23 @@ def compiled_modules():
     return parser.get('chariot.compiled', 'modules').split()
 
 
+# The commands that build extensions; the others (egg_info, dist_info, --name, colcon's
+# --dry-run look-up of the package) need no mypyc run, which costs some 12 s of CPU.
+BUILD_COMMANDS = {'build', 'build_ext', 'install', 'bdist', 'bdist_wheel', 'bdist_egg'}
+
+
 def ext_modules():
     """
     Return the mypyc extensions of the control cycle's modules, or none.
 
-    None with ``CHARIOT_PURE_PYTHON`` set (not 0), without mypyc, or for an in-place
-    (develop / editable, colcon --symlink-install) install, where a compiled module would
-    shadow its edited source.
+    None with ``CHARIOT_PURE_PYTHON`` set (not 0), without mypyc, for an in-place (develop /
+    editable, colcon --symlink-install) install, where a compiled module would shadow its
+    edited source, and for a command that builds nothing (metadata: egg_info, dist_info).
     """
     if os.environ.get('CHARIOT_PURE_PYTHON', '0') != '0':
         return []
-    if {'develop', 'editable_wheel'} & set(sys.argv[1:]):
+    commands = set(sys.argv[1:])
+    if {'develop', 'editable_wheel'} & commands or not BUILD_COMMANDS & commands:
         return []
     try:
         from mypyc.build import mypycify

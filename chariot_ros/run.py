@@ -21,16 +21,25 @@ the physics loop runs in the main thread and the other nodes in an executor thre
 (``chariot-run gait sim`` is the simulated robot with its gait, in one process).  Parameters
 come from a Chariot parameter file (default: the installed ``config/chariot3.yaml``): the
 shared ``/**`` section plus each node's own sections (``/**/gait``, ``/gait``, ``gait``, the
-narrower winning), read by rclpy's ``parameter_dict_from_yaml_file`` and passed as parameter
-overrides, so they apply under any ``--namespace``.  Further ``--ros-args`` go to rclpy.
+narrower winning), read by rclpy's ``parameter_dict_from_yaml_file``, so they apply under any
+``--namespace``.
+
+The ``--ros-args`` of the command line reach every node as they would under ``ros2 run``
+(parameters ``-p``, ``--params-file``, remaps ``-r``, ``--log-level``; rcl parses them): each
+node gets the file's parameters as its first, widest (``/**``) parameter file and the command
+line's ROS arguments after it, as node arguments, so ``-p cmd_vel_timeout:=3.0`` wins over
+the file's 0.5 (rcl applies parameter sources in order, the later winning).
 """
 
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+import array
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 import sys
+import tempfile
 import threading
 from typing import Any
 
@@ -39,6 +48,7 @@ from rclpy.executors import MultiThreadedExecutor
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.parameter import Parameter, parameter_dict_from_yaml_file
+import yaml
 
 from chariot_model.params_file import read_parameter_file, section_keys
 from chariot_model.resources import default_config_path
@@ -80,6 +90,52 @@ def overrides(path: str | Path, node_name: str) -> list[Parameter]:
     return [Parameter.from_parameter_msg(msg) for msg in messages.values()]
 
 
+def ros_arguments(argv: Sequence[str]) -> list[str]:
+    """Return the ROS arguments of a command line: each ``--ros-args`` block (up to ``--``)."""
+    out: list[str] = []
+    inside = False
+    for arg in argv:
+        if arg == '--ros-args':
+            inside = True
+            out.append(arg)
+        elif arg == '--':
+            inside = False
+        elif inside:
+            out.append(arg)
+    return out
+
+
+def parameter_yaml(params: Sequence[Parameter]) -> str:
+    """Return parameters as a ROS parameter file of one ``/**`` section (dots nest)."""
+    tree: dict[str, Any] = {}
+    for param in params:
+        *groups, leaf = param.name.split('.')
+        branch = tree
+        for group in groups:
+            branch = branch.setdefault(group, {})
+        value = param.value
+        branch[leaf] = list(value) if isinstance(value, (array.array, tuple)) else value
+    return yaml.safe_dump({'/**': {'ros__parameters': tree}}, sort_keys=False)
+
+
+@contextmanager
+def node_arguments(params: dict[str, list[Parameter]],
+                   argv: Sequence[str]) -> Iterator[dict[str, list[str]]]:
+    """
+    Yield each node's arguments: its file parameters (a temporary file), then ``argv``'s.
+
+    The temporary files exist for the block only: rcl reads them when a node is created.
+    """
+    ros_args = ros_arguments(argv)
+    with tempfile.TemporaryDirectory(prefix='chariot-run-') as tmp:
+        out = {}
+        for name, node_params in params.items():
+            path = Path(tmp) / f'{name}.yaml'
+            path.write_text(parameter_yaml(node_params), encoding='utf-8')
+            out[name] = ['--ros-args', '--params-file', str(path), *ros_args]
+        yield out
+
+
 def parse_args(argv: list[str]) -> argparse.Namespace:
     """Parse the command line (ROS arguments already removed)."""
     parser = argparse.ArgumentParser(prog='chariot-run', description=__doc__.split('\n')[1])
@@ -113,14 +169,16 @@ def main(argv: list[str] | None = None) -> int:
         try:
             executor = MultiThreadedExecutor(num_threads=args.threads)
             sim: Any = None
-            for name in args.nodes:
-                node = node_factory(name)(namespace=args.namespace,
-                                          parameter_overrides=params[name])
-                nodes.append(node)
-                if name == SIM:
-                    sim = node
-                else:
-                    executor.add_node(node)
+            with node_arguments(params, argv) as cli_args:
+                for name in args.nodes:
+                    node = node_factory(name)(namespace=args.namespace,
+                                              cli_args=cli_args[name],
+                                              use_global_arguments=False)
+                    nodes.append(node)
+                    if name == SIM:
+                        sim = node
+                    else:
+                        executor.add_node(node)
             if sim is None:
                 executor.spin()
             else:

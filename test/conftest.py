@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shared fixtures of the gait-library tests: the Chariot 3 configuration and a runner."""
+"""Shared fixtures: the Chariot 3 configuration, a gait runner, the suite's package builds."""
 
 from __future__ import annotations
 
@@ -20,6 +20,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from builds import colcon_build, colcon_site, install_is_of_this_tree, venv_site
 import pytest
 
 from chariot_gait.config import ChariotConfig, GaitParams, load_config
@@ -33,6 +34,29 @@ DT = 0.03   # [s] the paper's gait period
 def cfg() -> ChariotConfig:
     """Load the Chariot 3 configuration shipped in config/chariot3.yaml."""
     return load_config(ROOT / 'config' / 'chariot3.yaml')
+
+
+@pytest.fixture(scope='session')
+def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """Return the install base of one colcon build of a copy of the checkout (per session)."""
+    return colcon_build(tmp_path_factory.mktemp('colcon'))
+
+
+@pytest.fixture(scope='session')
+def installed_site(request: pytest.FixtureRequest,
+                   tmp_path_factory: pytest.TempPathFactory) -> Path | None:
+    """
+    Return None to run the venv's install (this tree's: make's), else a build's site-packages.
+
+    The build is the session's colcon build (:func:`colcon_install`), made only when the
+    venv's install is not this checkout's; it is checked to be this tree's like the venv's.
+    """
+    if venv_site(tmp_path_factory.mktemp('installed')) is not None:
+        return None
+    install: Path = request.getfixturevalue('colcon_install')
+    site = colcon_site(install)
+    assert install_is_of_this_tree(site, install / 'chariot' / 'share' / 'chariot'), site
+    return site
 
 
 @dataclass

@@ -12,22 +12,25 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""colcon builds the package as ament_python and installs what `ros2 run`/launch need."""
+"""
+colcon builds the package as ament_python and installs what `ros2 run`/launch need.
+
+This test builds its own package (the ``colcon_install`` fixture: one colcon build of a copy
+of the checkout per session, the suite's only compile under ``make test``): what it checks is
+colcon's build, which the venv's pip install by ``make`` cannot show: the executables in
+``lib/chariot`` (setup.cfg's ``[install]``), the ament index resource and ``share/chariot``
+(package.xml, config, launch, urdf) under colcon's install base, the site-packages the launch
+files import from, and that colcon's ``setup.py build/install`` compiles the control cycle.
+"""
 
 import ast
-import importlib.util
 import os
 from pathlib import Path
-import shutil
-import subprocess
-import sys
 
+from builds import colcon_site, compiled_modules, compiling
 import pytest
-from test_compiled import compiled_modules
 
 ROOT = Path(__file__).resolve().parent.parent
-IGNORED = ('.venv', '.git', 'build', 'install', 'log', 'out', '*.egg-info', '__pycache__',
-           '.pytest_cache', '.mypy_cache', '.ruff_cache', '.hypothesis')
 
 
 def console_scripts() -> list[str]:
@@ -43,24 +46,8 @@ def console_scripts() -> list[str]:
 
 @pytest.mark.slow
 @pytest.mark.timeout(300)
-def test_colcon_build(tmp_path: Path) -> None:
-    src = tmp_path / 'src' / 'chariot'
-    shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*IGNORED))
-    colcon = Path(sys.executable).parent / 'colcon'
-    assert colcon.exists(), f'colcon not installed next to {sys.executable}'
-    env = dict(os.environ, COLCON_HOME=str(tmp_path / 'colcon_home'))
-    env.pop('COLCON_DEFAULTS_FILE', None)
-    install = tmp_path / 'install'
-    result = subprocess.run(
-        [str(colcon), '--log-base', str(tmp_path / 'log'), 'build',
-         '--base-paths', str(tmp_path / 'src'),
-         '--build-base', str(tmp_path / 'build'), '--install-base', str(install),
-         '--event-handlers', 'console_direct+'],
-        cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240)
-    assert result.returncode == 0, (
-        f'colcon build failed ({result.returncode})\nstdout:\n{result.stdout[-4000:]}'
-        f'\nstderr:\n{result.stderr[-4000:]}')
-
+def test_colcon_build(colcon_install: Path) -> None:
+    install = colcon_install
     lib = install / 'chariot' / 'lib' / 'chariot'
     scripts = console_scripts()
     assert 'chariot-scenario' in scripts
@@ -88,9 +75,9 @@ def test_colcon_build(tmp_path: Path) -> None:
     # the launch files import the shared description from the installed package
     site = list((install / 'chariot' / 'lib').glob('python3*/site-packages'))
     assert site and (site[0] / 'chariot_ros' / 'bringup.py').is_file(), site
+    assert site == [colcon_site(install)]
     # the control cycle compiled by mypyc where it is installed (setup.cfg [chariot.compiled])
-    if importlib.util.find_spec('mypyc') is not None and \
-            os.environ.get('CHARIOT_PURE_PYTHON', '0') == '0':
+    if compiling():
         for module in compiled_modules():
             stem = site[0] / module[:-3]
             assert list(stem.parent.glob(stem.name + '.*.so')), f'{module} not compiled'

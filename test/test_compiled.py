@@ -16,45 +16,26 @@
 The compiled control cycle (setup.cfg ``[chariot.compiled]``, built by setup.py with mypyc).
 
 The suite imports the sources; these tests run the golden frames of test/test_hw_frames.py
-through the *installed* package (what ``make install`` / colcon build put in place: compiled
-where mypyc was found), so the compiled cycle is held to the same bits as the source.
+and the gait's Fig. 7 goldens through an *installed* package (compiled where mypyc is found),
+so the compiled cycle is held to the same bits as the source.
+
+They reuse the package ``make`` installed into the venv running them when that install is of
+this source tree (builds.install_is_of_this_tree: every module and data file it installed has
+the content of its source, and the compiled modules are the ones setup.cfg names), so ``make
+test`` compiles nothing for them.  Otherwise (run by hand after editing, or without ``make
+install``) they run the suite's colcon build (the ``installed_site`` fixture of conftest.py:
+the ``colcon_install`` that test/test_colcon_build.py checks, built once per session).
 """
 
 from __future__ import annotations
 
-import configparser
-import importlib.util
 import json
-import os
 from pathlib import Path
-import subprocess
-import sys
 
+from builds import compiled_modules, compiling, installed, ROOT
 import pytest
 
-ROOT = Path(__file__).resolve().parent.parent
 ROS_FREE = ('chariot_model', 'chariot_hw')
-
-
-def compiled_modules() -> list[str]:
-    """Return setup.cfg's list of compiled module files."""
-    parser = configparser.ConfigParser()
-    parser.read(ROOT / 'setup.cfg', encoding='utf-8')
-    return parser.get('chariot.compiled', 'modules').split()
-
-
-def installed(code: str, cwd: Path) -> subprocess.CompletedProcess[str]:
-    """
-    Run ``code`` with this interpreter away from the sources: the installed package.
-
-    Run in ``cwd`` (not the checkout), with the checkout left off ``PYTHONPATH`` and the test
-    helpers (test/, no package of chariot's) put on it.
-    """
-    paths = [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep)
-             if p and Path(p).resolve() != ROOT]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths + [str(ROOT / 'test')]))
-    return subprocess.run([sys.executable, '-c', code], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=120)
 
 
 def test_the_compiled_modules_are_ros_free_sources() -> None:
@@ -65,20 +46,18 @@ def test_the_compiled_modules_are_ros_free_sources() -> None:
         assert module.split('/')[0] in ROS_FREE, f'{module}: not a ROS-free package'
 
 
-@pytest.mark.timeout(180)
-def test_installed_cycle_gives_the_golden_frames(tmp_path: Path) -> None:
+@pytest.mark.timeout(600)
+def test_installed_cycle_gives_the_golden_frames(tmp_path: Path,
+                                                 installed_site: Path | None) -> None:
     """The installed (compiled) modules give test_hw_frames' recorded frames and snapshots."""
     names = [m[:-3].replace('/', '.') for m in compiled_modules()]
     where = installed('import importlib, json\n'
                       'print(json.dumps([importlib.import_module(n).__file__\n'
-                      f'                  for n in {names!r}]))', tmp_path)
-    if where.returncode != 0 and "No module named 'chariot" in where.stderr:
-        pytest.skip('chariot is not installed (make install)')
+                      f'                  for n in {names!r}]))', tmp_path, installed_site)
     assert where.returncode == 0, where.stderr
     files = [Path(f) for f in json.loads(where.stdout)]
     assert all(f.parent.parent != ROOT for f in files), files    # not the sources
-    pure = os.environ.get('CHARIOT_PURE_PYTHON', '0') != '0'
-    if importlib.util.find_spec('mypyc') is not None and not pure:
+    if compiling():
         assert all(f.suffix == '.so' for f in files), files      # compiled where mypyc is
     check = installed(
         'import json\n'
@@ -88,14 +67,15 @@ def test_installed_cycle_gives_the_golden_frames(tmp_path: Path) -> None:
         'bad = [name for name in recorded if got.get(name) != recorded[name]]\n'
         'assert list(got) == list(recorded) and not bad, bad\n'
         'import chariot_hw.joints\n'
-        'print("golden ok", chariot_hw.joints.__file__)\n', tmp_path)
+        'print("golden ok", chariot_hw.joints.__file__)\n', tmp_path, installed_site)
     assert check.returncode == 0, check.stderr[-3000:]
     assert check.stdout.startswith('golden ok') and str(files[names.index(
         'chariot_hw.joints')]) in check.stdout
 
 
-@pytest.mark.timeout(180)
-def test_installed_gait_gives_the_golden_fig7_runs(tmp_path: Path) -> None:
+@pytest.mark.timeout(600)
+def test_installed_gait_gives_the_golden_fig7_runs(tmp_path: Path,
+                                                   installed_site: Path | None) -> None:
     """The gait on the installed modules (feet and odometry compiled) hashes as recorded."""
     check = installed(
         'import json\n'
@@ -108,9 +88,7 @@ def test_installed_gait_gives_the_golden_fig7_runs(tmp_path: Path) -> None:
         'bad = [g for g in GAITS if record_run(cfg, g, run)["sha256"] != '
         'want[g + "/fig7"]["sha256"]]\n'
         'assert not bad, bad\n'
-        'print("golden ok", chariot_model.feet.__file__)\n', tmp_path)
-    if check.returncode != 0 and "No module named 'chariot" in check.stderr:
-        pytest.skip('chariot is not installed (make install)')
+        'print("golden ok", chariot_model.feet.__file__)\n', tmp_path, installed_site)
     assert check.returncode == 0, check.stderr[-3000:]
     assert check.stdout.startswith('golden ok') and ROOT / 'chariot_model' not in \
         Path(check.stdout.split()[-1]).parents
