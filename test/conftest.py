@@ -20,6 +20,7 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from background import Background
 from builds import colcon_build, colcon_site, install_is_of_this_tree, venv_site
 import pytest
 
@@ -28,6 +29,37 @@ from chariot_gait.gait import FreeGait, GaitOutput, MIN_COMMAND
 
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.03   # [s] the paper's gait period
+BACKGROUND = pytest.StashKey[Background]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Give the session its background jobs (test/background.py)."""
+    config.stash[BACKGROUND] = Background()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the tests that wait for a background job last, when their jobs are done."""
+    items.sort(key=lambda item: item.get_closest_marker('background') is not None)
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Start the background jobs of the collected tests (marked ``background.with_args(job)``)."""
+    if session.config.option.collectonly:
+        return
+    for item in session.items:
+        for mark in item.iter_markers('background'):
+            session.config.stash[BACKGROUND].start(mark.args[0])
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Wait for a job still running; drop the jobs' files."""
+    config.stash[BACKGROUND].close()
+
+
+@pytest.fixture(scope='session')
+def background(request: pytest.FixtureRequest) -> Background:
+    """Return the session's background jobs."""
+    return request.config.stash[BACKGROUND]
 
 
 @pytest.fixture(scope='session')
@@ -37,9 +69,10 @@ def cfg() -> ChariotConfig:
 
 
 @pytest.fixture(scope='session')
-def colcon_install(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """Return the install base of one colcon build of a copy of the checkout (per session)."""
-    return colcon_build(tmp_path_factory.mktemp('colcon'))
+def colcon_install(background: Background) -> Path:
+    """Return the install base of the session's colcon build of a copy of the checkout."""
+    install: Path = background.result(colcon_build)
+    return install
 
 
 @pytest.fixture(scope='session')

@@ -16,7 +16,8 @@
 colcon builds the package as ament_python and installs what `ros2 run`/launch need.
 
 This test builds its own package (the ``colcon_install`` fixture: one colcon build of a copy
-of the checkout per session, the suite's only compile under ``make test``): what it checks is
+of the checkout per session, the suite's only compile under ``make test``, started in the
+background when the session starts, test/background.py): what it checks is
 colcon's build, which the venv's pip install by ``make`` cannot show: the executables in
 ``lib/chariot`` (setup.cfg's ``[install]``), the ament index resource and ``share/chariot``
 (package.xml, config, launch, urdf) under colcon's install base, the site-packages the launch
@@ -27,7 +28,7 @@ import ast
 import os
 from pathlib import Path
 
-from builds import colcon_site, compiled_modules, compiling
+from builds import colcon_build, colcon_site, compiled_modules, compiling
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -45,6 +46,7 @@ def console_scripts() -> list[str]:
 
 
 @pytest.mark.slow
+@pytest.mark.background.with_args(colcon_build)
 @pytest.mark.timeout(300)
 def test_colcon_build(colcon_install: Path) -> None:
     install = colcon_install

@@ -17,13 +17,14 @@ flake8 with the ament style (ament_flake8, our setup.cfg: 99 columns, google imp
 
 ament_flake8 checks files in a multiprocessing pool, whose forked workers can deadlock in a
 process that earlier tests filled with DDS and PyBullet threads, so it runs in a fresh
-interpreter.
+interpreter, in the background from the session's start (test/background.py).
 """
 
 from pathlib import Path
 import subprocess
 import sys
 
+from background import Background
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -38,12 +39,19 @@ RUN = ('import sys\n'
        'sys.exit(rc)\n')
 
 
-@pytest.mark.flake8
-@pytest.mark.linter
-def test_flake8() -> None:
+def run_flake8(tmp: Path) -> subprocess.CompletedProcess[str]:
+    """Run ament_flake8 over the code in the checkout (``tmp`` unused: no output)."""
     # ament_flake8 walks the working directory to exclude dot- and underscore-directories.
     paths = [str(ROOT / p) for p in CHECKED if (ROOT / p).exists()]
-    result = subprocess.run([sys.executable, '-c', RUN, '--config', str(ROOT / 'setup.cfg'),
-                             *paths], cwd=ROOT, capture_output=True, text=True, timeout=300,
-                            check=False)
+    return subprocess.run([sys.executable, '-c', RUN, '--config', str(ROOT / 'setup.cfg'),
+                           *paths], cwd=ROOT, capture_output=True, text=True, timeout=300,
+                          check=False)
+
+
+@pytest.mark.flake8
+@pytest.mark.linter
+@pytest.mark.background.with_args(run_flake8)
+@pytest.mark.timeout(300)
+def test_flake8(background: Background) -> None:
+    result = background.result(run_flake8)
     assert result.returncode == 0, f'code style errors:\n{result.stdout}\n{result.stderr}'
