@@ -20,7 +20,8 @@ A test marked ``@pytest.mark.background.with_args(job)`` (``job``: a function of
 temporary directory: the colcon build, mypy, flake8, each a process of its own) has its job
 started as soon as the session has collected it (conftest.py's ``pytest_collection_finish``),
 the jobs one at a time in collection order in a worker thread, while the rest of the suite
-runs on: the suite keeps about one of the machine's two cores busy, the jobs the other.  The
+runs on: the suite keeps about one of the machine's two cores busy, the jobs the other, at a
+lower priority (:func:`niced`: the nodes of the DDS tests come first when both want a core).  The
 tests that wait for a job run last (``pytest_collection_modifyitems``); each waits for its
 job's result (``background.result(job)``) and asserts on it as it did when it ran the job
 itself.  A job reads only the checkout and writes only its own directory (mypy: its cache in
@@ -37,6 +38,12 @@ import tempfile
 from typing import Any
 
 Job = Callable[[Path], Any]
+NICENESS = 10
+
+
+def niced(argv: list[str]) -> list[str]:
+    """Return a command line run at a lower scheduling priority (its children too)."""
+    return ['nice', '-n', str(NICENESS), *argv]
 
 
 class Background:
@@ -47,13 +54,20 @@ class Background:
         self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix='chariot-background')
         self._tmp = tempfile.TemporaryDirectory(prefix='chariot-background-')
         self._futures: dict[Job, Future[Any]] = {}
+        self._directories: dict[Job, Path] = {}
 
     def start(self, job: Job) -> None:
         """Queue ``job`` unless it was queued already."""
         if job not in self._futures:
             where = Path(self._tmp.name) / f'{len(self._futures)}-{job.__name__}'
             where.mkdir()
+            self._directories[job] = where
             self._futures[job] = self._pool.submit(job, where)
+
+    def directory(self, job: Job) -> Path:
+        """Return the directory ``job`` runs in (queued now if it was not)."""
+        self.start(job)
+        return self._directories[job]
 
     def result(self, job: Job) -> Any:
         """Return what ``job`` returned (queued now if it was not), or raise what it raised."""

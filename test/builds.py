@@ -35,6 +35,8 @@ import shutil
 import subprocess
 import sys
 
+from background import niced
+
 ROOT = Path(__file__).resolve().parent.parent
 PACKAGES = sorted(p.parent.name for p in ROOT.glob('chariot_*/__init__.py'))
 # what setup.py installs beside the modules (share/chariot/...)
@@ -120,7 +122,7 @@ def venv_site(tmp: Path) -> Path | None:
 
 
 def colcon_build(tmp: Path) -> Path:
-    """Build a copy of the checkout with colcon in ``tmp``; return the install base."""
+    """Build a copy of the checkout with colcon in ``tmp`` (niced); return the install base."""
     src = tmp / 'src' / 'chariot'
     shutil.copytree(ROOT, src, ignore=shutil.ignore_patterns(*IGNORED))
     colcon = Path(sys.executable).parent / 'colcon'
@@ -128,12 +130,13 @@ def colcon_build(tmp: Path) -> Path:
     env = dict(os.environ, COLCON_HOME=str(tmp / 'colcon_home'))
     env.pop('COLCON_DEFAULTS_FILE', None)
     install = tmp / 'install'
+    command = [str(colcon), '--log-base', str(tmp / 'log'), 'build',
+               '--base-paths', str(tmp / 'src'),
+               '--build-base', str(tmp / 'build'), '--install-base', str(install),
+               '--event-handlers', 'console_direct+']
     result = subprocess.run(
-        [str(colcon), '--log-base', str(tmp / 'log'), 'build',
-         '--base-paths', str(tmp / 'src'),
-         '--build-base', str(tmp / 'build'), '--install-base', str(install),
-         '--event-handlers', 'console_direct+'],
-        cwd=tmp, env=env, capture_output=True, text=True, timeout=240)
+        niced(command),
+        cwd=tmp, env=env, capture_output=True, text=True, timeout=600)
     assert result.returncode == 0, (
         f'colcon build failed ({result.returncode})\nstdout:\n{result.stdout[-4000:]}'
         f'\nstderr:\n{result.stderr[-4000:]}')

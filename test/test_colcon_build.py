@@ -47,7 +47,7 @@ def console_scripts() -> list[str]:
 
 @pytest.mark.slow
 @pytest.mark.background.with_args(colcon_build)
-@pytest.mark.timeout(300)
+@pytest.mark.timeout(600)
 def test_colcon_build(colcon_install: Path) -> None:
     install = colcon_install
     lib = install / 'chariot' / 'lib' / 'chariot'

@@ -24,7 +24,7 @@ from pathlib import Path
 import subprocess
 import sys
 
-from background import Background
+from background import Background, niced
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -43,9 +43,9 @@ def run_flake8(tmp: Path) -> subprocess.CompletedProcess[str]:
     """Run ament_flake8 over the code in the checkout (``tmp`` unused: no output)."""
     # ament_flake8 walks the working directory to exclude dot- and underscore-directories.
     paths = [str(ROOT / p) for p in CHECKED if (ROOT / p).exists()]
-    return subprocess.run([sys.executable, '-c', RUN, '--config', str(ROOT / 'setup.cfg'),
-                           *paths], cwd=ROOT, capture_output=True, text=True, timeout=300,
-                          check=False)
+    return subprocess.run(niced([sys.executable, '-c', RUN, '--config',
+                                 str(ROOT / 'setup.cfg'), *paths]),
+                          cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
 
 
 @pytest.mark.flake8

@@ -23,7 +23,7 @@ from pathlib import Path
 import subprocess
 import sys
 
-from background import Background
+from background import Background, niced
 import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -34,8 +34,8 @@ ROS_FREE = sorted(p.name for p in ROOT.iterdir() if (p / '__init__.py').is_file(
 def run_mypy(tmp: Path) -> subprocess.CompletedProcess[str]:
     """Run mypy over the ROS-free packages in the checkout (``tmp`` unused: no output)."""
     return subprocess.run(
-        [sys.executable, '-m', 'mypy', '--config-file', str(ROOT / 'mypy.ini'),
-         *(str(ROOT / p) for p in ROS_FREE)],
+        niced([sys.executable, '-m', 'mypy', '--config-file', str(ROOT / 'mypy.ini'),
+               *(str(ROOT / p) for p in ROS_FREE)]),
         cwd=ROOT, capture_output=True, text=True, timeout=300, check=False)
 
 

@@ -27,7 +27,8 @@ command must be one of
   ``make demo`` or ``make test`` inside the suite would run the suite in itself), and
 - ``.venv/bin/NAME ARGS``, NAME a console script of setup.py: run as shown, its entry point
   on this interpreter with the sources on ``PYTHONPATH``, in a temporary working directory
-  (so relative ``--out`` paths land there), exit code 0.
+  (so relative ``--out`` paths land there), exit code 0; these run as a background job of
+  the session (test/background.py).
 
 A command of neither kind fails the test (a new block must be classified here).  Also: the
 ``make lint`` line names exactly mypy.ini's packages, the numbers of the README's table are
@@ -44,6 +45,7 @@ import shlex
 import subprocess
 import sys
 
+from background import Background, niced
 import pytest
 from test_gait_node_units import setup_scripts
 
@@ -118,22 +120,28 @@ def run_script(line: str, cwd: Path) -> subprocess.CompletedProcess[str]:
             f'sys.argv[0] = {name!r}\nsys.exit({function}())')
     paths = [str(ROOT)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(paths), MPLBACKEND='Agg')
-    return subprocess.run([sys.executable, '-c', code, *args], cwd=cwd, env=env,
+    return subprocess.run(niced([sys.executable, '-c', code, *args]), cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=300, check=False)
 
 
+def run_script_lines(tmp: Path) -> dict[str, subprocess.CompletedProcess[str]]:
+    """Run every console-script line of the runnable blocks in ``tmp``, in order."""
+    return {line: run_script(line, tmp) for line in runnable() if line.startswith(VENV_BIN)}
+
+
+@pytest.mark.background.with_args(run_script_lines)
 @pytest.mark.timeout(600)
-def test_console_script_lines_run_as_shown(tmp_path: Path) -> None:
+def test_console_script_lines_run_as_shown(background: Background) -> None:
+    """Each line exits with 0 and writes its ``--out``; run in the background (niced)."""
+    results: dict[str, subprocess.CompletedProcess[str]] = background.result(run_script_lines)
+    tmp = background.directory(run_script_lines)
     ran = {}
-    for line in runnable():
-        if not line.startswith(VENV_BIN):
-            continue
-        result = run_script(line, tmp_path)
+    for line, result in results.items():
         assert result.returncode == 0, (line, result.stdout[-2000:], result.stderr[-3000:])
         ran[shlex.split(line)[0][len(VENV_BIN):]] = result
         for flag, value in zip(shlex.split(line), shlex.split(line)[1:], strict=False):
             if flag == '--out':
-                assert (tmp_path / value).exists(), line
+                assert (tmp / value).exists(), line
     # the table of "The gait and the paper's results" is chariot-paper's output
     report = json.loads(ran['chariot-paper'].stdout)
     table = README.read_text(encoding='utf-8').split('| | paper | here |')[1].split('\n\n')[0]

@@ -60,15 +60,24 @@ def test_bad_ros_arguments_one_line_exit_1(module: str, tmp_path: Path) -> None:
              for path, needle in bad_files(tmp_path).values()]
     cases.append((node_command('-p', 'foo', module=module),
                   "Couldn't parse parameter override rule: '-p foo'"))
-    for command, needle in cases:
-        result = subprocess.run(command, cwd=ROOT, env=node_env(DOMAIN_ID),
-                                capture_output=True, text=True, timeout=60, check=False)
-        output = result.stdout + result.stderr
-        assert result.returncode == 1, (command, output)
-        assert needle in output, (command, output)
-        assert 'Traceback' not in output, (command, output)
-        errors = [line for line in output.splitlines() if 'invalid' in line]
-        assert len(errors) == 1, output
+    # the cases are independent processes, started together (each reads its own file)
+    running = [(subprocess.Popen(command, cwd=ROOT, env=node_env(DOMAIN_ID), text=True,
+                                 stdout=subprocess.PIPE, stderr=subprocess.STDOUT), needle)
+               for command, needle in cases]
+    try:
+        for popen, needle in running:
+            output, _ = popen.communicate(timeout=60)
+            command = popen.args
+            assert popen.returncode == 1, (command, output)
+            assert needle in output, (command, output)
+            assert 'Traceback' not in output, (command, output)
+            errors = [line for line in output.splitlines() if 'invalid' in line]
+            assert len(errors) == 1, output
+    finally:
+        for popen, _ in running:
+            if popen.poll() is None:
+                popen.kill()
+                popen.wait()
 
 
 def test_chariot_run_bad_files_one_line_exit_2(tmp_path: Path,
