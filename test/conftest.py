@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Shared fixtures of the gait-library tests: the Chariot 3 configuration and a runner."""
+"""Shared fixtures: the Chariot 3 configuration, a gait runner, the suite's package builds."""
 
 from __future__ import annotations
 
@@ -20,6 +20,8 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from background import Background
+from builds import colcon_build, colcon_site, install_is_of_this_tree, venv_site
 import pytest
 
 from chariot_gait.config import ChariotConfig, GaitParams, load_config
@@ -27,12 +29,67 @@ from chariot_gait.gait import FreeGait, GaitOutput, MIN_COMMAND
 
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.03   # [s] the paper's gait period
+BACKGROUND = pytest.StashKey[Background]()
+
+
+def pytest_configure(config: pytest.Config) -> None:
+    """Give the session its background jobs (test/background.py)."""
+    config.stash[BACKGROUND] = Background()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Run the tests that wait for a background job last, when their jobs are done."""
+    items.sort(key=lambda item: item.get_closest_marker('background') is not None)
+
+
+def pytest_collection_finish(session: pytest.Session) -> None:
+    """Start the background jobs of the collected tests (marked ``background.with_args(job)``)."""
+    if session.config.option.collectonly:
+        return
+    for item in session.items:
+        for mark in item.iter_markers('background'):
+            session.config.stash[BACKGROUND].start(mark.args[0])
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Wait for a job still running; drop the jobs' files."""
+    config.stash[BACKGROUND].close()
+
+
+@pytest.fixture(scope='session')
+def background(request: pytest.FixtureRequest) -> Background:
+    """Return the session's background jobs."""
+    return request.config.stash[BACKGROUND]
 
 
 @pytest.fixture(scope='session')
 def cfg() -> ChariotConfig:
     """Load the Chariot 3 configuration shipped in config/chariot3.yaml."""
     return load_config(ROOT / 'config' / 'chariot3.yaml')
+
+
+@pytest.fixture(scope='session')
+def colcon_install(background: Background) -> Path:
+    """Return the install base of the session's colcon build of a copy of the checkout."""
+    install: Path = background.result(colcon_build)
+    return install
+
+
+@pytest.fixture(scope='session')
+def installed_site(request: pytest.FixtureRequest,
+                   tmp_path_factory: pytest.TempPathFactory) -> Path | None:
+    """
+    Return None to run the venv's install (this tree's: make's), else a build's site-packages.
+
+    The build is the session's colcon build (:func:`colcon_install`), made only when the
+    venv's install is not this checkout's; it is checked to be this tree's like the venv's.
+    """
+    if venv_site(tmp_path_factory.mktemp('installed')) is not None:
+        return None
+    install: Path = request.getfixturevalue('colcon_install')
+    site = colcon_site(install)
+    assert install_is_of_this_tree(site, install / 'chariot' / 'share' / 'chariot'), site
+    return site
 
 
 @dataclass
