@@ -66,7 +66,8 @@ Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`c
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import bisect
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
 import math
 from typing import Any
@@ -124,6 +125,11 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               0.0, 45.0, True),
     ParamSpec('wheel_mode.position_error_max', 0.5, '[m] bound on the position error state '
               '(anti-windup)', 0.01, 100.0, True),
+    ParamSpec('wheel_mode.counterweight_max', 0.042, '[m] largest forward / backward shift of '
+              "the centre of mass the tucked legs may give while accelerating (Eq. B-5; 0: "
+              'off, the body leans alone)', 0.0, 0.2, True),
+    ParamSpec('wheel_mode.counterweight_speed', 3.0, '[rad/s] hip rate of the counterweight '
+              'legs', 0.01, 10.0, True),
 )
 
 
@@ -152,6 +158,8 @@ class BalanceParams:
     trim_gain: float = _default('wheel_mode.trim_gain')                    # [1/s]
     trim_max_deg: float = _default('wheel_mode.trim_max_deg')              # [deg]
     position_error_max: float = _default('wheel_mode.position_error_max')  # [m]
+    counterweight_max: float = _default('wheel_mode.counterweight_max')    # [m]
+    counterweight_speed: float = _default('wheel_mode.counterweight_speed')   # [rad/s]
 
     def __post_init__(self) -> None:
         """Validate: four pitch and two yaw weights >= 0, positive periods and bounds."""
@@ -162,10 +170,12 @@ class BalanceParams:
                 f'wheel_mode.q_yaw must be two weights >= 0, got {self.q_yaw!r}')
         for key in ('control_period', 'r_balance', 'r_yaw', 'accel_max', 'yaw_accel_max',
                     'jerk_max', 'speed_time_constant', 'lean_max_deg', 'torque_headroom',
-                    'speed_headroom', 'position_error_max'):
+                    'speed_headroom', 'position_error_max', 'counterweight_speed'):
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0.0,
                     f'wheel_mode.{key} must be > 0, got {value!r}')
+        require(math.isfinite(self.counterweight_max) and self.counterweight_max >= 0.0,
+                f'wheel_mode.counterweight_max must be >= 0, got {self.counterweight_max!r}')
 
 
 def balance_from_params(params: Mapping[str, Any]) -> BalanceParams:
@@ -248,12 +258,121 @@ class PendulumModel:
         """Return u_a [N m], the summed torque of a steady forward acceleration (B-4)."""
         return self.wheel_radius * self.forward_mass * accel
 
+    def shift_per_accel(self) -> float:
+        """Return x_c / a [m s^2/m] of (B-5): the CoM shift that holds ``a`` with no lean."""
+        return (self.mass * self.com_height + self.wheel_radius * self.forward_mass) / (
+            self.mass * GRAVITY)
+
     def lean_per_accel(self) -> float:
         """Return theta_a / a [rad s^2/m] of (B-4); inf with the centre of mass on the axle."""
         mgl = self.mass * GRAVITY * self.com_height
         if abs(mgl) < NEUTRAL_MGL:
             return math.inf
         return (self.mass * self.com_height + self.wheel_radius * self.forward_mass) / mgl
+
+
+@dataclass(frozen=True)
+class Counterweight:
+    """
+    The tucked legs as a counterweight (Eq. B-5): every leg joint moved along one path.
+
+    The path is ``q(s) = clip(tuck + s d)``, ``d`` the gradient of the body-and-legs centre of
+    mass's forward position over the twelve leg joints at the tuck (from the URDF), scaled so
+    its largest entry is 1 (front and rear legs, left and right, move opposite ways; the
+    sideways and vertical shifts cancel by symmetry), clipped to the joint ranges.  ``table``
+    holds the exact forward shift ``x(s)`` [m] along the clipped path (:func:`pendulum_model`
+    at each ``s``), monotonic; the goal of a shift is its inverse, the measured shift reads
+    ``s`` from each leg's leading joint (its largest ``|d|``).
+    """
+
+    tuck: tuple[tuple[float, float, float], ...]        # [rad] per leg (yaw, hip, knee)
+    direction: tuple[tuple[float, float, float], ...]   # d, per leg
+    limits: tuple[tuple[tuple[float, float], ...], ...]   # [rad] per leg, per joint
+    table_s: tuple[float, ...]      # [rad] path parameter, increasing
+    table_x: tuple[float, ...]      # [m] forward CoM shift at table_s, increasing
+
+    @property
+    def shift_max(self) -> float:
+        """Return the largest forward shift [m] of the table (its backward one is -that)."""
+        return min(self.table_x[-1], -self.table_x[0])
+
+    def goals(self, shift: float) -> list[tuple[float, float, float]]:
+        """Return the leg joint goals [rad] that shift the centre of mass by ``shift`` [m]."""
+        return _path(self.tuck, self.direction, self.limits,
+                     _interpolate(shift, self.table_x, self.table_s))
+
+    def shift_of(self, angles: Sequence[Sequence[float]]) -> float:
+        """Return the forward shift [m] of the measured leg ``angles`` (config order)."""
+        total = 0.0
+        for q, tuck, d in zip(angles, self.tuck, self.direction, strict=True):
+            i = max(range(3), key=lambda j: abs(d[j]))
+            total += (q[i] - tuck[i]) / d[i]
+        return _interpolate(total / len(self.tuck), self.table_s, self.table_x)
+
+
+def _interpolate(value: float, xs: Sequence[float], ys: Sequence[float]) -> float:
+    """Piecewise-linear ``y(value)`` over increasing ``xs``, held at the ends."""
+    if value <= xs[0]:
+        return ys[0]
+    if value >= xs[-1]:
+        return ys[-1]
+    i = bisect.bisect_right(xs, value) - 1
+    f = (value - xs[i]) / (xs[i + 1] - xs[i])
+    return ys[i] + f * (ys[i + 1] - ys[i])
+
+
+def counterweight(robot: RobotGeometry, urdf: str, positions: Mapping[str, float],
+                  s_max: float = 0.9, points: int = 19, probe: float = 0.05) -> Counterweight:
+    """
+    Build the :class:`Counterweight` of the tucked pose ``positions`` (every leg joint named).
+
+    ``s_max`` [rad]: the path's extent (its leading joints move at most this far);
+    ``points``: the table's size; ``probe`` [rad]: the central difference of the gradient.
+    """
+    kins = robot_kinematics(robot)
+
+    def com_x(moved: Mapping[str, float]) -> float:
+        return pendulum_model(robot, urdf, moved).com[0]
+
+    grad: dict[str, float] = {}
+    for kin in kins:
+        for name in kin.joint_names:
+            plus, minus = dict(positions), dict(positions)
+            plus[name] += probe
+            minus[name] -= probe
+            grad[name] = (com_x(plus) - com_x(minus)) / (2.0 * probe)
+    top = max(abs(g) for g in grad.values())
+    require(top > 0.0, 'the tucked legs do not move the centre of mass')
+    tuck = tuple(_triple(positions[n] for n in k.joint_names) for k in kins)
+    direction = tuple(_triple(grad[n] / top for n in k.joint_names) for k in kins)
+    limits = tuple(tuple(k.limits) for k in kins)
+    table_s = tuple(s_max * (2.0 * i / (points - 1) - 1.0) for i in range(points))
+    table_x = []
+    for s in table_s:
+        moved = dict(positions)
+        for kin, q in zip(kins, _path(tuck, direction, limits, s), strict=True):
+            moved.update(zip(kin.joint_names, q, strict=True))
+        table_x.append(com_x(moved) - com_x(positions))
+    require(all(b > a for a, b in zip(table_x, table_x[1:])),
+            'the counterweight path does not move the centre of mass monotonically')
+    return Counterweight(tuck=tuck, direction=direction, limits=limits, table_s=table_s,
+                         table_x=tuple(table_x))
+
+
+def _path(tucks: Sequence[Sequence[float]], directions: Sequence[Sequence[float]],
+          limits: Sequence[Sequence[tuple[float, float]]], s: float
+          ) -> list[tuple[float, float, float]]:
+    """Return the clipped path's joint angles [rad] at ``s`` [rad], per leg."""
+    out = []
+    for tuck, d, lim in zip(tucks, directions, limits, strict=True):
+        q = [min(max(t + s * di, lo), hi) for t, di, (lo, hi) in zip(tuck, d, lim, strict=True)]
+        out.append((q[0], q[1], q[2]))
+    return out
+
+
+def _triple(values: Iterable[float]) -> tuple[float, float, float]:
+    a, b, c = values
+    return (float(a), float(b), float(c))
 
 
 def tucked_positions(robot: RobotGeometry, hip: float, knee: float) -> dict[str, float]:
@@ -343,6 +462,7 @@ class BalanceInput:
     pitch: float                        # [rad] measured (IMU), about +y (nose down positive)
     pitch_rate: float                   # [rad/s] measured (IMU gyro y)
     wheel_rates: tuple[float, float]    # [rad/s] left, right, relative to the body (encoders)
+    com_shift: float = 0.0              # [m] CoM shift the counterweight legs give (encoders)
 
 
 @dataclass(frozen=True)
@@ -358,6 +478,7 @@ class BalanceOutput:
     accel_ref: float               # [m/s^2]
     pitch_ref: float               # [rad] theta_0 + trim + lean feed-forward
     trim: float                    # [rad]
+    com_shift_ref: float = 0.0     # [m] CoM shift the counterweight legs should give (B-5)
 
 
 class BalanceLaw:
@@ -374,10 +495,16 @@ class BalanceLaw:
         lean = model.lean_per_accel()
         headroom = params.torque_headroom * 2.0 * self.tau_max
         bounds = [params.accel_max, headroom / abs(model.acceleration_torque(1.0))]
-        bounds.append(math.radians(params.lean_max_deg) / abs(lean) if math.isfinite(lean)
-                      else 0.0)
+        # the lean (|theta_a| <= lean_max) and the counterweight (|x_c| <= counterweight_max)
+        # together: |l| lean_max + x_max >= |x_c / a| a  (B-5)
+        self.shift_gain = model.shift_per_accel()       # [m s^2/m]
+        neutral = not math.isfinite(lean)
+        reach = params.counterweight_max + (
+            0.0 if neutral else math.radians(params.lean_max_deg) * abs(model.com_height))
+        bounds.append(reach / abs(self.shift_gain) if self.shift_gain != 0.0 else math.inf)
         self.accel_limit = min(bounds)         # [m/s^2] what the reference accelerates at
-        self.lean_gain = lean if math.isfinite(lean) else 0.0
+        self.lean_gain = 0.0 if neutral else lean
+        self.inverse_height = 0.0 if neutral else 1.0 / model.com_height   # [1/m]
         self.yaw_accel_limit = min(params.yaw_accel_max,
                                    headroom / abs(model.yaw_torque(1.0)))
         self.reset()
@@ -438,7 +565,11 @@ class BalanceLaw:
             # the pitch offset the position and speed terms stand for (module docstring)
             delta = -(k[2] * self.position_error + k[3] * (v - self.v_ref)) / k[0]
             self.trim = min(max(self.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
-        pitch_ref = model.balance_pitch + self.trim + self.lean_gain * self.accel_ref
+        # the lean the counterweight does not give: (x_c(a) - com_shift) / l   (B-5)
+        x_max = p.counterweight_max
+        shift_ref = min(max(self.shift_gain * self.accel_ref, -x_max), x_max)
+        pitch_ref = model.balance_pitch + self.trim + self.lean_gain * self.accel_ref - (
+            self.inverse_height * measured.com_shift)
         s = (measured.pitch - pitch_ref, measured.pitch_rate, self.position_error,
              v - self.v_ref)
         u = model.acceleration_torque(self.accel_ref) - (
@@ -453,4 +584,5 @@ class BalanceLaw:
         torques = (min(max(raw[0], -limit), limit), min(max(raw[1], -limit), limit))
         return BalanceOutput(torques=torques, saturated=torques != raw, v=v, omega=omega,
                              v_ref=self.v_ref, omega_ref=self.omega_ref,
-                             accel_ref=self.accel_ref, pitch_ref=pitch_ref, trim=self.trim)
+                             accel_ref=self.accel_ref, pitch_ref=pitch_ref, trim=self.trim,
+                             com_shift_ref=shift_ref)

@@ -35,7 +35,8 @@ from dataclasses import dataclass
 import math
 
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, BalanceParams,
-                                   pendulum_model, tucked_positions)
+                                   Counterweight, counterweight, pendulum_model,
+                                   tucked_positions)
 from chariot_model.feet import FootTarget, ik_point, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import ImuModel, ImuParams, ImuSample
@@ -43,6 +44,7 @@ from chariot_model.kinematics import robot_kinematics
 from chariot_model.modes import (Decision, KickstandInputs, KickstandMonitor, ModeInputs,
                                  ModeMachine, ModeParams, Phase, TransitionRecord)
 from chariot_model.urdf import build_urdf
+from chariot_model.validation import require
 from chariot_sim.physics import ChariotSim
 
 Angles = tuple[float, float, float]
@@ -90,8 +92,18 @@ class WheelModeDriver:
         low = [FootTarget(t.x, t.y, t.z - modes.lower_depth) for t in stance(robot)]
         self.down: list[Angles] = [k.inverse(*ik_point(t, robot)).q
                                    for k, t in zip(kins, low, strict=True)]
-        self.model = pendulum_model(robot, build_urdf(robot), positions)
+        urdf = build_urdf(robot)
+        self.model = pendulum_model(robot, urdf, positions)
         self.law = BalanceLaw(robot, self.model, balance)
+        # the legs as a counterweight while accelerating (Eq. B-5), hips only
+        self.counterweight: Counterweight | None = None
+        if balance.counterweight_max > 0.0:
+            self.counterweight = counterweight(robot, urdf, positions)
+            require(self.counterweight.shift_max >= balance.counterweight_max,
+                    f'wheel_mode.counterweight_max {balance.counterweight_max:g} m beyond '
+                    f'what the legs give ({self.counterweight.shift_max:.3f} m)')
+        self.counterweight_speed = balance.counterweight_speed
+        self._shift_goal = 0.0       # [m] the counterweight's last goal
         dt = sim.params.physics_dt
         self.control_period = balance.control_period
         self.control_steps = max(1, round(balance.control_period / dt))
@@ -159,11 +171,15 @@ class WheelModeDriver:
             rates = self._encoder_rates()
             moving = phase is Phase.BALANCE
             airborne = phase is Phase.LIFT and not any(sim.foot_contacts())
+            weighing = phase in (Phase.BALANCE, Phase.SLOW) and self.counterweight is not None
             out = self.last = self.law.step(
-                BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1])),
+                BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1]),
+                             self._com_shift() if weighing else 0.0),
                 cmd_v if moving else 0.0, cmd_omega if moving else 0.0,
                 trim=airborne or phase in (Phase.BALANCE, Phase.SLOW))
             sim.set_wheel_torques(*out.torques)
+            if weighing:
+                self._move_counterweight(out.com_shift_ref)
             if phase is not Phase.KICKSTAND:
                 fault = self.monitor.check(KickstandInputs(
                     imu_age=measured.age, imu_finite=measured.finite,
@@ -176,6 +192,19 @@ class WheelModeDriver:
         inputs = ModeInputs(speed=self.speed(), feet_down=feet, still=still,
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(), fault=fault)
         return self._advance(inputs, self.control_period)
+
+    def _com_shift(self) -> float:
+        """Return the CoM shift [m] the legs give now (their hips' offsets from the tuck)."""
+        assert self.counterweight is not None
+        return self.counterweight.shift_of(self.sim.leg_angles())
+
+    def _move_counterweight(self, shift: float) -> None:
+        """Send the hips to the tuck moved for a CoM shift ``shift`` [m] (Eq. B-5)."""
+        assert self.counterweight is not None
+        if shift == self._shift_goal:
+            return
+        self._shift_goal = shift
+        self.sim.set_leg_joints(self.counterweight.goals(shift), self.counterweight_speed)
 
     def _encoder_rates(self) -> tuple[float, float]:
         """Return the wheel rates [rad/s] as the bridge has them: angle change per period."""
@@ -201,6 +230,7 @@ class WheelModeDriver:
             sim.set_leg_joints(self.tuck, p.unload_speed)
             sim.set_wheels(0.0, 0.0)
         elif phase is Phase.LIFT:
+            self._shift_goal = 0.0
             self.law.reset()
             self._wheel_angles = None
             self.monitor.reset()

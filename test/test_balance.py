@@ -125,7 +125,13 @@ def test_the_acceleration_is_bounded_by_the_lean_and_the_torque(config) -> None:
     m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
     law = BalanceLaw(config.robot, m, config.balance)
     lean = math.radians(config.balance.lean_max_deg) / abs(m.lean_per_accel())
-    assert law.accel_limit == pytest.approx(min(lean, config.balance.accel_max))
+    alone = BalanceLaw(config.robot, m, replace(config.balance, counterweight_max=0.0))
+    assert alone.accel_limit == pytest.approx(min(lean, config.balance.accel_max))
+    # with the legs' counterweight (Eq. B-5): |l| lean_max + x_max >= |x_c / a| a
+    reach = (math.radians(config.balance.lean_max_deg) * m.com_height
+             + config.balance.counterweight_max) / m.shift_per_accel()
+    assert law.accel_limit == pytest.approx(min(reach, config.balance.accel_max))
+    assert law.accel_limit >= 1.0
     fast = BalanceLaw(config.robot, m, replace(config.balance, lean_max_deg=30.0,
                                                torque_headroom=0.03))
     torque = 0.03 * 2 * config.robot.joint_torque_max[3] / m.acceleration_torque(1.0)
@@ -211,3 +217,23 @@ def test_parameters_are_checked() -> None:
         BalanceParams(q_balance=(1.0, 2.0))
     with pytest.raises(Exception, match='control_period'):
         BalanceParams(control_period=0.0)
+
+
+def test_the_counterweight_shift_replaces_the_lean(config) -> None:  # noqa: ANN001
+    """Accelerating, the law asks the legs for x_c = a (M l + r M_tot) / (M g) (Eq. B-5)."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    assert m.shift_per_accel() == pytest.approx(m.lean_per_accel() * m.com_height)
+    law = BalanceLaw(config.robot, m, config.balance)
+    outs = [law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 2.0, 0.0) for _ in range(200)]
+    out = outs[-1]
+    assert out.accel_ref == pytest.approx(law.accel_limit)
+    assert out.com_shift_ref == pytest.approx(
+        min(m.shift_per_accel() * out.accel_ref, config.balance.counterweight_max))
+    lean_alone = out.pitch_ref - m.balance_pitch - out.trim
+    # the shift the legs give comes off the lean: (x_c(a) - com_shift) / l
+    law.reset()
+    law.accel_ref, law.v_ref = out.accel_ref, 0.0
+    given = law.step(BalanceInput(0.0, 0.0, (0.0, 0.0), com_shift=out.com_shift_ref), 2.0, 0.0)
+    lean = given.pitch_ref - m.balance_pitch - given.trim
+    assert lean == pytest.approx(lean_alone - out.com_shift_ref / m.com_height, abs=1e-3)
+    assert abs(lean) <= math.radians(config.balance.lean_max_deg)
