@@ -126,7 +126,7 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('wheel_mode.position_error_max', 0.5, '[m] bound on the position error state '
               '(anti-windup)', 0.01, 100.0, True),
     ParamSpec('wheel_mode.counterweight_max', 0.042, '[m] largest forward / backward shift of '
-              "the centre of mass the tucked legs may give while accelerating (Eq. B-5; 0: "
+              'the centre of mass the tucked legs may give while accelerating (Eq. B-5; 0: '
               'off, the body leans alone)', 0.0, 0.2, True),
     ParamSpec('wheel_mode.counterweight_speed', 3.0, '[rad/s] hip rate of the counterweight '
               'legs', 0.01, 10.0, True),
@@ -353,7 +353,7 @@ def counterweight(robot: RobotGeometry, urdf: str, positions: Mapping[str, float
         for kin, q in zip(kins, _path(tuck, direction, limits, s), strict=True):
             moved.update(zip(kin.joint_names, q, strict=True))
         table_x.append(com_x(moved) - com_x(positions))
-    require(all(b > a for a, b in zip(table_x, table_x[1:])),
+    require(all(b > a for a, b in zip(table_x[:-1], table_x[1:], strict=True)),
             'the counterweight path does not move the centre of mass monotonically')
     return Counterweight(tuck=tuck, direction=direction, limits=limits, table_s=table_s,
                          table_x=tuple(table_x))

@@ -174,7 +174,7 @@ class WheelModeDriver:
             weighing = phase in (Phase.BALANCE, Phase.SLOW) and self.counterweight is not None
             out = self.last = self.law.step(
                 BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1]),
-                             self._com_shift() if weighing else 0.0),
+                             self.com_shift() if weighing else 0.0),
                 cmd_v if moving else 0.0, cmd_omega if moving else 0.0,
                 trim=airborne or phase in (Phase.BALANCE, Phase.SLOW))
             sim.set_wheel_torques(*out.torques)
@@ -193,7 +193,7 @@ class WheelModeDriver:
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(), fault=fault)
         return self._advance(inputs, self.control_period)
 
-    def _com_shift(self) -> float:
+    def com_shift(self) -> float:
         """Return the CoM shift [m] the legs give now (their hips' offsets from the tuck)."""
         assert self.counterweight is not None
         return self.counterweight.shift_of(self.sim.leg_angles())

@@ -88,6 +88,33 @@ def test_back_on_the_legs_the_gait_walks_on(engine: PyBulletEngine) -> None:
     assert all(r.duration <= 2.0 for r in engine.transitions if r.source.startswith('to_'))
 
 
+def test_the_legs_counterweight_an_acceleration_of_1_mps2() -> None:
+    """0 -> 1.5 m/s at the mode's 1 m/s^2 and back to rest: the legs shift, the body stays up."""
+    e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
+    try:
+        assert e.request_mode('wheel').accepted
+        drive(e, 2.0)
+        driver = e.driver
+        assert driver is not None and driver.phase.value == 'balance'
+        law = driver.law
+        assert law.accel_limit >= 1.0
+        samples = []
+        for v in (1.5, 0.0):
+            for _ in range(round(3.0 / DT)):
+                s = e.step(v, 0.0, DT)
+                samples.append((s, driver.last.accel_ref, driver.com_shift()))
+        at_limit = [(s, shift) for s, a, shift in samples if abs(a) >= 0.99 * law.accel_limit]
+        assert len(at_limit) >= 20              # both ways, at the limit for a while
+        # the legs carry the acceleration: without them 1 m/s^2 needs a 34 deg lean
+        assert max(shift for _, shift in at_limit) > 0.03
+        assert min(shift for _, shift in at_limit) < -0.03
+        assert max(abs(s.pitch) for s, _, _ in samples) < math.radians(5.5)
+        assert all(s.mode == 'wheel' and not s.body_contact for s, _, _ in samples)
+        assert abs(samples[-1][0].pitch) < math.radians(2.0) and abs(samples[-1][2]) < 0.005
+    finally:
+        e.close()
+
+
 def test_a_push_it_cannot_absorb_calls_the_kickstand() -> None:
     e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
     try:
