@@ -56,6 +56,7 @@ class Trace:
     t: list[float] = field(default_factory=list)
     mode: list[str] = field(default_factory=list)
     pitch: list[float] = field(default_factory=list)      # [rad]
+    rate: list[float] = field(default_factory=list)       # [rad/s] body pitch rate (gyro y)
     tilt: list[float] = field(default_factory=list)       # [rad]
     v: list[float] = field(default_factory=list)          # [m/s] body forward speed
     yaw: list[float] = field(default_factory=list)        # [rad] unwrapped
@@ -83,6 +84,7 @@ class Run:
         tr.t.append(e.sim.t)
         tr.mode.append(s.mode)
         tr.pitch.append(s.pitch)
+        tr.rate.append(base.angular[1])
         tr.tilt.append(base.tilt)
         tr.v.append(base.linear[0])
         yaw = base.yaw if not tr.yaw else tr.yaw[-1] + math.remainder(base.yaw - tr.yaw[-1],
@@ -140,9 +142,16 @@ def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
     t0 = run.engine.sim.t
     ramp = speed / law.accel_limit
     run.drive(ramp + 3.0 + hold, speed)
+    t_stop = run.engine.sim.t
+    run.drive(ramp + 3.0, 0.0)
     tr = run.trace
-    steady = window(tr, t0 + ramp + 3.0)
-    accel = [i for i in window(tr, t0) if abs(tr.accel_ref[i]) >= 0.99 * law.accel_limit]
+    steady = window(tr, t0 + ramp + 3.0, t_stop)
+    accel = [i for i in window(tr, t0, t_stop)
+             if abs(tr.accel_ref[i]) >= 0.99 * law.accel_limit]
+    brake = [i for i in window(tr, t_stop) if abs(tr.accel_ref[i]) >= 0.99 * law.accel_limit]
+    stop_pitch = max(abs(tr.pitch[i]) for i in window(tr, t_stop)) * DEG
+    brake_pitch = max(abs(tr.pitch[i]) for i in brake) * DEG if brake else math.nan
+    shift = run.engine.driver.counterweight
     mean_v = travel(tr, steady)
     steady_pitch = max(abs(tr.pitch[i] - tr.pitch[steady[0]]) for i in steady) * DEG
     steady_abs = max(abs(tr.pitch[i]) for i in steady) * DEG
@@ -155,10 +164,16 @@ def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
         ('  |pitch| at steady speed (max)', f'{steady_abs:.3f} deg', '<= 1 deg',
          steady_abs <= 1.0),
         ('  pitch swing at steady speed', f'{steady_pitch:.3f} deg', '-', True),
-        (f'  acceleration limit of the mode (the law: lean <= {law.params.lean_max_deg:g} deg,'
-         f' Eq. B-4)', f'{law.accel_limit:.3f} m/s^2', '>= 1 m/s^2', law.accel_limit >= 1.0),
+        (f'  acceleration limit of the mode (lean <= {law.params.lean_max_deg:g} deg + legs '
+         f'<= {100 * law.params.counterweight_max:g} cm, Eq. B-5)',
+         f'{law.accel_limit:.3f} m/s^2', '>= 1 m/s^2', law.accel_limit >= 1.0),
         ('  |pitch| while accelerating at that limit (max)', f'{accel_pitch:.3f} deg',
          '<= 5 deg', accel_pitch <= 5.0),
+        (f'  stopping from {speed:g} m/s: |pitch| braking at the limit (max) / whole stop',
+         f'{brake_pitch:.3f} / {stop_pitch:.3f} deg', '<= 5 deg',
+         max(brake_pitch, stop_pitch) <= 5.0),
+        ("  legs' largest CoM shift (counterweight table)",
+         f'{100 * shift.shift_max:.1f} cm' if shift is not None else 'off', '-', True),
         ('  time to reach the speed from rest', f'{ramp:.1f} s (reference ramp)', '-', True),
     ]
 
@@ -269,12 +284,20 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
     peak = max(abs(tr.pitch[i] - before) for i in after) * DEG
     settled = {1.0: math.nan, 2.0: math.nan}
     recovered = math.nan
+    balanced = math.nan
     for bound in settled:     # from here on within ``bound`` deg of the pitch before the push
         for i in after:
             if all(abs(tr.pitch[j] - before) * DEG <= bound for j in after
                    if tr.t[j] >= tr.t[i]):
                 settled[bound] = tr.t[i] - t0
                 break
+    # balanced again: from then on within 1 deg of the balance pitch before the push and
+    # the pitch rate within 5 deg/s (the position need not return)
+    for i in after:
+        if all(abs(tr.pitch[j] - before) * DEG <= 1.0 and abs(tr.rate[j]) * DEG <= 5.0
+               for j in after if tr.t[j] >= tr.t[i]):
+            balanced = tr.t[i] - t0
+            break
     for i in after:       # from here on within 0.1 m/s of the command
         if all(abs(tr.v[j] - speed) <= 0.1 for j in after if tr.t[j] >= tr.t[i]):
             recovered = tr.t[i] - t0
@@ -290,9 +313,9 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
         return [(f'{label}: kickstand', verdict, 'caught', caught),
                 ('  body-ground contact', 'yes' if contact else 'no', 'no', not contact),
                 ('  peak pitch', f'{peak:.1f} deg', '-', True)]
-    return [(f'{label}: balanced again (pitch within 1 deg) after', f'{settled[1.0]:.2f} s '
-             f'(within 2 deg: {settled[2.0]:.2f} s)', '<= 2 s',
-             settled[1.0] <= 2.0 and modes == {'wheel'}),
+    return [(f'{label}: balanced again (|pitch - before| <= 1 deg, |rate| <= 5 deg/s) after',
+             f'{balanced:.2f} s (pitch within 2 deg: {settled[2.0]:.2f} s)', '<= 2 s',
+             balanced <= 2.0 and modes == {'wheel'}),
             ('  peak pitch', f'{peak:.2f} deg', '<= 10 deg', peak <= 10.0),
             ('  speed back within 0.1 m/s of the command after', f'{recovered:.2f} s', '-',
              True)]

@@ -83,6 +83,7 @@ from chariot_model.validation import require
 from chariot_model.wheels import WHEEL_NAMES
 
 GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
+STEADY_ACCEL = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
 NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
 
 # Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
@@ -560,7 +561,10 @@ class BalanceLaw:
         self.heading_error = min(max(self.heading_error + (omega - self.omega_ref) * dt,
                                      -bound), bound)
         k = g.pitch_k
-        if trim and p.trim_gain > 0.0 and k[0] != 0.0:
+        # the trim learns at a steady reference only (accelerating, the feed-forward's own
+        # error would be learnt as a balance pitch and unlearnt at speed)
+        steady = abs(self.accel_ref) <= STEADY_ACCEL
+        if trim and steady and p.trim_gain > 0.0 and k[0] != 0.0:
             trim_max = math.radians(p.trim_max_deg)
             # the pitch offset the position and speed terms stand for (module docstring)
             delta = -(k[2] * self.position_error + k[3] * (v - self.v_ref)) / k[0]

@@ -48,6 +48,7 @@ from chariot_model.validation import require
 from chariot_sim.physics import ChariotSim
 
 Angles = tuple[float, float, float]
+SHIFT_DEADBAND = 1e-4   # [m] counterweight goals closer than this to the last are not sent
 
 
 def quaternion_pitch_roll(x: float, y: float, z: float, w: float) -> tuple[float, float]:
@@ -201,8 +202,9 @@ class WheelModeDriver:
     def _move_counterweight(self, shift: float) -> None:
         """Send the hips to the tuck moved for a CoM shift ``shift`` [m] (Eq. B-5)."""
         assert self.counterweight is not None
-        if shift == self._shift_goal:
-            return
+        settled = shift != 0.0 or self._shift_goal == 0.0      # a return to 0 is sent
+        if settled and abs(shift - self._shift_goal) < SHIFT_DEADBAND:
+            return        # the reference at a steady speed: nothing to send (cost per tick)
         self._shift_goal = shift
         self.sim.set_leg_joints(self.counterweight.goals(shift), self.counterweight_speed)
 
