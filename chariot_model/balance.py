@@ -49,17 +49,28 @@ torque (B-1, B-2 with ``theta'' = 0``)::
 
     u_a = r (M + 2 m_w + 2 I_w / r^2) a,   theta_a = (M l + u_a / a) a / (M g l)   (B-4)
 
-fed forward (``theta_ref = theta_0 + trim + theta_a``, ``u_ff = u_a``); so the acceleration
-is bounded by ``accel_max``, by the lean (``|theta_a| <= lean_max_deg``) and by the torque
-headroom (``|u_a| <= torque_headroom`` x twice the wheel torque limit): the command is
-limited before the wheels saturate.  The final torques are clipped to the wheel limit (then
+fed forward (``theta_ref = theta_0 + trim + theta_a``, ``u_ff = u_a``).  With the tucked
+centre of mass 7 cm over the axle that lean is 34 deg per m/s^2, so the tucked legs are moved
+as a counterweight (:class:`Counterweight`): with the centre of mass shifted ``x_c`` forward
+in the body frame, steady acceleration needs::
+
+    l theta + x_c = a (M l + r (M + 2 m_w + 2 I_w / r^2)) / (M g)                  (B-5)
+
+The law asks the legs for ``x_ref = (x_c / a) a_ref`` (bounded by ``counterweight_max``,
+:attr:`BalanceOutput.com_shift_ref`) and leans for what they do not give from the shift they
+give now (:attr:`BalanceInput.com_shift`): ``theta_a = ((x_c / a) a_ref - x_measured) / l``.
+So the acceleration is bounded by ``accel_max``, by the lean and the legs together
+(``|l| lean_max_deg + counterweight_max >= |x_c / a| a``) and by the torque headroom
+(``|u_a| <= torque_headroom`` x twice the wheel torque limit): the command is limited before
+the wheels saturate.  The final torques are clipped to the wheel limit (then
 :attr:`BalanceOutput.saturated`).
 
 The integral trim (the real centre of mass is not where the model puts it): a pitch
 reference ``delta`` off the true balance pitch is held by the position and speed terms
 (at rest ``K_theta delta + K_p p + K_v e_v = 0``); ``trim' = trim_gain x (-(K_p p + K_v e_v)
 / K_theta)`` moves the reference onto the balance pitch (bounded by ``trim_max_deg``; the
-speed term keeps it moving when the position error is at its anti-windup bound).
+speed term keeps it moving when the position error is at its anti-windup bound); it learns
+only at a steady reference (``|a_ref| <= STEADY_ACCEL``).
 
 Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
 """
