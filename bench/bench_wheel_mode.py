@@ -327,6 +327,7 @@ def model_error(seconds: float, drive: float) -> list[Row]:
     rows = standing(seconds, masses, 'CoM +3 cm x, +5 cm z: ', 0.6, 0.10, settle=20.0)
     run = Run(masses)
     run.switch('wheel')
+    run.drive(20.0)      # stand while the trim finds the balance pitch (as standing above)
     law = run.engine.driver.law
     t0 = run.engine.sim.t
     ramp = 2.0 / law.accel_limit
@@ -340,7 +341,8 @@ def model_error(seconds: float, drive: float) -> list[Row]:
     accel_pitch = max(abs(tr.pitch[i] - level) for i in accel) * DEG if accel else math.nan
     run.close()
     return rows + [
-        ('CoM +3 cm x, +5 cm z: 2.0 m/s mean speed', f'{mean_v:.3f} m/s', '>= 1.96 m/s',
+        ('CoM +3 cm x, +5 cm z: 2.0 m/s (from 20 s after the switch) mean speed',
+         f'{mean_v:.3f} m/s', '>= 1.96 m/s',
          mean_v >= 1.96 and not any(tr.contact)),
         ('  |pitch - balance pitch| at steady speed (max)', f'{swing:.3f} deg', '<= 2 deg',
          swing <= 2.0),

@@ -470,23 +470,26 @@ class ChariotSim:
         speed_max = self.robot.joint_speed_max
         torques: list[float] = []
         ratio = self.leg_speed_ratio
+        landed = self._landed
         for k, (leg, goal, ref) in enumerate(zip(self._legs, self._joint_goals,
                                                  self._joint_refs, strict=True)):
-            if landing and not self._landed[k] and leg.foot in contacts:
-                self._landed[k] = True
-            frozen = landing and self._landed[k]
+            if landing and not landed[k] and leg.foot in contacts:
+                landed[k] = True
+            # references at their goals (the tuck held) or frozen on contact: no move
+            still = (landing and landed[k]) or (
+                ref[0] == goal[0] and ref[1] == goal[1] and ref[2] == goal[2])
             for i in range(3):
-                state = states[3 * k + i]
+                position, velocity = states[3 * k + i][:2]
                 rate = 0.0
-                if not frozen:
+                if not still:
                     move = goal[i] - ref[i]
                     move = step if move > step else (-step if move < -step else move)
                     ref[i] += move
                     rate = move / dt
-                tau = kp[i] * (ref[i] - state[0]) + kd[i] * (rate - state[1])
+                tau = kp[i] * (ref[i] - position) + kd[i] * (rate - velocity)
                 torques.append(tau if -limit[i] <= tau <= limit[i] else
                                math.copysign(limit[i], tau) if math.isfinite(tau) else 0.0)
-                speed = abs(state[1]) / speed_max[i]
+                speed = (velocity if velocity >= 0.0 else -velocity) / speed_max[i]
                 if speed > ratio:
                     ratio = speed
         self.leg_speed_ratio = ratio

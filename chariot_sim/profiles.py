@@ -55,7 +55,8 @@ default duration 40 s:
     =========== ============================ ================================
 
 ``modes`` (docs/wheel-mode.md: walk, switch, fast drive with turns, switch back, walk; the
-pybullet engine; wheel mode accelerates at 0.117 m/s^2: 2.0 m/s after 17 s), 78 s:
+pybullet engine; wheel mode accelerates at 1.0 m/s^2 with the legs as a counterweight: 2.0 m/s
+after 2 s; the 23 s at 2.0 m/s were paced for the lean alone's 0.117 m/s^2), 78 s:
     =========== ============ ================ ============
     t [s]       v [m/s]      omega [rad/s]    mode
     =========== ============ ================ ============
