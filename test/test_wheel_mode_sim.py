@@ -115,6 +115,25 @@ def test_the_legs_counterweight_an_acceleration_of_1_mps2() -> None:
         e.close()
 
 
+def test_a_15_n_s_push_is_recovered_in_wheel_mode() -> None:
+    """150 N x 0.1 s at the body, standing: peak <= 10 deg, balanced on its wheels again."""
+    e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
+    try:
+        assert e.request_mode('wheel').accepted
+        before = drive(e, 3.0)
+        level = sum(s.pitch for s in before[-30:]) / 30
+        e.sim.push((150.0, 0.0, 0.0), 0.1)
+        after = drive(e, 4.0)
+        assert max(abs(s.pitch - level) for s in after) < math.radians(10.0)
+        assert all(s.mode == 'wheel' and not s.body_contact for s in after)
+        # bench_wheel_mode measures within 2 deg after 2.5-2.8 s, within 1 deg after 3.6-3.9 s
+        late = after[round(3.0 / DT):]
+        assert max(abs(s.pitch - level) for s in late) < math.radians(2.0)
+        assert e.driver is not None and e.driver.machine.fault is None
+    finally:
+        e.close()
+
+
 def test_a_push_it_cannot_absorb_calls_the_kickstand() -> None:
     e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
     try:
