@@ -82,6 +82,7 @@ class WheelModeDriver:
         self.sim = sim
         self.imu = ImuModel(imu or ImuParams(), robot.imu_offset)
         self.sample: ImuSample | None = None     # the newest released IMU sample
+        self._checked: tuple[ImuSample | None, bool] = (None, True)   # (sample, finite)
         self.robot = robot
         self.params = modes
         self.machine = ModeMachine(modes, sim.t, walking_since=0.0)   # walking from the start
@@ -142,8 +143,10 @@ class WheelModeDriver:
         sample = self.sample
         if sample is None:
             return Measurement(0.0, 0.0, age=math.inf)
+        if sample is not self._checked[0]:       # each sample checked once (39 values)
+            self._checked = (sample, sample.is_finite())
         return Measurement(pitch=sample.pitch, pitch_rate=sample.pitch_rate,
-                           age=self.sim.t - sample.stamp, finite=sample.is_finite())
+                           age=self.sim.t - sample.stamp, finite=self._checked[1])
 
     def legs_tucked(self) -> bool:
         """Whether every leg joint is within ``tuck_tolerance`` of the tucked pose."""
