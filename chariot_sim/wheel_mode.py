@@ -35,7 +35,8 @@ from dataclasses import dataclass
 import math
 
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, BalanceParams,
-                                   pendulum_model, tucked_positions)
+                                   Counterweight, counterweight, pendulum_model,
+                                   tucked_positions)
 from chariot_model.feet import FootTarget, ik_point, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import ImuModel, ImuParams, ImuSample
@@ -43,9 +44,11 @@ from chariot_model.kinematics import robot_kinematics
 from chariot_model.modes import (Decision, KickstandInputs, KickstandMonitor, ModeInputs,
                                  ModeMachine, ModeParams, Phase, TransitionRecord)
 from chariot_model.urdf import build_urdf
+from chariot_model.validation import require
 from chariot_sim.physics import ChariotSim
 
 Angles = tuple[float, float, float]
+SHIFT_DEADBAND = 1e-4   # [m] counterweight goals closer than this to the last are not sent
 
 
 def quaternion_pitch_roll(x: float, y: float, z: float, w: float) -> tuple[float, float]:
@@ -79,6 +82,7 @@ class WheelModeDriver:
         self.sim = sim
         self.imu = ImuModel(imu or ImuParams(), robot.imu_offset)
         self.sample: ImuSample | None = None     # the newest released IMU sample
+        self._checked: tuple[ImuSample | None, bool] = (None, True)   # (sample, finite)
         self.robot = robot
         self.params = modes
         self.machine = ModeMachine(modes, sim.t, walking_since=0.0)   # walking from the start
@@ -90,8 +94,18 @@ class WheelModeDriver:
         low = [FootTarget(t.x, t.y, t.z - modes.lower_depth) for t in stance(robot)]
         self.down: list[Angles] = [k.inverse(*ik_point(t, robot)).q
                                    for k, t in zip(kins, low, strict=True)]
-        self.model = pendulum_model(robot, build_urdf(robot), positions)
+        urdf = build_urdf(robot)
+        self.model = pendulum_model(robot, urdf, positions)
         self.law = BalanceLaw(robot, self.model, balance)
+        # the legs as a counterweight while accelerating (Eq. B-5), hips only
+        self.counterweight: Counterweight | None = None
+        if balance.counterweight_max > 0.0:
+            self.counterweight = counterweight(robot, urdf, positions)
+            require(self.counterweight.shift_max >= balance.counterweight_max,
+                    f'wheel_mode.counterweight_max {balance.counterweight_max:g} m beyond '
+                    f'what the legs give ({self.counterweight.shift_max:.3f} m)')
+        self.counterweight_speed = balance.counterweight_speed
+        self._shift_goal = 0.0       # [m] the counterweight's last goal
         dt = sim.params.physics_dt
         self.control_period = balance.control_period
         self.control_steps = max(1, round(balance.control_period / dt))
@@ -130,8 +144,10 @@ class WheelModeDriver:
         sample = self.sample
         if sample is None:
             return Measurement(0.0, 0.0, age=math.inf)
+        if sample is not self._checked[0]:       # each sample checked once (39 values)
+            self._checked = (sample, sample.is_finite())
         return Measurement(pitch=sample.pitch, pitch_rate=sample.pitch_rate,
-                           age=self.sim.t - sample.stamp, finite=sample.is_finite())
+                           age=self.sim.t - sample.stamp, finite=self._checked[1])
 
     def legs_tucked(self) -> bool:
         """Whether every leg joint is within ``tuck_tolerance`` of the tucked pose."""
@@ -160,11 +176,15 @@ class WheelModeDriver:
             rates = self._encoder_rates()
             moving = phase is Phase.BALANCE
             airborne = phase is Phase.LIFT and not any(sim.foot_contacts())
+            weighing = phase in (Phase.BALANCE, Phase.SLOW) and self.counterweight is not None
             out = self.last = self.law.step(
-                BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1])),
+                BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1]),
+                             self.com_shift() if weighing else 0.0),
                 cmd_v if moving else 0.0, cmd_omega if moving else 0.0,
                 trim=airborne or phase in (Phase.BALANCE, Phase.SLOW))
             sim.set_wheel_torques(*out.torques)
+            if weighing:
+                self._move_counterweight(out.com_shift_ref)
             if phase is not Phase.KICKSTAND:
                 fault = self.monitor.check(KickstandInputs(
                     imu_age=measured.age, imu_finite=measured.finite,
@@ -177,6 +197,20 @@ class WheelModeDriver:
         inputs = ModeInputs(speed=self.speed(), feet_down=feet, still=still,
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(), fault=fault)
         return self._advance(inputs, self.control_period)
+
+    def com_shift(self) -> float:
+        """Return the CoM shift [m] the legs give now (their hips' offsets from the tuck)."""
+        assert self.counterweight is not None
+        return self.counterweight.shift_of(self.sim.leg_angles())
+
+    def _move_counterweight(self, shift: float) -> None:
+        """Send the hips to the tuck moved for a CoM shift ``shift`` [m] (Eq. B-5)."""
+        assert self.counterweight is not None
+        settled = shift != 0.0 or self._shift_goal == 0.0      # a return to 0 is sent
+        if settled and abs(shift - self._shift_goal) < SHIFT_DEADBAND:
+            return        # the reference at a steady speed: nothing to send (cost per tick)
+        self._shift_goal = shift
+        self.sim.set_leg_joints(self.counterweight.goals(shift), self.counterweight_speed)
 
     def _encoder_rates(self) -> tuple[float, float]:
         """Return the wheel rates [rad/s] as the bridge has them: angle change per period."""
@@ -203,6 +237,7 @@ class WheelModeDriver:
             sim.set_leg_joints(self.tuck, p.unload_speed)
             sim.set_wheels(0.0, 0.0)
         elif phase is Phase.LIFT:
+            self._shift_goal = 0.0
             self.law.reset()
             self._wheel_angles = None
             self.monitor.reset()
