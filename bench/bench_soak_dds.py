@@ -115,7 +115,8 @@ class Watch:
 
     def on_mode(self, msg: Any) -> None:
         """Count the bridge's entries into its safe state."""
-        if msg.data == 'safe' and (not self.modes or self.modes[-1] != 'safe'):
+        safe = msg.data.split(' ', 1)[0] == 'safe'     # 'safe' or 'safe (out: fl)'
+        if safe and (not self.modes or self.modes[-1].split(' ', 1)[0] != 'safe'):
             self.safe_entries += 1
         self.modes.append(msg.data)
 

@@ -37,6 +37,7 @@ import can
 
 from chariot_hw.config import HwConfig
 from chariot_hw.emulator import BoardEmulator, STATE_FAULT
+from chariot_hw.injection import inject_text, Injection
 from chariot_sim.physics import ChariotSim
 
 LOCKSTEP_TIMEOUT = 0.5           # [s] wall time the physics waits for a control cycle
@@ -116,6 +117,15 @@ class Hil:
             self.plant.released = True
         if self.after_step is not None:
             self.after_step(self.steps)
+
+    def inject(self, text: str) -> Injection:
+        """
+        Inject a fault into the emulated boards (:mod:`chariot_hw.injection`'s commands).
+
+        Raises :class:`chariot_hw.injection.InjectionError` for a malformed command (nothing
+        changes); safe from any thread (the emulator's lock).
+        """
+        return inject_text(self.emulator, text)
 
     def board_summary(self) -> tuple[list[str], list[str]]:
         """Return the enabled boards and the faulted ones (with their fault bits)."""

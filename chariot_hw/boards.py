@@ -119,6 +119,16 @@ class Board:
     reported_t: float = 0.0
     rate: float = 0.0
     fault: str = ''
+    trusted: bool = True         # its feedback is still trusted with its fault
+    # isolation (chariot_hw.faults, docs/hardware.md "Board isolation")
+    isolated: bool = False       # its joints off or damped, the rest of the robot holds
+    off: bool = False            # the safe state disables its drivers (zero torque)
+    enabled_sent: bool = False   # its last command went out with the drivers enabled
+    repeats: int = 0             # consecutive frames equal to the one before, enabled
+    miss_rate: float = 0.0       # fraction of cycles without a valid frame (moving average)
+    malformed_run: int = 0       # malformed frames since its last valid one
+    suspect: bool = False        # this cycle: a malformed or repeated frame, or a jump
+    healthy: int = 0             # consecutive healthy cycles (fresh, intact, new, no faults)
 
     @property
     def feedback(self) -> Feedback | None:
@@ -126,8 +136,11 @@ class Board:
         return None if self.feedback_raw is None else Feedback.from_raw(self.feedback_raw)
 
     def clear_fault(self) -> None:
-        """Forget liveness and the latched fault (activation, reset)."""
+        """Forget liveness, the latched fault and the isolation (activation, reset)."""
         self.missed, self.lost, self.fault, self.expect = 0, False, '', False
+        self.trusted, self.isolated, self.repeats, self.miss_rate = True, False, 0, 0.0
+        self.off = False
+        self.malformed_run = 0
 
     def capture(self, now: float, diagnostics_period: float) -> BoardState:
         """

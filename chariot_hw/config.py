@@ -42,6 +42,7 @@ JOINT_KINDS = ('yaw', 'hip', 'knee', 'wheel')
 LEG_JOINTS = ('yaw', 'hip', 'knee')
 WHEEL_BOARD = 'wheels'
 SECTION = 'hw_bridge'
+WATCHDOG_MODES = ('zero_torque', 'damping', 'hold')    # BOARD_CFG WatchdogMode 0, 1, 2
 
 RO = True
 # The bridge's parameters (the ``hw_bridge:`` section); every one is set at start-up.
@@ -124,6 +125,24 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'targets', 0.05, 1.0, RO),
     ParamSpec('recovery_governor_speed', 0.7, '[-] during that blend the joint speed governor '
               'holds the leg joints to this fraction of robot.joint_speed_max', 0.05, 1.0, RO),
+    ParamSpec('isolate_boards', True, 'a fault confined to one board isolates that board (its '
+              'joints off or damped), the healthy legs hold; false: the whole robot goes to '
+              'the safe state of the fault (hold, or damping when feedback is untrusted)',
+              read_only=RO),
+    ParamSpec('frozen_cycles', 3, 'a board whose feedback frame (counts and counter echo) '
+              'stays the same this many cycles while its drivers are enabled is frozen',
+              2, 1000, RO),
+    ParamSpec('drop_window_cycles', 40, '[cycles] time constant of the fraction of feedback '
+              'frames missing or malformed, per board', 2, 100000, RO),
+    ParamSpec('drop_limit', 0.2, '[-] a board whose fraction of missing or malformed '
+              'feedback frames exceeds this is isolated', 0.01, 1.0, RO),
+    ParamSpec('rejoin_cycles', 40, '[cycles] ~/reset brings an isolated board back only after '
+              'its feedback was healthy this many cycles in a row', 1, 100000, RO),
+    ParamSpec('board_watchdog_mode', 'hold', 'what a board does on its own watchdog (no valid '
+              'command for board_timeout): zero_torque, damping (hw_bridge.damping) or hold '
+              '(its last measured angles with hold_kp / hold_kd; the wheels braked with '
+              'wheel_kp); sent in BOARD_CFG frames at every activation and reset',
+              read_only=RO, choices=WATCHDOG_MODES),
     ParamSpec('send_error_limit', 3,
               'consecutive failed sends before the safe state', 1, 1000, RO),
     ParamSpec('publish_period', 0.01, '[s] between joint_states / odom', 0.001, 1.0, RO),
@@ -183,6 +202,12 @@ class HwConfig:
     clamp_timeout: float = _default('clamp_timeout')
     feedback_timeout_cycles: int = _default('feedback_timeout_cycles')
     max_joint_speed: float = _default('max_joint_speed')
+    isolate_boards: bool = _default('isolate_boards')
+    frozen_cycles: int = _default('frozen_cycles')
+    drop_window_cycles: int = _default('drop_window_cycles')
+    drop_limit: float = _default('drop_limit')
+    rejoin_cycles: int = _default('rejoin_cycles')
+    board_watchdog_mode: str = _default('board_watchdog_mode')
     send_error_limit: int = _default('send_error_limit')
     publish_period: float = _default('publish_period')
     diagnostics_period: float = _default('diagnostics_period')

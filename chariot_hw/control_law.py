@@ -23,9 +23,10 @@ acceleration-limited from the measured pose (:func:`chariot_model.motion_limits.
 leg never moves faster than ``robot.joint_speed_max``, also right after an activation or a
 reset; without targets they hold the pose measured then.  The wheels follow the body velocity
 through a velocity loop (:func:`chariot_model.wheels.wheel_rates`).  Safe: the latched safe
-state of :mod:`chariot_hw.safe_state` (posture hold and lowering, wheels braked; or pure
-damping).  After a mode change the torques cross-fade from those sent at the change over
-``torque_ramp_time``.  Never NaN: a non-finite torque is counted and zeroed.
+state of :mod:`chariot_hw.safe_state`, an action per leg and for the wheels (posture hold and
+lowering, wheels braked; damping; off).  After a mode change the torques cross-fade from
+those sent at the change over ``torque_ramp_time``, except those of isolated boards (applied
+at once).  Never NaN: a non-finite torque is counted and zeroed.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ from chariot_hw.config import HwConfig
 from chariot_hw.counters import Counters
 from chariot_hw.intake import TargetSet, WheelCommand
 from chariot_hw.joints import Joint
-from chariot_hw.safe_state import HoldPlan, SafeKind
+from chariot_hw.safe_state import BoardAction, HoldPlan
 from chariot_model.feet import ik_point_at
 from chariot_model.geometry import RobotGeometry
 from chariot_model.joint_control import JointGains, pd_joints
@@ -106,6 +107,8 @@ class ControlLaw:
         self._governed_speeds: list[float] = []     # governor limits per joint (first use)
         self._recovery_governed: list[float] = []   # and during the blend
         self._govern = False                        # this cycle's torques: governed
+        self._governed: list[int] = self._leg_order  # the joints governed this cycle
+        self._unfaded: list[int] = []               # joints of isolated boards: no fade
         self._recovering = False                    # blending after activate / reset
         # the joint speed limits of that blend, per kind and flat per joint index
         self._recovery_speeds = self.recovery_speeds()
@@ -126,27 +129,45 @@ class ControlLaw:
         """Apply the next torques at once (damping is dissipative: no fade into it)."""
         self._fade_t = -math.inf
 
+    def isolate(self, joints: Sequence[int]) -> None:
+        """Apply the torques of ``joints`` (isolated boards') at once, never cross-faded."""
+        self._unfaded = list(joints)
+
     def stop(self) -> None:
         """Note that the drivers are off: nothing applied (the next fade starts from zero)."""
         self.last = [0.0] * len(self.last)
 
-    def safe(self, joints: Sequence[Joint], kind: SafeKind | None, plan: HoldPlan | None,
-             now: float) -> list[float]:
-        """Torques of the latched safe state: posture hold (and lowering), or damping."""
+    def safe(self, joints: Sequence[Joint], legs: Sequence[BoardAction], wheels: BoardAction,
+             plan: HoldPlan | None, now: float) -> list[float]:
+        """
+        Torques of the latched safe state: per leg (``legs``) and for the wheels its action.
+
+        HOLD: the leg holds its posture of ``plan`` (and lowers), the wheels are braked; DAMP
+        (or HOLD without a plan): damping; OFF: zero.  The held legs are governed.
+        """
         cfg = self.config
-        self._govern = kind is SafeKind.HOLD and plan is not None
-        if kind is not SafeKind.HOLD or plan is None:
-            return [safe_state.damping_torque(cfg, joint.kind, joint.qd) for joint in joints]
         out = [0.0] * len(joints)
+        governed: list[int] = []
         for i, kin in enumerate(self.kinematics):
             idx = self.leg_joints[i]
-            ref = plan.reference(i, kin, now, cfg.hold_time, cfg.lowering_speed)
-            taus = safe_state.hold_torques(self.hold_gains, ref, [joints[j].q for j in idx],
-                                           [joints[j].qd for j in idx])
-            for j, tau in zip(idx, taus, strict=True):
-                out[j] = tau
+            action = legs[i]
+            if action is BoardAction.HOLD and plan is not None:
+                ref = plan.reference(i, kin, now, cfg.hold_time, cfg.lowering_speed)
+                taus = safe_state.hold_torques(self.hold_gains, ref, [joints[j].q for j in idx],
+                                               [joints[j].qd for j in idx])
+                for j, tau in zip(idx, taus, strict=True):
+                    out[j] = tau
+                    governed.append(j)
+            elif action is not BoardAction.OFF:
+                for j in idx:
+                    out[j] = safe_state.damping_torque(cfg, joints[j].kind, joints[j].qd)
         for j in self.wheel_joints:
-            out[j] = safe_state.brake_torque(cfg, joints[j].qd)
+            if wheels is BoardAction.HOLD and plan is not None:
+                out[j] = safe_state.brake_torque(cfg, joints[j].qd)
+            elif wheels is not BoardAction.OFF:
+                out[j] = safe_state.damping_torque(cfg, joints[j].kind, joints[j].qd)
+        self._govern = bool(governed)
+        self._governed = governed
         return out
 
     def active(self, joints: Sequence[Joint], targets: TargetSet | None,
@@ -155,6 +176,7 @@ class ControlLaw:
         n = len(joints)
         out = [0.0] * n
         self._govern = True
+        self._governed = self._leg_order
         q = [joint.q for joint in joints]
         qd = self._qd = [joint.qd for joint in joints]     # governed() reads them too
         if self.ref is None:               # blend from the measured pose, at rest
@@ -241,6 +263,8 @@ class ControlLaw:
         if 0.0 <= elapsed < ramp:
             s = elapsed / ramp
             faded = [(1.0 - s) * a + s * b for a, b in zip(self._fade_from, out, strict=True)]
+            for j in self._unfaded:
+                faded[j] = out[j]
             if any(abs(a - b) > 1e-9 for a, b in zip(faded, out, strict=True)):
                 self.counters.torques_ramped += 1
             out = faded
@@ -264,7 +288,7 @@ class ControlLaw:
         loaded joints faster than the encoders' 5 ms estimate shows.  The measured speeds are
         remembered every cycle.
         """
-        legs = self._leg_order
+        legs = self._governed
         qd = self._qd if self._qd is not None else [joint.qd for joint in joints]
         self._qd = None
         if self._govern:

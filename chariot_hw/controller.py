@@ -26,8 +26,10 @@ call it by hand):
 2. update the joint states from the 16-bit counts (:mod:`chariot_hw.joints`) and the wheel
    odometry (:mod:`chariot_model.wheels`);
 3. check the faults (:mod:`chariot_hw.faults`), latching the safe state (:attr:`Mode.SAFE`):
-   a posture hold when the sensors are fine, damping when the feedback cannot be trusted
-   (:mod:`chariot_hw.safe_state`; a hold escalates to damping);
+   a posture hold when the sensors are fine; a fault confined to one board isolates that
+   board (its joints off, or damped while its feedback is trusted) and the healthy legs
+   hold; damping everywhere for a bus-wide fault (:mod:`chariot_hw.safe_state`: the safe
+   state is an action per board, and only escalates);
 4. compute the torques (:mod:`chariot_hw.control_law`: joint references within the joint
    speed limits, torques cross-faded at a mode change);
 5. encode (:mod:`chariot_hw.codec`, saturating) and send one command frame per board.
@@ -48,15 +50,16 @@ import can
 
 from chariot_hw import codec
 from chariot_hw import safe_state
+from chariot_hw.board_config import config_frames
 from chariot_hw.boards import Board, BoardReport
-from chariot_hw.config import HwConfig
+from chariot_hw.config import HwConfig, WHEEL_BOARD
 from chariot_hw.control_law import ControlLaw
 from chariot_hw.counters import Counters
 from chariot_hw.faults import BusHealth, check_faults
 from chariot_hw.intake import Intake, Verdict
 from chariot_hw.joints import Joint
 from chariot_hw.protocol import Feedback, Protocol
-from chariot_hw.safe_state import Fault, HoldPlan, SafeKind
+from chariot_hw.safe_state import BoardAction, Fault, HoldPlan, RANK, SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import home_pose
 from chariot_model.geometry import RobotGeometry
@@ -118,6 +121,22 @@ class Controller:
         self._wheels = (self._joints[self._wheel_joints[0]], self._joints[self._wheel_joints[1]])
         self.law = ControlLaw(robot, self.kinematics, config, self.counters, leg_joints,
                               self._wheel_joints)
+        # per board: its role for the support rule, and per leg / the wheels: their board
+        legs = {name: i for i, name in enumerate(robot.leg_names)}
+        self._roles = tuple('wheels' if b.name == WHEEL_BOARD else
+                            'front' if robot.legs[legs[b.name]].base_x > 0.0 else 'hind'
+                            for b in self._boards)
+        self._leg_boards = [next(k for k, b in enumerate(self._boards) if idx[0] in b.joints)
+                            for idx in leg_joints]
+        self._wheel_board = next(k for k, b in enumerate(self._boards)
+                                 if self._wheel_joints[0] in b.joints)
+        self.actions: tuple[BoardAction, ...] = ()    # per board, in the safe state
+        self._leg_actions: list[BoardAction] = []
+        self._wheel_action = BoardAction.HOLD
+        self._config_frames = config_frames(self.protocol, config)
+        self.reset_refusal = ''       # why the last ~/reset was refused ('' taken)
+        self._clear_isolated = 0      # cycles of ClearFaults to the isolated boards
+        self._changed = False         # the safe state changed this cycle (boards isolated)
         self.odometry = WheelOdometry(robot)
         self.health = BusHealth()
         self.mode = Mode.DISABLED
@@ -209,12 +228,37 @@ class Controller:
         self.reason = reason
         self._armed_at = now
         self.law.restart(now)          # blend from the measured pose, torques cross-faded
-        self.safe_kind, self._plan = None, None
+        self.safe_kind, self._plan, self.actions = None, None, ()
+        self.law.isolate(())
         self.intake.restart()
         self._clear_cycles = self.config.feedback_timeout_cycles + 1
+        self._clear_isolated = 0
         self.health.clear()
         for board in self._boards:
             board.clear_fault()
+        self._send_config()
+
+    def _send_config(self) -> None:
+        """Send every board its watchdog setting (BOARD_CFG, :mod:`chariot_hw.board_config`)."""
+        for msg in self._config_frames:
+            try:
+                self.bus.send(msg, timeout=SEND_TIMEOUT)
+            except can.CanError:
+                self.counters.send_errors += 1
+
+    def _rejoin_refusal(self) -> str:
+        """
+        Say why a reset cannot take the faulty boards back yet ('' when it can).
+
+        With ``isolate_boards``, every board with a fault must have sent healthy feedback in
+        the last ``rejoin_cycles`` cycles in a row (:func:`chariot_hw.faults.check_faults`).
+        """
+        if not self.config.isolate_boards or self.mode is not Mode.SAFE:
+            return ''
+        need = self.config.rejoin_cycles
+        waiting = [f'{b.name} (healthy for {b.healthy} of {need} cycles)'
+                   for b in self._boards if b.fault and b.healthy < need]
+        return f'not rejoined: {", ".join(waiting)}' if waiting else ''
 
     # -- the cycle (control thread) --------------------------------------------------------
 
@@ -224,7 +268,11 @@ class Controller:
         if self._reset_request.is_set():
             self._reset_request.clear()
             if self.mode is not Mode.DISABLED:
-                self._restart('reset')
+                self.reset_refusal = self._rejoin_refusal()
+                if self.reset_refusal:     # their latched bits cleared for the next attempt
+                    self._clear_isolated = self.config.feedback_timeout_cycles + 1
+                else:
+                    self._restart('reset')
             self._reset_done.set()
         self._read()
         self.counters.cycles += 1
@@ -239,6 +287,8 @@ class Controller:
         self._send_all(self._torques(now), self.mode is Mode.ACTIVE, clearing)
         if clearing:
             self._clear_cycles -= 1
+        if self._clear_isolated > 0:
+            self._clear_isolated -= 1
         self._counter = codec.next_counter(self._counter)
         return self._publish_snapshot(now)
 
@@ -247,42 +297,88 @@ class Controller:
         before = self.snapshot
         self.snapshot = self._snapshot(now)
         changed = (self.snapshot.level, self.snapshot.mode, self.snapshot.safe_kind) != \
-            (before.level, before.mode, before.safe_kind)
+            (before.level, before.mode, before.safe_kind) or self._changed
+        self._changed = False
         if changed and self.on_level_change is not None:
             self.on_level_change()
         return self.snapshot
 
     def _latch(self, now: float, faults: list[Fault]) -> None:
-        """Enter the safe state its faults call for; escalate a hold to damping."""
+        """
+        Enter the safe state its faults call for, or escalate the latched one.
+
+        With ``isolate_boards`` a fault confined to a board isolates it (OFF, or DAMP while
+        its feedback is trusted) and the rest holds (:attr:`SafeKind.ISOLATE`), unless the
+        healthy boards cannot carry the body (:func:`chariot_hw.safe_state.supported`) or the
+        bus itself failed: damping.  Without it, as before: hold, or damping when any fault
+        leaves the feedback untrusted.  A latched safe state never de-escalates; the
+        reasons of what changed it are added to :attr:`reason`.
+        """
         if not faults:
             return
-        kind = safe_state.kind_of(faults)
+        boards = self._boards
+        isolating = self.config.isolate_boards
+        isolated: dict[int, bool] = {b: board.trusted for b, board in enumerate(boards)
+                                     if board.isolated}
+        if isolating:
+            for f in faults:
+                if f.board >= 0:
+                    isolated[f.board] = f.trusted and isolated.get(f.board, True)
+            if any(f.board < 0 and not f.trusted for f in faults) or (
+                    isolated and not safe_state.supported(list(isolated), self._roles)):
+                kind = SafeKind.DAMP
+            else:
+                kind = SafeKind.ISOLATE if isolated else SafeKind.HOLD
+        else:
+            kind = safe_state.kind_of(faults)
+            isolated = {}
+        held = self.mode is Mode.SAFE and self.safe_kind is not None
+        if held:
+            assert self.safe_kind is not None
+            if RANK[kind] < RANK[self.safe_kind]:
+                kind = self.safe_kind          # never de-escalate
+        actions = safe_state.board_actions(kind, isolated, len(boards))
         if self.mode is Mode.ACTIVE:
             self.mode = Mode.SAFE
             self.reason = '; '.join(f.reason for f in faults)
             self.counters.faults += 1
-        elif self.mode is Mode.SAFE and self.safe_kind is SafeKind.HOLD and \
-                kind is SafeKind.DAMP:
-            self.reason = '; '.join([self.reason] + [f.reason for f in faults if not f.trusted])
-        else:
+        elif not held or (kind is self.safe_kind and actions == self.actions):
             return
-        self.safe_kind = kind
-        self._plan = None
+        else:
+            changed = {b for b, a in enumerate(actions) if a is not self.actions[b]}
+            added = [f.reason for f in faults
+                     if (f.board in changed and isolating) or (not f.trusted and (
+                         kind is SafeKind.DAMP or not isolating))]
+            self.reason = '; '.join([self.reason] + added)
+        before = self.safe_kind if held else None
+        self.safe_kind, self.actions, self._changed = kind, actions, True
+        for b, board in enumerate(boards):
+            board.isolated = b in isolated and kind is SafeKind.ISOLATE
+            board.off = actions[b] is BoardAction.OFF
+        self._leg_actions = [actions[b] for b in self._leg_boards]
+        self._wheel_action = actions[self._wheel_board]
         if kind is SafeKind.DAMP:
+            self._plan = None
+            self.law.isolate(())
             self.law.no_fade()
             return
-        self.law.fade(now)             # ramp the torques into the hold
-        postures = []
-        for idx in self.law.leg_joints:
-            q = [self._joints[j].q for j in idx]
-            postures.append((q[0], q[1], q[2]))
-        ground = self.robot.ground_z + self.robot.foot_radius
-        self._plan = HoldPlan.at(now, self.kinematics, postures, ground)
+        self.law.isolate([j for b, board in enumerate(boards)
+                          if actions[b] is not BoardAction.HOLD for j in board.joints])
+        if before is None:
+            self.law.fade(now)         # ramp the torques into the hold
+        if self._plan is None:
+            postures = []
+            for idx in self.law.leg_joints:
+                q = [self._joints[j].q for j in idx]
+                postures.append((q[0], q[1], q[2]))
+            ground = self.robot.ground_z + self.robot.foot_radius
+            self._plan = HoldPlan.at(now, self.kinematics, postures, ground)
 
     def _torques(self, now: float) -> list[float]:
         joints = self._joints
         if self.mode is Mode.SAFE:
-            return self.law.finish(self.law.safe(joints, self.safe_kind, self._plan, now),
+            return self.law.finish(self.law.safe(joints, self._leg_actions,
+                                                 self._wheel_action, self._plan, now),
                                    joints, now)
         if not self._all_read:
             self._all_read = all(joint.raw is not None for joint in joints)
@@ -301,7 +397,7 @@ class Controller:
     def _read(self) -> None:
         self.health.error_this_cycle = False
         for board in self._boards:
-            board.fresh = False
+            board.fresh = board.suspect = False
         recv, by_feedback, feedback_raw = self.bus.recv, self._by_feedback, \
             self.protocol.feedback_raw
         for _ in range(MAX_FRAMES_PER_CYCLE):
@@ -336,6 +432,8 @@ class Controller:
 
     def _malformed(self, board: Board) -> None:
         board.malformed += 1
+        board.malformed_run += 1
+        board.suspect = True
         self.counters.malformed_frames += 1
 
     def _feedback(self, board: Board, joints: Sequence[Joint], raw: tuple[int, ...]) -> None:
@@ -343,6 +441,12 @@ class Controller:
         now = self.clock()
         board.feedback_frames += 1
         board.fresh = True
+        board.malformed_run = 0
+        if raw == board.feedback_raw:  # the counter echo moves every cycle: a stale frame
+            board.suspect = True
+            board.repeats = board.repeats + 1 if board.enabled_sent else 0
+        else:
+            board.repeats = 0
         board.feedback_raw = raw
         board.faulted = Feedback.raw_faulted(raw)
         period, max_speed = self._read_limits
@@ -350,6 +454,7 @@ class Controller:
             jump = joint.read(count, now, period, max_speed)
             if jump is not None:
                 board.jumps += 1
+                board.suspect, board.trusted = True, False
                 self.counters.encoder_jumps += 1
                 board.fault = board.fault or f'encoder jump of {jump} counts on {joint.name}'
 
@@ -368,9 +473,11 @@ class Controller:
         to_raw, command_frame, send = codec.torque_to_raw, self.protocol.command_frame, \
             self.bus.send
         counter, clear_bit = self._counter, 1 if clear else 0
+        clear_isolated = self._clear_isolated > 0
         raws = [0, 0, 0]
         for board, channels in self._outputs:
-            enable = not off and (active or not board.lost)
+            enable = not off and (active or not (board.lost or board.off))
+            board.enabled_sent = enable
             wanted = torques if enable else None
             for c, (j, joint, gear, limit) in enumerate(channels):
                 motor = (0.0 if wanted is None else wanted[j]) / gear
@@ -380,7 +487,8 @@ class Controller:
                 raws[c] = raw
                 joint.effort = raw * lsb * gear
             msg = command_frame(board.command_id, raws[0], raws[1], raws[2],
-                                board.enable_mask if enable else 0, clear_bit, counter)
+                                board.enable_mask if enable else 0,
+                                1 if clear_isolated and board.isolated else clear_bit, counter)
             raws[0] = raws[1] = raws[2] = 0
             try:
                 send(msg, timeout=SEND_TIMEOUT)

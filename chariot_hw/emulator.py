@@ -19,14 +19,18 @@ Emulated joint boards (ROS-free): the FPGA boards' side of the DBC protocol on a
 Each :class:`EmulatedBoard` answers every valid ``BOARD_CMD`` with a ``BOARD_FB`` (16-bit
 wrapping encoder counts of its joints, status bits, the counter echoed), sends a ``BOARD_HB``
 every ``heartbeat_period`` and runs the boards' watchdog: without a valid command for
-``board_timeout`` it zeroes its torques, drops the enables and latches ``WatchdogTripped``
-until a command with ``ClearFaults``.  A command is valid with the right length and checksum
-and a counter different from the previous one.
+``board_timeout`` it drops the commanded torques and the enables, latches ``WatchdogTripped``
+until a command with ``ClearFaults`` and meanwhile does what its last ``BOARD_CFG`` said
+(:mod:`chariot_hw.board_config`: zero torque, damping or holding the counts measured at the
+trip with its own gains; zero torque before any).  A command is valid with the right length
+and checksum and a counter different from the previous one.
 
 The joints themselves are a :class:`Plant`: :class:`SimplePlant` (independent inertias with
-viscous friction) for the tests, the PyBullet robot for ``chariot-hil``.  Fault injection:
-``silent`` (no frames at all), ``driver_fault``, ``count_offset`` (encoder jumps, counter
-wrap-around).
+viscous friction) for the tests, the PyBullet robot for ``chariot-hil``.  Fault injection
+(:mod:`chariot_hw.injection` parses the commands): ``silent`` (no frames at all, its watchdog
+still runs), ``frozen`` (answers with the same frame), ``driver_fault``, ``encoder_fault``,
+``drop`` (a fraction of its feedback frames lost, seeded), ``checksum`` (its feedback frames'
+checksums wrong), ``count_offset`` (encoder jumps, counter wrap-around).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from __future__ import annotations
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 import math
+import random
 import threading
 import time
 from typing import Protocol as TypingProtocol
@@ -41,8 +46,9 @@ from typing import Protocol as TypingProtocol
 import can
 
 from chariot_hw import codec
+from chariot_hw.board_config import watchdog_torque
 from chariot_hw.config import BoardSpec, HwConfig
-from chariot_hw.protocol import Command, Feedback, Heartbeat, Protocol
+from chariot_hw.protocol import BoardConfig, Command, Feedback, Heartbeat, Protocol
 
 STATE_BOOT, STATE_READY, STATE_ENABLED, STATE_FAULT = 0, 1, 2, 3
 
@@ -102,6 +108,17 @@ class EmulatedBoard:
     alive: int = 0
     next_heartbeat: float = 0.0
     count_offset: list[int] = field(default_factory=lambda: [0, 0, 0])
+    frozen: bool = False              # injected: answers with the frame sent when frozen
+    frozen_frame: can.Message | None = None
+    drop: float = 0.0                 # injected: fraction of feedback frames not sent
+    bad_checksum: bool = False        # injected: feedback frames with a wrong checksum
+    injected_offset: list[int] = field(default_factory=lambda: [0, 0, 0])   # of the jumps
+    # the watchdog's behaviour per channel (BOARD_CFG; None: never configured, zero torque)
+    watchdog_config: list[BoardConfig | None] = field(default_factory=lambda: [None] * 3)
+    hold_counts: list[int] = field(default_factory=lambda: [0, 0, 0])    # at the trip
+    own_counts: list[int] = field(default_factory=lambda: [0, 0, 0])     # unwrapped, now
+    own_rate: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])   # [counts/s]
+    own_t: float = -math.inf
 
     @property
     def state(self) -> int:
@@ -134,6 +151,9 @@ class BoardEmulator:
                        for b in config.boards}
         self._by_command = {self.protocol.command_id(b.board_id): self.boards[b.name]
                             for b in config.boards}
+        self._by_config = {self.protocol.config_id(b.board_id): self.boards[b.name]
+                           for b in config.boards}
+        self.rng = random.Random(0)        # the ``drop`` injection's (seeded)
         self._t: float | None = None
         self._thread: threading.Thread | None = None
         self._stop = threading.Event()
@@ -142,28 +162,46 @@ class BoardEmulator:
     # -- what the joints get -----------------------------------------------------------
 
     def joint_torques(self) -> dict[str, float]:
-        """Joint torques [N m] the boards apply now."""
+        """Joint torques [N m] the boards apply now (on its watchdog: its own law)."""
         out = {}
         for board in self.boards.values():
+            own = board.watchdog_tripped and not (board.driver_fault or board.encoder_fault)
             for c, (joint, kind) in enumerate(zip(board.spec.joints, board.spec.kinds,
                                                   strict=True)):
-                on = board.enabled >> c & 1 and board.state != STATE_FAULT
-                motor = codec.raw_to_torque(board.torques_raw[c], self.config.torque_lsb)
+                if own:
+                    raw = watchdog_torque(board.watchdog_config[c], board.hold_counts[c],
+                                          board.own_counts[c], board.own_rate[c])
+                else:
+                    on = board.enabled >> c & 1 and board.state != STATE_FAULT
+                    raw = board.torques_raw[c] if on else 0
+                motor = codec.raw_to_torque(raw, self.config.torque_lsb)
                 out[joint] = codec.motor_to_joint_torque(motor, self.config.gear_ratio[kind]) \
-                    if on else 0.0
+                    if raw else 0.0
         return out
 
-    def counts(self, board: EmulatedBoard) -> tuple[int, int, int]:
-        """Return the encoder counts of a board's joints now (16-bit, wrapping)."""
+    def raw_counts(self, board: EmulatedBoard) -> list[int]:
+        """Return the encoder counts of a board's joints now, unwrapped (its own view)."""
         q = self.plant.positions()
         out = [0, 0, 0]
         for c, (joint, kind) in enumerate(zip(board.spec.joints, board.spec.kinds,
                                               strict=True)):
             per_rad = codec.counts_per_radian(self.config.encoder_cpr[kind],
                                               self.config.gear_ratio[kind])
-            out[c] = (int(round((q[joint] - self.home[joint]) * per_rad))
-                      + board.count_offset[c]) % codec.ENCODER_MODULUS
-        return (out[0], out[1], out[2])
+            out[c] = int(round((q[joint] - self.home[joint]) * per_rad)) + board.count_offset[c]
+        return out
+
+    def counts(self, board: EmulatedBoard) -> tuple[int, int, int]:
+        """Return the encoder counts of a board's joints now (16-bit, wrapping)."""
+        c0, c1, c2 = (c % codec.ENCODER_MODULUS for c in self.raw_counts(board))
+        return (c0, c1, c2)
+
+    def _measure(self, board: EmulatedBoard, now: float) -> None:
+        """Sample the board's own encoders (its watchdog law's counts and rates)."""
+        counts = self.raw_counts(board)
+        dt = now - board.own_t
+        for c, count in enumerate(counts):
+            board.own_rate[c] = (count - board.own_counts[c]) / dt if 0.0 < dt < 1.0 else 0.0
+        board.own_counts, board.own_t = counts, now
 
     # -- stepping ----------------------------------------------------------------------
 
@@ -180,12 +218,17 @@ class BoardEmulator:
                     break
                 self._receive(msg, now)
             for board in self.boards.values():
-                if board.silent:
-                    continue
                 if board.enabled and now - board.last_valid > self.config.board_timeout:
                     board.torques_raw = [0, 0, 0]
                     board.enabled = 0
                     board.watchdog_tripped = True
+                    self._measure(board, now)
+                    board.hold_counts = list(board.own_counts)
+                    board.own_rate = [0.0, 0.0, 0.0]
+                elif board.watchdog_tripped:
+                    self._measure(board, now)
+                if board.silent:
+                    continue
                 if now >= board.next_heartbeat:
                     board.next_heartbeat = now + self.config.heartbeat_period
                     board.alive = (board.alive + 1) & 0xFF
@@ -195,7 +238,10 @@ class BoardEmulator:
 
     def _receive(self, msg: can.Message, now: float) -> None:
         board = self._by_command.get(msg.arbitration_id)
-        if board is None or board.silent or msg.is_error_frame:
+        if board is None:
+            self._configure(msg)
+            return
+        if board.silent or msg.is_error_frame:
             return
         cmd = self.protocol.decode_command(msg)
         if cmd is None or cmd.counter == board.last_counter:
@@ -205,10 +251,31 @@ class BoardEmulator:
         board.last_valid = now
         board.commands += 1
         self._apply(board, cmd)
-        self._send(self.protocol.encode_feedback(board.spec.board_id, Feedback(
+        if board.frozen and board.frozen_frame is not None:
+            self._send(board.frozen_frame)
+            return
+        fb = self.protocol.encode_feedback(board.spec.board_id, Feedback(
             counts=self.counts(board), enabled=bool(board.enabled),
             watchdog_tripped=board.watchdog_tripped, driver_fault=board.driver_fault,
-            encoder_fault=board.encoder_fault, counter_echo=cmd.counter)))
+            encoder_fault=board.encoder_fault, counter_echo=cmd.counter))
+        if board.frozen:
+            board.frozen_frame = fb
+        if board.drop > 0.0 and self.rng.random() < board.drop:
+            return
+        if board.bad_checksum:
+            fb.data[-1] ^= 0xFF
+        self._send(fb)
+
+    def _configure(self, msg: can.Message) -> None:
+        """Take a BOARD_CFG frame (a malformed one is rejected and counted)."""
+        board = self._by_config.get(msg.arbitration_id)
+        if board is None or board.silent or msg.is_error_frame:
+            return
+        cfg = self.protocol.decode_config(msg)
+        if cfg is None or cfg.channel >= len(board.spec.joints):
+            board.rejected += 1
+            return
+        board.watchdog_config[cfg.channel] = cfg
 
     @staticmethod
     def _apply(board: EmulatedBoard, cmd: Command) -> None:
@@ -220,6 +287,10 @@ class BoardEmulator:
         channels = len(board.spec.joints)
         board.enabled = cmd.enable & ((1 << channels) - 1)
         board.torques_raw = [cmd.torques[c] if board.enabled >> c & 1 else 0 for c in range(3)]
+
+    def send_error(self, msg: can.Message) -> None:
+        """Put an error frame on the bus (a bus-off, as the host's controller reports it)."""
+        self._send(msg)
 
     def _send(self, msg: can.Message) -> None:
         try:

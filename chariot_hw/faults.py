@@ -72,26 +72,51 @@ def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
     """
     Return the faults found this cycle (empty: none), each saying if the angles are trusted.
 
-    Boards without feedback for ``feedback_timeout_cycles`` are lost; fault bits count once
-    the clear-faults cycles after an activation are over; the targets are stale only once
-    some arrived since the activation (the legs hold until then).  The position feedback is
-    not trusted after an encoder jump or fault, a lost board or a bus fault
-    (:mod:`chariot_hw.safe_state`: damping); the other faults hold the posture.
+    Per board (each fault confined to its board, :attr:`Fault.board`): no valid feedback for
+    ``feedback_timeout_cycles`` (lost; the malformed frames meanwhile named), the same
+    feedback frame ``frozen_cycles`` times in a row while its drivers are enabled (frozen),
+    feedback missing or malformed in more than ``drop_limit`` of the cycles (a moving average
+    over ``drop_window_cycles``), an encoder jump (found by the reader) and the fault bits,
+    which count once the clear-faults cycles after an activation are over.  The feedback of a
+    lost or frozen board, or after an encoder jump or fault, is not trusted.  Then the bus
+    (bus-off, error frames, failed sends: untrusted, the whole robot) and the targets, stale
+    only once some arrived since the activation (the legs hold until then).  Every board's
+    run of healthy cycles (fresh, intact, a new frame, no jump, no driver or encoder bit) is
+    counted for its rejoining.
     """
     faults: list[Fault] = []
-    for board in boards:
-        if board.fresh:
+    alpha = 1.0 / config.drop_window_cycles
+    for b, board in enumerate(boards):
+        fresh = board.fresh
+        if fresh:
             board.missed = 0
         elif board.expect:
             board.missed += 1
+        if fresh or board.expect:
+            miss = 0.0 if fresh and not board.suspect else 1.0
+            board.miss_rate += alpha * (miss - board.miss_rate)
+        raw = board.feedback_raw
+        if fresh and not board.suspect and raw is not None and not (raw[5] or raw[6]):
+            board.healthy += 1
+        else:
+            board.healthy = 0
         if board.missed >= config.feedback_timeout_cycles and not board.lost:
-            board.lost = True
-            board.fault = board.fault or f'no feedback for {board.missed} cycles'
-        if board.fresh and board.faulted and not clearing:
+            board.lost, board.trusted = True, False
+            bad = f' ({board.malformed_run} malformed frames)' if board.malformed_run else ''
+            board.fault = board.fault or f'no feedback for {board.missed} cycles{bad}'
+        if board.repeats >= config.frozen_cycles and board.trusted:
+            board.trusted = False
+            board.fault = board.fault or (f'feedback frozen (the same frame {board.repeats} '
+                                          'cycles in a row, drivers enabled)')
+        if board.miss_rate > config.drop_limit and not board.fault:
+            board.fault = (f'feedback missing or malformed in {100 * board.miss_rate:.0f} % '
+                           f'of the cycles (limit {100 * config.drop_limit:.0f} %)')
+        if fresh and board.faulted and not clearing and raw is not None:
+            if raw[6]:
+                board.trusted = False
             board.fault = board.fault or f'board reports {fault_bits(board.feedback)}'
         if board.fault:
-            trusted = not (board.lost or 'encoder' in board.fault)
-            faults.append(Fault(f'{board.name}: {board.fault}', trusted))
+            faults.append(Fault(f'{board.name}: {board.fault}', board.trusted, b))
     health.error_cycles = health.error_cycles + 1 if health.error_this_cycle else 0
     state = getattr(bus, 'state', can.BusState.ACTIVE)
     if health.bus_off or state is can.BusState.ERROR:

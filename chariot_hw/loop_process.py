@@ -235,6 +235,8 @@ class ControlProcess:
         self.exchange.write_snapshot(ctrl.snapshot, self.loop.stats)
         if self._replies:
             for reply in self._replies:
+                if reply[0] == 'reset':     # taken by this cycle: refused or not
+                    reply = (reply[0], reply[1], ctrl.reset_refusal or True)
                 self.commands.send(reply)
             self._replies.clear()
         if self._level_changed:
@@ -343,6 +345,7 @@ class ProcessController:
         self.on_level_change: Callable[[], None] | None = None
         self.protocol_name = ''
         self.failure = ''                 # why the control process is gone ('' : running)
+        self.reset_refusal = ''           # why the last reset was refused ('' : taken)
         self.stats = LoopStats()
         self._bus_factory = bus_factory
         self._exchange = Exchange.create(self.shape)
@@ -503,10 +506,16 @@ class ProcessController:
         self._request('disable')
 
     def request_reset(self, timeout: float = 0.0) -> bool:
-        """Ask the control process to leave the safe state; wait up to ``timeout`` [s]."""
+        """
+        Ask the control process to leave the safe state; wait up to ``timeout`` [s].
+
+        :attr:`reset_refusal` says afterwards why it stayed (as :class:`Controller`'s).
+        """
         if self.snapshot.mode is not Mode.DISABLED:
             self._restart_intake()
-        return bool(self._request('reset', timeout=max(timeout, 0.0) or COMMAND_TIMEOUT))
+        reply = self._request('reset', timeout=max(timeout, 0.0) or COMMAND_TIMEOUT)
+        self.reset_refusal = reply if isinstance(reply, str) else ''
+        return bool(reply)
 
     def record(self, on: bool) -> None:
         """Record (or not) the lateness of every cycle from now on (bench)."""

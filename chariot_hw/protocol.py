@@ -24,6 +24,8 @@ signals of the three frames (IDs of board 0 in the DBC; board ``b`` adds ``b``):
 - ``BOARD_FB`` (board -> host, answering each valid command): three 16-bit wrapping encoder
   counts, status bits, the counter echoed, checksum
 - ``BOARD_HB`` (board -> host, every heartbeat period): state, faults, rejected frames, alive
+- ``BOARD_CFG`` (host -> board, per channel at every activation and reset): what the board
+  does on its own watchdog (zero torque, damping, hold) and its gains for it, checksum
 
 Physical scaling is not here but in :mod:`chariot_hw.codec`.  Decoding never raises on bad
 input: a frame of the wrong length or with a bad checksum decodes to ``None``.
@@ -52,6 +54,7 @@ CMD_SIGNALS = ('Torque0', 'Torque1', 'Torque2', 'Enable', 'ClearFaults', 'Counte
 FB_SIGNALS = ('Encoder0', 'Encoder1', 'Encoder2', 'Enabled', 'WatchdogTripped', 'DriverFault',
               'EncoderFault', 'CounterEcho', 'Checksum')
 HB_SIGNALS = ('State', 'Faults', 'RejectedFrames', 'Alive')
+CFG_SIGNALS = ('WatchdogMode', 'Channel', 'HoldKp', 'HoldKd', 'TorqueLimit', 'Checksum')
 
 
 @dataclass(frozen=True)
@@ -94,6 +97,17 @@ class Feedback:
 
 
 @dataclass(frozen=True)
+class BoardConfig:
+    """Raw content of a BOARD_CFG frame: one channel's watchdog behaviour."""
+
+    mode: int                        # 0 zero torque, 1 damping, 2 hold
+    channel: int
+    kp: int                          # 2^-14 torque LSB per count
+    kd: int                          # 2^-20 torque LSB per count/s
+    torque_limit: int                # torque LSB
+
+
+@dataclass(frozen=True)
 class Heartbeat:
     """Raw content of a BOARD_HB frame."""
 
@@ -116,16 +130,18 @@ class Protocol:
         self._cmd = self.db.get_message_by_name('BOARD_CMD')
         self._fb = self.db.get_message_by_name('BOARD_FB')
         self._hb = self.db.get_message_by_name('BOARD_HB')
+        self._cfg = self.db.get_message_by_name('BOARD_CFG')
         self.layouts = {'cmd': FrameLayout.from_message(self._cmd, CMD_SIGNALS),
                         'fb': FrameLayout.from_message(self._fb, FB_SIGNALS),
-                        'hb': FrameLayout.from_message(self._hb, HB_SIGNALS)}
+                        'hb': FrameLayout.from_message(self._hb, HB_SIGNALS),
+                        'cfg': FrameLayout.from_message(self._cfg, CFG_SIGNALS)}
         self._cmd_layout = self.layouts['cmd']
         self._fb_layout = self.layouts['fb']
         self._hb_layout = self.layouts['hb']
         self._fb_length = self._fb.length
         self._cmd_pack = self._cmd_layout.pack       # the cycle's: no length checks
         self._fb_unpack = self._fb_layout.unpack
-        for kind in ('cmd', 'fb'):
+        for kind in ('cmd', 'fb', 'cfg'):
             layout = self.layouts[kind]
             last = layout.signals[-1]
             if last.name != 'Checksum' or (last.shift, last.length) != (8 * layout.length - 8, 8):
@@ -147,10 +163,14 @@ class Protocol:
         """Arbitration ID of the heartbeat frame of ``board_id``."""
         return self._hb.frame_id + board_id
 
+    def config_id(self, board_id: int) -> int:
+        """Arbitration ID of the configuration frame of ``board_id``."""
+        return self._cfg.frame_id + board_id
+
     def classify(self, arbitration_id: int) -> tuple[str, int] | None:
-        """Return ``('cmd' | 'fb' | 'hb', board_id)`` for a protocol ID, else None."""
+        """Return ``('cmd' | 'fb' | 'hb' | 'cfg', board_id)`` for a protocol ID, else None."""
         for kind, base in (('cmd', self._cmd.frame_id), ('fb', self._fb.frame_id),
-                           ('hb', self._hb.frame_id)):
+                           ('hb', self._hb.frame_id), ('cfg', self._cfg.frame_id)):
             if base <= arbitration_id < base + ID_SPAN:
                 return kind, arbitration_id - base
         return None
@@ -158,7 +178,8 @@ class Protocol:
     @property
     def lengths(self) -> dict[str, int]:
         """Return the data length of each frame kind."""
-        return {'cmd': self._cmd.length, 'fb': self._fb.length, 'hb': self._hb.length}
+        return {'cmd': self._cmd.length, 'fb': self._fb.length, 'hb': self._hb.length,
+                'cfg': self._cfg.length}
 
     # -- frames ----------------------------------------------------------------------------
 
@@ -219,6 +240,23 @@ class Protocol:
         if len(data) != self._fb_length or data[-1] != checksum(msg.arbitration_id, data[:-1]):
             return None
         return self._fb_unpack(data)   # the layout's decode, its length checked here
+
+    def encode_config(self, board_id: int, cfg: BoardConfig) -> can.Message:
+        """Build the configuration frame of ``board_id`` (values out of range raise)."""
+        frame_id = self.config_id(board_id)
+        data = self.layouts['cfg'].encode((cfg.mode, cfg.channel, cfg.kp, cfg.kd,
+                                           cfg.torque_limit, 0))
+        return can.Message(arbitration_id=frame_id, data=self._seal(frame_id, data),
+                           is_extended_id=False)
+
+    def decode_config(self, msg: can.Message) -> BoardConfig | None:
+        """Parse a configuration frame; None if malformed (length, checksum, mode)."""
+        if not self._intact(msg.arbitration_id, msg.data, self._cfg.length):
+            return None
+        mode, channel, kp, kd, limit, _ = self.layouts['cfg'].decode(msg.data)
+        if mode > 2 or channel > 2 or limit > 32767:
+            return None
+        return BoardConfig(mode=mode, channel=channel, kp=kp, kd=kd, torque_limit=limit)
 
     def encode_heartbeat(self, board_id: int, hb: Heartbeat) -> can.Message:
         """Build the heartbeat frame of ``board_id``."""

@@ -14,9 +14,9 @@
 
 
 """
-What the bridge does in the latched safe state, per fault (ROS-free).
+What the bridge does in the latched safe state, per fault and per board (ROS-free).
 
-Two safe states (the table fault -> safe state is in docs/hardware.md):
+Three safe states (the table fault -> safe state is in docs/hardware.md):
 
 - :attr:`SafeKind.HOLD` when the sensors are fine (foot targets stale, a second gait source,
   board watchdog or driver bits): the legs hold the joint angles measured at the latch with
@@ -27,11 +27,24 @@ Two safe states (the table fault -> safe state is in docs/hardware.md):
 - :attr:`SafeKind.DAMP` when the position feedback cannot be trusted (encoder jump, missing
   feedback, encoder fault bit, bus-off, error frames, failed sends): pure damping
   ``-damping * qd``, no position held.  A HOLD escalates to DAMP when such a fault follows.
+- :attr:`SafeKind.ISOLATE` when the faults are confined to boards (no feedback, frozen
+  feedback, an encoder jump or fault bit, driver or watchdog bits, feedback dropped or
+  malformed beyond ``drop_limit``): the faulty boards are isolated (:attr:`BoardAction.OFF`,
+  zero torque with the drivers disabled, when their feedback is untrusted;
+  :attr:`BoardAction.DAMP` when it is still trusted), the healthy legs hold as in HOLD and
+  the wheels are braked (the four legs hold when the wheel board is the faulty one).  When
+  the healthy boards cannot carry the body (:func:`supported`: the wheels with at least one
+  front and one hind leg, or the four legs) it is DAMP instead; a bus-wide fault (bus-off,
+  error frames, failed sends) is DAMP as before.
+
+The safe state is data per board (:func:`board_actions`: a :class:`BoardAction` per board),
+which the control law applies joint by joint; another safe state (say, legs brought down to
+catch a body balancing on its wheels) is another assignment of actions.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 import enum
 import math
@@ -44,23 +57,73 @@ Vec3 = tuple[float, float, float]
 
 
 class SafeKind(enum.Enum):
-    """Which safe state a fault leads to."""
+    """Which safe state a fault leads to (in the order of escalation)."""
 
     HOLD = 'hold posture, then lower'
     DAMP = 'damping'
+    ISOLATE = 'boards isolated, the rest hold'
+
+
+# How far each kind has escalated: a latched safe state only moves up this order.
+RANK = {SafeKind.HOLD: 0, SafeKind.ISOLATE: 1, SafeKind.DAMP: 2}
+
+
+class BoardAction(enum.Enum):
+    """What one board's joints do in the safe state."""
+
+    HOLD = 'hold'            # legs: posture hold, then lowering; wheels: braked
+    DAMP = 'damp'            # -damping * qd, drivers enabled
+    OFF = 'off'              # zero torque, drivers disabled
 
 
 @dataclass(frozen=True)
 class Fault:
-    """One latched cause and whether the position feedback is still trusted with it."""
+    """
+    One latched cause and whether the position feedback is still trusted with it.
+
+    ``board`` is the index of the board it is confined to (-1: the robot or the bus).
+    """
 
     reason: str
     trusted: bool
+    board: int = -1
 
 
 def kind_of(faults: Sequence[Fault]) -> SafeKind:
-    """DAMP if any fault makes the feedback untrusted, else HOLD."""
+    """DAMP if any fault makes the feedback untrusted, else HOLD (whole-robot kinds)."""
     return SafeKind.HOLD if all(f.trusted for f in faults) else SafeKind.DAMP
+
+
+def supported(isolated: Sequence[int], roles: Sequence[str]) -> bool:
+    """
+    Tell whether the boards not ``isolated`` can carry the body (paper Sec. 2.1).
+
+    ``roles[b]`` is ``front``, ``hind`` (a leg's board) or ``wheels``: the wheels with at least
+    one front and one hind leg keep the margin; without the wheels, all four legs.
+    """
+    healthy = [role for b, role in enumerate(roles) if b not in isolated]
+    if 'wheels' in healthy:
+        return 'front' in healthy and 'hind' in healthy
+    return len(healthy) == len(roles) - 1 and 'wheels' in roles
+
+
+def board_actions(kind: SafeKind, isolated: Mapping[int, bool],
+                  boards: int) -> tuple[BoardAction, ...]:
+    """
+    Return the action of every board in the safe state ``kind``.
+
+    ``isolated`` maps the isolated boards to whether their feedback is still trusted (DAMP)
+    or not (OFF); the others HOLD, or all DAMP in :attr:`SafeKind.DAMP` (a lost board gets
+    zero torque there too, by its liveness).
+    """
+    if kind is SafeKind.DAMP:
+        return (BoardAction.DAMP,) * boards
+    actions = []
+    for b in range(boards):
+        trusted = isolated.get(b)
+        actions.append(BoardAction.HOLD if trusted is None else
+                       BoardAction.DAMP if trusted else BoardAction.OFF)
+    return tuple(actions)
 
 
 @dataclass(frozen=True)

@@ -105,6 +105,29 @@ class Snapshot:
         return dict(zip(COUNTER_NAMES, self.counter_values, strict=True))
 
     @cached_property
+    def isolated(self) -> tuple[tuple[str, str], ...]:
+        """
+        Return the isolated boards with their faults: (name, fault) in configuration order.
+
+        In :attr:`SafeKind.ISOLATE` every board with a fault is isolated; otherwise none is.
+        """
+        if self.mode is not Mode.SAFE or self.safe_kind is not SafeKind.ISOLATE:
+            return ()
+        return tuple((name, state[8]) for (name, _), state in
+                     zip(self.board_names, self.board_states, strict=True) if state[8])
+
+    @cached_property
+    def bridge_mode(self) -> str:
+        """
+        Return the text of ``bridge_mode``: the mode, and which boards are out when isolated.
+
+        ``active``, ``disabled``, ``safe``, or e.g. ``safe (out: fl)`` / ``safe (out: fl,
+        wheels)``; its first word is the mode.
+        """
+        out = [name for name, _ in self.isolated]
+        return f'{self.mode.value} (out: {", ".join(out)})' if out else self.mode.value
+
+    @cached_property
     def level(self) -> int:
         """
         Overall level: ERROR in the safe state, else the worst board.

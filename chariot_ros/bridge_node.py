@@ -40,9 +40,10 @@ MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in
 the wheel encoders, ``odom`` -> ``base_link``; the same transform on ``/tf`` with
 ``enable_odom_tf``), ``/diagnostics`` (at once on a change of level, then every
 ``diagnostics_period``) and ``bridge_mode`` (std_msgs/String, transient local: ``active`` /
-``safe`` / ``disabled`` on every change; the gait node restarts its stance when the bridge
-leaves ``safe``) out.  ``~/reset``
-(std_srvs/Trigger) leaves the latched safe state.  ``autostart`` configures and activates
+``safe`` / ``disabled`` on every change, ``safe (out: fl)`` naming the isolated boards; the
+gait node restarts its stance when the bridge leaves ``safe``) out.  ``~/reset``
+(std_srvs/Trigger) leaves the latched safe state (refused while an isolated board's feedback
+has not been healthy for ``rejoin_cycles``).  ``autostart`` configures and activates
 at start-up.
 """
 
@@ -339,9 +340,14 @@ class BridgeNode(LifecycleNode):
             return response
         was = ctrl.reason if ctrl.mode is Mode.SAFE else ''
         done = ctrl.request_reset(timeout=20 * self.config.control_period)
-        response.success = done
-        response.message = (f'reset; was: {was}' if was else 'reset (no latched fault)') \
-            if done else 'control loop did not take the reset'
+        refused = ctrl.reset_refusal if done else ''
+        response.success = done and not refused
+        if refused:
+            response.message = f'reset refused: {refused}'
+        elif done:
+            response.message = f'reset; was: {was}' if was else 'reset (no latched fault)'
+        else:
+            response.message = 'control loop did not take the reset'
         self.get_logger().info(f'~/reset: {response.message}')
         return response
 
@@ -368,7 +374,7 @@ class BridgeNode(LifecycleNode):
         """Publish /diagnostics and the mode at once (triggered by the control cycle)."""
         self._diagnostics()
         ctrl = self.controller
-        mode = ctrl.snapshot.mode.value if ctrl is not None else 'unconfigured'
+        mode = ctrl.snapshot.bridge_mode if ctrl is not None else 'unconfigured'
         if mode != self._mode_sent:
             self._mode_sent = mode
             self._pub_mode.publish(String(data=mode))
@@ -397,6 +403,8 @@ class BridgeNode(LifecycleNode):
             status.message = f'CONTROL PROCESS DIED: {ctrl.failure}'
         elif snap.mode is Mode.SAFE:
             kind = snap.safe_kind.value if snap.safe_kind is not None else 'damping'
+            if snap.isolated:
+                kind = f'board {", ".join(n for n, _ in snap.isolated)} isolated, the rest hold'
             status.message = f'SAFE STATE ({kind}, latched; ~/reset): {snap.reason}'
         elif not self._active:
             status.message = self._status
@@ -408,6 +416,8 @@ class BridgeNode(LifecycleNode):
         values = {'mode': snap.mode.value, 'reason': snap.reason, 'bus_state': snap.bus_state,
                   'lifecycle': self._status,
                   'safe_state': snap.safe_kind.name.lower() if snap.safe_kind else '',
+                  'isolated_boards': ' '.join(n for n, _ in snap.isolated),
+                  'bridge_mode': snap.bridge_mode,
                   'last_target_issue': snap.target_issue,
                   'foot_targets_publishers': ', '.join(self._target_publishers())}
         values.update({k: str(v) for k, v in snap.counters.items()})
@@ -430,16 +440,20 @@ class BridgeNode(LifecycleNode):
 
     def _board_statuses(self, snap: Snapshot) -> list[DiagnosticStatus]:
         out = []
+        isolated = {name for name, _ in snap.isolated}
         for board in snap.boards:
+            message = (f'ISOLATED: {board.message}' if board.name in isolated
+                       else board.message)
             status = DiagnosticStatus(name=f'{NODE_NAME}: board {board.name}',
                                       hardware_id=f'board 0x{board.board_id:02x}',
-                                      level=bytes([board.level]), message=board.message)
+                                      level=bytes([board.level]), message=message)
             values = {'feedback_rate_hz': f'{board.feedback_rate:.1f}',
                       'feedback_frames': str(board.feedback_frames),
                       'heartbeat_frames': str(board.heartbeat_frames),
                       'malformed_frames': str(board.malformed),
                       'missed_cycles': str(board.missed_cycles), 'lost': str(board.lost),
                       'encoder_jumps': str(board.jumps), 'fault_bits': board.fault_bits,
+                      'isolated': str(board.name in isolated),
                       'bus_state': snap.bus_state}
             status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
             out.append(status)

@@ -34,9 +34,10 @@ Topics (all relative, so namespaces and remapping apply):
 - ``/diagnostics``: the summary, every ``diagnostics_period`` and at once when its level
   changes
 - ``bridge_mode`` (in, std_msgs/String from hw_bridge, transient local): when the bridge
-  leaves its safe state (``safe`` -> ``active``) the gait restarts from the measured stance:
-  the feet of the latest ``joint_states`` (in, sensor_msgs/JointState) through the forward
-  kinematics, clamped into each leg's workspace (the nominal stance without joint states)
+  leaves its safe state (``safe`` or ``safe (out: fl)`` -> ``active``) the gait restarts
+  from the measured stance: the feet of the latest ``joint_states`` (in,
+  sensor_msgs/JointState) through the forward kinematics, clamped into each leg's workspace
+  (the nominal stance without joint states)
 
 ``gait_state`` and ``foot_markers`` are built only while something subscribes to them.
 """
@@ -388,7 +389,7 @@ class GaitNode(Node):
     def _on_bridge_mode(self, msg: String) -> None:
         """Re-sync: the bridge left its safe state, the legs blend to the restarted stance."""
         before, self._bridge_mode = self._bridge_mode, msg.data
-        if msg.data == 'active' and before in ('safe', 'disabled'):
+        if msg.data == 'active' and before.split(' ', 1)[0] in ('safe', 'disabled'):
             self._resyncs += 1
             stance = self._measured_stance()
             self._restart_gait(stance)

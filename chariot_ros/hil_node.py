@@ -29,7 +29,9 @@ topics of :mod:`chariot_ros.sim_node`:
   ``odom`` -> ``base_link``, also on ``/tf`` as the sim node; the bridge's TF is off here),
   ``robot_description`` (transient local), ``/diagnostics`` and,
   with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published from the
-  executor (woken by a guard condition).
+  executor (woken by a guard condition); subscribes ``~/inject_fault`` (std_msgs/String,
+  ``/sim/inject_fault``: the commands of :mod:`chariot_hw.injection`, e.g. ``silent fl``,
+  ``clear all``; a malformed one is logged and ignored).
 
 Physics and boards step in lockstep in a thread of their own (:class:`Hil`): every
 ``physics_dt`` of the HIL clock the physics advances one step under the torques the boards
@@ -63,8 +65,10 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
 from rclpy.parameter import Parameter
+from std_msgs.msg import String
 
 from chariot_hil.lockstep import Hil
+from chariot_hw.injection import InjectionError
 from chariot_model.feet import home_pose
 from chariot_model.frames import frames_from_params, ODOM_FRAME_PARAMETERS
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
@@ -143,6 +147,22 @@ class HilNode(Node):
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
         self._diagnostics_due = False
         self._wake = self.create_guard_condition(self._publish_sample)
+        self.create_subscription(String, '~/inject_fault', self._on_inject, 10)
+        self.injected = 0                 # fault commands applied
+
+    def _on_inject(self, msg: String) -> None:
+        """Apply a fault-injection command to the emulated boards (malformed: logged)."""
+        if self.hil is None:
+            self.get_logger().warning(f'inject_fault {msg.data!r} ignored: no boards yet')
+            return
+        try:
+            injection = self.hil.inject(msg.data)
+        except InjectionError as exc:
+            self.get_logger().error(f'inject_fault {msg.data!r} ignored: {exc}')
+            return
+        self.injected += 1
+        self.get_logger().warning(f'inject_fault: {injection} at HIL time '
+                                  f'{self.hil.clock.t:.3f} s')
 
     def attach(self, bridge: BridgeNode) -> Hil:
         """Put the emulated boards of the bridge's configuration on its (virtual) bus."""
@@ -217,7 +237,8 @@ class HilNode(Node):
                   'feet_in_contact': str(sample.feet_in_contact),
                   'boards_enabled': ' '.join(sample.enabled) or 'none',
                   'board_timeout_ms': f'{self.board_timeout * 1e3:g}',
-                  'board_commands': str(sample.commands)}
+                  'board_commands': str(sample.commands),
+                  'faults_injected': str(self.injected)}
         self.outputs.publish_status(sample.t, status, values)
 
     def stop(self) -> None:

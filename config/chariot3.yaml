@@ -197,6 +197,14 @@
     speed_governor_lookahead: 0.0125   # [s] feedback age + the cycle the torque acts
     recovery_speed: 0.4          # [-] x joint_speed_max after activate / reset, until on target
     recovery_governor_speed: 0.7   # [-] x joint_speed_max: the governor's limit meanwhile
+    # One bad board is one bad leg (docs/hardware.md, "Board isolation"): a fault confined to
+    # one board isolates it, the healthy legs hold (false: the whole robot's safe state).
+    isolate_boards: true
+    frozen_cycles: 3             # same feedback frame (counts + counter echo) while enabled
+    drop_window_cycles: 40       # [cycles] window of the missing / malformed feedback fraction
+    drop_limit: 0.2              # [-] beyond it the board is isolated
+    rejoin_cycles: 40            # [cycles] healthy feedback before ~/reset takes a board back
+    board_watchdog_mode: hold    # the boards' own watchdog: zero_torque | damping | hold
     send_error_limit: 3          # consecutive failed sends: safe state (ERROR)
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics

@@ -167,7 +167,7 @@ def test_malformed_frames_decode_to_none(protocol: Protocol) -> None:
 def test_a_dbc_without_a_last_byte_checksum_is_rejected(tmp_path) -> None:
     """The cycle seals and checks frames by their last byte: a DBC placing it elsewhere fails."""
     source = Protocol().path.read_text()
-    assert source.count(' SG_ Checksum : 56|8@1+') == 2
+    assert source.count(' SG_ Checksum : 56|8@1+') == 3       # BOARD_CMD, BOARD_FB, BOARD_CFG
     for start, length in ((48, 8), (57, 7)):
         changed = tmp_path / f'moved_{start}.dbc'
         text = source.replace(' SG_ Checksum : 56|8@1+', f' SG_ Checksum : {start}|{length}@1+',

@@ -93,8 +93,13 @@ def test_stale_targets_latch_a_posture_hold_until_reset(rig: Rig) -> None:
     assert snap.mode is Mode.ACTIVE and snap.level == OK, snap.reason
 
 
+@pytest.mark.parametrize('rig', [{'isolate_boards': False}], indirect=True)
 def test_untrusted_feedback_latches_damping(rig: Rig) -> None:
-    """An encoder jump: the angles cannot be trusted, so no position is held."""
+    """
+    An encoder jump without board isolation: the angles cannot be trusted, no position held.
+
+    (With ``isolate_boards``, the default, only that board is taken out: test_hw_isolation.)
+    """
     rig.plant.qd['fl_hip'] = 1.0
     rig.emu.boards['fl'].count_offset[1] += 20000
     snap = rig.feed(3)
@@ -107,6 +112,7 @@ def test_untrusted_feedback_latches_damping(rig: Rig) -> None:
         assert tau == pytest.approx(-rig.hw.damping[kind] * qd, abs=0.5 * lsb + 1e-9), name
 
 
+@pytest.mark.parametrize('rig', [{'isolate_boards': False}], indirect=True)
 def test_hold_escalates_to_damping_on_a_sensor_fault(rig: Rig) -> None:
     rig.cycle(round(rig.hw.target_timeout / rig.hw.control_period) + 2)
     assert rig.ctrl.snapshot.safe_kind is SafeKind.HOLD
@@ -302,7 +308,9 @@ def test_feedback_decoding_ignores_counter_echo_lag(rig: Rig) -> None:
     assert rig.feed(3).mode is Mode.ACTIVE
 
 
+@pytest.mark.parametrize('rig', [{'board_watchdog_mode': 'zero_torque'}], indirect=True)
 def test_stopped_host_boards_zero_within_their_timeout(rig: Rig) -> None:
+    """With ``board_watchdog_mode`` zero_torque (test_hw_isolation: hold, damping)."""
     rig.feed(100, v=0.5)                      # moving
     assert any(abs(t) > 1.0 for t in rig.emu.joint_torques().values())
     t_stop = rig.clock.t                      # the process dies: no more commands at all
@@ -314,6 +322,10 @@ def test_stopped_host_boards_zero_within_their_timeout(rig: Rig) -> None:
     assert all(t == 0.0 for t in rig.emu.joint_torques().values())
     assert rig.clock.t - t_stop <= rig.hw.board_timeout + 0.002
     assert all(b.watchdog_tripped for b in rig.emu.boards.values())
+    for _ in range(50):                       # and stay at zero
+        rig.clock.t += 0.001
+        rig.emu.step()
+    assert all(t == 0.0 for t in rig.emu.joint_torques().values())
 
 
 def test_deactivate_sends_zero_torque_once(rig: Rig) -> None:

@@ -21,7 +21,9 @@ is exact to the cycle) goes through every path of the cycle: holding before targ
 walking targets with a velocity, the wheels driving (odometry) and wrapping their 16-bit
 counts, clamped targets, torques beyond their limits, malformed / unknown / error frames, board
 fault bits, stale targets (the safe state), reset, an encoder jump, a silent board, disable and
-enable.  The command frames (ID and bytes) and the snapshots (every field, floats by ``repr``;
+enable; since the boards are isolated (issue 21) a board fault isolates its board and the
+board rejoins at a reset once its feedback was healthy for ``rejoin_cycles``.  The command
+frames (ID and bytes) and the snapshots (every field, floats by ``repr``;
 the board reports read every fifth cycle, as diagnostics read them) of each phase are hashed
 and compared with ``test/data/hw_frames_golden.json``, recorded before the control step was
 made cheaper (issue 13): a change meant to keep the behaviour must keep every hash.
@@ -196,6 +198,12 @@ def scripted_run() -> dict[str, dict[str, Any]]:
 
         rec.phase('driver fault', 10, offer_stance, driver_fault)
 
+        def clear_driver_fault(r: Rig) -> None:
+            r.emu.boards['fl'].driver_fault = False
+
+        # the isolated board rejoins at a reset once healthy for rejoin_cycles
+        rec.phase('fault cleared', rig.hw.rejoin_cycles + 2, offer_stance, clear_driver_fault)
+
         def clear_and_reset(r: Rig) -> None:
             r.emu.boards['fl'].driver_fault = False
             r.plant.qd['fr_hip'] = 1.5
@@ -208,7 +216,7 @@ def scripted_run() -> dict[str, dict[str, Any]]:
         def jump(r: Rig) -> None:
             r.emu.boards['fr'].count_offset[1] += 20000
 
-        rec.phase('encoder jump', 20, offer_walk, jump)
+        rec.phase('encoder jump', rig.hw.rejoin_cycles + 10, offer_walk, jump)
 
         def silent(r: Rig) -> None:
             r.ctrl.request_reset()
