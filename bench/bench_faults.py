@@ -31,10 +31,11 @@ from __future__ import annotations
 
 import argparse
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 import itertools
 import math
 from pathlib import Path
+from typing import Any
 
 import can
 
@@ -74,10 +75,12 @@ class Chain:
                    if not n.startswith('wheel'))
 
 
-def make_chain() -> Chain:
-    """Build an enabled chain standing for 0.5 s."""
+def make_chain(**overrides: Any) -> Chain:
+    """Build an enabled chain (``overrides``: HwConfig fields)."""
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
+    if overrides:
+        hw = replace(hw, **overrides)
     channel = f'bench-faults-{next(_CHANNELS)}'
     host, boards = (can.Bus(interface='virtual', channel=channel) for _ in range(2))
     sim = ChariotSim(robot, SimParams())
@@ -98,12 +101,13 @@ def make_chain() -> Chain:
 
 
 def run(chain: Chain, seconds: float, walk: bool, corrupt: Callable[[list], None] | None = None,
-        second_source: bool = False, probe: Callable[[], None] | None = None) -> None:
+        second_source: bool = False, probe: Callable[[], None] | None = None,
+        v: float = 0.2, omega: float = 0.0) -> None:
     """
     Run gait cycles (targets only if ``walk``), the bridge and the physics in between.
 
-    ``probe`` is called after every physics step (the physical joint speeds, not the
-    encoders' 5 ms estimate).
+    The gait is commanded ``v`` [m/s] and ``omega`` [rad/s].  ``probe`` is called after
+    every physics step (the physical joint speeds, not the encoders' 5 ms estimate).
     """
     ctrl, robot = chain.ctrl, chain.ctrl.robot
     names = list(robot.leg_names)
@@ -111,7 +115,7 @@ def run(chain: Chain, seconds: float, walk: bool, corrupt: Callable[[list], None
     steps = round(ctrl.config.control_period / chain.sim.params.physics_dt)
     for k in range(round(seconds / GAIT_PERIOD)):
         if walk:
-            out = chain.gait.step(0.2, 0.0, GAIT_PERIOD)
+            out = chain.gait.step(v, omega, GAIT_PERIOD)
             positions = [(leg.x, leg.y, leg.z - robot.wheel_radius) for leg in out.legs]
             velocities = [(leg.vx, leg.vy, leg.vz) for leg in out.legs]
             if corrupt is not None:

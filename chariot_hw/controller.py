@@ -61,7 +61,7 @@ from chariot_hw.joints import Joint
 from chariot_hw.protocol import Feedback, Protocol
 from chariot_hw.safe_state import BoardAction, Fault, HoldPlan, RANK, SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
-from chariot_model.feet import home_pose
+from chariot_model.feet import grounded, home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.wheels import WHEEL_NAMES, WheelOdometry
@@ -362,10 +362,6 @@ class Controller:
             self.law.isolate(())
             self.law.no_fade()
             return
-        self.law.isolate([j for b, board in enumerate(boards)
-                          if actions[b] is not BoardAction.HOLD for j in board.joints])
-        if before is None:
-            self.law.fade(now)         # ramp the torques into the hold
         if self._plan is None:
             postures = []
             for idx in self.law.leg_joints:
@@ -373,6 +369,16 @@ class Controller:
                 postures.append((q[0], q[1], q[2]))
             ground = self.robot.ground_z + self.robot.foot_radius
             self._plan = HoldPlan.at(now, self.kinematics, postures, ground)
+        if before is None:
+            self.law.fade(now)         # ramp the torques into the hold
+        # at once: the isolated boards' joints and the swinging legs (their torques at the
+        # latch were accelerating a swing; only the supporting legs carry the body)
+        targets = self.intake.targets
+        swinging = [] if targets is None or targets.t < self._armed_at else [
+            i for i, leg in enumerate(targets.legs) if not grounded(leg, self.robot)]
+        self.law.isolate([j for b, board in enumerate(boards)
+                          if actions[b] is not BoardAction.HOLD for j in board.joints]
+                         + [j for i in swinging for j in self.law.leg_joints[i]])
 
     def _torques(self, now: float) -> list[float]:
         joints = self._joints

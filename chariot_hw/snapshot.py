@@ -117,6 +117,23 @@ class Snapshot:
                      zip(self.board_names, self.board_states, strict=True) if state[8])
 
     @cached_property
+    def board_actions(self) -> tuple[str, ...]:
+        """
+        Return what each board's joints do, configuration order: '' while not in SAFE.
+
+        ``hold`` (posture hold and lowering; the wheels braked), ``damp`` (damping
+        everywhere: :attr:`SafeKind.DAMP`) or ``isolated`` (off, or damped while its feedback
+        is trusted; the bridge's own :attr:`chariot_hw.controller.Controller.actions` say
+        which).
+        """
+        if self.mode is not Mode.SAFE:
+            return ('',) * len(self.board_names)
+        if self.safe_kind is SafeKind.DAMP or self.safe_kind is None:
+            return ('damp',) * len(self.board_names)
+        out = {name for name, _ in self.isolated}
+        return tuple('isolated' if name in out else 'hold' for name, _ in self.board_names)
+
+    @cached_property
     def bridge_mode(self) -> str:
         """
         Return the text of ``bridge_mode``: the mode, and which boards are out when isolated.

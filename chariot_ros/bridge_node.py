@@ -441,6 +441,8 @@ class BridgeNode(LifecycleNode):
     def _board_statuses(self, snap: Snapshot) -> list[DiagnosticStatus]:
         out = []
         isolated = {name for name, _ in snap.isolated}
+        actions = dict(zip((name for name, _ in snap.board_names), snap.board_actions,
+                           strict=True))
         for board in snap.boards:
             message = (f'ISOLATED: {board.message}' if board.name in isolated
                        else board.message)
@@ -454,6 +456,7 @@ class BridgeNode(LifecycleNode):
                       'missed_cycles': str(board.missed_cycles), 'lost': str(board.lost),
                       'encoder_jumps': str(board.jumps), 'fault_bits': board.fault_bits,
                       'isolated': str(board.name in isolated),
+                      'safe_action': actions.get(board.name, ''),
                       'bus_state': snap.bus_state}
             status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
             out.append(status)
