@@ -131,8 +131,8 @@ def measure(index: int, seed: int, board: str, fault: str, scenario: str,
         names = sim.joints().names
         healthy = [i for i, n in enumerate(names)
                    if n not in chain.ctrl.config.board(board).joints]
-        kinds = {j: k for spec in ctrl.config.boards for j, k in zip(spec.joints, spec.kinds,
-                                                                       strict=True)}
+        kinds = {j: k for spec in ctrl.config.boards
+                 for j, k in zip(spec.joints, spec.kinds, strict=True)}
         limits = [ctrl.robot.joint_speed_max[kinds[n]] for n in names]
         t0 = chain.hil.clock.t
         inject(chain.hil.emulator, parse_injection(command, [
@@ -199,7 +199,7 @@ def watchdog_row(mode: str, case: str, after: float) -> str:
 
 
 def table(outcomes: list[Outcome]) -> list[str]:
-    """Return the board x fault table (markdown), over scenarios and phases."""
+    """Return the table per board and fault (markdown), over scenarios and phases."""
     lines = ['| board | fault | runs | to SAFE (max) | isolated as injected | peak tilt | '
              'peak healthy joint speed | failures |',
              '|---|---|---|---|---|---|---|---|']
