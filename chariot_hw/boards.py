@@ -123,6 +123,7 @@ class Board:
     # isolation (chariot_hw.faults, docs/hardware.md "Board isolation")
     isolated: bool = False       # its joints off or damped, the rest of the robot holds
     off: bool = False            # the safe state disables its drivers (zero torque)
+    clear_pending: bool = False  # isolated with a latched driver / encoder bit: to clear
     enabled_sent: bool = False   # its last command went out with the drivers enabled
     repeats: int = 0             # consecutive frames equal to the one before, enabled
     miss_rate: float = 0.0       # fraction of cycles without a valid frame (moving average)
@@ -139,7 +140,7 @@ class Board:
         """Forget liveness, the latched fault and the isolation (activation, reset)."""
         self.missed, self.lost, self.fault, self.expect = 0, False, '', False
         self.trusted, self.isolated, self.repeats, self.miss_rate = True, False, 0, 0.0
-        self.off = False
+        self.off = self.clear_pending = False
         self.malformed_run = 0
 
     def capture(self, now: float, diagnostics_period: float) -> BoardState:

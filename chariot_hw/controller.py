@@ -269,8 +269,12 @@ class Controller:
             self._reset_request.clear()
             if self.mode is not Mode.DISABLED:
                 self.reset_refusal = self._rejoin_refusal()
-                if self.reset_refusal:     # their latched bits cleared for the next attempt
+                if self.reset_refusal:     # latched fault bits cleared for the next attempt
                     self._clear_isolated = self.config.feedback_timeout_cycles + 1
+                    for board in self._boards:
+                        raw = board.feedback_raw
+                        board.clear_pending = board.isolated and raw is not None and bool(
+                            raw[5] or raw[6])     # driver, encoder; not a tripped watchdog
                 else:
                     self._restart('reset')
             self._reset_done.set()
@@ -494,7 +498,8 @@ class Controller:
                 joint.effort = raw * lsb * gear
             msg = command_frame(board.command_id, raws[0], raws[1], raws[2],
                                 board.enable_mask if enable else 0,
-                                1 if clear_isolated and board.isolated else clear_bit, counter)
+                                1 if clear_isolated and board.clear_pending else clear_bit,
+                                counter)
             raws[0] = raws[1] = raws[2] = 0
             try:
                 send(msg, timeout=SEND_TIMEOUT)

@@ -40,9 +40,9 @@ GAIT_PERIOD = 0.03   # [s]
 
 
 @pytest.fixture
-def bench() -> Iterator[Bench]:
-    """Yield an enabled bench standing for 0.5 s."""
-    b = make_bench()
+def bench(request: pytest.FixtureRequest) -> Iterator[Bench]:
+    """Yield an enabled bench standing for 0.5 s (indirect parameter: HwConfig overrides)."""
+    b = make_bench(**getattr(request, 'param', {}))
     try:
         b.hil.step()
         assert b.ctrl.wait_for_boards(0.0) == []
@@ -209,10 +209,18 @@ def test_reset_after_a_hold_blends_back_within_the_joint_speed_limit(bench: Benc
     assert tilt < 3.0
 
 
+# the whole-robot damping of a lost board (no isolation; the board's watchdog zero torque)
+DAMPING = {'isolate_boards': False, 'board_watchdog_mode': 'zero_torque'}
+
+
+@pytest.mark.parametrize('bench', [DAMPING], indirect=True)
 @pytest.mark.parametrize('damped', [8.0, 15.0])
 def test_reset_from_a_damped_tilt_does_not_relatch(bench: Bench, damped: float) -> None:
     """
-    A board silent mid-walk (damping, untrusted feedback) lets the body tip; ~/reset then.
+    A board silent mid-walk (damping everywhere, as without isolation) lets the body tip.
+
+    Then ~/reset.  (With isolation, the default, the other legs hold and the body stays up:
+    test_hw_isolation.py, bench/bench_fault_campaign.py.)
 
     The legs blend back from the measured pose (at ``recovery_speed``, the governor holding
     the joints to ``recovery_governor_speed``, until on target) and the gait walks on: no new

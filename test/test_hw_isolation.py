@@ -198,17 +198,27 @@ def test_reset_takes_a_board_back_only_after_healthy_feedback(rig: Rig) -> None:
     assert snap.mode is Mode.ACTIVE and snap.level != ERROR, snap.reason
 
 
-def test_a_refused_reset_clears_the_isolated_boards_latched_bits(rig: Rig) -> None:
-    isolate(rig, 'silent hl')
-    apply(rig, 'clear hl')               # back, its watchdog tripped meanwhile (latched)
+def test_a_refused_reset_clears_the_isolated_boards_latched_fault_bits(rig: Rig) -> None:
+    """
+    A refused reset sends ClearFaults to the isolated boards with a driver or encoder bit.
+
+    Not to a board whose watchdog tripped (it was silent: on its own watchdog it holds its
+    leg until the reset that takes it back), nor to the healthy boards.
+    """
+    isolate(rig, 'driver_fault hl')
+    apply(rig, 'silent fr')
+    rig.feed(6)
+    assert [name for name, _ in rig.ctrl.snapshot.isolated] == ['fr', 'hl']
+    apply(rig, 'clear fr')                # back, its watchdog tripped meanwhile (latched)
     rig.feed(2)
-    assert rig.emu.boards['hl'].watchdog_tripped
+    assert rig.emu.boards['fr'].watchdog_tripped
     rig.sent.clear()
     rig.ctrl.request_reset()
     rig.feed(3)
-    assert rig.ctrl.reset_refusal and not rig.emu.boards['hl'].watchdog_tripped
+    assert rig.ctrl.reset_refusal and rig.emu.boards['fr'].watchdog_tripped
     assert any(c.clear_faults for c in commands_of(rig, 'hl'))
     assert not any(c.clear_faults for c in commands_of(rig, 'fr'))
+    assert not any(c.clear_faults for c in commands_of(rig, 'fl'))
 
 
 def test_the_rejoined_board_starts_from_its_measured_angles(rig: Rig) -> None:
