@@ -223,12 +223,36 @@ def test_bridge_holds_the_robot_up_through_the_boards(bench: Bench) -> None:
     assert all(b.watchdog_tripped is False for b in bench.hil.emulator.boards.values())
 
 
+@pytest.mark.parametrize('bench', [{'board_watchdog_mode': 'zero_torque'}], indirect=True)
 def test_boards_zero_torques_when_the_bridge_stops(bench: Bench) -> None:
     bench.run(0.1)
     for _ in range(round(bench.hw.board_timeout / bench.sim.params.physics_dt) + 2):
         bench.hil.step()
     assert all(b.watchdog_tripped for b in bench.hil.emulator.boards.values())
     assert all(t == 0.0 for t in bench.hil.emulator.joint_torques().values())
+
+
+@pytest.mark.parametrize('bench', [{'board_watchdog_mode': 'hold'},
+                                   {'board_watchdog_mode': 'zero_torque'}], indirect=True)
+def test_boards_hold_the_robot_up_when_the_bridge_stops_mid_walk(bench: Bench) -> None:
+    """
+    ``board_watchdog_mode`` hold (the default): every board holds its angles on its own.
+
+    The bridge stops mid-stride (no command frame any more): held, the body stays within 3 deg
+    over 3 s; with zero torque it tips (17 deg in bench_fault_campaign --watchdog).
+    """
+    bench.walk(1.65, 0.2)
+    tilt = 0.0
+    for _ in range(round(3.0 / bench.sim.params.physics_dt)):      # 3 s without commands
+        bench.hil.step()
+        tilt = max(tilt, math.degrees(bench.sim.base().tilt))
+    assert all(b.watchdog_tripped for b in bench.hil.emulator.boards.values())
+    print(f'bridge stopped mid-walk, boards on their watchdog ({bench.hw.board_watchdog_mode}):'
+          f' peak tilt {tilt:.2f} deg over 3 s')
+    if bench.hw.board_watchdog_mode == 'hold':
+        assert tilt < 3.0 and not bench.sim.body_ground_contact()
+    else:
+        assert tilt > 5.0
 
 
 def test_gait_drives_the_robot_through_bridge_and_boards(bench: Bench) -> None:
