@@ -137,6 +137,7 @@ class Controller:
         self.reset_refusal = ''       # why the last ~/reset was refused ('' taken)
         self._clear_isolated = 0      # cycles of ClearFaults to the isolated boards
         self._changed = False         # the safe state changed this cycle (boards isolated)
+        self._swinging: list[int] = []  # legs swinging at an isolation's latch (no fade)
         self.odometry = WheelOdometry(robot)
         self.health = BusHealth()
         self.mode = Mode.DISABLED
@@ -375,14 +376,17 @@ class Controller:
             self._plan = HoldPlan.at(now, self.kinematics, postures, ground)
         if before is None:
             self.law.fade(now)         # ramp the torques into the hold
-        # at once: the isolated boards' joints and the swinging legs (their torques at the
-        # latch were accelerating a swing; only the supporting legs carry the body)
-        targets = self.intake.targets
-        swinging = [] if targets is None or targets.t < self._armed_at else [
-            i for i, leg in enumerate(targets.legs) if not grounded(leg, self.robot)]
+        # at once: the isolated boards' joints and, isolating from the active state, the
+        # swinging legs (their torques at the latch were accelerating a swing; only the
+        # supporting legs carry the body); a plain hold cross-fades every leg, as before
+        if before is None:
+            targets = self.intake.targets
+            self._swinging = [] if (kind is not SafeKind.ISOLATE or targets is None
+                                    or targets.t < self._armed_at) else [
+                i for i, leg in enumerate(targets.legs) if not grounded(leg, self.robot)]
         self.law.isolate([j for b, board in enumerate(boards)
                           if actions[b] is not BoardAction.HOLD for j in board.joints]
-                         + [j for i in swinging for j in self.law.leg_joints[i]])
+                         + [j for i in self._swinging for j in self.law.leg_joints[i]])
 
     def _torques(self, now: float) -> list[float]:
         joints = self._joints
