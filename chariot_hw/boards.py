@@ -129,6 +129,7 @@ class Board:
     miss_rate: float = 0.0       # fraction of cycles without a valid frame (moving average)
     malformed_run: int = 0       # malformed frames since its last valid one
     suspect: bool = False        # this cycle: a malformed or repeated frame, or a jump
+    frames_cycle: int = 0        # valid feedback frames this cycle
     healthy: int = 0             # consecutive healthy cycles (fresh, intact, new, no faults)
 
     @property

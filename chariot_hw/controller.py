@@ -252,13 +252,16 @@ class Controller:
         Say why a reset cannot take the faulty boards back yet ('' when it can).
 
         With ``isolate_boards``, every board with a fault must have sent healthy feedback in
-        the last ``rejoin_cycles`` cycles in a row (:func:`chariot_hw.faults.check_faults`).
+        the last ``rejoin_cycles`` cycles in a row (:func:`chariot_hw.faults.check_faults`)
+        and miss no more than ``drop_limit`` of its frames.
         """
         if not self.config.isolate_boards or self.mode is not Mode.SAFE:
             return ''
-        need = self.config.rejoin_cycles
-        waiting = [f'{b.name} (healthy for {b.healthy} of {need} cycles)'
-                   for b in self._boards if b.fault and b.healthy < need]
+        need, limit = self.config.rejoin_cycles, self.config.drop_limit
+        waiting = [f'{b.name} (healthy for {b.healthy} of {need} cycles, '
+                   f'{100 * b.miss_rate:.0f} % of the frames missing, limit '
+                   f'{100 * limit:.0f} %)'
+                   for b in self._boards if b.fault and (b.healthy < need or b.miss_rate > limit)]
         return f'not rejoined: {", ".join(waiting)}' if waiting else ''
 
     # -- the cycle (control thread) --------------------------------------------------------
@@ -412,6 +415,7 @@ class Controller:
         self.health.error_this_cycle = False
         for board in self._boards:
             board.fresh = board.suspect = False
+            board.frames_cycle = 0
         recv, by_feedback, feedback_raw = self.bus.recv, self._by_feedback, \
             self.protocol.feedback_raw
         for _ in range(MAX_FRAMES_PER_CYCLE):
@@ -455,6 +459,7 @@ class Controller:
         now = self.clock()
         board.feedback_frames += 1
         board.fresh = True
+        board.frames_cycle += 1
         board.malformed_run = 0
         if raw == board.feedback_raw:  # the counter echo moves every cycle: a stale frame
             board.suspect = True

@@ -76,13 +76,14 @@ def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
     ``feedback_timeout_cycles`` (lost; the malformed frames meanwhile named), the same
     feedback frame ``frozen_cycles`` times in a row while its drivers are enabled (frozen),
     feedback missing or malformed in more than ``drop_limit`` of the cycles (a moving average
-    over ``drop_window_cycles``), an encoder jump (found by the reader) and the fault bits,
+    over ``drop_window_cycles``; a frame that comes a cycle late is not missing), an encoder jump (found by the reader) and the fault bits,
     which count once the clear-faults cycles after an activation are over.  The feedback of a
     lost or frozen board, or after an encoder jump or fault, is not trusted.  Then the bus
     (bus-off, error frames, failed sends: untrusted, the whole robot) and the targets, stale
     only once some arrived since the activation (the legs hold until then).  Every board's
     run of healthy cycles (fresh, intact, a new frame, no jump, no driver or encoder bit) is
-    counted for its rejoining.
+    counted for its rejoining (a cycle whose frame comes late, in the next cycle, neither
+    counts nor breaks the run; no frame for ``feedback_timeout_cycles`` does).
     """
     faults: list[Fault] = []
     alpha = 1.0 / config.drop_window_cycles
@@ -92,14 +93,15 @@ def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
             board.missed = 0
         elif board.expect:
             board.missed += 1
-        if fresh or board.expect:
-            miss = 0.0 if fresh and not board.suspect else 1.0
-            board.miss_rate += alpha * (miss - board.miss_rate)
+        if fresh or board.expect:      # a late frame (two in the next cycle) cancels out
+            miss = 1.0 if board.suspect else 1.0 - board.frames_cycle
+            rate = board.miss_rate + alpha * (miss - board.miss_rate)
+            board.miss_rate = rate if rate > 0.0 else 0.0
         raw = board.feedback_raw
         if fresh and not board.suspect and raw is not None and not (raw[5] or raw[6]):
             board.healthy += 1
-        else:
-            board.healthy = 0
+        elif fresh or board.missed >= config.feedback_timeout_cycles:
+            board.healthy = 0          # a bad frame, or no frames: a late one does not count
         if board.missed >= config.feedback_timeout_cycles and not board.lost:
             board.lost, board.trusted = True, False
             bad = f' ({board.malformed_run} malformed frames)' if board.malformed_run else ''

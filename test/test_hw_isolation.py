@@ -226,7 +226,7 @@ def test_the_rejoined_board_starts_from_its_measured_angles(rig: Rig) -> None:
     rig.cycle(40)                          # the leg sags meanwhile (its own hold or not)
     rig.plant.q['fl_knee'] += 0.2
     apply(rig, 'clear fl')
-    rig.feed(rig.hw.rejoin_cycles + 2)
+    rig.feed(3 * rig.hw.rejoin_cycles)     # healthy, and its missed fraction decayed
     assert rig.ctrl.request_reset()
     snap = rig.feed(1)
     assert rig.ctrl.mode is Mode.ACTIVE

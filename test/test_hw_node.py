@@ -37,8 +37,10 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from ros_helpers import dds_env, environment, LEGS, shifted_domain, WHEEL_RADIUS
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
@@ -306,3 +308,51 @@ def test_second_gait_source_is_a_fault_named_on_diagnostics(harness: Harness) ->
         assert int(values['targets_second_source']) > 0
     finally:
         other.destroy_node()
+
+
+def _reset(harness: Harness) -> Any:
+    """Call ~/reset; return its response."""
+    assert harness.reset.wait_for_service(timeout_sec=2.0)
+    future = harness.reset.call_async(Trigger.Request())
+    end = time.monotonic() + 3.0
+    while not future.done() and time.monotonic() < end:
+        harness.executor.spin_once(timeout_sec=0.02)
+    assert future.done()
+    return future.result()
+
+
+def test_isolated_board_named_reset_refused_until_it_is_healthy(harness: Harness) -> None:
+    """A silent board is isolated and named; ~/reset takes it back only once it answers."""
+    modes: list[str] = []
+    harness.probe.create_subscription(String, 'bridge_mode', lambda m: modes.append(m.data),
+                                      QoSProfile(depth=10,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    harness.spin(0.5, publish=True)
+    assert harness.emu is not None
+    with harness.emu.lock:
+        harness.emu.boards['hr'].silent = True
+    harness.spin(0.5, publish=True)
+    status = harness.bridge_status()
+    assert status is not None and status.level == DiagnosticStatus.ERROR
+    assert 'board hr isolated' in status.message, status.message
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['isolated_boards'] == 'hr' and values['safe_state'] == 'isolate'
+    boards = {s.name: {kv.key: kv.value for kv in s.values}
+              for s in harness.msgs['/diagnostics'][-1].status}
+    assert boards['hw_bridge: board hr']['isolated'] == 'True'
+    assert boards['hw_bridge: board fl']['safe_action'] == 'hold'
+    assert modes and modes[-1] == 'safe (out: hr)', modes
+    refused = _reset(harness)
+    assert not refused.success and 'not rejoined: hr' in refused.message, refused.message
+    with harness.emu.lock:
+        harness.emu.boards['hr'].silent = False
+    harness.spin(0.6, publish=True)          # healthy for rejoin_cycles (40 x 5 ms)
+    taken = _reset(harness)
+    for _ in range(10):                      # the shared interpreter delays frames at times
+        if taken.success:
+            break
+        harness.spin(0.3, publish=True)
+        taken = _reset(harness)
+    assert taken.success, taken.message
+    harness.spin(0.4, publish=True)
+    assert modes[-1] == 'active', modes
