@@ -354,9 +354,9 @@ class Controller:
             return
         else:
             changed = {b for b, a in enumerate(actions) if a is not self.actions[b]}
-            added = [f.reason for f in faults
-                     if (f.board in changed and isolating) or (not f.trusted and (
-                         kind is SafeKind.DAMP or not isolating))]
+            added = [f.reason for f in faults if f.reason not in self.reason and (
+                (f.board in changed and isolating)
+                or (not f.trusted and (kind is SafeKind.DAMP or not isolating)))]
             self.reason = '; '.join([self.reason] + added)
         before = self.safe_kind if held else None
         self.safe_kind, self.actions, self._changed = kind, actions, True
