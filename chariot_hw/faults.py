@@ -76,8 +76,9 @@ def check_faults(config: HwConfig, boards: Sequence[Board], health: BusHealth,
     ``feedback_timeout_cycles`` (lost; the malformed frames meanwhile named), the same
     feedback frame ``frozen_cycles`` times in a row while its drivers are enabled (frozen),
     feedback missing or malformed in more than ``drop_limit`` of the cycles (a moving average
-    over ``drop_window_cycles``; a frame that comes a cycle late is not missing), an encoder jump (found by the reader) and the fault bits,
-    which count once the clear-faults cycles after an activation are over.  The feedback of a
+    over ``drop_window_cycles``; a frame that comes a cycle late is not missing), an encoder
+    jump (found by the reader) and the fault bits, which count once the clear-faults cycles
+    after an activation are over.  The feedback of a
     lost or frozen board, or after an encoder jump or fault, is not trusted.  Then the bus
     (bus-off, error frames, failed sends: untrusted, the whole robot) and the targets, stale
     only once some arrived since the activation (the legs hold until then).  Every board's

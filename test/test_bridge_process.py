@@ -76,6 +76,7 @@ class ProcessHarness:
         values = {'can_interface': 'virtual', 'can_channel': f'bridge-process-{next(_CHANNELS)}',
                   'configure_timeout': 0.5, 'sched_priority': 0, 'autostart': False,
                   'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, 'target_timeout': 0.4,
+                  'drop_limit': 0.6,     # as test_hw_node: the slack of a loaded machine
                   'loop_process': True}
         self.node = BridgeNode(bus_factory=emulated_bus, context=self.context,
                                parameter_overrides=[Parameter(k, value=v)

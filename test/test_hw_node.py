@@ -83,11 +83,13 @@ class Harness:
             self.emu.start()
         # More slack for the bridge's watchdogs: here it shares the GIL with the emulator and
         # ROS.  Feedback: 5 cycles = 25 ms, the most that keeps the 16-bit wrap unambiguous at
-        # max_joint_speed; foot targets: 0.4 s.  The defaults (3 cycles, 0.2 s) are tested
-        # hand-stepped in test_hw_faults.py.
+        # max_joint_speed; foot targets: 0.4 s; dropped feedback: 60 % (frames starved, not
+        # lost).  The defaults (3 cycles, 0.2 s, 20 %) are tested hand-stepped in
+        # test_hw_faults.py and test_hw_isolation.py.
         values = {'can_interface': 'virtual', 'can_channel': self.channel,
                   'configure_timeout': 0.3, 'sched_priority': 0, 'autostart': False,
                   'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, 'target_timeout': 0.4,
+                  'drop_limit': 0.6,
                   'loop_process': False,     # the emulator's virtual bus is this process's
                   **params}
         self.node = BridgeNode(context=self.context, parameter_overrides=[
