@@ -26,7 +26,7 @@ real frames and injects the fuzz of :class:`FrameFuzzer` (seeded, deterministic)
 physics steps within each control cycle, in bursts of one kind of :data:`KINDS`:
 
 - ``random_id``: any 11-bit ID (a tenth 29-bit), DLC 0-8, random payload;
-- ``own_id``: the boards' own command, feedback and heartbeat IDs, DLC 0-8, random payload;
+- ``own_id``: the boards' own command, feedback, heartbeat and configuration IDs, DLC 0-8, random payload;
 - ``cmd_resealed`` / ``fb_resealed``: a real command / feedback frame of the last
   :data:`HISTORY` with one signal changed (any value of its width), the checksum recomputed;
 - ``cmd_stale_checksum`` / ``fb_stale_checksum``: the same, the checksum left as it was;
@@ -146,7 +146,8 @@ class FrameFuzzer:
         self.rng = rng
         self.protocol = protocol
         self.own_ids = [make(b) for b in board_ids for make in
-                        (protocol.command_id, protocol.feedback_id, protocol.heartbeat_id)]
+                        (protocol.command_id, protocol.feedback_id, protocol.heartbeat_id,
+                         protocol.config_id)]
         self.history: dict[str, deque[can.Message]] = {
             kind: deque(maxlen=HISTORY) for kind in ('cmd', 'fb', 'hb')}
         self.layouts = protocol.layouts
@@ -158,7 +159,7 @@ class FrameFuzzer:
         if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
             return
         kind = self.protocol.classify(msg.arbitration_id)
-        if kind is not None:
+        if kind is not None and kind[0] in self.history:     # BOARD_CFG: random payloads only
             self.history[kind[0]].append(msg)
 
     def ready(self) -> bool:

@@ -105,6 +105,46 @@ class Snapshot:
         return dict(zip(COUNTER_NAMES, self.counter_values, strict=True))
 
     @cached_property
+    def isolated(self) -> tuple[tuple[str, str], ...]:
+        """
+        Return the isolated boards with their faults: (name, fault) in configuration order.
+
+        In :attr:`SafeKind.ISOLATE` every board with a fault is isolated; otherwise none is.
+        """
+        if self.mode is not Mode.SAFE or self.safe_kind is not SafeKind.ISOLATE:
+            return ()
+        return tuple((name, state[8]) for (name, _), state in
+                     zip(self.board_names, self.board_states, strict=True) if state[8])
+
+    @cached_property
+    def board_actions(self) -> tuple[str, ...]:
+        """
+        Return what each board's joints do, configuration order: '' while not in SAFE.
+
+        ``hold`` (posture hold and lowering; the wheels braked), ``damp`` (damping
+        everywhere: :attr:`SafeKind.DAMP`) or ``isolated`` (off, or damped while its feedback
+        is trusted; the bridge's own :attr:`chariot_hw.controller.Controller.actions` say
+        which).
+        """
+        if self.mode is not Mode.SAFE:
+            return ('',) * len(self.board_names)
+        if self.safe_kind is SafeKind.DAMP or self.safe_kind is None:
+            return ('damp',) * len(self.board_names)
+        out = {name for name, _ in self.isolated}
+        return tuple('isolated' if name in out else 'hold' for name, _ in self.board_names)
+
+    @cached_property
+    def bridge_mode(self) -> str:
+        """
+        Return the text of ``bridge_mode``: the mode, and which boards are out when isolated.
+
+        ``active``, ``disabled``, ``safe``, or e.g. ``safe (out: fl)`` / ``safe (out: fl,
+        wheels)``; its first word is the mode.
+        """
+        out = [name for name, _ in self.isolated]
+        return f'{self.mode.value} (out: {", ".join(out)})' if out else self.mode.value
+
+    @cached_property
     def level(self) -> int:
         """
         Overall level: ERROR in the safe state, else the worst board.

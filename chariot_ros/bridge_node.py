@@ -40,14 +40,15 @@ MultiDOFJointTrajectory) and ``cmd_vel_limited`` (geometry_msgs/TwistStamped) in
 the wheel encoders, ``odom`` -> ``base_link``; the same transform on ``/tf`` with
 ``enable_odom_tf``), ``/diagnostics`` (at once on a change of level, then every
 ``diagnostics_period``) and ``bridge_mode`` (std_msgs/String, transient local: ``active`` /
-``safe`` / ``disabled`` on every change; the gait node restarts its stance when the bridge
-leaves ``safe``) out.  ``imu/data`` (sensor_msgs/Imu, from the robot's IMU driver; from the
+``safe`` / ``disabled`` on every change, ``safe (out: fl)`` naming the isolated boards; the
+gait node restarts its stance when the bridge leaves ``safe``) out.  ``imu/data`` (sensor_msgs/Imu, from the robot's IMU driver; from the
 physics in chariot-hil) in: each sample is checked (:mod:`chariot_hw.imu_intake`: not finite
 or from a second publisher, rejected without refreshing the watchdog) and the newest handed to
 the control cycle (through the shared memory with ``loop_process``); the status ``hw_bridge:
 imu`` on /diagnostics says fresh / stale (``imu_timeout``) / missing, the rejections and the
 publishers of imu/data (in leg-wheel mode a stale IMU is reported, not a fault).  ``~/reset``
-(std_srvs/Trigger) leaves the latched safe state.  ``locomotion_mode`` (std_msgs/String,
+(std_srvs/Trigger) leaves the latched safe state (refused while an isolated board's feedback
+has not been healthy for ``rejoin_cycles``).  ``locomotion_mode`` (std_msgs/String,
 transient local, from the gait node) in and ``locomotion_state`` (DiagnosticStatus) out: the
 bridge does not balance yet, so it reports leg-wheel mode, not available, every 0.1 s (the
 gait node refuses wheel mode with that reason) and logs an error if asked for wheel mode
@@ -436,9 +437,14 @@ class BridgeNode(LifecycleNode):
             return response
         was = ctrl.reason if ctrl.mode is Mode.SAFE else ''
         done = ctrl.request_reset(timeout=20 * self.config.control_period)
-        response.success = done
-        response.message = (f'reset; was: {was}' if was else 'reset (no latched fault)') \
-            if done else 'control loop did not take the reset'
+        refused = ctrl.reset_refusal if done else ''
+        response.success = done and not refused
+        if refused:
+            response.message = f'reset refused: {refused}'
+        elif done:
+            response.message = f'reset; was: {was}' if was else 'reset (no latched fault)'
+        else:
+            response.message = 'control loop did not take the reset'
         self.get_logger().info(f'~/reset: {response.message}')
         return response
 
@@ -465,7 +471,7 @@ class BridgeNode(LifecycleNode):
         """Publish /diagnostics and the mode at once (triggered by the control cycle)."""
         self._diagnostics()
         ctrl = self.controller
-        mode = ctrl.snapshot.mode.value if ctrl is not None else 'unconfigured'
+        mode = ctrl.snapshot.bridge_mode if ctrl is not None else 'unconfigured'
         if mode != self._mode_sent:
             self._mode_sent = mode
             self._pub_mode.publish(String(data=mode))
@@ -515,6 +521,8 @@ class BridgeNode(LifecycleNode):
             status.message = f'CONTROL PROCESS DIED: {ctrl.failure}'
         elif snap.mode is Mode.SAFE:
             kind = snap.safe_kind.value if snap.safe_kind is not None else 'damping'
+            if snap.isolated:
+                kind = f'board {", ".join(n for n, _ in snap.isolated)} isolated, the rest hold'
             status.message = f'SAFE STATE ({kind}, latched; ~/reset): {snap.reason}'
         elif not self._active:
             status.message = self._status
@@ -526,6 +534,8 @@ class BridgeNode(LifecycleNode):
         values = {'mode': snap.mode.value, 'reason': snap.reason, 'bus_state': snap.bus_state,
                   'lifecycle': self._status,
                   'safe_state': snap.safe_kind.name.lower() if snap.safe_kind else '',
+                  'isolated_boards': ' '.join(n for n, _ in snap.isolated),
+                  'bridge_mode': snap.bridge_mode,
                   'last_target_issue': snap.target_issue,
                   'foot_targets_publishers': ', '.join(self._target_publishers())}
         values.update({k: str(v) for k, v in snap.counters.items()})
@@ -548,16 +558,23 @@ class BridgeNode(LifecycleNode):
 
     def _board_statuses(self, snap: Snapshot) -> list[DiagnosticStatus]:
         out = []
+        isolated = {name for name, _ in snap.isolated}
+        actions = dict(zip((name for name, _ in snap.board_names), snap.board_actions,
+                           strict=True))
         for board in snap.boards:
+            message = (f'ISOLATED: {board.message}' if board.name in isolated
+                       else board.message)
             status = DiagnosticStatus(name=f'{NODE_NAME}: board {board.name}',
                                       hardware_id=f'board 0x{board.board_id:02x}',
-                                      level=bytes([board.level]), message=board.message)
+                                      level=bytes([board.level]), message=message)
             values = {'feedback_rate_hz': f'{board.feedback_rate:.1f}',
                       'feedback_frames': str(board.feedback_frames),
                       'heartbeat_frames': str(board.heartbeat_frames),
                       'malformed_frames': str(board.malformed),
                       'missed_cycles': str(board.missed_cycles), 'lost': str(board.lost),
                       'encoder_jumps': str(board.jumps), 'fault_bits': board.fault_bits,
+                      'isolated': str(board.name in isolated),
+                      'safe_action': actions.get(board.name, ''),
                       'bus_state': snap.bus_state}
             status.values = [KeyValue(key=k, value=v) for k, v in values.items()]
             out.append(status)

@@ -140,8 +140,9 @@ def test_fuzz_frames_are_what_their_kind_says() -> None:
         assert len(changed_signals(protocol, 'hb', hb.data, fz.frame('hb_field').data)) == 1
         flipped = fz.frame('flag_flip')
         assert flipped.is_extended_id or flipped.is_remote_frame or flipped.is_error_frame
-    assert fz.own_ids == [0x101, 0x181, 0x701, 0x102, 0x182, 0x702, 0x103, 0x183, 0x703,
-                          0x104, 0x184, 0x704, 0x105, 0x185, 0x705]
+    assert fz.own_ids == [0x101, 0x181, 0x701, 0x601, 0x102, 0x182, 0x702, 0x602,
+                          0x103, 0x183, 0x703, 0x603, 0x104, 0x184, 0x704, 0x604,
+                          0x105, 0x185, 0x705, 0x605]
 
 
 def test_fuzz_frames_are_seeded() -> None:

@@ -37,8 +37,10 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy, QoSProfile
 from ros_helpers import dds_env, environment, LEGS, shifted_domain, WHEEL_RADIUS
 from sensor_msgs.msg import JointState
+from std_msgs.msg import String
 from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 
@@ -81,11 +83,13 @@ class Harness:
             self.emu.start()
         # More slack for the bridge's watchdogs: here it shares the GIL with the emulator and
         # ROS.  Feedback: 5 cycles = 25 ms, the most that keeps the 16-bit wrap unambiguous at
-        # max_joint_speed; foot targets: 0.4 s.  The defaults (3 cycles, 0.2 s) are tested
-        # hand-stepped in test_hw_faults.py.
+        # max_joint_speed; foot targets: 0.4 s; dropped feedback: 60 % (frames starved, not
+        # lost).  The defaults (3 cycles, 0.2 s, 20 %) are tested hand-stepped in
+        # test_hw_faults.py and test_hw_isolation.py.
         values = {'can_interface': 'virtual', 'can_channel': self.channel,
                   'configure_timeout': 0.3, 'sched_priority': 0, 'autostart': False,
                   'diagnostics_period': 0.1, 'feedback_timeout_cycles': 5, 'target_timeout': 0.4,
+                  'drop_limit': 0.6,
                   'loop_process': False,     # the emulator's virtual bus is this process's
                   **params}
         self.node = BridgeNode(context=self.context, parameter_overrides=[
@@ -309,3 +313,51 @@ def test_second_gait_source_is_a_fault_named_on_diagnostics(harness: Harness) ->
         assert int(values['targets_second_source']) > 0
     finally:
         other.destroy_node()
+
+
+def _reset(harness: Harness) -> Any:
+    """Call ~/reset; return its response."""
+    assert harness.reset.wait_for_service(timeout_sec=2.0)
+    future = harness.reset.call_async(Trigger.Request())
+    end = time.monotonic() + 3.0
+    while not future.done() and time.monotonic() < end:
+        harness.executor.spin_once(timeout_sec=0.02)
+    assert future.done()
+    return future.result()
+
+
+def test_isolated_board_named_reset_refused_until_it_is_healthy(harness: Harness) -> None:
+    """A silent board is isolated and named; ~/reset takes it back only once it answers."""
+    modes: list[str] = []
+    harness.probe.create_subscription(String, 'bridge_mode', lambda m: modes.append(m.data),
+                                      QoSProfile(depth=10,
+                                                 durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    harness.spin(0.5, publish=True)
+    assert harness.emu is not None
+    with harness.emu.lock:
+        harness.emu.boards['hr'].silent = True
+    harness.spin(0.5, publish=True)
+    status = harness.bridge_status()
+    assert status is not None and status.level == DiagnosticStatus.ERROR
+    assert 'board hr isolated' in status.message, status.message
+    values = {kv.key: kv.value for kv in status.values}
+    assert values['isolated_boards'] == 'hr' and values['safe_state'] == 'isolate'
+    boards = {s.name: {kv.key: kv.value for kv in s.values}
+              for s in harness.msgs['/diagnostics'][-1].status}
+    assert boards['hw_bridge: board hr']['isolated'] == 'True'
+    assert boards['hw_bridge: board fl']['safe_action'] == 'hold'
+    assert modes and modes[-1] == 'safe (out: hr)', modes
+    refused = _reset(harness)
+    assert not refused.success and 'not rejoined: hr' in refused.message, refused.message
+    with harness.emu.lock:
+        harness.emu.boards['hr'].silent = False
+    harness.spin(0.6, publish=True)          # healthy for rejoin_cycles (40 x 5 ms)
+    taken = _reset(harness)
+    for _ in range(10):                      # the shared interpreter delays frames at times
+        if taken.success:
+            break
+        harness.spin(0.3, publish=True)
+        taken = _reset(harness)
+    assert taken.success, taken.message
+    harness.spin(0.4, publish=True)
+    assert modes[-1] == 'active', modes
