@@ -26,7 +26,8 @@ real frames and injects the fuzz of :class:`FrameFuzzer` (seeded, deterministic)
 physics steps within each control cycle, in bursts of one kind of :data:`KINDS`:
 
 - ``random_id``: any 11-bit ID (a tenth 29-bit), DLC 0-8, random payload;
-- ``own_id``: the boards' own command, feedback, heartbeat and configuration IDs, DLC 0-8, random payload;
+- ``own_id``: the boards' own command, feedback, heartbeat and configuration IDs, DLC 0-8,
+  random payload;
 - ``cmd_resealed`` / ``fb_resealed``: a real command / feedback frame of the last
   :data:`HISTORY` with one signal changed (any value of its width), the checksum recomputed;
 - ``cmd_stale_checksum`` / ``fb_stale_checksum``: the same, the checksum left as it was;
