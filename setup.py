@@ -14,12 +14,14 @@
 
 """Install script of the chariot ament_python package (colcon build / pip install)."""
 
+from concurrent.futures import ThreadPoolExecutor
 import configparser
 from glob import glob
 import os
 import sys
 
 from setuptools import find_packages, setup
+from setuptools.command.build_ext import build_ext
 
 PACKAGE_NAME = 'chariot'
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -73,7 +75,36 @@ def ext_modules():
         from mypyc.build import mypycify
     except ImportError:
         return []
-    return mypycify(compiled_modules(), opt_level='3')
+    # one C file per module (multi_file), so that ParallelBuildExt compiles them side by side
+    return mypycify(compiled_modules(), opt_level='3', multi_file=True)
+
+
+class ParallelBuildExt(build_ext):
+    """
+    build_ext compiling each extension's C files in parallel, one job per processor.
+
+    mypyc puts the whole control cycle into one extension of 17 C files, and build_ext's own
+    ``--parallel`` only runs extensions side by side: this halves the compile on two cores.
+    The first file is compiled alone, so that the object directory exists before the others.
+    """
+
+    def build_extension(self, ext):
+        """Build ``ext`` with the compiler's ``compile`` spread over a thread pool."""
+        compile_sources = self.compiler.compile
+
+        def compile_parallel(sources, *args, **kwargs):
+            objects = compile_sources(sources[:1], *args, **kwargs)
+            with ThreadPoolExecutor(os.cpu_count() or 1) as pool:
+                for part in pool.map(lambda s: compile_sources([s], *args, **kwargs),
+                                     sources[1:]):
+                    objects.extend(part)
+            return objects
+
+        self.compiler.compile = compile_parallel
+        try:
+            super().build_extension(ext)
+        finally:
+            del self.compiler.compile
 
 
 DATA_FILES = [
@@ -92,6 +123,7 @@ setup(
     packages=find_packages(exclude=['test', 'test.*']),
     data_files=DATA_FILES,
     ext_modules=ext_modules(),
+    cmdclass={'build_ext': ParallelBuildExt},
     install_requires=['setuptools'],
     # chariot-sweep --ray: run campaigns on a Ray cluster (pip install "chariot[ray]")
     extras_require={'ray': ['ray==2.60.0']},
