@@ -41,19 +41,19 @@ the wheel encoders, ``odom`` -> ``base_link``; the same transform on ``/tf`` wit
 ``enable_odom_tf``), ``/diagnostics`` (at once on a change of level, then every
 ``diagnostics_period``) and ``bridge_mode`` (std_msgs/String, transient local: ``active`` /
 ``safe`` / ``disabled`` on every change, ``safe (out: fl)`` naming the isolated boards; the
-gait node restarts its stance when the bridge leaves ``safe``) out.  ``imu/data`` (sensor_msgs/Imu, from the robot's IMU driver; from the
-physics in chariot-hil) in: each sample is checked (:mod:`chariot_hw.imu_intake`: not finite
-or from a second publisher, rejected without refreshing the watchdog) and the newest handed to
-the control cycle (through the shared memory with ``loop_process``); the status ``hw_bridge:
-imu`` on /diagnostics says fresh / stale (``imu_timeout``) / missing, the rejections and the
-publishers of imu/data (in leg-wheel mode a stale IMU is reported, not a fault).  ``~/reset``
-(std_srvs/Trigger) leaves the latched safe state (refused while an isolated board's feedback
-has not been healthy for ``rejoin_cycles``).  ``locomotion_mode`` (std_msgs/String,
-transient local, from the gait node) in and ``locomotion_state`` (DiagnosticStatus) out: the
-bridge does not balance yet, so it reports leg-wheel mode, not available, every 0.1 s (the
-gait node refuses wheel mode with that reason) and logs an error if asked for wheel mode
-anyway.  ``autostart`` configures and activates
-at start-up.
+gait node restarts its stance when the bridge leaves ``safe``) out. ``imu/data``
+(sensor_msgs/Imu, from the robot's IMU driver; from the physics in chariot-hil) in: each sample
+is checked (:mod:`chariot_hw.imu_intake`: not finite or from a second publisher, rejected
+without refreshing the watchdog) and the newest handed to the control cycle (through the shared
+memory with ``loop_process``); the status ``hw_bridge: imu`` on /diagnostics says fresh / stale
+(``imu_timeout``) / missing, the rejections and the publishers of imu/data (in leg-wheel mode a
+stale IMU is reported, not a fault). ``~/reset`` (std_srvs/Trigger) leaves the latched safe
+state (refused while an isolated board's feedback has not been healthy for ``rejoin_cycles``).
+``locomotion_mode`` (std_msgs/String, transient local, from the gait node) in and
+``locomotion_state`` (DiagnosticStatus) out: the bridge does not balance yet, so it reports
+leg-wheel mode, not available, every 0.1 s (the gait node refuses wheel mode with that reason)
+and logs an error if asked for wheel mode anyway. ``autostart`` configures and activates at
+start-up.
 """
 
 from __future__ import annotations
