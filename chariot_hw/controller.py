@@ -473,12 +473,14 @@ class Controller:
         """
         Count a feedback frame that answers no command of ours (:meth:`Board.answers`).
 
-        It never moves the joints.  The frame taken last, sent again while the drivers are
-        enabled, is a frozen board's (its counts and counter echo stuck): it counts towards
-        ``frozen_cycles``; anything else is not the board's (``unknown_frames``).
+        It never moves the joints.  The frame taken last, sent again in a cycle the board gave
+        no answer while its drivers are enabled, is a frozen board's (its counts and counter
+        echo stuck): it counts towards ``frozen_cycles`` (a real answer in the same cycle
+        resets the count, so a replay beside the answers cannot freeze a healthy board);
+        anything else is not the board's (``unknown_frames``).
         """
         self.counters.unknown_frames += 1
-        if raw == board.feedback_raw:
+        if raw == board.feedback_raw and not board.fresh:
             board.suspect = True
             board.repeats = board.repeats + 1 if board.enabled_sent else 0
 
