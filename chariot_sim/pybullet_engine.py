@@ -34,12 +34,13 @@ from chariot_gait.config import ChariotConfig
 from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
+from chariot_model.imu import pitch_of, roll_of
 from chariot_model.modes import Decision, Mode, Phase, TransitionRecord
 from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
 from chariot_sim.physics import BaseState, ChariotSim
-from chariot_sim.wheel_mode import quaternion_pitch_roll, WheelModeDriver
+from chariot_sim.wheel_mode import WheelModeDriver
 
 
 def foot_targets(out: GaitOutput, robot: RobotGeometry) -> list[FootTarget]:
@@ -133,7 +134,7 @@ class PyBulletEngine:
             self._render_modes()
         base = self.sim.base()
         self.max_tilt = max(self.max_tilt, base.tilt)
-        pitch, roll = quaternion_pitch_roll(*base.orientation)
+        pitch, roll = pitch_of(base.orientation), roll_of(base.orientation)
         return EngineStep(gait=out, x=base.position[0], y=base.position[1], yaw=base.yaw,
                           mode=self.mode, pitch=pitch, roll=roll, body_contact=touched)
 

@@ -51,13 +51,6 @@ Angles = tuple[float, float, float]
 SHIFT_DEADBAND = 1e-4   # [m] counterweight goals closer than this to the last are not sent
 
 
-def quaternion_pitch_roll(x: float, y: float, z: float, w: float) -> tuple[float, float]:
-    """Pitch (about y, nose down positive) and roll [rad] of a quaternion (ZYX Euler)."""
-    sin_pitch = max(-1.0, min(1.0, 2.0 * (w * y - z * x)))
-    return (math.asin(sin_pitch),
-            math.atan2(2.0 * (w * x + y * z), 1.0 - 2.0 * (x * x + y * y)))
-
-
 @dataclass(frozen=True)
 class Measurement:
     """What the balance law is given: IMU pitch and pitch rate, its age and health."""
