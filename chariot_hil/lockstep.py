@@ -150,10 +150,8 @@ class Hil:
         wall0, t0 = time.monotonic(), self.clock.t
         run_wall, run_t = wall0, t0
         while not self._stop.is_set():
-            self._hold_for_the_loop()
+            self._hold_for_the_loop()      # wakes the loop at its deadline, not every step
             self.step()
-            with self._cv:
-                self._cv.notify_all()
             now = time.monotonic()
             if now > run_wall:
                 self.measured_rtf = (self.clock.t - run_t) / (now - run_wall)
