@@ -25,6 +25,7 @@ cantools plus the checksum of the DBC comment.
 
 from __future__ import annotations
 
+from functools import cache
 from typing import Any
 
 import bitstruct
@@ -72,8 +73,9 @@ def edges(layout: SignalLayout, signal: Any) -> list[int]:
     return sorted(values)
 
 
+@cache
 def raw_values(message: Any, layout: FrameLayout) -> st.SearchStrategy[tuple[int, ...]]:
-    """Random raw values for every signal: mostly in the bit width, often an edge."""
+    """Random raw values for every signal: mostly in the bit width, often an edge (built once)."""
     parts = []
     for sl in layout.signals:
         signal = message.get_signal_by_name(sl.name)
@@ -179,8 +181,9 @@ VAL_ 292 Mode 0 "OFF" 1 "ON" 30 "SPECIAL" ;
 """
 
 
+@cache
 def compiled_layouts() -> list[tuple[Any, FrameLayout]]:
-    """Return the three protocol frames and a little-endian frame of odd signed signals."""
+    """Return the three protocol frames and a little-endian frame of odd signed signals (once)."""
     message = cantools.database.load_string(LITTLE_DBC, 'dbc').get_message_by_name('LITTLE')
     little = FrameLayout.from_message(message, ('Tail', 'OddSigned', 'Mode', 'Wide', 'Narrow'))
     return [(PROTOCOL.db.get_message_by_name(MESSAGES[kind]), PROTOCOL.layouts[kind])
