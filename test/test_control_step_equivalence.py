@@ -486,7 +486,8 @@ torque = st.one_of(st.floats(-50.0, 50.0), st.floats(-1e6, 1e6),
 def test_sent_raw_torques_are_torque_to_raw(torques: list[float], lost: bool) -> None:
     """The send loop's spelt-out torque_to_raw: the raw values and efforts it always gave."""
     bus = Frames()
-    ctrl = Controller(bus, lambda: 0.0, HW, ROBOT)    # type: ignore[arg-type]
+    ctrl = Controller(bus, lambda: 0.0, HW, ROBOT,    # type: ignore[arg-type]
+                      protocol=RIG.protocol)          # stateless: the DBC parsed once
     ctrl._boards[0].lost = lost                       # a lost board: zero, disabled
     ctrl._send_all(torques, False, False)
     assert len(bus.sent) == len(ctrl._boards)
