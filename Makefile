@@ -12,6 +12,8 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE ?= LOCALHOST
 export ROS_DOMAIN_ID ?= 57
 # Ray (chariot-sweep --ray, its test) never reports usage to the internet.
 export RAY_USAGE_STATS_ENABLED ?= 0
+# make test's pytest-xdist workers (test/conftest.py gives each its own ROS domains); 0: none
+TEST_WORKERS ?= 2
 
 .PHONY: venv install install-pkg demo test bench lint clean FORCE
 
@@ -67,7 +69,7 @@ demo: install
 	@echo "  make test"
 
 test: install
-	$(PY) -m pytest test -q
+	$(PY) -m pytest test -q -n $(TEST_WORKERS) --dist loadscope
 
 bench: install
 	$(PY) bench/run.py

@@ -18,11 +18,14 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass, field
+import os
 from pathlib import Path
+from typing import Any
 
 from background import Background
 from builds import colcon_build, colcon_site, install_is_of_this_tree, venv_site
 import pytest
+from ros_helpers import DOMAIN_OFFSET_VARIABLE, shifted_domain
 
 from chariot_gait.config import ChariotConfig, GaitParams, load_config
 from chariot_gait.gait import FreeGait, GaitOutput, MIN_COMMAND
@@ -30,11 +33,43 @@ from chariot_gait.gait import FreeGait, GaitOutput, MIN_COMMAND
 ROOT = Path(__file__).resolve().parent.parent
 DT = 0.03   # [s] the paper's gait period
 BACKGROUND = pytest.StashKey[Background]()
+BACKGROUND_INPUT = 'chariot_background'   # the workerinput key of the jobs' directory
+WORKER_DOMAIN_SHIFT = 116                  # half of the 232 domains (ros_helpers)
 
 
 def pytest_configure(config: pytest.Config) -> None:
-    """Give the session its background jobs (test/background.py)."""
-    config.stash[BACKGROUND] = Background()
+    """
+    Give the session its background jobs (test/background.py); set an xdist worker's domains.
+
+    Under pytest-xdist the controller's jobs' directory is every worker's, and worker ``gwN``
+    shifts every test's ROS_DOMAIN_ID (:func:`ros_helpers.shifted_domain`) by N x
+    :data:`WORKER_DOMAIN_SHIFT`, so that two workers running DDS tests at once never share a
+    domain (the tests' nominal domains lie within 57..180).
+    """
+    workerinput = getattr(config, 'workerinput', None)
+    if workerinput is None:
+        config.stash[BACKGROUND] = Background()
+        if config.pluginmanager.hasplugin('xdist'):
+            config.pluginmanager.register(XdistController(config.stash[BACKGROUND]))
+        return
+    index = int(workerinput['workerid'].removeprefix('gw'))
+    offset = int(os.environ.get(DOMAIN_OFFSET_VARIABLE, '0') or '0') + index * WORKER_DOMAIN_SHIFT
+    os.environ[DOMAIN_OFFSET_VARIABLE] = str(offset)
+    os.environ['ROS_DOMAIN_ID'] = str(shifted_domain(int(os.environ.get('ROS_DOMAIN_ID', '0'))))
+    config.stash[BACKGROUND] = Background(Path(workerinput[BACKGROUND_INPUT]),
+                                          starts=index == 0)
+
+
+class XdistController:
+    """The xdist controller's hook: hand the jobs' directory to every worker."""
+
+    def __init__(self, background: Background) -> None:
+        """Hand ``background``'s directory on."""
+        self.background = background
+
+    def pytest_configure_node(self, node: Any) -> None:
+        """Give a worker the session's jobs' directory."""
+        node.workerinput[BACKGROUND_INPUT] = str(self.background.base)
 
 
 def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:

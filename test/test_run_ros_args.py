@@ -35,7 +35,7 @@ from ros_helpers import CONFIG, environment, node_env, NodeProcess, Probe, ROOT,
 
 from chariot_ros.run import parameter_yaml, ros_arguments
 
-DOMAIN_ID = shifted_domain(84)
+DOMAIN_ID = shifted_domain(85)
 
 
 def test_ros_arguments_are_the_ros_args_blocks() -> None:
