@@ -119,9 +119,78 @@ class Watch:
         return p.x, p.y
 
 
+ROBOTS = {'hil': 'chariot_ros.hil_node',      # chariot-hil: hw_bridge + emulated boards
+          'sim': 'chariot_ros.sim_node'}      # the sim node (PyBullet, the sim's own control)
+GAIT = 'chariot_ros.gait_node'
+
+
+def start_stack(robot: str, logs: Path, tag: str, domain: int,
+                robot_args: tuple[str, ...] = (), gait_args: tuple[str, ...] = (),
+                ) -> list[subprocess.Popen[bytes]]:
+    """
+    Start the robot (a key of :data:`ROBOTS`) and the gait node as an operator does.
+
+    ``python -m <module>`` from the repository, config/chariot3.yaml, ``use_sim_time``, on
+    ``domain``; each process' output in ``logs/<name>-<tag>.log``; ``robot_args`` /
+    ``gait_args`` further ``--ros-args`` of each.
+    """
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    procs = []
+    for name, module, extra in ((robot, ROBOTS[robot], robot_args), ('gait', GAIT, gait_args)):
+        with (logs / f'{name}-{tag}.log').open('wb') as out:
+            procs.append(subprocess.Popen(
+                [sys.executable, '-m', module, '--ros-args', '--params-file', str(CONFIG),
+                 '-p', 'use_sim_time:=true', *extra], cwd=ROOT, env=env, stdout=out,
+                stderr=subprocess.STDOUT))
+    return procs
+
+
+def stop_stack(procs: list[subprocess.Popen[bytes]]) -> None:
+    """Stop the processes with SIGINT (Ctrl-C); kill one that hangs."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(2)
+            try:
+                p.wait(10.0)
+            except subprocess.TimeoutExpired:
+                p.kill()
+
+
+@dataclass
+class ProbeNode:
+    """The bench's own rclpy node, in a context of its own on the stack's domain."""
+
+    context: Any
+    node: Any
+    executor: Any
+
+    def spin_for(self, seconds: float) -> None:
+        """Process callbacks for ``seconds`` of the wall clock."""
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.executor.spin_once(timeout_sec=0.005)
+
+    def close(self) -> None:
+        """Shut the node and its context down."""
+        import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
+        rclpy.try_shutdown(context=self.context)
+
+
+def open_probe(name: str, domain: int) -> ProbeNode:
+    """Create the bench's node ``name`` on ``domain`` (rclpy imported after the environment)."""
+    import rclpy
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=domain)
+    node = rclpy.create_node(name, context=context)
+    executor = rclpy.executors.SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    return ProbeNode(context, node, executor)
+
+
 def run_case(command: str, after: float, domain: int, logs: Path) -> tuple[bool, str]:
     """Run one case in fresh processes; return (passed, its line)."""
-    import rclpy
     from diagnostic_msgs.msg import DiagnosticArray
     from geometry_msgs.msg import Twist
     from nav_msgs.msg import Odometry
@@ -131,19 +200,9 @@ def run_case(command: str, after: float, domain: int, logs: Path) -> tuple[bool,
     from std_srvs.srv import Trigger
 
     board = command.split()[1]
-    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
-    procs = []
-    for name, module in (('hil', 'chariot_ros.hil_node'), ('gait', 'chariot_ros.gait_node')):
-        with (logs / f'{name}-{board}.log').open('wb') as out:
-            procs.append(subprocess.Popen(
-                [sys.executable, '-m', module, '--ros-args', '--params-file', str(CONFIG),
-                 '-p', 'use_sim_time:=true'], cwd=ROOT, env=env, stdout=out,
-                stderr=subprocess.STDOUT))
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=domain)
-    node = rclpy.create_node('isolation_probe', context=context)
-    executor = rclpy.executors.SingleThreadedExecutor(context=context)
-    executor.add_node(node)
+    procs = start_stack('hil', logs, board, domain)
+    probe = open_probe('isolation_probe', domain)
+    node, executor = probe.node, probe.executor
     watch = Watch(board=board)
     node.create_subscription(Odometry, 'odom', watch.on_odom, 100)
     node.create_subscription(JointState, 'joint_states', watch.on_joints, 100)
@@ -166,9 +225,7 @@ def run_case(command: str, after: float, domain: int, logs: Path) -> tuple[bool,
             msg = Twist()
             msg.linear.x = v
             cmd.publish(msg)
-            end = time.monotonic() + 1.0 / RATE
-            while time.monotonic() < end:
-                executor.spin_once(timeout_sec=0.005)
+            probe.spin_for(1.0 / RATE)
 
     try:
         end = time.monotonic() + 60.0
@@ -215,16 +272,8 @@ def run_case(command: str, after: float, domain: int, logs: Path) -> tuple[bool,
                 f'in 3 s: {"PASS" if ok else "FAIL"}')
         return ok, line
     finally:
-        executor.shutdown()
-        node.destroy_node()
-        rclpy.try_shutdown(context=context)
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(2)
-                try:
-                    p.wait(10.0)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+        probe.close()
+        stop_stack(procs)
 
 
 def main() -> int:

@@ -30,10 +30,13 @@ topics of :mod:`chariot_ros.sim_node`:
   ``robot_description`` (transient local), ``/diagnostics``, ``imu/data`` (the IMU model of
   the sim node, :mod:`chariot_model.imu`, on the HIL clock: the bridge subscribes it over DDS
   as on the robot; released and published in the HIL thread, so no executor stall delays it)
+  ``~/ground_truth`` (:mod:`chariot_ros.sim_outputs`: the physics' tilt and body contact)
   and, with ``use_sim_time``, ``/clock`` (HIL time); sampled in the HIL thread, published
   from the executor (woken by a guard condition); subscribes ``~/inject_fault``
   (std_msgs/String, ``/sim/inject_fault``: the commands of :mod:`chariot_hw.injection`, e.g.
-  ``silent fl``, ``clear all``; a malformed one is logged and ignored).
+  ``silent fl``, ``clear all``, and the IMU's ``imu silent``, ``imu nan``, ``clear imu``,
+  applied to the samples published on ``imu/data`` (:class:`chariot_hw.injection.ImuFault`);
+  a malformed one is logged and ignored).
 
 Physics and boards step in lockstep in a thread of their own (:class:`Hil`): every
 ``physics_dt`` of the HIL clock the physics advances one step under the torques the boards
@@ -70,7 +73,7 @@ from rclpy.parameter import Parameter
 from std_msgs.msg import String
 
 from chariot_hil.lockstep import Hil
-from chariot_hw.injection import InjectionError
+from chariot_hw.injection import ImuFault, InjectionError
 from chariot_model.feet import home_pose
 from chariot_model.frames import (frames_from_params, ODOM_COVARIANCE_PARAMETERS,
                                   ODOM_FRAME_PARAMETERS)
@@ -124,6 +127,7 @@ class HilSample:
     measured_rtf: float
     lag_resets: int
     lockstep_timeouts: int
+    body_contacts: int                # physics steps with the body on the ground
 
 
 class HilNode(Node):
@@ -155,6 +159,8 @@ class HilNode(Node):
         self._sample: HilSample | None = None       # the latest, swapped in by the HIL thread
         self._diagnostics_due = False
         self._wake = self.create_guard_condition(self._publish_sample)
+        self.imu_fault = ImuFault()       # the injected IMU fault (read by the HIL thread)
+        self.body_contacts = 0            # physics steps with the body on the ground
         self.create_subscription(String, '~/inject_fault', self._on_inject, 10)
         self.injected = 0                 # fault commands applied
 
@@ -168,6 +174,7 @@ class HilNode(Node):
         except InjectionError as exc:
             self.get_logger().error(f'inject_fault {msg.data!r} ignored: {exc}')
             return
+        self.imu_fault.apply(injection)   # the IMU's part (the boards': Hil.inject)
         self.injected += 1
         self.get_logger().warning(f'inject_fault: {injection} at HIL time '
                                   f'{self.hil.clock.t:.3f} s')
@@ -196,7 +203,8 @@ class HilNode(Node):
     def _after_step(self, steps: int) -> None:
         hil = self.hil
         assert hil is not None
-        released = self.imu.update(hil.clock.t, self.sim.body_state)
+        released = self.imu_fault.filter(self.imu.update(hil.clock.t, self.sim.body_state))
+        self.body_contacts += self.sim.body_ground_contact()
         if released:      # published from this thread: no wait for the executor (rcl_publish
             self.outputs.publish_imu(hil.clock.t, released)    # is thread-safe)
         diagnostics = steps % self.diagnostics_every == 0
@@ -216,13 +224,15 @@ class HilNode(Node):
                          released=hil.plant.released,
                          commands=sum(b.commands for b in hil.emulator.boards.values()),
                          measured_rtf=hil.measured_rtf, lag_resets=hil.lag_resets,
-                         lockstep_timeouts=hil.lockstep_timeouts)
+                         lockstep_timeouts=hil.lockstep_timeouts,
+                         body_contacts=self.body_contacts)
 
     def _publish_sample(self) -> None:
         sample = self._sample
         if sample is None:
             return
         self.outputs.publish_state(sample.t, sample.base)
+        self.outputs.publish_ground_truth(sample.t, sample.base, sample.body_contacts)
         if self._diagnostics_due:
             self._diagnostics_due = False
             self.publish_diagnostics(sample)
@@ -253,6 +263,7 @@ class HilNode(Node):
                   'board_commands': str(sample.commands),
                   'imu_rate_hz': f'{self.imu.params.rate_hz:g}',
                   'imu_published': str(self.outputs.imu_published),
+                  'imu_fault': self.imu_fault.fault or 'none',
                   'faults_injected': str(self.injected)}
         self.outputs.publish_status(sample.t, status, values)
 

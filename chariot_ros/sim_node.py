@@ -34,6 +34,13 @@ Topics (relative names, so namespaces and remapping apply):
 - ``robot_description``: std_msgs/String (transient local), the URDF
 - ``/diagnostics``: diagnostic_msgs/DiagnosticArray
 - ``/clock``: rosgraph_msgs/Clock, when ``use_sim_time`` is true (the node is the clock)
+- ``~/ground_truth``: diagnostic_msgs/DiagnosticStatus, the body's tilt, pitch and ground
+  contacts (:mod:`chariot_ros.sim_outputs`)
+- ``~/inject_fault`` (in, std_msgs/String, ``/sim/inject_fault``): the IMU's fault commands
+  of :mod:`chariot_hw.injection` (``imu silent``: the robot's IMU stops, on ``imu/data`` and
+  for the balance law; ``imu nan``: its samples carry NaN; ``clear imu`` / ``clear all``:
+  healthy again); a board command is logged and ignored (the sim node has no boards:
+  chariot-hil has), a malformed one logged and ignored
 - ``locomotion_mode`` (in, std_msgs/String, transient local, from the gait node): followed
   as the requests of the robot's own mode machine, run with the balance law and the kickstand
   by :class:`chariot_sim.wheel_mode.WheelModeDriver` (the code chariot-scenario runs) every
@@ -66,6 +73,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from chariot_hw.injection import ImuFault, InjectionError, parse_injection
 from chariot_model.balance import balance_from_params, WHEEL_MODE_PARAMETERS
 from chariot_model.feet import FootTarget
 from chariot_model.frames import frames_from_params
@@ -109,8 +117,10 @@ class SimNode(Node):
         self.driver = WheelModeDriver(self.sim, self.robot, balance_from_params(shared),
                                       modes_from_params(shared), imu)
         self._physics_steps = 0
+        self.imu_fault = ImuFault()             # /sim/inject_fault's IMU commands
+        self.body_contacts = 0                  # physics steps with the body on the ground
         self._command = (0.0, 0.0, -math.inf)   # cmd_vel_limited: v, omega, sim time
-        self._sample: ImuSample | None = None     # the newest IMU sample released
+        self._sample: ImuSample | None = None     # the newest finite IMU sample released
         self._unused_targets = 0            # foot_targets set aside in wheel-mode phases
         self._wanted: str | None = None     # the mode locomotion_mode asks for
         self._refusal = ''                  # the reason of the last refused request
@@ -125,6 +135,7 @@ class SimNode(Node):
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.create_subscription(String, LOCOMOTION_TOPIC, self._on_mode, LOCOMOTION_QOS)
+        self.create_subscription(String, '~/inject_fault', self._on_inject, 10)
         self._pub_state = self.create_publisher(DiagnosticStatus, STATE_TOPIC, 10)
         if not self.params.wheel_mode_physics:
             self.get_logger().info('wheel_mode_physics is false: leg-wheel mode only')
@@ -175,6 +186,21 @@ class SimNode(Node):
         self._command = (v, omega, self.sim.t)
         if self.driver.phase in GAIT_PHASES:
             self.sim.set_wheels(v, omega)
+
+    def _on_inject(self, msg: String) -> None:
+        """Apply an IMU fault command; a board command or a malformed one: logged, ignored."""
+        log = self.get_logger()
+        try:
+            injection = parse_injection(msg.data, None)
+        except InjectionError as exc:
+            log.error(f'inject_fault {msg.data!r} ignored: {exc}')
+            return
+        if not self.imu_fault.apply(injection):
+            log.warning(f'inject_fault {msg.data!r} ignored: the sim node has no boards '
+                        '(chariot-hil has; here only the IMU commands apply)')
+            return
+        log.warning(f'inject_fault: {injection} at sim time {self.sim.t:.3f} s (imu fault: '
+                    f'{self.imu_fault.fault or "none"})')
 
     def _on_mode(self, msg: String) -> None:
         """Follow ``locomotion_mode``: the mode the robot's machine is asked for from now on."""
@@ -237,15 +263,18 @@ class SimNode(Node):
     # -- outputs -----------------------------------------------------------------------
 
     def step(self) -> None:
-        """Advance the physics one step; publish the IMU samples it releases."""
+        """Advance the physics one step; publish the IMU samples it releases (as injected)."""
         if self._physics_steps % self.driver.control_steps == 0:
             self._control_tick()
         self._physics_steps += 1
         self.sim.step()
-        samples = self.imu.update(self.sim.t, self.sim.body_state)
+        self.body_contacts += self.sim.body_ground_contact()
+        samples = self.imu_fault.filter(self.imu.update(self.sim.t, self.sim.body_state))
         if samples:
             self.outputs.publish_imu(self.sim.t, samples)
-            self._sample = self.driver.sample = samples[-1]   # the balance law's measurement
+            newest = self.driver.sample = samples[-1]        # the balance law's measurement
+            if not self.imu_fault.fault or newest.is_finite():
+                self._sample = newest         # locomotion_state's pitch: a finite one
 
     def report(self) -> RobotReport:
         """Return the robot's mode machine and what it measured (``locomotion_state``)."""
@@ -262,7 +291,9 @@ class SimNode(Node):
 
     def publish_state(self) -> None:
         """Publish joint_states, odom and (with use_sim_time) /clock."""
-        stamp = self.outputs.publish_state(self.sim.t, self.sim.base())
+        base = self.sim.base()
+        stamp = self.outputs.publish_state(self.sim.t, base)
+        self.outputs.publish_ground_truth(self.sim.t, base, self.body_contacts)
         joints = self.sim.joints()
         self._pub_joints.publish(joint_state_msg(stamp, joints.names, joints.position,
                                                  joints.velocity, joints.effort))
@@ -289,6 +320,7 @@ class SimNode(Node):
                   'feet_in_contact': str(sum(self.sim.foot_contacts())),
                   'imu_rate_hz': f'{self.imu.params.rate_hz:g}',
                   'imu_published': str(self.outputs.imu_published),
+                  'imu_fault': self.imu_fault.fault or 'none',
                   'locomotion_mode': self.driver.machine.mode.value,
                   'locomotion_phase': self.driver.phase.value,
                   'mode_fault': fault or '',

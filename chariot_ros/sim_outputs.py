@@ -23,13 +23,19 @@ What a simulated robot publishes besides its joints, for the sim node and chario
 with the simulated time under ``use_sim_time``, else the node's clock.  ``imu/data``
 (sensor_msgs/Imu in ``imu_link``, REP 145) carries the samples of the IMU model
 (:class:`chariot_model.imu.ImuModel`, run on the sim clock by its owner): each stamped with its
-measurement time (under ``use_sim_time``; else the node clock less the sample's age).  One
-class, so the two nodes that stand for the robot in simulation cannot drift apart.
+measurement time (under ``use_sim_time``; else the node clock less the sample's age).
+``~/ground_truth`` (diagnostic_msgs/DiagnosticStatus, ``/sim/ground_truth``: what only the
+physics knows, for benches and tests; with every odom): ``sim_time`` [s], ``tilt_deg``,
+``pitch_deg`` (the body's, nose down positive) and ``body_contacts``, the physics steps so far
+in which the body touched the ground (it never should: a count, so no contact between two
+messages is missed).  One class, so the two nodes that stand for the robot in simulation
+cannot drift apart.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
+import math
 
 from builtin_interfaces.msg import Time as TimeMsg
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
@@ -42,10 +48,13 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
 from chariot_model.frames import Frames
-from chariot_model.imu import ImuSample
+from chariot_model.imu import ImuSample, pitch_of
 from chariot_ros.messages import imu_msg, odometry_msg, stamp_msg
 from chariot_ros.odom_tf import OdomTf
 from chariot_sim.physics import BaseState
+
+GROUND_TRUTH_TOPIC = '~/ground_truth'
+GROUND_TRUTH_NAME = 'sim: ground truth'
 
 
 def ground_truth_odometry(base: BaseState, start: Sequence[float], stamp: TimeMsg,
@@ -73,6 +82,7 @@ class SimOutputs:
         self._clock = node.create_publisher(Clock, '/clock', 10) if self.sim_time else None
         self._imu = node.create_publisher(Imu, 'imu/data', 50)
         self.imu_published = 0
+        self._truth = node.create_publisher(DiagnosticStatus, GROUND_TRUTH_TOPIC, 10)
 
     def stamp(self, sim_t: float) -> TimeMsg:
         """Return the stamp of outputs: ``sim_t`` [s] with use_sim_time, else the node clock."""
@@ -89,6 +99,17 @@ class SimOutputs:
         self._odom.publish(odom)
         self._tf.publish(odom)
         return stamp
+
+    def publish_ground_truth(self, sim_t: float, base: BaseState, body_contacts: int) -> None:
+        """Publish ``~/ground_truth``: tilt, pitch, the body's ground-contact step count."""
+        values = {'sim_time': f'{sim_t:.4f}', 'tilt_deg': f'{math.degrees(base.tilt):.3f}',
+                  'pitch_deg': f'{math.degrees(pitch_of(base.orientation)):.3f}',
+                  'body_contacts': str(body_contacts)}
+        self._truth.publish(DiagnosticStatus(
+            level=DiagnosticStatus.ERROR if body_contacts else DiagnosticStatus.OK,
+            name=GROUND_TRUTH_NAME, message='body touched the ground' if body_contacts else
+            'ok', hardware_id='pybullet',
+            values=[KeyValue(key=k, value=v) for k, v in values.items()]))
 
     def publish_imu(self, sim_t: float, samples: Iterable[ImuSample]) -> None:
         """Publish IMU samples released at sim time ``sim_t`` [s] on ``imu/data``."""
