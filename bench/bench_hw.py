@@ -34,6 +34,14 @@ workload (fixed Python arithmetic, bench_gait's) timed in the same cycles, so th
 to other machines; each step line is judged in us and in references (:func:`step_verdict`:
 the targets over the reference's median on the quiet runs they were met against), since this
 VM's own speed in the cycle moves from run to run.
+
+Balance-law cost (issue 19, target <= 10 us added to the control step): the same cycle on the
+non-copying bus, moving targets, with one :meth:`chariot_model.balance.BalanceLaw.step` per
+cycle after ``controller.step`` (its :class:`~chariot_model.balance.BalanceInput` built in the
+timed part, from a pitch, pitch rate and wheel rates that change every cycle, the command
+0.5 m/s and 0.2 rad/s, the law of config/chariot3.yaml): ``controller.step`` alone, the law
+alone (the cost it adds) and the two together, each in us and in references; the added cost
+is judged in us and against 10 us over ``QUIET_CYCLE_REFERENCE`` in references.
 """
 
 from __future__ import annotations
@@ -58,6 +66,8 @@ from chariot_hw.controller import Controller
 from chariot_hw.emulator import BoardEmulator, SimplePlant
 from chariot_hw.loop import ControlLoop
 from chariot_hw.protocol import Command, Feedback, Protocol
+from chariot_model.balance import BalanceInput, BalanceLaw, pendulum_model, tucked_positions
+from chariot_model.urdf import build_urdf
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
 GAIT_PERIOD = 6                  # [cycles] new moving targets every 30 ms
@@ -67,6 +77,7 @@ STEP_MEDIAN, STEP_P99 = 150e-6, 300e-6    # [s] the step-cost targets, set on th
 # targets in references are STEP_MEDIAN and STEP_P99 over it, so a slower or more stalled
 # machine (the same run's reference slower) is judged by the same ratio
 QUIET_CYCLE_REFERENCE = 35e-6
+BALANCE_ADDED = 10e-6            # [s] what the balance law may add to the step (issue 19)
 
 
 def percentile(values: list[float], q: float) -> float:
@@ -178,8 +189,16 @@ def step_verdict(samples: list[float], reference: list[float]) -> str:
             f'{ratio_med:.1f} / {ratio_p99:.1f}: {"met" if in_refs else "NOT met"}')
 
 
+def balance_law() -> BalanceLaw:
+    """Return the balance law of config/chariot3.yaml (gains solved here, once)."""
+    cfg = load_config(CONFIG)
+    robot, modes = cfg.robot, cfg.modes
+    positions = tucked_positions(robot, modes.tuck_hip, modes.tuck_knee)
+    return BalanceLaw(robot, pendulum_model(robot, build_urdf(robot), positions), cfg.balance)
+
+
 def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
-               moving: bool, time_bus: bool = True,
+               moving: bool, time_bus: bool = True, law: BalanceLaw | None = None,
                ) -> tuple[list[str], Any, dict[str, list[float]], Controller]:
     """
     Run the control cycle with the emulated boards in the control thread for ``cycles``.
@@ -189,6 +208,7 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
     ``offer``: offer_targets, where one was made; ``bus``: the step's time inside the bus,
     zero without ``time_bus``, which hands the controller the bus itself instead of a
     :class:`TimedBus` and so leaves its two clock reads per frame out of ``step``;
+    ``balance``: with ``law``, its input built and one ``law.step`` after the controller's;
     ``reference``) and the controller.
     """
     robot = load_config(CONFIG).robot
@@ -206,7 +226,7 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
     stance = [(*leg.workspace.centre, -robot.wheel_radius) for leg in robot.legs]
     still = [(0.0, 0.0, 0.0)] * len(names)
     samples: dict[str, list[float]] = {'step': [], 'step_cpu': [], 'offer': [], 'bus': [],
-                                       'reference': []}
+                                       'balance': [], 'balance_cpu': [], 'reference': []}
     count = [0]
 
     def step() -> None:
@@ -228,6 +248,15 @@ def run_cycles(pair: tuple[can.BusABC, can.BusABC], cycles: int, priority: int,
             samples['offer'].append(t1 - t0)
         samples['step'].append(t2 - t1)
         samples['bus'].append(timed.spent - spent)
+        if law is not None:       # what the balance law's measurements are, not timed
+            phase = 2.0 * math.pi * 0.7 * k * 0.005
+            pitch, rate = 0.02 * math.sin(phase), 0.1 * math.cos(phase)
+            wheels = (5.0 + math.sin(phase), 5.2 + math.cos(phase))
+            c4 = time.thread_time()
+            t4 = time.perf_counter()
+            law.step(BalanceInput(pitch, rate, wheels, 0.0), 0.5, 0.2)
+            samples['balance'].append(time.perf_counter() - t4)
+            samples['balance_cpu'].append(time.thread_time() - c4)
         emu.step()
         t3 = time.perf_counter()
         reference_work()
@@ -290,6 +319,33 @@ def step_cost(cycles: int, moving: bool, priority: int) -> None:
                             samples['reference'], samples['reference']))
 
 
+def balance_cost(cycles: int, priority: int) -> None:
+    """Run the loop with one balance-law step per cycle; print what the law adds."""
+    _, stats, samples, ctrl = run_cycles(direct_pair(), cycles, priority, True,
+                                         time_bus=False, law=balance_law())
+    what = 'SCHED_FIFO %d' % priority if stats.realtime else 'default scheduler'
+    step, law, ref = samples['step'], samples['balance'], samples['reference']
+    both = [a + b for a, b in zip(step, law, strict=True)]
+    added, added_p99 = statistics.median(law), percentile(law, 0.99)
+    reference = statistics.median(ref)
+    in_us = added <= BALANCE_ADDED
+    ratio = BALANCE_ADDED / QUIET_CYCLE_REFERENCE
+    in_refs = added / reference <= ratio
+    print(f'  balance law in the cycle (non-copying bus, moving targets, {what}, '
+          f'{len(step)} cycles):')
+    print('    ' + describe('controller.step without the law', step, ref)
+          + f'; final mode {ctrl.mode.value}')
+    print('    ' + describe('BalanceInput + BalanceLaw.step (what the law adds)', law, ref)
+          + f'; target added median <= {BALANCE_ADDED * 1e6:.0f} us: '
+          f'{"met" if in_us else "NOT met"}; in references (here {reference * 1e6:.0f} us, '
+          f'quiet {QUIET_CYCLE_REFERENCE * 1e6:.0f} us) <= {ratio:.2f}: '
+          f'{"met" if in_refs else "NOT met"} (p99 {added_p99 * 1e6:.0f} us)')
+    print('      ' + describe("of it on the control thread's CPU time", samples['balance_cpu'],
+                              ref))
+    print('    ' + describe('controller.step with the law', both, ref))
+    print('    ' + describe('reference workload (fixed arithmetic, same cycles)', ref, ref))
+
+
 def codec_cost(boards: int, repeat: int = 2000) -> None:
     """Print the cost of encoding the commands and decoding the feedback of one cycle."""
     protocol = Protocol()
@@ -332,7 +388,13 @@ def main() -> int:
     parser.add_argument('--priority', type=int, default=80)
     parser.add_argument('--step-cycles', type=int, default=4000,
                         help='cycles of each non-copying-bus step-cost run')
+    parser.add_argument('--only-balance', action='store_true',
+                        help='run the balance-law cost alone')
     args = parser.parse_args()
+    if args.only_balance:
+        for priority in (0, args.priority):
+            balance_cost(args.step_cycles, priority)
+        return 0
     robot = load_config(CONFIG).robot
     hw = load_hw_config(CONFIG, robot)
     bus_load(len(hw.boards), hw.control_period, hw.heartbeat_period, hw.can_bitrate)
@@ -342,6 +404,8 @@ def main() -> int:
     for priority in (0, args.priority):     # the bridge asks for SCHED_FIFO (sched_priority)
         step_cost(args.step_cycles, moving=False, priority=priority)
         step_cost(args.step_cycles, moving=True, priority=priority)
+    for priority in (0, args.priority):
+        balance_cost(args.step_cycles, priority)
     return 0
 
 

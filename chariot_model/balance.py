@@ -80,6 +80,7 @@ from __future__ import annotations
 import bisect
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
+import functools
 import math
 from typing import Any
 
@@ -545,59 +546,129 @@ class BalanceLaw:
         """
         One period: references, LQR, feed-forward, trim; the two wheel torques.
 
-        ``trim`` false holds the trim (the feet still carry weight: nothing to learn).
+        ``trim`` false holds the trim (the feet still carry weight: nothing to learn).  Run
+        once per control cycle: its constants come from :attr:`_step_constants` (computed at
+        the first step, Python floats), the state stays in locals until it is stored, and
+        each ``min(max(x, lo), hi)`` is written out as comparisons (the same value, NaN and
+        signed zeros included, without two calls).
         """
-        p, g, model = self.params, self.gains, self.model
-        dt = g.dt
+        c = self._step_constants
         if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
             cmd_v, cmd_omega = 0.0, 0.0
         cmd_v, cmd_omega = self.speed_bounds(cmd_v, cmd_omega)
+        dt, time_constant, accel_limit, yaw_accel_limit = c.dt, c.time_constant, \
+            c.accel_limit, c.yaw_accel_limit
         # reference speed: first order towards the command, bounded acceleration and jerk
-        want = (cmd_v - self.v_ref) / max(p.speed_time_constant, dt)
-        want = min(max(want, -self.accel_limit), self.accel_limit)
-        step = p.jerk_max * dt
-        self.accel_ref += min(max(want - self.accel_ref, -step), step)
-        self.v_ref += self.accel_ref * dt
-        yaw_want = (cmd_omega - self.omega_ref) / max(p.speed_time_constant, dt)
-        yaw_accel = min(max(yaw_want, -self.yaw_accel_limit), self.yaw_accel_limit)
-        self.omega_ref += yaw_accel * dt
+        v_ref, accel_ref, omega_ref = self.v_ref, self.accel_ref, self.omega_ref
+        want = (cmd_v - v_ref) / time_constant
+        want = -accel_limit if want < -accel_limit else accel_limit if want > accel_limit else \
+            want
+        jerk = c.jerk_step
+        change = want - accel_ref
+        accel_ref += -jerk if change < -jerk else jerk if change > jerk else change
+        v_ref += accel_ref * dt
+        yaw_want = (cmd_omega - omega_ref) / time_constant
+        yaw_accel = -yaw_accel_limit if yaw_want < -yaw_accel_limit else yaw_accel_limit if \
+            yaw_want > yaw_accel_limit else yaw_want
+        omega_ref += yaw_accel * dt
         # measurements: axle speed (wheel rates are relative to the body) and yaw rate
-        r, half = model.wheel_radius, 0.5 * model.tread
+        r = c.wheel_radius
         left, right = measured.wheel_rates
         v = r * (0.5 * (left + right) + measured.pitch_rate)
-        omega = r * (right - left) / (2.0 * half)
-        bound = p.position_error_max
-        self.position_error = min(max(self.position_error + (v - self.v_ref) * dt, -bound),
-                                  bound)
-        self.heading_error = min(max(self.heading_error + (omega - self.omega_ref) * dt,
-                                     -bound), bound)
-        k = g.pitch_k
+        omega = r * (right - left) / c.tread_twice_half
+        bound = c.position_error_max
+        position_error = self.position_error + (v - v_ref) * dt
+        position_error = -bound if position_error < -bound else bound if position_error > bound \
+            else position_error
+        heading_error = self.heading_error + (omega - omega_ref) * dt
+        heading_error = -bound if heading_error < -bound else bound if heading_error > bound \
+            else heading_error
+        k0, k1, k2, k3 = c.pitch_k
         # the trim learns at a steady reference only (accelerating, the feed-forward's own
         # error would be learnt as a balance pitch and unlearnt at speed)
-        steady = abs(self.accel_ref) <= STEADY_ACCEL
-        if trim and steady and p.trim_gain > 0.0 and k[0] != 0.0:
-            trim_max = math.radians(p.trim_max_deg)
+        steady = abs(accel_ref) <= STEADY_ACCEL
+        trim_value = self.trim
+        if trim and steady and c.trim_learns:
+            trim_max = c.trim_max
             # the pitch offset the position and speed terms stand for (module docstring)
-            delta = -(k[2] * self.position_error + k[3] * (v - self.v_ref)) / k[0]
-            self.trim = min(max(self.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
+            delta = -(k2 * position_error + k3 * (v - v_ref)) / k0
+            trim_value = min(max(trim_value + c.trim_gain * delta * dt, -trim_max), trim_max)
         # the lean the counterweight does not give: (x_c(a) - com_shift) / l   (B-5)
-        x_max = p.counterweight_max
-        shift_ref = min(max(self.shift_gain * self.accel_ref, -x_max), x_max)
-        pitch_ref = model.balance_pitch + self.trim + self.lean_gain * self.accel_ref - (
-            self.inverse_height * measured.com_shift)
-        s = (measured.pitch - pitch_ref, measured.pitch_rate, self.position_error,
-             v - self.v_ref)
-        u = model.acceleration_torque(self.accel_ref) - (
-            k[0] * s[0] + k[1] * s[1] + k[2] * s[2] + k[3] * s[3])
-        ky = g.yaw_k
-        tau_d = model.yaw_torque(yaw_accel) - (
-            ky[0] * self.heading_error + ky[1] * (omega - self.omega_ref))
+        x_max = c.counterweight_max
+        shift_ref = c.shift_gain * accel_ref
+        shift_ref = -x_max if shift_ref < -x_max else x_max if shift_ref > x_max else shift_ref
+        pitch_ref = c.balance_pitch + trim_value + c.lean_gain * accel_ref - (
+            c.inverse_height * measured.com_shift)
+        pitch_rate = measured.pitch_rate
+        u = c.accel_torque * accel_ref - (
+            k0 * (measured.pitch - pitch_ref) + k1 * pitch_rate + k2 * position_error
+            + k3 * (v - v_ref))
+        ky0, ky1 = c.yaw_k
+        tau_d = yaw_accel / c.yaw_accel_per_torque - (
+            ky0 * heading_error + ky1 * (omega - omega_ref))
         if not (math.isfinite(u) and math.isfinite(tau_d)):
             u, tau_d = 0.0, 0.0
-        limit = self.tau_max
-        raw = (0.5 * (u - tau_d), 0.5 * (u + tau_d))
-        torques = (min(max(raw[0], -limit), limit), min(max(raw[1], -limit), limit))
-        return BalanceOutput(torques=torques, saturated=torques != raw, v=v, omega=omega,
-                             v_ref=self.v_ref, omega_ref=self.omega_ref,
-                             accel_ref=self.accel_ref, pitch_ref=pitch_ref, trim=self.trim,
+        self.v_ref, self.accel_ref, self.omega_ref = v_ref, accel_ref, omega_ref
+        self.position_error, self.heading_error, self.trim = position_error, heading_error, \
+            trim_value
+        limit = c.tau_max
+        raw0, raw1 = 0.5 * (u - tau_d), 0.5 * (u + tau_d)
+        torques = (-limit if raw0 < -limit else limit if raw0 > limit else raw0,
+                   -limit if raw1 < -limit else limit if raw1 > limit else raw1)
+        return BalanceOutput(torques=torques, saturated=torques != (raw0, raw1), v=v,
+                             omega=omega, v_ref=v_ref, omega_ref=omega_ref,
+                             accel_ref=accel_ref, pitch_ref=pitch_ref, trim=trim_value,
                              com_shift_ref=shift_ref)
+
+    @functools.cached_property
+    def _step_constants(self) -> _StepConstants:
+        """
+        Return :meth:`step`'s constants, once: the same float64 values it used to compute.
+
+        The gains as Python floats (numpy's scalar arithmetic is the same IEEE arithmetic at
+        many times the cost); ``model.acceleration_torque(a)`` is ``(r M') a`` and
+        ``model.yaw_torque(a)`` is ``a / b`` with ``b`` of ``model.yaw_system()`` (B-3), whose
+        arrays are no longer built every period.
+        """
+        p, g, model = self.params, self.gains, self.model
+        k = g.pitch_k.tolist()
+        return _StepConstants(
+            dt=g.dt, time_constant=max(p.speed_time_constant, g.dt),
+            accel_limit=self.accel_limit, yaw_accel_limit=self.yaw_accel_limit,
+            jerk_step=p.jerk_max * g.dt, wheel_radius=model.wheel_radius,
+            tread_twice_half=2.0 * (0.5 * model.tread), position_error_max=p.position_error_max,
+            pitch_k=(k[0], k[1], k[2], k[3]), trim_learns=p.trim_gain > 0.0 and k[0] != 0.0,
+            trim_gain=p.trim_gain, trim_max=math.radians(p.trim_max_deg),
+            counterweight_max=p.counterweight_max, shift_gain=self.shift_gain,
+            balance_pitch=model.balance_pitch, lean_gain=self.lean_gain,
+            inverse_height=self.inverse_height,
+            accel_torque=model.wheel_radius * model.forward_mass,
+            yaw_k=(float(g.yaw_k[0]), float(g.yaw_k[1])),
+            yaw_accel_per_torque=float(model.yaw_system()[1][1, 0]), tau_max=self.tau_max)
+
+
+@dataclass(frozen=True)
+class _StepConstants:
+    """What :meth:`BalanceLaw.step` reads every period and never changes (Python floats)."""
+
+    dt: float
+    time_constant: float
+    accel_limit: float
+    yaw_accel_limit: float
+    jerk_step: float
+    wheel_radius: float
+    tread_twice_half: float
+    position_error_max: float
+    pitch_k: tuple[float, float, float, float]
+    trim_learns: bool
+    trim_gain: float
+    trim_max: float
+    counterweight_max: float
+    shift_gain: float
+    balance_pitch: float
+    lean_gain: float
+    inverse_height: float
+    accel_torque: float
+    yaw_k: tuple[float, float]
+    yaw_accel_per_torque: float
+    tau_max: float

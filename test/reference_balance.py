@@ -1,0 +1,86 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+BalanceLaw.step exactly as chariot_model/balance.py computed it before its cost was cut.
+
+Kept as the oracle of test_balance_step.py: the cheaper step (issue 19, bench_hw's balance-law
+cost) must return the very same BalanceOutput (every float bit) and leave the same state for
+any input, not only on recorded runs.  The body is the old method's, ``self`` read as ``law``.
+"""
+
+from __future__ import annotations
+
+import math
+
+from chariot_model.balance import BalanceInput, BalanceLaw, BalanceOutput, STEADY_ACCEL
+
+
+def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_omega: float,
+                   trim: bool = True) -> BalanceOutput:
+    """One period of ``law`` as the old ``BalanceLaw.step`` (state in ``law``, updated)."""
+    p, g, model = law.params, law.gains, law.model
+    dt = g.dt
+    if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
+        cmd_v, cmd_omega = 0.0, 0.0
+    cmd_v, cmd_omega = law.speed_bounds(cmd_v, cmd_omega)
+    # reference speed: first order towards the command, bounded acceleration and jerk
+    want = (cmd_v - law.v_ref) / max(p.speed_time_constant, dt)
+    want = min(max(want, -law.accel_limit), law.accel_limit)
+    step = p.jerk_max * dt
+    law.accel_ref += min(max(want - law.accel_ref, -step), step)
+    law.v_ref += law.accel_ref * dt
+    yaw_want = (cmd_omega - law.omega_ref) / max(p.speed_time_constant, dt)
+    yaw_accel = min(max(yaw_want, -law.yaw_accel_limit), law.yaw_accel_limit)
+    law.omega_ref += yaw_accel * dt
+    # measurements: axle speed (wheel rates are relative to the body) and yaw rate
+    r, half = model.wheel_radius, 0.5 * model.tread
+    left, right = measured.wheel_rates
+    v = r * (0.5 * (left + right) + measured.pitch_rate)
+    omega = r * (right - left) / (2.0 * half)
+    bound = p.position_error_max
+    law.position_error = min(max(law.position_error + (v - law.v_ref) * dt, -bound), bound)
+    law.heading_error = min(max(law.heading_error + (omega - law.omega_ref) * dt, -bound),
+                            bound)
+    k = g.pitch_k
+    # the trim learns at a steady reference only (accelerating, the feed-forward's own
+    # error would be learnt as a balance pitch and unlearnt at speed)
+    steady = abs(law.accel_ref) <= STEADY_ACCEL
+    if trim and steady and p.trim_gain > 0.0 and k[0] != 0.0:
+        trim_max = math.radians(p.trim_max_deg)
+        # the pitch offset the position and speed terms stand for (module docstring)
+        delta = -(k[2] * law.position_error + k[3] * (v - law.v_ref)) / k[0]
+        law.trim = min(max(law.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
+    # the lean the counterweight does not give: (x_c(a) - com_shift) / l   (B-5)
+    x_max = p.counterweight_max
+    shift_ref = min(max(law.shift_gain * law.accel_ref, -x_max), x_max)
+    pitch_ref = model.balance_pitch + law.trim + law.lean_gain * law.accel_ref - (
+        law.inverse_height * measured.com_shift)
+    s = (measured.pitch - pitch_ref, measured.pitch_rate, law.position_error,
+         v - law.v_ref)
+    u = model.acceleration_torque(law.accel_ref) - (
+        k[0] * s[0] + k[1] * s[1] + k[2] * s[2] + k[3] * s[3])
+    ky = g.yaw_k
+    tau_d = model.yaw_torque(yaw_accel) - (
+        ky[0] * law.heading_error + ky[1] * (omega - law.omega_ref))
+    if not (math.isfinite(u) and math.isfinite(tau_d)):
+        u, tau_d = 0.0, 0.0
+    limit = law.tau_max
+    raw = (0.5 * (u - tau_d), 0.5 * (u + tau_d))
+    torques = (min(max(raw[0], -limit), limit), min(max(raw[1], -limit), limit))
+    return BalanceOutput(torques=torques, saturated=torques != raw, v=v, omega=omega,
+                         v_ref=law.v_ref, omega_ref=law.omega_ref,
+                         accel_ref=law.accel_ref, pitch_ref=pitch_ref, trim=law.trim,
+                         com_shift_ref=shift_ref)
