@@ -41,7 +41,10 @@ cycle after ``controller.step`` (its :class:`~chariot_model.balance.BalanceInput
 timed part, from a pitch, pitch rate and wheel rates that change every cycle, the command
 0.5 m/s and 0.2 rad/s, the law of config/chariot3.yaml): ``controller.step`` alone, the law
 alone (the cost it adds) and the two together, each in us and in references; the added cost
-is judged in us and against 10 us over ``QUIET_CYCLE_REFERENCE`` in references.
+is judged in us and against 10 us over ``QUIET_CYCLE_REFERENCE`` in references.  Then the law
+warm (stepped back to back beside the reference, as on a core nothing else runs on between two
+cycles): on this shared VM the 5 ms sleep of the cycle lets other jobs evict the law's code and
+data, which the short straight-line law pays for far more than the reference's loop.
 """
 
 from __future__ import annotations
@@ -344,6 +347,33 @@ def balance_cost(cycles: int, priority: int) -> None:
                               ref))
     print('    ' + describe('controller.step with the law', both, ref))
     print('    ' + describe('reference workload (fixed arithmetic, same cycles)', ref, ref))
+    warm, warm_ref = warm_balance(cycles)
+    added = statistics.median(warm)
+    reference = statistics.median(warm_ref)
+    print('    ' + describe('the law warm: stepped back to back, each beside the reference '
+                            '(no sleep between: its code and data stay in the caches)',
+                            warm, warm_ref)
+          + f'; added median <= {BALANCE_ADDED * 1e6:.0f} us: '
+          f'{"met" if added <= BALANCE_ADDED else "NOT met"}; in references (here '
+          f'{reference * 1e6:.0f} us) <= {ratio:.2f}: '
+          f'{"met" if added / reference <= ratio else "NOT met"}')
+
+
+def warm_balance(steps: int) -> tuple[list[float], list[float]]:
+    """Time ``steps`` balance-law steps back to back, each followed by the reference."""
+    law = balance_law()
+    times, reference = [], []
+    for k in range(steps):
+        phase = 2.0 * math.pi * 0.7 * k * 0.005
+        pitch, rate = 0.02 * math.sin(phase), 0.1 * math.cos(phase)
+        wheels = (5.0 + math.sin(phase), 5.2 + math.cos(phase))
+        t0 = time.perf_counter()
+        law.step(BalanceInput(pitch, rate, wheels, 0.0), 0.5, 0.2)
+        t1 = time.perf_counter()
+        reference_work()
+        reference.append(time.perf_counter() - t1)
+        times.append(t1 - t0)
+    return times, reference
 
 
 def codec_cost(boards: int, repeat: int = 2000) -> None:
