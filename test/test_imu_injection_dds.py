@@ -117,6 +117,7 @@ def test_sim_node_imu_commands(tmp_path: Path) -> None:
         t_nan = watch.send('imu nan', node)
         corrupt = watch.measured(t_nan + 0.05, watch.now() - 0.05)
         assert len(corrupt) >= 100 and not any(finite(m) for m in corrupt)
+
         def reported() -> bool:
             values = last_status(probe, 'sim: physics')
             return (values is not None and values['imu_fault'] == 'nan') or not node.alive()
