@@ -314,6 +314,7 @@ def main() -> int:
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps({
+            'command': ' '.join(['bench/bench_wheel_mode_dds.py', *sys.argv[1:]]),
             'robot': args.robot, 'speed_mps': args.speed, 'before_s': args.before,
             'after_s': args.after, 'real_time_factor': args.rtf,
             'figures': 'sim time (the /clock of the robot), one run per case; no ratio',
