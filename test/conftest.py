@@ -44,7 +44,7 @@ def pytest_configure(config: pytest.Config) -> None:
     Under pytest-xdist the controller's jobs' directory is every worker's, and worker ``gwN``
     shifts every test's ROS_DOMAIN_ID (:func:`ros_helpers.shifted_domain`) by N x
     :data:`WORKER_DOMAIN_SHIFT`, so that two workers running DDS tests at once never share a
-    domain (the tests' nominal domains lie within 57..180).
+    domain (the tests' nominal domains, 57..171, must stay within a window of 116).
     """
     workerinput = getattr(config, 'workerinput', None)
     if workerinput is None:
