@@ -36,7 +36,6 @@ machine as its fault (kickstand, then the leg-wheel hold).  Imports rclpy messag
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 import math
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
@@ -47,6 +46,7 @@ from chariot_model.feet import FootTarget, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.modes import Mode, ModeInputs, ModeParams, Phase
+from chariot_model.wheel_driver import RobotReport
 
 LOCOMOTION_TOPIC = 'locomotion_mode'
 STATE_TOPIC = 'locomotion_state'
@@ -82,26 +82,6 @@ def requested_mode(name: str) -> str | None:
     if name in (Mode.TO_LEG_WHEEL.value, Mode.LEG_WHEEL.value):
         return Mode.LEG_WHEEL.value
     return None
-
-
-@dataclass(frozen=True)
-class RobotReport:
-    """The robot's machine as it reports itself on ``locomotion_state``."""
-
-    phase: Phase
-    fault: str | None = None       # latched (the kickstand's cause)
-    speed: float = 0.0             # [m/s] measured forward speed
-    feet_down: bool = True         # every foot touches (landed, while lowering)
-    legs_tucked: bool = False      # every leg joint within tuck_tolerance of the tuck
-    still: bool = True             # the balance law's reference is at rest
-    pitch: float = 0.0             # [rad] measured (the IMU), nose down positive
-    available: bool = True         # the robot can balance (else: why not, in ``note``)
-    note: str = ''
-
-    @property
-    def mode(self) -> Mode:
-        """Return the robot's mode."""
-        return self.phase.mode
 
 
 def _flag(value: bool) -> str:
