@@ -88,6 +88,12 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'are unstable here)', 0.0, 1e5, RO),
     ParamSpec('kd', [4.0, 4.0, 2.0],
               '[N m s/rad] leg PD: yaw, hip, knee (kd T / I well below 1)', 0.0, 1e4, RO),
+    ParamSpec('tuck_kp', [100.0, 150.0, 100.0],
+              '[N m/rad] leg PD in joint space (wheel mode: tuck, lowering, kickstand): yaw, '
+              'hip, knee (a tucked leg has a fraction of the inertia: kp gives its 5 ms loop '
+              'the margin; the walking kp oscillates there)', 0.0, 1e5, RO),
+    ParamSpec('tuck_kd', [2.0, 2.0, 1.0],
+              '[N m s/rad] leg PD in joint space (wheel mode): yaw, hip, knee', 0.0, 1e4, RO),
     ParamSpec('damping', [8.0, 8.0, 4.0, 10.0],
               '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', 0.0, 1e4, RO),
     ParamSpec('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', 0.0, 100000.0, RO),
@@ -149,6 +155,9 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('diagnostics_period', 1.0, '[s] between /diagnostics', 0.01, 60.0, RO),
     ParamSpec('imu_timeout', 0.05, '[s] no valid imu/data sample this long: the IMU is stale '
               '(leg-wheel mode: reported on /diagnostics only)', 0.001, 10.0, RO),
+    ParamSpec('touch_error', 0.08, '[rad] wheel mode, legs lowering: a foot has touched when '
+              'its hip or knee lags its reference by more than this while (nearly) still (no '
+              'foot switches: the estimate of docs/wheel-mode.md)', 0.005, 1.0, RO),
 ) + ODOM_FRAME_PARAMETERS + ODOM_COVARIANCE_PARAMETERS
 # the node's frames, /tf and odom's covariances (chariot_model.frames validates them)
 
@@ -189,6 +198,8 @@ class HwConfig:
     tau_max: tuple[float, ...] = default_of(ROBOT_PARAMETERS, 'robot.joint_torque_max')
     kp: tuple[float, ...] = _default('kp')
     kd: tuple[float, ...] = _default('kd')
+    tuck_kp: tuple[float, ...] = _default('tuck_kp')
+    tuck_kd: tuple[float, ...] = _default('tuck_kd')
     damping: tuple[float, ...] = _default('damping')
     hold_kp: tuple[float, ...] = _default('hold_kp')
     hold_kd: tuple[float, ...] = _default('hold_kd')
@@ -215,6 +226,7 @@ class HwConfig:
     publish_period: float = _default('publish_period')
     diagnostics_period: float = _default('diagnostics_period')
     imu_timeout: float = _default('imu_timeout')
+    touch_error: float = _default('touch_error')                  # [rad]
 
     def __post_init__(self) -> None:
         """Check the combinations a single value cannot (ranges, encodings)."""
@@ -285,7 +297,8 @@ def hw_from_params(params: Mapping[str, Any], robot: RobotGeometry) -> HwConfig:
     The joint torque limits are the robot's (``robot.joint_torque_max``).
     """
     v = check_values(HW_PARAMETERS, params, SECTION)
-    lengths = {'encoder_cpr': 4, 'gear_ratio': 4, 'kp': 3, 'kd': 3, 'damping': 4,
+    lengths = {'encoder_cpr': 4, 'gear_ratio': 4, 'kp': 3, 'kd': 3, 'tuck_kp': 3, 'tuck_kd': 3,
+               'damping': 4,
                'hold_kp': 3, 'hold_kd': 3}
     for name, count in lengths.items():
         if len(v[name]) != count:

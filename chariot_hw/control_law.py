@@ -90,6 +90,11 @@ class ControlLaw:
             for k, j in enumerate(idx):
                 self._kp[j], self._kd[j] = self.gains.kp[k], self.gains.kd[k]
                 self._tau_legs[j] = self.gains.tau_max[k]
+        # the joint-space gains of wheel mode's legs (joint_space), flat per joint index
+        self._tuck_kp, self._tuck_kd = [0.0] * count, [0.0] * count
+        for idx in self.leg_joints:
+            for k, j in enumerate(idx):
+                self._tuck_kp[j], self._tuck_kd[j] = config.tuck_kp[k], config.tuck_kd[k]
         self._qd: list[float] | None = None         # this cycle's measured speeds (active)
         # the last extrapolated IK point of each leg and its IK (the same point: no new IK)
         self._last_ik: list[tuple[tuple[float, float, float], IKResult] | None] = \
@@ -204,6 +209,63 @@ class ControlLaw:
         kp = self.config.wheel_kp
         for j, rate in zip(self.wheel_joints, wheel_rates(self.robot, v, omega), strict=True):
             out[j] = kp * (rate - qd[j])
+        return out
+
+    def joint_space(self, joints: Sequence[Joint], goals: Sequence[Sequence[float]],
+                    speed: float, wheel_torques: tuple[float, float] | None,
+                    legs: Sequence[BoardAction] = (),
+                    wheels: BoardAction = BoardAction.HOLD) -> list[float]:
+        """
+        Move every leg's joints to ``goals`` (per leg: yaw, hip, knee) at ``speed`` [rad/s].
+
+        Wheel mode's legs (:mod:`chariot_hw.wheel_cycle`): the references move from where
+        they are towards the goals within ``speed`` and the joint limits
+        (:func:`chariot_model.motion_limits.track_joints`: never faster than
+        ``robot.joint_speed_max``), a PD with ``tuck_kp`` / ``tuck_kd`` turns them into
+        torques; the
+        wheels take ``wheel_torques`` (the balance law's) or, None, brake to rest (their
+        velocity loop at zero).  ``legs`` (per leg, empty: all HOLD) and ``wheels`` are the
+        safe state's actions: a leg or the wheels DAMP are damped, OFF get zero.
+        """
+        n = len(joints)
+        out = [0.0] * n
+        q = [joint.q for joint in joints]
+        qd = self._qd = [joint.qd for joint in joints]
+        if self.ref is None:
+            self.ref = list(q)
+            self.ref_rate = [0.0] * n
+        goal, goal_rate, limit = self._goal, self._goal_rate, self._speed
+        speeds = [0.0] * n
+        for i, idx in enumerate(self.leg_joints):
+            for k, j in enumerate(idx):
+                goal[j] = goals[i][k]
+                goal_rate[j] = 0.0
+                speeds[j] = speed if speed < limit[j] else limit[j]
+        track_joints(self.ref, self.ref_rate, goal, goal_rate, speeds, self._accel,
+                     self.config.control_period, self._leg_order)
+        pd_joints(out, self._tuck_kp, self._tuck_kd, self._tau_legs, self.ref, self.ref_rate, q,
+                  qd, self._leg_order)
+        cfg = self.config
+        governed: list[int] = []
+        for i, idx in enumerate(self.leg_joints):
+            action = legs[i] if legs else BoardAction.HOLD
+            for j in idx:
+                if action is BoardAction.HOLD:
+                    governed.append(j)
+                else:
+                    out[j] = 0.0 if action is BoardAction.OFF else \
+                        safe_state.damping_torque(cfg, joints[j].kind, qd[j])
+        for k, j in enumerate(self.wheel_joints):
+            if wheels is BoardAction.OFF:
+                out[j] = 0.0
+            elif wheels is BoardAction.DAMP:
+                out[j] = safe_state.damping_torque(cfg, joints[j].kind, qd[j])
+            elif wheel_torques is not None:
+                out[j] = wheel_torques[k]
+            else:
+                out[j] = safe_state.brake_torque(cfg, qd[j])
+        self._govern = bool(governed)
+        self._governed = governed
         return out
 
     def _goals(self, targets: TargetSet, q: Sequence[float], now: float,

@@ -59,15 +59,20 @@ from chariot_hw.control_law import ControlLaw
 from chariot_hw.counters import Counters
 from chariot_hw.faults import BusHealth, check_faults
 from chariot_hw.imu_intake import ImuInput, ImuIntake
-from chariot_hw.intake import Intake, Verdict
+from chariot_hw.intake import Intake, TargetSet, Verdict, WheelCommand
 from chariot_hw.joints import Joint
 from chariot_hw.protocol import Feedback, Protocol
 from chariot_hw.safe_state import BoardAction, Fault, HoldPlan, RANK, SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
+from chariot_hw.wheel_cycle import BridgeWheel
+from chariot_model.balance import BalanceParams
 from chariot_model.feet import grounded, home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import ImuSample
 from chariot_model.kinematics import LegKinematics, robot_kinematics
+from chariot_model.modes import Mode as LocomotionMode, ModeParams, Phase
+from chariot_model.validation import require
+from chariot_model.wheel_driver import RobotReport
 from chariot_model.wheels import WHEEL_NAMES, WheelOdometry
 
 MAX_FRAMES_PER_CYCLE = 256       # bound the read phase so the cycle keeps its cadence
@@ -78,8 +83,14 @@ class Controller:
     """One bridge: boards on ``bus``, joints and faults (see the module docstring)."""
 
     def __init__(self, bus: can.BusABC, clock: Callable[[], float], config: HwConfig,
-                 robot: RobotGeometry, protocol: Protocol | None = None) -> None:
-        """Set the bridge up, drivers disabled; nothing is sent until :meth:`enable`."""
+                 robot: RobotGeometry, protocol: Protocol | None = None,
+                 wheel_mode: tuple[BalanceParams, ModeParams] | None = None) -> None:
+        """
+        Set the bridge up, drivers disabled; nothing is sent until :meth:`enable`.
+
+        ``wheel_mode`` (the balance law's and the mode machine's settings) gives the cycle
+        wheel mode (:mod:`chariot_hw.wheel_cycle`); None: leg-wheel mode only.
+        """
         self.bus = bus
         self.clock = clock
         self.config = config
@@ -155,6 +166,14 @@ class Controller:
         self._clear_cycles = 0
         self._reset_request = threading.Event()
         self._reset_done = threading.Event()
+        self.wheel: BridgeWheel | None = None
+        if wheel_mode is not None:
+            balance, modes = wheel_mode
+            require(abs(balance.control_period - config.control_period) < 1e-9,
+                    f'wheel_mode.control_period {balance.control_period:g} s must be the '
+                    f"bridge's control_period {config.control_period:g} s")
+            self.wheel = BridgeWheel(robot, self.kinematics, balance, modes,
+                                     config.touch_error, clock())
         self.snapshot = self._snapshot(0.0)
 
     # -- inputs (any thread) ---------------------------------------------------------------
@@ -192,6 +211,18 @@ class Controller:
     def imu_stale(self, now: float) -> bool:
         """Tell whether no IMU sample was accepted within ``imu_timeout`` of ``now`` [s]."""
         return self.imu_intake.stale(now)
+
+    def offer_locomotion(self, mode: str) -> bool:
+        """
+        Ask the cycle's mode machine for ``mode`` (``leg_wheel`` or ``wheel``) from now on.
+
+        False (nothing asked): not a mode, or the bridge has no wheel mode.
+        """
+        if self.wheel is None or mode not in (LocomotionMode.LEG_WHEEL.value,
+                                              LocomotionMode.WHEEL.value):
+            return False
+        self.wheel.wanted = mode
+        return True
 
     def request_reset(self, timeout: float = 0.0) -> bool:
         """Ask the next cycle to leave the safe state; wait up to ``timeout`` [s] for it."""
@@ -256,6 +287,10 @@ class Controller:
         self.health.clear()
         for board in self._boards:
             board.clear_fault()
+        wheel = self.wheel
+        if wheel is not None and wheel.driver.phase is Phase.HOLD:   # the kickstand's hold
+            wheel.driver.machine.clear_fault()
+            wheel.driver.request(LocomotionMode.LEG_WHEEL.value)
         self._send_config()
 
     def _send_config(self) -> None:
@@ -307,8 +342,11 @@ class Controller:
             self.snapshot = self._snapshot(now)
             return self.snapshot
         clearing = self._clear_cycles > 0
+        # the driver's legs (wheel mode) use no foot targets: the kickstand watches commands
+        targets = None if self.wheel is not None and self.wheel.joint_space else \
+            self.intake.targets
         self._latch(now, check_faults(self.config, self._boards, self.health, self.bus,
-                                      clearing, self.intake.targets, self._armed_at,
+                                      clearing, targets, self._armed_at,
                                       self.mode is Mode.ACTIVE, now, self.intake.issue,
                                       self.intake.source_fault))
         self._send_all(self._torques(now), self.mode is Mode.ACTIVE, clearing)
@@ -410,8 +448,63 @@ class Controller:
                           if actions[b] is not BoardAction.HOLD for j in board.joints]
                          + [j for i in self._swinging for j in self.law.leg_joints[i]])
 
+    def _sense_wheel(self, wheel: BridgeWheel, now: float, command: WheelCommand | None) -> None:
+        """Hand the driver this cycle's measurements (:meth:`BridgeWheel.sense`)."""
+        joints = self._joints
+        legs = self.law.leg_joints
+        ref = self.law.ref
+        left, right = self._wheels
+        board = self._boards[self._wheel_board]
+        wheel.sense(now, [[joints[j].q for j in idx] for idx in legs],
+                    [[joints[j].qd for j in idx] for idx in legs],
+                    None if ref is None else [[ref[j] for j in idx] for idx in legs],
+                    (left.q, right.q, left.qd, right.qd), self.imu_intake.latest,
+                    bool(self.imu_intake.source_fault),
+                    not (board.lost or board.off or board.isolated or bool(board.fault)),
+                    command, self.odometry.state.v)
+
+    def _wheel_torques(self, wheel: BridgeWheel, now: float, targets: TargetSet | None,
+                       command: WheelCommand | None) -> list[float] | None:
+        """
+        Step wheel mode's driver (active); return the torques of its phase (None: the gait's).
+
+        In ``walk`` and ``settle`` the machine steps on the foot targets (every foot down:
+        every target grounded); in the driver's phases it runs the balance law and the legs
+        in joint space (:meth:`chariot_hw.control_law.ControlLaw.joint_space`).
+        """
+        self._sense_wheel(wheel, now, command)
+        wheel.follow(active=True)
+        driver, period = wheel.driver, self.config.control_period
+        if wheel.joint_space:
+            v, omega = (command.v, command.omega) if command is not None else (0.0, 0.0)
+            driver.tick(v, omega)
+            if not wheel.joint_space:
+                wheel.release()          # back on the legs: the gait's targets again
+        else:
+            swinging = targets is not None and not all(grounded(leg, self.robot)
+                                                       for leg in targets.legs)
+            driver.gait_step(swinging, period, feet_down=targets is not None and not swinging)
+        if not wheel.joint_space:
+            return None
+        if wheel.goals is None:
+            wheel.hold_legs()
+        assert wheel.goals is not None
+        return self.law.joint_space(self._joints, wheel.goals, wheel.goal_speed, wheel.torques)
+
     def _torques(self, now: float) -> list[float]:
         joints = self._joints
+        wheel = self.wheel
+        if self.mode is Mode.SAFE and wheel is not None and wheel.joint_space:
+            # wheel mode's kickstand, in the boards' safe state (DAMP: damping, as ever)
+            self._sense_wheel(wheel, now, None)
+            wheel.driver.tick(0.0, 0.0, fault=self.reason)
+            if self.safe_kind is not SafeKind.DAMP:
+                if wheel.goals is None:
+                    wheel.hold_legs()
+                assert wheel.goals is not None
+                return self.law.finish(self.law.joint_space(
+                    joints, wheel.goals, wheel.goal_speed, wheel.torques, self._leg_actions,
+                    self._wheel_action), joints, now)
         if self.mode is Mode.SAFE:
             return self.law.finish(self.law.safe(joints, self._leg_actions,
                                                  self._wheel_action, self._plan, now),
@@ -426,6 +519,10 @@ class Controller:
         if wheels is not None and (wheels.t < self._armed_at
                                    or now - wheels.t > self.config.target_timeout):
             wheels = None
+        if wheel is not None:
+            out = self._wheel_torques(wheel, now, targets, wheels)
+            if out is not None:
+                return self.law.finish(out, joints, now)
         return self.law.finish(self.law.active(joints, targets, wheels, now), joints, now)
 
     # -- frames ----------------------------------------------------------------------------
@@ -585,4 +682,13 @@ class Controller:
             board_names=self._board_names if now > 0.0 else (), board_states=states,
             heartbeat_period=config.heartbeat_period, counter_values=self.counters.values(),
             safe_kind=self.safe_kind if self.mode is Mode.SAFE else None,
-            target_issue=self.intake.issue)
+            target_issue=self.intake.issue, locomotion=self._locomotion_report())
+
+    def _locomotion_report(self) -> RobotReport | None:
+        """Return wheel mode's report (None: no wheel mode): available while active."""
+        wheel = self.wheel
+        if wheel is None:
+            return None
+        available = self.mode is Mode.ACTIVE
+        note = wheel.refusal if available else f'hw_bridge {self.mode.value}: {self.reason}'
+        return wheel.driver.report(available, note)

@@ -77,10 +77,12 @@ from chariot_hw.intake import Intake, Verdict
 from chariot_hw.loop import ControlLoop, LoopStats
 from chariot_hw.shared_state import Exchange, Inputs, Shape
 from chariot_hw.snapshot import Mode, Snapshot
+from chariot_model.balance import BalanceParams
 from chariot_model.feet import home_pose
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.imu import ImuSample
 from chariot_model.kinematics import robot_kinematics
+from chariot_model.modes import Mode as LocomotionMode, ModeParams
 from chariot_model.schema import nest
 from chariot_model.wheels import WheelOdometryState
 
@@ -181,6 +183,7 @@ class ProcessArgs:
     robot: RobotGeometry
     bus_factory: BusFactory
     parent_pid: int
+    wheel_mode: tuple[BalanceParams, ModeParams] | None = None
 
 
 @dataclass
@@ -238,6 +241,8 @@ class ControlProcess:
                 intake = ctrl.intake
                 intake.targets, intake.wheels = inputs.targets, inputs.wheels
                 intake.issue, intake.source_fault = inputs.issue, inputs.source_fault
+                if inputs.locomotion:
+                    ctrl.offer_locomotion(inputs.locomotion)
         if self.exchange.imu.version() != self._imu_seen:
             imu = self.exchange.read_imu()
             if imu is not None:
@@ -314,7 +319,7 @@ def run_control(commands: Connection, events: Connection, args: ProcessArgs,
     try:
         try:
             bus = args.bus_factory(cfg)
-            ctrl = Controller(bus, time.monotonic, cfg, args.robot)
+            ctrl = Controller(bus, time.monotonic, cfg, args.robot, wheel_mode=args.wheel_mode)
         except (can.CanError, OSError, ValueError) as exc:
             commands.send(('configured', 0, str(exc), [], ''))
             return
@@ -345,9 +350,16 @@ class ProcessController:
     def __init__(self, config: HwConfig, robot: RobotGeometry,
                  bus_factory: BusFactory = open_bus,
                  clock: Callable[[], float] = time.monotonic,
-                 log: Callable[[str], None] = print) -> None:
-        """Prepare the intake and the shared memory; nothing runs before :meth:`start`."""
+                 log: Callable[[str], None] = print,
+                 wheel_mode: tuple[BalanceParams, ModeParams] | None = None) -> None:
+        """
+        Prepare the intake and the shared memory; nothing runs before :meth:`start`.
+
+        ``wheel_mode`` goes to the control process's :class:`Controller` (its wheel mode).
+        """
         self.config = config
+        self.wheel_mode = wheel_mode
+        self._locomotion = ''             # the mode locomotion_mode asks for
         self.robot = robot
         self.log = log
         self.shape = Shape.of(config, len(robot.legs))
@@ -392,7 +404,7 @@ class ProcessController:
         then exits); raise :class:`ControlProcessError` if the bus cannot be opened.
         """
         args = ProcessArgs(self._exchange.name, self.config, self.robot, self._bus_factory,
-                           os.getpid())
+                           os.getpid(), self.wheel_mode)
         self._process = self._context.Process(
             target=control_process_main, args=(self._child_commands, self._child_events, args),
             name='chariot-control', daemon=True)
@@ -475,7 +487,7 @@ class ProcessController:
     def _write_inputs(self) -> None:
         intake = self.intake
         self._exchange.write_inputs(Inputs(intake.targets, intake.wheels, intake.issue,
-                                           intake.source_fault))
+                                           intake.source_fault, self._locomotion))
 
     def offer_targets(self, names: Any, positions: Any, velocities: Any,
                       sequence: int | None = None) -> Verdict:
@@ -502,6 +514,16 @@ class ProcessController:
     def target_issue(self) -> str:
         """Cause of the last rejected or clamped foot target ('' if none yet)."""
         return self.intake.issue
+
+    def offer_locomotion(self, mode: str) -> bool:
+        """Pass the mode ``locomotion_mode`` asks for on (:meth:`Controller.offer_locomotion`)."""
+        if self.wheel_mode is None or mode not in (LocomotionMode.LEG_WHEEL.value,
+                                                   LocomotionMode.WHEEL.value):
+            return False
+        with self._inputs_lock:
+            self._locomotion = mode
+            self._write_inputs()
+        return True
 
     def _write_imu(self) -> None:
         self._exchange.write_imu(self.imu_intake.latest, self.imu_intake.source_fault)

@@ -20,9 +20,11 @@ One :class:`multiprocessing.shared_memory.SharedMemory` holds three blocks with 
 ``struct`` layout, each with a single writer:
 
 - the inputs (node -> control process): the validated foot targets (with their cached IK),
-  the wheel command, and the intake's last issue and second-source fault;
-- the snapshot (control process -> node): what :class:`chariot_hw.snapshot.Snapshot` holds,
-  plus the loop's cadence (:class:`chariot_hw.loop.LoopStats`);
+  the wheel command, the intake's last issue and second-source fault, and the locomotion
+  mode the gait node asks for (``locomotion_mode``);
+- the snapshot (control process -> node): what :class:`chariot_hw.snapshot.Snapshot` holds
+  (with wheel mode's :class:`chariot_model.wheel_driver.RobotReport`), plus the loop's
+  cadence (:class:`chariot_hw.loop.LoopStats`);
 - the IMU (node -> control process): the newest accepted ``imu/data`` sample with its receive
   time (:class:`chariot_hw.imu_intake.ImuInput`) and the IMU intake's second-source fault.
 
@@ -55,6 +57,8 @@ from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.feet import FootTarget
 from chariot_model.imu import Cov9, ImuSample
 from chariot_model.kinematics import IKResult
+from chariot_model.modes import Phase
+from chariot_model.wheel_driver import RobotReport
 from chariot_model.wheels import WheelOdometryState
 
 READ_RETRIES = 100                # a read overlapping writes this often gives up (None)
@@ -65,10 +69,13 @@ BOARD_FAULT_BYTES = 256
 LEG_VALUES = 16                   # per leg in the inputs: target (6), IK (7), IK point (3)
 IMU_VALUES = 39                   # received, stamp, orientation (4), rates (3), accel (3), 3 x 9
 IMU_FAULT_BYTES = 256             # the IMU's source fault (short: the block is read each cycle)
+LOCOMOTION_BYTES = 16             # the locomotion mode asked for (``leg_wheel`` / ``wheel``)
+MODE_TEXT_BYTES = 512             # wheel mode's latched fault and note
 _COUNTER = struct.Struct('<Q')
 _CRC = struct.Struct('<I')
 _MODES = tuple(Mode)
 _KINDS = tuple(SafeKind)
+_PHASES = tuple(Phase)
 
 
 def _text(capacity: int) -> str:
@@ -157,6 +164,7 @@ class Inputs:
     wheels: WheelCommand | None
     issue: str
     source_fault: str
+    locomotion: str = ''          # the mode locomotion_mode asks for ('' : none yet)
 
 
 @dataclass(frozen=True)
@@ -179,7 +187,8 @@ class Shape:
         """Layout of the inputs (see :meth:`Exchange.write_inputs`)."""
         # target position + velocity; IK q, reachable, point; the IK point (TargetSet.points)
         leg = 'dddddd' + 'ddd?ddd' + 'ddd'
-        return struct.Struct('<?d' + leg * self.legs + '?ddd' + _text(ISSUE_BYTES) * 2)
+        return struct.Struct('<?d' + leg * self.legs + '?ddd' + _text(ISSUE_BYTES) * 2
+                             + _text(LOCOMOTION_BYTES))
 
     def snapshot_struct(self) -> struct.Struct:
         """Layout of the snapshot and the loop's cadence (see :meth:`Exchange.write_snapshot`)."""
@@ -188,7 +197,7 @@ class Shape:
         return struct.Struct(
             '<dBb?' + _text(REASON_BYTES) + _text(BUS_STATE_BYTES) + 'd' * (3 * joints)
             + 'ddddd' + '?' + board * len(self.board_names) + 'q' * len(COUNTER_NAMES)
-            + 'qqdd?')
+            + 'qqdd?' + 'b' + _text(MODE_TEXT_BYTES) + 'd???d?' + _text(MODE_TEXT_BYTES))
 
     @staticmethod
     def imu_struct() -> struct.Struct:
@@ -262,7 +271,8 @@ class Exchange:
         values += ([True, wheels.t, wheels.v, wheels.omega] if wheels is not None
                    else [False, 0.0, 0.0, 0.0])
         values += [*encode_text(inputs.issue, ISSUE_BYTES),
-                   *encode_text(inputs.source_fault, ISSUE_BYTES)]
+                   *encode_text(inputs.source_fault, ISSUE_BYTES),
+                   *encode_text(inputs.locomotion, LOCOMOTION_BYTES)]
         return self.inputs.write(values)
 
     def read_inputs(self) -> tuple[int, Inputs] | None:
@@ -283,7 +293,7 @@ class Exchange:
         k = 2 + LEG_VALUES * self.shape.legs
         wheels = WheelCommand(v[k + 1], v[k + 2], v[k + 3]) if v[k] else None
         return seq, Inputs(targets, wheels, decode_text(v[k + 4], v[k + 5]),
-                           decode_text(v[k + 6], v[k + 7]))
+                           decode_text(v[k + 6], v[k + 7]), decode_text(v[k + 8], v[k + 9]))
 
     # -- the IMU: node -> control process --------------------------------------------------
 
@@ -335,6 +345,15 @@ class Exchange:
                        *(raw if raw is not None else self._no_raw)]
         values += [*snap.counter_values, stats.cycles, stats.overruns, stats.late_max,
                    stats.late_sum, stats.realtime]
+        report = snap.locomotion
+        if report is None:
+            values += [-1, *encode_text('', MODE_TEXT_BYTES), 0.0, False, False, False, 0.0,
+                       False, *encode_text('', MODE_TEXT_BYTES)]
+        else:
+            values += [_PHASES.index(report.phase),
+                       *encode_text(report.fault or '', MODE_TEXT_BYTES), report.speed,
+                       report.feet_down, report.legs_tucked, report.still, report.pitch,
+                       report.available, *encode_text(report.note, MODE_TEXT_BYTES)]
         return self.snapshot.write(values)
 
     def read_snapshot(self) -> tuple[int, Snapshot, LoopStats] | None:
@@ -367,6 +386,13 @@ class Exchange:
         k += len(COUNTER_NAMES)
         stats = LoopStats(cycles=v[k], overruns=v[k + 1], late_max=v[k + 2], late_sum=v[k + 3],
                           realtime=v[k + 4])
+        k += 5
+        locomotion = None
+        if v[k] >= 0:
+            locomotion = RobotReport(
+                phase=_PHASES[v[k]], fault=decode_text(v[k + 1], v[k + 2]) or None,
+                speed=v[k + 3], feet_down=v[k + 4], legs_tucked=v[k + 5], still=v[k + 6],
+                pitch=v[k + 7], available=v[k + 8], note=decode_text(v[k + 9], v[k + 10]))
         snap = Snapshot(
             t=v[0], mode=_MODES[v[1]], reason=decode_text(v[4], v[5]), names=shape.names,
             position=position, velocity=velocity, effort=effort, odom=odom,
@@ -374,5 +400,5 @@ class Exchange:
             board_names=shape.board_names if has_boards else (),
             board_states=tuple(states) if has_boards else (),
             heartbeat_period=shape.heartbeat_period, counter_values=counters,
-            safe_kind=None if v[2] < 0 else _KINDS[v[2]])
+            safe_kind=None if v[2] < 0 else _KINDS[v[2]], locomotion=locomotion)
         return seq, snap, stats

@@ -21,7 +21,7 @@ class: the controller is compiled with mypyc (setup.cfg ``[chariot.compiled]``),
 is built by updating its instance dictionary (:meth:`Snapshot.of`) and caches its reports,
 which a compiled class does not allow.  May import: the standard library and
 :mod:`chariot_hw.boards`, :mod:`chariot_hw.counters`, :mod:`chariot_hw.safe_state`,
-:mod:`chariot_model.wheels`.
+:mod:`chariot_model.wheels`, :mod:`chariot_model.wheel_driver`.
 """
 
 from __future__ import annotations
@@ -34,6 +34,7 @@ from typing import Any
 from chariot_hw.boards import board_level, board_report, BoardReport, BoardState, ERROR, OK
 from chariot_hw.counters import COUNTER_NAMES
 from chariot_hw.safe_state import SafeKind
+from chariot_model.wheel_driver import RobotReport
 from chariot_model.wheels import WheelOdometryState
 
 _new_object = object.__new__     # Snapshot.of's
@@ -73,6 +74,7 @@ class Snapshot:
     counter_values: tuple[int, ...] = field(repr=False)
     safe_kind: SafeKind | None = None      # which safe state (Mode.SAFE only)
     target_issue: str = ''                 # cause of the last rejected / clamped target
+    locomotion: RobotReport | None = None  # wheel mode's machine (None: leg-wheel only)
 
     @classmethod
     def of(cls, **fields: Any) -> Snapshot:

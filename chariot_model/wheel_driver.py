@@ -215,7 +215,7 @@ class WheelDriver:
         One control period of the balancing and holding phases (call every period).
 
         ``fault`` is a cause from outside the kickstand's own checks (the bridge's latched
-        safe state), taken when those find none.
+        safe state), taken before theirs.
         """
         robot, phase = self.robot, self.phase
         if phase in (Phase.LOWER, Phase.KICKSTAND) and not self._imu_off and \
@@ -245,7 +245,7 @@ class WheelDriver:
                     pitch_error=measured.pitch - self.model.balance_pitch - out.trim,
                     saturated=out.saturated, wheel_board_ok=health.wheel_board_ok,
                     command_age=health.command_age), self.control_period)
-        if found is None and phase is not Phase.KICKSTAND:
+        if fault is not None and phase is not Phase.KICKSTAND:
             found = fault
         feet = all(robot.feet_landed()) if phase in (Phase.LOWER, Phase.KICKSTAND) else \
             all(robot.feet_touching())

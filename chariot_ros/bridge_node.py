@@ -49,11 +49,15 @@ memory with ``loop_process``); the status ``hw_bridge: imu`` on /diagnostics say
 (``imu_timeout``) / missing, the rejections and the publishers of imu/data (in leg-wheel mode a
 stale IMU is reported, not a fault). ``~/reset`` (std_srvs/Trigger) leaves the latched safe
 state (refused while an isolated board's feedback has not been healthy for ``rejoin_cycles``).
-``locomotion_mode`` (std_msgs/String, transient local, from the gait node) in and
-``locomotion_state`` (DiagnosticStatus) out: the bridge does not balance yet, so it reports
-leg-wheel mode, not available, every 0.1 s (the gait node refuses wheel mode with that reason)
-and logs an error if asked for wheel mode anyway. ``autostart`` configures and activates at
-start-up.
+``locomotion_mode`` (std_msgs/String, transient local, from the gait node) in: the mode the
+control cycle's wheel-mode driver is asked for (:mod:`chariot_hw.wheel_cycle`, the one
+:class:`chariot_model.wheel_driver.WheelDriver` the sim runs too: the balance law on the IMU
+intake's newest sample and the wheel encoders, the legs in joint space, the kickstand; through
+the shared memory with ``loop_process``); ``locomotion_state`` (DiagnosticStatus) out every
+0.1 s: the cycle's phase, latched fault and measurements, available while the bridge is active
+(else not, with the reason: the gait node then refuses wheel mode). The ``wheel_mode.*``
+parameters are the shared ones of the sim and the gait node. ``autostart`` configures and
+activates at start-up.
 """
 
 from __future__ import annotations
@@ -85,9 +89,10 @@ from chariot_hw.intake import Verdict
 from chariot_hw.loop import ControlLoop, LoopStats
 from chariot_hw.loop_process import BusFactory, ControlProcessError, open_bus, ProcessController
 from chariot_hw.snapshot import Mode, Snapshot
+from chariot_model.balance import balance_from_params, WHEEL_MODE_PARAMETERS
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
-from chariot_model.modes import Mode as LocomotionMode, Phase
+from chariot_model.modes import MODE_PARAMETERS, modes_from_params, Phase
 from chariot_model.schema import nest
 from chariot_ros.locomotion import (LOCOMOTION_QOS, LOCOMOTION_TOPIC, report_status,
                                     requested_mode, RobotReport, STATE_TOPIC)
@@ -101,8 +106,6 @@ WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
 IMU_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
 LOCOMOTION_PERIOD = 0.1   # [s] between locomotion_state reports (the gait node's timeout 0.5)
-NOT_BALANCING = ('hw_bridge does not balance yet (wheel mode runs in the sim node only): '
-                 'leg-wheel mode')
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -123,9 +126,12 @@ class BridgeNode(LifecycleNode):
         self._guard_change_state()
         self._hw_clock: Callable[[], float] = time.monotonic      # see set_timebase
         self._loop_sleep: Callable[[float], None] = time.sleep
-        shared = declare_all(self, ROBOT_PARAMETERS)   # the shared geometry, as the other nodes
+        # the shared geometry and wheel mode, as the other nodes
+        shared = nest(declare_all(self, ROBOT_PARAMETERS + WHEEL_MODE_PARAMETERS
+                                  + MODE_PARAMETERS))
         values = declare_all(self, HW_PARAMETERS)
-        self.robot: RobotGeometry = robot_from_params(nest(shared))
+        self.robot: RobotGeometry = robot_from_params(shared)
+        self.wheel_mode = (balance_from_params(shared), modes_from_params(shared))
         self.config: HwConfig = hw_from_params(values, self.robot)
         self.frames = frames_from_params(values)
         self._bus_factory = bus_factory
@@ -148,14 +154,14 @@ class BridgeNode(LifecycleNode):
             String, 'bridge_mode',
             QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
         self._mode_sent = ''
+        self._wanted_mode: str | None = None     # what locomotion_mode asks for
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         # best effort (an IMU driver's sensor-data QoS and a reliable publisher alike), deeper
         # than the sensor-data profile's 5: a 400 Hz stream outruns a busy executor
         self.create_subscription(Imu, 'imu/data', self._on_imu, IMU_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
-        # wheel mode is not in the control cycle yet: the bridge says so on locomotion_state,
-        # and the gait node refuses wheel mode with that reason (chariot_ros.locomotion)
+        # wheel mode runs in the control cycle; its machine reports on locomotion_state
         self._pub_locomotion = self.create_publisher(DiagnosticStatus, STATE_TOPIC, 10)
         self._locomotion_timer = self.create_timer(LOCOMOTION_PERIOD, self._report_locomotion)
         self.create_subscription(String, LOCOMOTION_TOPIC, self._on_locomotion_mode,
@@ -265,17 +271,23 @@ class BridgeNode(LifecycleNode):
         """Open the bus here; return the boards that sent no heartbeat."""
         cfg = self.config
         self.bus = self._bus_factory(cfg)
-        controller = Controller(self.bus, self._hw_clock, cfg, self.robot)
+        controller = Controller(self.bus, self._hw_clock, cfg, self.robot,
+                                wheel_mode=self.wheel_mode)
         controller.on_level_change = self._diag_now.trigger
         self.controller = controller
+        if self._wanted_mode is not None:
+            controller.offer_locomotion(self._wanted_mode)
         return controller.wait_for_boards(cfg.configure_timeout, time.sleep)
 
     def _open_process(self) -> list[str]:
         """Start the control process, which opens the bus; return the silent boards."""
         controller = ProcessController(self.config, self.robot, self._bus_factory,
-                                       self._hw_clock, log=self.get_logger().info)
+                                       self._hw_clock, log=self.get_logger().info,
+                                       wheel_mode=self.wheel_mode)
         controller.on_level_change = self._diag_now.trigger
         self.controller = controller
+        if self._wanted_mode is not None:
+            controller.offer_locomotion(self._wanted_mode)
         missing = controller.start()
         if missing:
             controller.close()
@@ -418,17 +430,26 @@ class BridgeNode(LifecycleNode):
                                    throttle_duration_sec=WARN_THROTTLE)
 
     def _report_locomotion(self) -> None:
-        """Report leg-wheel mode on locomotion_state: the bridge cannot balance yet."""
+        """Report the control cycle's wheel-mode machine on locomotion_state."""
         ctrl = self.controller
-        speed = ctrl.snapshot.odom.v if ctrl is not None and self._active else 0.0
-        self._pub_locomotion.publish(report_status(RobotReport(
-            phase=Phase.WALK, speed=speed if math.isfinite(speed) else 0.0, available=False,
-            note=NOT_BALANCING)))
+        snap = ctrl.snapshot if ctrl is not None else None
+        report = snap.locomotion if snap is not None else None
+        if report is None or not self._active:
+            speed = snap.odom.v if snap is not None and self._active else 0.0
+            report = RobotReport(phase=Phase.WALK if report is None else report.phase,
+                                 speed=speed if math.isfinite(speed) else 0.0,
+                                 available=False, note=f'hw_bridge not active ({self._status})')
+        self._pub_locomotion.publish(report_status(report))
 
     def _on_locomotion_mode(self, msg: String) -> None:
-        if requested_mode(msg.data) == LocomotionMode.WHEEL.value:
-            self.get_logger().error(f'locomotion_mode {msg.data}: {NOT_BALANCING}',
-                                    throttle_duration_sec=WARN_THROTTLE)
+        wanted = requested_mode(msg.data)
+        if wanted is None:
+            self.get_logger().warn(f'locomotion_mode {msg.data!r} unknown: ignored',
+                                   throttle_duration_sec=WARN_THROTTLE)
+            return
+        self._wanted_mode = wanted
+        if self.controller is not None:
+            self.controller.offer_locomotion(wanted)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         ctrl = self.controller

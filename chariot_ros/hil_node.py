@@ -92,7 +92,7 @@ HOME_TOLERANCE = 1e-3            # [rad] power-up pose against the bridge's home
 # The sim node's parameters that mean the same here (the others are its own joint control).
 SHARED_SIM_PARAMETERS = ('physics_dt', 'terrain', 'terrain_seed', 'rough_height', 'rough_cell',
                          'solver_iterations', 'friction', 'publish_period',
-                         'diagnostics_period') + tuple(
+                         'diagnostics_period', 'wheel_mode_physics') + tuple(
                              spec.name for spec in IMU_PARAMETERS + ODOM_FRAME_PARAMETERS
                              + ODOM_COVARIANCE_PARAMETERS)
 HIL_PARAMETERS: tuple[ParamSpec, ...] = tuple(

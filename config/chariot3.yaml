@@ -241,6 +241,10 @@
     # sim's 1 kHz gains (kp 800/2500/2500, kd 20/40/30) whip the legs at this period.
     kp: [200.0, 300.0, 200.0]    # [N m/rad] leg PD: yaw, hip, knee (same law as the sim)
     kd: [4.0, 4.0, 2.0]          # [N m s/rad] leg PD: yaw, hip, knee
+    # wheel mode's legs in joint space (tuck, lowering, kickstand): a tucked leg's small
+    # inertia makes the walking kp oscillate in the 5 ms loop
+    tuck_kp: [100.0, 150.0, 100.0]   # [N m/rad] yaw, hip, knee
+    tuck_kd: [2.0, 2.0, 1.0]     # [N m s/rad] yaw, hip, knee
     damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] damping safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
     target_timeout: 0.2          # [s] foot targets older: latched posture hold (ERROR)
@@ -275,6 +279,9 @@
     publish_period: 0.01         # [s] joint_states / odom
     diagnostics_period: 1.0      # [s] /diagnostics
     imu_timeout: 0.05            # [s] no valid imu/data this long: stale (leg-wheel: reported)
+    # wheel mode, lowering: no foot switches, a foot touched when its hip or knee lags its
+    # reference by more than this while (nearly) still
+    touch_error: 0.08            # [rad]
     # Frames (REP 105), as on the sim node: odom -> base_link on /tf with the stamp of odom.
     odom_frame_id: odom
     base_frame_id: base_link

@@ -1,0 +1,227 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode in the bridge's control cycle: the boards as the shared driver's robot (ROS-free).
+
+:class:`BridgeWheel` is the :class:`chariot_model.wheel_driver.WheelRobot` of the joint
+boards, the one :class:`~chariot_model.wheel_driver.WheelDriver` (mode machine, kickstand,
+balance law, phase actions; the sim runs the same) stepped by
+:class:`chariot_hw.controller.Controller` every cycle:
+
+- measurements, taken at the start of each cycle (:meth:`BridgeWheel.sense`): the leg and
+  wheel joint states from the encoders, the newest ``imu/data`` sample the IMU intake accepted
+  (pitch, pitch rate; its age from its receive time, finiteness; a second publisher counts as
+  two), the wheel board's health, the age of the newest ``cmd_vel_limited``, the odometry's
+  speed;
+- the feet: the robot has no foot switches.  A foot touches (:meth:`BridgeWheel.feet_touching`)
+  when the forward kinematics of its measured joints put the foot sphere within
+  :data:`TOUCH_HEIGHT` of the ground (the body level on its wheels); while lowering on contact,
+  a leg has landed (:meth:`BridgeWheel.feet_landed`) when its hip or knee lags its reference by
+  more than ``touch_error`` while the joint has (nearly) stopped (below
+  :data:`STALL_FRACTION` of the lowering speed) and its foot is within :data:`TOUCH_BAND` of
+  the ground by the kinematics (a leg starting to move lags too, far above the ground): the
+  ground holds the foot while the reference goes on down (it aims ``lower_depth`` below the
+  ground).  That leg then holds its reference;
+- actions: the joint goals and their speed, the wheel torques or the wheels' velocity loop at
+  rest, kept here and turned into torques by
+  :meth:`chariot_hw.control_law.ControlLaw.joint_space` (speed-limited through
+  :mod:`chariot_model.motion_limits`, never beyond ``robot.joint_speed_max``).
+
+May import :mod:`chariot_model` and :mod:`chariot_hw`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+import math
+
+from chariot_hw.imu_intake import ImuInput
+from chariot_hw.intake import WheelCommand
+from chariot_model.balance import BalanceParams
+from chariot_model.geometry import RobotGeometry
+from chariot_model.kinematics import LegKinematics
+from chariot_model.modes import Mode, ModeParams, Phase
+from chariot_model.wheel_driver import Health, Measurement, WheelDriver
+
+TOUCH_HEIGHT = 0.01      # [m] a foot sphere this near the ground (kinematics): touching
+TOUCH_BAND = 0.05        # [m] a lowering foot can have landed only this near the ground
+STALL_FRACTION = 0.5     # [-] of the lowering speed: a joint slower than this has stopped
+# The phases in which the gait drives the legs (foot targets); the others are the driver's.
+GAIT_PHASES = (Phase.WALK, Phase.SETTLE)
+
+
+class BridgeWheel:
+    """The boards as a :class:`~chariot_model.wheel_driver.WheelRobot` (see the module)."""
+
+    def __init__(self, robot: RobotGeometry, kinematics: Sequence[LegKinematics],
+                 balance: BalanceParams, modes: ModeParams, touch_error: float,
+                 t: float = 0.0) -> None:
+        """Drive the legs of ``kinematics``; ``touch_error`` [rad] as in the module docstring."""
+        self.geometry = robot
+        self.kinematics = tuple(kinematics)
+        self.touch_error = touch_error
+        self._ground = robot.ground_z + robot.foot_radius + TOUCH_HEIGHT
+        self._band = robot.ground_z + robot.foot_radius + TOUCH_BAND
+        legs = len(self.kinematics)
+        self.q: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)] * legs
+        self.qd: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)] * legs
+        self.ref: list[tuple[float, float, float]] = [(0.0, 0.0, 0.0)] * legs
+        self.wheel_q = (0.0, 0.0)
+        self.wheel_qd = (0.0, 0.0)
+        self._now = 0.0
+        self._imu: ImuInput | None = None
+        self._checked: tuple[ImuInput | None, bool] = (None, True)
+        self._health = Health()
+        self._speed = 0.0
+        # the actions: joint goals (None: the gait's targets), their speed, stop on contact
+        self.goals: list[tuple[float, float, float]] | None = None
+        self.goal_speed = 0.0
+        self.stop_on_contact = False
+        self.landed = [False] * legs
+        self.torques: tuple[float, float] | None = None    # None: velocity loop at rest
+        self.driver = WheelDriver(self, robot, balance, modes, t)
+        self.wanted: str | None = None      # the mode locomotion_mode asks for
+        self.refusal = ''                   # the last refused request's reason
+
+    # -- measurements, once per cycle ------------------------------------------------------
+
+    def sense(self, now: float, q: Sequence[Sequence[float]], qd: Sequence[Sequence[float]],
+              ref: Sequence[Sequence[float]] | None, wheels: Sequence[float],
+              imu: ImuInput | None, imu_second_source: bool, wheel_board_ok: bool,
+              command: WheelCommand | None, speed: float) -> None:
+        """
+        Take this cycle's measurements (per leg ``q``, ``qd``, the law's references ``ref``).
+
+        ``wheels`` is (left angle, right angle, left rate, right rate).  Lowering on contact,
+        the legs that landed hold their references from now on.
+        """
+        self._now = now
+        self.q = [(a[0], a[1], a[2]) for a in q]
+        self.qd = [(a[0], a[1], a[2]) for a in qd]
+        self.ref = self.q if ref is None else [(a[0], a[1], a[2]) for a in ref]
+        self.wheel_q = (wheels[0], wheels[1])
+        self.wheel_qd = (wheels[2], wheels[3])
+        self._imu = imu
+        self._health = Health(imu_publishers=2 if imu_second_source else 1,
+                              wheel_board_ok=wheel_board_ok,
+                              command_age=math.inf if command is None else now - command.t)
+        self._speed = speed if math.isfinite(speed) else 0.0
+        if self.stop_on_contact and self.goals is not None:
+            for i in range(len(self.landed)):
+                if not self.landed[i] and self._touched(i):
+                    self.landed[i] = True
+                    self.goals[i] = self.ref[i]
+
+    def _touched(self, leg: int) -> bool:
+        """Whether leg ``leg``'s hip or knee lags its reference while it has stopped."""
+        stall = STALL_FRACTION * self.goal_speed
+        q, qd, ref = self.q[leg], self.qd[leg], self.ref[leg]
+        return any(abs(ref[k] - q[k]) > self.touch_error and abs(qd[k]) < stall
+                   for k in (1, 2)) and self.kinematics[leg].forward(q)[2] <= self._band
+
+    def imu(self) -> Measurement:
+        """Return the newest accepted sample's pitch and pitch rate, age and finiteness."""
+        held = self._imu
+        if held is None:
+            return Measurement(0.0, 0.0, age=math.inf)
+        if held is not self._checked[0]:
+            self._checked = (held, held.sample.is_finite())
+        sample = held.sample
+        return Measurement(pitch=sample.pitch, pitch_rate=sample.pitch_rate,
+                           age=self._now - held.received, finite=self._checked[1])
+
+    def health(self) -> Health:
+        """Return the IMU's publishers, the wheel board's health, the command's age."""
+        return self._health
+
+    def leg_angles(self) -> Sequence[Sequence[float]]:
+        """Return every leg's measured joint angles [rad]."""
+        return self.q
+
+    def wheel_angles(self) -> tuple[float, float]:
+        """Return the wheel encoder angles [rad]."""
+        return self.wheel_q
+
+    def wheel_rates(self) -> tuple[float, float]:
+        """Return the wheel rates [rad/s] of the encoders."""
+        return self.wheel_qd
+
+    def feet_touching(self) -> Sequence[bool]:
+        """Tell which feet are at the ground by the forward kinematics (module docstring)."""
+        ground = self._ground
+        pairs = zip(self.kinematics, self.q, strict=True)
+        return [kin.forward(q)[2] <= ground for kin, q in pairs]
+
+    def feet_landed(self) -> Sequence[bool]:
+        """Tell which legs landed since their stop-on-contact move (module docstring)."""
+        return list(self.landed)
+
+    def body_speed(self) -> float:
+        """Return the odometry's forward speed [m/s]."""
+        return self._speed
+
+    # -- actions ---------------------------------------------------------------------------
+
+    def set_leg_joints(self, goals: Sequence[Sequence[float]], speed: float,
+                       stop_on_contact: bool = False) -> None:
+        """Move the legs to ``goals`` at ``speed`` [rad/s] (see the module docstring)."""
+        self.goals = [(g[0], g[1], g[2]) for g in goals]
+        self.goal_speed = float(speed)
+        if stop_on_contact and not self.stop_on_contact:
+            self.landed = [False] * len(self.landed)
+        self.stop_on_contact = stop_on_contact
+
+    def hold_legs(self) -> None:
+        """Hold every leg where its reference is."""
+        if self.goals is None:
+            self.goal_speed = min(self.geometry.joint_speed_max[:3])
+        self.goals = list(self.ref)
+        self.stop_on_contact = False
+
+    def set_wheel_torques(self, left: float, right: float) -> bool:
+        """Drive the wheels by torque [N m] (the control law clamps them to tau_max)."""
+        if not (math.isfinite(left) and math.isfinite(right)):
+            return False
+        self.torques = (float(left), float(right))
+        return True
+
+    def stop_wheels(self) -> None:
+        """Give the wheels back to their velocity loop, at rest."""
+        self.torques = None
+
+    # -- the mode --------------------------------------------------------------------------
+
+    @property
+    def joint_space(self) -> bool:
+        """Tell whether the driver has the legs this cycle (a phase not the gait's)."""
+        return self.driver.phase not in GAIT_PHASES
+
+    def follow(self, active: bool) -> None:
+        """Ask the machine for the wanted mode while it is not in it or on its way there."""
+        wanted, machine = self.wanted, self.driver.machine
+        if wanted is None:
+            return
+        current = Mode.WHEEL if machine.mode in (Mode.TO_WHEEL, Mode.WHEEL) else Mode.LEG_WHEEL
+        if current.value == wanted:
+            return
+        decision = self.driver.request(wanted, active=active)
+        self.refusal = '' if decision.accepted else decision.reason
+
+    def release(self) -> None:
+        """Give the legs back to the gait's targets (the machine is walking again)."""
+        self.goals = None
+        self.stop_on_contact = False
+        self.torques = None
