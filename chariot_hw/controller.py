@@ -478,8 +478,9 @@ class Controller:
         if wheel.joint_space:
             v, omega = (command.v, command.omega) if command is not None else (0.0, 0.0)
             driver.tick(v, omega)
-            if not wheel.joint_space:
-                wheel.release()          # back on the legs: the gait's targets again
+            if not wheel.joint_space:    # back on the legs: the gait's targets again, blended
+                wheel.release()          # from the measured pose as after an activation
+                self.law.restart(now)
         else:
             swinging = targets is not None and not all(grounded(leg, self.robot)
                                                        for leg in targets.legs)
@@ -496,7 +497,10 @@ class Controller:
         wheel = self.wheel
         if self.mode is Mode.SAFE and wheel is not None and wheel.joint_space:
             # wheel mode's kickstand, in the boards' safe state (DAMP: damping, as ever)
-            self._sense_wheel(wheel, now, None)
+            self._sense_wheel(wheel, now, self.intake.wheels)
+            for i, action in enumerate(self._leg_actions):
+                if action is not BoardAction.HOLD:
+                    wheel.landed[i] = True    # an isolated leg lands nowhere: not waited for
             wheel.driver.tick(0.0, 0.0, fault=self.reason)
             if self.safe_kind is not SafeKind.DAMP:
                 if wheel.goals is None:

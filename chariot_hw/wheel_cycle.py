@@ -34,7 +34,10 @@ balance law, phase actions; the sim runs the same) stepped by
   :data:`STALL_FRACTION` of the lowering speed) and its foot is within :data:`TOUCH_BAND` of
   the ground by the kinematics (a leg starting to move lags too, far above the ground): the
   ground holds the foot while the reference goes on down (it aims ``lower_depth`` below the
-  ground).  That leg then holds its reference;
+  ground); or, stopped within that band, when its reference has reached the goal (the
+  lowering is over: a fast kickstand's reference arrives before the lag grows; a foot that
+  found no ground by then counts as landed too: the limit of an estimate without switches).
+  That leg then holds where the ground stopped it (its measured joints);
 - actions: the joint goals and their speed, the wheel torques or the wheels' velocity loop at
   rest, kept here and turned into torques by
   :meth:`chariot_hw.control_law.ControlLaw.joint_space` (speed-limited through
@@ -59,6 +62,7 @@ from chariot_model.wheel_driver import Health, Measurement, WheelDriver
 TOUCH_HEIGHT = 0.01      # [m] a foot sphere this near the ground (kinematics): touching
 TOUCH_BAND = 0.05        # [m] a lowering foot can have landed only this near the ground
 STALL_FRACTION = 0.5     # [-] of the lowering speed: a joint slower than this has stopped
+ARRIVED = 1e-3           # [rad] a reference this near its goal: the lowering is over
 # The phases in which the gait drives the legs (foot targets); the others are the driver's.
 GAIT_PHASES = (Phase.WALK, Phase.SETTLE)
 
@@ -123,14 +127,20 @@ class BridgeWheel:
             for i in range(len(self.landed)):
                 if not self.landed[i] and self._touched(i):
                     self.landed[i] = True
-                    self.goals[i] = self.ref[i]
+                    self.goals[i] = self.q[i]     # where the ground stopped it
 
     def _touched(self, leg: int) -> bool:
         """Whether leg ``leg``'s hip or knee lags its reference while it has stopped."""
         stall = STALL_FRACTION * self.goal_speed
         q, qd, ref = self.q[leg], self.qd[leg], self.ref[leg]
-        return any(abs(ref[k] - q[k]) > self.touch_error and abs(qd[k]) < stall
-                   for k in (1, 2)) and self.kinematics[leg].forward(q)[2] <= self._band
+        if self.kinematics[leg].forward(q)[2] > self._band:
+            return False
+        stopped = all(abs(qd[k]) < stall for k in (1, 2))
+        assert self.goals is not None
+        goal = self.goals[leg]
+        arrived = all(abs(ref[k] - goal[k]) < ARRIVED for k in (1, 2))
+        return stopped and (arrived or any(abs(ref[k] - q[k]) > self.touch_error
+                                           for k in (1, 2)))
 
     def imu(self) -> Measurement:
         """Return the newest accepted sample's pitch and pitch rate, age and finiteness."""

@@ -28,8 +28,9 @@ processes, a probe in this one.  Every time is sim time (the probe's newest ``/c
   under way;
 - the joystick button (``mode_button``) toggles on its press only: held through the whole
   transition it asks once; released and pressed again it switches back;
-- wheel mode driven at 1 m/s, and asked back while moving (it slows first);
-- chariot-hil: hw_bridge does not balance yet, so the request is refused with its reason.
+- wheel mode driven at 1 m/s, and asked back while moving (it slows first).
+
+chariot-hil (hw_bridge balancing over CAN and DDS imu/data): test/test_wheel_mode_hil.py.
 """
 
 from __future__ import annotations
@@ -37,14 +38,13 @@ from __future__ import annotations
 from collections.abc import Iterator
 from dataclasses import dataclass, field
 import math
-from pathlib import Path
 import time
 from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 import pytest
-from ros_helpers import CONFIG, environment, NodeProcess, Probe, robot_chain, shifted_domain, \
+from ros_helpers import CONFIG, environment, NodeProcess, Probe, shifted_domain, \
     spawn_node, status_values, WHEEL_RADIUS
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Joy
@@ -337,22 +337,3 @@ def test_wheel_mode_drives_and_slows_before_the_legs_come_down(robot: Robot) -> 
     assert slowed[-1] == pytest.approx(0.0, abs=1e-6)
     assert robot.states[-1][1].fault is None
     assert robot.summary()['mode_fault'] == ''
-
-
-def test_the_bridge_does_not_balance_yet_so_wheel_mode_is_refused(tmp_path: Path) -> None:
-    """chariot-hil (hw_bridge + physics) and the gait node: refused, the bridge's reason."""
-    domain = shifted_domain(67)
-    with robot_chain(domain, tmp_path, 'chariot_ros.hil_node') as chain:
-        with environment({'ROS_DOMAIN_ID': str(domain)}):
-            client = chain.probe.node.create_client(SetBool, '/gait/wheel_mode')
-        assert chain.probe.wait_for(client.service_is_ready, 20.0), chain.output()
-        chain.probe.spin(1.0)             # the bridge's locomotion_state reaches the gait node
-        future = client.call_async(SetBool.Request(data=True))
-        assert chain.probe.wait_for(future.done, 10.0), chain.output()
-        response = future.result()
-        print(f'chariot-hil: success={response.success} message={response.message!r}')
-        assert not response.success
-        assert 'bridge not active' in response.message
-        assert 'hw_bridge does not balance yet' in response.message
-        chain.probe.spin(0.5)
-        assert chain.alive(), chain.output()

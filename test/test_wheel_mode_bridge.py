@@ -1,0 +1,244 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode in hw_bridge's control cycle, ROS-free: the bridge's Controller, hand-stepped.
+
+The chain of chariot-hil without DDS: a :class:`chariot_hw.controller.Controller` with wheel
+mode on a python-can virtual bus, the emulated boards and the PyBullet robot
+(``wheel_mode_physics``) of :class:`chariot_hil.lockstep.Hil`, the IMU model's samples
+offered to the bridge's IMU intake, stance foot targets and the wheel command offered as the
+gait node would; every physics step checked (body contact, leg joint speeds).  Checked: both
+transitions from standstill within 2 s, tilt within 5 deg, the legs never beyond
+``robot.joint_speed_max``, 1.5 m/s within 10 %; the kickstand on a silent IMU and on a silent
+wheel board (the legs catch the body, which never touches the ground), a leg board isolated
+in wheel mode; the report says not available outside the active mode.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+import itertools
+import math
+
+import can
+import pytest
+from ros_helpers import CONFIG
+
+from chariot_hil.lockstep import Hil
+from chariot_hw.config import load_hw_config
+from chariot_hw.controller import Controller
+from chariot_hw.snapshot import Mode
+from chariot_model.balance import balance_from_params
+from chariot_model.feet import stance
+from chariot_model.geometry import load_robot
+from chariot_model.imu import ImuModel, ImuParams, pitch_of
+from chariot_model.kinematics import robot_kinematics
+from chariot_model.modes import modes_from_params, Phase
+from chariot_model.params_file import node_section, read_parameter_file, SHARED
+from chariot_sim.params import SimParams
+from chariot_sim.physics import ChariotSim
+
+GAIT_EVERY = 4               # control cycles between foot_targets / cmd_vel_limited (20 ms)
+SWITCH_TIME = 2.0            # [s] from a request at standstill to the mode (issue 19)
+TILT_MAX = 5.0               # [deg] through a transition from standstill
+KICKSTAND_TILT = 15.0        # [deg] while the kickstand catches the body
+KICKSTAND_TIME = 0.35        # [s] from the detection to the kickstand
+_CHANNELS = itertools.count()
+
+
+class Rig:
+    """The bridge's controller, the boards and the physics, stepped by hand."""
+
+    def __init__(self) -> None:
+        """Build the chain on a channel of its own, enabled, standing."""
+        self.robot = load_robot(CONFIG)
+        self.hw = load_hw_config(CONFIG, self.robot)
+        shared = node_section(read_parameter_file(CONFIG), SHARED)
+        self.modes = modes_from_params(shared)
+        channel = f'wheel-bridge-{next(_CHANNELS)}'
+        self.buses = [can.Bus(interface='virtual', channel=channel) for _ in range(2)]
+        self.sim = ChariotSim(self.robot, SimParams(wheel_mode_physics=True))
+        self.hil = Hil(self.sim, self.hw, self.buses[1])
+        self.ctrl = Controller(self.buses[0], self.hil.clock, self.hw, self.robot,
+                               wheel_mode=(balance_from_params(shared), self.modes))
+        self.imu = ImuModel(ImuParams(), self.robot.imu_offset)
+        self.imu_on = True
+        self.steps = round(self.hw.control_period / self.sim.params.physics_dt)
+        self.names = list(self.robot.leg_names)
+        self.feet = stance(self.robot)
+        self.cycles = 0
+        self.sequence = 0
+        self.v = 0.0
+        self.max_tilt = 0.0             # [deg] since the last reset_figures
+        self.body_contact = False
+        self.joint_speed = 0.0          # [-] largest leg joint speed over its limit
+        self.fastest_at = (0.0, '')     # when, in which phase
+        limits = self.robot.joint_speed_max
+        names = self.sim.joints().names
+        self._legs = [(names.index(name), limits[k]) for kin in robot_kinematics(self.robot)
+                      for k, name in enumerate(kin.joint_names)]
+        self.hil.step()
+        assert self.ctrl.wait_for_boards(0.0) == []
+        self.ctrl.enable()
+
+    @property
+    def phase(self) -> Phase:
+        """Return the phase of the bridge's mode machine."""
+        assert self.ctrl.wheel is not None
+        return self.ctrl.wheel.driver.phase
+
+    @property
+    def t(self) -> float:
+        """Return the HIL time [s]."""
+        return self.hil.clock.t
+
+    def cycle(self) -> None:
+        """One control cycle, then its physics steps (the IMU sampled every step)."""
+        if self.cycles % GAIT_EVERY == 0:
+            self.sequence += 1
+            self.ctrl.offer_targets(self.names, [f.position for f in self.feet],
+                                    [(0.0, 0.0, 0.0)] * len(self.feet), self.sequence)
+            self.ctrl.offer_wheels(self.v, 0.0)
+        self.cycles += 1
+        self.ctrl.step()
+        for _ in range(self.steps):
+            self.hil.step()
+            samples = self.imu.update(self.t, self.sim.body_state)
+            if self.imu_on:
+                for sample in samples:
+                    self.ctrl.offer_imu(sample)
+            self.max_tilt = max(self.max_tilt, abs(math.degrees(pitch_of(
+                self.sim.body_state().orientation))))
+            self.body_contact = self.body_contact or self.sim.body_ground_contact()
+            velocity = self.sim.joints().velocity
+            fastest = max(abs(velocity[i]) / limit for i, limit in self._legs)
+            if fastest > self.joint_speed:
+                self.joint_speed, self.fastest_at = fastest, (self.t, self.phase.value)
+
+    def run(self, seconds: float) -> None:
+        """Run ``seconds`` of HIL time."""
+        for _ in range(round(seconds / self.hw.control_period)):
+            self.cycle()
+
+    def until(self, phase: Phase, within: float) -> float:
+        """Run until the machine is in ``phase``; return when (fail after ``within`` [s])."""
+        end = self.t + within
+        while self.phase is not phase:
+            assert self.t < end, f'{phase.value} not within {within} s: {self.phase.value}'
+            self.cycle()
+        return self.t
+
+    def to_wheel(self) -> float:
+        """Ask for wheel mode at standstill; return how long it took."""
+        t0 = self.t
+        assert self.ctrl.offer_locomotion('wheel')
+        return self.until(Phase.BALANCE, SWITCH_TIME) - t0
+
+    def reset_figures(self) -> None:
+        """Restart the tilt, contact and joint-speed figures."""
+        self.max_tilt, self.body_contact, self.joint_speed = 0.0, False, 0.0
+
+    def close(self) -> None:
+        """Shut the buses and the physics down."""
+        for bus in self.buses:
+            bus.shutdown()
+        self.sim.close()
+
+
+@pytest.fixture
+def rig() -> Iterator[Rig]:
+    """Yield a fresh chain, standing on its legs (walk)."""
+    r = Rig()
+    r.run(0.5)
+    yield r
+    r.close()
+
+
+def test_transitions_and_speed(rig: Rig) -> None:
+    up = rig.to_wheel()
+    print(f'leg_wheel -> wheel {up:.3f} s, max |pitch| {rig.max_tilt:.2f} deg, leg joints '
+          f'at most {100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
+    assert rig.max_tilt <= TILT_MAX and not rig.body_contact
+    assert rig.joint_speed <= 1.0
+    assert rig.ctrl.snapshot.locomotion is not None
+    assert rig.ctrl.snapshot.locomotion.legs_tucked
+    rig.v = 1.5
+    rig.run(4.0)
+    speed = rig.sim.base().linear[0]
+    print(f'wheel mode at 1.5 m/s commanded: {speed:.3f} m/s (ground truth)')
+    assert speed == pytest.approx(1.5, rel=0.1)
+    rig.v = 0.0
+    rig.run(5.0)
+    print(f'stopped: {rig.sim.base().linear[0]:+.3f} m/s')
+    rig.reset_figures()
+    t0 = rig.t
+    assert rig.ctrl.offer_locomotion('leg_wheel')
+    lowered = rig.until(Phase.LOWER, SWITCH_TIME) - t0
+    down = rig.until(Phase.WALK, SWITCH_TIME) - t0
+    print(f'slowing took {lowered:.3f} s')
+    rig.run(0.5)
+    print(f'wheel -> leg_wheel {down:.3f} s, max |pitch| {rig.max_tilt:.2f} deg, leg joints '
+          f'at most {100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
+    assert rig.max_tilt <= TILT_MAX and not rig.body_contact
+    assert rig.joint_speed <= 1.0
+    assert rig.ctrl.mode is Mode.ACTIVE
+    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is None
+
+
+@pytest.mark.parametrize('fault', ['imu', 'silent wheels'])
+def test_kickstand(rig: Rig, fault: str) -> None:
+    rig.to_wheel()
+    rig.run(1.0)
+    rig.reset_figures()
+    t0 = rig.t
+    if fault == 'imu':
+        rig.imu_on = False
+    else:
+        rig.hil.inject(fault)
+    kick = rig.until(Phase.KICKSTAND, 1.0) - t0
+    rig.until(Phase.HOLD, 2.0)
+    rig.run(1.0)
+    assert rig.ctrl.wheel is not None
+    cause = rig.ctrl.wheel.driver.machine.fault
+    report = rig.ctrl.snapshot.locomotion
+    print(f'{fault}: kickstand {kick:.3f} s after the fault ({cause}), max |pitch| '
+          f'{rig.max_tilt:.2f} deg, body contact {rig.body_contact}, bridge '
+          f'{rig.ctrl.mode.value}')
+    assert cause is not None and report is not None and report.fault == cause
+    assert rig.max_tilt <= KICKSTAND_TILT and not rig.body_contact
+    if fault == 'imu':        # detected after imu_timeout; the bridge stays active
+        assert 'IMU stale' in cause
+        assert kick <= rig.modes.imu_timeout + KICKSTAND_TIME
+        assert rig.ctrl.mode is Mode.ACTIVE
+    else:                     # the board's fault latches the safe state: the legs catch
+        assert rig.ctrl.mode is Mode.SAFE and 'wheels' in rig.ctrl.reason
+        assert kick <= KICKSTAND_TIME + rig.hw.feedback_timeout_cycles * rig.hw.control_period
+        assert report is not None and not report.available
+
+
+def test_leg_board_isolated_in_wheel_mode(rig: Rig) -> None:
+    rig.to_wheel()
+    rig.run(0.5)
+    rig.reset_figures()
+    rig.hil.inject('silent fl')
+    rig.until(Phase.HOLD, 3.0)
+    rig.run(1.0)
+    print(f'fl silent in wheel mode: {rig.ctrl.reason}; max |pitch| {rig.max_tilt:.2f} deg, '
+          f'body contact {rig.body_contact}; board actions '
+          f'{[a.value for a in rig.ctrl.actions]}')
+    assert rig.ctrl.mode is Mode.SAFE and 'fl' in rig.ctrl.reason
+    assert rig.ctrl.snapshot.isolated and rig.ctrl.snapshot.isolated[0][0] == 'fl'
+    assert not rig.body_contact and rig.max_tilt <= KICKSTAND_TILT

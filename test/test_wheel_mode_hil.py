@@ -1,0 +1,118 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Wheel mode balanced by hw_bridge over DDS: gait node + chariot-hil (issue 19, bridge side).
+
+chariot-hil runs the PyBullet robot (``wheel_mode_physics``: round wheels) behind emulated CAN
+boards, its IMU model published on ``imu/data``; ``hw_bridge`` balances it from those samples
+in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait node's
+``locomotion_mode``.  One run, every time sim time (the ground-truth ``odom``'s stamps):
+
+- ``~/wheel_mode`` true from standstill: accepted, ``wheel`` within 2 s of the request, body
+  pitch within 5 deg;
+- cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
+- ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
+  gait walks on (odom moves forward under cmd_vel).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticStatus
+import pytest
+from ros_helpers import environment, robot_chain, shifted_domain, stamp_s
+from std_msgs.msg import String
+from std_srvs.srv import SetBool
+
+from chariot_model.imu import pitch_of
+from chariot_ros.locomotion import LOCOMOTION_QOS, report_of
+
+DOMAIN_ID = shifted_domain(69)
+SWITCH_TIME = 2.0        # [s] of sim time from a request at standstill to the mode
+TILT_MAX = 5.0           # [deg] body pitch through a transition from standstill
+SPEED = 1.5              # [m/s] commanded in wheel mode
+DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
+
+
+def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
+    """To wheel, 1.5 m/s within 10 %, back to leg_wheel and walking: the bridge's balance."""
+    subscriptions = {'locomotion_mode': (String, LOCOMOTION_QOS),
+                     'locomotion_state': (DiagnosticStatus, 10)}
+    with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.hil_node',
+                     '-p', 'sim:wheel_mode_physics:=true', subscriptions=subscriptions,
+                     timeout=60.0) as chain:
+        probe, got = chain.probe, chain.got
+        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+            client = probe.node.create_client(SetBool, '/gait/wheel_mode')
+        assert probe.wait_for(client.service_is_ready, 20.0), chain.output()
+        chain.drive_for(1.0, 0.0)         # the bridge's locomotion_state reaches the gait node
+
+        def request(wheel: bool) -> float:
+            t = chain.sim_now()
+            future = client.call_async(SetBool.Request(data=wheel))
+            assert probe.wait_for(future.done, 10.0), chain.output()
+            print(f'~/wheel_mode {wheel}: {future.result().message!r}')
+            assert future.result().success, future.result().message
+            return t
+
+        def mode_since(mode: str, t0: float, within: float) -> float:
+            def seen() -> bool:
+                return any(m.data == mode for m in got['locomotion_mode'][marks[mode]:])
+            probe.wait_for(lambda: seen() or chain.sim_now() > t0 + within + 1.0
+                           or not chain.alive(), 60.0)
+            assert seen(), f'{mode} not within {within} s\n{chain.output()[-6000:]}'
+            return chain.sim_now()
+
+        def pitches(t0: float, t1: float) -> list[float]:
+            out = []
+            for msg in got['odom']:
+                if t0 <= stamp_s(msg) <= t1:
+                    q = msg.pose.pose.orientation
+                    out.append(abs(math.degrees(pitch_of((q.x, q.y, q.z, q.w)))))
+            return out
+
+        marks = {'wheel': len(got['locomotion_mode'])}
+        t_ask = request(True)
+        t_wheel = mode_since('wheel', t_ask, SWITCH_TIME)
+        tilt = max(pitches(t_ask, t_wheel))
+        print(f'leg_wheel -> wheel: {t_wheel - t_ask:.2f} s of sim time, max |pitch| '
+              f'{tilt:.2f} deg')
+        assert t_wheel - t_ask <= SWITCH_TIME + 0.1     # (odom's stamps every 10 ms)
+        assert tilt <= TILT_MAX
+        t_drive = chain.sim_now()
+        chain.drive_for(DRIVE_TIME, SPEED)
+        t_end = chain.sim_now()
+        speeds = [m.twist.twist.linear.x for m in got['odom'] if stamp_s(m) >= t_end - 1.0]
+        speed = sum(speeds) / len(speeds)
+        drive_tilt = max(pitches(t_drive, t_end))
+        print(f'wheel mode at {SPEED} m/s commanded: {speed:.3f} m/s measured (ground truth, '
+              f'the last 1 s of {DRIVE_TIME:g} s), max |pitch| {drive_tilt:.2f} deg')
+        assert speed == pytest.approx(SPEED, rel=0.1)
+        marks['leg_wheel'] = len(got['locomotion_mode'])
+        t_back = request(False)
+        t_leg = mode_since('leg_wheel', t_back, DRIVE_TIME + SWITCH_TIME)
+        print(f'wheel -> leg_wheel asked at {SPEED} m/s: {t_leg - t_back:.2f} s of sim time '
+              f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg')
+        reports = [report_of(m) for m in got['locomotion_state'][-5:]]
+        assert all(r is not None and r.fault is None for r in reports), reports
+        x0 = got['odom'][-1].pose.pose.position.x
+        chain.drive_for(3.0, 0.3)
+        walked = got['odom'][-1].pose.pose.position.x - x0
+        print(f'walking again: {walked:.3f} m in 3 s of sim time at 0.3 m/s commanded')
+        assert walked > 0.1
+        assert chain.alive(), chain.output()
