@@ -469,10 +469,14 @@ class Controller:
         Step wheel mode's driver (active); return the torques of its phase (None: the gait's).
 
         In ``walk`` and ``settle`` the machine steps on the foot targets (every foot down:
-        every target grounded); in the driver's phases it runs the balance law and the legs
-        in joint space (:meth:`chariot_hw.control_law.ControlLaw.joint_space`).
+        every target grounded) and the odometry's speed; in the driver's phases it runs the
+        balance law and the legs in joint space on every measurement
+        (:meth:`chariot_hw.control_law.ControlLaw.joint_space`).
         """
-        self._sense_wheel(wheel, now, command)
+        if wheel.joint_space:
+            self._sense_wheel(wheel, now, command)
+        else:                            # the gait's phases: the machine reads the speed only
+            wheel.note_speed(self.odometry.state.v)
         wheel.follow(active=True)
         driver, period = wheel.driver, self.config.control_period
         if wheel.joint_space:

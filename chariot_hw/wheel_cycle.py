@@ -129,6 +129,10 @@ class BridgeWheel:
                     self.landed[i] = True
                     self.goals[i] = self.q[i]     # where the ground stopped it
 
+    def note_speed(self, speed: float) -> None:
+        """Take the odometry's speed alone (the gait's phases: all the machine reads)."""
+        self._speed = speed if math.isfinite(speed) else 0.0
+
     def _touched(self, leg: int) -> bool:
         """Whether leg ``leg``'s hip or knee lags its reference while it has stopped."""
         stall = STALL_FRACTION * self.goal_speed

@@ -56,6 +56,10 @@ from chariot_hw.config import HwConfig, load_hw_config
 from chariot_hw.loop_process import (emulated_bus, EmulatedBus, ProcessArgs, ProcessController,
                                      run_control)
 from chariot_hw.shared_state import Exchange, Shape
+from chariot_model.balance import balance_from_params
+from chariot_model.feet import stance
+from chariot_model.modes import modes_from_params, Phase
+from chariot_model.params_file import node_section, read_parameter_file, SHARED
 from chariot_ros.bridge_node import BridgeNode
 
 DOMAINS = itertools.count(shifted_domain(160))
@@ -337,3 +341,45 @@ def test_closed_pipe_leaves_the_drivers_disabled() -> None:
         events.close()
         runner.join(timeout=5.0)
         exchange.close()
+
+
+def test_wheel_mode_request_reaches_the_control_process() -> None:
+    """locomotion_mode through the shared inputs; the cycle's machine back in the snapshot."""
+    robot = load_config(CONFIG).robot
+    hw = replace(load_hw_config(CONFIG, robot), can_interface='virtual',
+                 can_channel='wheel-request', sched_priority=0)
+    shared = node_section(read_parameter_file(CONFIG), SHARED)
+    ctrl = ProcessController(hw, robot, emulated_bus, log=lambda line: None,
+                             wheel_mode=(balance_from_params(shared), modes_from_params(shared)))
+    try:
+        assert ctrl.start() == []
+        ctrl.enable()
+        feet = stance(robot)
+
+        def offer(seconds: float) -> None:
+            end = time.monotonic() + seconds
+            while time.monotonic() < end:
+                ctrl.offer_targets(list(robot.leg_names), [f.position for f in feet],
+                                   [(0.0, 0.0, 0.0)] * len(feet))
+                ctrl.offer_wheels(0.0, 0.0)
+                time.sleep(0.02)
+        offer(0.3)
+        report = ctrl.snapshot.locomotion
+        assert report is not None and report.phase is Phase.WALK and report.available
+        assert not ctrl.offer_locomotion('to_wheel')            # not a mode to ask for
+        assert ctrl.offer_locomotion('wheel')
+        phases = set()
+        end = time.monotonic() + 5.0
+        while time.monotonic() < end:
+            offer(0.02)
+            report = ctrl.snapshot.locomotion
+            assert report is not None
+            phases.add(report.phase)
+            if report.fault is not None:
+                break
+        # no imu/data at all: lifting, the kickstand finds the IMU stale, the legs come down
+        print(f'phases seen: {sorted(p.value for p in phases)}; fault {report.fault!r}')
+        assert Phase.UNLOAD in phases or Phase.LIFT in phases
+        assert report.fault is not None and 'IMU stale' in report.fault
+    finally:
+        ctrl.close()

@@ -46,6 +46,8 @@ from chariot_hw.snapshot import Mode
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import IKResult
+from chariot_model.modes import Phase
+from chariot_model.wheel_driver import RobotReport
 
 PAYLOAD = struct.Struct('<' + 'q' * 64)      # 512 bytes: one counter, 64 times
 
@@ -80,6 +82,9 @@ def test_inputs_round_trip(exchange: Exchange) -> None:
     empty = Inputs(None, None, '', '')
     assert exchange.write_inputs(empty) == seq + 1
     assert exchange.read_inputs() == (seq + 1, empty)
+    asked = Inputs(None, None, '', '', 'wheel')            # locomotion_mode's request
+    assert exchange.write_inputs(asked) == seq + 2
+    assert exchange.read_inputs() == (seq + 2, asked)
 
 
 def test_snapshot_round_trip(exchange: Exchange) -> None:
@@ -108,6 +113,13 @@ def test_snapshot_round_trip(exchange: Exchange) -> None:
     assert back.boards == snap.boards and back.counters == snap.counters
     assert back.level == snap.level
     assert back_stats == stats
+    report = RobotReport(phase=Phase.KICKSTAND, fault='IMU stale (0.051 s > 0.05 s)',
+                         speed=0.25, feet_down=False, legs_tucked=True, still=False,
+                         pitch=-0.02, available=False, note='hw_bridge safe: wheels: silent')
+    wheel = replace(snap, locomotion=report)
+    exchange.write_snapshot(wheel, stats)
+    again = exchange.read_snapshot()
+    assert again is not None and again[1] == wheel and again[1].locomotion == report
 
 
 def test_text_cut_on_a_character() -> None:
