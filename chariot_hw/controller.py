@@ -259,7 +259,17 @@ class Controller:
                 sleep(min(0.005, max(0.0, end - self.clock())))
 
     def enable(self) -> None:
-        """Start driving (clears latched faults; the legs hold until targets arrive)."""
+        """
+        Start driving (clears latched faults; the legs hold until targets arrive).
+
+        Wheel mode's machine starts again in ``walk`` (the drivers were off: whatever it did
+        then, the robot is on its legs or on the ground now).
+        """
+        wheel = self.wheel
+        if wheel is not None and wheel.driver.phase is not Phase.WALK:
+            self.wheel = BridgeWheel(self.robot, self.kinematics, wheel.driver.law.params,
+                                     wheel.driver.params, self.config.touch_error, self.clock())
+            self.wheel.wanted = LocomotionMode.LEG_WHEEL.value
         self._restart('enabled')
 
     def disable(self) -> None:
@@ -291,6 +301,7 @@ class Controller:
         if wheel is not None and wheel.driver.phase is Phase.HOLD:   # the kickstand's hold
             wheel.driver.machine.clear_fault()
             wheel.driver.request(LocomotionMode.LEG_WHEEL.value)
+            wheel.wanted = LocomotionMode.LEG_WHEEL.value     # wheel mode: asked anew
         self._send_config()
 
     def _send_config(self) -> None:

@@ -223,10 +223,18 @@ def test_kickstand(rig: Rig, fault: str) -> None:
         assert 'IMU stale' in cause
         assert kick <= rig.modes.imu_timeout + KICKSTAND_TIME
         assert rig.ctrl.mode is Mode.ACTIVE
+        rig.imu_on = True              # ~/reset leaves the hold: the gait restarts
+        assert rig.ctrl.request_reset()
+        rig.run(0.1)
+        assert rig.phase is Phase.WALK and rig.ctrl.wheel.driver.machine.fault is None
     else:                     # the board's fault latches the safe state: the legs catch
         assert rig.ctrl.mode is Mode.SAFE and 'wheels' in rig.ctrl.reason
         assert kick <= KICKSTAND_TIME + rig.hw.feedback_timeout_cycles * rig.hw.control_period
         assert report is not None and not report.available
+        rig.ctrl.disable()             # the drivers off: the machine starts again on the legs
+        rig.ctrl.enable()
+        assert rig.phase is Phase.WALK and rig.ctrl.wheel is not None
+        assert rig.ctrl.wheel.driver.machine.fault is None
 
 
 def test_leg_board_isolated_in_wheel_mode(rig: Rig) -> None:
