@@ -25,17 +25,20 @@ in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait n
   pitch within 5 deg;
 - cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
 - ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
-  gait walks on (odom moves forward under cmd_vel).
+  gait walks on (odom moves forward under cmd_vel);
+- a leg board silenced (``/sim/inject_fault``): the bridge's safe state, and ``~/wheel_mode``
+  true is refused with the bridge's reason.
 """
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
-from ros_helpers import environment, robot_chain, shifted_domain, stamp_s
+from ros_helpers import environment, robot_chain, shifted_domain, stamp_s, status_values
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
@@ -47,6 +50,19 @@ SWITCH_TIME = 2.0        # [s] of sim time from a request at standstill to the m
 TILT_MAX = 5.0           # [deg] body pitch through a transition from standstill
 SPEED = 1.5              # [m/s] commanded in wheel mode
 DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
+
+
+def imu_figures(probe: Any) -> str:
+    """Return the bridge's IMU figures from /diagnostics: the longest gap, the oldest age."""
+    gaps, ages = [], []
+    for received in probe.msgs['/diagnostics']:
+        for status in received.msg.status:
+            if status.name == 'hw_bridge: imu':
+                values = status_values(status)
+                gaps.append(float(values['imu_gap_max_ms'] or 'nan'))
+                ages.append(float(values['imu_age_ms'] or 'nan'))
+    return (f'longest gap between samples {max(gaps, default=math.nan):.1f} ms, age at the '
+            f'reports up to {max(ages, default=math.nan):.1f} ms ({len(gaps)} reports)')
 
 
 def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
@@ -102,6 +118,7 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         drive_tilt = max(pitches(t_drive, t_end))
         print(f'wheel mode at {SPEED} m/s commanded: {speed:.3f} m/s measured (ground truth, '
               f'the last 1 s of {DRIVE_TIME:g} s), max |pitch| {drive_tilt:.2f} deg')
+        print(f'imu/data at the bridge: {imu_figures(probe)}')
         assert speed == pytest.approx(SPEED, rel=0.1)
         marks['leg_wheel'] = len(got['locomotion_mode'])
         t_back = request(False)
@@ -115,4 +132,17 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         walked = got['odom'][-1].pose.pose.position.x - x0
         print(f'walking again: {walked:.3f} m in 3 s of sim time at 0.3 m/s commanded')
         assert walked > 0.1
+        # a board lost: the bridge's safe state, and wheel mode refused with the bridge's note
+        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+            inject = probe.node.create_publisher(String, '/sim/inject_fault', 10)
+        probe.wait_for(lambda: inject.get_subscription_count() > 0, 5.0)
+        inject.publish(String(data='silent fl'))
+        probe.wait_for(lambda: any(not r.available for r in map(
+            report_of, got['locomotion_state'][-3:]) if r is not None), 10.0)
+        chain.drive_for(0.3, 0.0)
+        future = client.call_async(SetBool.Request(data=True))
+        assert probe.wait_for(future.done, 10.0), chain.output()
+        print(f'fl silent, bridge safe: ~/wheel_mode true: {future.result().message!r}')
+        assert not future.result().success
+        assert 'hw_bridge safe' in future.result().message
         assert chain.alive(), chain.output()
