@@ -38,6 +38,12 @@ balance law, phase actions; the sim runs the same) stepped by
   lowering is over: a fast kickstand's reference arrives before the lag grows; a foot that
   found no ground by then counts as landed too: the limit of an estimate without switches).
   That leg then holds where the ground stopped it (its measured joints);
+- the IMU over DDS comes late and in bursts (an executor's): the pitch the law gets is the
+  newest sample's carried forward by its pitch rate over the time since it was taken, at most
+  ``wheel_mode.imu_timeout``.  That time is the time since it arrived plus its transport
+  beyond the quickest seen (receive time minus stamp, less its running minimum, which creeps
+  up by :data:`OFFSET_CREEP` per sample: the stamp's clock need not be the bridge's, only
+  steady);
 - actions: the joint goals and their speed, the wheel torques or the wheels' velocity loop at
   rest, kept here and turned into torques by
   :meth:`chariot_hw.control_law.ControlLaw.joint_space` (speed-limited through
@@ -63,6 +69,7 @@ TOUCH_HEIGHT = 0.01      # [m] a foot sphere this near the ground (kinematics): 
 TOUCH_BAND = 0.05        # [m] a lowering foot can have landed only this near the ground
 STALL_FRACTION = 0.5     # [-] of the lowering speed: a joint slower than this has stopped
 ARRIVED = 1e-3           # [rad] a reference this near its goal: the lowering is over
+OFFSET_CREEP = 1e-4      # [s] per sample: the least transport offset forgets this fast
 # The phases in which the gait drives the legs (foot targets); the others are the driver's.
 GAIT_PHASES = (Phase.WALK, Phase.SETTLE)
 
@@ -88,6 +95,9 @@ class BridgeWheel:
         self._now = 0.0
         self._imu: ImuInput | None = None
         self._checked: tuple[ImuInput | None, bool] = (None, True)
+        self._offset = math.inf       # [s] least receive time minus stamp seen (see imu())
+        self._late = 0.0              # [s] the newest sample's transport beyond that least
+        self._ahead_max = modes.imu_timeout
         self._health = Health()
         self._speed = 0.0
         # the actions: joint goals (None: the gait's targets), their speed, stop on contact
@@ -147,15 +157,27 @@ class BridgeWheel:
                                            for k in (1, 2)))
 
     def imu(self) -> Measurement:
-        """Return the newest accepted sample's pitch and pitch rate, age and finiteness."""
+        """
+        Return the newest accepted sample's pitch and pitch rate, age and finiteness.
+
+        The pitch is carried forward by the pitch rate over the sample's lateness (module
+        docstring); the age (the kickstand's watchdog) is the time since it arrived.
+        """
         held = self._imu
         if held is None:
             return Measurement(0.0, 0.0, age=math.inf)
-        if held is not self._checked[0]:
-            self._checked = (held, held.sample.is_finite())
         sample = held.sample
-        return Measurement(pitch=sample.pitch, pitch_rate=sample.pitch_rate,
-                           age=self._now - held.received, finite=self._checked[1])
+        if held is not self._checked[0]:
+            finite = sample.is_finite()
+            self._checked = (held, finite)
+            if finite:
+                offset = held.received - sample.stamp
+                self._offset = min(offset, self._offset + OFFSET_CREEP)
+                self._late = offset - self._offset
+        age = self._now - held.received
+        ahead = min(age + self._late, self._ahead_max)
+        return Measurement(pitch=sample.pitch + sample.pitch_rate * ahead,
+                           pitch_rate=sample.pitch_rate, age=age, finite=self._checked[1])
 
     def health(self) -> Health:
         """Return the IMU's publishers, the wheel board's health, the command's age."""

@@ -49,7 +49,10 @@ gets one cycle, as on the robot's real-time computer, whatever this machine's sc
 The robot powers up in the home pose (the boards count from zero there, docs/hardware.md):
 the physics is held in that pose until the bridge first enables a driver.  All nodes exist
 before the bridge is configured and activated (``autostart``, true by default here), since
-creating a node stalls the other threads of the interpreter.  Parameters: the ``sim:`` and
+creating a node stalls the other threads of the interpreter.  ``wheel_mode_physics`` (the sim
+node's: round wheels, no default damping) gives the physics wheel mode, which ``hw_bridge``
+balances from the ``imu/data`` it receives over DDS (test/test_wheel_mode_hil.py).
+Parameters: the ``sim:`` and
 ``hw_bridge:`` sections of ``config/chariot3.yaml`` and the shared ``robot.*`` geometry;
 ``can_interface`` / ``can_channel`` are forced to the virtual bus.
 """

@@ -52,17 +52,25 @@ SPEED = 1.5              # [m/s] commanded in wheel mode
 DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
 
 
-def imu_figures(probe: Any) -> str:
-    """Return the bridge's IMU figures from /diagnostics: the longest gap, the oldest age."""
-    gaps, ages = [], []
+def chain_figures(probe: Any) -> str:
+    """
+    Return the bridge's IMU and the HIL's pacing figures from /diagnostics.
+
+    The longest gap between two imu/data samples at the bridge; the HIL's lockstep timeouts
+    (the physics ran on without the control loop: this machine starved the loop for
+    LOCKSTEP_TIMEOUT of wall time) and lag resets.
+    """
+    gaps, hil = [], {'lockstep_timeouts': '', 'lag_resets': ''}
     for received in probe.msgs['/diagnostics']:
         for status in received.msg.status:
             if status.name == 'hw_bridge: imu':
+                gaps.append(float(status_values(status)['imu_gap_max_ms'] or 'nan'))
+            elif status.name == 'sim: physics':
                 values = status_values(status)
-                gaps.append(float(values['imu_gap_max_ms'] or 'nan'))
-                ages.append(float(values['imu_age_ms'] or 'nan'))
-    return (f'longest gap between samples {max(gaps, default=math.nan):.1f} ms, age at the '
-            f'reports up to {max(ages, default=math.nan):.1f} ms ({len(gaps)} reports)')
+                hil = {key: values.get(key, '') for key in hil}
+    return (f'imu/data: longest gap between samples {max(gaps, default=math.nan):.1f} ms; '
+            f'HIL: lockstep timeouts {hil["lockstep_timeouts"]}, lag resets '
+            f'{hil["lag_resets"]}')
 
 
 def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
@@ -118,15 +126,16 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         drive_tilt = max(pitches(t_drive, t_end))
         print(f'wheel mode at {SPEED} m/s commanded: {speed:.3f} m/s measured (ground truth, '
               f'the last 1 s of {DRIVE_TIME:g} s), max |pitch| {drive_tilt:.2f} deg')
-        print(f'imu/data at the bridge: {imu_figures(probe)}')
-        assert speed == pytest.approx(SPEED, rel=0.1)
+        print(chain_figures(probe))
+        assert speed == pytest.approx(SPEED, rel=0.1), chain_figures(probe)
         marks['leg_wheel'] = len(got['locomotion_mode'])
         t_back = request(False)
         t_leg = mode_since('leg_wheel', t_back, DRIVE_TIME + SWITCH_TIME)
         print(f'wheel -> leg_wheel asked at {SPEED} m/s: {t_leg - t_back:.2f} s of sim time '
               f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg')
         reports = [report_of(m) for m in got['locomotion_state'][-5:]]
-        assert all(r is not None and r.fault is None for r in reports), reports
+        assert all(r is not None and r.fault is None and r.available for r in reports), (
+            reports, chain_figures(probe))
         x0 = got['odom'][-1].pose.pose.position.x
         chain.drive_for(3.0, 0.3)
         walked = got['odom'][-1].pose.pose.position.x - x0
