@@ -104,7 +104,7 @@ from chariot_ros.process import ros_process
 NODE_NAME = 'hw_bridge'
 WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
-IMU_QOS = QoSProfile(depth=50, reliability=ReliabilityPolicy.BEST_EFFORT)
+IMU_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 LOCOMOTION_PERIOD = 0.1   # [s] between locomotion_state reports (the gait node's timeout 0.5)
 
 
@@ -157,8 +157,10 @@ class BridgeNode(LifecycleNode):
         self._wanted_mode: str | None = None     # what locomotion_mode asks for
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
-        # best effort (an IMU driver's sensor-data QoS and a reliable publisher alike), deeper
-        # than the sensor-data profile's 5: a 400 Hz stream outruns a busy executor
+        # best effort (an IMU driver's sensor-data QoS and a reliable publisher alike), the
+        # sensor-data profile's depth 5: the balance law wants the newest sample, and a deeper
+        # queue that a busy executor works through oldest first delivered samples 100 ms and
+        # more late (50 deep: wheel mode fell in chariot-hil under load); dropped ones are old
         self.create_subscription(Imu, 'imu/data', self._on_imu, IMU_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         # wheel mode runs in the control cycle; its machine reports on locomotion_state
