@@ -159,8 +159,8 @@ class BridgeNode(LifecycleNode):
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         # best effort (an IMU driver's sensor-data QoS and a reliable publisher alike), the
         # sensor-data profile's depth 5: the balance law wants the newest sample, and a deeper
-        # queue that a busy executor works through oldest first delivered samples 100 ms and
-        # more late (50 deep: wheel mode fell in chariot-hil under load); dropped ones are old
+        # queue that a busy executor works through oldest first hands it samples up to 125 ms
+        # old (50 deep: wheel mode fell in chariot-hil under load); dropped ones are old
         self.create_subscription(Imu, 'imu/data', self._on_imu, IMU_QOS)
         self.create_service(Trigger, '~/reset', self._on_reset)
         # wheel mode runs in the control cycle; its machine reports on locomotion_state
