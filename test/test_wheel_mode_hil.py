@@ -69,7 +69,7 @@ def chain_figures(probe: Any) -> str:
                 values = status_values(status)
                 hil = {key: values.get(key, '') for key in hil}
     stamps = [stamp_s(r.msg) for r in probe.msgs['cmd_vel_limited']]
-    command_gap = max((b - a for a, b in zip(stamps, stamps[1:])), default=math.nan)
+    command_gap = max((b - a for a, b in zip(stamps, stamps[1:], strict=False)), default=math.nan)
     return (f'imu/data: longest gap between samples {max(gaps, default=math.nan):.1f} ms; '
             f'cmd_vel_limited: longest gap {1e3 * command_gap:.0f} ms of sim time; HIL: '
             f'lockstep timeouts {hil["lockstep_timeouts"]}, lag resets {hil["lag_resets"]}')
