@@ -47,6 +47,7 @@ from chariot_sim.pybullet_engine import PyBulletEngine
 DT = 0.03                        # [s] engine step (the gait period)
 DEG = 180.0 / math.pi
 KICK_FORCE = 1000.0              # [N] for 0.1 s: a push the balance cannot absorb (100 N s)
+PUSH_SETTLE = 12.0               # [s] at the speed before a push: the position error settled
 
 
 @dataclass
@@ -274,9 +275,11 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
     run = Run()
     run.switch('wheel')
     law = run.engine.driver.law
-    run.drive(speed / law.accel_limit + 4.0, speed)
+    run.drive(speed / law.accel_limit + PUSH_SETTLE, speed)
     before = statistics.mean(run.trace.pitch[-30:])
     t0 = run.engine.sim.t
+    # the state pushed must be balanced itself: the pitch's spread over the last 2 s
+    steady = max(abs(run.trace.pitch[i] - before) for i in window(run.trace, t0 - 2.0)) * DEG
     run.engine.sim.push((force, 0.0, 0.0), duration)
     run.drive(6.0, speed)
     tr = run.trace
@@ -317,6 +320,8 @@ def push(speed: float, force: float, duration: float, expect_kickstand: bool) ->
              f'{balanced:.2f} s (pitch within 2 deg: {settled[2.0]:.2f} s)', '<= 2 s',
              balanced <= 2.0 and modes == {'wheel'}),
             ('  peak pitch', f'{peak:.2f} deg', '<= 10 deg', peak <= 10.0),
+            ('  before the push: |pitch - its mean| over 2 s (max; balanced to start with)',
+             f'{steady:.2f} deg', '<= 1 deg', steady <= 1.0),
             ('  speed back within 0.1 m/s of the command after', f'{recovered:.2f} s', '-',
              True)]
 

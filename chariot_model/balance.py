@@ -72,6 +72,15 @@ reference ``delta`` off the true balance pitch is held by the position and speed
 speed term keeps it moving when the position error is at its anti-windup bound); it learns
 only at a steady reference (``|a_ref| <= STEADY_ACCEL``).
 
+A push (the measured speed more than ``replan_speed_error`` off a steady reference): the
+reference speed restarts from the measured one (at most once per ``REPLAN_HOLD``) and slows
+to the command as any command change, at the bounded acceleration with the counterweight's
+shift fed forward (B-5).  Without it the speed and position terms brake the push by leaning
+alone, 34 deg per m/s^2 (B-4): within 1 deg of its balance pitch the body brakes at 0.03
+m/s^2 only, and the 15 N s push of issue 19 took 3.6-4.1 s to balance again (2 s wanted);
+with it 0.7 s (docs/wheel-mode.md, "Figures").  The position error is kept (not reset):
+the robot does not roll back the distance it was pushed, nor does it forget an earlier one.
+
 Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
 """
 
@@ -95,6 +104,7 @@ from chariot_model.wheels import WHEEL_NAMES
 
 GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
 STEADY_ACCEL = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
+REPLAN_HOLD = 2.0     # [s] after a restart of the reference on a push, the next waits this long
 NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
 
 # Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
@@ -142,6 +152,9 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'off, the body leans alone)', 0.0, 0.2, True),
     ParamSpec('wheel_mode.counterweight_speed', 3.0, '[rad/s] hip rate of the counterweight '
               'legs', 0.01, 10.0, True),
+    ParamSpec('wheel_mode.replan_speed_error', 0.15, '[m/s] measured speed this far from the '
+              'steady reference (a push): the reference restarts from the measured speed '
+              '(0: off)', 0.0, 10.0, True),
 )
 
 
@@ -172,6 +185,7 @@ class BalanceParams:
     position_error_max: float = _default('wheel_mode.position_error_max')  # [m]
     counterweight_max: float = _default('wheel_mode.counterweight_max')    # [m]
     counterweight_speed: float = _default('wheel_mode.counterweight_speed')   # [rad/s]
+    replan_speed_error: float = _default('wheel_mode.replan_speed_error')  # [m/s]
 
     def __post_init__(self) -> None:
         """Validate: four pitch and two yaw weights >= 0, positive periods and bounds."""
@@ -186,8 +200,10 @@ class BalanceParams:
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0.0,
                     f'wheel_mode.{key} must be > 0, got {value!r}')
-        require(math.isfinite(self.counterweight_max) and self.counterweight_max >= 0.0,
-                f'wheel_mode.counterweight_max must be >= 0, got {self.counterweight_max!r}')
+        for key in ('counterweight_max', 'replan_speed_error'):
+            value = getattr(self, key)
+            require(math.isfinite(value) and value >= 0.0,
+                    f'wheel_mode.{key} must be >= 0, got {value!r}')
 
 
 def balance_from_params(params: Mapping[str, Any]) -> BalanceParams:
@@ -527,6 +543,8 @@ class BalanceLaw:
         self.position_error = 0.0
         self.heading_error = 0.0
         self.trim = 0.0
+        self.replans = 0        # reference restarts from the measured speed (pushes)
+        self._replan_hold = 0.0     # [s] until the next restart may come
 
     def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
         """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
@@ -552,6 +570,21 @@ class BalanceLaw:
         if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
             cmd_v, cmd_omega = 0.0, 0.0
         cmd_v, cmd_omega = self.speed_bounds(cmd_v, cmd_omega)
+        # measurements: axle speed (wheel rates are relative to the body) and yaw rate
+        r, half = model.wheel_radius, 0.5 * model.tread
+        left, right = measured.wheel_rates
+        v = r * (0.5 * (left + right) + measured.pitch_rate)
+        omega = r * (right - left) / (2.0 * half)
+        # a push: the reference restarts from the measured speed (the position need not
+        # return), and slows to the command at the mode's bounded acceleration, where the
+        # counterweight brakes with the lean (Eq. B-5) instead of the lean alone
+        self._replan_hold = max(0.0, self._replan_hold - dt)
+        if p.replan_speed_error > 0.0 and self._replan_hold == 0.0 and \
+                abs(self.accel_ref) <= STEADY_ACCEL and math.isfinite(v) and \
+                abs(v - self.v_ref) > p.replan_speed_error:
+            self.v_ref, self.accel_ref = v, 0.0
+            self.replans += 1
+            self._replan_hold = REPLAN_HOLD
         # reference speed: first order towards the command, bounded acceleration and jerk
         want = (cmd_v - self.v_ref) / max(p.speed_time_constant, dt)
         want = min(max(want, -self.accel_limit), self.accel_limit)
@@ -561,11 +594,6 @@ class BalanceLaw:
         yaw_want = (cmd_omega - self.omega_ref) / max(p.speed_time_constant, dt)
         yaw_accel = min(max(yaw_want, -self.yaw_accel_limit), self.yaw_accel_limit)
         self.omega_ref += yaw_accel * dt
-        # measurements: axle speed (wheel rates are relative to the body) and yaw rate
-        r, half = model.wheel_radius, 0.5 * model.tread
-        left, right = measured.wheel_rates
-        v = r * (0.5 * (left + right) + measured.pitch_rate)
-        omega = r * (right - left) / (2.0 * half)
         bound = p.position_error_max
         self.position_error = min(max(self.position_error + (v - self.v_ref) * dt, -bound),
                                   bound)

@@ -65,6 +65,7 @@
       position_error_max: 0.5    # [m] position-error state bound (anti-windup)
       counterweight_max: 0.042   # [m] CoM shift the tucked legs may give accelerating (0: off)
       counterweight_speed: 3.0   # [rad/s] hip rate of the counterweight legs
+      replan_speed_error: 0.15   # [m/s] speed this far off the reference (a push): it restarts (0: off)
       tuck_hip: -1.4             # [rad] tucked pose: thigh up (each leg keeps its stance yaw)
       tuck_knee: 0.3             # [rad] tucked pose: shank relative to the thigh
       tuck_tolerance: 0.03       # [rad] every leg joint this near the tuck: tucked

@@ -237,3 +237,69 @@ def test_the_counterweight_shift_replaces_the_lean(config) -> None:  # noqa: ANN
     lean = given.pitch_ref - m.balance_pitch - given.trim
     assert lean == pytest.approx(lean_alone - out.com_shift_ref / m.com_height, abs=1e-3)
     assert abs(lean) <= math.radians(config.balance.lean_max_deg)
+
+
+def _pushed(config, params: BalanceParams, seconds: float = 6.0  # noqa: ANN001
+            ) -> tuple[BalanceLaw, list[float]]:
+    """
+    Return the law and the pitch [rad] of the linear plant after a 0.25 m/s push at rest.
+
+    The plant's legs give the shift the law asked for one period before (ideal legs): the
+    shift ``x_c`` acts as ``M g x_c``, the gravity moment of a pitch ``x_c / l`` (B-5).
+    """
+    robot = config.robot
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(robot, m, params)
+    dt = params.control_period
+    ca, cb = m.pitch_system()
+    a, b = discretise(ca, cb, dt)
+    _, b_shift = discretise(ca, ca[:, [0]], dt)     # the shift as a pitch x_c / l
+    x = np.array([0.0, 0.0, 0.0, 0.25])       # pitch, rate, position, speed: just pushed
+    pitch, shift = [], 0.0
+    for _ in range(int(seconds / dt)):
+        rel = x[3] / robot.wheel_radius - x[1]
+        out = law.step(BalanceInput(float(x[0]), float(x[1]), (rel, rel), shift), 0.0, 0.0)
+        x = a @ x + b[:, 0] * (out.torques[0] + out.torques[1]) + \
+            b_shift[:, 0] * shift / m.com_height
+        shift = out.com_shift_ref
+        pitch.append(float(x[0]))
+    return law, pitch
+
+
+def _balanced_after(pitch: list[float], dt: float) -> float:
+    """Return the time [s] from which on |pitch| stays within 1 deg."""
+    late = [i for i, p in enumerate(pitch) if abs(p) > math.radians(1.0)]
+    return (late[-1] + 1) * dt if late else 0.0
+
+
+def test_a_push_restarts_the_reference_from_the_measured_speed(config) -> None:  # noqa: ANN001
+    """The reference restarts once from the measured speed and slows with the legs' shift."""
+    params = config.balance
+    assert params.replan_speed_error > 0.0
+    law, pitch = _pushed(config, params)
+    assert law.replans == 1
+    assert abs(law.v_ref) < 1e-3                 # and has slowed to the command again
+    plain, plain_pitch = _pushed(config, replace(params, replan_speed_error=0.0))
+    assert plain.replans == 0
+    dt = params.control_period
+    fast, slow = _balanced_after(pitch, dt), _balanced_after(plain_pitch, dt)
+    assert fast < 2.0 < slow           # leaning alone: no balance within 2 s (issue 19)
+    assert max(abs(p) for p in pitch) < math.radians(10.0)
+
+
+def test_no_restart_while_accelerating_or_within_the_hold(config) -> None:  # noqa: ANN001
+    """A speed error while the reference ramps is the law's own: no restart; one per hold."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(config.robot, m, config.balance)
+    for _ in range(100):                 # the reference ramps to 2 m/s, the wheels stand
+        law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 2.0, 0.0)
+    assert law.replans == 0 and law.v_ref > 0.2
+    law.reset()
+    rel = 1.0 / config.robot.wheel_radius          # 1 m/s measured at rest: a push
+    law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
+    assert law.replans == 1 and law.v_ref == pytest.approx(1.0, abs=0.01)
+    for _ in range(10):                  # 2 m/s within the hold: no second restart
+        law.step(BalanceInput(0.0, 0.0, (2 * rel, 2 * rel)), 0.0, 0.0)
+    assert law.replans == 1
+    inf = law.step(BalanceInput(0.0, 0.0, (math.inf, math.inf)), 0.0, 0.0)
+    assert math.isfinite(law.v_ref) and inf.v_ref == law.v_ref
