@@ -37,10 +37,14 @@ the whole machine as an explicit table (phase, condition, next phase), which
   publisher, pitch beyond its bound, wheel torque saturated too long, wheel board lost,
   commands stale) brings the legs down at once to catch the body instead of cutting torque
   (``kickstand``) and ends in the leg-wheel hold (``hold``); the fault stays latched until
-  :meth:`ModeMachine.clear_fault`.
+  :meth:`ModeMachine.clear_fault` (served in the hold only).  A fault in ``settle`` (the
+  feet still down) gives up the transition without latching: it is the record's cause.
 
 A request that cannot be served is refused with its reason (:meth:`ModeMachine.request`):
-unknown mode, a fault latched, the bridge not active, too fast, or a transition under way.
+unknown mode, a fault latched or present, the bridge not active, too fast, a transition
+under way, or wheel from the hold (leg_wheel first).  An accepted request waits for the next
+:meth:`ModeMachine.step` (:attr:`ModeMachine.pending`); asking meanwhile for the mode the
+robot is in cancels it.
 Imports the standard library and :mod:`chariot_model`.
 """
 
@@ -330,17 +334,25 @@ class ModeMachine:
             return Decision(False, f'unknown mode {mode!r} (leg_wheel or wheel)')
         if wanted not in (Mode.LEG_WHEEL, Mode.WHEEL):
             return Decision(False, f'{mode} is a transition, not a mode to request')
-        if wanted is Mode.LEG_WHEEL and self.phase is Phase.HOLD:
+        if self.phase is Phase.HOLD:
             if self.fault is not None:
                 return Decision(False, f'fault latched: {self.fault}')
+            if wanted is Mode.WHEEL:
+                return Decision(False, 'in the kickstand hold: request leg_wheel first')
             self._requested = wanted
             return Decision(True, 'leaving the hold: the gait restarts')
         if self.mode is wanted:
+            if self._requested is not None and self._requested is not wanted:
+                cancelled, self._requested = self._requested, None
+                return Decision(True, f'already in {wanted.value}: the pending '
+                                f'{cancelled.value} request is cancelled')
             return Decision(True, f'already in {wanted.value}')
         if self.mode in (Mode.TO_WHEEL, Mode.TO_LEG_WHEEL):
             return Decision(False, f'busy: {self.mode.value} under way')
         if self.fault is not None:
             return Decision(False, f'fault latched: {self.fault}')
+        if inputs.fault is not None:
+            return Decision(False, f'fault: {inputs.fault}')
         if not inputs.active:
             return Decision(False, 'bridge not active')
         if not abs(inputs.speed) <= self.params.switch_speed_max:
@@ -351,9 +363,25 @@ class ModeMachine:
             return Decision(True, 'slowing, then the legs come down')
         return Decision(True, 'feet down, then the legs lift')
 
-    def clear_fault(self) -> None:
-        """Unlatch the fault (an operator's reset); the hold stays until leg_wheel is asked."""
-        self.fault = None
+    @property
+    def pending(self) -> Mode | None:
+        """Return the accepted request the next :meth:`step` acts on (None: none)."""
+        return self._requested
+
+    def clear_fault(self) -> Decision:
+        """
+        Unlatch the fault (an operator's reset), in the hold only; the answer says why not.
+
+        The hold stays until leg_wheel is asked.  Elsewhere a latched fault is the cause of a
+        transition still under way (the kickstand), or there is none to clear.
+        """
+        if self.fault is None:
+            return Decision(True, 'no fault latched')
+        if self.phase is not Phase.HOLD:
+            return Decision(False, f'not in the hold ({self.phase.value}): the kickstand '
+                            f'is still catching the body ({self.fault})')
+        cleared, self.fault = self.fault, None
+        return Decision(True, f'cleared: {cleared}')
 
     def _holds(self, condition: str, inputs: ModeInputs) -> bool:
         p = self.params
@@ -383,7 +411,8 @@ class ModeMachine:
     def step(self, inputs: ModeInputs, dt: float) -> list[TransitionRecord]:
         """Advance ``dt`` [s]; take the first row that holds; return the mode changes."""
         self.t += dt
-        down = inputs.feet_down and not inputs.swinging
+        # settle's own count: feet down (and no swing) since this step within settle
+        down = self.phase is Phase.SETTLE and inputs.feet_down and not inputs.swinging
         self._feet_down_for = self._feet_down_for + dt if down else 0.0
         for row in TRANSITIONS:
             if row.source is self.phase and self._holds(row.condition, inputs):
@@ -394,8 +423,9 @@ class ModeMachine:
         cause = row.condition
         if row.condition == 'fault':
             assert inputs.fault is not None
-            self.fault = inputs.fault
             cause = f'fault: {inputs.fault}'
+            if row.target is Phase.KICKSTAND:     # latched; settle gives up without latching
+                self.fault = inputs.fault
         elif row.condition == 'timeout':
             cause = f'{row.source.value} timed out'
             if row.target is Phase.KICKSTAND:

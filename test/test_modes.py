@@ -152,3 +152,69 @@ def test_saturation_must_last() -> None:
     assert 'saturated' in (monitor.check(KickstandInputs(saturated=True), DT) or '')
     assert monitor.check(KickstandInputs(), DT) is None
     assert monitor.check(KickstandInputs(saturated=True), DT) is None     # the clock restarts
+
+
+def test_asking_for_the_current_mode_cancels_a_pending_request() -> None:
+    """A request of the mode the robot is in, while another waits for the next step."""
+    m = ModeMachine(P)
+    assert m.request('wheel', ModeInputs()).accepted and m.pending is Mode.WHEEL
+    stay = m.request('leg_wheel', ModeInputs())
+    assert stay.accepted and 'pending wheel request is cancelled' in stay.reason
+    assert m.pending is None
+    run(m, ModeInputs(), 0.1)
+    assert m.phase is Phase.WALK                  # served: it stayed on its legs
+    assert m.request('leg_wheel', ModeInputs()).reason == 'already in leg_wheel'
+    m.phase = Phase.BALANCE                       # and the same in wheel mode
+    assert m.request('leg_wheel', ModeInputs()).accepted
+    assert 'cancelled' in m.request('wheel', ModeInputs()).reason
+    run(m, ModeInputs(), 0.1)
+    assert m.phase is Phase.BALANCE
+
+
+def test_a_fault_in_settle_gives_up_without_latching() -> None:
+    """Still on its legs: nothing to catch, so the fault is the cause, not a latch."""
+    m = ModeMachine(P)
+    m.request('wheel', ModeInputs())
+    run(m, ModeInputs(swinging=True), 0.05)
+    assert m.phase is Phase.SETTLE
+    run(m, ModeInputs(fault='wheel board lost'), DT)
+    assert m.phase is Phase.WALK and m.fault is None
+    assert m.history[-1].cause == 'fault: wheel board lost'
+    refused = m.request('wheel', ModeInputs(fault='wheel board lost'))
+    assert not refused.accepted and refused.reason == 'fault: wheel board lost'
+    assert m.request('wheel', ModeInputs()).accepted      # the fault gone: served again
+
+
+def test_settle_counts_its_own_feet_down_time_only() -> None:
+    """Feet down while walking do not count: settle waits settle_time from its own start."""
+    m = ModeMachine(P)
+    run(m, ModeInputs(), 2.0)                     # walking, every foot down
+    m.request('wheel', ModeInputs())
+    run(m, ModeInputs(), DT)
+    assert m.phase is Phase.SETTLE
+    run(m, ModeInputs(), P.settle_time - 3 * DT)
+    assert m.phase is Phase.SETTLE
+    run(m, ModeInputs(), 4 * DT)
+    assert m.phase is Phase.UNLOAD
+
+
+def test_the_hold_refuses_wheel_and_clears_only_there() -> None:
+    """In the hold: wheel is refused with its reason; clear_fault answers why not elsewhere."""
+    m = ModeMachine(P)
+    assert m.clear_fault() == m.clear_fault() and m.clear_fault().reason == 'no fault latched'
+    m.phase = Phase.BALANCE
+    run(m, ModeInputs(fault='commands stale (0.60 s)', feet_down=False), DT)
+    assert m.phase is Phase.KICKSTAND
+    early = m.clear_fault()
+    assert not early.accepted and 'not in the hold (kickstand)' in early.reason
+    assert m.fault == 'commands stale (0.60 s)'
+    run(m, ModeInputs(feet_down=True), DT)
+    assert m.phase is Phase.HOLD
+    cleared = m.clear_fault()
+    assert cleared.accepted and cleared.reason == 'cleared: commands stale (0.60 s)'
+    assert m.fault is None and m.phase is Phase.HOLD          # the hold stays
+    refused = m.request('wheel', ModeInputs())
+    assert not refused.accepted and 'request leg_wheel first' in refused.reason
+    assert m.request('leg_wheel', ModeInputs()).accepted
+    run(m, ModeInputs(), DT)
+    assert m.phase is Phase.WALK
