@@ -26,8 +26,9 @@ the whole machine as an explicit table (phase, condition, next phase), which
 - to wheel: the gait brings every foot down (``settle``: zero command until no leg swings and
   every foot touches), the legs unload (``unload``: the feet rise slowly, the wheels hold
   still: while the feet grip the ground a wheel torque would only spin the wheels), the
-  balance law takes the pitch as the legs lift to the tucked pose (``lift``), then ``wheel``
-  (``balance``);
+  balance law takes the pitch as the legs lift to the tucked pose (``lift``: after
+  ``unload_time``, or as soon as a foot leaves the ground, since from then on nothing but
+  the wheels holds the pitch), then ``wheel`` (``balance``);
 - to leg-wheel: the robot slows to a stop (``slow``), the legs come down to the stance until
   every foot touches (``lower``, landing on contact), the weight is shared with the wheels back
   in their velocity loop (``share``), and the gait restarts from the measured stance
@@ -118,6 +119,7 @@ TRANSITIONS: tuple[Transition, ...] = (
     Transition(Phase.SETTLE, 'timeout', Phase.WALK),
     Transition(Phase.SETTLE, 'feet down for settle_time', Phase.UNLOAD),
     Transition(Phase.UNLOAD, 'fault', Phase.KICKSTAND),
+    Transition(Phase.UNLOAD, 'a foot left the ground', Phase.LIFT),
     Transition(Phase.UNLOAD, 'unload_time elapsed', Phase.LIFT),
     Transition(Phase.LIFT, 'fault', Phase.KICKSTAND),
     Transition(Phase.LIFT, 'timeout', Phase.KICKSTAND),
@@ -153,6 +155,9 @@ MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'ground; each foot stops where it touches', 0.0, 0.2, True),
     ParamSpec('wheel_mode.settle_time', 0.1, '[s] every foot down this long before unloading',
               0.0, 5.0, True),
+    ParamSpec('wheel_mode.settle_press', 0.01, '[m] in settle the support feet aim this far '
+              'below the ground, so that a foot the wheels hold just above it touches',
+              0.0, 0.05, True),
     ParamSpec('wheel_mode.unload_time', 0.3, '[s] the legs unload this long before lifting',
               0.0, 5.0, True),
     ParamSpec('wheel_mode.share_time', 0.2, '[s] feet hold, wheels in their velocity loop, '
@@ -191,6 +196,7 @@ class ModeParams:
     kickstand_speed: float = _default('wheel_mode.kickstand_speed')        # [rad/s]
     lower_depth: float = _default('wheel_mode.lower_depth')                # [m]
     settle_time: float = _default('wheel_mode.settle_time')                # [s]
+    settle_press: float = _default('wheel_mode.settle_press')              # [m]
     unload_time: float = _default('wheel_mode.unload_time')                # [s]
     share_time: float = _default('wheel_mode.share_time')                  # [s]
     stop_speed: float = _default('wheel_mode.stop_speed')                  # [m/s]
@@ -396,6 +402,8 @@ class ModeMachine:
             return in_phase > p.transition_timeout
         if condition == 'feet down for settle_time':
             return self._feet_down_for >= p.settle_time
+        if condition == 'a foot left the ground':
+            return not inputs.feet_down
         if condition == 'unload_time elapsed':
             return in_phase >= p.unload_time
         if condition == 'legs tucked':

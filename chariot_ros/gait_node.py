@@ -346,7 +346,9 @@ class GaitNode(Node):
         v, omega = self._filter.target(now.nanoseconds * 1e-9)
         phase = self._machine.phase
         if phase in GAIT_PHASES:
-            if phase is Phase.SETTLE:       # every foot down before wheel mode
+            # every foot down before wheel mode; from the request on (the machine steps after
+            # the gait): no leg lifts on the wheel-mode command
+            if phase is Phase.SETTLE or self._machine.pending is Mode.WHEEL:
                 v = omega = 0.0
             try:
                 out = self._gait.step(v, omega, dt)

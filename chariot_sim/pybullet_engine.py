@@ -43,10 +43,17 @@ from chariot_sim.physics import BaseState, ChariotSim
 from chariot_sim.wheel_mode import WheelModeDriver
 
 
-def foot_targets(out: GaitOutput, robot: RobotGeometry) -> list[FootTarget]:
-    """Turn a gait output into foot targets: exactly what the gait node's foot_targets carry."""
-    return [FootTarget.from_height(leg.x, leg.y, leg.z, leg.vx, leg.vy, leg.vz, robot)
-            for leg in out.legs]
+def foot_targets(out: GaitOutput, robot: RobotGeometry, press: float = 0.0
+                 ) -> list[FootTarget]:
+    """
+    Turn a gait output into foot targets: exactly what the gait node's foot_targets carry.
+
+    ``press`` [m]: the support feet aim this far below the ground (settle,
+    ``wheel_mode.settle_press``).
+    """
+    return [FootTarget.from_height(
+        leg.x, leg.y, leg.z - press if leg.phase is LegPhase.SUPPORT else leg.z,
+        leg.vx, leg.vy, leg.vz, robot) for leg in out.legs]
 
 
 RENDER_AFTER = 1.0   # [s] in a mode before its render is kept (robot_<mode>.png)
@@ -109,11 +116,15 @@ class PyBulletEngine:
         steps = max(1, round(dt / self.sim.params.physics_dt))
         touched = False
         if driver is None or driver.phase in (Phase.WALK, Phase.SETTLE):
-            settle = driver is not None and driver.phase is Phase.SETTLE
+            # settle, and the cycle a wheel request waits for (the machine steps after the
+            # gait): zero command, so that no leg lifts on the wheel-mode command
+            settle = driver is not None and (driver.phase is Phase.SETTLE or
+                                             driver.machine.pending is Mode.WHEEL)
             out = self.gait.step(0.0 if settle else cmd_v, 0.0 if settle else cmd_omega, dt)
             self.last_output = out
             robot = self.config.robot
-            self.sim.set_targets(foot_targets(out, robot))
+            press = self.config.modes.settle_press if settle else 0.0
+            self.sim.set_targets(foot_targets(out, robot, press))
             self.sim.set_wheels(out.v, out.omega)
             for _ in range(steps):
                 self.sim.step()

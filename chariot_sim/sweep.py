@@ -34,7 +34,8 @@ except the wall-clock fields ``wall_time_s``, ``executor`` and the gait step tim
 Writes into ``DIR``: ``sweep.json`` (``rows``: one per run; ``aggregate``: per gait and family:
 runs with a halt over 1 s, the longest stall, runs with group or workspace violations, the
 minimum stability margin, tracking = distance and turn achieved / commanded, gait step time
-p50 / p99), ``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``.
+p50 / p99), ``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``;
+``rows.jsonl`` gets each run's row as it finishes (a campaign cut short keeps its runs).
 Bad input gives ``chariot-sweep: error: ...`` on stderr and exit code 2.
 """
 
@@ -286,25 +287,38 @@ class ProgressBar:
         self._stream.flush()
 
 
-def run_pool(specs: Sequence[RunSpec], workers: int,
-             progress: Callable[[int], None]) -> list[dict[str, Any]]:
-    """Run ``specs`` in a local process pool (``workers`` == 1: in this process)."""
+RowSink = Callable[[dict[str, Any]], None]
+
+
+def run_pool(specs: Sequence[RunSpec], workers: int, progress: Callable[[int], None],
+             on_row: RowSink | None = None) -> list[dict[str, Any]]:
+    """
+    Run ``specs`` in a local process pool (``workers`` == 1: in this process).
+
+    ``on_row`` gets each row as its run finishes (``rows.jsonl``).
+    """
     rows = []
+
+    def done(row: dict[str, Any]) -> None:
+        rows.append(row)
+        if on_row is not None:
+            on_row(row)
+        progress(len(rows))
+
     if workers == 1:
         for spec in specs:
-            rows.append(run_one(spec))
-            progress(len(rows))
+            done(run_one(spec))
         return rows
     with concurrent.futures.ProcessPoolExecutor(max_workers=workers) as pool:
         futures = [pool.submit(run_one, spec) for spec in specs]
         for future in concurrent.futures.as_completed(futures):
-            rows.append(future.result())
-            progress(len(rows))
+            done(future.result())
     return rows
 
 
 def run_ray(specs: Sequence[RunSpec], address: str, workers: int,
-            progress: Callable[[int], None]) -> list[dict[str, Any]]:
+            progress: Callable[[int], None], on_row: RowSink | None = None
+            ) -> list[dict[str, Any]]:
     """Run ``specs`` on a Ray cluster at ``address`` (``local``: start one here)."""
     # Ray reports usage to its makers unless told not to; a user's own setting is kept
     os.environ.setdefault('RAY_USAGE_STATS_ENABLED', '0')
@@ -323,7 +337,10 @@ def run_ray(specs: Sequence[RunSpec], address: str, workers: int,
         rows: list[dict[str, Any]] = []
         while pending:
             done, pending = ray.wait(pending, num_returns=min(len(pending), 16), timeout=1.0)
-            rows.extend(ray.get(done))
+            for row in ray.get(done):
+                rows.append(row)
+                if on_row is not None:
+                    on_row(row)
             progress(len(rows))
         return rows
     finally:
@@ -447,10 +464,15 @@ def main(argv: list[str] | None = None, stderr: TextIO | None = None) -> int:
                      document)
         bar = ProgressBar(len(specs), stream)
         start = time.perf_counter()
-        if args.ray is not None:
-            rows = run_ray(specs, args.ray, workers, bar.update)
-        else:
-            rows = run_pool(specs, workers, bar.update)
+        with open(args.out / 'rows.jsonl', 'w', encoding='utf-8') as sink:
+            def keep(row: dict[str, Any]) -> None:
+                sink.write(json.dumps(_clean(row), allow_nan=False, default=_json_default)
+                           + '\n')
+                sink.flush()
+            if args.ray is not None:
+                rows = run_ray(specs, args.ray, workers, bar.update, keep)
+            else:
+                rows = run_pool(specs, workers, bar.update, keep)
         wall = time.perf_counter() - start
         rows = [_clean(row) for row in sort_rows(rows, args.gait, args.family)]
         report = {

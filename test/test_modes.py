@@ -218,3 +218,15 @@ def test_the_hold_refuses_wheel_and_clears_only_there() -> None:
     assert m.request('leg_wheel', ModeInputs()).accepted
     run(m, ModeInputs(), DT)
     assert m.phase is Phase.WALK
+
+
+def test_unload_ends_when_a_foot_leaves_the_ground() -> None:
+    """From then on only the wheels hold the pitch: the balance law takes it at once."""
+    m = ModeMachine(P)
+    m.request('wheel', ModeInputs())
+    run(m, ModeInputs(), P.settle_time + 2 * DT)
+    assert m.phase is Phase.UNLOAD
+    run(m, ModeInputs(), DT)
+    assert m.phase is Phase.UNLOAD               # every foot still down: it unloads
+    run(m, ModeInputs(feet_down=False), DT)
+    assert m.phase is Phase.LIFT

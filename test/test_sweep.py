@@ -125,6 +125,9 @@ def test_cli_outputs_and_pool_equals_serial(tmp_path: Path) -> None:
         (g, f, i) for g in ('free', 'free_va') for f in ('joystick', 'spin_flip')
         for i in range(2)]
     assert set(serial['aggregate']) == {'free', 'free_va'}
+    # rows.jsonl: each row as its run finished (here in plan order: one process)
+    lines = (tmp_path / 'serial' / 'rows.jsonl').read_text(encoding='utf-8').splitlines()
+    assert [json.loads(line) for line in lines] == serial['rows']
     code, pooled, _ = run_main(tmp_path / 'pool', '--workers', '2', '--no-plots')
     assert code == 0 and pooled['executor'] == 'pool'
     assert untimed(pooled) == untimed(serial)

@@ -199,3 +199,31 @@ def test_the_sweep_family_modes_is_seeded_and_needs_pybullet(tmp_path: Path) -> 
     assert mode_requests('piecewise', 3, 1, 10, DT) == [None] * 10
     assert sweep(['--gait', 'free', '--family', 'modes', '--runs', '1', '--config', str(CONFIG),
                   '--out', str(tmp_path)]) == 2
+
+
+def test_a_wheel_request_while_walking_lifts_no_leg_and_presses_the_feet_down() -> None:
+    """From the request on the gait runs at zero command; settle presses its support feet."""
+    config = load_config(CONFIG)
+    e = PyBulletEngine(config, 'free', wheel_mode=True)
+    try:
+        drive(e, 2.0, 0.25)
+        assert e.request_mode('wheel').accepted
+        e.step(1.5, 0.5, DT)                   # the wheel-mode command, the request's cycle
+        assert e.last_output is not None
+        assert e.last_output.v == 0.0 and e.last_output.omega == 0.0
+        assert e.mode == 'to_wheel'
+        press, ground = config.modes.settle_press, config.robot.ground_z
+        assert press > 0.0
+        support = [t.z for t, leg in zip(e.sim.targets(), e.last_output.legs, strict=True)
+                   if leg.phase.value == 'support']
+        assert support and all(z == pytest.approx(ground - press, abs=1e-6) for z in support)
+        changes = []
+        for _ in range(round(3.0 / DT)):
+            e.step(1.5, 0.5, DT)
+            changes = [(r.source, r.target) for r in e.transitions]
+            if e.mode == 'wheel':
+                break
+        assert changes == [('leg_wheel', 'to_wheel'), ('to_wheel', 'wheel')]
+        assert e.transitions[-1].duration <= 2.0
+    finally:
+        e.close()
