@@ -39,7 +39,9 @@ Topics (all relative, so namespaces and remapping apply):
   sensor_msgs/JointState) through the forward kinematics, clamped into each leg's workspace
   (the nominal stance without joint states)
 - wheel mode (:mod:`chariot_ros.locomotion`): the service ``~/wheel_mode`` (std_srvs/SetBool:
-  true = wheel, false = leg-wheel; the response says accepted or why not) and, with
+  true = wheel, false = leg-wheel; the response says accepted or why not), ``~/clear_fault``
+  (std_srvs/Trigger: in the leg-wheel hold after the kickstand, clears the latched fault,
+  the robot's first through its ``locomotion_clear_fault``; otherwise says why not) and, with
   ``mode_button`` >= 0, that button of ``joy`` (sensor_msgs/Joy, in; toggles on its press)
   ask the mode machine (:class:`chariot_model.modes.ModeMachine`, the one chariot-scenario
   runs) for a mode; its mode goes out on ``locomotion_mode`` (std_msgs/String, reliable,
@@ -67,6 +69,7 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
 from rcl_interfaces.msg import SetParametersResult
 import rclpy
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
 from rclpy.duration import Duration as RclDuration
 from rclpy.node import Node
@@ -75,7 +78,7 @@ from rclpy.qos import DurabilityPolicy, QoSProfile
 from rclpy.time import Time
 from sensor_msgs.msg import JointState, Joy
 from std_msgs.msg import String
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectoryPoint
 from visualization_msgs.msg import MarkerArray
 
@@ -88,7 +91,8 @@ from chariot_model.urdf import build_urdf
 from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
-from chariot_ros.locomotion import (GAIT_PHASES, JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
+from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, clear_refusal, cleared,
+                                    GAIT_PHASES, JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
                                     mirror_inputs, report_of, RobotReport, STATE_TOPIC,
                                     TUCKED_PHASES, wheel_mode_feet)
 from chariot_ros.markers import MarkerBuilder
@@ -232,6 +236,11 @@ class GaitNode(Node):
         self._pub_mode.publish(String(data=self._machine.mode.value))
         self.create_subscription(DiagnosticStatus, STATE_TOPIC, self._on_robot_state, 10)
         self.create_service(SetBool, '~/wheel_mode', self._on_wheel_mode)
+        self.create_service(Trigger, '~/clear_fault', self._on_clear_fault)
+        # its own callback group: the answer comes while ~/clear_fault (the node's default
+        # group) awaits it
+        self._robot_clear = self.create_client(Trigger, CLEAR_FAULT_SERVICE,
+                                               callback_group=MutuallyExclusiveCallbackGroup())
         self._joy = JoyToggle(cfg.settings.mode_button)
         if cfg.settings.mode_button >= 0:
             self.create_subscription(Joy, 'joy', self._on_joy, 10)
@@ -496,6 +505,28 @@ class GaitNode(Node):
         response.success = decision.accepted
         response.message = decision.reason
         return response
+
+    async def _on_clear_fault(self, request: Trigger.Request,
+                              response: Trigger.Response) -> Trigger.Response:
+        """
+        ``~/clear_fault``: clear the latched fault in the hold, the robot's first.
+
+        Refused (with the reason) outside the hold, when no robot serves
+        ``locomotion_clear_fault``, or when the robot refuses; the hold stays until leg_wheel
+        is asked (``~/wheel_mode`` false).
+        """
+        del request
+        decision = clear_refusal(self._machine)
+        if decision is None and not self._robot_clear.service_is_ready():
+            decision = Decision(False, f'no robot serves {CLEAR_FAULT_SERVICE}: nothing '
+                                'cleared')
+        if decision is None:
+            answer = await self._robot_clear.call_async(Trigger.Request())
+            decision = cleared(self._machine, bool(answer.success), answer.message)
+        log = self.get_logger()
+        (log.info if decision.accepted else log.warning)(f'~/clear_fault: {decision.reason}')
+        self._publish_summary(self.get_clock().now())
+        return answer_trigger(decision, response)
 
     def _on_joy(self, msg: Joy) -> None:
         """Toggle the mode on the press of ``mode_button`` (not while it is held)."""

@@ -26,7 +26,12 @@ Both sides run the one ROS-free mode machine (:class:`chariot_model.modes.ModeMa
   work of each phase on what it measures, runs the kickstand locally (a fault never waits for
   the gait node), and reports on ``locomotion_state`` (diagnostic_msgs/DiagnosticStatus,
   :class:`RobotReport`): its mode, phase, latched fault and the machine's inputs it measured
-  (speed, feet down, legs tucked).
+  (speed, feet down, legs tucked);
+- a latched fault is cleared by the gait node's ``~/clear_fault`` (std_srvs/Trigger): in the
+  hold it asks the robot's ``locomotion_clear_fault`` (std_srvs/Trigger,
+  :data:`CLEAR_FAULT_SERVICE`) first and clears its own fault only when the robot cleared
+  its (:func:`clear_refusal`, :func:`cleared`), so the two never disagree on a fault.  A
+  command with an answer is a service, not a message on the ``locomotion_mode`` state topic.
 
 The gait node steps its machine on the robot's measured inputs (:func:`mirror_inputs`), so the
 two advance on the same conditions; the robot's latched fault reaches the gait node's
@@ -38,6 +43,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 import math
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -46,10 +52,12 @@ from chariot_model.balance import tucked_positions
 from chariot_model.feet import FootTarget, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import robot_kinematics
-from chariot_model.modes import Mode, ModeInputs, ModeParams, Phase
+from chariot_model.modes import Decision, Mode, ModeInputs, ModeMachine, ModeParams, Phase
 
 LOCOMOTION_TOPIC = 'locomotion_mode'
 STATE_TOPIC = 'locomotion_state'
+# The robot's service (std_srvs/Trigger) that clears its machine's latched fault in the hold.
+CLEAR_FAULT_SERVICE = 'locomotion_clear_fault'
 STATE_NAME = 'locomotion'
 LOCOMOTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -168,6 +176,29 @@ def mirror_inputs(report: RobotReport | None, own: Phase, swinging: bool, active
                       swinging=swinging, legs_tucked=(report.legs_tucked and follows) or past,
                       still=report.still or past, active=active and report.available,
                       fault=report.fault)
+
+
+def clear_refusal(machine: ModeMachine) -> Decision | None:
+    """Return why the gait node's machine cannot have its fault cleared now (None: it can)."""
+    if machine.fault is not None and machine.phase is not Phase.HOLD:
+        return Decision(False, f'not in the hold ({machine.phase.value}): the kickstand is '
+                        f'still catching the body ({machine.fault})')
+    return None
+
+
+def cleared(machine: ModeMachine, robot_ok: bool, robot_message: str) -> Decision:
+    """Clear the gait node's fault after the robot answered ``locomotion_clear_fault``."""
+    if not robot_ok:
+        return Decision(False, f'the robot refused: {robot_message}; nothing cleared')
+    own = machine.clear_fault()
+    return Decision(own.accepted, f'{own.reason}; robot: {robot_message}')
+
+
+def answer_trigger(decision: Decision, response: Any) -> Any:
+    """Fill a std_srvs/Trigger response from ``decision``."""
+    response.success = decision.accepted
+    response.message = decision.reason
+    return response
 
 
 def wheel_mode_feet(robot: RobotGeometry,

@@ -44,6 +44,9 @@ Topics (relative names, so namespaces and remapping apply):
   damping); without it the robot stays on its legs and says so.
 - ``locomotion_state``: diagnostic_msgs/DiagnosticStatus, the machine's mode, phase, latched
   fault and what it measured (:mod:`chariot_ros.locomotion`), every ``publish_period``
+- ``locomotion_clear_fault`` (service, std_srvs/Trigger, called by the gait node's
+  ``~/clear_fault``): clears the machine's latched fault in the hold; then it follows
+  ``locomotion_mode``'s leg_wheel out of the hold
 
 The physics runs in the main loop, paced to ``real_time_factor`` times the wall clock; with
 ``use_sim_time`` every stamp is the simulated time.  Parameters: the ``sim:`` section of
@@ -64,6 +67,7 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import String
+from std_srvs.srv import Trigger
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_model.balance import balance_from_params, WHEEL_MODE_PARAMETERS
@@ -71,10 +75,11 @@ from chariot_model.feet import FootTarget
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.imu import check_rate, imu_from_params, ImuModel, ImuSample
-from chariot_model.modes import Mode, MODE_PARAMETERS, modes_from_params
+from chariot_model.modes import Mode, MODE_PARAMETERS, modes_from_params, Phase
 from chariot_model.schema import nest
-from chariot_ros.locomotion import (GAIT_PHASES, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
-                                    report_status, requested_mode, RobotReport, STATE_TOPIC)
+from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, GAIT_PHASES,
+                                    LOCOMOTION_QOS, LOCOMOTION_TOPIC, report_status,
+                                    requested_mode, RobotReport, STATE_TOPIC)
 from chariot_ros.messages import joint_state_msg
 from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process
@@ -125,6 +130,7 @@ class SimNode(Node):
         self.create_subscription(MultiDOFJointTrajectory, 'foot_targets', self._on_targets, 10)
         self.create_subscription(TwistStamped, 'cmd_vel_limited', self._on_cmd, 10)
         self.create_subscription(String, LOCOMOTION_TOPIC, self._on_mode, LOCOMOTION_QOS)
+        self.create_service(Trigger, CLEAR_FAULT_SERVICE, self._on_clear_fault)
         self._pub_state = self.create_publisher(DiagnosticStatus, STATE_TOPIC, 10)
         if not self.params.wheel_mode_physics:
             self.get_logger().info('wheel_mode_physics is false: leg-wheel mode only')
@@ -190,6 +196,13 @@ class SimNode(Node):
         self._wanted = wanted
         self._follow()
 
+    def _on_clear_fault(self, request: Trigger.Request,
+                        response: Trigger.Response) -> Trigger.Response:
+        """``locomotion_clear_fault``: clear the machine's latched fault (in the hold only)."""
+        decision = self.driver.machine.clear_fault()
+        self.get_logger().info(f'{CLEAR_FAULT_SERVICE}: {decision.reason}')
+        return answer_trigger(decision, response)
+
     def _follow(self) -> None:
         """
         Ask the machine for the wanted mode while it is not in it or on its way there.
@@ -199,7 +212,8 @@ class SimNode(Node):
         logged when its reason changes.
         """
         machine = self.driver.machine
-        if self._wanted is None or requested_mode(machine.mode.value) == self._wanted:
+        if self._wanted is None or (requested_mode(machine.mode.value) == self._wanted and
+                                    machine.phase is not Phase.HOLD):
             return
         decision = self.driver.request(self._wanted)
         log = self.get_logger()

@@ -30,14 +30,16 @@ import math
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 import pytest
+from std_srvs.srv import Trigger
 
 from chariot_gait.config import ChariotConfig
 from chariot_model.balance import tucked_positions
 from chariot_model.feet import ik_point
 from chariot_model.kinematics import robot_kinematics
 from chariot_model.modes import Mode, ModeMachine, ModeParams, Phase
-from chariot_ros.locomotion import (JoyToggle, mirror_inputs, report_of, report_status,
-                                    requested_mode, robot_past, RobotReport, wheel_mode_feet)
+from chariot_ros.locomotion import (answer_trigger, clear_refusal, cleared, JoyToggle,
+                                    mirror_inputs, report_of, report_status, requested_mode,
+                                    robot_past, RobotReport, wheel_mode_feet)
 
 DT = 0.03    # [s] the gait node's period
 
@@ -168,3 +170,23 @@ def test_joy_toggle_press_edge_only() -> None:
     assert toggle.pressed(held)
     assert not toggle.pressed([1])                   # too short a message: not this button
     assert not JoyToggle(-1).pressed([1, 1, 1])      # off
+
+
+def test_clear_fault_the_robot_first_and_only_in_the_hold() -> None:
+    """The gait node clears its fault only in the hold and only after the robot cleared its."""
+    m = ModeMachine(ModeParams())
+    assert clear_refusal(m) is None                         # nothing latched: ask the robot
+    m.phase, m.fault = Phase.KICKSTAND, 'wheel board lost'
+    refused = clear_refusal(m)
+    assert refused is not None and not refused.accepted
+    assert 'not in the hold (kickstand)' in refused.reason
+    m.phase = Phase.HOLD
+    assert clear_refusal(m) is None
+    robot_no = cleared(m, False, 'not in the hold (kickstand): ...')
+    assert not robot_no.accepted and 'the robot refused' in robot_no.reason
+    assert m.fault == 'wheel board lost'                    # the two never disagree
+    ok = cleared(m, True, 'cleared: wheel board lost')
+    assert ok.accepted and m.fault is None and m.phase is Phase.HOLD
+    assert ok.reason == 'cleared: wheel board lost; robot: cleared: wheel board lost'
+    response = answer_trigger(ok, Trigger.Response())
+    assert response.success and response.message == ok.reason

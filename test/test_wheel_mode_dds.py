@@ -49,7 +49,7 @@ from ros_helpers import CONFIG, environment, NodeProcess, Probe, robot_chain, sh
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 
 from chariot_gait.config import load_config
 from chariot_model.balance import BalanceLaw, pendulum_model, tucked_positions
@@ -356,3 +356,15 @@ def test_the_bridge_does_not_balance_yet_so_wheel_mode_is_refused(tmp_path: Path
         assert 'hw_bridge does not balance yet' in response.message
         chain.probe.spin(0.5)
         assert chain.alive(), chain.output()
+
+
+def test_clear_fault_asks_the_robot_over_dds(robot: Robot) -> None:
+    """~/clear_fault reaches the robot's locomotion_clear_fault and reports both answers."""
+    client = robot.probe.node.create_client(Trigger, '/gait/clear_fault')
+    assert robot.probe.wait_for(client.service_is_ready, 10.0), robot.output()
+    future = client.call_async(Trigger.Request())
+    assert robot.probe.wait_for(future.done, 10.0), robot.output()
+    response = future.result()
+    print(f'clear_fault: success={response.success} message={response.message!r}')
+    assert response.success
+    assert response.message == 'no fault latched; robot: no fault latched'
