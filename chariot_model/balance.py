@@ -509,6 +509,58 @@ class BalanceOutput:
     com_shift_ref: float = 0.0     # [m] CoM shift the counterweight legs should give (B-5)
 
 
+@dataclass(frozen=True)
+class ReferenceBounds:
+    """
+    The bounds the reference (and so a command) is held to: no gains, no scipy.
+
+    :func:`reference_bounds` computes them from the model alone; :class:`BalanceLaw` follows
+    them, and the gait node reads them to bound its command without solving the LQR.
+    """
+
+    accel_limit: float          # [m/s^2] what the reference accelerates at (Eq. B-4, B-5)
+    yaw_accel_limit: float      # [rad/s^2]
+    speed_max: float            # [m/s] wheel_mode.speed_max
+    yaw_rate_max: float         # [rad/s] wheel_mode.yaw_rate_max
+    wheel_rate_limit: float     # [rad/s] speed_headroom x the wheel speed limit
+    wheel_radius: float         # [m]
+    half_tread: float           # [m]
+
+    def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
+        """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
+        v = min(max(v, -self.speed_max), self.speed_max)
+        omega = min(max(omega, -self.yaw_rate_max), self.yaw_rate_max)
+        wheel = (abs(v) + abs(omega) * self.half_tread) / self.wheel_radius
+        if wheel > self.wheel_rate_limit:
+            scale = self.wheel_rate_limit / wheel
+            v, omega = v * scale, omega * scale
+        return v, omega
+
+
+def reference_bounds(robot: RobotGeometry, model: PendulumModel,
+                     params: BalanceParams) -> ReferenceBounds:
+    """
+    Return the reference's bounds of ``model``: acceleration, speeds, wheel speed headroom.
+
+    The acceleration is the smallest of ``accel_max``, the torque headroom's
+    (``|u_a| <= torque_headroom`` x twice the wheel torque limit) and the lean and legs'
+    together (``|l| lean_max_deg + counterweight_max >= |x_c / a| a``, B-5).
+    """
+    headroom = params.torque_headroom * 2.0 * robot.joint_torque_max[3]
+    bounds = [params.accel_max, headroom / abs(model.acceleration_torque(1.0))]
+    shift_gain = model.shift_per_accel()       # [m s^2/m]
+    reach = params.counterweight_max + (
+        0.0 if not math.isfinite(model.lean_per_accel()) else
+        math.radians(params.lean_max_deg) * abs(model.com_height))
+    bounds.append(reach / abs(shift_gain) if shift_gain != 0.0 else math.inf)
+    return ReferenceBounds(
+        accel_limit=min(bounds),
+        yaw_accel_limit=min(params.yaw_accel_max, headroom / abs(model.yaw_torque(1.0))),
+        speed_max=params.speed_max, yaw_rate_max=params.yaw_rate_max,
+        wheel_rate_limit=params.speed_headroom * robot.joint_speed_max[3],
+        wheel_radius=model.wheel_radius, half_tread=0.5 * model.tread)
+
+
 class BalanceLaw:
     """The law of the module docstring, stepped once per ``control_period``."""
 
@@ -520,21 +572,14 @@ class BalanceLaw:
         self.params = params
         self.gains = balance_gains(model, params)
         self.tau_max = robot.joint_torque_max[3]
-        lean = model.lean_per_accel()
-        headroom = params.torque_headroom * 2.0 * self.tau_max
-        bounds = [params.accel_max, headroom / abs(model.acceleration_torque(1.0))]
-        # the lean (|theta_a| <= lean_max) and the counterweight (|x_c| <= counterweight_max)
-        # together: |l| lean_max + x_max >= |x_c / a| a  (B-5)
+        self.bounds = reference_bounds(robot, model, params)
+        self.accel_limit = self.bounds.accel_limit         # [m/s^2]
+        self.yaw_accel_limit = self.bounds.yaw_accel_limit   # [rad/s^2]
         self.shift_gain = model.shift_per_accel()       # [m s^2/m]
+        lean = model.lean_per_accel()
         neutral = not math.isfinite(lean)
-        reach = params.counterweight_max + (
-            0.0 if neutral else math.radians(params.lean_max_deg) * abs(model.com_height))
-        bounds.append(reach / abs(self.shift_gain) if self.shift_gain != 0.0 else math.inf)
-        self.accel_limit = min(bounds)         # [m/s^2] what the reference accelerates at
         self.lean_gain = 0.0 if neutral else lean
         self.inverse_height = 0.0 if neutral else 1.0 / model.com_height   # [1/m]
-        self.yaw_accel_limit = min(params.yaw_accel_max,
-                                   headroom / abs(model.yaw_torque(1.0)))
         self.reset()
 
     def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
@@ -548,15 +593,7 @@ class BalanceLaw:
 
     def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
         """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
-        p, r, half = self.params, self.model.wheel_radius, 0.5 * self.model.tread
-        v = min(max(v, -p.speed_max), p.speed_max)
-        omega = min(max(omega, -p.yaw_rate_max), p.yaw_rate_max)
-        wheel = (abs(v) + abs(omega) * half) / r
-        limit = p.speed_headroom * self.robot.joint_speed_max[3]
-        if wheel > limit:
-            scale = limit / wheel
-            v, omega = v * scale, omega * scale
-        return v, omega
+        return self.bounds.speed_bounds(v, omega)
 
     def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
              trim: bool = True) -> BalanceOutput:

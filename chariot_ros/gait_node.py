@@ -83,7 +83,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory, MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
 from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
-from chariot_model.balance import BalanceLaw, pendulum_model, tucked_positions
+from chariot_model.balance import pendulum_model, reference_bounds, tucked_positions
 from chariot_model.feet import FootTarget
 from chariot_model.kinematics import LegKinematics, robot_kinematics
 from chariot_model.modes import Decision, Mode, ModeInputs, ModeMachine, Phase
@@ -202,7 +202,8 @@ class GaitNode(Node):
         self._watch = (self.get_clock().now(), 0)   # node time, commands at the last check
         # wheel mode: the shared mode machine, the law's command bounds, the legs' poses
         self._machine = ModeMachine(cfg.modes)
-        self._wheel_law = BalanceLaw(cfg.robot, pendulum_model(
+        # (the bounds only: no gains, no Riccati solve, no scipy in this process)
+        self._wheel_bounds = reference_bounds(cfg.robot, pendulum_model(
             cfg.robot, build_urdf(cfg.robot),
             tucked_positions(cfg.robot, cfg.modes.tuck_hip, cfg.modes.tuck_knee)), cfg.balance)
         self._tucked, self._stance = wheel_mode_feet(cfg.robot, cfg.modes)
@@ -411,7 +412,7 @@ class GaitNode(Node):
         headroom) and its acceleration bounds; zero in every other phase (``slow``: the robot
         stops), reached at those bounds.
         """
-        law = self._wheel_law
+        law = self._wheel_bounds
         tucked = phase in TUCKED_PHASES
         if phase is Phase.BALANCE:
             goal = law.speed_bounds(cmd_v, cmd_omega)

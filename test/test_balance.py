@@ -29,13 +29,16 @@ from __future__ import annotations
 from dataclasses import replace
 import math
 from pathlib import Path
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from chariot_gait.config import load_config
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
-                                   pendulum_model, PendulumModel, tucked_positions)
+                                   pendulum_model, PendulumModel, reference_bounds,
+                                   tucked_positions)
 from chariot_model.mass_properties import composite, link_masses
 from chariot_model.urdf import build_urdf, MassModel
 
@@ -303,3 +306,30 @@ def test_no_restart_while_accelerating_or_within_the_hold(config) -> None:  # no
     assert law.replans == 1
     inf = law.step(BalanceInput(0.0, 0.0, (math.inf, math.inf)), 0.0, 0.0)
     assert math.isfinite(law.v_ref) and inf.v_ref == law.v_ref
+
+
+def test_the_bounds_need_no_gains_and_no_scipy(config) -> None:  # noqa: ANN001
+    """reference_bounds is what the law follows, and computing it imports no scipy."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(config.robot, m, config.balance)
+    bounds = reference_bounds(config.robot, m, config.balance)
+    assert bounds == law.bounds
+    assert bounds.accel_limit == law.accel_limit
+    assert bounds.yaw_accel_limit == law.yaw_accel_limit
+    for v, omega in ((3.0, 0.0), (-1.0, 2.4), (0.5, -9.0)):
+        assert bounds.speed_bounds(v, omega) == law.speed_bounds(v, omega)
+    script = (
+        'import sys\n'
+        'from chariot_gait.config import load_config\n'
+        'from chariot_model.balance import pendulum_model, reference_bounds, tucked_positions\n'
+        'from chariot_model.urdf import build_urdf\n'
+        f'c = load_config({str(CONFIG)!r})\n'
+        'm = pendulum_model(c.robot, build_urdf(c.robot), tucked_positions(\n'
+        '    c.robot, c.modes.tuck_hip, c.modes.tuck_knee))\n'
+        'b = reference_bounds(c.robot, m, c.balance)\n'
+        'print(b.accel_limit, sorted(n for n in sys.modules if n.split(".")[0] == "scipy"))\n')
+    out = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).resolve().parent.parent)
+    limit, modules = out.stdout.split(' ', 1)
+    assert float(limit) == pytest.approx(law.accel_limit)
+    assert modules.strip() == '[]'
