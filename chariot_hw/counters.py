@@ -36,6 +36,7 @@ class Counters:
     joint_speed_governed: int = 0        # cycles with a leg joint torque cut by the governor
     torques_ramped: int = 0              # cycles with torques cross-faded (transitions)
     wheel_rejected: int = 0
+    wheel_clamped: int = 0               # wheel commands scaled to the wheel speed limit
     torques_clamped: int = 0
     torques_nonfinite: int = 0
     send_errors: int = 0

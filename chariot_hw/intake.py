@@ -20,7 +20,10 @@ ROS callbacks (any thread) call :meth:`Intake.offer_targets` / :meth:`Intake.off
 an accepted input is stored as one immutable value that the next control cycle picks up, so
 no lock is needed.  Targets follow the foot-target contract of :mod:`chariot_model.feet` and
 are bounded by :mod:`chariot_model.motion_limits` (speed, workspace and reach); a rejected
-message never refreshes the targets, so the target watchdog sees it as missing.
+message never refreshes the targets, so the target watchdog sees it as missing.  The wheel
+command is bounded by the wheel speed limit (``robot.joint_speed_max``'s wheel entry): a
+command that would turn a wheel faster is scaled down, direction kept, and counted
+(``wheel_clamped``, :attr:`Intake.wheel_issue`); a non-finite one is rejected.
 """
 
 from __future__ import annotations
@@ -99,6 +102,9 @@ class Intake:
         self.counters = counters
         self.targets: TargetSet | None = None
         self.wheels: WheelCommand | None = None
+        self.wheel_issue = ''            # cause of the last rejected or clamped wheel command
+        self._half_tread = 0.5 * robot.tread
+        self._wheel_rate_max = robot.joint_speed_max[3]    # [rad/s] the wheel joints' limit
         self._legs = {kin.name: i for i, kin in enumerate(self.kinematics)}
         self._sorted_legs = sorted(self._legs)
 
@@ -190,9 +196,25 @@ class Intake:
         self._reject(cause)
 
     def offer_wheels(self, v: float, omega: float) -> bool:
-        """Keep the body velocity for the wheels for the next cycle; False if not finite."""
+        """
+        Keep the body velocity for the wheels for the next cycle; False if not finite.
+
+        A command that would turn a wheel (``(|v| + |omega| b / 2) / r``) faster than its
+        speed limit is scaled down to it, direction kept: no command makes a wheel move
+        faster than the robot may.
+        """
         if not (math.isfinite(v) and math.isfinite(omega)):
             self.counters.wheel_rejected += 1
+            self.wheel_issue = 'rejected: wheel command not finite (NaN or Inf)'
             return False
+        r, limit = self.robot.wheel_radius, self._wheel_rate_max
+        fastest = (abs(v) + abs(omega) * self._half_tread) / r
+        if fastest > limit:
+            scale = limit / fastest
+            self.counters.wheel_clamped += 1
+            self.wheel_issue = (f'clamped: v {v:.4g} m/s, omega {omega:.4g} rad/s would turn a '
+                                f'wheel at {fastest:.4g} rad/s > robot.joint_speed_max '
+                                f'{limit:g} rad/s; scaled by {scale:.4g}')
+            v, omega = v * scale, omega * scale
         self.wheels = WheelCommand(self.clock(), float(v), float(omega))
         return True

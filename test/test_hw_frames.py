@@ -99,7 +99,7 @@ def offer_far(rig: Rig, k: int) -> None:
 
 
 def offer_sprint(rig: Rig, k: int) -> None:
-    """Standing targets and a wheel command far beyond the wheels' torque (clamped)."""
+    """Standing targets and a wheel command far beyond the wheels' torque and speed (clamped)."""
     offer_stance(rig, k)
     rig.ctrl.offer_wheels(50.0, 0.0)
 
@@ -255,6 +255,9 @@ def test_script_reaches_every_path() -> None:
     assert last['malformed_frames'] >= 3 and last['unknown_frames'] >= 2
     assert last['error_frames'] == 1 and last['encoder_jumps'] == 1
     assert last['targets_clamped'] > 0 and last['torques_clamped'] > 0
+    # the sprint's 50 m/s: every cycle's wheel command scaled to the wheel speed limit
+    assert recorded['sprint']['counters']['wheel_clamped'] == recorded['sprint']['cycles']
+    assert recorded['clamped']['counters']['wheel_clamped'] == 0
     assert recorded['disabled']['frames_sent'] == 5                # the zero frames, once
     assert all(p['frames_sent'] == 5 * p['cycles'] for n, p in recorded.items()
                if n in ('stand', 'walk', 'clamped'))
