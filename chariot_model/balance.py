@@ -72,14 +72,18 @@ reference ``delta`` off the true balance pitch is held by the position and speed
 speed term keeps it moving when the position error is at its anti-windup bound); it learns
 only at a steady reference (``|a_ref| <= STEADY_ACCEL``).
 
-A push (the measured speed more than ``replan_speed_error`` off a steady reference): the
-reference speed restarts from the measured one (at most once per ``REPLAN_HOLD``) and slows
-to the command as any command change, at the bounded acceleration with the counterweight's
-shift fed forward (B-5).  Without it the speed and position terms brake the push by leaning
-alone, 34 deg per m/s^2 (B-4): within 1 deg of its balance pitch the body brakes at 0.03
-m/s^2 only, and the 15 N s push of issue 19 took 3.6-4.1 s to balance again (2 s wanted);
-with it 0.7 s (docs/wheel-mode.md, "Figures").  The position error is kept (not reset):
-the robot does not roll back the distance it was pushed, nor does it forget an earlier one.
+A push (the measured speed more than ``replan_speed_error`` off a steady reference it had
+tracked within half that for ``REPLAN_HOLD``, the error risen within ``PUSH_RISE``): the
+reference speed restarts from the measured one and slows to the command as any command
+change, at the bounded acceleration with the counterweight's shift fed forward (B-5).
+Without it the speed and position terms brake the push by leaning alone, 34 deg per m/s^2
+(B-4): within 1 deg of its balance pitch the body brakes at 0.03 m/s^2 only, and the 15 N s
+push of issue 19 took 3.6-4.1 s to balance again (2 s wanted); with it 0.7 s
+(docs/wheel-mode.md, "Figures"). The position error is kept: the robot does not roll back
+the distance it was pushed, nor forget an earlier one. Only from steady tracking: a centre
+of mass off the model makes the robot roll off while the trim finds the balance pitch, a
+speed error the trim needs (restarting on it every 2 s slowed the trim: 5.9 m rolled instead
+of 1.8 m, bench_wheel_mode's model error).
 
 Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
 """
@@ -104,7 +108,8 @@ from chariot_model.wheels import WHEEL_NAMES
 
 GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
 STEADY_ACCEL = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
-REPLAN_HOLD = 2.0     # [s] after a restart of the reference on a push, the next waits this long
+REPLAN_HOLD = 2.0     # [s] a push restarts the reference only after this long tracked steadily
+PUSH_RISE = 0.5       # [s] and only when the speed error rose beyond its bound within this
 NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
 
 # Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
@@ -589,7 +594,9 @@ class BalanceLaw:
         self.heading_error = 0.0
         self.trim = 0.0
         self.replans = 0        # reference restarts from the measured speed (pushes)
-        self._replan_hold = 0.0     # [s] until the next restart may come
+        self._tracked_for = 0.0     # [s] the speed tracked (within half the bound) so long
+        self._tracked = 0.0         # [s] the last such stretch
+        self._off_for = 0.0         # [s] since it ended
 
     def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
         """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
@@ -615,13 +622,20 @@ class BalanceLaw:
         # a push: the reference restarts from the measured speed (the position need not
         # return), and slows to the command at the mode's bounded acceleration, where the
         # counterweight brakes with the lean (Eq. B-5) instead of the lean alone
-        self._replan_hold = max(0.0, self._replan_hold - dt)
-        if p.replan_speed_error > 0.0 and self._replan_hold == 0.0 and \
-                abs(self.accel_ref) <= STEADY_ACCEL and math.isfinite(v) and \
-                abs(v - self.v_ref) > p.replan_speed_error:
+        error = abs(v - self.v_ref)
+        steady = abs(self.accel_ref) <= STEADY_ACCEL
+        if steady and error <= 0.5 * p.replan_speed_error:     # tracking
+            self._tracked_for += dt
+            self._tracked, self._off_for = self._tracked_for, 0.0
+        else:
+            self._tracked_for = 0.0
+            self._off_for += dt
+        if p.replan_speed_error > 0.0 and steady and math.isfinite(v) and \
+                error > p.replan_speed_error and self._tracked >= REPLAN_HOLD and \
+                self._off_for <= PUSH_RISE:
             self.v_ref, self.accel_ref = v, 0.0
             self.replans += 1
-            self._replan_hold = REPLAN_HOLD
+            self._tracked = 0.0
         # reference speed: first order towards the command, bounded acceleration and jerk
         want = (cmd_v - self.v_ref) / max(p.speed_time_constant, dt)
         want = min(max(want, -self.accel_limit), self.accel_limit)

@@ -38,7 +38,7 @@ import pytest
 from chariot_gait.config import load_config
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
                                    pendulum_model, PendulumModel, reference_bounds,
-                                   tucked_positions)
+                                   REPLAN_HOLD, tucked_positions)
 from chariot_model.mass_properties import composite, link_masses
 from chariot_model.urdf import build_urdf, MassModel
 
@@ -257,9 +257,12 @@ def _pushed(config, params: BalanceParams, seconds: float = 6.0  # noqa: ANN001
     ca, cb = m.pitch_system()
     a, b = discretise(ca, cb, dt)
     _, b_shift = discretise(ca, ca[:, [0]], dt)     # the shift as a pitch x_c / l
-    x = np.array([0.0, 0.0, 0.0, 0.25])       # pitch, rate, position, speed: just pushed
+    x = np.zeros(4)                            # pitch, rate, position, speed: at rest
     pitch, shift = [], 0.0
-    for _ in range(int(seconds / dt)):
+    for k in range(int((REPLAN_HOLD + 0.5 + seconds) / dt)):
+        if k == int((REPLAN_HOLD + 0.5) / dt):
+            x[3] += 0.25                       # pushed, after standing steadily
+            pitch.clear()
         rel = x[3] / robot.wheel_radius - x[1]
         out = law.step(BalanceInput(float(x[0]), float(x[1]), (rel, rel), shift), 0.0, 0.0)
         x = a @ x + b[:, 0] * (out.torques[0] + out.torques[1]) + \
@@ -290,18 +293,32 @@ def test_a_push_restarts_the_reference_from_the_measured_speed(config) -> None: 
     assert max(abs(p) for p in pitch) < math.radians(10.0)
 
 
-def test_no_restart_while_accelerating_or_within_the_hold(config) -> None:  # noqa: ANN001
-    """A speed error while the reference ramps is the law's own: no restart; one per hold."""
+def test_no_restart_while_accelerating_or_before_steady_tracking(config) -> None:  # noqa: ANN001
+    """No push: a speed error while the reference ramps, before steady tracking, or slow."""
     m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
     law = BalanceLaw(config.robot, m, config.balance)
-    for _ in range(100):                 # the reference ramps to 2 m/s, the wheels stand
+    dt = config.balance.control_period
+    for _ in range(int(REPLAN_HOLD / dt) + 100):   # the reference ramps, the wheels stand
         law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 2.0, 0.0)
     assert law.replans == 0 and law.v_ref > 0.2
     law.reset()
-    rel = 1.0 / config.robot.wheel_radius          # 1 m/s measured at rest: a push
+    rel = 1.0 / config.robot.wheel_radius          # 1 m/s measured: not after steady tracking
+    for _ in range(10):
+        law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
+    assert law.replans == 0                        # (a centre of mass off: the trim's error)
+    law.reset()
+    for _ in range(int(REPLAN_HOLD / dt) + 1):     # at rest, tracked
+        law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 0.0, 0.0)
+    for k in range(int(4.0 / dt)):                 # a slow drift to 0.3 m/s: no push
+        drift = 0.3 * k * dt / 4.0 / config.robot.wheel_radius
+        law.step(BalanceInput(0.0, 0.0, (drift, drift)), 0.0, 0.0)
+    assert law.replans == 0
+    law.reset()
+    for _ in range(int(REPLAN_HOLD / dt) + 1):     # at rest, tracked
+        law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 0.0, 0.0)
     law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
     assert law.replans == 1 and law.v_ref == pytest.approx(1.0, abs=0.01)
-    for _ in range(10):                  # 2 m/s within the hold: no second restart
+    for _ in range(10):                  # 2 m/s right after: no second restart
         law.step(BalanceInput(0.0, 0.0, (2 * rel, 2 * rel)), 0.0, 0.0)
     assert law.replans == 1
     inf = law.step(BalanceInput(0.0, 0.0, (math.inf, math.inf)), 0.0, 0.0)
