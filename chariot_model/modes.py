@@ -155,9 +155,11 @@ MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'ground; each foot stops where it touches', 0.0, 0.2, True),
     ParamSpec('wheel_mode.settle_time', 0.1, '[s] every foot down this long before unloading',
               0.0, 5.0, True),
-    ParamSpec('wheel_mode.settle_press', 0.01, '[m] in settle the support feet aim this far '
-              'below the ground, so that a foot the wheels hold just above it touches',
-              0.0, 0.05, True),
+    ParamSpec('wheel_mode.settle_press', 0.03, '[m] in settle a support foot that does not '
+              'touch goes down until it does, at most this far below the ground', 0.0, 0.1,
+              True),
+    ParamSpec('wheel_mode.settle_press_speed', 0.05, '[m/s] how fast such a foot goes down',
+              0.001, 1.0, True),
     ParamSpec('wheel_mode.unload_time', 0.3, '[s] the legs unload this long before lifting',
               0.0, 5.0, True),
     ParamSpec('wheel_mode.share_time', 0.2, '[s] feet hold, wheels in their velocity loop, '
@@ -197,6 +199,7 @@ class ModeParams:
     lower_depth: float = _default('wheel_mode.lower_depth')                # [m]
     settle_time: float = _default('wheel_mode.settle_time')                # [s]
     settle_press: float = _default('wheel_mode.settle_press')              # [m]
+    settle_press_speed: float = _default('wheel_mode.settle_press_speed')  # [m/s]
     unload_time: float = _default('wheel_mode.unload_time')                # [s]
     share_time: float = _default('wheel_mode.share_time')                  # [s]
     stop_speed: float = _default('wheel_mode.stop_speed')                  # [m/s]

@@ -25,6 +25,7 @@ foot links in the body frame (``z`` above the nominal ground plane ``-wheel_radi
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import replace
 import math
 from pathlib import Path
@@ -43,17 +44,17 @@ from chariot_sim.physics import BaseState, ChariotSim
 from chariot_sim.wheel_mode import WheelModeDriver
 
 
-def foot_targets(out: GaitOutput, robot: RobotGeometry, press: float = 0.0
-                 ) -> list[FootTarget]:
+def foot_targets(out: GaitOutput, robot: RobotGeometry,
+                 press: Sequence[float] | None = None) -> list[FootTarget]:
     """
     Turn a gait output into foot targets: exactly what the gait node's foot_targets carry.
 
-    ``press`` [m]: the support feet aim this far below the ground (settle,
-    ``wheel_mode.settle_press``).
+    ``press`` [m], per leg: its support foot aims this far below the ground (settle).
     """
+    depth = press or (0.0,) * len(out.legs)
     return [FootTarget.from_height(
-        leg.x, leg.y, leg.z - press if leg.phase is LegPhase.SUPPORT else leg.z,
-        leg.vx, leg.vy, leg.vz, robot) for leg in out.legs]
+        leg.x, leg.y, leg.z - d if leg.phase is LegPhase.SUPPORT else leg.z,
+        leg.vx, leg.vy, leg.vz, robot) for leg, d in zip(out.legs, depth, strict=True)]
 
 
 RENDER_AFTER = 1.0   # [s] in a mode before its render is kept (robot_<mode>.png)
@@ -91,6 +92,7 @@ class PyBulletEngine:
         self.max_joint_speed_ratio = 0.0   # largest |leg joint rate| / its limit (mode runs)
         self.renders: dict[str, Any] = {}    # mode -> image of the robot in it (mode runs)
         self._mode_seen, self._mode_since = Mode.LEG_WHEEL.value, 0.0
+        self._press = [0.0] * len(config.robot.leg_names)   # [m] settle's, per support foot
 
     def request_mode(self, mode: str) -> Decision:
         """Ask for locomotion mode ``mode`` (``leg_wheel`` or ``wheel``)."""
@@ -123,8 +125,8 @@ class PyBulletEngine:
             out = self.gait.step(0.0 if settle else cmd_v, 0.0 if settle else cmd_omega, dt)
             self.last_output = out
             robot = self.config.robot
-            press = self.config.modes.settle_press if settle else 0.0
-            self.sim.set_targets(foot_targets(out, robot, press))
+            self._press_feet(out, settle, dt)
+            self.sim.set_targets(foot_targets(out, robot, self._press))
             self.sim.set_wheels(out.v, out.omega)
             for _ in range(steps):
                 self.sim.step()
@@ -148,6 +150,24 @@ class PyBulletEngine:
         pitch, roll = pitch_of(base.orientation), roll_of(base.orientation)
         return EngineStep(gait=out, x=base.position[0], y=base.position[1], yaw=base.yaw,
                           mode=self.mode, pitch=pitch, roll=roll, body_contact=touched)
+
+    def _press_feet(self, out: GaitOutput, settle: bool, dt: float) -> None:
+        """
+        Settle: a support foot that does not touch goes down until it does (landing on contact).
+
+        At ``settle_press_speed``, at most ``settle_press`` below the ground; a foot that
+        touches holds its depth.  The wheels carry the body, its pitch lifts the feet at one
+        end: a support foot at the ground's nominal height may hang in the air (1.9 cm).
+        """
+        if not settle:
+            self._press = [0.0] * len(self._press)
+            return
+        modes = self.config.modes
+        step = modes.settle_press_speed * dt
+        touching = self.sim.foot_contacts()
+        for i, leg in enumerate(out.legs):
+            if leg.phase is LegPhase.SUPPORT and not touching[i]:
+                self._press[i] = min(self._press[i] + step, modes.settle_press)
 
     def _wheel_step(self, driver: WheelModeDriver, cmd_v: float, cmd_omega: float,
                     steps: int) -> tuple[GaitOutput, bool]:

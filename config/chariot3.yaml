@@ -75,7 +75,8 @@
       kickstand_speed: 8.0       # [rad/s] leg joint rate of the kickstand
       lower_depth: 0.03          # [m] lowering aims this far below the ground, stops at contact
       settle_time: 0.1           # [s] every foot down this long before unloading
-      settle_press: 0.01         # [m] in settle the support feet aim this far below the ground
+      settle_press: 0.03         # [m] settle: a support foot not touching goes down, at most this
+      settle_press_speed: 0.05   # [m/s] settle: how fast such a foot goes down
       unload_time: 0.3           # [s] unloading before the lift
       share_time: 0.2            # [s] feet down, wheels in their velocity loop, then the gait
       stop_speed: 0.05           # [m/s] slowing ends below this speed

@@ -201,8 +201,8 @@ def test_the_sweep_family_modes_is_seeded_and_needs_pybullet(tmp_path: Path) -> 
                   '--out', str(tmp_path)]) == 2
 
 
-def test_a_wheel_request_while_walking_lifts_no_leg_and_presses_the_feet_down() -> None:
-    """From the request on the gait runs at zero command; settle presses its support feet."""
+def test_a_wheel_request_while_walking_lifts_no_leg_and_the_feet_find_the_ground() -> None:
+    """From the request on the gait runs at zero command; settle's feet search the ground."""
     config = load_config(CONFIG)
     e = PyBulletEngine(config, 'free', wheel_mode=True)
     try:
@@ -212,11 +212,19 @@ def test_a_wheel_request_while_walking_lifts_no_leg_and_presses_the_feet_down() 
         assert e.last_output is not None
         assert e.last_output.v == 0.0 and e.last_output.omega == 0.0
         assert e.mode == 'to_wheel'
-        press, ground = config.modes.settle_press, config.robot.ground_z
-        assert press > 0.0
-        support = [t.z for t, leg in zip(e.sim.targets(), e.last_output.legs, strict=True)
-                   if leg.phase.value == 'support']
-        assert support and all(z == pytest.approx(ground - press, abs=1e-6) for z in support)
+        # settle: a support foot that does not touch goes down (at most settle_press)
+        ground, deepest = config.robot.ground_z, config.modes.settle_press
+        for _ in range(5):
+            touching = e.sim.foot_contacts()
+            e.step(1.5, 0.5, DT)
+            if e.driver is None or e.driver.phase.value != 'settle':
+                break
+            for t, leg, down in zip(e.sim.targets(), e.last_output.legs, touching,
+                                    strict=True):
+                if leg.phase.value == 'support':
+                    assert ground - deepest - 1e-9 <= t.z <= ground + 1e-9
+                    if not down:
+                        assert t.z < ground
         changes = []
         for _ in range(round(3.0 / DT)):
             e.step(1.5, 0.5, DT)
