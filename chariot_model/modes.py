@@ -118,6 +118,7 @@ TRANSITIONS: tuple[Transition, ...] = (
     Transition(Phase.SETTLE, 'fault', Phase.WALK),
     Transition(Phase.SETTLE, 'timeout', Phase.WALK),
     Transition(Phase.SETTLE, 'feet down for settle_time', Phase.UNLOAD),
+    Transition(Phase.SETTLE, 'no swing for settle_grace', Phase.UNLOAD),
     Transition(Phase.UNLOAD, 'fault', Phase.KICKSTAND),
     Transition(Phase.UNLOAD, 'a foot left the ground', Phase.LIFT),
     Transition(Phase.UNLOAD, 'unload_time elapsed', Phase.LIFT),
@@ -160,6 +161,9 @@ MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               True),
     ParamSpec('wheel_mode.settle_press_speed', 0.05, '[m/s] how fast such a foot goes down',
               0.001, 1.0, True),
+    ParamSpec('wheel_mode.settle_grace', 1.0, '[s] settle this long with no leg swinging: the '
+              'legs unload even if a foot never touched (out of the leg reach)', 0.0, 10.0,
+              True),
     ParamSpec('wheel_mode.unload_time', 0.3, '[s] the legs unload this long before lifting',
               0.0, 5.0, True),
     ParamSpec('wheel_mode.share_time', 0.2, '[s] feet hold, wheels in their velocity loop, '
@@ -200,6 +204,7 @@ class ModeParams:
     settle_time: float = _default('wheel_mode.settle_time')                # [s]
     settle_press: float = _default('wheel_mode.settle_press')              # [m]
     settle_press_speed: float = _default('wheel_mode.settle_press_speed')  # [m/s]
+    settle_grace: float = _default('wheel_mode.settle_grace')              # [s]
     unload_time: float = _default('wheel_mode.unload_time')                # [s]
     share_time: float = _default('wheel_mode.share_time')                  # [s]
     stop_speed: float = _default('wheel_mode.stop_speed')                  # [m/s]
@@ -322,6 +327,7 @@ class ModeMachine:
         self._phase_since = t
         self._mode_since = t if walking_since is None else walking_since
         self._feet_down_for = 0.0
+        self._still_for = 0.0           # [s] in settle with no leg swinging
         self._requested: Mode | None = None
         self.fault: str | None = None          # latched until clear_fault()
         self.history: list[TransitionRecord] = []
@@ -407,6 +413,8 @@ class ModeMachine:
             return self._feet_down_for >= p.settle_time
         if condition == 'a foot left the ground':
             return not inputs.feet_down
+        if condition == 'no swing for settle_grace':
+            return self._still_for >= p.settle_grace
         if condition == 'unload_time elapsed':
             return in_phase >= p.unload_time
         if condition == 'legs tucked':
@@ -423,8 +431,10 @@ class ModeMachine:
         """Advance ``dt`` [s]; take the first row that holds; return the mode changes."""
         self.t += dt
         # settle's own count: feet down (and no swing) since this step within settle
-        down = self.phase is Phase.SETTLE and inputs.feet_down and not inputs.swinging
+        settling = self.phase is Phase.SETTLE and not inputs.swinging
+        down = settling and inputs.feet_down
         self._feet_down_for = self._feet_down_for + dt if down else 0.0
+        self._still_for = self._still_for + dt if settling else 0.0
         for row in TRANSITIONS:
             if row.source is self.phase and self._holds(row.condition, inputs):
                 return self._enter(row, inputs)

@@ -163,17 +163,20 @@ def mirror_inputs(report: RobotReport | None, own: Phase, swinging: bool, active
     and in a balancing phase the fault ``silent`` (the robot no longer reports).  A robot that
     has not followed into the gait node's transition yet (its mode neither the gait node's
     nor the one the transition ends in) measures nothing for it: the transition waits (and
-    times out as the machine says); a robot further along the path (:func:`robot_past`) has
-    met the condition of the gait node's phase: feet down, legs tucked, stopped.
+    times out as the machine says; both count as swinging, so that settle's grace, meant for
+    a foot out of its leg's reach, never unloads a robot that is not there or not settling);
+    a robot further along the path (:func:`robot_past`) has met the condition of the gait
+    node's phase: feet down, legs tucked, stopped.
     """
-    if report is None:
-        return ModeInputs(speed=speed, feet_down=False, swinging=swinging, legs_tucked=False,
+    if report is None:         # (swinging: settle's grace is for a foot out of reach only)
+        return ModeInputs(speed=speed, feet_down=False, swinging=True, legs_tucked=False,
                           active=False, fault=silent if own.balancing else None)
     follows = report.mode is own.mode or report.mode is AHEAD.get(own.mode)
     past = robot_past(report.phase, own)
     return ModeInputs(speed=0.0 if past else report.speed,
                       feet_down=(report.feet_down and follows) or past,
-                      swinging=swinging, legs_tucked=(report.legs_tucked and follows) or past,
+                      swinging=swinging or not (follows or past),
+                      legs_tucked=(report.legs_tucked and follows) or past,
                       still=report.still or past, active=active and report.available,
                       fault=report.fault)
 

@@ -77,6 +77,7 @@
       settle_time: 0.1           # [s] every foot down this long before unloading
       settle_press: 0.03         # [m] settle: a support foot not touching goes down, at most this
       settle_press_speed: 0.05   # [m/s] settle: how fast such a foot goes down
+      settle_grace: 1.0          # [s] settle with no swing this long: unload (a foot out of reach)
       unload_time: 0.3           # [s] unloading before the lift
       share_time: 0.2            # [s] feet down, wheels in their velocity loop, then the gait
       stop_speed: 0.05           # [m/s] slowing ends below this speed

@@ -230,3 +230,16 @@ def test_unload_ends_when_a_foot_leaves_the_ground() -> None:
     assert m.phase is Phase.UNLOAD               # every foot still down: it unloads
     run(m, ModeInputs(feet_down=False), DT)
     assert m.phase is Phase.LIFT
+
+
+def test_a_foot_that_never_touches_unloads_after_the_grace() -> None:
+    """No swing, a foot out of its leg's reach: the legs unload after settle_grace."""
+    m = ModeMachine(P)
+    m.request('wheel', ModeInputs())
+    run(m, ModeInputs(feet_down=False), DT)
+    assert m.phase is Phase.SETTLE
+    run(m, ModeInputs(feet_down=False), P.settle_grace - 2 * DT)
+    assert m.phase is Phase.SETTLE
+    run(m, ModeInputs(feet_down=False), 2 * DT)
+    assert m.phase is Phase.UNLOAD
+    assert P.settle_grace < P.transition_timeout
