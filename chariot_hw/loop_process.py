@@ -95,7 +95,7 @@ EMULATOR_STEP = 0.001           # [s] the emulated boards step at most this ofte
 # the counters the intake keeps (the node's side); the others come from the control process
 INTAKE_COUNTERS = frozenset(('targets_accepted', 'targets_clamped', 'targets_rejected',
                              'targets_rejected_speed', 'targets_rejected_distance',
-                             'targets_second_source', 'wheel_rejected'))
+                             'targets_second_source', 'wheel_rejected', 'wheel_clamped'))
 
 
 class ControlProcessError(RuntimeError):

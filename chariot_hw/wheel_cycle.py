@@ -196,7 +196,15 @@ class BridgeWheel:
         return self.wheel_qd
 
     def feet_touching(self) -> Sequence[bool]:
-        """Tell which feet are at the ground by the forward kinematics (module docstring)."""
+        """
+        Tell which feet are at the ground by the forward kinematics (module docstring).
+
+        In ``unload`` every foot counts as down: without foot switches a rising foot's height
+        tells nothing of the weight it still carries, so the bridge's legs unload for the
+        whole ``unload_time`` (the sim, with contacts, lifts as soon as a foot leaves).
+        """
+        if self.driver.phase is Phase.UNLOAD:
+            return [True] * len(self.q)
         ground = self._ground
         pairs = zip(self.kinematics, self.q, strict=True)
         return [kin.forward(q)[2] <= ground for kin, q in pairs]

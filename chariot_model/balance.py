@@ -72,6 +72,19 @@ reference ``delta`` off the true balance pitch is held by the position and speed
 speed term keeps it moving when the position error is at its anti-windup bound); it learns
 only at a steady reference (``|a_ref| <= STEADY_ACCEL``).
 
+A push (the measured speed more than ``replan_speed_error`` off a steady reference it had
+tracked within half that for ``REPLAN_HOLD``, the error risen within ``PUSH_RISE``): the
+reference speed restarts from the measured one and slows to the command as any command
+change, at the bounded acceleration with the counterweight's shift fed forward (B-5).
+Without it the speed and position terms brake the push by leaning alone, 34 deg per m/s^2
+(B-4): within 1 deg of its balance pitch the body brakes at 0.03 m/s^2 only, and the 15 N s
+push of issue 19 took 3.6-4.1 s to balance again (2 s wanted); with it 0.7 s
+(docs/wheel-mode.md, "Figures"). The position error is kept: the robot does not roll back
+the distance it was pushed, nor forget an earlier one. Only from steady tracking: a centre
+of mass off the model makes the robot roll off while the trim finds the balance pitch, a
+speed error the trim needs (restarting on it every 2 s slowed the trim: 5.9 m rolled instead
+of 1.8 m, bench_wheel_mode's model error).
+
 Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
 """
 
@@ -96,6 +109,8 @@ from chariot_model.wheels import WHEEL_NAMES
 
 GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
 STEADY_ACCEL = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
+REPLAN_HOLD = 2.0     # [s] a push restarts the reference only after this long tracked steadily
+PUSH_RISE = 0.5       # [s] and only when the speed error rose beyond its bound within this
 NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
 
 # Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
@@ -143,6 +158,9 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'off, the body leans alone)', 0.0, 0.2, True),
     ParamSpec('wheel_mode.counterweight_speed', 3.0, '[rad/s] hip rate of the counterweight '
               'legs', 0.01, 10.0, True),
+    ParamSpec('wheel_mode.replan_speed_error', 0.15, '[m/s] measured speed this far from the '
+              'steady reference (a push): the reference restarts from the measured speed '
+              '(0: off)', 0.0, 10.0, True),
 )
 
 
@@ -173,6 +191,7 @@ class BalanceParams:
     position_error_max: float = _default('wheel_mode.position_error_max')  # [m]
     counterweight_max: float = _default('wheel_mode.counterweight_max')    # [m]
     counterweight_speed: float = _default('wheel_mode.counterweight_speed')   # [rad/s]
+    replan_speed_error: float = _default('wheel_mode.replan_speed_error')  # [m/s]
 
     def __post_init__(self) -> None:
         """Validate: four pitch and two yaw weights >= 0, positive periods and bounds."""
@@ -187,8 +206,10 @@ class BalanceParams:
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0.0,
                     f'wheel_mode.{key} must be > 0, got {value!r}')
-        require(math.isfinite(self.counterweight_max) and self.counterweight_max >= 0.0,
-                f'wheel_mode.counterweight_max must be >= 0, got {self.counterweight_max!r}')
+        for key in ('counterweight_max', 'replan_speed_error'):
+            value = getattr(self, key)
+            require(math.isfinite(value) and value >= 0.0,
+                    f'wheel_mode.{key} must be >= 0, got {value!r}')
 
 
 def balance_from_params(params: Mapping[str, Any]) -> BalanceParams:
@@ -494,6 +515,58 @@ class BalanceOutput:
     com_shift_ref: float = 0.0     # [m] CoM shift the counterweight legs should give (B-5)
 
 
+@dataclass(frozen=True)
+class ReferenceBounds:
+    """
+    The bounds the reference (and so a command) is held to: no gains, no scipy.
+
+    :func:`reference_bounds` computes them from the model alone; :class:`BalanceLaw` follows
+    them, and the gait node reads them to bound its command without solving the LQR.
+    """
+
+    accel_limit: float          # [m/s^2] what the reference accelerates at (Eq. B-4, B-5)
+    yaw_accel_limit: float      # [rad/s^2]
+    speed_max: float            # [m/s] wheel_mode.speed_max
+    yaw_rate_max: float         # [rad/s] wheel_mode.yaw_rate_max
+    wheel_rate_limit: float     # [rad/s] speed_headroom x the wheel speed limit
+    wheel_radius: float         # [m]
+    half_tread: float           # [m]
+
+    def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
+        """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
+        v = min(max(v, -self.speed_max), self.speed_max)
+        omega = min(max(omega, -self.yaw_rate_max), self.yaw_rate_max)
+        wheel = (abs(v) + abs(omega) * self.half_tread) / self.wheel_radius
+        if wheel > self.wheel_rate_limit:
+            scale = self.wheel_rate_limit / wheel
+            v, omega = v * scale, omega * scale
+        return v, omega
+
+
+def reference_bounds(robot: RobotGeometry, model: PendulumModel,
+                     params: BalanceParams) -> ReferenceBounds:
+    """
+    Return the reference's bounds of ``model``: acceleration, speeds, wheel speed headroom.
+
+    The acceleration is the smallest of ``accel_max``, the torque headroom's
+    (``|u_a| <= torque_headroom`` x twice the wheel torque limit) and the lean and legs'
+    together (``|l| lean_max_deg + counterweight_max >= |x_c / a| a``, B-5).
+    """
+    headroom = params.torque_headroom * 2.0 * robot.joint_torque_max[3]
+    bounds = [params.accel_max, headroom / abs(model.acceleration_torque(1.0))]
+    shift_gain = model.shift_per_accel()       # [m s^2/m]
+    reach = params.counterweight_max + (
+        0.0 if not math.isfinite(model.lean_per_accel()) else
+        math.radians(params.lean_max_deg) * abs(model.com_height))
+    bounds.append(reach / abs(shift_gain) if shift_gain != 0.0 else math.inf)
+    return ReferenceBounds(
+        accel_limit=min(bounds),
+        yaw_accel_limit=min(params.yaw_accel_max, headroom / abs(model.yaw_torque(1.0))),
+        speed_max=params.speed_max, yaw_rate_max=params.yaw_rate_max,
+        wheel_rate_limit=params.speed_headroom * robot.joint_speed_max[3],
+        wheel_radius=model.wheel_radius, half_tread=0.5 * model.tread)
+
+
 class BalanceLaw:
     """The law of the module docstring, stepped once per ``control_period``."""
 
@@ -505,21 +578,14 @@ class BalanceLaw:
         self.params = params
         self.gains = balance_gains(model, params)
         self.tau_max = robot.joint_torque_max[3]
-        lean = model.lean_per_accel()
-        headroom = params.torque_headroom * 2.0 * self.tau_max
-        bounds = [params.accel_max, headroom / abs(model.acceleration_torque(1.0))]
-        # the lean (|theta_a| <= lean_max) and the counterweight (|x_c| <= counterweight_max)
-        # together: |l| lean_max + x_max >= |x_c / a| a  (B-5)
+        self.bounds = reference_bounds(robot, model, params)
+        self.accel_limit = self.bounds.accel_limit         # [m/s^2]
+        self.yaw_accel_limit = self.bounds.yaw_accel_limit   # [rad/s^2]
         self.shift_gain = model.shift_per_accel()       # [m s^2/m]
+        lean = model.lean_per_accel()
         neutral = not math.isfinite(lean)
-        reach = params.counterweight_max + (
-            0.0 if neutral else math.radians(params.lean_max_deg) * abs(model.com_height))
-        bounds.append(reach / abs(self.shift_gain) if self.shift_gain != 0.0 else math.inf)
-        self.accel_limit = min(bounds)         # [m/s^2] what the reference accelerates at
         self.lean_gain = 0.0 if neutral else lean
         self.inverse_height = 0.0 if neutral else 1.0 / model.com_height   # [1/m]
-        self.yaw_accel_limit = min(params.yaw_accel_max,
-                                   headroom / abs(model.yaw_torque(1.0)))
         self.reset()
 
     def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
@@ -528,18 +594,14 @@ class BalanceLaw:
         self.position_error = 0.0
         self.heading_error = 0.0
         self.trim = 0.0
+        self.replans = 0        # reference restarts from the measured speed (pushes)
+        self._tracked_for = 0.0     # [s] the speed tracked (within half the bound) so long
+        self._tracked = 0.0         # [s] the last such stretch
+        self._off_for = 0.0         # [s] since it ended
 
     def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
         """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
-        p, r, half = self.params, self.model.wheel_radius, 0.5 * self.model.tread
-        v = min(max(v, -p.speed_max), p.speed_max)
-        omega = min(max(omega, -p.yaw_rate_max), p.yaw_rate_max)
-        wheel = (abs(v) + abs(omega) * half) / r
-        limit = p.speed_headroom * self.robot.joint_speed_max[3]
-        if wheel > limit:
-            scale = limit / wheel
-            v, omega = v * scale, omega * scale
-        return v, omega
+        return self.bounds.speed_bounds(v, omega)
 
     def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
              trim: bool = True) -> BalanceOutput:
@@ -558,8 +620,30 @@ class BalanceLaw:
         cmd_v, cmd_omega = self.speed_bounds(cmd_v, cmd_omega)
         dt, time_constant, accel_limit, yaw_accel_limit = c.dt, c.time_constant, \
             c.accel_limit, c.yaw_accel_limit
-        # reference speed: first order towards the command, bounded acceleration and jerk
+        # measurements: axle speed (wheel rates are relative to the body) and yaw rate
+        r = c.wheel_radius
+        left, right = measured.wheel_rates
+        v = r * (0.5 * (left + right) + measured.pitch_rate)
+        omega = r * (right - left) / c.tread_twice_half
         v_ref, accel_ref, omega_ref = self.v_ref, self.accel_ref, self.omega_ref
+        # a push: the reference restarts from the measured speed (the position need not
+        # return), and slows to the command at the mode's bounded acceleration, where the
+        # counterweight brakes with the lean (Eq. B-5) instead of the lean alone
+        replan = c.replan_speed_error
+        error = abs(v - v_ref)
+        steady = abs(accel_ref) <= STEADY_ACCEL
+        if steady and error <= 0.5 * replan:     # tracking
+            self._tracked_for += dt
+            self._tracked, self._off_for = self._tracked_for, 0.0
+        else:
+            self._tracked_for = 0.0
+            self._off_for += dt
+        if replan > 0.0 and steady and math.isfinite(v) and error > replan and \
+                self._tracked >= REPLAN_HOLD and self._off_for <= PUSH_RISE:
+            v_ref, accel_ref = v, 0.0
+            self.replans += 1
+            self._tracked = 0.0
+        # reference speed: first order towards the command, bounded acceleration and jerk
         want = (cmd_v - v_ref) / time_constant
         want = -accel_limit if want < -accel_limit else accel_limit if want > accel_limit else \
             want
@@ -571,11 +655,6 @@ class BalanceLaw:
         yaw_accel = -yaw_accel_limit if yaw_want < -yaw_accel_limit else yaw_accel_limit if \
             yaw_want > yaw_accel_limit else yaw_want
         omega_ref += yaw_accel * dt
-        # measurements: axle speed (wheel rates are relative to the body) and yaw rate
-        r = c.wheel_radius
-        left, right = measured.wheel_rates
-        v = r * (0.5 * (left + right) + measured.pitch_rate)
-        omega = r * (right - left) / c.tread_twice_half
         bound = c.position_error_max
         position_error = self.position_error + (v - v_ref) * dt
         position_error = -bound if position_error < -bound else bound if position_error > bound \
@@ -640,6 +719,7 @@ class BalanceLaw:
             pitch_k=(k[0], k[1], k[2], k[3]), trim_learns=p.trim_gain > 0.0 and k[0] != 0.0,
             trim_gain=p.trim_gain, trim_max=math.radians(p.trim_max_deg),
             counterweight_max=p.counterweight_max, shift_gain=self.shift_gain,
+            replan_speed_error=p.replan_speed_error,
             balance_pitch=model.balance_pitch, lean_gain=self.lean_gain,
             inverse_height=self.inverse_height,
             accel_torque=model.wheel_radius * model.forward_mass,
@@ -656,6 +736,7 @@ class _StepConstants:
     accel_limit: float
     yaw_accel_limit: float
     jerk_step: float
+    replan_speed_error: float
     wheel_radius: float
     tread_twice_half: float
     position_error_max: float

@@ -26,8 +26,9 @@ the whole machine as an explicit table (phase, condition, next phase), which
 - to wheel: the gait brings every foot down (``settle``: zero command until no leg swings and
   every foot touches), the legs unload (``unload``: the feet rise slowly, the wheels hold
   still: while the feet grip the ground a wheel torque would only spin the wheels), the
-  balance law takes the pitch as the legs lift to the tucked pose (``lift``), then ``wheel``
-  (``balance``);
+  balance law takes the pitch as the legs lift to the tucked pose (``lift``: after
+  ``unload_time``, or as soon as a foot leaves the ground, since from then on nothing but
+  the wheels holds the pitch), then ``wheel`` (``balance``);
 - to leg-wheel: the robot slows to a stop (``slow``), the legs come down to the stance until
   every foot touches (``lower``, landing on contact), the weight is shared with the wheels back
   in their velocity loop (``share``), and the gait restarts from the measured stance
@@ -37,10 +38,14 @@ the whole machine as an explicit table (phase, condition, next phase), which
   publisher, pitch beyond its bound, wheel torque saturated too long, wheel board lost,
   commands stale) brings the legs down at once to catch the body instead of cutting torque
   (``kickstand``) and ends in the leg-wheel hold (``hold``); the fault stays latched until
-  :meth:`ModeMachine.clear_fault`.
+  :meth:`ModeMachine.clear_fault` (served in the hold only).  A fault in ``settle`` (the
+  feet still down) gives up the transition without latching: it is the record's cause.
 
 A request that cannot be served is refused with its reason (:meth:`ModeMachine.request`):
-unknown mode, a fault latched, the bridge not active, too fast, or a transition under way.
+unknown mode, a fault latched or present, the bridge not active, too fast, a transition
+under way, or wheel from the hold (leg_wheel first).  An accepted request waits for the next
+:meth:`ModeMachine.step` (:attr:`ModeMachine.pending`); asking meanwhile for the mode the
+robot is in cancels it.
 Imports the standard library and :mod:`chariot_model`.
 """
 
@@ -113,7 +118,9 @@ TRANSITIONS: tuple[Transition, ...] = (
     Transition(Phase.SETTLE, 'fault', Phase.WALK),
     Transition(Phase.SETTLE, 'timeout', Phase.WALK),
     Transition(Phase.SETTLE, 'feet down for settle_time', Phase.UNLOAD),
+    Transition(Phase.SETTLE, 'no swing for settle_grace', Phase.UNLOAD),
     Transition(Phase.UNLOAD, 'fault', Phase.KICKSTAND),
+    Transition(Phase.UNLOAD, 'a foot left the ground', Phase.LIFT),
     Transition(Phase.UNLOAD, 'unload_time elapsed', Phase.LIFT),
     Transition(Phase.LIFT, 'fault', Phase.KICKSTAND),
     Transition(Phase.LIFT, 'timeout', Phase.KICKSTAND),
@@ -149,6 +156,14 @@ MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'ground; each foot stops where it touches', 0.0, 0.2, True),
     ParamSpec('wheel_mode.settle_time', 0.1, '[s] every foot down this long before unloading',
               0.0, 5.0, True),
+    ParamSpec('wheel_mode.settle_press', 0.03, '[m] in settle a support foot that does not '
+              'touch goes down until it does, at most this far below the ground', 0.0, 0.1,
+              True),
+    ParamSpec('wheel_mode.settle_press_speed', 0.05, '[m/s] how fast such a foot goes down',
+              0.001, 1.0, True),
+    ParamSpec('wheel_mode.settle_grace', 1.0, '[s] settle this long with no leg swinging: the '
+              'legs unload even if a foot never touched (out of the leg reach)', 0.0, 10.0,
+              True),
     ParamSpec('wheel_mode.unload_time', 0.3, '[s] the legs unload this long before lifting',
               0.0, 5.0, True),
     ParamSpec('wheel_mode.share_time', 0.2, '[s] feet hold, wheels in their velocity loop, '
@@ -187,6 +202,9 @@ class ModeParams:
     kickstand_speed: float = _default('wheel_mode.kickstand_speed')        # [rad/s]
     lower_depth: float = _default('wheel_mode.lower_depth')                # [m]
     settle_time: float = _default('wheel_mode.settle_time')                # [s]
+    settle_press: float = _default('wheel_mode.settle_press')              # [m]
+    settle_press_speed: float = _default('wheel_mode.settle_press_speed')  # [m/s]
+    settle_grace: float = _default('wheel_mode.settle_grace')              # [s]
     unload_time: float = _default('wheel_mode.unload_time')                # [s]
     share_time: float = _default('wheel_mode.share_time')                  # [s]
     stop_speed: float = _default('wheel_mode.stop_speed')                  # [m/s]
@@ -309,6 +327,7 @@ class ModeMachine:
         self._phase_since = t
         self._mode_since = t if walking_since is None else walking_since
         self._feet_down_for = 0.0
+        self._still_for = 0.0           # [s] in settle with no leg swinging
         self._requested: Mode | None = None
         self.fault: str | None = None          # latched until clear_fault()
         self.history: list[TransitionRecord] = []
@@ -330,17 +349,25 @@ class ModeMachine:
             return Decision(False, f'unknown mode {mode!r} (leg_wheel or wheel)')
         if wanted not in (Mode.LEG_WHEEL, Mode.WHEEL):
             return Decision(False, f'{mode} is a transition, not a mode to request')
-        if wanted is Mode.LEG_WHEEL and self.phase is Phase.HOLD:
+        if self.phase is Phase.HOLD:
             if self.fault is not None:
                 return Decision(False, f'fault latched: {self.fault}')
+            if wanted is Mode.WHEEL:
+                return Decision(False, 'in the kickstand hold: request leg_wheel first')
             self._requested = wanted
             return Decision(True, 'leaving the hold: the gait restarts')
         if self.mode is wanted:
+            if self._requested is not None and self._requested is not wanted:
+                cancelled, self._requested = self._requested, None
+                return Decision(True, f'already in {wanted.value}: the pending '
+                                f'{cancelled.value} request is cancelled')
             return Decision(True, f'already in {wanted.value}')
         if self.mode in (Mode.TO_WHEEL, Mode.TO_LEG_WHEEL):
             return Decision(False, f'busy: {self.mode.value} under way')
         if self.fault is not None:
             return Decision(False, f'fault latched: {self.fault}')
+        if inputs.fault is not None:
+            return Decision(False, f'fault: {inputs.fault}')
         if not inputs.active:
             return Decision(False, 'bridge not active')
         if not abs(inputs.speed) <= self.params.switch_speed_max:
@@ -351,9 +378,25 @@ class ModeMachine:
             return Decision(True, 'slowing, then the legs come down')
         return Decision(True, 'feet down, then the legs lift')
 
-    def clear_fault(self) -> None:
-        """Unlatch the fault (an operator's reset); the hold stays until leg_wheel is asked."""
-        self.fault = None
+    @property
+    def pending(self) -> Mode | None:
+        """Return the accepted request the next :meth:`step` acts on (None: none)."""
+        return self._requested
+
+    def clear_fault(self) -> Decision:
+        """
+        Unlatch the fault (an operator's reset), in the hold only; the answer says why not.
+
+        The hold stays until leg_wheel is asked.  Elsewhere a latched fault is the cause of a
+        transition still under way (the kickstand), or there is none to clear.
+        """
+        if self.fault is None:
+            return Decision(True, 'no fault latched')
+        if self.phase is not Phase.HOLD:
+            return Decision(False, f'not in the hold ({self.phase.value}): the kickstand '
+                            f'is still catching the body ({self.fault})')
+        cleared, self.fault = self.fault, None
+        return Decision(True, f'cleared: {cleared}')
 
     def _holds(self, condition: str, inputs: ModeInputs) -> bool:
         p = self.params
@@ -368,6 +411,10 @@ class ModeMachine:
             return in_phase > p.transition_timeout
         if condition == 'feet down for settle_time':
             return self._feet_down_for >= p.settle_time
+        if condition == 'a foot left the ground':
+            return not inputs.feet_down
+        if condition == 'no swing for settle_grace':
+            return self._still_for >= p.settle_grace
         if condition == 'unload_time elapsed':
             return in_phase >= p.unload_time
         if condition == 'legs tucked':
@@ -383,8 +430,11 @@ class ModeMachine:
     def step(self, inputs: ModeInputs, dt: float) -> list[TransitionRecord]:
         """Advance ``dt`` [s]; take the first row that holds; return the mode changes."""
         self.t += dt
-        down = inputs.feet_down and not inputs.swinging
+        # settle's own count: feet down (and no swing) since this step within settle
+        settling = self.phase is Phase.SETTLE and not inputs.swinging
+        down = settling and inputs.feet_down
         self._feet_down_for = self._feet_down_for + dt if down else 0.0
+        self._still_for = self._still_for + dt if settling else 0.0
         for row in TRANSITIONS:
             if row.source is self.phase and self._holds(row.condition, inputs):
                 return self._enter(row, inputs)
@@ -394,8 +444,9 @@ class ModeMachine:
         cause = row.condition
         if row.condition == 'fault':
             assert inputs.fault is not None
-            self.fault = inputs.fault
             cause = f'fault: {inputs.fault}'
+            if row.target is Phase.KICKSTAND:     # latched; settle gives up without latching
+                self.fault = inputs.fault
         elif row.condition == 'timeout':
             cause = f'{row.source.value} timed out'
             if row.target is Phase.KICKSTAND:

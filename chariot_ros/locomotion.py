@@ -26,7 +26,12 @@ Both sides run the one ROS-free mode machine (:class:`chariot_model.modes.ModeMa
   work of each phase on what it measures, runs the kickstand locally (a fault never waits for
   the gait node), and reports on ``locomotion_state`` (diagnostic_msgs/DiagnosticStatus,
   :class:`RobotReport`): its mode, phase, latched fault and the machine's inputs it measured
-  (speed, feet down, legs tucked).
+  (speed, feet down, legs tucked);
+- a latched fault is cleared by the gait node's ``~/clear_fault`` (std_srvs/Trigger): in the
+  hold it asks the robot's ``locomotion_clear_fault`` (std_srvs/Trigger,
+  :data:`CLEAR_FAULT_SERVICE`) first and clears its own fault only when the robot cleared
+  its (:func:`clear_refusal`, :func:`cleared`), so the two never disagree on a fault.  A
+  command with an answer is a service, not a message on the ``locomotion_mode`` state topic.
 
 The gait node steps its machine on the robot's measured inputs (:func:`mirror_inputs`), so the
 two advance on the same conditions; the robot's latched fault reaches the gait node's
@@ -37,6 +42,7 @@ machine as its fault (kickstand, then the leg-wheel hold).  Imports rclpy messag
 from __future__ import annotations
 
 import math
+from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus, KeyValue
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -45,11 +51,13 @@ from chariot_model.balance import tucked_positions
 from chariot_model.feet import FootTarget, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import robot_kinematics
-from chariot_model.modes import Mode, ModeInputs, ModeParams, Phase
+from chariot_model.modes import Decision, Mode, ModeInputs, ModeMachine, ModeParams, Phase
 from chariot_model.wheel_driver import RobotReport
 
 LOCOMOTION_TOPIC = 'locomotion_mode'
 STATE_TOPIC = 'locomotion_state'
+# The robot's service (std_srvs/Trigger) that clears its machine's latched fault in the hold.
+CLEAR_FAULT_SERVICE = 'locomotion_clear_fault'
 STATE_NAME = 'locomotion'
 LOCOMOTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -135,19 +143,45 @@ def mirror_inputs(report: RobotReport | None, own: Phase, swinging: bool, active
     and in a balancing phase the fault ``silent`` (the robot no longer reports).  A robot that
     has not followed into the gait node's transition yet (its mode neither the gait node's
     nor the one the transition ends in) measures nothing for it: the transition waits (and
-    times out as the machine says); a robot further along the path (:func:`robot_past`) has
-    met the condition of the gait node's phase: feet down, legs tucked, stopped.
+    times out as the machine says; both count as swinging, so that settle's grace, meant for
+    a foot out of its leg's reach, never unloads a robot that is not there or not settling);
+    a robot further along the path (:func:`robot_past`) has met the condition of the gait
+    node's phase: feet down, legs tucked, stopped.
     """
-    if report is None:
-        return ModeInputs(speed=speed, feet_down=False, swinging=swinging, legs_tucked=False,
+    if report is None:         # (swinging: settle's grace is for a foot out of reach only)
+        return ModeInputs(speed=speed, feet_down=False, swinging=True, legs_tucked=False,
                           active=False, fault=silent if own.balancing else None)
     follows = report.mode is own.mode or report.mode is AHEAD.get(own.mode)
     past = robot_past(report.phase, own)
     return ModeInputs(speed=0.0 if past else report.speed,
                       feet_down=(report.feet_down and follows) or past,
-                      swinging=swinging, legs_tucked=(report.legs_tucked and follows) or past,
+                      swinging=swinging or not (follows or past),
+                      legs_tucked=(report.legs_tucked and follows) or past,
                       still=report.still or past, active=active and report.available,
                       fault=report.fault)
+
+
+def clear_refusal(machine: ModeMachine) -> Decision | None:
+    """Return why the gait node's machine cannot have its fault cleared now (None: it can)."""
+    if machine.fault is not None and machine.phase is not Phase.HOLD:
+        return Decision(False, f'not in the hold ({machine.phase.value}): the kickstand is '
+                        f'still catching the body ({machine.fault})')
+    return None
+
+
+def cleared(machine: ModeMachine, robot_ok: bool, robot_message: str) -> Decision:
+    """Clear the gait node's fault after the robot answered ``locomotion_clear_fault``."""
+    if not robot_ok:
+        return Decision(False, f'the robot refused: {robot_message}; nothing cleared')
+    own = machine.clear_fault()
+    return Decision(own.accepted, f'{own.reason}; robot: {robot_message}')
+
+
+def answer_trigger(decision: Decision, response: Any) -> Any:
+    """Fill a std_srvs/Trigger response from ``decision``."""
+    response.success = decision.accepted
+    response.message = decision.reason
+    return response
 
 
 def wheel_mode_feet(robot: RobotGeometry,

@@ -65,6 +65,7 @@
       position_error_max: 0.5    # [m] position-error state bound (anti-windup)
       counterweight_max: 0.042   # [m] CoM shift the tucked legs may give accelerating (0: off)
       counterweight_speed: 3.0   # [rad/s] hip rate of the counterweight legs
+      replan_speed_error: 0.15   # [m/s] speed this far off the reference (a push): it restarts (0: off)
       tuck_hip: -1.4             # [rad] tucked pose: thigh up (each leg keeps its stance yaw)
       tuck_knee: 0.3             # [rad] tucked pose: shank relative to the thigh
       tuck_tolerance: 0.03       # [rad] every leg joint this near the tuck: tucked
@@ -74,6 +75,9 @@
       kickstand_speed: 8.0       # [rad/s] leg joint rate of the kickstand
       lower_depth: 0.03          # [m] lowering aims this far below the ground, stops at contact
       settle_time: 0.1           # [s] every foot down this long before unloading
+      settle_press: 0.03         # [m] settle: a support foot not touching goes down, at most this
+      settle_press_speed: 0.05   # [m/s] settle: how fast such a foot goes down
+      settle_grace: 1.0          # [s] settle with no swing this long: unload (a foot out of reach)
       unload_time: 0.3           # [s] unloading before the lift
       share_time: 0.2            # [s] feet down, wheels in their velocity loop, then the gait
       stop_speed: 0.05           # [m/s] slowing ends below this speed

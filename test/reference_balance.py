@@ -18,14 +18,16 @@ BalanceLaw.step exactly as chariot_model/balance.py computed it before its cost 
 
 Kept as the oracle of test_balance_step.py: the cheaper step (issue 19, bench_hw's balance-law
 cost) must return the very same BalanceOutput (every float bit) and leave the same state for
-any input, not only on recorded runs.  The body is the old method's, ``self`` read as ``law``.
+any input, not only on recorded runs.  The body is the old method's, ``self`` read as ``law``,
+with the push's reference restart (``replan_speed_error``) as it was written before the cut.
 """
 
 from __future__ import annotations
 
 import math
 
-from chariot_model.balance import BalanceInput, BalanceLaw, BalanceOutput, STEADY_ACCEL
+from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, PUSH_RISE,
+                                   REPLAN_HOLD, STEADY_ACCEL)
 
 
 def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_omega: float,
@@ -36,6 +38,26 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
     if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
         cmd_v, cmd_omega = 0.0, 0.0
     cmd_v, cmd_omega = law.speed_bounds(cmd_v, cmd_omega)
+    # measurements: axle speed (wheel rates are relative to the body) and yaw rate
+    r, half = model.wheel_radius, 0.5 * model.tread
+    left, right = measured.wheel_rates
+    v = r * (0.5 * (left + right) + measured.pitch_rate)
+    omega = r * (right - left) / (2.0 * half)
+    # a push: the reference restarts from the measured speed
+    error = abs(v - law.v_ref)
+    steady = abs(law.accel_ref) <= STEADY_ACCEL
+    if steady and error <= 0.5 * p.replan_speed_error:     # tracking
+        law._tracked_for += dt
+        law._tracked, law._off_for = law._tracked_for, 0.0
+    else:
+        law._tracked_for = 0.0
+        law._off_for += dt
+    if p.replan_speed_error > 0.0 and steady and math.isfinite(v) and \
+            error > p.replan_speed_error and law._tracked >= REPLAN_HOLD and \
+            law._off_for <= PUSH_RISE:
+        law.v_ref, law.accel_ref = v, 0.0
+        law.replans += 1
+        law._tracked = 0.0
     # reference speed: first order towards the command, bounded acceleration and jerk
     want = (cmd_v - law.v_ref) / max(p.speed_time_constant, dt)
     want = min(max(want, -law.accel_limit), law.accel_limit)
@@ -45,11 +67,6 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
     yaw_want = (cmd_omega - law.omega_ref) / max(p.speed_time_constant, dt)
     yaw_accel = min(max(yaw_want, -law.yaw_accel_limit), law.yaw_accel_limit)
     law.omega_ref += yaw_accel * dt
-    # measurements: axle speed (wheel rates are relative to the body) and yaw rate
-    r, half = model.wheel_radius, 0.5 * model.tread
-    left, right = measured.wheel_rates
-    v = r * (0.5 * (left + right) + measured.pitch_rate)
-    omega = r * (right - left) / (2.0 * half)
     bound = p.position_error_max
     law.position_error = min(max(law.position_error + (v - law.v_ref) * dt, -bound), bound)
     law.heading_error = min(max(law.heading_error + (omega - law.omega_ref) * dt, -bound),

@@ -29,13 +29,16 @@ from __future__ import annotations
 from dataclasses import replace
 import math
 from pathlib import Path
+import subprocess
+import sys
 
 import numpy as np
 import pytest
 
 from chariot_gait.config import load_config
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
-                                   pendulum_model, PendulumModel, tucked_positions)
+                                   pendulum_model, PendulumModel, reference_bounds,
+                                   REPLAN_HOLD, tucked_positions)
 from chariot_model.mass_properties import composite, link_masses
 from chariot_model.urdf import build_urdf, MassModel
 
@@ -237,3 +240,113 @@ def test_the_counterweight_shift_replaces_the_lean(config) -> None:  # noqa: ANN
     lean = given.pitch_ref - m.balance_pitch - given.trim
     assert lean == pytest.approx(lean_alone - out.com_shift_ref / m.com_height, abs=1e-3)
     assert abs(lean) <= math.radians(config.balance.lean_max_deg)
+
+
+def _pushed(config, params: BalanceParams, seconds: float = 6.0  # noqa: ANN001
+            ) -> tuple[BalanceLaw, list[float]]:
+    """
+    Return the law and the pitch [rad] of the linear plant after a 0.25 m/s push at rest.
+
+    The plant's legs give the shift the law asked for one period before (ideal legs): the
+    shift ``x_c`` acts as ``M g x_c``, the gravity moment of a pitch ``x_c / l`` (B-5).
+    """
+    robot = config.robot
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(robot, m, params)
+    dt = params.control_period
+    ca, cb = m.pitch_system()
+    a, b = discretise(ca, cb, dt)
+    _, b_shift = discretise(ca, ca[:, [0]], dt)     # the shift as a pitch x_c / l
+    x = np.zeros(4)                            # pitch, rate, position, speed: at rest
+    pitch, shift = [], 0.0
+    for k in range(int((REPLAN_HOLD + 0.5 + seconds) / dt)):
+        if k == int((REPLAN_HOLD + 0.5) / dt):
+            x[3] += 0.25                       # pushed, after standing steadily
+            pitch.clear()
+        rel = x[3] / robot.wheel_radius - x[1]
+        out = law.step(BalanceInput(float(x[0]), float(x[1]), (rel, rel), shift), 0.0, 0.0)
+        x = a @ x + b[:, 0] * (out.torques[0] + out.torques[1]) + \
+            b_shift[:, 0] * shift / m.com_height
+        shift = out.com_shift_ref
+        pitch.append(float(x[0]))
+    return law, pitch
+
+
+def _balanced_after(pitch: list[float], dt: float) -> float:
+    """Return the time [s] from which on |pitch| stays within 1 deg."""
+    late = [i for i, p in enumerate(pitch) if abs(p) > math.radians(1.0)]
+    return (late[-1] + 1) * dt if late else 0.0
+
+
+def test_a_push_restarts_the_reference_from_the_measured_speed(config) -> None:  # noqa: ANN001
+    """The reference restarts once from the measured speed and slows with the legs' shift."""
+    params = config.balance
+    assert params.replan_speed_error > 0.0
+    law, pitch = _pushed(config, params)
+    assert law.replans == 1
+    assert abs(law.v_ref) < 1e-3                 # and has slowed to the command again
+    plain, plain_pitch = _pushed(config, replace(params, replan_speed_error=0.0))
+    assert plain.replans == 0
+    dt = params.control_period
+    fast, slow = _balanced_after(pitch, dt), _balanced_after(plain_pitch, dt)
+    assert fast < 2.0 < slow           # leaning alone: no balance within 2 s (issue 19)
+    assert max(abs(p) for p in pitch) < math.radians(10.0)
+
+
+def test_no_restart_while_accelerating_or_before_steady_tracking(config) -> None:  # noqa: ANN001
+    """No push: a speed error while the reference ramps, before steady tracking, or slow."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(config.robot, m, config.balance)
+    dt = config.balance.control_period
+    for _ in range(int(REPLAN_HOLD / dt) + 100):   # the reference ramps, the wheels stand
+        law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 2.0, 0.0)
+    assert law.replans == 0 and law.v_ref > 0.2
+    law.reset()
+    rel = 1.0 / config.robot.wheel_radius          # 1 m/s measured: not after steady tracking
+    for _ in range(10):
+        law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
+    assert law.replans == 0                        # (a centre of mass off: the trim's error)
+    law.reset()
+    for _ in range(int(REPLAN_HOLD / dt) + 1):     # at rest, tracked
+        law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 0.0, 0.0)
+    for k in range(int(4.0 / dt)):                 # a slow drift to 0.3 m/s: no push
+        drift = 0.3 * k * dt / 4.0 / config.robot.wheel_radius
+        law.step(BalanceInput(0.0, 0.0, (drift, drift)), 0.0, 0.0)
+    assert law.replans == 0
+    law.reset()
+    for _ in range(int(REPLAN_HOLD / dt) + 1):     # at rest, tracked
+        law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 0.0, 0.0)
+    law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
+    assert law.replans == 1 and law.v_ref == pytest.approx(1.0, abs=0.01)
+    for _ in range(10):                  # 2 m/s right after: no second restart
+        law.step(BalanceInput(0.0, 0.0, (2 * rel, 2 * rel)), 0.0, 0.0)
+    assert law.replans == 1
+    inf = law.step(BalanceInput(0.0, 0.0, (math.inf, math.inf)), 0.0, 0.0)
+    assert math.isfinite(law.v_ref) and inf.v_ref == law.v_ref
+
+
+def test_the_bounds_need_no_gains_and_no_scipy(config) -> None:  # noqa: ANN001
+    """reference_bounds is what the law follows, and computing it imports no scipy."""
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    law = BalanceLaw(config.robot, m, config.balance)
+    bounds = reference_bounds(config.robot, m, config.balance)
+    assert bounds == law.bounds
+    assert bounds.accel_limit == law.accel_limit
+    assert bounds.yaw_accel_limit == law.yaw_accel_limit
+    for v, omega in ((3.0, 0.0), (-1.0, 2.4), (0.5, -9.0)):
+        assert bounds.speed_bounds(v, omega) == law.speed_bounds(v, omega)
+    script = (
+        'import sys\n'
+        'from chariot_gait.config import load_config\n'
+        'from chariot_model.balance import pendulum_model, reference_bounds, tucked_positions\n'
+        'from chariot_model.urdf import build_urdf\n'
+        f'c = load_config({str(CONFIG)!r})\n'
+        'm = pendulum_model(c.robot, build_urdf(c.robot), tucked_positions(\n'
+        '    c.robot, c.modes.tuck_hip, c.modes.tuck_knee))\n'
+        'b = reference_bounds(c.robot, m, c.balance)\n'
+        'print(b.accel_limit, sorted(n for n in sys.modules if n.split(".")[0] == "scipy"))\n')
+    out = subprocess.run([sys.executable, '-c', script], capture_output=True, text=True,
+                         check=True, cwd=Path(__file__).resolve().parent.parent)
+    limit, modules = out.stdout.split(' ', 1)
+    assert float(limit) == pytest.approx(law.accel_limit)
+    assert modules.strip() == '[]'

@@ -38,7 +38,8 @@ from chariot_model.balance import BalanceInput, BalanceLaw, pendulum_model, tuck
 from chariot_model.urdf import build_urdf
 
 CONFIG = Path(__file__).resolve().parent.parent / 'config' / 'chariot3.yaml'
-STATE = ('v_ref', 'omega_ref', 'accel_ref', 'position_error', 'heading_error', 'trim')
+STATE = ('v_ref', 'omega_ref', 'accel_ref', 'position_error', 'heading_error', 'trim',
+         'replans', '_tracked_for', '_tracked', '_off_for')
 
 
 def bits(values: tuple) -> list[str]:

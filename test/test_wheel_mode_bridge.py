@@ -222,7 +222,7 @@ def test_kickstand(rig: Rig, fault: str) -> None:
     if fault == 'imu':        # detected after imu_timeout; the bridge stays active
         assert 'IMU stale' in cause
         assert kick <= rig.modes.imu_timeout + KICKSTAND_TIME
-        assert rig.ctrl.mode is Mode.ACTIVE
+        assert rig.ctrl.mode is Mode.ACTIVE, rig.ctrl.reason
         rig.imu_on = True              # ~/reset leaves the hold: the gait restarts
         assert rig.ctrl.request_reset()
         rig.run(0.1)
