@@ -34,7 +34,9 @@ s of sim time:
   chariot-hil only: the sim node has no boards);
 - ``commands_stopped``: this process stops publishing cmd_vel (the gait node's
   ``cmd_vel_timeout`` ramps its command to zero; a robot watching its own command staleness
-  would kickstand if cmd_vel_limited itself stopped).
+  would kickstand if cmd_vel_limited itself stopped);
+- ``gait_killed``: the gait node killed (SIGKILL): cmd_vel_limited itself stops, the robot's
+  command staleness (``commands stale``) must bring the kickstand.
 
 Measured (sim time, the newest ``/clock`` when a message arrives: ``publish_period``, 10 ms,
 resolution): the detection (the first ``locomotion_state`` with the robot's fault latched),
@@ -42,13 +44,17 @@ from it the ``kickstand`` phase (target <= 0.35 s) and the ``hold`` (every foot 
 body caught), the peak tilt from the injection on (``/sim/ground_truth``, the physics' body;
 target <= 15 deg) and the body's ground contacts over the whole run (``body_contacts``:
 physics steps; target none).  A case passes with a detection, the kickstand within 0.35 s of
-it, tilt <= 15 deg, no body contact; ``commands_stopped`` passes either so or with no fault
+it, the ``hold`` reached (the legs down) within the ``--after`` s, tilt <= 15 deg, no body
+contact; ``commands_stopped`` passes either so or with no fault
 and the robot stopped (speed below ``wheel_mode.stop_speed``, still balancing).  A case the
-robot cannot see (``wheels_silent`` on the sim node; ``imu_nan`` on the sim node, whose balance
-law reads its own IMU model in-process, not imu/data) is run where it can be and reported
+robot cannot see (``wheels_silent`` and ``gait_killed`` on the sim node; ``imu_nan`` on the sim
+node, whose balance law reads its own IMU model in-process, not imu/data) is run where it can
+be and reported
 ``N/A`` with the reason, never as a pass.  These are sim-time figures of one run each, not
 timing ratios (no machine floor applies: the physics and the law run on the sim clock).
-``--out`` writes the JSON.
+``--out`` writes the JSON (with each case's ``phases``: the reported (time, phase, fault)
+changes).  ``--robot hil`` passes chariot-hil ``sim.wheel_mode_physics`` (round wheels, no
+default damping) as test/test_wheel_mode_hil.py does.
 """
 
 from __future__ import annotations
@@ -67,12 +73,16 @@ from typing import Any
 
 from bench_isolation_dds import open_probe, ProbeNode, RATE, ROOT, start_stack, stop_stack
 
-CASES = ('imu_silent', 'imu_nan', 'imu_own_nan', 'wheels_silent', 'commands_stopped')
-HIL_ONLY = ('wheels_silent',)
+CASES = ('imu_silent', 'imu_nan', 'imu_own_nan', 'wheels_silent', 'commands_stopped',
+         'gait_killed')
+HIL_ONLY = {'wheels_silent': 'chariot-hil only: the sim node has no boards',
+            'gait_killed': "chariot-hil only: the sim node's driver does not watch its "
+                           'command (it feeds the IMU and pitch inputs only)'}
 KICKSTAND_WITHIN = 0.35     # [s] of sim time from the detection to the kickstand phase
 TILT_LIMIT = 15.0           # [deg]
 STOP_SPEED = 0.05           # [m/s] wheel_mode.stop_speed (config/chariot3.yaml)
 SWITCH_WITHIN = 3.0         # [s] of sim time for the switch to wheel mode before a case
+ASK_TRIES = 6               # ~/wheel_mode asked again while refused 'bridge not active'
 
 
 @dataclass
@@ -118,6 +128,7 @@ class Outcome:
     t_kickstand: float | None = None
     t_hold: float | None = None
     fault: str = ''
+    phases: list[tuple[float, str, str]] = field(default_factory=list)   # (t, phase, fault)
     speed_at_inject: float = 0.0          # [m/s] the robot's measured speed
     detect_after_inject: float | None = None
     kickstand_after_detect: float | None = None
@@ -146,6 +157,10 @@ def judge(out: Outcome, heard: Heard) -> None:
         if t0 is not None:
             out.peak_tilt_deg = max((float(v['tilt_deg']) for t, v in heard.truth if t >= t0),
                                     default=0.0)
+    for t, values in heard.states:
+        now = (values.get('phase', ''), values.get('fault', ''))
+        if not out.phases or out.phases[-1][1:] != now:
+            out.phases.append((t, *now))
     if heard.states:
         out.final_phase = heard.states[-1][1]['phase']
         out.final_speed = float(heard.states[-1][1]['speed'])
@@ -166,7 +181,7 @@ def judge(out: Outcome, heard: Heard) -> None:
             out.hold_after_detect = out.t_hold - out.t_detect
     safe = out.peak_tilt_deg <= TILT_LIMIT and out.body_contacts == 0
     caught = out.kickstand_after_detect is not None and \
-        out.kickstand_after_detect <= KICKSTAND_WITHIN
+        out.kickstand_after_detect <= KICKSTAND_WITHIN and out.hold_after_detect is not None
     if out.note:                  # a case the robot cannot see (set before the run)
         out.verdict = 'N/A'
     elif out.case == 'commands_stopped' and out.t_detect is None:
@@ -192,16 +207,16 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
 
     injected = {'imu_silent': 'imu silent', 'imu_nan': 'NaN imu/data from a second node',
                 'imu_own_nan': 'imu nan', 'wheels_silent': 'silent wheels',
-                'commands_stopped': 'cmd_vel stopped'}[case]
+                'commands_stopped': 'cmd_vel stopped', 'gait_killed': 'gait node killed'}[case]
     out = Outcome(case=case, robot=robot, injected=injected)
     if robot == 'sim' and case in HIL_ONLY:
-        out.verdict, out.note = 'N/A', 'chariot-hil only: the sim node has no boards'
+        out.verdict, out.note = 'N/A', HIL_ONLY[case]
         return out
     if robot == 'sim' and case == 'imu_nan':
         out.note = ("the sim node's balance law reads its IMU model in-process; imu/data is "
                     'its output, a second publisher there reaches only the subscribers')
     robot_args = ('-p', 'sim:wheel_mode_physics:=true', '-p',
-                  f'sim:real_time_factor:={float(args.rtf)!r}') if robot == 'sim' else ()
+                  f'sim:real_time_factor:={float(args.rtf)!r}')
     procs = start_stack(robot, logs, case, args.domain, robot_args=robot_args)
     probe: ProbeNode = open_probe('wheel_mode_bench', args.domain)
     node, heard = probe.node, Heard()
@@ -215,7 +230,8 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
     intruder: subprocess.Popen[bytes] | None = None
 
     def alive() -> bool:
-        return all(p.poll() is None for p in procs)
+        return all(p.poll() is None for p in (procs if case != 'gait_killed' or
+                                               out.t_inject is None else procs[:1]))
 
     def drive(v: float | None, seconds: float) -> None:
         """Publish ``v`` (None: nothing) for ``seconds`` of sim time."""
@@ -235,9 +251,14 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
         if not alive() or not heard.states:
             out.note = f'the stack did not come up ({logs})'
             return out
-        future = client.call_async(SetBool.Request(data=True))
-        probe.executor.spin_until_future_complete(future, timeout_sec=10.0)
-        answer = future.result() if future.done() else None
+        answer = None
+        for _ in range(ASK_TRIES):      # the gait node hears the robot a little after us
+            future = client.call_async(SetBool.Request(data=True))
+            probe.executor.spin_until_future_complete(future, timeout_sec=10.0)
+            answer = future.result() if future.done() else None
+            if answer is None or answer.success or 'bridge not active' not in answer.message:
+                break
+            drive(0.0, 0.5)
         t_ask = heard.clock
         while heard.phase() != 'balance' and heard.clock < t_ask + SWITCH_WITHIN and alive():
             drive(0.0, 0.1)
@@ -259,10 +280,13 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
             out.t_inject = heard.first_nan
         elif case == 'commands_stopped':
             out.t_inject = heard.clock
+        elif case == 'gait_killed':
+            procs[1].kill()
+            out.t_inject = heard.clock
         else:
             out.t_inject = heard.clock
             inject.publish(String(data=injected))
-        drive(None if case == 'commands_stopped' else args.speed, args.after)
+        drive(None if case in ('commands_stopped', 'gait_killed') else args.speed, args.after)
         probe.spin_for(0.2)
         if not alive():
             out.note = f'a process died ({logs})'

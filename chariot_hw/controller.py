@@ -484,8 +484,8 @@ class Controller:
         balance law and the legs in joint space on every measurement
         (:meth:`chariot_hw.control_law.ControlLaw.joint_space`).
         """
-        if wheel.joint_space:
-            self._sense_wheel(wheel, now, command)
+        if wheel.joint_space:            # the command's own age: the kickstand's command_timeout
+            self._sense_wheel(wheel, now, self._armed_command())
         else:                            # the gait's phases: the machine reads the speed only
             wheel.note_speed(self.odometry.state.v)
         wheel.follow(active=True)
@@ -506,6 +506,17 @@ class Controller:
             wheel.hold_legs()
         assert wheel.goals is not None
         return self.law.joint_space(self._joints, wheel.goals, wheel.goal_speed, wheel.torques)
+
+    def _armed_command(self) -> WheelCommand | None:
+        """
+        Return the newest ``cmd_vel_limited`` since the activation, however old (None: none).
+
+        Wheel mode's kickstand judges its age against ``wheel_mode.command_timeout``
+        (``commands stale``); beyond ``target_timeout`` the law is already given a zero
+        command (the command the cycle drives with, :meth:`_torques`).
+        """
+        wheels = self.intake.wheels
+        return None if wheels is None or wheels.t < self._armed_at else wheels
 
     def _torques(self, now: float) -> list[float]:
         joints = self._joints

@@ -23,13 +23,16 @@ offered to the bridge's IMU intake, stance foot targets and the wheel command of
 gait node would; every physics step checked (body contact, leg joint speeds).  Checked: both
 transitions from standstill within 2 s, tilt within 5 deg, the legs never beyond
 ``robot.joint_speed_max``, 1.5 m/s within 10 %; the kickstand on a silent IMU and on a silent
-wheel board (the legs catch the body, which never touches the ground), a leg board isolated
-in wheel mode; the report says not available outside the active mode.
+wheel board (the legs catch the body, which never touches the ground), on NaN samples
+interleaved by a second ``imu/data`` publisher and on ``cmd_vel_limited`` stopping (the gait
+node gone: ``commands stale`` after ``wheel_mode.command_timeout``), each while driving; a
+leg board isolated in wheel mode; the report says not available outside the active mode.
 """
 
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import replace
 import itertools
 import math
 
@@ -76,6 +79,9 @@ class Rig:
                                wheel_mode=(balance_from_params(shared), self.modes))
         self.imu = ImuModel(ImuParams(), self.robot.imu_offset)
         self.imu_on = True
+        self.imu_sequence = 0           # the robot's IMU numbers its publications
+        self.intruder: int | None = None    # a second publisher's numbering (None: none)
+        self.commands_on = True         # cmd_vel_limited offered (False: the gait node gone)
         self.steps = round(self.hw.control_period / self.sim.params.physics_dt)
         self.names = list(self.robot.leg_names)
         self.feet = stance(self.robot)
@@ -111,7 +117,8 @@ class Rig:
             self.sequence += 1
             self.ctrl.offer_targets(self.names, [f.position for f in self.feet],
                                     [(0.0, 0.0, 0.0)] * len(self.feet), self.sequence)
-            self.ctrl.offer_wheels(self.v, 0.0)
+            if self.commands_on:
+                self.ctrl.offer_wheels(self.v, 0.0)
         self.cycles += 1
         self.ctrl.step()
         for _ in range(self.steps):
@@ -119,7 +126,13 @@ class Rig:
             samples = self.imu.update(self.t, self.sim.body_state)
             if self.imu_on:
                 for sample in samples:
-                    self.ctrl.offer_imu(sample)
+                    self.imu_sequence += 1
+                    self.ctrl.offer_imu(sample, self.imu_sequence)
+                    if self.intruder is not None:   # its NaN sample interleaved
+                        self.intruder += 1
+                        self.ctrl.offer_imu(replace(sample, orientation=(math.nan,) * 4,
+                                                    angular_velocity=(math.nan,) * 3),
+                                            self.intruder)
             self.max_tilt = max(self.max_tilt, abs(math.degrees(pitch_of(
                 self.sim.body_state().orientation))))
             self.body_contact = self.body_contact or self.sim.body_ground_contact()
@@ -250,3 +263,38 @@ def test_leg_board_isolated_in_wheel_mode(rig: Rig) -> None:
     assert rig.ctrl.mode is Mode.SAFE and 'fl' in rig.ctrl.reason
     assert rig.ctrl.snapshot.isolated and rig.ctrl.snapshot.isolated[0][0] == 'fl'
     assert not rig.body_contact and rig.max_tilt <= KICKSTAND_TILT
+
+
+@pytest.mark.parametrize('fault', ['second imu publisher', 'commands stopped'])
+def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
+    """A second publisher's NaN samples, or no more commands, at 0.5 m/s: caught, in hold."""
+    rig.to_wheel()
+    rig.v = 0.5
+    rig.run(2.0)
+    rig.reset_figures()
+    t0 = rig.t
+    if fault == 'second imu publisher':
+        rig.intruder = 0
+    else:
+        rig.commands_on = False
+    kick = rig.until(Phase.KICKSTAND, 1.0) - t0
+    down = rig.until(Phase.HOLD, 2.0) - t0
+    rig.run(1.0)
+    assert rig.ctrl.wheel is not None
+    cause = rig.ctrl.wheel.driver.machine.fault
+    print(f'{fault} at 0.5 m/s: kickstand {kick:.3f} s after it ({cause}), legs down '
+          f'{down:.3f} s, max |pitch| {rig.max_tilt:.2f} deg, body contact '
+          f'{rig.body_contact}, bridge {rig.ctrl.mode.value} ({rig.ctrl.reason})')
+    assert cause is not None
+    assert rig.max_tilt <= KICKSTAND_TILT and not rig.body_contact
+    assert rig.phase is Phase.HOLD
+    if fault == 'second imu publisher':     # caught at its first sample
+        assert cause.startswith('imu/data from 2 publishers')
+        assert kick <= KICKSTAND_TIME
+        assert rig.ctrl.imu_intake.rejected_second_source > 0
+    else:                                   # its own timeout, not the bridge's target_timeout
+        assert cause.startswith('commands stale')
+        timeout = rig.modes.command_timeout
+        assert float(cause.split('(')[1].split()[0]) >= timeout
+        offered = GAIT_EVERY * rig.hw.control_period    # the last command: this much before
+        assert timeout - offered <= kick <= timeout + offered + 0.01
