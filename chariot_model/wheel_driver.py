@@ -311,8 +311,10 @@ class WheelDriver:
         elif phase is Phase.KICKSTAND:
             robot.set_leg_joints(self.down, p.kickstand_speed, stop_on_contact=True)
             cause = inputs.fault or ''
-            if cause.startswith(('IMU', 'imu/data', 'wheel board')):
-                self._imu_off = True          # nothing to balance on: wheels hold still
+            if cause.startswith(('IMU', 'imu/data', 'wheel board', 'commands stale')):
+                # nothing to balance on, or nothing to drive by (the body caught at rest, not
+                # balanced with the legs coming down: the tucked model's law is off then)
+                self._imu_off = True          # wheels hold still
                 robot.stop_wheels()
         elif phase in (Phase.SHARE, Phase.HOLD):
             robot.hold_legs()

@@ -267,7 +267,12 @@ def test_leg_board_isolated_in_wheel_mode(rig: Rig) -> None:
 
 @pytest.mark.parametrize('fault', ['second imu publisher', 'commands stopped'])
 def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
-    """A second publisher's NaN samples, or no more commands, at 0.5 m/s: caught, in hold."""
+    """
+    A second publisher's NaN samples, or no more commands, at 0.5 m/s: caught, in hold.
+
+    Either way the wheels hold still from the kickstand on (no IMU to trust; no command to
+    drive by: the body is caught at rest, not balanced while the legs come down).
+    """
     rig.to_wheel()
     rig.v = 0.5
     rig.run(2.0)
@@ -278,6 +283,7 @@ def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
     else:
         rig.commands_on = False
     kick = rig.until(Phase.KICKSTAND, 1.0) - t0
+    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.torques is None   # wheels held still
     down = rig.until(Phase.HOLD, 2.0) - t0
     rig.run(1.0)
     assert rig.ctrl.wheel is not None
