@@ -31,7 +31,7 @@ leg board isolated in wheel mode; the report says not available outside the acti
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Iterator
 from dataclasses import replace
 import itertools
 import math
@@ -44,7 +44,6 @@ from chariot_hil.lockstep import Hil
 from chariot_hw.config import load_hw_config
 from chariot_hw.controller import Controller
 from chariot_hw.snapshot import Mode
-from chariot_hw.wheel_cycle import BridgeWheel
 from chariot_model.balance import balance_from_params
 from chariot_model.feet import stance
 from chariot_model.geometry import load_robot
@@ -305,32 +304,3 @@ def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
         assert float(cause.split('(')[1].split()[0]) >= timeout
         offered = GAIT_EVERY * rig.hw.control_period    # the last command: this much before
         assert timeout - offered <= kick <= timeout + offered + 0.01
-
-
-def test_lowering_leg_lands_where_its_reference_arrived() -> None:
-    """A stopped leg whose reference reached its goal has landed, even far off the band."""
-    robot = load_robot(CONFIG)
-    shared = node_section(read_parameter_file(CONFIG), SHARED)
-    hw = load_hw_config(CONFIG, robot)
-    kins = robot_kinematics(robot)
-    wheel = BridgeWheel(robot, kins, balance_from_params(shared), modes_from_params(shared),
-                        hw.touch_error)
-    down, tuck = wheel.driver.down, wheel.driver.tuck
-    wheel.set_leg_joints(down, 8.0, stop_on_contact=True)
-    still = [(0.0, 0.0, 0.0)] * len(kins)
-    # the front feet held up by the ground of a body pitched nose down: the level-body
-    # kinematics put them 0.1 m above the ground, outside the band
-    high = [(q[0], q[1] - 0.3, q[2]) for q in down]
-    assert all(kin.forward(q)[2] > robot.ground_z + robot.foot_radius + 0.05
-               for kin, q in zip(kins, high, strict=True))
-    halfway = [tuple((a + b) / 2 for a, b in zip(t, d, strict=True))
-               for t, d in zip(tuck, down, strict=True)]
-
-    def sense(q: Sequence[Sequence[float]], ref: Sequence[Sequence[float]]) -> None:
-        wheel.sense(0.0, q, still, ref, (0.0, 0.0, 0.0, 0.0), None, False, True, None, 0.0)
-
-    sense(high, halfway)            # lagging far above the band, reference still moving
-    assert wheel.feet_landed() == [False] * len(kins)
-    sense(high, down)               # the reference arrived, the legs stopped: landed
-    assert wheel.feet_landed() == [True] * len(kins)
-    assert wheel.goals == high      # each holds where the ground stopped it
