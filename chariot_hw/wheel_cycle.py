@@ -34,11 +34,9 @@ balance law, phase actions; the sim runs the same) stepped by
   :data:`STALL_FRACTION` of the lowering speed) and its foot is within :data:`TOUCH_BAND` of
   the ground by the kinematics (a leg starting to move lags too, far above the ground): the
   ground holds the foot while the reference goes on down (it aims ``lower_depth`` below the
-  ground); or, stopped anywhere, when its reference has reached the goal (the lowering is
-  over: a fast kickstand's reference arrives before the lag grows; the band assumes a level
-  body, and a kickstand at speed pitches it 10-15 deg, the front feet meeting the ground
-  0.1 m "above" it; a foot that found no ground by then counts as landed too: the limit of an
-  estimate without switches).
+  ground); or, stopped within that band, when its reference has reached the goal (the
+  lowering is over: a fast kickstand's reference arrives before the lag grows; a foot that
+  found no ground by then counts as landed too: the limit of an estimate without switches).
   That leg then holds where the ground stopped it (its measured joints);
 - the IMU over DDS comes late and in bursts (an executor's): the pitch the law gets is the
   newest sample's carried forward by its pitch rate over the time since it was taken, at most
@@ -149,14 +147,14 @@ class BridgeWheel:
         """Whether leg ``leg``'s hip or knee lags its reference while it has stopped."""
         stall = STALL_FRACTION * self.goal_speed
         q, qd, ref = self.q[leg], self.qd[leg], self.ref[leg]
-        if not all(abs(qd[k]) < stall for k in (1, 2)):
+        if self.kinematics[leg].forward(q)[2] > self._band:
             return False
+        stopped = all(abs(qd[k]) < stall for k in (1, 2))
         assert self.goals is not None
         goal = self.goals[leg]
-        if all(abs(ref[k] - goal[k]) < ARRIVED for k in (1, 2)):
-            return True       # the lowering is over, wherever the foot is (a tilted body)
-        return self.kinematics[leg].forward(q)[2] <= self._band and \
-            any(abs(ref[k] - q[k]) > self.touch_error for k in (1, 2))
+        arrived = all(abs(ref[k] - goal[k]) < ARRIVED for k in (1, 2))
+        return stopped and (arrived or any(abs(ref[k] - q[k]) > self.touch_error
+                                           for k in (1, 2)))
 
     def imu(self) -> Measurement:
         """
