@@ -230,8 +230,8 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
     intruder: subprocess.Popen[bytes] | None = None
 
     def alive() -> bool:
-        return all(p.poll() is None for p in (procs if case != 'gait_killed' or
-                                               out.t_inject is None else procs[:1]))
+        killed = case == 'gait_killed' and out.t_inject is not None    # the gait node, on purpose
+        return all(p.poll() is None for p in (procs[:1] if killed else procs))
 
     def drive(v: float | None, seconds: float) -> None:
         """Publish ``v`` (None: nothing) for ``seconds`` of sim time."""
