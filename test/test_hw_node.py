@@ -261,6 +261,8 @@ def test_same_topics_as_the_sim_node(harness: Harness) -> None:
         # the bridge also takes imu/data (the robot's IMU driver; the sim publishes its own)
         imu = hw_subs.pop('/imu/data')
         assert imu == sim_pubs['/imu/data'] == ['sensor_msgs/msg/Imu']
+        # the sim's own fault injection (as chariot-hil's): no robot has it
+        assert sim_subs.pop('/sim/inject_fault') == ['std_msgs/msg/String']
         assert sim_subs == hw_subs
         assert harness.node.controller is not None
         assert harness.node.controller.names == sim.sim.joint_names
