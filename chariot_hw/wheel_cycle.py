@@ -62,7 +62,7 @@ from chariot_hw.intake import WheelCommand
 from chariot_model.balance import BalanceParams
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics
-from chariot_model.modes import Mode, ModeParams, Phase
+from chariot_model.modes import GAIT_PHASES, Mode, ModeParams, Phase
 from chariot_model.wheel_driver import Health, Measurement, WheelDriver
 
 TOUCH_HEIGHT = 0.01      # [m] a foot sphere this near the ground (kinematics): touching
@@ -70,8 +70,6 @@ TOUCH_BAND = 0.05        # [m] a lowering foot can have landed only this near th
 STALL_FRACTION = 0.5     # [-] of the lowering speed: a joint slower than this has stopped
 ARRIVED = 1e-3           # [rad] a reference this near its goal: the lowering is over
 OFFSET_CREEP = 1e-4      # [s] per sample: the least transport offset forgets this fast
-# The phases in which the gait drives the legs (foot targets); the others are the driver's.
-GAIT_PHASES = (Phase.WALK, Phase.SETTLE)
 
 
 class BridgeWheel:

@@ -95,6 +95,10 @@ class Phase(str, enum.Enum):
         return self in (Phase.LIFT, Phase.BALANCE, Phase.SLOW, Phase.LOWER, Phase.KICKSTAND)
 
 
+# The phases in which the gait drives the legs (foot targets of the free gait); in the others
+# the wheel-mode driver moves them in joint space (chariot_model.wheel_driver).
+GAIT_PHASES = (Phase.WALK, Phase.SETTLE)
+
 PHASE_MODE: dict[Phase, Mode] = {
     Phase.WALK: Mode.LEG_WHEEL, Phase.HOLD: Mode.LEG_WHEEL,
     Phase.SETTLE: Mode.TO_WHEEL, Phase.UNLOAD: Mode.TO_WHEEL, Phase.LIFT: Mode.TO_WHEEL,

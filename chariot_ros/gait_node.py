@@ -86,15 +86,15 @@ from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.balance import pendulum_model, reference_bounds, tucked_positions
 from chariot_model.feet import FootTarget
 from chariot_model.kinematics import LegKinematics, robot_kinematics
-from chariot_model.modes import Decision, Mode, ModeInputs, ModeMachine, Phase
+from chariot_model.modes import Decision, GAIT_PHASES, Mode, ModeInputs, ModeMachine, Phase
 from chariot_model.urdf import build_urdf
 from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, clear_refusal, cleared,
-                                    GAIT_PHASES, JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC,
-                                    mirror_inputs, report_of, RobotReport, STATE_TOPIC,
-                                    TUCKED_PHASES, wheel_mode_feet)
+                                    JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC, mirror_inputs,
+                                    report_of, RobotReport, STATE_TOPIC, TUCKED_PHASES,
+                                    wheel_mode_feet)
 from chariot_ros.markers import MarkerBuilder
 from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettings, to_python
 from chariot_ros.process import ros_process

@@ -61,8 +61,6 @@ CLEAR_FAULT_SERVICE = 'locomotion_clear_fault'
 STATE_NAME = 'locomotion'
 LOCOMOTION_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-# The phases in which the gait drives the legs (foot targets of the free gait).
-GAIT_PHASES = (Phase.WALK, Phase.SETTLE)
 # The phases with the legs tucked (the rest of wheel mode's phases: legs at the stance).
 TUCKED_PHASES = (Phase.UNLOAD, Phase.LIFT, Phase.BALANCE, Phase.SLOW)
 # A transition's mode and the mode it ends in: the robot may be one ahead of the gait node.

@@ -83,11 +83,11 @@ from chariot_model.feet import FootTarget
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.imu import check_rate, imu_from_params, ImuModel, ImuSample
-from chariot_model.modes import Mode, MODE_PARAMETERS, modes_from_params, Phase
+from chariot_model.modes import GAIT_PHASES, Mode, MODE_PARAMETERS, modes_from_params, Phase
 from chariot_model.schema import nest
-from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, GAIT_PHASES,
-                                    LOCOMOTION_QOS, LOCOMOTION_TOPIC, report_status,
-                                    requested_mode, RobotReport, STATE_TOPIC)
+from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, LOCOMOTION_QOS,
+                                    LOCOMOTION_TOPIC, report_status, requested_mode,
+                                    RobotReport, STATE_TOPIC)
 from chariot_ros.messages import joint_state_msg
 from chariot_ros.params import declare_all
 from chariot_ros.process import ros_process

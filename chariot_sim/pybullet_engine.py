@@ -36,7 +36,7 @@ from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import pitch_of, roll_of
-from chariot_model.modes import Decision, Mode, Phase, TransitionRecord
+from chariot_model.modes import Decision, GAIT_PHASES, Mode, Phase, TransitionRecord
 from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
@@ -117,7 +117,7 @@ class PyBulletEngine:
         driver = self.driver
         steps = max(1, round(dt / self.sim.params.physics_dt))
         touched = False
-        if driver is None or driver.phase in (Phase.WALK, Phase.SETTLE):
+        if driver is None or driver.phase in GAIT_PHASES:
             # settle, and the cycle a wheel request waits for (the machine steps after the
             # gait): zero command, so that no leg lifts on the wheel-mode command
             settle = driver is not None and (driver.phase is Phase.SETTLE or
