@@ -112,6 +112,7 @@ class Summary:
     phase: str = 'walk'         # the mode machine's phase
     mode_fault: str | None = None   # latched by the kickstand (the robot's fault)
     mode_refused: int = 0       # mode requests refused
+    report_age: float = math.inf    # [s] since the robot's last locomotion_state (inf: none)
 
 
 def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
@@ -158,7 +159,9 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
                 _kv('locomotion_mode', s.mode),
                 _kv('locomotion_phase', s.phase),
                 _kv('mode_fault', s.mode_fault or ''),
-                _kv('mode_requests_refused', str(s.mode_refused))])
+                _kv('mode_requests_refused', str(s.mode_refused)),
+                _kv('robot_state_age', fmt(s.report_age) if math.isfinite(s.report_age)
+                    else 'none')])
 
 
 def summary_array(status: DiagnosticStatus, stamp: Time) -> DiagnosticArray:

@@ -432,12 +432,16 @@ class GaitNode(Node):
                           omega=self._wheel_cmd[1], scale=1.0, legs=legs, groups=(),
                           stability_margin=math.nan, swing_count=0, guard_active=False)
 
+    def _report_age(self, now: Time) -> float:
+        """Return the age [s] of the robot's latest report (inf: none yet)."""
+        if self._report is None or self._report_t is None:
+            return math.inf
+        return (now - self._report_t).nanoseconds * 1e-9
+
     def _fresh_report(self, now: Time) -> RobotReport | None:
         """Return the robot's latest report, None when there is none within mode_state_timeout."""
-        if self._report is None or self._report_t is None:
-            return None
-        age = (now - self._report_t).nanoseconds * 1e-9
-        return self._report if age <= self._config.settings.mode_state_timeout else None
+        fresh = self._report_age(now) <= self._config.settings.mode_state_timeout
+        return self._report if fresh else None
 
     def _mode_inputs(self, now: Time, swinging: bool) -> ModeInputs:
         """Return the machine's inputs: what the robot measured (chariot_ros.locomotion)."""
@@ -682,7 +686,8 @@ class GaitNode(Node):
             clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
             resyncs=self._resyncs, target_publishers=self._target_publishers,
             mode=self._machine.mode.value, phase=self._machine.phase.value,
-            mode_fault=self._machine.fault, mode_refused=self._mode_refused)
+            mode_fault=self._machine.fault, mode_refused=self._mode_refused,
+            report_age=self._report_age(now))
         return diagnostics.summary_status(self.get_name(), summary)
 
 

@@ -33,7 +33,7 @@ from chariot_gait.gait import FreeGait
 from chariot_model.schema import flatten
 from chariot_model.validation import ConfigError
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
-from chariot_ros.diagnostics import gait_state
+from chariot_ros.diagnostics import gait_state, Summary, summary_status
 from chariot_ros.markers import MarkerBuilder
 from chariot_ros.params import build_config, descriptor, NODE_SETTING_KEYS, param_specs
 from chariot_ros.run import overrides
@@ -150,6 +150,20 @@ def test_markers_and_gait_state_of_a_walk() -> None:
     names = [s.name for s in gait_state(out, None).status]
     assert names[:4] == ['leg fl', 'leg fr', 'leg hl', 'leg hr']
     assert names[4:6] == ['group fl fr', 'group hl hr']
+
+
+def test_summary_says_how_old_the_robots_state_is() -> None:
+    """``robot_state_age``: ``none`` before the first locomotion_state, then its age."""
+    base = dict(command_age=math.inf, timed_out=False, commanded=False, received=0, rejected=0,
+                stale=0, clamped=0, restriction_active=False, overruns=0, errors=0,
+                new_rejected=0, new_overruns=0, new_errors=0, gait_type='free', cycles=0)
+
+    def age(**kw: float) -> str:
+        values = {v.key: v.value for v in summary_status('gait', Summary(**base, **kw)).values}
+        return values['robot_state_age']
+    assert age() == 'none'
+    assert age(report_age=0.25) == '0.25'
+    assert age(report_age=math.inf) == 'none'
 
 
 def test_chariot_run_overrides_from_the_file() -> None:
