@@ -213,7 +213,7 @@ def standing(seconds: float, masses: MassModel | None = None, label: str = '',
     mean = statistics.mean(tr.pitch[i] for i in samples)
     rms = math.sqrt(statistics.mean((tr.pitch[i] - mean) ** 2 for i in samples)) * DEG
     drift = math.hypot(tr.x[-1] - tr.x[i0], tr.y[-1] - tr.y[i0])
-    trim = run.engine.driver.law.trim * DEG
+    trim = run.engine.driver.law.stepper.trim * DEG
     run.close()
     return [(f'{label}standing {seconds:g} s (from {settle:g} s after the switch): pitch RMS',
              f'{rms:.3f} deg',

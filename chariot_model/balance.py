@@ -85,7 +85,10 @@ of mass off the model makes the robot roll off while the trim finds the balance 
 speed error the trim needs (restarting on it every 2 s slowed the trim: 5.9 m rolled instead
 of 1.8 m, bench_wheel_mode's model error).
 
-Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and :mod:`chariot_model`.
+The period's arithmetic (:class:`chariot_model.balance_step.BalanceStep`, with its constants
+``STEADY_ACCEL``, ``REPLAN_HOLD``, ``PUSH_RISE``) is compiled with the control cycle; this
+module builds it.  Imports numpy, scipy (``scipy.linalg``, when the gains are computed) and
+:mod:`chariot_model`.
 """
 
 from __future__ import annotations
@@ -93,12 +96,13 @@ from __future__ import annotations
 import bisect
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, fields
-import functools
 import math
 from typing import Any
 
 import numpy as np
 
+from chariot_model.balance_step import BalanceInput, BalanceOutput, BalanceStep, \
+    ReferenceBounds, StepConstants
 from chariot_model.feet import ik_point, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import robot_kinematics
@@ -108,9 +112,6 @@ from chariot_model.validation import require
 from chariot_model.wheels import WHEEL_NAMES
 
 GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
-STEADY_ACCEL = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
-REPLAN_HOLD = 2.0     # [s] a push restarts the reference only after this long tracked steadily
-PUSH_RISE = 0.5       # [s] and only when the speed error rose beyond its bound within this
 NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
 
 # Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
@@ -489,60 +490,6 @@ def balance_gains(model: PendulumModel, params: BalanceParams) -> BalanceGains:
                         yaw_k=yk[0])
 
 
-@dataclass(frozen=True)
-class BalanceInput:
-    """One control period's measurements."""
-
-    pitch: float                        # [rad] measured (IMU), about +y (nose down positive)
-    pitch_rate: float                   # [rad/s] measured (IMU gyro y)
-    wheel_rates: tuple[float, float]    # [rad/s] left, right, relative to the body (encoders)
-    com_shift: float = 0.0              # [m] CoM shift the counterweight legs give (encoders)
-
-
-@dataclass(frozen=True)
-class BalanceOutput:
-    """The wheel torques of one period and the law's internal references."""
-
-    torques: tuple[float, float]   # [N m] left, right (clipped to the wheel torque limit)
-    saturated: bool                # a torque was clipped
-    v: float                       # [m/s] measured forward speed of the axle
-    omega: float                   # [rad/s] measured yaw rate (from the wheels)
-    v_ref: float                   # [m/s]
-    omega_ref: float               # [rad/s]
-    accel_ref: float               # [m/s^2]
-    pitch_ref: float               # [rad] theta_0 + trim + lean feed-forward
-    trim: float                    # [rad]
-    com_shift_ref: float = 0.0     # [m] CoM shift the counterweight legs should give (B-5)
-
-
-@dataclass(frozen=True)
-class ReferenceBounds:
-    """
-    The bounds the reference (and so a command) is held to: no gains, no scipy.
-
-    :func:`reference_bounds` computes them from the model alone; :class:`BalanceLaw` follows
-    them, and the gait node reads them to bound its command without solving the LQR.
-    """
-
-    accel_limit: float          # [m/s^2] what the reference accelerates at (Eq. B-4, B-5)
-    yaw_accel_limit: float      # [rad/s^2]
-    speed_max: float            # [m/s] wheel_mode.speed_max
-    yaw_rate_max: float         # [rad/s] wheel_mode.yaw_rate_max
-    wheel_rate_limit: float     # [rad/s] speed_headroom x the wheel speed limit
-    wheel_radius: float         # [m]
-    half_tread: float           # [m]
-
-    def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
-        """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
-        v = min(max(v, -self.speed_max), self.speed_max)
-        omega = min(max(omega, -self.yaw_rate_max), self.yaw_rate_max)
-        wheel = (abs(v) + abs(omega) * self.half_tread) / self.wheel_radius
-        if wheel > self.wheel_rate_limit:
-            scale = self.wheel_rate_limit / wheel
-            v, omega = v * scale, omega * scale
-        return v, omega
-
-
 def reference_bounds(robot: RobotGeometry, model: PendulumModel,
                      params: BalanceParams) -> ReferenceBounds:
     """
@@ -586,18 +533,11 @@ class BalanceLaw:
         neutral = not math.isfinite(lean)
         self.lean_gain = 0.0 if neutral else lean
         self.inverse_height = 0.0 if neutral else 1.0 / model.com_height   # [1/m]
-        self.reset()
+        self.stepper = BalanceStep(self._step_constants(), self.bounds)   # its state
 
     def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
         """Start from rest (or ``v``, ``omega``): no position error, no trim, no acceleration."""
-        self.v_ref, self.omega_ref, self.accel_ref = v, omega, 0.0
-        self.position_error = 0.0
-        self.heading_error = 0.0
-        self.trim = 0.0
-        self.replans = 0        # reference restarts from the measured speed (pushes)
-        self._tracked_for = 0.0     # [s] the speed tracked (within half the bound) so long
-        self._tracked = 0.0         # [s] the last such stretch
-        self._off_for = 0.0         # [s] since it ended
+        self.stepper.reset(v, omega)
 
     def speed_bounds(self, v: float, omega: float) -> tuple[float, float]:
         """Clamp a command to the mode's speeds and the wheel speed headroom (one scale)."""
@@ -605,104 +545,12 @@ class BalanceLaw:
 
     def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
              trim: bool = True) -> BalanceOutput:
-        """
-        One period: references, LQR, feed-forward, trim; the two wheel torques.
+        """One period (:meth:`chariot_model.balance_step.BalanceStep.step`): the wheel torques."""
+        return self.stepper.step(measured, cmd_v, cmd_omega, trim)
 
-        ``trim`` false holds the trim (the feet still carry weight: nothing to learn).  Run
-        once per control cycle: its constants come from :attr:`_step_constants` (computed at
-        the first step, Python floats), the state stays in locals until it is stored, and
-        each ``min(max(x, lo), hi)`` is written out as comparisons (the same value, NaN and
-        signed zeros included, without two calls).
+    def _step_constants(self) -> StepConstants:
         """
-        c = self._step_constants
-        if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
-            cmd_v, cmd_omega = 0.0, 0.0
-        cmd_v, cmd_omega = self.speed_bounds(cmd_v, cmd_omega)
-        dt, time_constant, accel_limit, yaw_accel_limit = c.dt, c.time_constant, \
-            c.accel_limit, c.yaw_accel_limit
-        # measurements: axle speed (wheel rates are relative to the body) and yaw rate
-        r = c.wheel_radius
-        left, right = measured.wheel_rates
-        v = r * (0.5 * (left + right) + measured.pitch_rate)
-        omega = r * (right - left) / c.tread_twice_half
-        v_ref, accel_ref, omega_ref = self.v_ref, self.accel_ref, self.omega_ref
-        # a push: the reference restarts from the measured speed (the position need not
-        # return), and slows to the command at the mode's bounded acceleration, where the
-        # counterweight brakes with the lean (Eq. B-5) instead of the lean alone
-        replan = c.replan_speed_error
-        error = abs(v - v_ref)
-        steady = abs(accel_ref) <= STEADY_ACCEL
-        if steady and error <= 0.5 * replan:     # tracking
-            self._tracked_for += dt
-            self._tracked, self._off_for = self._tracked_for, 0.0
-        else:
-            self._tracked_for = 0.0
-            self._off_for += dt
-        if replan > 0.0 and steady and math.isfinite(v) and error > replan and \
-                self._tracked >= REPLAN_HOLD and self._off_for <= PUSH_RISE:
-            v_ref, accel_ref = v, 0.0
-            self.replans += 1
-            self._tracked = 0.0
-        # reference speed: first order towards the command, bounded acceleration and jerk
-        want = (cmd_v - v_ref) / time_constant
-        want = -accel_limit if want < -accel_limit else accel_limit if want > accel_limit else \
-            want
-        jerk = c.jerk_step
-        change = want - accel_ref
-        accel_ref += -jerk if change < -jerk else jerk if change > jerk else change
-        v_ref += accel_ref * dt
-        yaw_want = (cmd_omega - omega_ref) / time_constant
-        yaw_accel = -yaw_accel_limit if yaw_want < -yaw_accel_limit else yaw_accel_limit if \
-            yaw_want > yaw_accel_limit else yaw_want
-        omega_ref += yaw_accel * dt
-        bound = c.position_error_max
-        position_error = self.position_error + (v - v_ref) * dt
-        position_error = -bound if position_error < -bound else bound if position_error > bound \
-            else position_error
-        heading_error = self.heading_error + (omega - omega_ref) * dt
-        heading_error = -bound if heading_error < -bound else bound if heading_error > bound \
-            else heading_error
-        k0, k1, k2, k3 = c.pitch_k
-        # the trim learns at a steady reference only (accelerating, the feed-forward's own
-        # error would be learnt as a balance pitch and unlearnt at speed)
-        steady = abs(accel_ref) <= STEADY_ACCEL
-        trim_value = self.trim
-        if trim and steady and c.trim_learns:
-            trim_max = c.trim_max
-            # the pitch offset the position and speed terms stand for (module docstring)
-            delta = -(k2 * position_error + k3 * (v - v_ref)) / k0
-            trim_value = min(max(trim_value + c.trim_gain * delta * dt, -trim_max), trim_max)
-        # the lean the counterweight does not give: (x_c(a) - com_shift) / l   (B-5)
-        x_max = c.counterweight_max
-        shift_ref = c.shift_gain * accel_ref
-        shift_ref = -x_max if shift_ref < -x_max else x_max if shift_ref > x_max else shift_ref
-        pitch_ref = c.balance_pitch + trim_value + c.lean_gain * accel_ref - (
-            c.inverse_height * measured.com_shift)
-        pitch_rate = measured.pitch_rate
-        u = c.accel_torque * accel_ref - (
-            k0 * (measured.pitch - pitch_ref) + k1 * pitch_rate + k2 * position_error
-            + k3 * (v - v_ref))
-        ky0, ky1 = c.yaw_k
-        tau_d = yaw_accel / c.yaw_accel_per_torque - (
-            ky0 * heading_error + ky1 * (omega - omega_ref))
-        if not (math.isfinite(u) and math.isfinite(tau_d)):
-            u, tau_d = 0.0, 0.0
-        self.v_ref, self.accel_ref, self.omega_ref = v_ref, accel_ref, omega_ref
-        self.position_error, self.heading_error, self.trim = position_error, heading_error, \
-            trim_value
-        limit = c.tau_max
-        raw0, raw1 = 0.5 * (u - tau_d), 0.5 * (u + tau_d)
-        torques = (-limit if raw0 < -limit else limit if raw0 > limit else raw0,
-                   -limit if raw1 < -limit else limit if raw1 > limit else raw1)
-        return BalanceOutput(torques=torques, saturated=torques != (raw0, raw1), v=v,
-                             omega=omega, v_ref=v_ref, omega_ref=omega_ref,
-                             accel_ref=accel_ref, pitch_ref=pitch_ref, trim=trim_value,
-                             com_shift_ref=shift_ref)
-
-    @functools.cached_property
-    def _step_constants(self) -> _StepConstants:
-        """
-        Return :meth:`step`'s constants, once: the same float64 values it used to compute.
+        Return the step's constants: the same float64 values it used to compute.
 
         The gains as Python floats (numpy's scalar arithmetic is the same IEEE arithmetic at
         many times the cost); ``model.acceleration_torque(a)`` is ``(r M') a`` and
@@ -711,7 +559,7 @@ class BalanceLaw:
         """
         p, g, model = self.params, self.gains, self.model
         k = g.pitch_k.tolist()
-        return _StepConstants(
+        return StepConstants(
             dt=g.dt, time_constant=max(p.speed_time_constant, g.dt),
             accel_limit=self.accel_limit, yaw_accel_limit=self.yaw_accel_limit,
             jerk_step=p.jerk_max * g.dt, wheel_radius=model.wheel_radius,
@@ -725,31 +573,3 @@ class BalanceLaw:
             accel_torque=model.wheel_radius * model.forward_mass,
             yaw_k=(float(g.yaw_k[0]), float(g.yaw_k[1])),
             yaw_accel_per_torque=float(model.yaw_system()[1][1, 0]), tau_max=self.tau_max)
-
-
-@dataclass(frozen=True)
-class _StepConstants:
-    """What :meth:`BalanceLaw.step` reads every period and never changes (Python floats)."""
-
-    dt: float
-    time_constant: float
-    accel_limit: float
-    yaw_accel_limit: float
-    jerk_step: float
-    replan_speed_error: float
-    wheel_radius: float
-    tread_twice_half: float
-    position_error_max: float
-    pitch_k: tuple[float, float, float, float]
-    trim_learns: bool
-    trim_gain: float
-    trim_max: float
-    counterweight_max: float
-    shift_gain: float
-    balance_pitch: float
-    lean_gain: float
-    inverse_height: float
-    accel_torque: float
-    yaw_k: tuple[float, float]
-    yaw_accel_per_torque: float
-    tau_max: float

@@ -19,21 +19,23 @@ BalanceLaw.step exactly as chariot_model/balance.py computed it before its cost 
 Kept as the oracle of test_balance_step.py: the cheaper step (issue 19, bench_hw's balance-law
 cost) must return the very same BalanceOutput (every float bit) and leave the same state for
 any input, not only on recorded runs.  The body is the old method's, ``self`` read as ``law``,
-with the push's reference restart (``replan_speed_error``) as it was written before the cut.
+with the push's reference restart (``replan_speed_error``) as it was written before the cut,
+and the state read from where it lives now (``law.stepper``).
 """
 
 from __future__ import annotations
 
 import math
 
-from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceOutput, PUSH_RISE,
-                                   REPLAN_HOLD, STEADY_ACCEL)
+from chariot_model.balance import BalanceInput, BalanceLaw, BalanceOutput
+from chariot_model.balance_step import PUSH_RISE, REPLAN_HOLD, STEADY_ACCEL
 
 
 def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_omega: float,
                    trim: bool = True) -> BalanceOutput:
-    """One period of ``law`` as the old ``BalanceLaw.step`` (state in ``law``, updated)."""
+    """One period of ``law`` as the old ``BalanceLaw.step`` (its state ``law.stepper`` updated)."""
     p, g, model = law.params, law.gains, law.model
+    state = law.stepper
     dt = g.dt
     if not (math.isfinite(cmd_v) and math.isfinite(cmd_omega)):
         cmd_v, cmd_omega = 0.0, 0.0
@@ -44,60 +46,60 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
     v = r * (0.5 * (left + right) + measured.pitch_rate)
     omega = r * (right - left) / (2.0 * half)
     # a push: the reference restarts from the measured speed
-    error = abs(v - law.v_ref)
-    steady = abs(law.accel_ref) <= STEADY_ACCEL
+    error = abs(v - state.v_ref)
+    steady = abs(state.accel_ref) <= STEADY_ACCEL
     if steady and error <= 0.5 * p.replan_speed_error:     # tracking
-        law._tracked_for += dt
-        law._tracked, law._off_for = law._tracked_for, 0.0
+        state._tracked_for += dt
+        state._tracked, state._off_for = state._tracked_for, 0.0
     else:
-        law._tracked_for = 0.0
-        law._off_for += dt
+        state._tracked_for = 0.0
+        state._off_for += dt
     if p.replan_speed_error > 0.0 and steady and math.isfinite(v) and \
-            error > p.replan_speed_error and law._tracked >= REPLAN_HOLD and \
-            law._off_for <= PUSH_RISE:
-        law.v_ref, law.accel_ref = v, 0.0
-        law.replans += 1
-        law._tracked = 0.0
+            error > p.replan_speed_error and state._tracked >= REPLAN_HOLD and \
+            state._off_for <= PUSH_RISE:
+        state.v_ref, state.accel_ref = v, 0.0
+        state.replans += 1
+        state._tracked = 0.0
     # reference speed: first order towards the command, bounded acceleration and jerk
-    want = (cmd_v - law.v_ref) / max(p.speed_time_constant, dt)
+    want = (cmd_v - state.v_ref) / max(p.speed_time_constant, dt)
     want = min(max(want, -law.accel_limit), law.accel_limit)
     step = p.jerk_max * dt
-    law.accel_ref += min(max(want - law.accel_ref, -step), step)
-    law.v_ref += law.accel_ref * dt
-    yaw_want = (cmd_omega - law.omega_ref) / max(p.speed_time_constant, dt)
+    state.accel_ref += min(max(want - state.accel_ref, -step), step)
+    state.v_ref += state.accel_ref * dt
+    yaw_want = (cmd_omega - state.omega_ref) / max(p.speed_time_constant, dt)
     yaw_accel = min(max(yaw_want, -law.yaw_accel_limit), law.yaw_accel_limit)
-    law.omega_ref += yaw_accel * dt
+    state.omega_ref += yaw_accel * dt
     bound = p.position_error_max
-    law.position_error = min(max(law.position_error + (v - law.v_ref) * dt, -bound), bound)
-    law.heading_error = min(max(law.heading_error + (omega - law.omega_ref) * dt, -bound),
-                            bound)
+    state.position_error = min(max(state.position_error + (v - state.v_ref) * dt, -bound), bound)
+    state.heading_error = min(max(state.heading_error + (omega - state.omega_ref) * dt,
+                                  -bound), bound)
     k = g.pitch_k
     # the trim learns at a steady reference only (accelerating, the feed-forward's own
     # error would be learnt as a balance pitch and unlearnt at speed)
-    steady = abs(law.accel_ref) <= STEADY_ACCEL
+    steady = abs(state.accel_ref) <= STEADY_ACCEL
     if trim and steady and p.trim_gain > 0.0 and k[0] != 0.0:
         trim_max = math.radians(p.trim_max_deg)
         # the pitch offset the position and speed terms stand for (module docstring)
-        delta = -(k[2] * law.position_error + k[3] * (v - law.v_ref)) / k[0]
-        law.trim = min(max(law.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
+        delta = -(k[2] * state.position_error + k[3] * (v - state.v_ref)) / k[0]
+        state.trim = min(max(state.trim + p.trim_gain * delta * dt, -trim_max), trim_max)
     # the lean the counterweight does not give: (x_c(a) - com_shift) / l   (B-5)
     x_max = p.counterweight_max
-    shift_ref = min(max(law.shift_gain * law.accel_ref, -x_max), x_max)
-    pitch_ref = model.balance_pitch + law.trim + law.lean_gain * law.accel_ref - (
+    shift_ref = min(max(law.shift_gain * state.accel_ref, -x_max), x_max)
+    pitch_ref = model.balance_pitch + state.trim + law.lean_gain * state.accel_ref - (
         law.inverse_height * measured.com_shift)
-    s = (measured.pitch - pitch_ref, measured.pitch_rate, law.position_error,
-         v - law.v_ref)
-    u = model.acceleration_torque(law.accel_ref) - (
+    s = (measured.pitch - pitch_ref, measured.pitch_rate, state.position_error,
+         v - state.v_ref)
+    u = model.acceleration_torque(state.accel_ref) - (
         k[0] * s[0] + k[1] * s[1] + k[2] * s[2] + k[3] * s[3])
     ky = g.yaw_k
     tau_d = model.yaw_torque(yaw_accel) - (
-        ky[0] * law.heading_error + ky[1] * (omega - law.omega_ref))
+        ky[0] * state.heading_error + ky[1] * (omega - state.omega_ref))
     if not (math.isfinite(u) and math.isfinite(tau_d)):
         u, tau_d = 0.0, 0.0
     limit = law.tau_max
     raw = (0.5 * (u - tau_d), 0.5 * (u + tau_d))
     torques = (min(max(raw[0], -limit), limit), min(max(raw[1], -limit), limit))
     return BalanceOutput(torques=torques, saturated=torques != raw, v=v, omega=omega,
-                         v_ref=law.v_ref, omega_ref=law.omega_ref,
-                         accel_ref=law.accel_ref, pitch_ref=pitch_ref, trim=law.trim,
+                         v_ref=state.v_ref, omega_ref=state.omega_ref,
+                         accel_ref=state.accel_ref, pitch_ref=pitch_ref, trim=state.trim,
                          com_shift_ref=shift_ref)

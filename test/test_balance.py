@@ -38,7 +38,8 @@ import pytest
 from chariot_gait.config import load_config
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
                                    pendulum_model, PendulumModel, reference_bounds,
-                                   REPLAN_HOLD, tucked_positions)
+                                   tucked_positions)
+from chariot_model.balance_step import REPLAN_HOLD
 from chariot_model.mass_properties import composite, link_masses
 from chariot_model.urdf import build_urdf, MassModel
 
@@ -201,8 +202,8 @@ def test_the_trim_finds_the_balance_pitch(config, trim_gain: float) -> None:  # 
         dev = np.array([x[0] - theta0, x[1], x[2], x[3]])
         dev = step(dev, u)
         x = np.array([dev[0] + theta0, dev[1], dev[2], dev[3]])
-    assert law.trim == pytest.approx(theta0, abs=math.radians(0.2))
-    assert abs(law.position_error) < 0.05
+    assert law.stepper.trim == pytest.approx(theta0, abs=math.radians(0.2))
+    assert abs(law.stepper.position_error) < 0.05
     assert abs(x[0] - theta0) < math.radians(0.2)
     off = BalanceLaw(robot, nominal, replace(params, trim_gain=0.0))
     x = np.array([theta0, 0.0, 0.0, 0.0])
@@ -212,7 +213,7 @@ def test_the_trim_finds_the_balance_pitch(config, trim_gain: float) -> None:  # 
         dev = step(np.array([x[0] - theta0, x[1], x[2], x[3]]),
                    out.torques[0] + out.torques[1])
         x = np.array([dev[0] + theta0, dev[1], dev[2], dev[3]])
-    assert abs(off.position_error) > 0.2       # without the trim: a standing position error
+    assert abs(off.stepper.position_error) > 0.2   # without the trim: a standing position error
 
 
 def test_parameters_are_checked() -> None:
@@ -235,7 +236,7 @@ def test_the_counterweight_shift_replaces_the_lean(config) -> None:  # noqa: ANN
     lean_alone = out.pitch_ref - m.balance_pitch - out.trim
     # the shift the legs give comes off the lean: (x_c(a) - com_shift) / l
     law.reset()
-    law.accel_ref, law.v_ref = out.accel_ref, 0.0
+    law.stepper.accel_ref, law.stepper.v_ref = out.accel_ref, 0.0
     given = law.step(BalanceInput(0.0, 0.0, (0.0, 0.0), com_shift=out.com_shift_ref), 2.0, 0.0)
     lean = given.pitch_ref - m.balance_pitch - given.trim
     assert lean == pytest.approx(lean_alone - out.com_shift_ref / m.com_height, abs=1e-3)
@@ -283,10 +284,10 @@ def test_a_push_restarts_the_reference_from_the_measured_speed(config) -> None: 
     params = config.balance
     assert params.replan_speed_error > 0.0
     law, pitch = _pushed(config, params)
-    assert law.replans == 1
-    assert abs(law.v_ref) < 1e-3                 # and has slowed to the command again
+    assert law.stepper.replans == 1
+    assert abs(law.stepper.v_ref) < 1e-3                 # and has slowed to the command again
     plain, plain_pitch = _pushed(config, replace(params, replan_speed_error=0.0))
-    assert plain.replans == 0
+    assert plain.stepper.replans == 0
     dt = params.control_period
     fast, slow = _balanced_after(pitch, dt), _balanced_after(plain_pitch, dt)
     assert fast < 2.0 < slow           # leaning alone: no balance within 2 s (issue 19)
@@ -300,29 +301,29 @@ def test_no_restart_while_accelerating_or_before_steady_tracking(config) -> None
     dt = config.balance.control_period
     for _ in range(int(REPLAN_HOLD / dt) + 100):   # the reference ramps, the wheels stand
         law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 2.0, 0.0)
-    assert law.replans == 0 and law.v_ref > 0.2
+    assert law.stepper.replans == 0 and law.stepper.v_ref > 0.2
     law.reset()
     rel = 1.0 / config.robot.wheel_radius          # 1 m/s measured: not after steady tracking
     for _ in range(10):
         law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
-    assert law.replans == 0                        # (a centre of mass off: the trim's error)
+    assert law.stepper.replans == 0                # (a centre of mass off: the trim's error)
     law.reset()
     for _ in range(int(REPLAN_HOLD / dt) + 1):     # at rest, tracked
         law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 0.0, 0.0)
     for k in range(int(4.0 / dt)):                 # a slow drift to 0.3 m/s: no push
         drift = 0.3 * k * dt / 4.0 / config.robot.wheel_radius
         law.step(BalanceInput(0.0, 0.0, (drift, drift)), 0.0, 0.0)
-    assert law.replans == 0
+    assert law.stepper.replans == 0
     law.reset()
     for _ in range(int(REPLAN_HOLD / dt) + 1):     # at rest, tracked
         law.step(BalanceInput(0.0, 0.0, (0.0, 0.0)), 0.0, 0.0)
     law.step(BalanceInput(0.0, 0.0, (rel, rel)), 0.0, 0.0)
-    assert law.replans == 1 and law.v_ref == pytest.approx(1.0, abs=0.01)
+    assert law.stepper.replans == 1 and law.stepper.v_ref == pytest.approx(1.0, abs=0.01)
     for _ in range(10):                  # 2 m/s right after: no second restart
         law.step(BalanceInput(0.0, 0.0, (2 * rel, 2 * rel)), 0.0, 0.0)
-    assert law.replans == 1
+    assert law.stepper.replans == 1
     inf = law.step(BalanceInput(0.0, 0.0, (math.inf, math.inf)), 0.0, 0.0)
-    assert math.isfinite(law.v_ref) and inf.v_ref == law.v_ref
+    assert math.isfinite(law.stepper.v_ref) and inf.v_ref == law.stepper.v_ref
 
 
 def test_the_bounds_need_no_gains_and_no_scipy(config) -> None:  # noqa: ANN001

@@ -75,7 +75,7 @@ def test_step_gives_the_numbers_of_the_old_step(changes: dict) -> None:
         got = law.step(measured, cmd_v, cmd_omega, trim)
         want = reference_step(old, measured, cmd_v, cmd_omega, trim)
         assert bits(astuple(got)) == bits(astuple(want)), (k, got, want)
-        assert bits(tuple(getattr(law, n) for n in STATE)) == \
-            bits(tuple(getattr(old, n) for n in STATE)), k
+        assert bits(tuple(getattr(law.stepper, n) for n in STATE)) == \
+            bits(tuple(getattr(old.stepper, n) for n in STATE)), k
         saturated += got.saturated
     assert saturated > 0        # the torque limit was met too

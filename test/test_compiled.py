@@ -92,3 +92,20 @@ def test_installed_gait_gives_the_golden_fig7_runs(tmp_path: Path,
     assert check.returncode == 0, check.stderr[-3000:]
     assert check.stdout.startswith('golden ok') and ROOT / 'chariot_model' not in \
         Path(check.stdout.split()[-1]).parents
+
+
+def test_installed_balance_step_gives_the_numbers_of_the_old_step(
+        tmp_path: Path, installed_site: Path | None) -> None:
+    """The compiled balance step (chariot_model.balance_step) gives the old step's bits."""
+    check = installed(
+        'from test_balance_step import test_step_gives_the_numbers_of_the_old_step as same\n'
+        'import chariot_model.balance_step\n'
+        'for changes in ({}, {"counterweight_max": 0.0, "trim_gain": 0.0},\n'
+        '                {"accel_max": 5.0, "jerk_max": 100.0}):\n'
+        '    same(changes)\n'
+        'print("bits ok", chariot_model.balance_step.__file__)\n', tmp_path, installed_site)
+    assert check.returncode == 0, check.stderr[-3000:]
+    where = Path(check.stdout.split()[-1])
+    assert check.stdout.startswith('bits ok') and ROOT / 'chariot_model' not in where.parents
+    if compiling():
+        assert where.suffix == '.so', where
