@@ -51,6 +51,8 @@ from rclpy.parameter import Parameter
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from chariot_ros.params import param_specs
+
 ROOT = Path(__file__).resolve().parent.parent
 CONFIG = ROOT / 'config' / 'chariot3.yaml'
 LEGS = ['fl', 'fr', 'hl', 'hr']
@@ -362,6 +364,31 @@ def wait_until_up(probe: Probe, node: NodeProcess, timeout: float = 20.0) -> Non
 def status_values(status: Any) -> dict[str, str]:
     """Return a DiagnosticStatus's key/values as a dict."""
     return {kv.key: kv.value for kv in status.values}
+
+
+def gait_summary(probe: Probe) -> dict[str, str] | None:
+    """Return the key/values of the gait node's newest /diagnostics summary (None: none yet)."""
+    for received in reversed(probe.msgs['/diagnostics']):
+        if received.msg.status and received.msg.status[0].name == 'gait: gait':
+            return status_values(received.msg.status[0])
+    return None
+
+
+MODE_STATE_TIMEOUT = next(s.default for s in param_specs() if s.name == 'mode_state_timeout')
+
+
+def gait_hears_robot(probe: Probe, timeout: float = MODE_STATE_TIMEOUT) -> bool:
+    """
+    Tell whether the gait node's newest summary has a locomotion_state younger than ``timeout``.
+
+    ``timeout``: the gait node's ``mode_state_timeout`` (default: its declared default).
+
+    The probe hearing the robot says nothing of the gait node: their discovery is their own,
+    and a loaded machine can take seconds over it (mode requests are refused until then).
+    """
+    summary = gait_summary(probe)
+    age = 'none' if summary is None else summary.get('robot_state_age', 'none')
+    return age != 'none' and float(age) <= timeout
 
 
 def leg_phases(state: DiagnosticArray) -> dict[str, str]:

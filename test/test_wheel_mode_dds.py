@@ -44,8 +44,8 @@ from typing import Any
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 import pytest
-from ros_helpers import CONFIG, environment, NodeProcess, Probe, shifted_domain, \
-    spawn_node, status_values, WHEEL_RADIUS
+from ros_helpers import CONFIG, environment, gait_hears_robot, gait_summary, NodeProcess, \
+    Probe, shifted_domain, spawn_node, status_values, WHEEL_RADIUS
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import Joy
 from std_msgs.msg import String
@@ -56,14 +56,12 @@ from chariot_model.balance import BalanceLaw, pendulum_model, tucked_positions
 from chariot_model.imu import pitch_of
 from chariot_model.urdf import build_urdf
 from chariot_ros.locomotion import LOCOMOTION_QOS, report_of, RobotReport, wheel_mode_feet
-from chariot_ros.params import param_specs
 
 DOMAIN_ID = shifted_domain(66)
 BUTTON = 3
 SWITCH_TIME = 2.0        # [s] of sim time from the request to the mode (issue 19)
 TILT_MAX = 5.0           # [deg] body pitch throughout a transition from standstill
 DRIVE_SPEED = 1.0        # [m/s] commanded in wheel mode
-MODE_STATE_TIMEOUT = next(s.default for s in param_specs() if s.name == 'mode_state_timeout')
 
 
 def wheel_law() -> BalanceLaw:
@@ -144,25 +142,11 @@ class Robot:
                 out.append(math.degrees(pitch_of((q.x, q.y, q.z, q.w))))
         return out
 
-    def gait_hears_robot(self) -> bool:
-        """Tell whether the gait node's newest summary has a fresh locomotion_state.
-
-        The probe hearing the sim node says nothing of the gait node: their discovery is
-        their own, and a loaded machine can take seconds over it.
-        """
-        mine = [r.msg.status[0] for r in self.probe.msgs['/diagnostics']
-                if r.msg.status and r.msg.status[0].name == 'gait: gait']
-        if not mine:
-            return False
-        age = status_values(mine[-1]).get('robot_state_age', 'none')
-        return age != 'none' and float(age) <= MODE_STATE_TIMEOUT
-
     def summary(self) -> dict[str, str]:
         """Return the key/values of the gait node's newest /diagnostics summary."""
-        mine = [r.msg.status[0] for r in self.probe.msgs['/diagnostics']
-                if r.msg.status and r.msg.status[0].name == 'gait: gait']
-        assert mine, 'no gait summary on /diagnostics'
-        return status_values(mine[-1])
+        summary = gait_summary(self.probe)
+        assert summary is not None, 'no gait summary on /diagnostics'
+        return summary
 
 
 @pytest.fixture(scope='module')
@@ -192,7 +176,7 @@ def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Robot]:
         up = probe.wait_for(lambda: (r.now() > 1.5 and r.client.service_is_ready()
                                      and bool(r.states) and probe.cmd.get_subscription_count()
                                      and r.pubs['joy'].get_subscription_count()
-                                     and r.gait_hears_robot())
+                                     and gait_hears_robot(probe))
                             or not r.alive(), 60.0)
         assert up and r.alive(), r.output()
         yield r

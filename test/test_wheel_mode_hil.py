@@ -38,7 +38,8 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
-from ros_helpers import environment, robot_chain, shifted_domain, stamp_s, status_values
+from ros_helpers import environment, gait_hears_robot, robot_chain, shifted_domain, stamp_s, \
+    status_values
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
@@ -86,7 +87,10 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
             client = probe.node.create_client(SetBool, '/gait/wheel_mode')
         assert probe.wait_for(client.service_is_ready, 20.0), chain.output()
-        chain.drive_for(1.0, 0.0)         # the bridge's locomotion_state reaches the gait node
+        # the bridge's locomotion_state reaches the gait node (its own discovery, not the probe's)
+        assert probe.wait_for(lambda: gait_hears_robot(probe)
+                              or not chain.alive(), 60.0), chain.output()
+        chain.drive_for(1.0, 0.0)
 
         def request(wheel: bool) -> float:
             t = chain.sim_now()
