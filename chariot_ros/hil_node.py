@@ -69,6 +69,7 @@ from typing import Any
 
 import can
 from diagnostic_msgs.msg import DiagnosticStatus
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.lifecycle import TransitionCallbackReturn
 from rclpy.node import Node
@@ -81,7 +82,8 @@ from chariot_model.feet import home_pose
 from chariot_model.frames import (frames_from_params, ODOM_COVARIANCE_PARAMETERS,
                                   ODOM_FRAME_PARAMETERS)
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
-from chariot_model.imu import check_rate, imu_from_params, IMU_PARAMETERS, ImuModel
+from chariot_model.imu import (check_rate, imu_from_params, IMU_PARAMETERS, ImuModel,
+                               ImuSample)
 from chariot_model.schema import nest, ParamSpec
 from chariot_ros.bridge_node import BridgeNode
 from chariot_ros.params import declare_all
@@ -204,12 +206,30 @@ class HilNode(Node):
     # -- outputs: sampled in the HIL thread, published by the executor --------------------
 
     def _after_step(self, steps: int) -> None:
+        """
+        Release the IMU samples and the sample to publish (the HIL thread, every step).
+
+        Once the context is shut down (Ctrl-C or SIGTERM: rclpy's signal handler shuts it down
+        before ``main``'s ``finally`` stops this thread) the physics steps on, so that the
+        boards still take the bridge's last commands, and nothing is published: an rcl call on
+        a shut-down context raises.  The shutdown can also come between the check and the call
+        (another thread): its RCLError is dropped only when the context is no longer ok.
+        """
         hil = self.hil
         assert hil is not None
         released = self.imu_fault.filter(self.imu.update(hil.clock.t, self.sim.body_state))
         self.body_contacts += self.sim.body_ground_contact()
+        if not self.context.ok():
+            return
+        try:
+            self._release(steps, hil.clock.t, released)
+        except RCLError:
+            if self.context.ok():
+                raise
+
+    def _release(self, steps: int, t: float, released: list[ImuSample]) -> None:
         if released:      # published from this thread: no wait for the executor (rcl_publish
-            self.outputs.publish_imu(hil.clock.t, released)    # is thread-safe)
+            self.outputs.publish_imu(t, released)    # is thread-safe)
         diagnostics = steps % self.diagnostics_every == 0
         if steps % self.publish_every == 0 or diagnostics:
             self._sample = self.take_sample()
