@@ -70,7 +70,7 @@ from chariot_model.feet import grounded, home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import ImuSample
 from chariot_model.kinematics import LegKinematics, robot_kinematics
-from chariot_model.modes import Mode as LocomotionMode, ModeParams, Phase
+from chariot_model.modes import Decision, Mode as LocomotionMode, ModeParams, Phase
 from chariot_model.validation import require
 from chariot_model.wheel_driver import RobotReport
 from chariot_model.wheels import WHEEL_NAMES, WheelOdometry
@@ -166,6 +166,10 @@ class Controller:
         self._clear_cycles = 0
         self._reset_request = threading.Event()
         self._reset_done = threading.Event()
+        self._clear_request = threading.Event()
+        self._clear_done = threading.Event()
+        # the answer to the last clear of wheel mode's latched fault (request_clear_fault)
+        self.clear_answer = Decision(False, 'no clear asked yet')
         self.wheel: BridgeWheel | None = None
         if wheel_mode is not None:
             balance, modes = wheel_mode
@@ -229,6 +233,17 @@ class Controller:
         self._reset_done.clear()
         self._reset_request.set()
         return self._reset_done.wait(timeout) if timeout > 0.0 else True
+
+    def request_clear_fault(self, timeout: float = 0.0) -> bool:
+        """
+        Ask the next cycle to clear wheel mode's latched fault; wait up to ``timeout`` [s].
+
+        True: taken within ``timeout`` (0: asked, not waited for); :attr:`clear_answer` then
+        says whether it was cleared or why not (:meth:`_clear_fault`).
+        """
+        self._clear_done.clear()
+        self._clear_request.set()
+        return self._clear_done.wait(timeout) if timeout > 0.0 else True
 
     # -- life cycle (control thread stopped) -----------------------------------------------
 
@@ -300,9 +315,39 @@ class Controller:
         wheel = self.wheel
         if wheel is not None and wheel.driver.phase is Phase.HOLD:   # the kickstand's hold
             wheel.driver.machine.clear_fault()
-            wheel.driver.request(LocomotionMode.LEG_WHEEL.value)
-            wheel.wanted = LocomotionMode.LEG_WHEEL.value     # wheel mode: asked anew
+            self._leave_hold(wheel)
         self._send_config()
+
+    @staticmethod
+    def _leave_hold(wheel: BridgeWheel) -> None:
+        """Take the machine, its fault cleared, out of the kickstand's hold onto the legs."""
+        wheel.driver.request(LocomotionMode.LEG_WHEEL.value)
+        wheel.wanted = LocomotionMode.LEG_WHEEL.value     # wheel mode: asked anew
+
+    def _clear_fault(self) -> Decision:
+        """
+        Clear wheel mode's latched fault (``locomotion_clear_fault``), in the hold only.
+
+        The machine's own answer (:meth:`chariot_model.modes.ModeMachine.clear_fault`: outside
+        the hold, why not); refused while the bridge is not active (its safe state latched:
+        ``~/reset`` clears both).  Cleared, the machine leaves the hold onto the legs, as it
+        follows ``locomotion_mode``'s ``leg_wheel`` (the gait node's hold) and as after a
+        reset.
+        """
+        wheel = self.wheel
+        if wheel is None:
+            return Decision(False, 'hw_bridge runs without wheel mode: no fault to clear')
+        fault = wheel.driver.machine.fault
+        if self.mode is Mode.SAFE:
+            both = ' and the kickstand fault' if fault is not None else ''
+            return Decision(False, f'hw_bridge safe (latched: {self.reason}): ~/reset clears '
+                            f'it{both}')
+        if self.mode is not Mode.ACTIVE:
+            return Decision(False, f'hw_bridge {self.mode.value}')
+        decision = wheel.driver.machine.clear_fault()
+        if decision.accepted and fault is not None:
+            self._leave_hold(wheel)
+        return decision
 
     def _send_config(self) -> None:
         """Send every board its watchdog setting (BOARD_CFG, :mod:`chariot_hw.board_config`)."""
@@ -347,6 +392,10 @@ class Controller:
                 else:
                     self._restart('reset')
             self._reset_done.set()
+        if self._clear_request.is_set():
+            self._clear_request.clear()
+            self.clear_answer = self._clear_fault()
+            self._clear_done.set()
         self._read()
         self.counters.cycles += 1
         if self.mode is Mode.DISABLED:

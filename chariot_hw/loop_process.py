@@ -20,9 +20,9 @@ The control loop in a process of its own, away from the rclpy process's GIL (ROS
 multiprocessing ``spawn`` context: a fresh interpreter, never a fork of an rclpy process), owns
 the shared memory (:mod:`chariot_hw.shared_state`) and offers the node what it uses of a
 :class:`chariot_hw.controller.Controller` (``offer_targets``, ``offer_wheels``,
-``request_reset``, ``enable``, ``disable``, ``snapshot``, ``mode``).  The control process
-(:func:`control_process_main`) opens the bus itself (the bus factory is pickled: a module-level
-function of the :class:`HwConfig`), waits for the boards, and runs the
+``request_reset``, ``request_clear_fault``, ``enable``, ``disable``, ``snapshot``, ``mode``).
+The control process (:func:`control_process_main`) opens the bus itself (the bus factory is
+pickled: a module-level function of the :class:`HwConfig`), waits for the boards, and runs the
 :class:`~chariot_hw.controller.Controller` in a :class:`~chariot_hw.loop.ControlLoop` in its
 main thread until told to stop or its parent is gone.
 
@@ -36,9 +36,11 @@ its receive time written to the IMU block, which the cycle hands to the controll
 (:attr:`Controller.imu`).  The node publishes the intake's
 counters and issue itself, the rest of the snapshot comes from the control process.
 
-Rare events go through a pipe: ``enable``, ``disable``, ``reset`` (replied after the cycle
-that took it), ``record`` / ``stats`` (the loop's lateness, for the bench), ``imu`` (what the
-controller holds of the IMU, for the tests) and ``stop``;
+Rare events go through a pipe: ``enable``, ``disable``, ``reset`` and ``clear_fault`` (wheel
+mode's latched fault, :meth:`Controller.request_clear_fault`; both replied after the cycle
+that took them, with the refusal or the machine's answer), ``record`` / ``stats`` (the
+loop's lateness, for the bench), ``imu`` (what the controller holds of the IMU, for the
+tests) and ``stop``;
 the control process sends ``level`` (a level / mode change, after the snapshot that shows it
 is written) and ``log`` lines on a second pipe.
 
@@ -82,7 +84,7 @@ from chariot_model.feet import home_pose
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
 from chariot_model.imu import ImuSample
 from chariot_model.kinematics import robot_kinematics
-from chariot_model.modes import Mode as LocomotionMode, ModeParams
+from chariot_model.modes import Decision, Mode as LocomotionMode, ModeParams
 from chariot_model.schema import nest
 from chariot_model.wheels import WheelOdometryState
 
@@ -253,6 +255,8 @@ class ControlProcess:
             for reply in self._replies:
                 if reply[0] == 'reset':     # taken by this cycle: refused or not
                     reply = (reply[0], reply[1], ctrl.reset_refusal or True)
+                elif reply[0] == 'clear_fault':     # taken by this cycle: its answer
+                    reply = (reply[0], reply[1], ctrl.clear_answer)
                 self.commands.send(reply)
             self._replies.clear()
         if self._level_changed:
@@ -277,6 +281,8 @@ class ControlProcess:
                 ctrl.disable()
             elif name == 'reset':
                 ctrl.request_reset()        # taken by this cycle's step
+            elif name == 'clear_fault':
+                ctrl.request_clear_fault()  # taken by this cycle's step
             elif name == 'record':
                 self.loop.record = bool(args[0])
                 self.loop.stats.lateness.clear()
@@ -372,6 +378,7 @@ class ProcessController:
         self.protocol_name = ''
         self.failure = ''                 # why the control process is gone ('' : running)
         self.reset_refusal = ''           # why the last reset was refused ('' : taken)
+        self.clear_answer = Decision(False, 'no clear asked yet')   # (request_clear_fault)
         self.stats = LoopStats()
         self._bus_factory = bus_factory
         self._exchange = Exchange.create(self.shape)
@@ -575,6 +582,19 @@ class ProcessController:
         reply = self._request('reset', timeout=max(timeout, 0.0) or COMMAND_TIMEOUT)
         self.reset_refusal = reply if isinstance(reply, str) else ''
         return bool(reply)
+
+    def request_clear_fault(self, timeout: float = 0.0) -> bool:
+        """
+        Ask the control process to clear wheel mode's latched fault; wait up to ``timeout``.
+
+        True: the cycle took it, :attr:`clear_answer` holds its answer (as
+        :meth:`Controller.request_clear_fault`'s); False: no answer in time (or no process).
+        """
+        reply = self._request('clear_fault', timeout=max(timeout, 0.0) or COMMAND_TIMEOUT)
+        if not isinstance(reply, Decision):
+            return False
+        self.clear_answer = reply
+        return True
 
     def record(self, on: bool) -> None:
         """Record (or not) the lateness of every cycle from now on (bench)."""

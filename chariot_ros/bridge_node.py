@@ -49,13 +49,17 @@ memory with ``loop_process``); the status ``hw_bridge: imu`` on /diagnostics say
 (``imu_timeout``) / missing, the rejections and the publishers of imu/data (in leg-wheel mode a
 stale IMU is reported, not a fault). ``~/reset`` (std_srvs/Trigger) leaves the latched safe
 state (refused while an isolated board's feedback has not been healthy for ``rejoin_cycles``).
-``locomotion_mode`` (std_msgs/String, transient local, from the gait node) in: the mode the
-control cycle's wheel-mode driver is asked for (:mod:`chariot_hw.wheel_cycle`, the one
-:class:`chariot_model.wheel_driver.WheelDriver` the sim runs too: the balance law on the IMU
-intake's newest sample and the wheel encoders, the legs in joint space, the kickstand; through
-the shared memory with ``loop_process``); ``locomotion_state`` (DiagnosticStatus) out every
-0.1 s: the cycle's phase, latched fault and measurements, available while the bridge is active
-(else not, with the reason: the gait node then refuses wheel mode). The ``wheel_mode.*``
+``locomotion_clear_fault`` (std_srvs/Trigger, called by the gait node's ``~/clear_fault``)
+clears the cycle's latched wheel-mode fault in the kickstand's hold (through the control
+process's pipe with ``loop_process``; refused with the reason elsewhere, and while the safe
+state is latched: ``~/reset`` clears both), after which the machine follows ``leg_wheel`` out
+of the hold.  ``locomotion_mode`` (std_msgs/String, transient local, from the gait node) in:
+the mode the control cycle's wheel-mode driver is asked for (:mod:`chariot_hw.wheel_cycle`,
+the one :class:`chariot_model.wheel_driver.WheelDriver` the sim runs too: the balance law on
+the IMU intake's newest sample and the wheel encoders, the legs in joint space, the kickstand;
+through the shared memory with ``loop_process``); ``locomotion_state`` (DiagnosticStatus) out
+every 0.1 s: the cycle's phase, latched fault and measurements, available while the bridge is
+active (else not, with the reason: the gait node then refuses wheel mode). The ``wheel_mode.*``
 parameters are the shared ones of the sim and the gait node. ``autostart`` configures and
 activates at start-up.
 """
@@ -92,9 +96,10 @@ from chariot_hw.snapshot import Mode, Snapshot
 from chariot_model.balance import balance_from_params, WHEEL_MODE_PARAMETERS
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS, RobotGeometry
-from chariot_model.modes import MODE_PARAMETERS, modes_from_params, Phase
+from chariot_model.modes import Decision, MODE_PARAMETERS, modes_from_params, Phase
 from chariot_model.schema import nest
-from chariot_ros.locomotion import (LOCOMOTION_QOS, LOCOMOTION_TOPIC, report_status,
+from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, LOCOMOTION_QOS,
+                                    LOCOMOTION_TOPIC, log_decision, report_status,
                                     requested_mode, RobotReport, STATE_TOPIC)
 from chariot_ros.messages import imu_sample, joint_state_msg, odometry_msg
 from chariot_ros.odom_tf import OdomTf
@@ -106,6 +111,7 @@ WARN_THROTTLE = 2.0     # [s]
 SWITCH_INTERVAL = 0.0005  # [s] GIL switch interval: the control thread waits at most this
 IMU_QOS = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
 LOCOMOTION_PERIOD = 0.1   # [s] between locomotion_state reports (the gait node's timeout 0.5)
+CLEAR_TIMEOUT = 1.0       # [s] of wall time for the control cycle to take a fault's clear
 
 
 def _quaternion(yaw: float) -> tuple[float, float, float, float]:
@@ -168,6 +174,8 @@ class BridgeNode(LifecycleNode):
         self._locomotion_timer = self.create_timer(LOCOMOTION_PERIOD, self._report_locomotion)
         self.create_subscription(String, LOCOMOTION_TOPIC, self._on_locomotion_mode,
                                  LOCOMOTION_QOS)
+        # the gait node's ~/clear_fault asks this first (the machine runs in the cycle)
+        self.create_service(Trigger, CLEAR_FAULT_SERVICE, self._on_clear_fault)
         self._status = 'unconfigured'
         self.add_on_set_parameters_callback(self._on_set_parameters)
         if self.config.autostart:
@@ -452,6 +460,25 @@ class BridgeNode(LifecycleNode):
         self._wanted_mode = wanted
         if self.controller is not None:
             self.controller.offer_locomotion(wanted)
+
+    def _on_clear_fault(self, request: Trigger.Request, response: Trigger.Response) -> Any:
+        """
+        ``locomotion_clear_fault``: clear the cycle's wheel-mode fault (in the hold only).
+
+        Carried to the control cycle (the control process's, through its pipe, with
+        ``loop_process``) and answered with the machine's decision: cleared, or why not (not
+        in the hold; the bridge not active, or its safe state latched: ``~/reset`` first).
+        """
+        ctrl = self.controller
+        if ctrl is None or not self._active:
+            decision = Decision(False, f'hw_bridge not active ({self._status})')
+        elif ctrl.request_clear_fault(timeout=CLEAR_TIMEOUT):
+            decision = ctrl.clear_answer
+        else:
+            decision = Decision(False, f'the control loop did not take the clear within '
+                                f'{CLEAR_TIMEOUT:g} s: nothing cleared')
+        log_decision(self.get_logger(), CLEAR_FAULT_SERVICE, decision)
+        return answer_trigger(decision, response)
 
     def _on_reset(self, request: Trigger.Request, response: Trigger.Response) -> Any:
         ctrl = self.controller

@@ -92,9 +92,9 @@ from chariot_model.validation import ConfigError
 from chariot_ros import diagnostics
 from chariot_ros.command import CommandFilter, CommandLimits, Verdict
 from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, clear_refusal, cleared,
-                                    JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC, mirror_inputs,
-                                    report_of, RobotReport, STATE_TOPIC, TUCKED_PHASES,
-                                    wheel_mode_feet)
+                                    JoyToggle, LOCOMOTION_QOS, LOCOMOTION_TOPIC, log_decision,
+                                    mirror_inputs, report_of, RobotReport, STATE_TOPIC,
+                                    TUCKED_PHASES, wheel_mode_feet)
 from chariot_ros.markers import MarkerBuilder
 from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettings, to_python
 from chariot_ros.process import ros_process
@@ -109,6 +109,9 @@ OVERRUN_PERIODS = 1.5
 WARN_THROTTLE = 2.0    # [s] between repeated warnings of one kind
 MIN_COMMAND_STEP = 1e-6  # [s] step for a command arriving at the instant of the last step
 WATCHDOG_PERIOD = 1.0    # [s] of wall time between checks that the node clock advances
+# [s] of wall time ~/clear_fault waits for the robot's locomotion_clear_fault (the bridge's own
+# wait for its control cycle is 1 s)
+CLEAR_ANSWER_TIMEOUT = 2.0
 # Commands at least this often (in periods) drive the gait alone: the timer only steps after
 # OVERRUN_PERIODS without one.  On sim time a timer tick and a command share one instant of
 # the quantized clock, so restarting the timer cannot keep them apart.
@@ -237,11 +240,13 @@ class GaitNode(Node):
         self._pub_mode.publish(String(data=self._machine.mode.value))
         self.create_subscription(DiagnosticStatus, STATE_TOPIC, self._on_robot_state, 10)
         self.create_service(SetBool, '~/wheel_mode', self._on_wheel_mode)
-        self.create_service(Trigger, '~/clear_fault', self._on_clear_fault)
-        # its own callback group: the answer comes while ~/clear_fault (the node's default
-        # group) awaits it
+        # ~/clear_fault awaits the robot's answer in a callback group of its own (the gait
+        # steps on meanwhile); the answer and its timeout in another (they come while it waits)
+        self.create_service(Trigger, '~/clear_fault', self._on_clear_fault,
+                            callback_group=MutuallyExclusiveCallbackGroup())
+        self._answer_group = MutuallyExclusiveCallbackGroup()
         self._robot_clear = self.create_client(Trigger, CLEAR_FAULT_SERVICE,
-                                               callback_group=MutuallyExclusiveCallbackGroup())
+                                               callback_group=self._answer_group)
         self._joy = JoyToggle(cfg.settings.mode_button)
         if cfg.settings.mode_button >= 0:
             self.create_subscription(Joy, 'joy', self._on_joy, 10)
@@ -517,19 +522,31 @@ class GaitNode(Node):
         ``~/clear_fault``: clear the latched fault in the hold, the robot's first.
 
         Refused (with the reason) outside the hold, when no robot serves
-        ``locomotion_clear_fault``, or when the robot refuses; the hold stays until leg_wheel
-        is asked (``~/wheel_mode`` false).
+        ``locomotion_clear_fault``, when the robot does not answer within
+        :data:`CLEAR_ANSWER_TIMEOUT` (wall time), or when the robot refuses; the hold stays
+        until leg_wheel is asked (``~/wheel_mode`` false).
         """
         del request
         decision = clear_refusal(self._machine)
         if decision is None and not self._robot_clear.service_is_ready():
-            decision = Decision(False, f'no robot serves {CLEAR_FAULT_SERVICE}: nothing '
-                                'cleared')
+            decision = Decision(False, f'no robot serves {CLEAR_FAULT_SERVICE} (is the sim '
+                                'node or hw_bridge running?): nothing cleared')
         if decision is None:
-            answer = await self._robot_clear.call_async(Trigger.Request())
-            decision = cleared(self._machine, bool(answer.success), answer.message)
-        log = self.get_logger()
-        (log.info if decision.accepted else log.warning)(f'~/clear_fault: {decision.reason}')
+            future = self._robot_clear.call_async(Trigger.Request())
+            timer = self.create_timer(CLEAR_ANSWER_TIMEOUT, future.cancel,
+                                      callback_group=self._answer_group,
+                                      clock=Clock(clock_type=ClockType.STEADY_TIME))
+            try:
+                answer = await future           # None: cancelled by the timer
+            finally:
+                self.destroy_timer(timer)
+            if answer is None:
+                self._robot_clear.remove_pending_request(future)
+                decision = Decision(False, f'the robot did not answer {CLEAR_FAULT_SERVICE} '
+                                    f'within {CLEAR_ANSWER_TIMEOUT:g} s: nothing cleared')
+            else:
+                decision = cleared(self._machine, bool(answer.success), answer.message)
+        log_decision(self.get_logger(), '~/clear_fault', decision)
         self._publish_summary(self.get_clock().now())
         return answer_trigger(decision, response)
 

@@ -175,6 +175,19 @@ def cleared(machine: ModeMachine, robot_ok: bool, robot_message: str) -> Decisio
     return Decision(own.accepted, f'{own.reason}; robot: {robot_message}')
 
 
+def log_decision(logger: Any, what: str, decision: Decision) -> None:
+    """
+    Log ``decision``'s reason: info when accepted, a warning when refused.
+
+    Two call sites: rclpy's logger refuses one call site logging at two severities
+    (``ValueError: Logger severity cannot be changed between calls``).
+    """
+    if decision.accepted:
+        logger.info(f'{what}: {decision.reason}')
+    else:
+        logger.warning(f'{what}: {decision.reason}')
+
+
 def answer_trigger(decision: Decision, response: Any) -> Any:
     """Fill a std_srvs/Trigger response from ``decision``."""
     response.success = decision.accepted

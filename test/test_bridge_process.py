@@ -383,3 +383,64 @@ def test_wheel_mode_request_reaches_the_control_process() -> None:
         assert report.fault is not None and 'IMU stale' in report.fault
     finally:
         ctrl.close()
+
+
+def test_clear_fault_reaches_the_control_process_and_answers() -> None:
+    """
+    The clear of wheel mode's fault through the pipe, the cycle's answer back.
+
+    No imu/data: lifting, the kickstand latches IMU stale and lands the legs (the hold).
+    Cleared there: the answer says so and the machine leaves the hold; disabled: refused.
+    """
+    robot = load_config(CONFIG).robot
+    hw = replace(load_hw_config(CONFIG, robot), can_interface='virtual',
+                 can_channel='wheel-clear', sched_priority=0)
+    shared = node_section(read_parameter_file(CONFIG), SHARED)
+    ctrl = ProcessController(hw, robot, emulated_bus, log=lambda line: None,
+                             wheel_mode=(balance_from_params(shared), modes_from_params(shared)))
+    feet = stance(robot)
+
+    def offer(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            ctrl.offer_targets(list(robot.leg_names), [f.position for f in feet],
+                               [(0.0, 0.0, 0.0)] * len(feet))
+            ctrl.offer_wheels(0.0, 0.0)
+            time.sleep(0.02)
+
+    def phase_within(phase: Phase, seconds: float) -> bool:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            offer(0.02)
+            report = ctrl.snapshot.locomotion
+            if report is not None and report.phase is phase:
+                return True
+        return False
+
+    try:
+        assert ctrl.start() == []
+        ctrl.enable()
+        offer(0.3)
+        assert ctrl.request_clear_fault(timeout=2.0)
+        assert ctrl.clear_answer.accepted and ctrl.clear_answer.reason == 'no fault latched'
+        assert ctrl.offer_locomotion('wheel')
+        assert phase_within(Phase.HOLD, 10.0), ctrl.snapshot.locomotion
+        report = ctrl.snapshot.locomotion
+        assert report is not None and report.fault is not None and 'IMU stale' in report.fault
+        assert ctrl.offer_locomotion('leg_wheel')       # the gait node's hold: leg_wheel
+        offer(0.3)
+        assert ctrl.snapshot.locomotion.phase is Phase.HOLD     # the fault holds it there
+        assert ctrl.request_clear_fault(timeout=2.0)
+        print(f'clear_fault in the hold: {ctrl.clear_answer}')
+        assert ctrl.clear_answer.accepted
+        assert ctrl.clear_answer.reason.startswith('cleared: IMU stale')
+        assert phase_within(Phase.WALK, 2.0), ctrl.snapshot.locomotion
+        assert ctrl.snapshot.locomotion.fault is None
+        ctrl.disable()
+        assert ctrl.request_clear_fault(timeout=2.0)
+        print(f'clear_fault disabled: {ctrl.clear_answer}')
+        assert not ctrl.clear_answer.accepted
+        assert ctrl.clear_answer.reason == 'hw_bridge disabled'
+    finally:
+        ctrl.close()
+    assert not ctrl.request_clear_fault(timeout=0.5)    # no process: no answer

@@ -26,7 +26,9 @@ transitions from standstill within 2 s, tilt within 5 deg, the legs never beyond
 wheel board (the legs catch the body, which never touches the ground), on NaN samples
 interleaved by a second ``imu/data`` publisher and on ``cmd_vel_limited`` stopping (the gait
 node gone: ``commands stale`` after ``wheel_mode.command_timeout``), each while driving; a
-leg board isolated in wheel mode; the report says not available outside the active mode.
+leg board isolated in wheel mode; the report says not available outside the active mode; the
+cycle's clear of a latched fault (``locomotion_clear_fault``): refused in the kickstand and
+while the safe state is latched, taken in the hold, after which wheel mode comes again.
 """
 
 from __future__ import annotations
@@ -304,3 +306,59 @@ def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
         assert float(cause.split('(')[1].split()[0]) >= timeout
         offered = GAIT_EVERY * rig.hw.control_period    # the last command: this much before
         assert timeout - offered <= kick <= timeout + offered + 0.01
+
+
+def clear(rig: Rig) -> tuple[bool, str]:
+    """Ask the cycle to clear wheel mode's fault (``locomotion_clear_fault``); its answer."""
+    phase = rig.phase
+    assert rig.ctrl.request_clear_fault()
+    rig.cycle()                        # taken by the next cycle
+    answer = rig.ctrl.clear_answer
+    print(f'clear_fault in {phase.value}: {answer.accepted} {answer.reason!r}')
+    return answer.accepted, answer.reason
+
+
+def test_clear_fault_in_the_hold_then_wheel_mode_again(rig: Rig) -> None:
+    """
+    The IMU silent in wheel mode: refused in the kickstand, cleared in the hold, wheel again.
+
+    Cleared, the machine leaves the hold onto the legs (it follows leg_wheel, as the gait
+    node's hold publishes); wheel mode is then accepted and reached again.
+    """
+    assert clear(rig) == (True, 'no fault latched')
+    rig.to_wheel()
+    rig.run(0.5)
+    rig.imu_on = False
+    rig.until(Phase.KICKSTAND, 1.0)
+    accepted, reason = clear(rig)
+    assert not accepted and reason.startswith('not in the hold (kickstand)')
+    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is not None
+    rig.until(Phase.HOLD, 2.0)
+    rig.imu_on = True
+    rig.run(0.5)
+    assert rig.phase is Phase.HOLD            # the hold stays until cleared
+    accepted, reason = clear(rig)
+    assert accepted and reason.startswith('cleared: IMU stale')
+    rig.run(0.5)
+    assert rig.phase is Phase.WALK and rig.ctrl.wheel.driver.machine.fault is None
+    assert rig.ctrl.mode is Mode.ACTIVE
+    report = rig.ctrl.snapshot.locomotion
+    assert report is not None and report.fault is None and report.available
+    rig.reset_figures()
+    up = rig.to_wheel()
+    print(f'wheel mode again {up:.3f} s after the clear, max |pitch| {rig.max_tilt:.2f} deg')
+    assert rig.max_tilt <= TILT_MAX and not rig.body_contact
+
+
+def test_clear_fault_refused_while_the_safe_state_is_latched(rig: Rig) -> None:
+    """The wheel board lost: the bridge's safe state; only ~/reset clears both."""
+    rig.to_wheel()
+    rig.run(0.5)
+    rig.hil.inject('silent wheels')
+    rig.until(Phase.HOLD, 2.0)
+    accepted, reason = clear(rig)
+    assert not accepted
+    assert reason.startswith('hw_bridge safe (latched: ') and 'wheels' in reason
+    assert reason.endswith('~/reset clears it and the kickstand fault')
+    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is not None
+    assert rig.phase is Phase.HOLD

@@ -26,8 +26,13 @@ in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait n
 - cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
 - ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
   gait walks on (odom moves forward under cmd_vel);
+- wheel mode again, the IMU silenced (``/sim/inject_fault`` ``imu silent``): the bridge's
+  kickstand, both machines in the hold with the fault latched; the IMU back, the gait node's
+  ``~/clear_fault`` asks the bridge's ``locomotion_clear_fault`` first: accepted, both
+  cleared; ``~/wheel_mode`` false leaves the hold and wheel mode is accepted and reached again;
 - a leg board silenced (``/sim/inject_fault``): the bridge's safe state, and ``~/wheel_mode``
-  true is refused with the bridge's reason.
+  true is refused with the bridge's reason, and so is ``~/clear_fault`` (the bridge's answer:
+  its safe state latched, ``~/reset`` first).
 """
 
 from __future__ import annotations
@@ -40,7 +45,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
 from ros_helpers import environment, robot_chain, shifted_domain, stamp_s, status_values
 from std_msgs.msg import String
-from std_srvs.srv import SetBool
+from std_srvs.srv import SetBool, Trigger
 
 from chariot_model.imu import pitch_of
 from chariot_ros.locomotion import LOCOMOTION_QOS, report_of
@@ -48,6 +53,11 @@ from chariot_ros.locomotion import LOCOMOTION_QOS, report_of
 DOMAIN_ID = shifted_domain(69)
 SWITCH_TIME = 2.0        # [s] of sim time from a request at standstill to the mode
 TILT_MAX = 5.0           # [deg] body pitch through a transition from standstill
+# [rad/s] the bridge's kickstand here: at its default 8 rad/s the knees' landing at standstill
+# tripped the bridge's encoder-jump check (10293 counts in a cycle on fl_knee against 9777 for
+# max_joint_speed, 2 runs of 3, 2026-12-22), whose safe state only ~/reset leaves; this test is
+# about the clear of the kickstand's own fault, so its legs come down at the lowering's speed
+KICKSTAND_SPEED = 3.0
 SPEED = 1.5              # [m/s] commanded in wheel mode
 DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
 
@@ -75,16 +85,27 @@ def chain_figures(probe: Any) -> str:
             f'lockstep timeouts {hil["lockstep_timeouts"]}, lag resets {hil["lag_resets"]}')
 
 
+def gait_summary(probe: Any) -> dict[str, str]:
+    """Return the key/values of the gait node's newest summary on /diagnostics ({}: none)."""
+    mine = [r.msg.status[0] for r in probe.msgs['/diagnostics']
+            if r.msg.status and r.msg.status[0].name == 'gait: gait']
+    return status_values(mine[-1]) if mine else {}
+
+
 def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
     """To wheel, 1.5 m/s within 10 %, back to leg_wheel and walking: the bridge's balance."""
     subscriptions = {'locomotion_mode': (String, LOCOMOTION_QOS),
                      'locomotion_state': (DiagnosticStatus, 10)}
     with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.hil_node',
-                     '-p', 'sim:wheel_mode_physics:=true', subscriptions=subscriptions,
+                     '-p', 'sim:wheel_mode_physics:=true',
+                     '-p', f'hw_bridge:wheel_mode.kickstand_speed:={KICKSTAND_SPEED}',
+                     subscriptions=subscriptions,
                      timeout=60.0) as chain:
         probe, got = chain.probe, chain.got
         with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
             client = probe.node.create_client(SetBool, '/gait/wheel_mode')
+            clear = probe.node.create_client(Trigger, '/gait/clear_fault')
+            inject = probe.node.create_publisher(String, '/sim/inject_fault', 10)
         assert probe.wait_for(client.service_is_ready, 20.0), chain.output()
         chain.drive_for(1.0, 0.0)         # the bridge's locomotion_state reaches the gait node
 
@@ -143,10 +164,52 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         walked = got['odom'][-1].pose.pose.position.x - x0
         print(f'walking again: {walked:.3f} m in 3 s of sim time at 0.3 m/s commanded')
         assert walked > 0.1
+
+        def clear_fault() -> Trigger.Response:
+            future = clear.call_async(Trigger.Request())
+            assert probe.wait_for(future.done, 10.0), chain.output()
+            print(f'~/clear_fault: success={future.result().success} '
+                  f'message={future.result().message!r}')
+            return future.result()
+
+        # the IMU silent in wheel mode: the kickstand, both machines hold the fault
+        assert probe.wait_for(lambda: inject.get_subscription_count() > 0, 5.0)
+        chain.drive_for(1.5, 0.0)       # standing (the transition's time is from standstill)
+        marks['wheel'] = len(got['locomotion_mode'])
+        t_ask = request(True)
+        mode_since('wheel', t_ask, SWITCH_TIME)
+        chain.drive_for(1.0, 0.0)
+        inject.publish(String(data='imu silent'))
+        held = probe.wait_for(lambda: gait_summary(probe).get('locomotion_phase') == 'hold'
+                              and gait_summary(probe).get('mode_fault', '') != ''
+                              or not chain.alive(), 30.0)
+        assert held, (gait_summary(probe), chain.output()[-6000:])
+        robot = report_of(got['locomotion_state'][-1])
+        assert robot is not None and robot.phase.value == 'hold'
+        assert robot.fault is not None and 'IMU stale' in robot.fault
+        inject.publish(String(data='clear imu'))
+        chain.drive_for(0.5, 0.0)
+        answer = clear_fault()
+        assert answer.success, answer.message
+        assert answer.message.startswith('cleared: IMU stale')
+        assert '; robot: cleared: IMU stale' in answer.message
+        assert probe.wait_for(lambda: gait_summary(probe).get('mode_fault') == '', 5.0)
+        robot_cleared = probe.wait_for(lambda: any(
+            r is not None and r.fault is None and r.phase.value == 'walk'
+            for r in map(report_of, got['locomotion_state'][-3:])), 10.0)
+        assert robot_cleared, got['locomotion_state'][-3:]
+        request(False)                  # the gait node leaves its hold
+        chain.drive_for(0.5, 0.0)
+        marks['wheel'] = len(got['locomotion_mode'])
+        t_ask = request(True)
+        t_again = mode_since('wheel', t_ask, SWITCH_TIME)
+        print(f'wheel mode again after the clear: {t_again - t_ask:.2f} s of sim time')
+        assert t_again - t_ask <= SWITCH_TIME + 0.1
+        marks['leg_wheel'] = len(got['locomotion_mode'])
+        t_back = request(False)
+        mode_since('leg_wheel', t_back, SWITCH_TIME)
+        chain.drive_for(0.5, 0.0)
         # a board lost: the bridge's safe state, and wheel mode refused with the bridge's note
-        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
-            inject = probe.node.create_publisher(String, '/sim/inject_fault', 10)
-        probe.wait_for(lambda: inject.get_subscription_count() > 0, 5.0)
         inject.publish(String(data='silent fl'))
         probe.wait_for(lambda: any(not r.available for r in map(
             report_of, got['locomotion_state'][-3:]) if r is not None), 10.0)
@@ -156,4 +219,8 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         print(f'fl silent, bridge safe: ~/wheel_mode true: {future.result().message!r}')
         assert not future.result().success
         assert 'hw_bridge safe' in future.result().message
+        answer = clear_fault()           # the bridge refuses: its safe state is latched
+        assert not answer.success
+        assert answer.message.startswith('the robot refused: hw_bridge safe (latched: ')
+        assert answer.message.endswith('~/reset clears it; nothing cleared')
         assert chain.alive(), chain.output()
