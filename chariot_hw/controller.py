@@ -66,7 +66,7 @@ from chariot_hw.safe_state import BoardAction, Fault, HoldPlan, RANK, SafeKind
 from chariot_hw.snapshot import Mode, Snapshot
 from chariot_hw.wheel_cycle import BridgeWheel
 from chariot_model.balance import BalanceParams
-from chariot_model.feet import grounded, home_pose
+from chariot_model.feet import gait_swinging, grounded, home_pose
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import ImuSample
 from chariot_model.kinematics import LegKinematics, robot_kinematics
@@ -528,8 +528,9 @@ class Controller:
         """
         Step wheel mode's driver (active); return the torques of its phase (None: the gait's).
 
-        In ``walk`` and ``settle`` the machine steps on the foot targets (every foot down:
-        every target grounded) and the odometry's speed; in the driver's phases it runs the
+        In ``walk`` and ``settle`` the machine steps on the foot targets (a leg swings unless
+        its target supports, :func:`chariot_model.feet.gait_swinging`: placing is swinging;
+        every foot down: none swings) and the odometry's speed; in the driver's phases it runs the
         balance law and the legs in joint space on every measurement
         (:meth:`chariot_hw.control_law.ControlLaw.joint_space`).
         """
@@ -546,8 +547,7 @@ class Controller:
                 wheel.release()          # from the measured pose as after an activation
                 self.law.restart(now)
         else:
-            swinging = targets is not None and not all(grounded(leg, self.robot)
-                                                       for leg in targets.legs)
+            swinging = targets is not None and gait_swinging(targets.legs, self.robot)
             driver.gait_step(swinging, period, feet_down=targets is not None and not swinging)
         if not wheel.joint_space:
             return None

@@ -89,6 +89,20 @@ def grounded(target: FootTarget, robot: RobotGeometry,
     return grounded_at(target.z, target.vz, robot.ground_z, tol)
 
 
+def gait_swinging(targets: Sequence[FootTarget], robot: RobotGeometry,
+                  tol: float = GROUNDED_TOLERANCE) -> bool:
+    """
+    Tell from the gait's foot targets whether a leg swings (a robot's view of the gait).
+
+    Every leg supports when its target is on the ground and not moving up or down (the gait's
+    SUPPORT); any other (lifting, swinging, placing: the gait's ``swing_count``) swings.  The
+    robot side's mode machine reads this in ``settle`` (``ModeInputs.swinging``): it sees the
+    gait only through the targets.
+    """
+    ground = robot.ground_z
+    return not all(t.z - ground <= tol and abs(t.vz) <= tol for t in targets)
+
+
 def grounded_at(z: float, vz: float, ground_z: float, tol: float = GROUNDED_TOLERANCE) -> bool:
     """Return :func:`grounded` for a contact point at height ``z`` moving at ``vz``."""
     return vz < -tol or (z - ground_z <= tol and vz <= tol)

@@ -47,8 +47,10 @@ Topics (relative names, so namespaces and remapping apply):
   ``wheel_mode.control_period`` on the pitch and pitch rate of the IMU model's samples (the
   ones published on ``imu/data``) and the wheel encoders; in its wheel-mode phases the legs
   move in joint space and ``foot_targets`` are not used, ``cmd_vel_limited`` is the balance
-  law's command.  Wheel mode needs ``wheel_mode_physics: true`` (round wheels, no default
-  damping); without it the robot stays on its legs and says so.
+  law's command; in ``settle`` the machine reads the gait's swings from ``foot_targets`` (a
+  leg whose target does not support: :func:`chariot_model.feet.gait_swinging`) and every foot
+  down from the physics' contacts.  Wheel mode needs ``wheel_mode_physics: true`` (round
+  wheels, no default damping); without it the robot stays on its legs and says so.
 - ``locomotion_state``: diagnostic_msgs/DiagnosticStatus, the machine's mode, phase, latched
   fault and what it measured (:mod:`chariot_ros.locomotion`), every ``publish_period``
 - ``locomotion_clear_fault`` (service, std_srvs/Trigger, called by the gait node's
@@ -79,7 +81,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from chariot_hw.injection import ImuFault, InjectionError, parse_injection
 from chariot_model.balance import balance_from_params, WHEEL_MODE_PARAMETERS
-from chariot_model.feet import FootTarget
+from chariot_model.feet import FootTarget, gait_swinging
 from chariot_model.frames import frames_from_params
 from chariot_model.geometry import robot_from_params, ROBOT_PARAMETERS
 from chariot_model.imu import check_rate, imu_from_params, ImuModel, ImuSample
@@ -127,6 +129,7 @@ class SimNode(Node):
         self._command = (0.0, 0.0, -math.inf)   # cmd_vel_limited: v, omega, sim time
         self._sample: ImuSample | None = None     # the newest finite IMU sample released
         self._unused_targets = 0            # foot_targets set aside in wheel-mode phases
+        self._gait_swinging = False         # the last foot_targets show a leg off the ground
         self._wanted: str | None = None     # the mode locomotion_mode asks for
         self._refusal = ''                  # the reason of the last refused request
         self._leg_names = list(self.robot.leg_names)
@@ -174,6 +177,7 @@ class SimNode(Node):
             vel = point.velocities[i].linear if i < len(point.velocities) else None
             vx, vy, vz = (vel.x, vel.y, vel.z) if vel is not None else (0.0, 0.0, 0.0)
             targets[self._leg_names.index(name)] = FootTarget(pos.x, pos.y, pos.z, vx, vy, vz)
+        self._gait_swinging = gait_swinging(targets, self.robot)
         report = self.sim.set_targets(targets)
         if report.clamped:
             self._clamped += 1
@@ -262,7 +266,9 @@ class SimNode(Node):
         driver, sim = self.driver, self.sim
         self._follow()
         if driver.phase in GAIT_PHASES:
-            records = driver.gait_step(False, driver.control_period)
+            # the gait's swings as its foot targets show them: settle's grace (no swing for
+            # settle_grace) counts only while every leg supports
+            records = driver.gait_step(self._gait_swinging, driver.control_period)
         else:
             records = driver.tick(*self._wheel_command())
             if driver.walking():               # back on the legs: the foot targets again

@@ -1,0 +1,137 @@
+# Copyright 2026 Chariot contributors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+
+"""
+Settle over DDS: the robot's machine waits for the gait's swings it sees on ``foot_targets``.
+
+The sim node (``wheel_mode_physics``) and the gait node, sim time, config/chariot3.yaml;
+wheel mode asked while walking at 0.3 m/s, just as a leg lifts off (its whole swing ahead:
+about 1.7 s at the zero command of settle).  The robot's machine (the sim node's) mirrors
+``locomotion_mode`` but not the gait node's machine: it judges the gait's swings from the foot
+targets it follows (:func:`chariot_model.feet.gait_swinging`).  Before, it stepped ``settle``
+as if no leg swung, so ``settle_grace`` (1 s: a foot out of its leg's reach, unload anyway)
+counted from the request and the robot unloaded with the gait still landing its swing.  Now
+the robot's first report past ``settle`` must come after the gait's last swing (its
+``gait_state`` ``swing_count``), the robot balances on its wheels, the body's pitch stays
+within 5 deg.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from diagnostic_msgs.msg import DiagnosticStatus
+from nav_msgs.msg import Odometry
+from ros_helpers import environment, Probe, shifted_domain, spawn_node, stamp_s, \
+    status_values
+from rosgraph_msgs.msg import Clock
+from std_srvs.srv import SetBool
+
+from chariot_model.imu import pitch_of
+from chariot_model.modes import GAIT_PHASES
+from chariot_ros.locomotion import report_of
+
+DOMAIN_ID = shifted_domain(87)
+WALK = 0.3               # [m/s] walking when wheel mode is asked
+WITHIN = 5.0             # [s] of sim time from the request to wheel mode, walking
+TILT_MAX = 5.0           # [deg]
+
+
+def swings(probe: Probe) -> list[tuple[float, int]]:
+    """Return (stamp, swing_count) of every gait_state heard."""
+    out = []
+    for received in probe.msgs['gait_state']:
+        body = [s for s in received.msg.status if s.name == 'body']
+        if body:
+            out.append((stamp_s(received.msg), int(status_values(body[0])['swing_count'])))
+    return out
+
+
+def test_robot_unloads_only_after_the_gait_swings_landed(tmp_path: Path) -> None:
+    sim = spawn_node(DOMAIN_ID, tmp_path / 'sim.log', '-p', 'use_sim_time:=true',
+                     '-p', 'sim:wheel_mode_physics:=true', module='chariot_ros.sim_node')
+    gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
+    probe = Probe(DOMAIN_ID)
+    clock = [0.0]
+    reports: list[tuple[float, str]] = []       # (sim time heard, the robot's phase)
+    odom: list[Odometry] = []
+
+    def alive() -> bool:
+        return sim.alive() and gait.alive()
+
+    def output() -> str:
+        return (sim.output() + gait.output())[-6000:]
+
+    def heard_robot() -> bool:
+        mine = [r.msg.status[0] for r in probe.msgs['/diagnostics']
+                if r.msg.status and r.msg.status[0].name == 'gait: gait']
+        return bool(mine) and status_values(mine[-1]).get('robot_state_age', 'none') != 'none'
+
+    def on_state(msg: DiagnosticStatus) -> None:
+        report = report_of(msg)
+        if report is not None:
+            reports.append((clock[0], report.phase.value))
+    try:
+        with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+            node = probe.node
+            node.create_subscription(Clock, '/clock', lambda m: clock.__setitem__(
+                0, m.clock.sec + 1e-9 * m.clock.nanosec), 10)
+            node.create_subscription(DiagnosticStatus, 'locomotion_state', on_state, 10)
+            node.create_subscription(Odometry, 'odom', odom.append, 100)
+            client = node.create_client(SetBool, '/gait/wheel_mode')
+        up = probe.wait_for(lambda: (clock[0] > 1.5 and client.service_is_ready()
+                                     and heard_robot()) or not alive(), 90.0)
+        assert up and alive(), output()
+
+        def lifting_off() -> bool:      # a swing just began (its whole length ahead)
+            seen = swings(probe)
+            return len(seen) >= 2 and seen[-2][1] == 0 and seen[-1][1] > 0
+        t0 = clock[0]
+        while clock[0] < t0 + 3.0 or not lifting_off():
+            probe.drive(WALK, 0.0, 0.01)
+            assert alive() and clock[0] < t0 + 20.0, output()
+        t_ask = clock[0]
+        future = client.call_async(SetBool.Request(data=True))
+        while not any(p == 'balance' for t, p in reports if t >= t_ask):
+            probe.drive(WALK, 0.0, 0.05)        # the operator still pushing the stick
+            assert alive() and clock[0] < t_ask + WITHIN, (reports[-5:], output())
+        assert future.done() and future.result().success, future.result()
+        t_unload = next(t for t, p in reports
+                        if t >= t_ask and p not in [ph.value for ph in GAIT_PHASES])
+        t_wheel = next(t for t, p in reports if t >= t_ask and p == 'balance')
+        # (gait_state's stamps: the gait node's clock, a little behind the probe's)
+        after = [(t, n) for t, n in swings(probe) if t >= t_ask - 0.1]
+        swinging = [t for t, n in after if n > 0]
+        assert swinging, ('no leg swung at the request', after[:20])
+        t_landed = max(t for t, n in after if n > 0 and t <= t_wheel)     # the last swing
+        changes = [(t, n) for (t, n), (_, before) in zip(after, [(0.0, -1)] + after[:-1],
+                                                         strict=True) if n != before]
+        print("the gait's swing_count from the request on (sim time): " + ', '.join(
+            f'{t - t_ask:+.2f} s {n}' for t, n in changes if t <= t_wheel))
+        pitches = [abs(math.degrees(pitch_of((m.pose.pose.orientation.x,
+                                              m.pose.pose.orientation.y,
+                                              m.pose.pose.orientation.z,
+                                              m.pose.pose.orientation.w))))
+                   for m in odom if stamp_s(m) >= t_ask]
+        print(f"wheel asked at {WALK} m/s: the gait's last swing +{t_landed - t_ask:.2f} s, "
+              f'the robot left settle +{t_unload - t_ask:.2f} s, balancing '
+              f'+{t_wheel - t_ask:.2f} s (sim time); max |pitch| {max(pitches):.2f} deg')
+        assert t_unload >= t_landed, (after, reports)
+        assert max(pitches) <= TILT_MAX
+    finally:
+        probe.close()
+        gait.stop()
+        sim.stop()
