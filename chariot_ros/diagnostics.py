@@ -134,6 +134,9 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
         level, message = DiagnosticStatus.WARN, f'{s.new_rejected} commands rejected (NaN/Inf)'
     elif s.new_overruns:
         level, message = DiagnosticStatus.WARN, f'{s.new_overruns} cycle overruns'
+    elif s.commanded and s.timed_out and s.mode == 'wheel':
+        level, message = DiagnosticStatus.WARN, (
+            'command timed out: stopping, balanced on the wheels (wheel mode; not a fault)')
     elif s.commanded and s.timed_out:
         level, message = DiagnosticStatus.WARN, 'command timed out, standing'
     elif not s.commanded:

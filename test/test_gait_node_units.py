@@ -25,6 +25,7 @@ import ast
 import math
 from pathlib import Path
 
+from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
 import yaml
 
@@ -164,6 +165,21 @@ def test_summary_says_how_old_the_robots_state_is() -> None:
     assert age() == 'none'
     assert age(report_age=0.25) == '0.25'
     assert age(report_age=math.inf) == 'none'
+
+
+def test_summary_says_a_timed_out_command_in_wheel_mode_stops_balanced() -> None:
+    """cmd_vel timed out: standing on the legs; in wheel mode stopping on the wheels, no fault."""
+    base = dict(command_age=1.0, timed_out=True, commanded=True, received=10, rejected=0,
+                stale=0, clamped=0, restriction_active=False, overruns=0, errors=0,
+                new_rejected=0, new_overruns=0, new_errors=0, gait_type='free', cycles=100)
+    legs = summary_status('gait', Summary(**base, mode='leg_wheel', phase='walk'))
+    wheels = summary_status('gait', Summary(**base, mode='wheel', phase='balance'))
+    assert legs.message == 'command timed out, standing'
+    assert wheels.message == ('command timed out: stopping, balanced on the wheels (wheel '
+                              'mode; not a fault)')
+    for status in (legs, wheels):
+        assert status.level == DiagnosticStatus.WARN
+        assert {v.key: v.value for v in status.values}['command_timed_out'] == 'true'
 
 
 def test_chariot_run_overrides_from_the_file() -> None:

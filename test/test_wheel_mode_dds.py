@@ -157,6 +157,13 @@ class Robot:
         age = status_values(mine[-1]).get('robot_state_age', 'none')
         return age != 'none' and float(age) <= MODE_STATE_TIMEOUT
 
+    def summary_message(self) -> str:
+        """Return the message of the gait node's newest /diagnostics summary."""
+        mine = [r.msg.status[0] for r in self.probe.msgs['/diagnostics']
+                if r.msg.status and r.msg.status[0].name == 'gait: gait']
+        assert mine, 'no gait summary on /diagnostics'
+        return str(mine[-1].message)
+
     def summary(self) -> dict[str, str]:
         """Return the key/values of the gait node's newest /diagnostics summary."""
         mine = [r.msg.status[0] for r in self.probe.msgs['/diagnostics']
@@ -365,3 +372,33 @@ def test_clear_fault_asks_the_robot_over_dds(robot: Robot) -> None:
     print(f'clear_fault: success={response.success} message={response.message!r}')
     assert response.success
     assert response.message == 'no fault latched; robot: no fault latched'
+
+
+def test_cmd_vel_timeout_in_wheel_mode_stops_balanced(robot: Robot) -> None:
+    """
+    cmd_vel stopping in wheel mode is not a fault: the robot stops balanced on its wheels.
+
+    The gait node's ``cmd_vel_timeout`` ramps cmd_vel_limited to zero (it keeps coming), the
+    robot's machine stays in ``balance`` without a fault, and the gait node's summary says so.
+    """
+    robot.spin_sim(0.5)
+    t_request, response = robot.request(True)
+    assert response.success, response.message
+    robot.wait_mode('wheel', t_request, SWITCH_TIME)
+    t0 = robot.now()
+    while robot.now() < t0 + 2.0:
+        robot.probe.drive(0.5, 0.0, 0.1)
+        assert robot.alive(), robot.output()
+    robot.spin_sim(4.0)                          # no cmd_vel from here on
+    summary = robot.summary()
+    last = robot.states[-1][1]
+    print(f'cmd_vel stopped in wheel mode: summary {robot.summary_message()!r}, robot '
+          f'{last.phase.value} at {last.speed:+.3f} m/s, fault {last.fault!r}')
+    assert summary['command_timed_out'] == 'true'
+    assert robot.summary_message().startswith('command timed out: stopping, balanced on the '
+                                              'wheels')
+    assert last.phase.value == 'balance' and last.fault is None
+    assert abs(last.speed) < 0.05
+    t_back, response = robot.request(False)
+    assert response.success, response.message
+    robot.wait_mode('leg_wheel', t_back, SWITCH_TIME)
