@@ -28,7 +28,10 @@ processes, a probe in this one.  Every time is sim time (the probe's newest ``/c
   under way;
 - the joystick button (``mode_button``) toggles on its press only: held through the whole
   transition it asks once; released and pressed again it switches back;
-- wheel mode driven at 1 m/s, and asked back while moving (it slows first).
+- wheel mode driven at 1 m/s, and asked back while moving (it slows first);
+- ``~/clear_fault``: with no fault (both answers); the IMU silenced in wheel mode (kickstand,
+  both machines in the hold), cleared on both sides, wheel mode again;
+- cmd_vel stopping in wheel mode: no fault, the robot stops balanced, the summary says so.
 
 chariot-hil (hw_bridge balancing over CAN and DDS imu/data): test/test_wheel_mode_hil.py.
 """
@@ -399,6 +402,52 @@ def test_cmd_vel_timeout_in_wheel_mode_stops_balanced(robot: Robot) -> None:
                                               'wheels')
     assert last.phase.value == 'balance' and last.fault is None
     assert abs(last.speed) < 0.05
+    t_back, response = robot.request(False)
+    assert response.success, response.message
+    robot.wait_mode('leg_wheel', t_back, SWITCH_TIME)
+
+
+def test_kickstand_hold_cleared_over_dds(robot: Robot) -> None:
+    """
+    The sim node's IMU silenced in wheel mode: kickstand, both in the hold; ~/clear_fault.
+
+    Refused while the fault is present in the kickstand is the hand-stepped chain's
+    (test_wheel_mode_bridge.py: the kickstand lasts 0.1-0.3 s); here, once both hold the
+    fault: cleared on both sides, and wheel mode is reached again.
+    """
+    client = robot.probe.node.create_client(Trigger, '/gait/clear_fault')
+    with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
+        inject = robot.probe.node.create_publisher(String, '/sim/inject_fault', 10)
+    assert robot.probe.wait_for(lambda: inject.get_subscription_count() > 0, 10.0)
+    robot.spin_sim(0.5)
+    t_request, response = robot.request(True)
+    assert response.success, response.message
+    robot.wait_mode('wheel', t_request, SWITCH_TIME)
+    robot.spin_sim(0.5)
+    inject.publish(String(data='imu silent'))
+    held = robot.probe.wait_for(lambda: robot.summary()['locomotion_phase'] == 'hold'
+                                and robot.summary()['mode_fault'] != '' or not robot.alive(),
+                                30.0)
+    assert held and robot.alive(), robot.output()[-4000:]
+    assert robot.states[-1][1].phase.value == 'hold' and robot.states[-1][1].fault
+    inject.publish(String(data='clear imu'))
+    robot.spin_sim(0.3)
+    future = client.call_async(Trigger.Request())
+    assert robot.probe.wait_for(future.done, 10.0), robot.output()
+    answer = future.result()
+    print(f'~/clear_fault in the hold: success={answer.success} message={answer.message!r}')
+    assert answer.success, answer.message
+    assert answer.message.startswith('cleared: IMU stale')
+    assert '; robot: cleared: IMU stale' in answer.message
+    robot.spin_sim(0.5)
+    assert robot.summary()['mode_fault'] == '' and robot.states[-1][1].fault is None
+    t_back, response = robot.request(False)     # the gait node leaves its hold
+    assert response.success, response.message
+    robot.spin_sim(0.5)
+    t_request, response = robot.request(True)
+    assert response.success, response.message
+    t_wheel = robot.wait_mode('wheel', t_request, SWITCH_TIME)
+    print(f'wheel mode again {t_wheel - t_request:.2f} s after the request')
     t_back, response = robot.request(False)
     assert response.success, response.message
     robot.wait_mode('leg_wheel', t_back, SWITCH_TIME)
