@@ -57,10 +57,11 @@ def ros_process(logger_name: str, args: list[str] | None = None) -> Iterator[Exi
     """
     Run the body of a node process between ``rclpy.init`` and ``rclpy.try_shutdown``.
 
-    Ctrl-C and an external shutdown end it normally, and so does an ``RCLError`` raised once
-    the context is shut down (rclpy's signal handler shuts it down at once, whatever the body
-    is doing: a publish, a lifecycle transition or the executor's wait set then fail on the
-    shut-down context); invalid parameters (``ConfigError`` from
+    Ctrl-C and an external shutdown end it normally, and so does a ``RuntimeError`` raised
+    once the context is shut down (rclpy's signal handler shuts it down at once, whatever the
+    body is doing: a publish, a lifecycle transition or the executor's wait set then fail on
+    the shut-down context with rcl's ``RCLError``, a message being taken with pybind11's
+    ``RuntimeError: Unable to convert call argument``); invalid parameters (``ConfigError`` from
     Chariot's validation, ``ParameterException`` from rclpy) are logged in one line on
     ``logger_name`` and give exit code 1; so do invalid ROS arguments (a missing or malformed
     ``--params-file``, ``-p foo``: the ``RCLError`` of ``rclpy.init``) and parameter files
@@ -85,11 +86,11 @@ def ros_process(logger_name: str, args: list[str] | None = None) -> Iterator[Exi
         yield status
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RCLError:
-        if rclpy.ok():
-            raise                  # not the shutdown's
     except (ConfigError, ParameterException) as exc:
         rclpy.logging.get_logger(logger_name).error(f'invalid parameters: {exc}')
         status.code = 1
+    except RuntimeError:           # (RCLError is one)
+        if rclpy.ok():
+            raise                  # not the shutdown's
     finally:
         rclpy.try_shutdown()
