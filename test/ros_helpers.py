@@ -366,12 +366,18 @@ def status_values(status: Any) -> dict[str, str]:
     return {kv.key: kv.value for kv in status.values}
 
 
-def gait_summary(probe: Probe) -> dict[str, str] | None:
-    """Return the key/values of the gait node's newest /diagnostics summary (None: none yet)."""
+def gait_summary_status(probe: Probe) -> Any:
+    """Return the gait node's newest /diagnostics summary (a DiagnosticStatus; None: none yet)."""
     for received in reversed(probe.msgs['/diagnostics']):
         if received.msg.status and received.msg.status[0].name == 'gait: gait':
-            return status_values(received.msg.status[0])
+            return received.msg.status[0]
     return None
+
+
+def gait_summary(probe: Probe) -> dict[str, str] | None:
+    """Return the key/values of the gait node's newest /diagnostics summary (None: none yet)."""
+    status = gait_summary_status(probe)
+    return None if status is None else status_values(status)
 
 
 MODE_STATE_TIMEOUT = next(s.default for s in param_specs() if s.name == 'mode_state_timeout')
