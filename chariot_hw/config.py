@@ -96,6 +96,11 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               '[N m s/rad] leg PD in joint space (wheel mode): yaw, hip, knee', 0.0, 1e4, RO),
     ParamSpec('damping', [8.0, 8.0, 4.0, 10.0],
               '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', 0.0, 1e4, RO),
+    ParamSpec('tuck_speed_max', 3.5,
+              '[rad/s] fastest joint reference of the legs in joint space (wheel mode: tuck, '
+              'lowering, kickstand; the wheel_mode speeds above it are cut to it): what '
+              'tuck_kp / tuck_kd follow within robot.joint_speed_max in the 5 ms cycle',
+              0.01, 100.0, RO),
     ParamSpec('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', 0.0, 100000.0, RO),
     ParamSpec('target_timeout', 0.2,
               '[s] foot targets older than this: latched posture hold', 0.01, 10.0, RO),
@@ -155,6 +160,13 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('diagnostics_period', 1.0, '[s] between /diagnostics', 0.01, 60.0, RO),
     ParamSpec('imu_timeout', 0.05, '[s] no valid imu/data sample this long: the IMU is stale '
               '(leg-wheel mode: reported on /diagnostics only)', 0.001, 10.0, RO),
+    ParamSpec('kickstand_roll_decel', 1.0,
+              '[m/s^2] wheel mode, kickstand without the IMU or the command: the velocity '
+              "loop of the wheels rolls out from the balance law's last speed reference this "
+              'fast until a leg landed (a hard stop pitches the body onto legs still coming '
+              'down)', 0.0, 100.0, RO),
+    ParamSpec('kickstand_decel', 2.0,
+              '[m/s^2] and from a landed leg on (the legs carry the pitch)', 0.0, 100.0, RO),
     ParamSpec('touch_error', 0.08, '[rad] wheel mode, legs lowering: a foot has touched when '
               'its hip or knee lags its reference by more than this while (nearly) still (no '
               'foot switches: the estimate of docs/wheel-mode.md)', 0.005, 1.0, RO),
@@ -211,6 +223,7 @@ class HwConfig:
     speed_governor_lookahead: float = _default('speed_governor_lookahead')
     recovery_speed: float = _default('recovery_speed')
     recovery_governor_speed: float = _default('recovery_governor_speed')
+    tuck_speed_max: float = _default('tuck_speed_max')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
     clamp_timeout: float = _default('clamp_timeout')
@@ -226,6 +239,8 @@ class HwConfig:
     publish_period: float = _default('publish_period')
     diagnostics_period: float = _default('diagnostics_period')
     imu_timeout: float = _default('imu_timeout')
+    kickstand_roll_decel: float = _default('kickstand_roll_decel')    # [m/s^2]
+    kickstand_decel: float = _default('kickstand_decel')          # [m/s^2]
     touch_error: float = _default('touch_error')                  # [rad]
 
     def __post_init__(self) -> None:

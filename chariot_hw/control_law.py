@@ -114,6 +114,10 @@ class ControlLaw:
         self._govern = False                        # this cycle's torques: governed
         self._governed: list[int] = self._leg_order  # the joints governed this cycle
         self._unfaded: list[int] = []               # joints of isolated boards: no fade
+        # the legs in joint space the cycle before (wheel mode): their torques, the same law's
+        # on, are not faded (a fade there lets the references run away from the joints)
+        self._joint_space_before = False
+        self._steady: list[int] = []                # the leg joints of such a cycle
         self._recovering = False                    # blending after activate / reset
         # the joint speed limits of that blend, per kind and flat per joint index
         self._recovery_speeds = self.recovery_speeds()
@@ -150,6 +154,7 @@ class ControlLaw:
         HOLD: the leg holds its posture of ``plan`` (and lowers), the wheels are braked; DAMP
         (or HOLD without a plan): damping; OFF: zero.  The held legs are governed.
         """
+        self._joint_space_before, self._steady = False, []
         cfg = self.config
         out = [0.0] * len(joints)
         governed: list[int] = []
@@ -180,6 +185,7 @@ class ControlLaw:
         """Follow ``targets`` (None: hold the pose at the activation) and the wheel command."""
         n = len(joints)
         out = [0.0] * n
+        self._joint_space_before, self._steady = False, []
         self._govern = True
         self._governed = self._leg_order
         q = [joint.q for joint in joints]
@@ -225,8 +231,14 @@ class ControlLaw:
         torques; the
         wheels take ``wheel_torques`` (the balance law's) or, None, brake to rest (their
         velocity loop at zero).  ``legs`` (per leg, empty: all HOLD) and ``wheels`` are the
-        safe state's actions: a leg or the wheels DAMP are damped, OFF get zero.
+        safe state's actions: a leg or the wheels DAMP are damped, OFF get zero.  From the
+        second joint-space cycle on the legs' torques are not cross-faded (:meth:`finish`):
+        they are this law's already, and a latched safe state's fade (the kickstand with the
+        wheel board lost) made the PD's error wind up behind the moving references and
+        whip the knees beyond ``robot.joint_speed_max`` (123 % measured).
         """
+        self._steady = self._leg_order if self._joint_space_before else []
+        self._joint_space_before = True
         n = len(joints)
         out = [0.0] * n
         q = [joint.q for joint in joints]
@@ -326,6 +338,8 @@ class ControlLaw:
             s = elapsed / ramp
             faded = [(1.0 - s) * a + s * b for a, b in zip(self._fade_from, out, strict=True)]
             for j in self._unfaded:
+                faded[j] = out[j]
+            for j in self._steady:
                 faded[j] = out[j]
             if any(abs(a - b) > 1e-9 for a, b in zip(faded, out, strict=True)):
                 self.counters.torques_ramped += 1

@@ -172,8 +172,7 @@ class Controller:
             require(abs(balance.control_period - config.control_period) < 1e-9,
                     f'wheel_mode.control_period {balance.control_period:g} s must be the '
                     f"bridge's control_period {config.control_period:g} s")
-            self.wheel = BridgeWheel(robot, self.kinematics, balance, modes,
-                                     config.touch_error, clock())
+            self.wheel = BridgeWheel(robot, self.kinematics, balance, modes, config, clock())
         self.snapshot = self._snapshot(0.0)
 
     # -- inputs (any thread) ---------------------------------------------------------------
@@ -268,7 +267,7 @@ class Controller:
         wheel = self.wheel
         if wheel is not None and wheel.driver.phase is not Phase.WALK:
             self.wheel = BridgeWheel(self.robot, self.kinematics, wheel.driver.law.params,
-                                     wheel.driver.params, self.config.touch_error, self.clock())
+                                     wheel.driver.params, self.config, self.clock())
             self.wheel.wanted = LocomotionMode.LEG_WHEEL.value
         self._restart('enabled')
 

@@ -47,7 +47,16 @@ balance law, phase actions; the sim runs the same) stepped by
 - actions: the joint goals and their speed, the wheel torques or the wheels' velocity loop at
   rest, kept here and turned into torques by
   :meth:`chariot_hw.control_law.ControlLaw.joint_space` (speed-limited through
-  :mod:`chariot_model.motion_limits`, never beyond ``robot.joint_speed_max``).
+  :mod:`chariot_model.motion_limits`, never beyond ``robot.joint_speed_max``).  The joint
+  speed asked is cut to ``hw_bridge.tuck_speed_max`` (3.5 rad/s): what the soft 5 ms PD of a
+  leg in joint space (``tuck_kp`` / ``tuck_kd``) follows; the kickstand's 8 rad/s reference
+  ran away from the joints (0.5 rad behind), the torques saturated, the speed governor cut
+  them and the knees whipped to 35 rad/s (3.5x the limit: encoder jumps isolated boards);
+- the kickstand without the IMU or the command (the balance law let go): the wheels do not
+  stop hard (at 1.5 m/s that pitched the body onto legs still coming down), their velocity
+  loop rolls out from the law's last speed reference at ``hw_bridge.kickstand_roll_decel``
+  until a leg landed, then at ``kickstand_decel`` (:attr:`BridgeWheel.rolling`).  Without
+  the wheel board nothing brakes: the legs catch the body at speed.
 
 May import :mod:`chariot_model` and :mod:`chariot_hw`.
 """
@@ -57,6 +66,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 import math
 
+from chariot_hw.config import HwConfig
 from chariot_hw.imu_intake import ImuInput
 from chariot_hw.intake import WheelCommand
 from chariot_model.balance import BalanceParams
@@ -64,6 +74,7 @@ from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics
 from chariot_model.modes import GAIT_PHASES, Mode, ModeParams, Phase
 from chariot_model.wheel_driver import Health, Measurement, WheelDriver
+from chariot_model.wheels import wheel_rates
 
 TOUCH_HEIGHT = 0.01      # [m] a foot sphere this near the ground (kinematics): touching
 TOUCH_BAND = 0.05        # [m] a lowering foot can have landed only this near the ground
@@ -76,12 +87,15 @@ class BridgeWheel:
     """The boards as a :class:`~chariot_model.wheel_driver.WheelRobot` (see the module)."""
 
     def __init__(self, robot: RobotGeometry, kinematics: Sequence[LegKinematics],
-                 balance: BalanceParams, modes: ModeParams, touch_error: float,
+                 balance: BalanceParams, modes: ModeParams, config: HwConfig,
                  t: float = 0.0) -> None:
-        """Drive the legs of ``kinematics``; ``touch_error`` [rad] as in the module docstring."""
+        """Drive the legs of ``kinematics``; ``config``'s touch and roll-out as in the module."""
         self.geometry = robot
         self.kinematics = tuple(kinematics)
-        self.touch_error = touch_error
+        self.touch_error = config.touch_error
+        self._wheel_kp = config.wheel_kp
+        self._roll_decel = (config.kickstand_roll_decel, config.kickstand_decel)
+        self._speed_max = config.tuck_speed_max
         self._ground = robot.ground_z + robot.foot_radius + TOUCH_HEIGHT
         self._band = robot.ground_z + robot.foot_radius + TOUCH_BAND
         legs = len(self.kinematics)
@@ -103,7 +117,8 @@ class BridgeWheel:
         self.goal_speed = 0.0
         self.stop_on_contact = False
         self.landed = [False] * legs
-        self.torques: tuple[float, float] | None = None    # None: velocity loop at rest
+        self._torques: tuple[float, float] | None = None   # the balance law's
+        self.rolling: float | None = None   # [m/s] the kickstand's roll-out reference
         self.driver = WheelDriver(self, robot, balance, modes, t)
         self.wanted: str | None = None      # the mode locomotion_mode asks for
         self.refusal = ''                   # the last refused request's reason
@@ -120,7 +135,6 @@ class BridgeWheel:
         ``wheels`` is (left angle, right angle, left rate, right rate).  Lowering on contact,
         the legs that landed hold their references from now on.
         """
-        self._now = now
         self.q = [(a[0], a[1], a[2]) for a in q]
         self.qd = [(a[0], a[1], a[2]) for a in qd]
         self.ref = self.q if ref is None else [(a[0], a[1], a[2]) for a in ref]
@@ -130,7 +144,10 @@ class BridgeWheel:
         self._health = Health(imu_publishers=2 if imu_second_source else 1,
                               wheel_board_ok=wheel_board_ok,
                               command_age=math.inf if command is None else now - command.t)
+        dt, self._now = now - self._now, now
         self._speed = speed if math.isfinite(speed) else 0.0
+        if self.rolling is not None:
+            self._roll(dt)
         if self.stop_on_contact and self.goals is not None:
             for i in range(len(self.landed)):
                 if not self.landed[i] and self._touched(i):
@@ -219,9 +236,16 @@ class BridgeWheel:
 
     def set_leg_joints(self, goals: Sequence[Sequence[float]], speed: float,
                        stop_on_contact: bool = False) -> None:
-        """Move the legs to ``goals`` at ``speed`` [rad/s] (see the module docstring)."""
+        """
+        Move the legs to ``goals`` at ``speed`` [rad/s], at most ``hw_bridge.tuck_speed_max``.
+
+        That bound is what the 5 ms joint-space PD follows (module docstring): a reference
+        faster than that runs away from the joint, the PD's error winds up and the joint,
+        torque-saturated then governed, whips beyond ``robot.joint_speed_max`` (the
+        kickstand's 8 rad/s drove the knees to 35 rad/s and tripped the encoder-jump check).
+        """
         self.goals = [(g[0], g[1], g[2]) for g in goals]
-        self.goal_speed = float(speed)
+        self.goal_speed = min(float(speed), self._speed_max)
         if stop_on_contact and not self.stop_on_contact:
             self.landed = [False] * len(self.landed)
         self.stop_on_contact = stop_on_contact
@@ -229,7 +253,7 @@ class BridgeWheel:
     def hold_legs(self) -> None:
         """Hold every leg where its reference is."""
         if self.goals is None:
-            self.goal_speed = min(self.geometry.joint_speed_max[:3])
+            self.goal_speed = min(*self.geometry.joint_speed_max[:3], self._speed_max)
         self.goals = list(self.ref)
         self.stop_on_contact = False
 
@@ -237,12 +261,39 @@ class BridgeWheel:
         """Drive the wheels by torque [N m] (the control law clamps them to tau_max)."""
         if not (math.isfinite(left) and math.isfinite(right)):
             return False
-        self.torques = (float(left), float(right))
+        self._torques = (float(left), float(right))
+        self.rolling = None
         return True
 
     def stop_wheels(self) -> None:
-        """Give the wheels back to their velocity loop, at rest."""
-        self.torques = None
+        """
+        Give the wheels back to their velocity loop, at rest, or in the kickstand rolling out.
+
+        In ``kickstand`` the loop's reference starts at the measured speed and comes down at
+        ``kickstand_roll_decel`` until a leg landed, then at ``kickstand_decel`` (module
+        docstring); elsewhere (and once at rest) it is at rest at once.
+        """
+        self._torques = None
+        if self.rolling is None and self.driver.phase is Phase.KICKSTAND:
+            last = self.driver.last       # the law's reference while it balanced (a brake
+            self.rolling = self._speed if last is None else last.v_ref   # under way: its)
+            self._roll(0.0)
+
+    def _roll(self, dt: float) -> None:
+        """Bring the roll-out reference ``dt`` [s] nearer rest (None once there)."""
+        assert self.rolling is not None
+        step = self._roll_decel[any(self.landed)] * dt
+        v = self.rolling
+        v = v - step if v > step else (v + step if v < -step else 0.0)
+        self.rolling = v if v != 0.0 else None
+
+    @property
+    def torques(self) -> tuple[float, float] | None:
+        """Return the wheel torques [N m] of this cycle (None: the velocity loop at rest)."""
+        if self.rolling is None:
+            return self._torques
+        kp, (left, right) = self._wheel_kp, wheel_rates(self.geometry, self.rolling, 0.0)
+        return (kp * (left - self.wheel_qd[0]), kp * (right - self.wheel_qd[1]))
 
     # -- the mode --------------------------------------------------------------------------
 
@@ -266,4 +317,4 @@ class BridgeWheel:
         """Give the legs back to the gait's targets (the machine is walking again)."""
         self.goals = None
         self.stop_on_contact = False
-        self.torques = None
+        self._torques = self.rolling = None

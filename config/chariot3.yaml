@@ -249,6 +249,9 @@
     # inertia makes the walking kp oscillate in the 5 ms loop
     tuck_kp: [100.0, 150.0, 100.0]   # [N m/rad] yaw, hip, knee
     tuck_kd: [2.0, 2.0, 1.0]     # [N m s/rad] yaw, hip, knee
+    # and the fastest joint reference they follow within robot.joint_speed_max (wheel_mode's
+    # faster speeds, the kickstand's 8 rad/s, are cut to it: 8 whipped the knees to 35 rad/s)
+    tuck_speed_max: 3.5          # [rad/s]
     damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] damping safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
     target_timeout: 0.2          # [s] foot targets older: latched posture hold (ERROR)
@@ -286,6 +289,11 @@
     # wheel mode, lowering: no foot switches, a foot touched when its hip or knee lags its
     # reference by more than this while (nearly) still
     touch_error: 0.08            # [rad]
+    # wheel mode, kickstand without the IMU or the command (docs/wheel-mode.md): the wheels'
+    # velocity loop rolls out from the speed at the fault, this slowly until a leg landed,
+    # then this (a hard stop pitches the body onto legs still coming down)
+    kickstand_roll_decel: 1.0    # [m/s^2]
+    kickstand_decel: 2.0         # [m/s^2]
     # Frames (REP 105), as on the sim node: odom -> base_link on /tf with the stamp of odom.
     odom_frame_id: odom
     base_frame_id: base_link

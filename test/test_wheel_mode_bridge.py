@@ -25,7 +25,8 @@ transitions from standstill within 2 s, tilt within 5 deg, the legs never beyond
 ``robot.joint_speed_max``, 1.5 m/s within 10 %; the kickstand on a silent IMU and on a silent
 wheel board (the legs catch the body, which never touches the ground), on NaN samples
 interleaved by a second ``imu/data`` publisher and on ``cmd_vel_limited`` stopping (the gait
-node gone: ``commands stale`` after ``wheel_mode.command_timeout``), each while driving; a
+node gone: ``commands stale`` after ``wheel_mode.command_timeout``), each while driving, at
+0.5 and at 1.5 m/s, the legs within ``robot.joint_speed_max`` throughout the kickstand; a
 leg board isolated in wheel mode; the report says not available outside the active mode.
 """
 
@@ -229,9 +230,11 @@ def test_kickstand(rig: Rig, fault: str) -> None:
     report = rig.ctrl.snapshot.locomotion
     print(f'{fault}: kickstand {kick:.3f} s after the fault ({cause}), max |pitch| '
           f'{rig.max_tilt:.2f} deg, body contact {rig.body_contact}, bridge '
-          f'{rig.ctrl.mode.value}')
+          f'{rig.ctrl.mode.value}, leg joints at most {100 * rig.joint_speed:.0f} % of their '
+          f'speed limit {rig.fastest_at}')
     assert cause is not None and report is not None and report.fault == cause
     assert rig.max_tilt <= KICKSTAND_TILT and not rig.body_contact
+    assert rig.joint_speed <= 1.0      # the kickstand's descent (8 rad/s asked: 3.5x before)
     if fault == 'imu':        # detected after imu_timeout; the bridge stays active
         assert 'IMU stale' in cause
         assert kick <= rig.modes.imu_timeout + KICKSTAND_TIME
@@ -270,8 +273,9 @@ def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
     """
     A second publisher's NaN samples, or no more commands, at 0.5 m/s: caught, in hold.
 
-    Either way the wheels hold still from the kickstand on (no IMU to trust; no command to
-    drive by: the body is caught at rest, not balanced while the legs come down).
+    Either way the balance law lets go at the kickstand (no IMU to trust; no command to drive
+    by): the wheels' velocity loop rolls out from the speed at the fault
+    (``hw_bridge.kickstand_roll_decel``, then ``kickstand_decel``) and is at rest in the hold.
     """
     rig.to_wheel()
     rig.v = 0.5
@@ -283,16 +287,20 @@ def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
     else:
         rig.commands_on = False
     kick = rig.until(Phase.KICKSTAND, 1.0) - t0
-    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.torques is None   # wheels held still
+    wheel = rig.ctrl.wheel
+    assert wheel is not None and wheel.rolling is not None    # no law: the wheels roll out
+    assert 0.0 < wheel.rolling <= wheel.body_speed() + 0.05     # from the speed at the fault
     down = rig.until(Phase.HOLD, 2.0) - t0
     rig.run(1.0)
-    assert rig.ctrl.wheel is not None
+    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.rolling is None    # at rest
     cause = rig.ctrl.wheel.driver.machine.fault
     print(f'{fault} at 0.5 m/s: kickstand {kick:.3f} s after it ({cause}), legs down '
           f'{down:.3f} s, max |pitch| {rig.max_tilt:.2f} deg, body contact '
-          f'{rig.body_contact}, bridge {rig.ctrl.mode.value} ({rig.ctrl.reason})')
+          f'{rig.body_contact}, bridge {rig.ctrl.mode.value} ({rig.ctrl.reason}), leg joints '
+          f'at most {100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
     assert cause is not None
     assert rig.max_tilt <= KICKSTAND_TILT and not rig.body_contact
+    assert rig.joint_speed <= 1.0
     assert rig.phase is Phase.HOLD
     if fault == 'second imu publisher':     # caught at its first sample
         assert cause.startswith('imu/data from 2 publishers')
@@ -304,3 +312,54 @@ def test_kickstand_while_driving(rig: Rig, fault: str) -> None:
         assert float(cause.split('(')[1].split()[0]) >= timeout
         offered = GAIT_EVERY * rig.hw.control_period    # the last command: this much before
         assert timeout - offered <= kick <= timeout + offered + 0.01
+
+
+@pytest.mark.parametrize('fault', ['imu', 'second imu publisher', 'commands stopped',
+                                   'silent wheels'])
+def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
+    """
+    The kickstand at 1.5 m/s (issue 19's chariot-hil case, hand-stepped): caught, in hold.
+
+    The balance law lets go (no IMU to trust, no command), the wheels roll out
+    (``hw_bridge.kickstand_roll_decel`` / ``kickstand_decel``: a hard stop pitched the body
+    onto legs still coming down, 16-30 deg over DDS) while the legs come down at
+    ``tuck_speed_max``, within their joint speed limit.  Without the wheel board nothing
+    brakes the wheels: the body falls forward on its wheels until the front legs catch it,
+    beyond the 15 deg target (the honest outcome asserted: no body contact, every leg down,
+    the legs within their speed limit).
+    """
+    rig.to_wheel()
+    rig.v = 1.5
+    rig.run(2.0)
+    if fault == 'commands stopped':       # the law brakes to zero from target_timeout on
+        rig.commands_on = False
+        rig.until(Phase.KICKSTAND, 1.0)
+        print(f'  (the balance law braking: leg joints at most {100 * rig.joint_speed:.0f} '
+              f'% {rig.fastest_at})')
+    rig.reset_figures()
+    t0 = rig.t
+    if fault == 'imu':
+        rig.imu_on = False
+    elif fault == 'second imu publisher':
+        rig.intruder = 0
+    elif fault == 'silent wheels':
+        rig.hil.inject(fault)
+    kick = rig.until(Phase.KICKSTAND, 1.0) - t0
+    end, down = t0 + 3.0, None
+    while rig.t < end:
+        rig.cycle()
+        if down is None and rig.phase is Phase.HOLD:
+            down = rig.t - t0
+    assert rig.ctrl.wheel is not None
+    cause = rig.ctrl.wheel.driver.machine.fault
+    print(f'{fault} at 1.5 m/s: kickstand {kick:.3f} s after it ({cause}), legs down '
+          f'{down} s, max |pitch| {rig.max_tilt:.2f} deg, body contact {rig.body_contact}, '
+          f'speed {rig.sim.base().linear[0]:+.3f} m/s, bridge {rig.ctrl.mode.value} '
+          f'({rig.ctrl.reason}), leg joints at most {100 * rig.joint_speed:.0f} % of their '
+          f'speed limit {rig.fastest_at}, landed {rig.ctrl.wheel.landed}')
+    assert cause is not None and not rig.body_contact and down is not None
+    assert abs(rig.sim.base().linear[0]) < 0.1          # stopped
+    assert rig.joint_speed <= 1.0
+    assert 'encoder jump' not in rig.ctrl.reason       # no board isolated by the impact
+    if fault != 'silent wheels':          # (without wheel torque: 19 deg, the front legs')
+        assert rig.max_tilt <= KICKSTAND_TILT
