@@ -43,7 +43,10 @@ resolution): the detection (the first ``locomotion_state`` with the robot's faul
 from it the ``kickstand`` phase (target <= 0.35 s) and the ``hold`` (every foot down: the
 body caught), the peak tilt from the injection on (``/sim/ground_truth``, the physics' body;
 target <= 15 deg) and the body's ground contacts over the whole run (``body_contacts``:
-physics steps; target none).  A case passes with a detection, the kickstand within 0.35 s of
+physics steps; target none); the fastest leg joint from the injection on over its
+``robot.joint_speed_max`` (``leg_speed_ratio``, from the robot's ``joint_states``: on
+chariot-hil the bridge's encoder rates, every 10 ms, so a peak between two is missed;
+reported, not judged).  A case passes with a detection, the kickstand within 0.35 s of
 it, the ``hold`` reached (the legs down) within the ``--after`` s, tilt <= 15 deg, no body
 contact; ``commands_stopped`` passes either so or with no fault
 and the robot stopped (speed below ``wheel_mode.stop_speed``, still balancing).  A case the
@@ -71,7 +74,7 @@ import tempfile
 import time
 from typing import Any
 
-from bench_isolation_dds import open_probe, ProbeNode, RATE, ROOT, start_stack, stop_stack
+from bench_isolation_dds import CONFIG, open_probe, ProbeNode, RATE, ROOT, start_stack, stop_stack
 
 CASES = ('imu_silent', 'imu_nan', 'imu_own_nan', 'wheels_silent', 'commands_stopped',
          'gait_killed')
@@ -93,6 +96,8 @@ class Heard:
     states: list[tuple[float, dict[str, str]]] = field(default_factory=list)
     truth: list[tuple[float, dict[str, str]]] = field(default_factory=list)
     first_nan: float | None = None      # sim time of the first NaN imu/data heard
+    limits: dict[str, float] = field(default_factory=dict)   # leg joint -> its speed limit
+    speeds: list[tuple[float, float, str]] = field(default_factory=list)  # (t, ratio, joint)
 
     def on_clock(self, msg: Any) -> None:
         """Take /clock."""
@@ -105,6 +110,13 @@ class Heard:
     def on_truth(self, msg: Any) -> None:
         """Take /sim/ground_truth."""
         self.truth.append((self.clock, {kv.key: kv.value for kv in msg.values}))
+
+    def on_joints(self, msg: Any) -> None:
+        """Note the fastest leg joint of joint_states (its speed over its limit)."""
+        ratios = [(abs(v) / self.limits[name], name) for name, v in
+                  zip(msg.name, msg.velocity, strict=False) if name in self.limits]
+        if ratios:
+            self.speeds.append((self.clock, *max(ratios)))
 
     def on_imu(self, msg: Any) -> None:
         """Note the first non-finite imu/data sample."""
@@ -134,6 +146,8 @@ class Outcome:
     kickstand_after_detect: float | None = None
     hold_after_detect: float | None = None
     peak_tilt_deg: float = 0.0
+    leg_speed_ratio: float = 0.0          # fastest leg joint / its limit, from the injection on
+    leg_speed_at: str = ''                # that joint, and when (s after the injection)
     body_contacts: int = -1               # physics steps, whole run (-1: never reported)
     final_phase: str = ''
     final_speed: float = 0.0
@@ -157,6 +171,11 @@ def judge(out: Outcome, heard: Heard) -> None:
         if t0 is not None:
             out.peak_tilt_deg = max((float(v['tilt_deg']) for t, v in heard.truth if t >= t0),
                                     default=0.0)
+    if t0 is not None:
+        after = [(ratio, name, t - t0) for t, ratio, name in heard.speeds if t >= t0]
+        if after:
+            ratio, name, dt = max(after)
+            out.leg_speed_ratio, out.leg_speed_at = ratio, f'{name} +{dt:.2f} s'
     for t, values in heard.states:
         now = (values.get('phase', ''), values.get('fault', ''))
         if not out.phases or out.phases[-1][1:] != now:
@@ -199,10 +218,12 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
     from diagnostic_msgs.msg import DiagnosticStatus
     from geometry_msgs.msg import Twist
     from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import Imu
+    from sensor_msgs.msg import Imu, JointState
     from std_msgs.msg import String
     from std_srvs.srv import SetBool
 
+    from chariot_model.geometry import load_robot
+    from chariot_model.kinematics import robot_kinematics
     from chariot_ros.locomotion import STATE_TOPIC
 
     injected = {'imu_silent': 'imu silent', 'imu_nan': 'NaN imu/data from a second node',
@@ -216,7 +237,8 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
         out.note = ("the sim node's balance law reads its IMU model in-process; imu/data is "
                     'its output, a second publisher there reaches only the subscribers')
     robot_args = ('-p', 'sim:wheel_mode_physics:=true', '-p',
-                  f'sim:real_time_factor:={float(args.rtf)!r}')
+                  f'sim:real_time_factor:={float(args.rtf)!r}',
+                  *(a for value in args.robot_param for a in ('-p', value)))
     procs = start_stack(robot, logs, case, args.domain, robot_args=robot_args)
     probe: ProbeNode = open_probe('wheel_mode_bench', args.domain)
     node, heard = probe.node, Heard()
@@ -224,6 +246,10 @@ def run_case(case: str, robot: str, args: argparse.Namespace, logs: Path) -> Out
     node.create_subscription(DiagnosticStatus, STATE_TOPIC, heard.on_state, 100)
     node.create_subscription(DiagnosticStatus, '/sim/ground_truth', heard.on_truth, 100)
     node.create_subscription(Imu, 'imu/data', heard.on_imu, 100)
+    node.create_subscription(JointState, 'joint_states', heard.on_joints, 100)
+    geometry = load_robot(CONFIG)
+    heard.limits = {name: geometry.joint_speed_max[k] for kin in robot_kinematics(geometry)
+                    for k, name in enumerate(kin.joint_names)}
     cmd = node.create_publisher(Twist, 'cmd_vel', 10)
     inject = node.create_publisher(String, '/sim/inject_fault', 10)
     client = node.create_client(SetBool, '/gait/wheel_mode')
@@ -307,7 +333,8 @@ def line(o: Outcome) -> str:
             f'{o.speed_at_inject:+.2f} m/s; detected +{s(o.detect_after_inject)} '
             f'({o.fault or "no fault"}); kickstand +{s(o.kickstand_after_detect)}, hold '
             f'+{s(o.hold_after_detect)} after the detection; peak tilt '
-            f'{o.peak_tilt_deg:.2f} deg; body contacts {o.body_contacts}; final '
+            f'{o.peak_tilt_deg:.2f} deg; body contacts {o.body_contacts}; leg joints at most '
+            f'{100 * o.leg_speed_ratio:.0f} % of their speed limit ({o.leg_speed_at}); final '
             f'{o.final_phase} {o.final_speed:+.3f} m/s' + (f'; {o.note}' if o.note else ''))
 
 
@@ -321,6 +348,9 @@ def main() -> int:
     parser.add_argument('--after', type=float, default=3.0, help='[s] of sim time recorded')
     parser.add_argument('--rtf', type=float, default=1.0, help="the sim node's real_time_factor")
     parser.add_argument('--domain', type=int, default=62, help='ROS_DOMAIN_ID')
+    parser.add_argument('--robot-param', action='append', default=[], metavar='SECTION:NAME:=V',
+                        help="one more '-p' for the robot's process (e.g. "
+                             'hw_bridge:tuck_speed_max:=100.0); repeatable')
     parser.add_argument('--out', type=Path, help='write the outcomes as JSON here')
     args = parser.parse_args()
     os.environ.update({'FASTDDS_BUILTIN_TRANSPORTS': 'SHM',
@@ -341,6 +371,7 @@ def main() -> int:
             'command': ' '.join(['bench/bench_wheel_mode_dds.py', *sys.argv[1:]]),
             'robot': args.robot, 'speed_mps': args.speed, 'before_s': args.before,
             'after_s': args.after, 'real_time_factor': args.rtf,
+            'robot_params': args.robot_param,
             'figures': 'sim time (the /clock of the robot), one run per case; no ratio',
             'targets': {'kickstand_after_detect_s': KICKSTAND_WITHIN,
                         'peak_tilt_deg': TILT_LIMIT, 'body_contacts': 0},
