@@ -36,7 +36,11 @@ balance law, phase actions; the sim runs the same) stepped by
   ground holds the foot while the reference goes on down (it aims ``lower_depth`` below the
   ground); or, stopped within that band, when its reference has reached the goal (the
   lowering is over: a fast kickstand's reference arrives before the lag grows; a foot that
-  found no ground by then counts as landed too: the limit of an estimate without switches).
+  found no ground by then counts as landed too: the limit of an estimate without switches),
+  the band then also taken about the axle of the body pitched as the newest finite IMU
+  sample says (the last one carried while the IMU is silent or NaN): the front feet of a
+  body fallen forward onto them stop 5-10 cm "above" a level body's ground, and with the
+  wheel board silent the kickstand never reached its hold over DDS (1.5 m/s, 12.6 deg).
   That leg then holds where the ground stopped it (its measured joints);
 - the IMU over DDS comes late and in bursts (an executor's): the pitch the law gets is the
   newest sample's carried forward by its pitch rate over the time since it was taken, at most
@@ -106,6 +110,8 @@ class BridgeWheel:
         self.wheel_qd = (0.0, 0.0)
         self._now = 0.0
         self._imu: ImuInput | None = None
+        # the body's pitch for a foot's height: the newest finite sample's (its cos, sin)
+        self._tilt: tuple[ImuInput | None, float, float] = (None, 1.0, 0.0)
         self._checked: tuple[ImuInput | None, bool] = (None, True)
         self._offset = math.inf       # [s] least receive time minus stamp seen (see imu())
         self._late = 0.0              # [s] the newest sample's transport beyond that least
@@ -141,6 +147,9 @@ class BridgeWheel:
         self.wheel_q = (wheels[0], wheels[1])
         self.wheel_qd = (wheels[2], wheels[3])
         self._imu = imu
+        if imu is not None and imu is not self._tilt[0] and math.isfinite(imu.sample.pitch):
+            pitch = imu.sample.pitch
+            self._tilt = (imu, math.cos(pitch), math.sin(pitch))
         self._health = Health(imu_publishers=2 if imu_second_source else 1,
                               wheel_board_ok=wheel_board_ok,
                               command_age=math.inf if command is None else now - command.t)
@@ -162,14 +171,17 @@ class BridgeWheel:
         """Whether leg ``leg``'s hip or knee lags its reference while it has stopped."""
         stall = STALL_FRACTION * self.goal_speed
         q, qd, ref = self.q[leg], self.qd[leg], self.ref[leg]
-        if self.kinematics[leg].forward(q)[2] > self._band:
-            return False
         stopped = all(abs(qd[k]) < stall for k in (1, 2))
+        if not stopped:
+            return False
         assert self.goals is not None
         goal = self.goals[leg]
         arrived = all(abs(ref[k] - goal[k]) < ARRIVED for k in (1, 2))
-        return stopped and (arrived or any(abs(ref[k] - q[k]) > self.touch_error
-                                           for k in (1, 2)))
+        x, _, z = self.kinematics[leg].forward(q)
+        if z <= self._band:
+            return arrived or any(abs(ref[k] - q[k]) > self.touch_error for k in (1, 2))
+        _, cos, sin = self._tilt     # above the band of a level body: of the pitched one?
+        return arrived and z * cos - x * sin <= self._band
 
     def imu(self) -> Measurement:
         """
