@@ -333,9 +333,7 @@ def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
     rig.run(2.0)
     if fault == 'commands stopped':       # the law brakes to zero from target_timeout on
         rig.commands_on = False
-        rig.until(Phase.KICKSTAND, 1.0)
-        print(f'  (the balance law braking: leg joints at most {100 * rig.joint_speed:.0f} '
-              f'% {rig.fastest_at})')
+        rig.until(Phase.KICKSTAND, 1.0)   # (the figures from the kickstand on)
     rig.reset_figures()
     t0 = rig.t
     if fault == 'imu':
