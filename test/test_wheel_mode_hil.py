@@ -22,7 +22,8 @@ in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait n
 ``locomotion_mode``.  One run, every time sim time (the ground-truth ``odom``'s stamps):
 
 - ``~/wheel_mode`` true from standstill: accepted, ``wheel`` within 2 s of the request, body
-  pitch within 5 deg;
+  pitch within 5 deg, the leg joints within ``robot.joint_speed_max`` (the bridge's
+  ``joint_states``: its encoder rates, every 10 ms), as on the way back;
 - cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
 - ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
   gait walks on (odom moves forward under cmd_vel);
@@ -38,11 +39,15 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
-from ros_helpers import environment, robot_chain, shifted_domain, stamp_s, status_values
+from ros_helpers import (CONFIG, environment, robot_chain, shifted_domain, stamp_s,
+                         status_values)
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool
 
+from chariot_model.geometry import load_robot
 from chariot_model.imu import pitch_of
+from chariot_model.kinematics import robot_kinematics
 from chariot_ros.locomotion import LOCOMOTION_QOS, report_of
 
 DOMAIN_ID = shifted_domain(69)
@@ -78,7 +83,11 @@ def chain_figures(probe: Any) -> str:
 def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
     """To wheel, 1.5 m/s within 10 %, back to leg_wheel and walking: the bridge's balance."""
     subscriptions = {'locomotion_mode': (String, LOCOMOTION_QOS),
-                     'locomotion_state': (DiagnosticStatus, 10)}
+                     'locomotion_state': (DiagnosticStatus, 10),
+                     'joint_states': (JointState, 100)}
+    robot = load_robot(CONFIG)
+    limits = {name: robot.joint_speed_max[k] for kin in robot_kinematics(robot)
+              for k, name in enumerate(kin.joint_names)}
     with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.hil_node',
                      '-p', 'sim:wheel_mode_physics:=true', subscriptions=subscriptions,
                      timeout=60.0) as chain:
@@ -112,14 +121,23 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
                     out.append(abs(math.degrees(pitch_of((q.x, q.y, q.z, q.w)))))
             return out
 
+        def leg_speed(t0: float, t1: float) -> float:
+            """Return the fastest leg joint over its limit (the bridge's joint_states)."""
+            return max((abs(v) / limits[name] for msg in got['joint_states']
+                        if t0 <= stamp_s(msg) <= t1
+                        for name, v in zip(msg.name, msg.velocity, strict=False)
+                        if name in limits), default=math.nan)
+
         marks = {'wheel': len(got['locomotion_mode'])}
         t_ask = request(True)
         t_wheel = mode_since('wheel', t_ask, SWITCH_TIME)
         tilt = max(pitches(t_ask, t_wheel))
+        up_speed = leg_speed(t_ask, t_wheel)
         print(f'leg_wheel -> wheel: {t_wheel - t_ask:.2f} s of sim time, max |pitch| '
-              f'{tilt:.2f} deg')
+              f'{tilt:.2f} deg, leg joints at most {100 * up_speed:.0f} % of their speed limit')
         assert t_wheel - t_ask <= SWITCH_TIME + 0.1     # (odom's stamps every 10 ms)
         assert tilt <= TILT_MAX
+        assert up_speed <= 1.0        # (encoder rates every 10 ms: not every peak)
         t_drive = chain.sim_now()
         chain.drive_for(DRIVE_TIME, SPEED)
         t_end = chain.sim_now()
@@ -133,8 +151,11 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         marks['leg_wheel'] = len(got['locomotion_mode'])
         t_back = request(False)
         t_leg = mode_since('leg_wheel', t_back, DRIVE_TIME + SWITCH_TIME)
+        down_speed = leg_speed(t_back, t_leg)
         print(f'wheel -> leg_wheel asked at {SPEED} m/s: {t_leg - t_back:.2f} s of sim time '
-              f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg')
+              f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg, leg '
+              f'joints at most {100 * down_speed:.0f} % of their speed limit')
+        assert down_speed <= 1.0
         reports = [report_of(m) for m in got['locomotion_state'][-5:]]
         assert all(r is not None and r.fault is None and r.available for r in reports), (
             reports, chain_figures(probe))
