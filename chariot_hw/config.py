@@ -101,6 +101,10 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'lowering, kickstand; the wheel_mode speeds above it are cut to it): what '
               'tuck_kp / tuck_kd follow within robot.joint_speed_max in the 5 ms cycle',
               0.01, 100.0, RO),
+    ParamSpec('tuck_accel_max', 60.0,
+              '[rad/s^2] and the acceleration bound of those moves not on contact (unload, '
+              'lift, the counterweight: a reference stopping at once sets the tucked legs '
+              'ringing); the descents on contact keep robot.joint_accel_max', 0.01, 1e5, RO),
     ParamSpec('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', 0.0, 100000.0, RO),
     ParamSpec('target_timeout', 0.2,
               '[s] foot targets older than this: latched posture hold', 0.01, 10.0, RO),
@@ -224,6 +228,7 @@ class HwConfig:
     recovery_speed: float = _default('recovery_speed')
     recovery_governor_speed: float = _default('recovery_governor_speed')
     tuck_speed_max: float = _default('tuck_speed_max')
+    tuck_accel_max: float = _default('tuck_accel_max')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
     clamp_timeout: float = _default('clamp_timeout')

@@ -220,7 +220,8 @@ class ControlLaw:
     def joint_space(self, joints: Sequence[Joint], goals: Sequence[Sequence[float]],
                     speed: float, wheel_torques: tuple[float, float] | None,
                     legs: Sequence[BoardAction] = (),
-                    wheels: BoardAction = BoardAction.HOLD) -> list[float]:
+                    wheels: BoardAction = BoardAction.HOLD,
+                    accel: float | None = None) -> list[float]:
         """
         Move every leg's joints to ``goals`` (per leg: yaw, hip, knee) at ``speed`` [rad/s].
 
@@ -231,7 +232,9 @@ class ControlLaw:
         torques; the
         wheels take ``wheel_torques`` (the balance law's) or, None, brake to rest (their
         velocity loop at zero).  ``legs`` (per leg, empty: all HOLD) and ``wheels`` are the
-        safe state's actions: a leg or the wheels DAMP are damped, OFF get zero.  From the
+        safe state's actions: a leg or the wheels DAMP are damped, OFF get zero; ``accel``
+        [rad/s^2] bounds the references' acceleration below ``robot.joint_accel_max`` (None:
+        that alone).  From the
         second joint-space cycle on the legs' torques are not cross-faded (:meth:`finish`):
         they are this law's already, and a latched safe state's fade (the kickstand with the
         wheel board lost) made the PD's error wind up behind the moving references and
@@ -253,7 +256,8 @@ class ControlLaw:
                 goal[j] = goals[i][k]
                 goal_rate[j] = 0.0
                 speeds[j] = speed if speed < limit[j] else limit[j]
-        track_joints(self.ref, self.ref_rate, goal, goal_rate, speeds, self._accel,
+        track_joints(self.ref, self.ref_rate, goal, goal_rate, speeds,
+                     self._accel if accel is None else [min(a, accel) for a in self._accel],
                      self.config.control_period, self._leg_order)
         pd_joints(out, self._tuck_kp, self._tuck_kd, self._tau_legs, self.ref, self.ref_rate, q,
                   qd, self._leg_order)

@@ -504,7 +504,8 @@ class Controller:
         if wheel.goals is None:
             wheel.hold_legs()
         assert wheel.goals is not None
-        return self.law.joint_space(self._joints, wheel.goals, wheel.goal_speed, wheel.torques)
+        return self.law.joint_space(self._joints, wheel.goals, wheel.goal_speed, wheel.torques,
+                                    accel=wheel.goal_accel)
 
     def _armed_command(self) -> WheelCommand | None:
         """
@@ -533,7 +534,7 @@ class Controller:
                 assert wheel.goals is not None
                 return self.law.finish(self.law.joint_space(
                     joints, wheel.goals, wheel.goal_speed, wheel.torques, self._leg_actions,
-                    self._wheel_action), joints, now)
+                    self._wheel_action, accel=wheel.goal_accel), joints, now)
         if self.mode is Mode.SAFE:
             return self.law.finish(self.law.safe(joints, self._leg_actions,
                                                  self._wheel_action, self._plan, now),

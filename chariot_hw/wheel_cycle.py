@@ -56,6 +56,8 @@ balance law, phase actions; the sim runs the same) stepped by
   leg in joint space (``tuck_kp`` / ``tuck_kd``) follows; the kickstand's 8 rad/s reference
   ran away from the joints (0.5 rad behind), the torques saturated, the speed governor cut
   them and the knees whipped to 35 rad/s (3.5x the limit: encoder jumps isolated boards);
+  the moves not on contact within ``hw_bridge.tuck_accel_max`` too (60 rad/s^2: the tuck's
+  end set the knees ringing);
 - the kickstand without the IMU or the command (the balance law let go): the wheels do not
   stop hard (at 1.5 m/s that pitched the body onto legs still coming down), their velocity
   loop rolls out from the law's last speed reference at ``hw_bridge.kickstand_roll_decel``
@@ -100,6 +102,7 @@ class BridgeWheel:
         self._wheel_kp = config.wheel_kp
         self._roll_decel = (config.kickstand_roll_decel, config.kickstand_decel)
         self._speed_max = config.tuck_speed_max
+        self._accel_max = config.tuck_accel_max
         self._ground = robot.ground_z + robot.foot_radius + TOUCH_HEIGHT
         self._band = robot.ground_z + robot.foot_radius + TOUCH_BAND
         legs = len(self.kinematics)
@@ -121,6 +124,7 @@ class BridgeWheel:
         # the actions: joint goals (None: the gait's targets), their speed, stop on contact
         self.goals: list[tuple[float, float, float]] | None = None
         self.goal_speed = 0.0
+        self.goal_accel: float | None = None   # [rad/s^2] their bound (None: the robot's)
         self.stop_on_contact = False
         self.landed = [False] * legs
         self._torques: tuple[float, float] | None = None   # the balance law's
@@ -255,9 +259,14 @@ class BridgeWheel:
         faster than that runs away from the joint, the PD's error winds up and the joint,
         torque-saturated then governed, whips beyond ``robot.joint_speed_max`` (the
         kickstand's 8 rad/s drove the knees to 35 rad/s and tripped the encoder-jump check).
+        A move not on contact (unload, lift, the counterweight) also starts and stops within
+        ``hw_bridge.tuck_accel_max``: the lift's reference stopping at once set the tucked
+        knees ringing at 111 % of their limit; the descents keep the robot's (a slower start
+        caught the body later: 22-30 deg at 1.5 m/s).
         """
         self.goals = [(g[0], g[1], g[2]) for g in goals]
         self.goal_speed = min(float(speed), self._speed_max)
+        self.goal_accel = None if stop_on_contact else self._accel_max
         if stop_on_contact and not self.stop_on_contact:
             self.landed = [False] * len(self.landed)
         self.stop_on_contact = stop_on_contact

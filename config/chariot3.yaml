@@ -252,6 +252,9 @@
     # and the fastest joint reference they follow within robot.joint_speed_max (wheel_mode's
     # faster speeds, the kickstand's 8 rad/s, are cut to it: 8 whipped the knees to 35 rad/s)
     tuck_speed_max: 3.5          # [rad/s]
+    # their acceleration bound when not landing on contact (unload, lift, counterweight): the
+    # tuck's reference stopping at once set the knees ringing beyond their speed limit
+    tuck_accel_max: 60.0         # [rad/s^2]
     damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] damping safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
     target_timeout: 0.2          # [s] foot targets older: latched posture hold (ERROR)

@@ -189,6 +189,11 @@ def test_transitions_and_speed(rig: Rig) -> None:
     assert rig.joint_speed <= 1.0
     assert rig.ctrl.snapshot.locomotion is not None
     assert rig.ctrl.snapshot.locomotion.legs_tucked
+    rig.reset_figures()
+    rig.run(0.5)                       # the tuck's end: the tucked legs must not ring
+    print(f'tucked, balancing: leg joints at most {100 * rig.joint_speed:.0f} % of their '
+          f'speed limit {rig.fastest_at}')
+    assert rig.joint_speed <= 1.0
     rig.v = 1.5
     rig.run(4.0)
     speed = rig.sim.base().linear[0]
