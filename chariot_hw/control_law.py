@@ -118,6 +118,8 @@ class ControlLaw:
         # on, are not faded (a fade there lets the references run away from the joints)
         self._joint_space_before = False
         self._steady: list[int] = []                # the leg joints of such a cycle
+        # joint_space's last acceleration bound and the per-joint bounds it gives
+        self._bounded: tuple[float | None, list[float]] = (None, self._accel)
         self._recovering = False                    # blending after activate / reset
         # the joint speed limits of that blend, per kind and flat per joint index
         self._recovery_speeds = self.recovery_speeds()
@@ -234,8 +236,8 @@ class ControlLaw:
         velocity loop at zero).  ``legs`` (per leg, empty: all HOLD) and ``wheels`` are the
         safe state's actions: a leg or the wheels DAMP are damped, OFF get zero; ``accel``
         [rad/s^2] bounds the references' acceleration below ``robot.joint_accel_max`` (None:
-        that alone).  From the
-        second joint-space cycle on the legs' torques are not cross-faded (:meth:`finish`):
+        that alone).  From the second joint-space cycle on the legs' torques are not
+        cross-faded (:meth:`finish`):
         they are this law's already, and a latched safe state's fade (the kickstand with the
         wheel board lost) made the PD's error wind up behind the moving references and
         whip the knees beyond ``robot.joint_speed_max`` (123 % measured).
@@ -256,8 +258,10 @@ class ControlLaw:
                 goal[j] = goals[i][k]
                 goal_rate[j] = 0.0
                 speeds[j] = speed if speed < limit[j] else limit[j]
+        if accel is not None and accel != self._bounded[0]:    # (a new bound: rarely)
+            self._bounded = (accel, [min(a, accel) for a in self._accel])
         track_joints(self.ref, self.ref_rate, goal, goal_rate, speeds,
-                     self._accel if accel is None else [min(a, accel) for a in self._accel],
+                     self._accel if accel is None else self._bounded[1],
                      self.config.control_period, self._leg_order)
         pd_joints(out, self._tuck_kp, self._tuck_kd, self._tau_legs, self.ref, self.ref_rate, q,
                   qd, self._leg_order)
