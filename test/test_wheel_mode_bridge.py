@@ -337,8 +337,12 @@ def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
     rig.v = 1.5
     rig.run(2.0)
     if fault == 'commands stopped':       # the law brakes to zero from target_timeout on
+        rig.reset_figures()
         rig.commands_on = False
-        rig.until(Phase.KICKSTAND, 1.0)   # (the figures from the kickstand on)
+        rig.until(Phase.KICKSTAND, 1.0)   # (the kickstand's figures from then on)
+        print(f'the balance law braking to the zero command: leg joints at most '
+              f'{100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
+        assert rig.joint_speed <= 1.0     # the tucked legs under the body's deceleration
     rig.reset_figures()
     t0 = rig.t
     if fault == 'imu':
