@@ -176,8 +176,7 @@ class Controller:
             require(abs(balance.control_period - config.control_period) < 1e-9,
                     f'wheel_mode.control_period {balance.control_period:g} s must be the '
                     f"bridge's control_period {config.control_period:g} s")
-            self.wheel = BridgeWheel(robot, self.kinematics, balance, modes,
-                                     config.touch_error, clock())
+            self.wheel = BridgeWheel(robot, self.kinematics, balance, modes, config, clock())
         self.snapshot = self._snapshot(0.0)
 
     # -- inputs (any thread) ---------------------------------------------------------------
@@ -283,7 +282,7 @@ class Controller:
         wheel = self.wheel
         if wheel is not None and wheel.driver.phase is not Phase.WALK:
             self.wheel = BridgeWheel(self.robot, self.kinematics, wheel.driver.law.params,
-                                     wheel.driver.params, self.config.touch_error, self.clock())
+                                     wheel.driver.params, self.config, self.clock())
             self.wheel.wanted = LocomotionMode.LEG_WHEEL.value
         self._restart('enabled')
 
@@ -554,7 +553,8 @@ class Controller:
         if wheel.goals is None:
             wheel.hold_legs()
         assert wheel.goals is not None
-        return self.law.joint_space(self._joints, wheel.goals, wheel.goal_speed, wheel.torques)
+        return self.law.joint_space(self._joints, wheel.goals, wheel.goal_speed, wheel.torques,
+                                    accel=wheel.goal_accel)
 
     def _armed_command(self) -> WheelCommand | None:
         """
@@ -583,7 +583,7 @@ class Controller:
                 assert wheel.goals is not None
                 return self.law.finish(self.law.joint_space(
                     joints, wheel.goals, wheel.goal_speed, wheel.torques, self._leg_actions,
-                    self._wheel_action), joints, now)
+                    self._wheel_action, accel=wheel.goal_accel), joints, now)
         if self.mode is Mode.SAFE:
             return self.law.finish(self.law.safe(joints, self._leg_actions,
                                                  self._wheel_action, self._plan, now),

@@ -22,7 +22,8 @@ in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait n
 ``locomotion_mode``.  One run, every time sim time (the ground-truth ``odom``'s stamps):
 
 - ``~/wheel_mode`` true from standstill: accepted, ``wheel`` within 2 s of the request, body
-  pitch within 5 deg;
+  pitch within 5 deg, the leg joints within ``robot.joint_speed_max`` (the bridge's
+  ``joint_states``: its encoder rates, every 10 ms), as on the way back;
 - cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
 - ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
   gait walks on (odom moves forward under cmd_vel);
@@ -43,22 +44,20 @@ from typing import Any
 
 from diagnostic_msgs.msg import DiagnosticStatus
 import pytest
-from ros_helpers import environment, gait_hears_robot, robot_chain, shifted_domain, stamp_s, \
-    status_values
+from ros_helpers import CONFIG, environment, gait_hears_robot, gait_summary, robot_chain, \
+    shifted_domain, stamp_s, status_values
+from sensor_msgs.msg import JointState
 from std_msgs.msg import String
 from std_srvs.srv import SetBool, Trigger
 
+from chariot_model.geometry import load_robot
 from chariot_model.imu import pitch_of
+from chariot_model.kinematics import robot_kinematics
 from chariot_ros.locomotion import LOCOMOTION_QOS, report_of
 
 DOMAIN_ID = shifted_domain(69)
 SWITCH_TIME = 2.0        # [s] of sim time from a request at standstill to the mode
 TILT_MAX = 5.0           # [deg] body pitch through a transition from standstill
-# [rad/s] the bridge's kickstand here: at its default 8 rad/s the knees' landing at standstill
-# tripped the bridge's encoder-jump check (10293 counts in a cycle on fl_knee against 9777 for
-# max_joint_speed, 2 runs of 3, 2026-12-22), whose safe state only ~/reset leaves; this test is
-# about the clear of the kickstand's own fault, so its legs come down at the lowering's speed
-KICKSTAND_SPEED = 3.0
 SPEED = 1.5              # [m/s] commanded in wheel mode
 DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
 
@@ -86,20 +85,16 @@ def chain_figures(probe: Any) -> str:
             f'lockstep timeouts {hil["lockstep_timeouts"]}, lag resets {hil["lag_resets"]}')
 
 
-def gait_summary(probe: Any) -> dict[str, str]:
-    """Return the key/values of the gait node's newest summary on /diagnostics ({}: none)."""
-    mine = [r.msg.status[0] for r in probe.msgs['/diagnostics']
-            if r.msg.status and r.msg.status[0].name == 'gait: gait']
-    return status_values(mine[-1]) if mine else {}
-
-
 def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
     """To wheel, 1.5 m/s within 10 %, back to leg_wheel and walking: the bridge's balance."""
     subscriptions = {'locomotion_mode': (String, LOCOMOTION_QOS),
-                     'locomotion_state': (DiagnosticStatus, 10)}
+                     'locomotion_state': (DiagnosticStatus, 10),
+                     'joint_states': (JointState, 100)}
+    robot = load_robot(CONFIG)
+    limits = {name: robot.joint_speed_max[k] for kin in robot_kinematics(robot)
+              for k, name in enumerate(kin.joint_names)}
     with robot_chain(DOMAIN_ID, tmp_path, 'chariot_ros.hil_node',
                      '-p', 'sim:wheel_mode_physics:=true',
-                     '-p', f'hw_bridge:wheel_mode.kickstand_speed:={KICKSTAND_SPEED}',
                      subscriptions=subscriptions,
                      timeout=60.0) as chain:
         probe, got = chain.probe, chain.got
@@ -137,14 +132,23 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
                     out.append(abs(math.degrees(pitch_of((q.x, q.y, q.z, q.w)))))
             return out
 
+        def leg_speed(t0: float, t1: float) -> float:
+            """Return the fastest leg joint over its limit (the bridge's joint_states)."""
+            return max((abs(v) / limits[name] for msg in got['joint_states']
+                        if t0 <= stamp_s(msg) <= t1
+                        for name, v in zip(msg.name, msg.velocity, strict=False)
+                        if name in limits), default=math.nan)
+
         marks = {'wheel': len(got['locomotion_mode'])}
         t_ask = request(True)
         t_wheel = mode_since('wheel', t_ask, SWITCH_TIME)
         tilt = max(pitches(t_ask, t_wheel))
+        up_speed = leg_speed(t_ask, t_wheel)
         print(f'leg_wheel -> wheel: {t_wheel - t_ask:.2f} s of sim time, max |pitch| '
-              f'{tilt:.2f} deg')
+              f'{tilt:.2f} deg, leg joints at most {100 * up_speed:.0f} % of their speed limit')
         assert t_wheel - t_ask <= SWITCH_TIME + 0.1     # (odom's stamps every 10 ms)
         assert tilt <= TILT_MAX
+        assert up_speed <= 1.0        # (encoder rates every 10 ms: not every peak)
         t_drive = chain.sim_now()
         chain.drive_for(DRIVE_TIME, SPEED)
         t_end = chain.sim_now()
@@ -158,8 +162,11 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         marks['leg_wheel'] = len(got['locomotion_mode'])
         t_back = request(False)
         t_leg = mode_since('leg_wheel', t_back, DRIVE_TIME + SWITCH_TIME)
+        down_speed = leg_speed(t_back, t_leg)
         print(f'wheel -> leg_wheel asked at {SPEED} m/s: {t_leg - t_back:.2f} s of sim time '
-              f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg')
+              f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg, leg '
+              f'joints at most {100 * down_speed:.0f} % of their speed limit')
+        assert down_speed <= 1.0
         reports = [report_of(m) for m in got['locomotion_state'][-5:]]
         assert all(r is not None and r.fault is None and r.available for r in reports), (
             reports, chain_figures(probe))
@@ -184,8 +191,8 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         mode_since('wheel', t_ask, SWITCH_TIME)
         chain.drive_for(1.0, 0.0)
         inject.publish(String(data='imu silent'))
-        held = probe.wait_for(lambda: gait_summary(probe).get('locomotion_phase') == 'hold'
-                              and gait_summary(probe).get('mode_fault', '') != ''
+        held = probe.wait_for(lambda: (gait_summary(probe) or {}).get('locomotion_phase') == 'hold'
+                              and (gait_summary(probe) or {}).get('mode_fault', '') != ''
                               or not chain.alive(), 30.0)
         assert held, (gait_summary(probe), chain.output()[-6000:])
         robot = report_of(got['locomotion_state'][-1])
@@ -197,7 +204,7 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         assert answer.success, answer.message
         assert answer.message.startswith('cleared: IMU stale')
         assert '; robot: cleared: IMU stale' in answer.message
-        assert probe.wait_for(lambda: gait_summary(probe).get('mode_fault') == '', 5.0)
+        assert probe.wait_for(lambda: (gait_summary(probe) or {}).get('mode_fault') == '', 5.0)
         robot_cleared = probe.wait_for(lambda: any(
             r is not None and r.fault is None and r.phase.value == 'walk'
             for r in map(report_of, got['locomotion_state'][-3:])), 10.0)
