@@ -327,6 +327,25 @@ class FreeGait:
 
     # -- the cycle -----------------------------------------------------------------------
 
+    def land_swings(self) -> int:
+        """
+        Place every swinging foot straight down from where it is (a stop, not a gait cycle).
+
+        The mode switch's ``settle`` (docs/wheel-mode.md): the robot is to stand on every foot
+        as soon as it can, so a swing is not finished to its landing point x_d (up to the
+        whole return, 1.5 s of a long blended swing) but placed at once, at v_down from its
+        height (<= h_lift / v_down), where its foot is, if that is inside its workspace (a
+        swing's path may leave a sector's inner arc; such a foot swings on to x_d).  With a
+        zero command no new leg lifts (:meth:`step`), so the next cycles only place.  Walking
+        never calls it.  Returns how many legs were sent down.
+        """
+        placed = 0
+        for leg in self.legs:
+            if leg.phase in (_LIFT, _SWING) and leg.geometry.workspace.contains(leg.x, leg.y):
+                leg.phase = _PLACE
+                placed += 1
+        return placed
+
     def step(self, v: float, omega: float, dt: float) -> GaitOutput:
         """Run one gait cycle of length ``dt`` [s] under the command (v [m/s], omega [rad/s])."""
         if not (math.isfinite(v) and math.isfinite(omega)):

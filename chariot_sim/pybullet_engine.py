@@ -122,6 +122,8 @@ class PyBulletEngine:
             # gait): zero command, so that no leg lifts on the wheel-mode command
             settle = driver is not None and (driver.phase is Phase.SETTLE or
                                              driver.machine.pending is Mode.WHEEL)
+            if settle:     # a swing is not finished to its landing point: placed at once
+                self.gait.land_swings()
             out = self.gait.step(0.0 if settle else cmd_v, 0.0 if settle else cmd_omega, dt)
             self.last_output = out
             robot = self.config.robot
@@ -134,7 +136,8 @@ class PyBulletEngine:
                     driver.sense()
                 touched = touched or self.sim.body_ground_contact()
             if driver is not None:
-                self.transitions += driver.gait_step(out.swing_count > 0, dt)
+                self.transitions += driver.gait_step(out.swing_count > 0, dt,
+                                                     self._feet_down())
             feet = self.sim.foot_positions()
             legs = tuple(leg._replace(x=fx, y=fy, z=fz - robot.ground_z)
                          for leg, (fx, fy, fz) in zip(out.legs, feet, strict=True))
@@ -150,6 +153,18 @@ class PyBulletEngine:
         pitch, roll = pitch_of(base.orientation), roll_of(base.orientation)
         return EngineStep(gait=out, x=base.position[0], y=base.position[1], yaw=base.yaw,
                           mode=self.mode, pitch=pitch, roll=roll, body_contact=touched)
+
+    def _feet_down(self) -> bool:
+        """
+        Tell whether every foot is down as far as it goes: touching, or its search exhausted.
+
+        A support foot that pressed ``settle_press`` below the ground without touching is
+        out of its leg's reach (a rear foot at full extension, the body pitched on its
+        wheels): waiting longer for it (``settle_grace``) only wastes the transition's time.
+        """
+        limit = self.config.modes.settle_press - 1e-9
+        return all(touching or press >= limit
+                   for touching, press in zip(self.sim.foot_contacts(), self._press, strict=True))
 
     def _press_feet(self, out: GaitOutput, settle: bool, dt: float) -> None:
         """

@@ -111,6 +111,10 @@ class TimedGait:
         self.samples.append(time.perf_counter() - start)
         return out
 
+    def land_swings(self) -> int:
+        """Place the wrapped gait's swinging feet at once (the mode switch's settle)."""
+        return self._gait.land_swings()
+
 
 def _engine(spec: RunSpec, timed: Callable[[FreeGait], TimedGait]) -> tuple[Engine, TimedGait]:
     config = config_from_document(spec.document)
