@@ -52,7 +52,7 @@ Imports the standard library and :mod:`chariot_model`.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 import enum
 import math
 from typing import Any, NamedTuple
@@ -317,6 +317,65 @@ class TransitionRecord:
     t: float          # [s] when it happened
     duration: float   # [s] spent in ``source``
     cause: str        # the condition (or the fault)
+    # the accepted request this change belongs to (None: none, e.g. the kickstand's):
+    # when it was accepted [s] (the machine's time then) and the speed it was asked at [m/s]
+    requested_t: float | None = None
+    request_speed: float = 0.0
+
+    @property
+    def completes(self) -> bool:
+        """Tell whether this change ends a transition (``to_wheel`` or ``to_leg_wheel``)."""
+        return self.source in TRANSITION_MODES
+
+    @property
+    def since_request(self) -> float | None:
+        """Return the time [s] from the accepted request to this change (None: no request)."""
+        return None if self.requested_t is None else self.t - self.requested_t
+
+
+TRANSITION_MODES = (Mode.TO_WHEEL.value, Mode.TO_LEG_WHEEL.value)
+TRANSITION_TIME = 2.0   # [s] a transition from standstill, request to mode (issue 19's bound)
+
+
+@dataclass(frozen=True)
+class TransitionTiming:
+    """
+    A requested transition against its time (docs/wheel-mode.md, "Each transition's time").
+
+    From standstill its budget is :data:`TRANSITION_TIME`; asked while moving, the machine
+    first slows the robot (``slow_down`` [s]: what that slowing takes, as the caller's robot
+    computes it from the speed at the request), so the budget is ``slow_down`` plus
+    :data:`TRANSITION_TIME`.  ``slow_down_floor`` [s] is the least any slowing could take
+    (the speed over the acceleration limit), for comparison.
+    """
+
+    kind: str                 # the transition: to_wheel or to_leg_wheel
+    reached: str              # the mode it ended in (to_wheel giving up: leg_wheel)
+    since_request: float      # [s] from the accepted request to the new mode
+    slow_down: float          # [s]
+    slow_down_floor: float    # [s]
+
+    @classmethod
+    def of(cls, record: TransitionRecord, slow_down: float,
+           slow_down_floor: float) -> TransitionTiming | None:
+        """Time ``record`` if it ends a requested transition (None: it does not)."""
+        since = record.since_request
+        if not record.completes or since is None:
+            return None
+        return cls(kind=record.source, reached=record.target, since_request=since,
+                   slow_down=slow_down, slow_down_floor=slow_down_floor)
+
+    @property
+    def budget(self) -> float:
+        """Return the transition's time [s]: its slow-down plus :data:`TRANSITION_TIME`."""
+        return self.slow_down + TRANSITION_TIME
+
+    @property
+    def within(self) -> bool:
+        """Tell whether the transition reached its mode, within its budget."""
+        goal = Mode.WHEEL.value if self.kind == Mode.TO_WHEEL.value else Mode.LEG_WHEEL.value
+        return self.reached == goal and math.isfinite(self.budget) and \
+            self.since_request <= self.budget + 1e-9
 
 
 class ModeMachine:
@@ -333,6 +392,9 @@ class ModeMachine:
         self._feet_down_for = 0.0
         self._still_for = 0.0           # [s] in settle with no leg swinging
         self._requested: Mode | None = None
+        # (machine time, |speed|) of the accepted request, then of the transition under way
+        self._asked: tuple[float, float] | None = None
+        self._serving: tuple[float, float] | None = None
         self.fault: str | None = None          # latched until clear_fault()
         self.history: list[TransitionRecord] = []
 
@@ -362,7 +424,7 @@ class ModeMachine:
             return Decision(True, 'leaving the hold: the gait restarts')
         if self.mode is wanted:
             if self._requested is not None and self._requested is not wanted:
-                cancelled, self._requested = self._requested, None
+                cancelled, self._requested, self._asked = self._requested, None, None
                 return Decision(True, f'already in {wanted.value}: the pending '
                                 f'{cancelled.value} request is cancelled')
             return Decision(True, f'already in {wanted.value}')
@@ -378,6 +440,7 @@ class ModeMachine:
             return Decision(False, f'too fast: {abs(inputs.speed):.2f} m/s > '
                             f'{self.params.switch_speed_max:g} m/s')
         self._requested = wanted
+        self._asked = (self.t, abs(inputs.speed))
         if self.mode is Mode.WHEEL:
             return Decision(True, 'slowing, then the legs come down')
         return Decision(True, 'feet down, then the legs lift')
@@ -457,13 +520,23 @@ class ModeMachine:
                 self.fault = cause
         if row.condition.endswith('requested'):
             self._requested = None
+            self._serving, self._asked = self._asked, None
         old_mode = self.phase.mode
         self.phase = row.target
         self._phase_since = self.t
         if row.target.mode is old_mode:
             return []
+        serving = self._serving if row.target.mode.value in TRANSITION_MODES or \
+            old_mode.value in TRANSITION_MODES else None
         record = TransitionRecord(source=old_mode.value, target=row.target.mode.value,
-                                  t=self.t, duration=self.t - self._mode_since, cause=cause)
+                                  t=self.t, duration=self.t - self._mode_since, cause=cause,
+                                  requested_t=None if serving is None else serving[0],
+                                  request_speed=0.0 if serving is None else serving[1])
+        if row.target.mode.value not in TRANSITION_MODES:    # a mode reached: served
+            self._serving = None
+        elif not row.condition.endswith('requested'):        # e.g. the kickstand: no request
+            self._serving = None
+            record = replace(record, requested_t=None, request_speed=0.0)
         self._mode_since = self.t
         self.history.append(record)
         return [record]

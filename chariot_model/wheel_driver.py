@@ -52,6 +52,7 @@ from chariot_model.validation import require
 
 Angles = tuple[float, float, float]
 SHIFT_DEADBAND = 1e-4   # [m] counterweight goals closer than this to the last are not sent
+STILL_REFERENCE = 1e-3  # [m/s], [m/s^2] the law's reference speed and acceleration: still
 
 
 @dataclass(frozen=True)
@@ -250,7 +251,8 @@ class WheelDriver:
         feet = all(robot.feet_landed()) if phase in (Phase.LOWER, Phase.KICKSTAND) else \
             all(robot.feet_touching())
         last = self.last
-        still = last is None or (abs(last.v_ref) < 1e-3 and abs(last.accel_ref) < 1e-3)
+        still = last is None or (abs(last.v_ref) < STILL_REFERENCE and
+                                 abs(last.accel_ref) < STILL_REFERENCE)
         inputs = ModeInputs(speed=self.speed(), feet_down=feet, still=still,
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(),
                             fault=found)

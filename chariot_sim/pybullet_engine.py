@@ -36,12 +36,13 @@ from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import pitch_of, roll_of
-from chariot_model.modes import Decision, GAIT_PHASES, Mode, Phase, TransitionRecord
+from chariot_model.modes import (Decision, GAIT_PHASES, Mode, Phase, TransitionRecord,
+                                 TransitionTiming)
 from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
 from chariot_sim.physics import BaseState, ChariotSim
-from chariot_sim.wheel_mode import WheelModeDriver
+from chariot_sim.wheel_mode import slow_down_time, WheelModeDriver
 
 
 def foot_targets(out: GaitOutput, robot: RobotGeometry,
@@ -58,6 +59,23 @@ def foot_targets(out: GaitOutput, robot: RobotGeometry,
 
 
 RENDER_AFTER = 1.0   # [s] in a mode before its render is kept (robot_<mode>.png)
+
+
+def _rounded(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else round(value, 6)
+
+
+def _timing_fields(record: TransitionRecord, timing: TransitionTiming | None) -> dict[str, Any]:
+    """Return a transition's request and budget keys of summary.json (None: not timed)."""
+    return {
+        'requested_t': _rounded(record.requested_t),
+        'speed_at_request_mps': round(record.request_speed, 6),
+        'since_request_s': _rounded(record.since_request) if timing is not None else None,
+        'slow_down_s': _rounded(timing.slow_down) if timing is not None else None,
+        'slow_down_floor_s': _rounded(timing.slow_down_floor) if timing is not None else None,
+        'budget_s': _rounded(timing.budget) if timing is not None else None,
+        'within_budget': timing.within if timing is not None else None,
+    }
 
 
 class PyBulletEngine:
@@ -93,6 +111,8 @@ class PyBulletEngine:
         self.renders: dict[str, Any] = {}    # mode -> image of the robot in it (mode runs)
         self._mode_seen, self._mode_since = Mode.LEG_WHEEL.value, 0.0
         self._press = [0.0] * len(config.robot.leg_names)   # [m] settle's, per support foot
+        # accepted requests: the machine's time then -> (slow-down, its floor) [s]
+        self._slow_downs: dict[float, tuple[float, float]] = {}
 
     def request_mode(self, mode: str) -> Decision:
         """Ask for locomotion mode ``mode`` (``leg_wheel`` or ``wheel``)."""
@@ -101,11 +121,43 @@ class PyBulletEngine:
                 return Decision(True, 'already in leg_wheel')
             self.driver = WheelModeDriver(self.sim, self.config.robot, self.config.balance,
                                           self.config.modes)
-        decision = self.driver.request(mode)
+        driver = self.driver
+        slowing = self._slow_down(driver)
+        decision = driver.request(mode)
+        if decision.accepted and driver.machine.pending is not None:
+            self._slow_downs[driver.machine.t] = slowing
         if not decision.accepted and (not self.refusals or
                                       self.refusals[-1][1:] != (mode, decision.reason)):
             self.refusals.append((self.sim.t, mode, decision.reason))
         return decision
+
+    def _slow_down(self, driver: WheelModeDriver) -> tuple[float, float]:
+        """
+        Return what slowing a request now makes the machine command, and its floor [s].
+
+        In wheel mode (to_leg_wheel): the law's reference to rest (:func:`slow_down_time`);
+        its floor, the speed over the acceleration limit.  Walking (to_wheel): the gait stops
+        at once under settle's zero command and places its swinging feet straight down
+        (:meth:`FreeGait.land_swings`: at most ``h_lift / v_down``).
+        """
+        if driver.phase is Phase.BALANCE:
+            law = driver.law
+            return slow_down_time(law), abs(law.v_ref) / law.accel_limit
+        out = self.last_output
+        if out is None or out.swing_count == 0:
+            return 0.0, 0.0
+        swing = self.config.swing
+        place = swing.h_lift / swing.v_down
+        return place, place
+
+    def transition_timings(self) -> list[TransitionTiming | None]:
+        """Time every mode change against its budget (None: it ends no requested transition)."""
+        timings = []
+        for r in self.transitions:
+            slowing = self._slow_downs.get(r.requested_t, (0.0, 0.0)) \
+                if r.requested_t is not None else (0.0, 0.0)
+            timings.append(TransitionTiming.of(r, *slowing))
+        return timings
 
     @property
     def mode(self) -> str:
@@ -234,14 +286,19 @@ class PyBulletEngine:
 
     def mode_report(self) -> dict[str, Any]:
         """Return the mode changes of the run for summary.json (``transitions``, ...)."""
+        timings = self.transition_timings()
         return {
             'transitions': [{'from': r.source, 'to': r.target, 't': round(r.t, 6),
-                             'duration_s': round(r.duration, 6), 'cause': r.cause}
-                            for r in self.transitions],
+                             'duration_s': round(r.duration, 6), 'cause': r.cause,
+                             **_timing_fields(r, timing)}
+                            for r, timing in zip(self.transitions, timings, strict=True)],
             'refusals': [{'t': round(t, 6), 'mode': mode, 'reason': reason}
                          for t, mode, reason in self.refusals],
             'max_leg_joint_speed_ratio': round(self.max_joint_speed_ratio, 4),
             'kickstand': self.driver.machine.fault if self.driver is not None else None,
+            'transitions_timed': sum(timing is not None for timing in timings),
+            'transitions_late': sum(timing is not None and not timing.within
+                                    for timing in timings),
         }
 
     def _watch_joints(self) -> None:

@@ -216,14 +216,26 @@ def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
     """Return the mode figures of a run: falls, transitions, their longest durations."""
     report = engine.mode_report()
     durations: dict[str, float] = {}
+    times = []       # every requested transition: [kind, since request, budget, within]
     for change in report['transitions']:
         key = f'max_{change["from"]}_s'
         durations[key] = max(durations.get(key, 0.0), change['duration_s'])
+        if change['within_budget'] is not None:
+            times.append([change['from'], change['since_request_s'], change['budget_s'],
+                          change['within_budget']])
+            key = f'max_{change["from"]}_since_request_s'
+            durations[key] = max(durations.get(key, 0.0), change['since_request_s'])
     return {'falls': falls, 'transitions': len(report['transitions']),
             'max_to_wheel_s': durations.get('max_to_wheel_s'),
             'max_to_leg_wheel_s': durations.get('max_to_leg_wheel_s'),
             'kickstand': report['kickstand'], 'refusals': len(report['refusals']),
-            'max_leg_joint_speed_ratio': report['max_leg_joint_speed_ratio']}
+            'max_leg_joint_speed_ratio': report['max_leg_joint_speed_ratio'],
+            'transitions_timed': report['transitions_timed'],
+            'transitions_late': report['transitions_late'],
+            'max_to_wheel_since_request_s': durations.get('max_to_wheel_since_request_s'),
+            'max_to_leg_wheel_since_request_s':
+                durations.get('max_to_leg_wheel_since_request_s'),
+            'transition_times': times}
 
 
 TIMING_KEYS = ('step_p50_us', 'step_p99_us')
@@ -263,6 +275,13 @@ def aggregate(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
                 'max_to_leg_wheel_s': max((r['max_to_leg_wheel_s'] or 0.0) for r in members),
                 'max_leg_joint_speed_ratio': max(r['max_leg_joint_speed_ratio']
                                                  for r in members),
+                'transitions_timed': sum(r['transitions_timed'] for r in members),
+                'transitions_late': sum(r['transitions_late'] for r in members),
+                'runs_late': sum(r['transitions_late'] > 0 for r in members),
+                'max_to_wheel_since_request_s': max(
+                    (r['max_to_wheel_since_request_s'] or 0.0) for r in members),
+                'max_to_leg_wheel_since_request_s': max(
+                    (r['max_to_leg_wheel_since_request_s'] or 0.0) for r in members),
             })
     return result
 
@@ -514,7 +533,12 @@ def print_summary(report: Mapping[str, Any], out: Path, stream: TextIO) -> None:
                     f'{"":8s} {"":10s} falls {agg["falls"]}, kickstands {agg["runs_kickstand"]},'
                     f' transitions {agg["transitions"]}, longest to_wheel '
                     f'{agg["max_to_wheel_s"]:.2f} s, to_leg_wheel {agg["max_to_leg_wheel_s"]:.2f}'
-                    f' s, fastest leg joint {agg["max_leg_joint_speed_ratio"]:.2f} of its limit\n')
+                    f' s, fastest leg joint {agg["max_leg_joint_speed_ratio"]:.2f} of its limit\n'
+                    f'{"":8s} {"":10s} transitions_late {agg["transitions_late"]} of '
+                    f'{agg["transitions_timed"]} requested (in {agg["runs_late"]} runs), '
+                    f'from the request: longest to_wheel '
+                    f'{agg["max_to_wheel_since_request_s"]:.2f} s, to_leg_wheel '
+                    f'{agg["max_to_leg_wheel_since_request_s"]:.2f} s\n')
     stream.write(f'wrote {out}/sweep.json ({report["wall_time_s"]:.1f} s wall, '
                  f'{report["executor"]})\n')
 
