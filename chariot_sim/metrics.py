@@ -92,12 +92,19 @@ def is_halted_row(row: TraceRow, ratio: float = HALT_RATIO) -> bool:
     return _below(row, ratio)
 
 
-def longest_halt(rows: Sequence[TraceRow], ratio: float = HALT_RATIO) -> float:
-    """Longest continuous time [s] spent halted (see :func:`is_halted_row`)."""
+def longest_halt(rows: Sequence[TraceRow], ratio: float = HALT_RATIO,
+                 counts: Callable[[TraceRow], bool] | None = None) -> float:
+    """
+    Longest continuous time [s] spent halted (see :func:`is_halted_row`).
+
+    ``counts`` (None: every row) picks the rows that may count as halted; the others break
+    a halt (e.g. the walking rows of a run that changes modes: the rows of the other modes
+    must not be dropped instead, since a row's step is the time since the row before).
+    """
     longest = 0.0
     current = 0.0
     for row, length in zip(rows, step_lengths(rows), strict=True):
-        if is_halted_row(row, ratio):
+        if (counts is None or counts(row)) and is_halted_row(row, ratio):
             current += length
             longest = max(longest, current)
         else:

@@ -187,8 +187,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         if close is not None:
             close()
     robot = config.robot
-    rows = [row for row in rows if row.mode == 'leg_wheel']   # the gait's figures: walking
-    longest = metrics.longest_halt(rows)
+    # the gait's figures: walking (a halt's length from the rows of every mode, timed right)
+    longest = metrics.longest_halt(rows, counts=lambda row: row.mode == 'leg_wheel')
+    rows = [row for row in rows if row.mode == 'leg_wheel']
     return {
         'gait': spec.gait, 'family': spec.family, 'index': spec.index, 'seed': spec.seed,
         'engine': spec.engine, 'duration_s': cycles * dt, 'cycles': cycles,

@@ -212,3 +212,38 @@ def test_config_file_errors_name_the_key(tmp_path: Path) -> None:
     groups.write_text((DATA / 'six_legs.yaml').read_text().replace('"ml mr", ', ''))
     with pytest.raises(ConfigError, match='must cover every leg'):
         load_config(groups)
+
+
+@pytest.mark.parametrize('gait', ['free', 'free_va'])    # rectangular and blended swings
+def test_land_swings_places_every_swinging_foot_where_it_is(cfg: ChariotConfig,
+                                                            gait: str) -> None:
+    """The mode switch's settle: feet straight down at v_down, no new lift, none moved."""
+    g = FreeGait(cfg.robot, cfg.swing, cfg.gait(gait))
+    out = g.step(0.3, 0.0, DT)
+    for _ in range(200):
+        if any(leg.phase is Phase.SWING and leg.z > 0.1 for leg in out.legs):
+            break
+        out = g.step(0.3, 0.0, DT)
+    swinging = [i for i, leg in enumerate(out.legs) if leg.phase is not Phase.SUPPORT]
+    assert swinging, 'no leg swung'
+    before = [(out.legs[i].x, out.legs[i].y, out.legs[i].z) for i in swinging]
+    assert g.land_swings() == len(swinging)
+    cycles = 0
+    while out.swing_count and cycles < 100:
+        out = g.step(0.0, 0.0, DT)
+        cycles += 1
+        for i, (x, y, _) in zip(swinging, before, strict=True):
+            assert (out.legs[i].x, out.legs[i].y) == pytest.approx((x, y), abs=1e-12)
+    height = max(z for _, _, z in before)
+    assert out.swing_count == 0
+    assert cycles * DT <= height / cfg.swing.v_down + DT + 1e-9
+    for _ in range(20):          # a zero command lifts no leg
+        assert g.step(0.0, 0.0, DT).swing_count == 0
+
+
+def test_land_swings_keeps_a_foot_outside_its_workspace_swinging(cfg: ChariotConfig) -> None:
+    g = FreeGait(cfg.robot, cfg.swing, cfg.gait('free'))
+    leg = g.legs[0]
+    leg.phase, leg.z = Phase.SWING, 0.1
+    leg.x, leg.y = leg.x + 5.0, leg.y     # far outside its sector
+    assert g.land_swings() == 0 and leg.phase is Phase.SWING

@@ -22,7 +22,8 @@ import math
 import pytest
 
 from chariot_model.modes import (KickstandInputs, KickstandMonitor, Mode, ModeInputs,
-                                 ModeMachine, ModeParams, Phase, PHASE_MODE, TRANSITIONS)
+                                 ModeMachine, ModeParams, Phase, PHASE_MODE, TRANSITION_TIME,
+                                 TRANSITIONS, TransitionTiming)
 
 DT = 0.005
 P = ModeParams()
@@ -243,3 +244,56 @@ def test_a_foot_that_never_touches_unloads_after_the_grace() -> None:
     run(m, ModeInputs(feet_down=False), 2 * DT)
     assert m.phase is Phase.UNLOAD
     assert P.settle_grace < P.transition_timeout
+
+
+def to_wheel(m: ModeMachine, settle: float, speed: float = 0.0) -> list:  # noqa: ANN001
+    """Ask for wheel mode (at ``speed``), settle ``settle`` s with a leg swinging, then lift."""
+    assert m.request('wheel', ModeInputs(speed=speed)).accepted
+    records = run(m, ModeInputs(swinging=True, speed=speed), settle)
+    records += run(m, ModeInputs(), P.settle_time + P.unload_time + 4 * DT)
+    records += run(m, ModeInputs(legs_tucked=True), DT)
+    assert m.mode is Mode.WHEEL
+    return records
+
+
+def test_a_requested_transition_records_its_request_and_its_time() -> None:
+    m = ModeMachine(P, t=3.0)
+    start, done = to_wheel(m, 0.5, speed=-0.2)
+    assert start.requested_t == done.requested_t == pytest.approx(3.0)
+    assert done.request_speed == start.request_speed == pytest.approx(0.2)
+    assert done.completes and not start.completes
+    # from the request: the step the request waits for, settle, unload, the tuck
+    assert done.since_request == pytest.approx(done.duration + DT)
+    assert done.since_request == pytest.approx(0.5 + P.settle_time + P.unload_time + 5 * DT,
+                                               abs=2 * DT)
+
+
+def test_a_transition_over_its_budget_is_late() -> None:
+    """From standstill 2.0 s; the slow-down the robot computes adds to it."""
+    slow = ModeMachine(P)
+    done = to_wheel(slow, 2.0)[-1]          # a settle of 2 s: 2.4 s in all
+    assert done.since_request > TRANSITION_TIME
+    timing = TransitionTiming.of(done, 0.0, 0.0)
+    assert timing is not None and timing.budget == TRANSITION_TIME and not timing.within
+    moving = TransitionTiming.of(done, 0.5, 0.3)     # a slowing of 0.5 s was commanded
+    assert moving is not None and moving.budget == pytest.approx(2.5) and moving.within
+    quick = to_wheel(ModeMachine(P), 0.2)[-1]
+    timing = TransitionTiming.of(quick, 0.0, 0.0)
+    assert timing is not None and timing.within and timing.kind == 'to_wheel'
+    assert TransitionTiming.of(to_wheel(ModeMachine(P), 0.2)[0], 0.0, 0.0) is None  # a start
+
+
+def test_a_transition_that_gives_up_or_was_not_asked_is_not_within() -> None:
+    m = ModeMachine(P)
+    assert m.request('wheel', ModeInputs()).accepted
+    run(m, ModeInputs(swinging=True), 0.1)
+    gave_up = run(m, ModeInputs(swinging=True, fault='IMU stale'), DT)[-1]
+    assert (gave_up.source, gave_up.target) == ('to_wheel', 'leg_wheel')
+    timing = TransitionTiming.of(gave_up, 0.0, 0.0)
+    assert timing is not None and timing.since_request < 1.0 and not timing.within
+    # the kickstand: no request, so no budget (the fault table's bounds judge it)
+    to_wheel(m, 0.1)
+    kicked = run(m, ModeInputs(fault='IMU stale'), DT)
+    assert kicked[-1].target == 'to_leg_wheel' and kicked[-1].requested_t is None
+    caught = run(m, ModeInputs(feet_down=True), DT)[-1]
+    assert caught.requested_t is None and TransitionTiming.of(caught, 0.0, 0.0) is None

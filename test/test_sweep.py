@@ -186,3 +186,36 @@ def test_bad_config(tmp_path: Path) -> None:
     assert sweep.main(['--gait', 'free', '--family', 'joystick', '--runs', '1', '--config',
                        str(bad), '--out', str(tmp_path / 'o')], stderr=err) == 2
     assert err.getvalue().startswith('chariot-sweep: error: bad configuration')
+
+
+def test_the_modes_aggregate_counts_late_transitions() -> None:
+    """transitions_late: every requested transition over its budget, summed; printed."""
+    base = sweep.run_one(spec('free', 'reversal', 0, 2.0))
+    modes = {'falls': 0, 'transitions': 4, 'max_to_wheel_s': 0.9, 'max_to_leg_wheel_s': 2.5,
+             'kickstand': None, 'refusals': 0, 'max_leg_joint_speed_ratio': 0.5}
+    rows = [dict(base, family='modes', index=i, **modes, transitions_timed=2,
+                 transitions_late=late, max_to_wheel_since_request_s=wheel,
+                 max_to_leg_wheel_since_request_s=2.6,
+                 transition_times=[['to_wheel', wheel, 2.0, wheel <= 2.0],
+                                   ['to_leg_wheel', 2.6, 3.1, True]])
+            for i, (late, wheel) in enumerate([(0, 0.93), (1, 2.4), (0, 1.2)])]
+    agg = sweep.aggregate(rows)['free']['modes']
+    assert agg['transitions_timed'] == 6 and agg['transitions_late'] == 1
+    assert agg['runs_late'] == 1 and agg['max_to_wheel_since_request_s'] == 2.4
+    stream = io.StringIO()
+    sweep.print_summary({'aggregate': {'free': {'modes': agg}}, 'wall_time_s': 1.0,
+                         'executor': 'pool'}, Path('out'), stream)
+    assert 'transitions_late 1 of 6 requested (in 1 runs)' in stream.getvalue()
+
+
+def test_a_walking_halt_is_timed_by_the_rows_of_every_mode() -> None:
+    """One halted walking cycle after 10 s of wheel mode is a 0.03 s halt, not 10 s."""
+    from chariot_sim import metrics
+    from chariot_sim.trace import TraceRow
+    rows = [TraceRow(t=k * DT, cmd_v=1.0, cmd_omega=0.0, v=1.0 if mode == 'wheel' else 0.0,
+                     omega=0.0, x=0.0, y=0.0, yaw=0.0, legs=(), stability_margin=0.1,
+                     swing_count=0, mode=mode)
+            for k, mode in enumerate(['leg_wheel'] * 2 + ['wheel'] * 333 + ['leg_wheel'], 1)]
+    walking = lambda row: row.mode == 'leg_wheel'    # noqa: E731
+    assert metrics.longest_halt(rows, counts=walking) == pytest.approx(2 * DT)
+    assert metrics.longest_halt([r for r in rows if walking(r)]) > 9.0    # what it was

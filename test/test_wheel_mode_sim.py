@@ -235,3 +235,50 @@ def test_a_wheel_request_while_walking_lifts_no_leg_and_the_feet_find_the_ground
         assert e.transitions[-1].duration <= 2.0
     finally:
         e.close()
+
+
+def test_transitions_asked_while_moving_end_within_their_budgets() -> None:
+    """
+    Wheel asked mid-swing while walking, leg_wheel asked at 1 m/s: each within its budget.
+
+    The budget (mode_report): 2.0 s from the request, plus the slowing the machine commands
+    (the swinging feet placed, h_lift / v_down; the law's reference from 1 m/s to rest).
+    """
+    config = load_config(CONFIG)
+    e = PyBulletEngine(config, 'free', wheel_mode=True)
+    try:
+        drive(e, 1.0, 0.25)
+        for _ in range(100):          # ask while a foot is high in its swing
+            if e.last_output is not None and any(
+                    leg.phase.value == 'swing' and leg.z > 0.08 for leg in e.last_output.legs):
+                break
+            e.step(0.25, 0.0, DT)
+        assert e.last_output is not None and e.last_output.swing_count > 0
+        assert e.request_mode('wheel').accepted
+        drive(e, 2.5, 0.8)
+        assert e.mode == 'wheel'
+        drive(e, 2.5, 1.0)
+        assert e.driver is not None and e.driver.law.v_ref == pytest.approx(1.0, abs=0.05)
+        assert e.request_mode('leg_wheel').accepted
+        steps = drive(e, 8.0, 1.0)
+        assert e.mode == 'leg_wheel'
+        report = e.mode_report()
+        done = [c for c in report['transitions'] if c['within_budget'] is not None]
+        assert [c['from'] for c in done] == ['to_wheel', 'to_leg_wheel']
+        wheel, legs = done
+        place = config.swing.h_lift / config.swing.v_down
+        assert wheel['slow_down_s'] == pytest.approx(place)
+        assert wheel['budget_s'] == pytest.approx(2.0 + place)
+        assert wheel['since_request_s'] <= 2.0      # placed at once: within the standstill time
+        assert legs['speed_at_request_mps'] == pytest.approx(1.0, abs=0.05)
+        assert legs['slow_down_floor_s'] == pytest.approx(1.0, abs=0.05)
+        assert legs['slow_down_s'] >= legs['slow_down_floor_s']
+        assert legs['budget_s'] == pytest.approx(2.0 + legs['slow_down_s'])
+        for change in done:
+            assert change['within_budget'], change
+            assert change['since_request_s'] <= change['budget_s']
+        assert report['transitions_timed'] == 2 and report['transitions_late'] == 0
+        assert not any(s.body_contact for s in steps)
+        assert max(abs(s.pitch) for s in steps) < math.radians(5.0)
+    finally:
+        e.close()
