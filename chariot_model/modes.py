@@ -51,7 +51,7 @@ Imports the standard library and :mod:`chariot_model`.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, fields, replace
 import enum
 import math
@@ -378,6 +378,23 @@ class TransitionTiming:
             self.since_request <= self.budget + 1e-9
 
 
+def phase_times(log: Sequence[tuple[float, Phase]], start: float,
+                end: float) -> dict[str, float]:
+    """
+    Return where a transition's time went: seconds per phase from ``start`` to ``end`` [s].
+
+    ``log`` is :attr:`ModeMachine.phase_log`; ``start`` the request (``request``: the wait for
+    the step that acts on it), ``end`` the new mode.  A phase entered twice adds up.
+    """
+    times: dict[str, float] = {}
+    entered = [(t, phase) for t, phase in log if start < t <= end + 1e-12]
+    marks = [start] + [t for t, _ in entered]
+    names = ['request'] + [phase.value for _, phase in entered[:-1]]
+    for name, t0, t1 in zip(names, marks, marks[1:]):
+        times[name] = times.get(name, 0.0) + (t1 - t0)
+    return times
+
+
 class ModeMachine:
     """Run :data:`TRANSITIONS`: :meth:`request` a mode, :meth:`step` every control period."""
 
@@ -397,6 +414,7 @@ class ModeMachine:
         self._serving: tuple[float, float] | None = None
         self.fault: str | None = None          # latched until clear_fault()
         self.history: list[TransitionRecord] = []
+        self.phase_log: list[tuple[float, Phase]] = []   # (when [s], the phase entered)
 
     @property
     def mode(self) -> Mode:
@@ -524,6 +542,7 @@ class ModeMachine:
         old_mode = self.phase.mode
         self.phase = row.target
         self._phase_since = self.t
+        self.phase_log.append((self.t, row.target))
         if row.target.mode is old_mode:
             return []
         serving = self._serving if row.target.mode.value in TRANSITION_MODES or \

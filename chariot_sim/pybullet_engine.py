@@ -36,8 +36,8 @@ from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import pitch_of, roll_of
-from chariot_model.modes import (Decision, GAIT_PHASES, Mode, Phase, TransitionRecord,
-                                 TransitionTiming)
+from chariot_model.modes import (Decision, GAIT_PHASES, Mode, Phase, phase_times,
+                                 TransitionRecord, TransitionTiming)
 from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
@@ -287,10 +287,17 @@ class PyBulletEngine:
     def mode_report(self) -> dict[str, Any]:
         """Return the mode changes of the run for summary.json (``transitions``, ...)."""
         timings = self.transition_timings()
+        log = self.driver.machine.phase_log if self.driver is not None else []
+
+        def phases(r: TransitionRecord, timing: TransitionTiming | None) -> Any:
+            if timing is None or r.requested_t is None:
+                return None
+            return {name: round(seconds, 6)
+                    for name, seconds in phase_times(log, r.requested_t, r.t).items()}
         return {
             'transitions': [{'from': r.source, 'to': r.target, 't': round(r.t, 6),
                              'duration_s': round(r.duration, 6), 'cause': r.cause,
-                             **_timing_fields(r, timing)}
+                             **_timing_fields(r, timing), 'phases_s': phases(r, timing)}
                             for r, timing in zip(self.transitions, timings, strict=True)],
             'refusals': [{'t': round(t, 6), 'mode': mode, 'reason': reason}
                          for t, mode, reason in self.refusals],

@@ -393,8 +393,13 @@ def report(summary: dict[str, Any], out: Path, stream: TextIO) -> None:
                          f'{fmt(entry["mean_speed_mps"])} m/s, max |pitch| '
                          f'{entry["max_abs_pitch_deg"]:.2f} deg, falls {entry["falls"]}\n')
         for change in summary.get('transitions', []):
+            timed = ''
+            if change.get('within_budget') is not None:
+                timed = (f'; {change["since_request_s"]:.2f} s from the request, budget '
+                         f'{change["budget_s"]:.2f} s: '
+                         f'{"within" if change["within_budget"] else "LATE"}')
             stream.write(f'  {change["t"]:7.2f} s {change["from"]} -> {change["to"]} '
-                         f'(after {change["duration_s"]:.2f} s: {change["cause"]})\n')
+                         f'(after {change["duration_s"]:.2f} s: {change["cause"]}{timed})\n')
         for refusal in summary.get('refusals', []):
             stream.write(f'  {refusal["t"]:7.2f} s {refusal["mode"]} refused: '
                          f'{refusal["reason"]}\n')

@@ -34,7 +34,12 @@ except the wall-clock fields ``wall_time_s``, ``executor`` and the gait step tim
 Writes into ``DIR``: ``sweep.json`` (``rows``: one per run; ``aggregate``: per gait and family:
 runs with a halt over 1 s, the longest stall, runs with group or workspace violations, the
 minimum stability margin, tracking = distance and turn achieved / commanded, gait step time
-p50 / p99), ``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``;
+p50 / p99; for the ``modes`` family also falls, kickstands, transitions, the longest of each
+kind, and each requested transition against its budget (docs/wheel-mode.md, "Each
+transition's time"): ``transitions_timed``, ``transitions_late``, ``runs_late``, the longest
+from the request of each kind, and per row ``transition_times``, one
+``[kind, since_request_s, budget_s, within_budget, t, phases_s]`` per requested transition),
+``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``;
 ``rows.jsonl`` gets each run's row as it finishes (a campaign cut short keeps its runs).
 Bad input gives ``chariot-sweep: error: ...`` on stderr and exit code 2.
 """
@@ -217,13 +222,14 @@ def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
     """Return the mode figures of a run: falls, transitions, their longest durations."""
     report = engine.mode_report()
     durations: dict[str, float] = {}
-    times = []       # every requested transition: [kind, since request, budget, within]
+    # every requested transition: [kind, since request, budget, within, t, phases]
+    times: list[list[Any]] = []
     for change in report['transitions']:
         key = f'max_{change["from"]}_s'
         durations[key] = max(durations.get(key, 0.0), change['duration_s'])
         if change['within_budget'] is not None:
             times.append([change['from'], change['since_request_s'], change['budget_s'],
-                          change['within_budget']])
+                          change['within_budget'], change['t'], change['phases_s']])
             key = f'max_{change["from"]}_since_request_s'
             durations[key] = max(durations.get(key, 0.0), change['since_request_s'])
     return {'falls': falls, 'transitions': len(report['transitions']),

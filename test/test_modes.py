@@ -22,8 +22,8 @@ import math
 import pytest
 
 from chariot_model.modes import (KickstandInputs, KickstandMonitor, Mode, ModeInputs,
-                                 ModeMachine, ModeParams, Phase, PHASE_MODE, TRANSITION_TIME,
-                                 TRANSITIONS, TransitionTiming)
+                                 ModeMachine, ModeParams, Phase, PHASE_MODE, phase_times,
+                                 TRANSITION_TIME, TRANSITIONS, TransitionTiming)
 
 DT = 0.005
 P = ModeParams()
@@ -266,6 +266,12 @@ def test_a_requested_transition_records_its_request_and_its_time() -> None:
     assert done.since_request == pytest.approx(done.duration + DT)
     assert done.since_request == pytest.approx(0.5 + P.settle_time + P.unload_time + 5 * DT,
                                                abs=2 * DT)
+    times = phase_times(m.phase_log, done.requested_t, done.t)
+    assert list(times) == ['request', 'settle', 'unload', 'lift']
+    assert times['request'] == pytest.approx(DT)       # the step the request waits for
+    assert times['settle'] == pytest.approx(0.5 + P.settle_time, abs=2 * DT)
+    assert times['unload'] == pytest.approx(P.unload_time, abs=2 * DT)
+    assert sum(times.values()) == pytest.approx(done.since_request)
 
 
 def test_a_transition_over_its_budget_is_late() -> None:

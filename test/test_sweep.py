@@ -196,8 +196,8 @@ def test_the_modes_aggregate_counts_late_transitions() -> None:
     rows = [dict(base, family='modes', index=i, **modes, transitions_timed=2,
                  transitions_late=late, max_to_wheel_since_request_s=wheel,
                  max_to_leg_wheel_since_request_s=2.6,
-                 transition_times=[['to_wheel', wheel, 2.0, wheel <= 2.0],
-                                   ['to_leg_wheel', 2.6, 3.1, True]])
+                 transition_times=[['to_wheel', wheel, 2.0, wheel <= 2.0, 5.0, {}],
+                                   ['to_leg_wheel', 2.6, 3.1, True, 9.0, {}]])
             for i, (late, wheel) in enumerate([(0, 0.93), (1, 2.4), (0, 1.2)])]
     agg = sweep.aggregate(rows)['free']['modes']
     assert agg['transitions_timed'] == 6 and agg['transitions_late'] == 1

@@ -274,7 +274,11 @@ def test_transitions_asked_while_moving_end_within_their_budgets() -> None:
         assert legs['slow_down_floor_s'] == pytest.approx(1.0, abs=0.05)
         assert legs['slow_down_s'] >= legs['slow_down_floor_s']
         assert legs['budget_s'] == pytest.approx(2.0 + legs['slow_down_s'])
+        assert list(wheel['phases_s']) == ['request', 'settle', 'unload', 'lift']
+        assert wheel['phases_s']['settle'] <= place + 0.6 + 0.2    # placed; a foot's search
+        assert list(legs['phases_s']) == ['request', 'slow', 'lower', 'share']
         for change in done:
+            assert sum(change['phases_s'].values()) == pytest.approx(change['since_request_s'])
             assert change['within_budget'], change
             assert change['since_request_s'] <= change['budget_s']
         assert report['transitions_timed'] == 2 and report['transitions_late'] == 0
@@ -282,3 +286,19 @@ def test_transitions_asked_while_moving_end_within_their_budgets() -> None:
         assert max(abs(s.pitch) for s in steps) < math.radians(5.0)
     finally:
         e.close()
+
+
+def test_a_modes_sweep_row_times_each_requested_transition() -> None:
+    from chariot_model.params_file import read_parameter_file
+    from chariot_sim import sweep
+    spec = sweep.RunSpec(gait='free', family='modes', index=0, seed=0, duration=12.0,
+                         engine='pybullet', document=read_parameter_file(CONFIG))
+    row = sweep.run_one(spec)
+    assert row['transitions_timed'] == len(row['transition_times']) >= 1
+    for kind, since, budget, within, t, phases in row['transition_times']:
+        assert kind in ('to_wheel', 'to_leg_wheel') and 0.0 < since <= t
+        assert within is (since <= budget) and budget >= 2.0
+        assert sum(phases.values()) == pytest.approx(since)
+    assert row['transitions_late'] == sum(not entry[3] for entry in row['transition_times'])
+    assert row['max_to_wheel_since_request_s'] == max(
+        entry[1] for entry in row['transition_times'] if entry[0] == 'to_wheel')
