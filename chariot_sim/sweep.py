@@ -37,8 +37,8 @@ minimum stability margin, tracking = distance and turn achieved / commanded, gai
 p50 / p99; for the ``modes`` family also falls, kickstands, transitions, the longest of each
 kind, and each requested transition against its budget (docs/wheel-mode.md, "Each
 transition's time"): ``transitions_timed``, ``transitions_late``, ``runs_late``, the longest
-from the request of each kind, and per row ``transition_times``, one
-``[kind, since_request_s, budget_s, within_budget, t, phases_s]`` per requested transition),
+from the request of each kind, and per row ``transition_times``, one mapping per requested
+transition: ``kind``, ``to`` and summary.json's :data:`TRANSITION_KEYS`),
 ``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``;
 ``rows.jsonl`` gets each run's row as it finishes (a campaign cut short keeps its runs).
 Bad input gives ``chariot-sweep: error: ...`` on stderr and exit code 2.
@@ -61,6 +61,7 @@ from typing import Any, NoReturn, TextIO
 
 from chariot_gait.config import config_from_document, GAIT_TYPES
 from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_model.modes import TRANSITION_TIME
 from chariot_model.odometry import Pose2D
 from chariot_model.params_file import read_parameter_file
 from chariot_model.resources import default_config_path
@@ -218,18 +219,22 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     }
 
 
+# a requested transition's keys in a row's ``transition_times`` (as in summary.json)
+TRANSITION_KEYS = ('t', 'speed_at_request_mps', 'since_request_s', 'slow_down_s',
+                   'slow_down_floor_s', 'budget_s', 'within_budget', 'phases_s')
+
+
 def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
     """Return the mode figures of a run: falls, transitions, their longest durations."""
     report = engine.mode_report()
     durations: dict[str, float] = {}
-    # every requested transition: [kind, since request, budget, within, t, phases]
-    times: list[list[Any]] = []
+    times: list[dict[str, Any]] = []      # every requested transition (TRANSITION_KEYS)
     for change in report['transitions']:
         key = f'max_{change["from"]}_s'
         durations[key] = max(durations.get(key, 0.0), change['duration_s'])
         if change['within_budget'] is not None:
-            times.append([change['from'], change['since_request_s'], change['budget_s'],
-                          change['within_budget'], change['t'], change['phases_s']])
+            times.append({'kind': change['from'], 'to': change['to'],
+                          **{k: change[k] for k in TRANSITION_KEYS}})
             key = f'max_{change["from"]}_since_request_s'
             durations[key] = max(durations.get(key, 0.0), change['since_request_s'])
     return {'falls': falls, 'transitions': len(report['transitions']),
@@ -239,6 +244,10 @@ def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
             'max_leg_joint_speed_ratio': report['max_leg_joint_speed_ratio'],
             'transitions_timed': report['transitions_timed'],
             'transitions_late': report['transitions_late'],
+            # over 2.0 s plus the least slowing (speed / acceleration limit): the waste
+            'transitions_over_floor': sum(
+                entry['since_request_s'] > TRANSITION_TIME + entry['slow_down_floor_s'] + 1e-9
+                for entry in times),
             'max_to_wheel_since_request_s': durations.get('max_to_wheel_since_request_s'),
             'max_to_leg_wheel_since_request_s':
                 durations.get('max_to_leg_wheel_since_request_s'),
@@ -284,6 +293,7 @@ def aggregate(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
                                                  for r in members),
                 'transitions_timed': sum(r['transitions_timed'] for r in members),
                 'transitions_late': sum(r['transitions_late'] for r in members),
+                'transitions_over_floor': sum(r['transitions_over_floor'] for r in members),
                 'runs_late': sum(r['transitions_late'] > 0 for r in members),
                 'max_to_wheel_since_request_s': max(
                     (r['max_to_wheel_since_request_s'] or 0.0) for r in members),
@@ -542,7 +552,8 @@ def print_summary(report: Mapping[str, Any], out: Path, stream: TextIO) -> None:
                     f'{agg["max_to_wheel_s"]:.2f} s, to_leg_wheel {agg["max_to_leg_wheel_s"]:.2f}'
                     f' s, fastest leg joint {agg["max_leg_joint_speed_ratio"]:.2f} of its limit\n'
                     f'{"":8s} {"":10s} transitions_late {agg["transitions_late"]} of '
-                    f'{agg["transitions_timed"]} requested (in {agg["runs_late"]} runs), '
+                    f'{agg["transitions_timed"]} requested (in {agg["runs_late"]} runs; '
+                    f'over 2 s + speed / acceleration limit: {agg["transitions_over_floor"]}), '
                     f'from the request: longest to_wheel '
                     f'{agg["max_to_wheel_since_request_s"]:.2f} s, to_leg_wheel '
                     f'{agg["max_to_leg_wheel_since_request_s"]:.2f} s\n')

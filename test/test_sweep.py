@@ -194,10 +194,10 @@ def test_the_modes_aggregate_counts_late_transitions() -> None:
     modes = {'falls': 0, 'transitions': 4, 'max_to_wheel_s': 0.9, 'max_to_leg_wheel_s': 2.5,
              'kickstand': None, 'refusals': 0, 'max_leg_joint_speed_ratio': 0.5}
     rows = [dict(base, family='modes', index=i, **modes, transitions_timed=2,
-                 transitions_late=late, max_to_wheel_since_request_s=wheel,
+                 transitions_late=late, transitions_over_floor=late + 1,
+                 max_to_wheel_since_request_s=wheel,
                  max_to_leg_wheel_since_request_s=2.6,
-                 transition_times=[['to_wheel', wheel, 2.0, wheel <= 2.0, 5.0, {}],
-                                   ['to_leg_wheel', 2.6, 3.1, True, 9.0, {}]])
+                 transition_times=[])
             for i, (late, wheel) in enumerate([(0, 0.93), (1, 2.4), (0, 1.2)])]
     agg = sweep.aggregate(rows)['free']['modes']
     assert agg['transitions_timed'] == 6 and agg['transitions_late'] == 1
@@ -205,7 +205,9 @@ def test_the_modes_aggregate_counts_late_transitions() -> None:
     stream = io.StringIO()
     sweep.print_summary({'aggregate': {'free': {'modes': agg}}, 'wall_time_s': 1.0,
                          'executor': 'pool'}, Path('out'), stream)
-    assert 'transitions_late 1 of 6 requested (in 1 runs)' in stream.getvalue()
+    assert agg['transitions_over_floor'] == 4
+    assert 'transitions_late 1 of 6 requested (in 1 runs; over 2 s + speed / acceleration ' \
+        'limit: 4)' in stream.getvalue()
 
 
 def test_a_walking_halt_is_timed_by_the_rows_of_every_mode() -> None:

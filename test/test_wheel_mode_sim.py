@@ -295,10 +295,17 @@ def test_a_modes_sweep_row_times_each_requested_transition() -> None:
                          engine='pybullet', document=read_parameter_file(CONFIG))
     row = sweep.run_one(spec)
     assert row['transitions_timed'] == len(row['transition_times']) >= 1
-    for kind, since, budget, within, t, phases in row['transition_times']:
-        assert kind in ('to_wheel', 'to_leg_wheel') and 0.0 < since <= t
-        assert within is (since <= budget) and budget >= 2.0
-        assert sum(phases.values()) == pytest.approx(since)
-    assert row['transitions_late'] == sum(not entry[3] for entry in row['transition_times'])
+    for entry in row['transition_times']:
+        since, budget = entry['since_request_s'], entry['budget_s']
+        assert entry['kind'] in ('to_wheel', 'to_leg_wheel') and 0.0 < since <= entry['t']
+        assert entry['within_budget'] is (since <= budget) and budget >= 2.0
+        assert budget == pytest.approx(2.0 + entry['slow_down_s'])
+        assert sum(entry['phases_s'].values()) == pytest.approx(since)
+    assert row['transitions_late'] == sum(not entry['within_budget']
+                                          for entry in row['transition_times'])
+    assert row['transitions_over_floor'] == sum(
+        entry['since_request_s'] > 2.0 + entry['slow_down_floor_s']
+        for entry in row['transition_times'])
     assert row['max_to_wheel_since_request_s'] == max(
-        entry[1] for entry in row['transition_times'] if entry[0] == 'to_wheel')
+        entry['since_request_s'] for entry in row['transition_times']
+        if entry['kind'] == 'to_wheel')
