@@ -388,9 +388,9 @@ def phase_times(log: Sequence[tuple[float, Phase]], start: float,
     """
     times: dict[str, float] = {}
     entered = [(t, phase) for t, phase in log if start < t <= end + 1e-12]
-    marks = [start] + [t for t, _ in entered]
+    marks = [start] + [t for t, _ in entered]          # each phase's start, then the end
     names = ['request'] + [phase.value for _, phase in entered[:-1]]
-    for name, t0, t1 in zip(names, marks, marks[1:]):
+    for name, t0, t1 in zip(names[:len(entered)], marks[:-1], marks[1:], strict=True):
         times[name] = times.get(name, 0.0) + (t1 - t0)
     return times
 
