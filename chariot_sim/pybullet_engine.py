@@ -37,7 +37,7 @@ from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import pitch_of, roll_of
 from chariot_model.modes import (Decision, GAIT_PHASES, Mode, Phase, phase_times,
-                                 TransitionRecord, TransitionTiming)
+                                 TRANSITION_MODES, TransitionRecord, TransitionTiming)
 from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
@@ -113,6 +113,8 @@ class PyBulletEngine:
         self._press = [0.0] * len(config.robot.leg_names)   # [m] settle's, per support foot
         # accepted requests: the machine's time then -> (slow-down, its floor) [s]
         self._slow_downs: dict[float, tuple[float, float]] = {}
+        # each cycle in a transition or with a request pending: (t, tilt, joint ratio, contact)
+        self._transition_steps: list[tuple[float, float, float, bool]] = []
 
     def request_mode(self, mode: str) -> Decision:
         """Ask for locomotion mode ``mode`` (``leg_wheel`` or ``wheel``)."""
@@ -197,11 +199,15 @@ class PyBulletEngine:
         else:
             out, touched = self._wheel_step(driver, cmd_v, cmd_omega, steps)
         self.body_touched = self.body_touched or touched
+        ratio = 0.0
         if driver is not None:
-            self._watch_joints()
+            ratio = self._watch_joints()
             self._render_modes()
         base = self.sim.base()
         self.max_tilt = max(self.max_tilt, base.tilt)
+        if driver is not None and (driver.phase.mode.value in TRANSITION_MODES or
+                                   driver.machine.pending is not None):
+            self._transition_steps.append((self.sim.t, base.tilt, ratio, touched))
         pitch, roll = pitch_of(base.orientation), roll_of(base.orientation)
         return EngineStep(gait=out, x=base.position[0], y=base.position[1], yaw=base.yaw,
                           mode=self.mode, pitch=pitch, roll=roll, body_contact=touched)
@@ -289,15 +295,23 @@ class PyBulletEngine:
         timings = self.transition_timings()
         log = self.driver.machine.phase_log if self.driver is not None else []
 
-        def phases(r: TransitionRecord, timing: TransitionTiming | None) -> Any:
+        def phases(r: TransitionRecord, timing: TransitionTiming | None) -> dict[str, Any]:
             if timing is None or r.requested_t is None:
-                return None
-            return {name: round(seconds, 6)
-                    for name, seconds in phase_times(log, r.requested_t, r.t).items()}
+                return {'phases_s': None, 'max_tilt_deg': None,
+                        'max_leg_joint_speed_ratio': None, 'body_contact': None}
+            start, end = r.requested_t - 1e-6, r.t + 1e-6       # cycles of the transition
+            steps = [step for step in self._transition_steps if start < step[0] <= end]
+            return {
+                'phases_s': {name: round(seconds, 6) for name, seconds
+                             in phase_times(log, r.requested_t, r.t).items()},
+                'max_tilt_deg': round(math.degrees(max((s[1] for s in steps), default=0.0)), 4),
+                'max_leg_joint_speed_ratio': round(max((s[2] for s in steps), default=0.0), 4),
+                'body_contact': any(s[3] for s in steps),
+            }
         return {
             'transitions': [{'from': r.source, 'to': r.target, 't': round(r.t, 6),
                              'duration_s': round(r.duration, 6), 'cause': r.cause,
-                             **_timing_fields(r, timing), 'phases_s': phases(r, timing)}
+                             **_timing_fields(r, timing), **phases(r, timing)}
                             for r, timing in zip(self.transitions, timings, strict=True)],
             'refusals': [{'t': round(t, 6), 'mode': mode, 'reason': reason}
                          for t, mode, reason in self.refusals],
@@ -308,13 +322,14 @@ class PyBulletEngine:
                                     for timing in timings),
         }
 
-    def _watch_joints(self) -> None:
-        """Track the fastest leg joint against its limit (joint space every step)."""
+    def _watch_joints(self) -> float:
+        """Track the fastest leg joint against its limit (joint space every step); return it."""
         limits = self.config.robot.joint_speed_max
         rates = self.sim.joints().velocity[:-2]
-        ratio = max(abs(w) / limits[i % 3] for i, w in enumerate(rates))
-        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio,
-                                         self.sim.leg_speed_ratio)
+        ratio = max(max(abs(w) / limits[i % 3] for i, w in enumerate(rates)),
+                    self.sim.leg_speed_ratio)
+        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio)
+        return ratio
 
     def base(self) -> BaseState:
         """Ground-truth state of the simulated body."""

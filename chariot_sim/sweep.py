@@ -61,7 +61,7 @@ from typing import Any, NoReturn, TextIO
 
 from chariot_gait.config import config_from_document, GAIT_TYPES
 from chariot_gait.gait import FreeGait, GaitOutput
-from chariot_model.modes import TRANSITION_TIME
+from chariot_model.modes import TRANSITION_MODES, TRANSITION_TIME
 from chariot_model.odometry import Pose2D
 from chariot_model.params_file import read_parameter_file
 from chariot_model.resources import default_config_path
@@ -221,7 +221,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 
 # a requested transition's keys in a row's ``transition_times`` (as in summary.json)
 TRANSITION_KEYS = ('t', 'speed_at_request_mps', 'since_request_s', 'slow_down_s',
-                   'slow_down_floor_s', 'budget_s', 'within_budget', 'phases_s')
+                   'slow_down_floor_s', 'budget_s', 'within_budget', 'phases_s',
+                   'max_tilt_deg', 'max_leg_joint_speed_ratio', 'body_contact')
 
 
 def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
@@ -299,6 +300,15 @@ def aggregate(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
                     (r['max_to_wheel_since_request_s'] or 0.0) for r in members),
                 'max_to_leg_wheel_since_request_s': max(
                     (r['max_to_leg_wheel_since_request_s'] or 0.0) for r in members),
+                # within the requested transitions (request to mode), per kind
+                **{f'max_{kind}_tilt_deg': max(
+                    (e['max_tilt_deg'] for r in members for e in r['transition_times']
+                     if e['kind'] == kind), default=0.0) for kind in TRANSITION_MODES},
+                'max_transition_leg_joint_speed_ratio': max(
+                    (e['max_leg_joint_speed_ratio'] for r in members
+                     for e in r['transition_times']), default=0.0),
+                'transitions_with_body_contact': sum(
+                    bool(e['body_contact']) for r in members for e in r['transition_times']),
             })
     return result
 
@@ -556,7 +566,10 @@ def print_summary(report: Mapping[str, Any], out: Path, stream: TextIO) -> None:
                     f'over 2 s + speed / acceleration limit: {agg["transitions_over_floor"]}), '
                     f'from the request: longest to_wheel '
                     f'{agg["max_to_wheel_since_request_s"]:.2f} s, to_leg_wheel '
-                    f'{agg["max_to_leg_wheel_since_request_s"]:.2f} s\n')
+                    f'{agg["max_to_leg_wheel_since_request_s"]:.2f} s; within them: tilt '
+                    f'{agg["max_to_wheel_tilt_deg"]:.2f} / {agg["max_to_leg_wheel_tilt_deg"]:.2f}'
+                    f' deg, fastest leg joint {agg["max_transition_leg_joint_speed_ratio"]:.2f}'
+                    f', body contacts {agg["transitions_with_body_contact"]}\n')
     stream.write(f'wrote {out}/sweep.json ({report["wall_time_s"]:.1f} s wall, '
                  f'{report["executor"]})\n')
 

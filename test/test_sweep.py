@@ -197,7 +197,8 @@ def test_the_modes_aggregate_counts_late_transitions() -> None:
                  transitions_late=late, transitions_over_floor=late + 1,
                  max_to_wheel_since_request_s=wheel,
                  max_to_leg_wheel_since_request_s=2.6,
-                 transition_times=[])
+                 transition_times=[{'kind': 'to_wheel', 'max_tilt_deg': 1.0 + i,
+                                    'max_leg_joint_speed_ratio': 0.5, 'body_contact': i == 1}])
             for i, (late, wheel) in enumerate([(0, 0.93), (1, 2.4), (0, 1.2)])]
     agg = sweep.aggregate(rows)['free']['modes']
     assert agg['transitions_timed'] == 6 and agg['transitions_late'] == 1
@@ -206,6 +207,8 @@ def test_the_modes_aggregate_counts_late_transitions() -> None:
     sweep.print_summary({'aggregate': {'free': {'modes': agg}}, 'wall_time_s': 1.0,
                          'executor': 'pool'}, Path('out'), stream)
     assert agg['transitions_over_floor'] == 4
+    assert agg['max_to_wheel_tilt_deg'] == 3.0 and agg['max_to_leg_wheel_tilt_deg'] == 0.0
+    assert agg['transitions_with_body_contact'] == 1
     assert 'transitions_late 1 of 6 requested (in 1 runs; over 2 s + speed / acceleration ' \
         'limit: 4)' in stream.getvalue()
 

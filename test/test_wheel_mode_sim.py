@@ -277,8 +277,12 @@ def test_transitions_asked_while_moving_end_within_their_budgets() -> None:
         assert list(wheel['phases_s']) == ['request', 'settle', 'unload', 'lift']
         assert wheel['phases_s']['settle'] <= place + 0.6 + 0.2    # placed; a foot's search
         assert list(legs['phases_s']) == ['request', 'slow', 'lower', 'share']
+        assert wheel['max_tilt_deg'] < 5.0       # the transition targets, within each
+        assert legs['max_tilt_deg'] < 5.5        # braking from 1 m/s at the acceleration limit
         for change in done:
             assert sum(change['phases_s'].values()) == pytest.approx(change['since_request_s'])
+            assert change['body_contact'] is False
+            assert 0.0 < change['max_leg_joint_speed_ratio'] <= 1.0
             assert change['within_budget'], change
             assert change['since_request_s'] <= change['budget_s']
         assert report['transitions_timed'] == 2 and report['transitions_late'] == 0
@@ -301,6 +305,7 @@ def test_a_modes_sweep_row_times_each_requested_transition() -> None:
         assert entry['within_budget'] is (since <= budget) and budget >= 2.0
         assert budget == pytest.approx(2.0 + entry['slow_down_s'])
         assert sum(entry['phases_s'].values()) == pytest.approx(since)
+        assert entry['body_contact'] is False and 0.0 <= entry['max_tilt_deg'] < 10.0
     assert row['transitions_late'] == sum(not entry['within_budget']
                                           for entry in row['transition_times'])
     assert row['transitions_over_floor'] == sum(
