@@ -113,6 +113,7 @@ class PyBulletEngine:
         self._press = [0.0] * len(config.robot.leg_names)   # [m] settle's, per support foot
         # accepted requests: the machine's time then -> (slow-down, its floor) [s]
         self._slow_downs: dict[float, tuple[float, float]] = {}
+        self._tilts: dict[float, float] = {}      # the same -> the body's tilt then [rad]
         # each cycle in a transition or with a request pending: (t, tilt, joint ratio, contact)
         self._transition_steps: list[tuple[float, float, float, bool]] = []
 
@@ -128,6 +129,7 @@ class PyBulletEngine:
         decision = driver.request(mode)
         if decision.accepted and driver.machine.pending is not None:
             self._slow_downs[driver.machine.t] = slowing
+            self._tilts[driver.machine.t] = self.sim.base().tilt
         if not decision.accepted and (not self.refusals or
                                       self.refusals[-1][1:] != (mode, decision.reason)):
             self.refusals.append((self.sim.t, mode, decision.reason))
@@ -297,13 +299,15 @@ class PyBulletEngine:
 
         def phases(r: TransitionRecord, timing: TransitionTiming | None) -> dict[str, Any]:
             if timing is None or r.requested_t is None:
-                return {'phases_s': None, 'max_tilt_deg': None,
+                return {'phases_s': None, 'tilt_at_request_deg': None, 'max_tilt_deg': None,
                         'max_leg_joint_speed_ratio': None, 'body_contact': None}
             start, end = r.requested_t - 1e-6, r.t + 1e-6       # cycles of the transition
             steps = [step for step in self._transition_steps if start < step[0] <= end]
             return {
                 'phases_s': {name: round(seconds, 6) for name, seconds
                              in phase_times(log, r.requested_t, r.t).items()},
+                'tilt_at_request_deg': _rounded(math.degrees(self._tilts.get(r.requested_t,
+                                                                             math.nan))),
                 'max_tilt_deg': round(math.degrees(max((s[1] for s in steps), default=0.0)), 4),
                 'max_leg_joint_speed_ratio': round(max((s[2] for s in steps), default=0.0), 4),
                 'body_contact': any(s[3] for s in steps),

@@ -222,7 +222,8 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
 # a requested transition's keys in a row's ``transition_times`` (as in summary.json)
 TRANSITION_KEYS = ('t', 'speed_at_request_mps', 'since_request_s', 'slow_down_s',
                    'slow_down_floor_s', 'budget_s', 'within_budget', 'phases_s',
-                   'max_tilt_deg', 'max_leg_joint_speed_ratio', 'body_contact')
+                   'tilt_at_request_deg', 'max_tilt_deg', 'max_leg_joint_speed_ratio',
+                   'body_contact')
 
 
 def _mode_row(engine: Any, falls: int) -> dict[str, Any]:

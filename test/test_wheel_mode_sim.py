@@ -278,6 +278,7 @@ def test_transitions_asked_while_moving_end_within_their_budgets() -> None:
         assert wheel['phases_s']['settle'] <= place + 0.6 + 0.2    # placed; a foot's search
         assert list(legs['phases_s']) == ['request', 'slow', 'lower', 'share']
         assert wheel['max_tilt_deg'] < 5.0       # the transition targets, within each
+        assert 0.0 <= wheel['tilt_at_request_deg'] <= wheel['max_tilt_deg'] + 1.0
         assert legs['max_tilt_deg'] < 5.5        # braking from 1 m/s at the acceleration limit
         for change in done:
             assert sum(change['phases_s'].values()) == pytest.approx(change['since_request_s'])
