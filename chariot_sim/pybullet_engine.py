@@ -36,12 +36,13 @@ from chariot_gait.gait import FreeGait, GaitOutput, LegOutput, Phase as LegPhase
 from chariot_model.feet import FootTarget
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import pitch_of, roll_of
-from chariot_model.modes import Decision, GAIT_PHASES, Mode, Phase, TransitionRecord
+from chariot_model.modes import (Decision, GAIT_PHASES, Mode, Phase, phase_times,
+                                 TRANSITION_MODES, TransitionRecord, TransitionTiming)
 from chariot_model.urdf import MassModel
 from chariot_sim.engine import EngineStep
 from chariot_sim.params import SimParams
 from chariot_sim.physics import BaseState, ChariotSim
-from chariot_sim.wheel_mode import WheelModeDriver
+from chariot_sim.wheel_mode import slow_down_time, WheelModeDriver
 
 
 def foot_targets(out: GaitOutput, robot: RobotGeometry,
@@ -58,6 +59,23 @@ def foot_targets(out: GaitOutput, robot: RobotGeometry,
 
 
 RENDER_AFTER = 1.0   # [s] in a mode before its render is kept (robot_<mode>.png)
+
+
+def _rounded(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else round(value, 6)
+
+
+def _timing_fields(record: TransitionRecord, timing: TransitionTiming | None) -> dict[str, Any]:
+    """Return a transition's request and budget keys of summary.json (None: not timed)."""
+    return {
+        'requested_t': _rounded(record.requested_t),
+        'speed_at_request_mps': round(record.request_speed, 6),
+        'since_request_s': _rounded(record.since_request) if timing is not None else None,
+        'slow_down_s': _rounded(timing.slow_down) if timing is not None else None,
+        'slow_down_floor_s': _rounded(timing.slow_down_floor) if timing is not None else None,
+        'budget_s': _rounded(timing.budget) if timing is not None else None,
+        'within_budget': timing.within if timing is not None else None,
+    }
 
 
 class PyBulletEngine:
@@ -93,6 +111,11 @@ class PyBulletEngine:
         self.renders: dict[str, Any] = {}    # mode -> image of the robot in it (mode runs)
         self._mode_seen, self._mode_since = Mode.LEG_WHEEL.value, 0.0
         self._press = [0.0] * len(config.robot.leg_names)   # [m] settle's, per support foot
+        # accepted requests: the machine's time then -> (slow-down, its floor) [s]
+        self._slow_downs: dict[float, tuple[float, float]] = {}
+        self._tilts: dict[float, float] = {}      # the same -> the body's tilt then [rad]
+        # each cycle in a transition or with a request pending: (t, tilt, joint ratio, contact)
+        self._transition_steps: list[tuple[float, float, float, bool]] = []
 
     def request_mode(self, mode: str) -> Decision:
         """Ask for locomotion mode ``mode`` (``leg_wheel`` or ``wheel``)."""
@@ -101,11 +124,44 @@ class PyBulletEngine:
                 return Decision(True, 'already in leg_wheel')
             self.driver = WheelModeDriver(self.sim, self.config.robot, self.config.balance,
                                           self.config.modes)
-        decision = self.driver.request(mode)
+        driver = self.driver
+        slowing = self._slow_down(driver)
+        decision = driver.request(mode)
+        if decision.accepted and driver.machine.pending is not None:
+            self._slow_downs[driver.machine.t] = slowing
+            self._tilts[driver.machine.t] = self.sim.base().tilt
         if not decision.accepted and (not self.refusals or
                                       self.refusals[-1][1:] != (mode, decision.reason)):
             self.refusals.append((self.sim.t, mode, decision.reason))
         return decision
+
+    def _slow_down(self, driver: WheelModeDriver) -> tuple[float, float]:
+        """
+        Return what slowing a request now makes the machine command, and its floor [s].
+
+        In wheel mode (to_leg_wheel): the law's reference to rest (:func:`slow_down_time`);
+        its floor, the speed over the acceleration limit.  Walking (to_wheel): the gait stops
+        at once under settle's zero command and places its swinging feet straight down
+        (:meth:`FreeGait.land_swings`: at most ``h_lift / v_down``).
+        """
+        if driver.phase is Phase.BALANCE:
+            law = driver.law
+            return slow_down_time(law), abs(law.v_ref) / law.accel_limit
+        out = self.last_output
+        if out is None or out.swing_count == 0:
+            return 0.0, 0.0
+        swing = self.config.swing
+        place = swing.h_lift / swing.v_down
+        return place, place
+
+    def transition_timings(self) -> list[TransitionTiming | None]:
+        """Time every mode change against its budget (None: it ends no requested transition)."""
+        timings = []
+        for r in self.transitions:
+            slowing = self._slow_downs.get(r.requested_t, (0.0, 0.0)) \
+                if r.requested_t is not None else (0.0, 0.0)
+            timings.append(TransitionTiming.of(r, *slowing))
+        return timings
 
     @property
     def mode(self) -> str:
@@ -122,6 +178,8 @@ class PyBulletEngine:
             # gait): zero command, so that no leg lifts on the wheel-mode command
             settle = driver is not None and (driver.phase is Phase.SETTLE or
                                              driver.machine.pending is Mode.WHEEL)
+            if settle:     # a swing is not finished to its landing point: placed at once
+                self.gait.land_swings()
             out = self.gait.step(0.0 if settle else cmd_v, 0.0 if settle else cmd_omega, dt)
             self.last_output = out
             robot = self.config.robot
@@ -134,7 +192,8 @@ class PyBulletEngine:
                     driver.sense()
                 touched = touched or self.sim.body_ground_contact()
             if driver is not None:
-                self.transitions += driver.gait_step(out.swing_count > 0, dt)
+                self.transitions += driver.gait_step(out.swing_count > 0, dt,
+                                                     self._feet_down())
             feet = self.sim.foot_positions()
             legs = tuple(leg._replace(x=fx, y=fy, z=fz - robot.ground_z)
                          for leg, (fx, fy, fz) in zip(out.legs, feet, strict=True))
@@ -142,14 +201,30 @@ class PyBulletEngine:
         else:
             out, touched = self._wheel_step(driver, cmd_v, cmd_omega, steps)
         self.body_touched = self.body_touched or touched
+        ratio = 0.0
         if driver is not None:
-            self._watch_joints()
+            ratio = self._watch_joints()
             self._render_modes()
         base = self.sim.base()
         self.max_tilt = max(self.max_tilt, base.tilt)
+        if driver is not None and (driver.phase.mode.value in TRANSITION_MODES or
+                                   driver.machine.pending is not None):
+            self._transition_steps.append((self.sim.t, base.tilt, ratio, touched))
         pitch, roll = pitch_of(base.orientation), roll_of(base.orientation)
         return EngineStep(gait=out, x=base.position[0], y=base.position[1], yaw=base.yaw,
                           mode=self.mode, pitch=pitch, roll=roll, body_contact=touched)
+
+    def _feet_down(self) -> bool:
+        """
+        Tell whether every foot is down as far as it goes: touching, or its search exhausted.
+
+        A support foot that pressed ``settle_press`` below the ground without touching is
+        out of its leg's reach (a rear foot at full extension, the body pitched on its
+        wheels): waiting longer for it (``settle_grace``) only wastes the transition's time.
+        """
+        limit = self.config.modes.settle_press - 1e-9
+        return all(touching or press >= limit
+                   for touching, press in zip(self.sim.foot_contacts(), self._press, strict=True))
 
     def _press_feet(self, out: GaitOutput, settle: bool, dt: float) -> None:
         """
@@ -219,23 +294,46 @@ class PyBulletEngine:
 
     def mode_report(self) -> dict[str, Any]:
         """Return the mode changes of the run for summary.json (``transitions``, ...)."""
+        timings = self.transition_timings()
+        log = self.driver.machine.phase_log if self.driver is not None else []
+
+        def phases(r: TransitionRecord, timing: TransitionTiming | None) -> dict[str, Any]:
+            if timing is None or r.requested_t is None:
+                return {'phases_s': None, 'tilt_at_request_deg': None, 'max_tilt_deg': None,
+                        'max_leg_joint_speed_ratio': None, 'body_contact': None}
+            start, end = r.requested_t - 1e-6, r.t + 1e-6       # cycles of the transition
+            steps = [step for step in self._transition_steps if start < step[0] <= end]
+            return {
+                'phases_s': {name: round(seconds, 6) for name, seconds
+                             in phase_times(log, r.requested_t, r.t).items()},
+                'tilt_at_request_deg': _rounded(math.degrees(self._tilts.get(r.requested_t,
+                                                                             math.nan))),
+                'max_tilt_deg': round(math.degrees(max((s[1] for s in steps), default=0.0)), 4),
+                'max_leg_joint_speed_ratio': round(max((s[2] for s in steps), default=0.0), 4),
+                'body_contact': any(s[3] for s in steps),
+            }
         return {
             'transitions': [{'from': r.source, 'to': r.target, 't': round(r.t, 6),
-                             'duration_s': round(r.duration, 6), 'cause': r.cause}
-                            for r in self.transitions],
+                             'duration_s': round(r.duration, 6), 'cause': r.cause,
+                             **_timing_fields(r, timing), **phases(r, timing)}
+                            for r, timing in zip(self.transitions, timings, strict=True)],
             'refusals': [{'t': round(t, 6), 'mode': mode, 'reason': reason}
                          for t, mode, reason in self.refusals],
             'max_leg_joint_speed_ratio': round(self.max_joint_speed_ratio, 4),
             'kickstand': self.driver.machine.fault if self.driver is not None else None,
+            'transitions_timed': sum(timing is not None for timing in timings),
+            'transitions_late': sum(timing is not None and not timing.within
+                                    for timing in timings),
         }
 
-    def _watch_joints(self) -> None:
-        """Track the fastest leg joint against its limit (joint space every step)."""
+    def _watch_joints(self) -> float:
+        """Track the fastest leg joint against its limit (joint space every step); return it."""
         limits = self.config.robot.joint_speed_max
         rates = self.sim.joints().velocity[:-2]
-        ratio = max(abs(w) / limits[i % 3] for i, w in enumerate(rates))
-        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio,
-                                         self.sim.leg_speed_ratio)
+        ratio = max(max(abs(w) / limits[i % 3] for i, w in enumerate(rates)),
+                    self.sim.leg_speed_ratio)
+        self.max_joint_speed_ratio = max(self.max_joint_speed_ratio, ratio)
+        return ratio
 
     def base(self) -> BaseState:
         """Ground-truth state of the simulated body."""

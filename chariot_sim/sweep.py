@@ -34,7 +34,12 @@ except the wall-clock fields ``wall_time_s``, ``executor`` and the gait step tim
 Writes into ``DIR``: ``sweep.json`` (``rows``: one per run; ``aggregate``: per gait and family:
 runs with a halt over 1 s, the longest stall, runs with group or workspace violations, the
 minimum stability margin, tracking = distance and turn achieved / commanded, gait step time
-p50 / p99), ``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``;
+p50 / p99; for the ``modes`` family also falls, kickstands, transitions, the longest of each
+kind, and each requested transition against its budget (docs/wheel-mode.md, "Each
+transition's time"): ``transitions_timed``, ``transitions_late``, ``runs_late``, the longest
+from the request of each kind, and per row ``transition_times``, one mapping per requested
+transition: ``kind``, ``to`` and summary.json's :data:`TRANSITION_KEYS`),
+``stalls.png`` (histogram of every run's longest stall) and ``tracking.png``;
 ``rows.jsonl`` gets each run's row as it finishes (a campaign cut short keeps its runs).
 Bad input gives ``chariot-sweep: error: ...`` on stderr and exit code 2.
 """
@@ -56,6 +61,7 @@ from typing import Any, NoReturn, TextIO
 
 from chariot_gait.config import config_from_document, GAIT_TYPES
 from chariot_gait.gait import FreeGait, GaitOutput
+from chariot_model.modes import TRANSITION_MODES, TRANSITION_TIME
 from chariot_model.odometry import Pose2D
 from chariot_model.params_file import read_parameter_file
 from chariot_model.resources import default_config_path
@@ -110,6 +116,10 @@ class TimedGait:
         out = self._gait.step(v, omega, dt)
         self.samples.append(time.perf_counter() - start)
         return out
+
+    def land_swings(self) -> int:
+        """Place the wrapped gait's swinging feet at once (the mode switch's settle)."""
+        return self._gait.land_swings()
 
 
 def _engine(spec: RunSpec, timed: Callable[[FreeGait], TimedGait]) -> tuple[Engine, TimedGait]:
@@ -183,8 +193,9 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
         if close is not None:
             close()
     robot = config.robot
-    rows = [row for row in rows if row.mode == 'leg_wheel']   # the gait's figures: walking
-    longest = metrics.longest_halt(rows)
+    # the gait's figures: walking (a halt's length from the rows of every mode, timed right)
+    longest = metrics.longest_halt(rows, counts=lambda row: row.mode == 'leg_wheel')
+    rows = [row for row in rows if row.mode == 'leg_wheel']
     return {
         'gait': spec.gait, 'family': spec.family, 'index': spec.index, 'seed': spec.seed,
         'engine': spec.engine, 'duration_s': cycles * dt, 'cycles': cycles,
@@ -208,18 +219,41 @@ def run_one(spec: RunSpec) -> dict[str, Any]:
     }
 
 
+# a requested transition's keys in a row's ``transition_times`` (as in summary.json)
+TRANSITION_KEYS = ('t', 'speed_at_request_mps', 'since_request_s', 'slow_down_s',
+                   'slow_down_floor_s', 'budget_s', 'within_budget', 'phases_s',
+                   'tilt_at_request_deg', 'max_tilt_deg', 'max_leg_joint_speed_ratio',
+                   'body_contact')
+
+
 def _mode_row(engine: Any, falls: int) -> dict[str, Any]:
     """Return the mode figures of a run: falls, transitions, their longest durations."""
     report = engine.mode_report()
     durations: dict[str, float] = {}
+    times: list[dict[str, Any]] = []      # every requested transition (TRANSITION_KEYS)
     for change in report['transitions']:
         key = f'max_{change["from"]}_s'
         durations[key] = max(durations.get(key, 0.0), change['duration_s'])
+        if change['within_budget'] is not None:
+            times.append({'kind': change['from'], 'to': change['to'],
+                          **{k: change[k] for k in TRANSITION_KEYS}})
+            key = f'max_{change["from"]}_since_request_s'
+            durations[key] = max(durations.get(key, 0.0), change['since_request_s'])
     return {'falls': falls, 'transitions': len(report['transitions']),
             'max_to_wheel_s': durations.get('max_to_wheel_s'),
             'max_to_leg_wheel_s': durations.get('max_to_leg_wheel_s'),
             'kickstand': report['kickstand'], 'refusals': len(report['refusals']),
-            'max_leg_joint_speed_ratio': report['max_leg_joint_speed_ratio']}
+            'max_leg_joint_speed_ratio': report['max_leg_joint_speed_ratio'],
+            'transitions_timed': report['transitions_timed'],
+            'transitions_late': report['transitions_late'],
+            # over 2.0 s plus the least slowing (speed / acceleration limit): the waste
+            'transitions_over_floor': sum(
+                entry['since_request_s'] > TRANSITION_TIME + entry['slow_down_floor_s'] + 1e-9
+                for entry in times),
+            'max_to_wheel_since_request_s': durations.get('max_to_wheel_since_request_s'),
+            'max_to_leg_wheel_since_request_s':
+                durations.get('max_to_leg_wheel_since_request_s'),
+            'transition_times': times}
 
 
 TIMING_KEYS = ('step_p50_us', 'step_p99_us')
@@ -259,6 +293,23 @@ def aggregate(rows: Iterable[Mapping[str, Any]]) -> dict[str, dict[str, dict[str
                 'max_to_leg_wheel_s': max((r['max_to_leg_wheel_s'] or 0.0) for r in members),
                 'max_leg_joint_speed_ratio': max(r['max_leg_joint_speed_ratio']
                                                  for r in members),
+                'transitions_timed': sum(r['transitions_timed'] for r in members),
+                'transitions_late': sum(r['transitions_late'] for r in members),
+                'transitions_over_floor': sum(r['transitions_over_floor'] for r in members),
+                'runs_late': sum(r['transitions_late'] > 0 for r in members),
+                'max_to_wheel_since_request_s': max(
+                    (r['max_to_wheel_since_request_s'] or 0.0) for r in members),
+                'max_to_leg_wheel_since_request_s': max(
+                    (r['max_to_leg_wheel_since_request_s'] or 0.0) for r in members),
+                # within the requested transitions (request to mode), per kind
+                **{f'max_{kind}_tilt_deg': max(
+                    (e['max_tilt_deg'] for r in members for e in r['transition_times']
+                     if e['kind'] == kind), default=0.0) for kind in TRANSITION_MODES},
+                'max_transition_leg_joint_speed_ratio': max(
+                    (e['max_leg_joint_speed_ratio'] for r in members
+                     for e in r['transition_times']), default=0.0),
+                'transitions_with_body_contact': sum(
+                    bool(e['body_contact']) for r in members for e in r['transition_times']),
             })
     return result
 
@@ -510,7 +561,16 @@ def print_summary(report: Mapping[str, Any], out: Path, stream: TextIO) -> None:
                     f'{"":8s} {"":10s} falls {agg["falls"]}, kickstands {agg["runs_kickstand"]},'
                     f' transitions {agg["transitions"]}, longest to_wheel '
                     f'{agg["max_to_wheel_s"]:.2f} s, to_leg_wheel {agg["max_to_leg_wheel_s"]:.2f}'
-                    f' s, fastest leg joint {agg["max_leg_joint_speed_ratio"]:.2f} of its limit\n')
+                    f' s, fastest leg joint {agg["max_leg_joint_speed_ratio"]:.2f} of its limit\n'
+                    f'{"":8s} {"":10s} transitions_late {agg["transitions_late"]} of '
+                    f'{agg["transitions_timed"]} requested (in {agg["runs_late"]} runs; '
+                    f'over 2 s + speed / acceleration limit: {agg["transitions_over_floor"]}), '
+                    f'from the request: longest to_wheel '
+                    f'{agg["max_to_wheel_since_request_s"]:.2f} s, to_leg_wheel '
+                    f'{agg["max_to_leg_wheel_since_request_s"]:.2f} s; within them: tilt '
+                    f'{agg["max_to_wheel_tilt_deg"]:.2f} / {agg["max_to_leg_wheel_tilt_deg"]:.2f}'
+                    f' deg, fastest leg joint {agg["max_transition_leg_joint_speed_ratio"]:.2f}'
+                    f', body contacts {agg["transitions_with_body_contact"]}\n')
     stream.write(f'wrote {out}/sweep.json ({report["wall_time_s"]:.1f} s wall, '
                  f'{report["executor"]})\n')
 
