@@ -140,6 +140,17 @@ class BalanceStep:
         self.bounds = bounds
         self.reset()
 
+    def copy(self) -> BalanceStep:
+        """Return an independent copy: the same constants, bounds and state."""
+        other = BalanceStep(self.constants, self.bounds)
+        other.v_ref, other.omega_ref, other.accel_ref = self.v_ref, self.omega_ref, \
+            self.accel_ref
+        other.position_error, other.heading_error = self.position_error, self.heading_error
+        other.trim, other.replans = self.trim, self.replans
+        other._tracked_for, other._tracked, other._off_for = self._tracked_for, \
+            self._tracked, self._off_for
+        return other
+
     def reset(self, v: float = 0.0, omega: float = 0.0) -> None:
         """Start from rest (or ``v``, ``omega``): no position error, no trim, no acceleration."""
         self.v_ref, self.omega_ref, self.accel_ref = v, omega, 0.0

@@ -146,7 +146,7 @@ class PyBulletEngine:
         """
         if driver.phase is Phase.BALANCE:
             law = driver.law
-            return slow_down_time(law), abs(law.v_ref) / law.accel_limit
+            return slow_down_time(law), abs(law.stepper.v_ref) / law.accel_limit
         out = self.last_output
         if out is None or out.swing_count == 0:
             return 0.0, 0.0

@@ -30,7 +30,6 @@ encoders, the feet's contacts, the wheels torque-controlled
 from __future__ import annotations
 
 from collections.abc import Sequence
-import copy
 import math
 
 from chariot_model.balance import BalanceInput, BalanceLaw, BalanceParams
@@ -54,7 +53,7 @@ def slow_down_time(law: BalanceLaw) -> float:
     ``jerk_max``): a copy of the law is stepped on a body that follows its reference exactly
     (no lag, no push), so the time is the commanded slowing and nothing else.
     """
-    probe = copy.copy(law)
+    probe = law.stepper.copy()      # the law's own state, stepped apart from it
     dt = law.params.control_period
     radius = law.model.wheel_radius
     t = 0.0
@@ -62,7 +61,7 @@ def slow_down_time(law: BalanceLaw) -> float:
         if t >= SLOW_DOWN_MAX:
             return math.inf
         rate = probe.v_ref / radius
-        probe.step(BalanceInput(0.0, 0.0, (rate, rate), 0.0), 0.0, 0.0, trim=False)
+        probe.step(BalanceInput(0.0, 0.0, (rate, rate), 0.0), 0.0, 0.0, False)
         t += dt
     return t
 

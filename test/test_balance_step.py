@@ -79,3 +79,21 @@ def test_step_gives_the_numbers_of_the_old_step(changes: dict) -> None:
             bits(tuple(getattr(old.stepper, n) for n in STATE)), k
         saturated += got.saturated
     assert saturated > 0        # the torque limit was met too
+
+
+def test_copy_steps_apart_from_the_law() -> None:
+    """``BalanceStep.copy``: the same state, stepped without touching the law's own."""
+    cfg = load_config(CONFIG)
+    robot, modes = cfg.robot, cfg.modes
+    model = pendulum_model(robot, build_urdf(robot),
+                           tucked_positions(robot, modes.tuck_hip, modes.tuck_knee))
+    law = BalanceLaw(robot, model, cfg.balance)
+    for _ in range(300):
+        law.step(BalanceInput(0.01, 0.0, (3.0, 3.0), 0.0), 1.0, 0.2)
+    before = tuple(getattr(law.stepper, n) for n in STATE)
+    probe = law.stepper.copy()
+    assert tuple(getattr(probe, n) for n in STATE) == before
+    for _ in range(100):
+        probe.step(BalanceInput(0.0, 0.0, (0.0, 0.0), 0.0), 0.0, 0.0, False)
+    assert tuple(getattr(law.stepper, n) for n in STATE) == before
+    assert probe.v_ref != before[0]

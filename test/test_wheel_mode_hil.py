@@ -121,8 +121,23 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
                 return any(m.data == mode for m in got['locomotion_mode'][marks[mode]:])
             probe.wait_for(lambda: seen() or chain.sim_now() > t0 + within + 1.0
                            or not chain.alive(), 60.0)
-            assert seen(), f'{mode} not within {within} s\n{chain.output()[-6000:]}'
+            phases = [r.phase.value for r in map(report_of, got['locomotion_state'][-300:])
+                      if r is not None]
+            runs = [p for k, p in enumerate(phases) if k == 0 or phases[k - 1] != p]
+            assert seen(), (f"{mode} not within {within} s; the robot's phases in its last "
+                            f'{len(phases)} reports: {runs}, the last '
+                            f'{report_of(got["locomotion_state"][-1])}; joint_states '
+                            f'{joints_now()}\n{chain.output()[-6000:]}')
             return chain.sim_now()
+
+        def joints_now() -> str:
+            """Each joint's range over the last 50 joint_states (0.5 s)."""
+            recent = got['joint_states'][-50:]
+            if not recent:
+                return 'none'
+            return ', '.join(f'{n} {min(m.position[k] for m in recent):+.3f}..'
+                             f'{max(m.position[k] for m in recent):+.3f}'
+                             for k, n in enumerate(recent[-1].name))
 
         def pitches(t0: float, t1: float) -> list[float]:
             out = []
@@ -133,11 +148,14 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
             return out
 
         def leg_speed(t0: float, t1: float) -> float:
-            """Return the fastest leg joint over its limit (the bridge's joint_states)."""
-            return max((abs(v) / limits[name] for msg in got['joint_states']
-                        if t0 <= stamp_s(msg) <= t1
-                        for name, v in zip(msg.name, msg.velocity, strict=False)
-                        if name in limits), default=math.nan)
+            """Return (and print) the fastest leg joint over its limit (joint_states)."""
+            ratio, where = max(((abs(v) / limits[name], f'{name} at +{stamp_s(msg) - t0:.3f} s')
+                                for msg in got['joint_states'] if t0 <= stamp_s(msg) <= t1
+                                for name, v in zip(msg.name, msg.velocity, strict=False)
+                                if name in limits), default=(math.nan, 'no joint_states'))
+            print(f'fastest leg joint from +0 to +{t1 - t0:.2f} s: {100 * ratio:.0f} % of its '
+                  f'limit, {where}')
+            return ratio
 
         marks = {'wheel': len(got['locomotion_mode'])}
         t_ask = request(True)

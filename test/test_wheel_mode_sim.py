@@ -258,7 +258,7 @@ def test_transitions_asked_while_moving_end_within_their_budgets() -> None:
         drive(e, 2.5, 0.8)
         assert e.mode == 'wheel'
         drive(e, 2.5, 1.0)
-        assert e.driver is not None and e.driver.law.v_ref == pytest.approx(1.0, abs=0.05)
+        assert e.driver is not None and e.driver.law.stepper.v_ref == pytest.approx(1.0, abs=0.05)
         assert e.request_mode('leg_wheel').accepted
         steps = drive(e, 8.0, 1.0)
         assert e.mode == 'leg_wheel'
