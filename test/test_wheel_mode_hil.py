@@ -60,8 +60,8 @@ SWITCH_TIME = 2.0        # [s] of sim time from a request at standstill to the m
 TILT_MAX = 5.0           # [deg] body pitch through a transition from standstill
 SPEED = 1.5              # [m/s] commanded in wheel mode
 # [-] the fastest leg joint over its limit through the to_leg_wheel asked at SPEED: the
-# counterweight legs under the braking body (a knee, 0.25 s into slow) reached 0.71-1.10 of
-# their limit in nine 10 ms-sampled runs (2026-12-22): over it, an open item of issue 19
+# counterweight legs under the braking body (a knee, 0.25 s into slow) reached 0.71-1.11 of
+# their limit in 18 10 ms-sampled runs (2026-12-22): over it, an open item of issue 19
 # (docs/wheel-mode.md)
 BRAKING_JOINT_SPEED = 1.15
 DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
