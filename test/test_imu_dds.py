@@ -68,6 +68,12 @@ def per_sim_second(msgs: list[Imu]) -> dict[int, int]:
     return dict(Counter(int(math.floor(stamp_s(m))) for m in msgs))
 
 
+def whole_seconds(msgs: list[Imu]) -> list[int]:
+    """Return the sim seconds heard whole (the seconds before and after heard too)."""
+    counts = per_sim_second(msgs)
+    return [s for s in sorted(counts) if s + 1 in counts and s - 1 in counts]
+
+
 def check_imu_messages(msgs: list[Imu], params: ImuParams, frame: str) -> None:
     """Frame, covariances of the model, quaternion normalised."""
     last = msgs[-1]
@@ -97,11 +103,11 @@ def test_sim_node_publishes_imu_data_on_sim_time(tmp_path: Path) -> None:
     imu = subscribe(probe, 'imu/data', Imu)
     odom = subscribe(probe, 'odom', Odometry, 10)
     try:
-        up = probe.wait_for(lambda: (bool(imu) and stamp_s(imu[-1]) >= 8.0) or not node.alive(),
-                            60.0)
+        up = probe.wait_for(lambda: (bool(imu) and stamp_s(imu[-1]) >= 8.0
+                                     and len(whole_seconds(imu)) >= 3) or not node.alive(), 60.0)
         assert up and node.alive(), node.output()
         counts = per_sim_second(imu)
-        whole = [s for s in sorted(counts) if s + 1 in counts and s - 1 in counts]
+        whole = whole_seconds(imu)
         print(f'sim node imu/data per sim second: {[counts[s] for s in sorted(counts)]}')
         assert len(whole) >= 3
         for second in whole:                 # the model's rate, every whole sim second
@@ -144,9 +150,11 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
     odom = subscribe(probe, 'odom', Odometry, 10)
     try:
         def fresh_for_a_while() -> bool:
+            # the bridge's intake and the probe's own subscription (its discovery of the
+            # node is its own: on a loaded machine it heard only the last 2 s of 3.5 once)
             status = bridge_imu(probe)
-            return (status is not None and int(status_values(status)['imu_accepted']) > 1200) \
-                or not node.alive()
+            return (status is not None and int(status_values(status)['imu_accepted']) > 1200
+                    and len(whole_seconds(imu)) >= 2) or not node.alive()
         assert probe.wait_for(fresh_for_a_while, 90.0) and node.alive(), node.output()
         status = bridge_imu(probe)
         assert status is not None
@@ -156,7 +164,7 @@ def test_chariot_hil_imu_reaches_the_bridge_over_dds(tmp_path: Path) -> None:
         assert values['imu'] == 'fresh' and values['imu_publishers'] == '/sim'
         assert values['imu_rejected_nonfinite'] == '0' == values['imu_rejected_second_source']
         counts = per_sim_second(imu)
-        whole = [s for s in sorted(counts) if s + 1 in counts and s - 1 in counts]
+        whole = whole_seconds(imu)
         print(f'chariot-hil imu/data per sim second: {[counts[s] for s in sorted(counts)]}')
         assert whole and all(counts[s] == round(params.rate_hz) for s in whole), counts
         check_imu_messages(imu, params, 'imu_link')
