@@ -58,6 +58,7 @@ from chariot_hw.loop_process import (emulated_bus, EmulatedBus, ProcessArgs, Pro
 from chariot_hw.shared_state import Exchange, Shape
 from chariot_model.balance import balance_from_params
 from chariot_model.feet import stance
+from chariot_model.geometry import RobotGeometry
 from chariot_model.modes import modes_from_params, Phase
 from chariot_model.params_file import node_section, read_parameter_file, SHARED
 from chariot_ros.bridge_node import BridgeNode
@@ -343,26 +344,37 @@ def test_closed_pipe_leaves_the_drivers_disabled() -> None:
         exchange.close()
 
 
-def test_wheel_mode_request_reaches_the_control_process() -> None:
-    """locomotion_mode through the shared inputs; the cycle's machine back in the snapshot."""
+def wheel_mode_controller(channel: str) -> tuple[ProcessController, RobotGeometry]:
+    """Return a wheel-mode ProcessController on emulated boards (own channel) and its robot."""
     robot = load_config(CONFIG).robot
     hw = replace(load_hw_config(CONFIG, robot), can_interface='virtual',
-                 can_channel='wheel-request', sched_priority=0)
+                 can_channel=channel, sched_priority=0)
     shared = node_section(read_parameter_file(CONFIG), SHARED)
-    ctrl = ProcessController(hw, robot, emulated_bus, log=lambda line: None,
-                             wheel_mode=(balance_from_params(shared), modes_from_params(shared)))
+    return ProcessController(hw, robot, emulated_bus, log=lambda line: None,
+                             wheel_mode=(balance_from_params(shared),
+                                         modes_from_params(shared))), robot
+
+
+def offer_standing(ctrl: ProcessController, robot: RobotGeometry, seconds: float) -> None:
+    """Offer the standing stance and a zero wheel command every 20 ms for ``seconds``."""
+    feet = stance(robot)
+    end = time.monotonic() + seconds
+    while time.monotonic() < end:
+        ctrl.offer_targets(list(robot.leg_names), [f.position for f in feet],
+                           [(0.0, 0.0, 0.0)] * len(feet))
+        ctrl.offer_wheels(0.0, 0.0)
+        time.sleep(0.02)
+
+
+def test_wheel_mode_request_reaches_the_control_process() -> None:
+    """locomotion_mode through the shared inputs; the cycle's machine back in the snapshot."""
+    ctrl, robot = wheel_mode_controller('wheel-request')
+
+    def offer(seconds: float) -> None:
+        offer_standing(ctrl, robot, seconds)
     try:
         assert ctrl.start() == []
         ctrl.enable()
-        feet = stance(robot)
-
-        def offer(seconds: float) -> None:
-            end = time.monotonic() + seconds
-            while time.monotonic() < end:
-                ctrl.offer_targets(list(robot.leg_names), [f.position for f in feet],
-                                   [(0.0, 0.0, 0.0)] * len(feet))
-                ctrl.offer_wheels(0.0, 0.0)
-                time.sleep(0.02)
         offer(0.3)
         report = ctrl.snapshot.locomotion
         assert report is not None and report.phase is Phase.WALK and report.available
@@ -392,21 +404,10 @@ def test_clear_fault_reaches_the_control_process_and_answers() -> None:
     No imu/data: lifting, the kickstand latches IMU stale and lands the legs (the hold).
     Cleared there: the answer says so and the machine leaves the hold; disabled: refused.
     """
-    robot = load_config(CONFIG).robot
-    hw = replace(load_hw_config(CONFIG, robot), can_interface='virtual',
-                 can_channel='wheel-clear', sched_priority=0)
-    shared = node_section(read_parameter_file(CONFIG), SHARED)
-    ctrl = ProcessController(hw, robot, emulated_bus, log=lambda line: None,
-                             wheel_mode=(balance_from_params(shared), modes_from_params(shared)))
-    feet = stance(robot)
+    ctrl, robot = wheel_mode_controller('wheel-clear')
 
     def offer(seconds: float) -> None:
-        end = time.monotonic() + seconds
-        while time.monotonic() < end:
-            ctrl.offer_targets(list(robot.leg_names), [f.position for f in feet],
-                               [(0.0, 0.0, 0.0)] * len(feet))
-            ctrl.offer_wheels(0.0, 0.0)
-            time.sleep(0.02)
+        offer_standing(ctrl, robot, seconds)
 
     def phase_within(phase: Phase, seconds: float) -> bool:
         end = time.monotonic() + seconds
