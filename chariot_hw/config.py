@@ -105,6 +105,10 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               '[rad/s^2] and the acceleration bound of those moves not on contact (unload, '
               'lift, the counterweight: a reference stopping at once sets the tucked legs '
               'ringing); the descents on contact keep robot.joint_accel_max', 0.01, 1e5, RO),
+    ParamSpec('lift_accel_max', 5.0,
+              '[rad/s^2] and that of the tuck itself (unload, lift; at most tuck_accel_max): '
+              'a lift from a walked stance at 60 set the tucked legs and the body on its '
+              'wheels ringing (2.3 Hz) beyond tuck_tolerance for 1.6 s to 5 s', 0.01, 1e5, RO),
     ParamSpec('wheel_kp', 20.0, '[N m s/rad] wheel velocity gain', 0.0, 100000.0, RO),
     ParamSpec('target_timeout', 0.2,
               '[s] foot targets older than this: latched posture hold', 0.01, 10.0, RO),
@@ -229,6 +233,7 @@ class HwConfig:
     recovery_governor_speed: float = _default('recovery_governor_speed')
     tuck_speed_max: float = _default('tuck_speed_max')
     tuck_accel_max: float = _default('tuck_accel_max')
+    lift_accel_max: float = _default('lift_accel_max')
     wheel_kp: float = _default('wheel_kp')
     target_timeout: float = _default('target_timeout')
     clamp_timeout: float = _default('clamp_timeout')

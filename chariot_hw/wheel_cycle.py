@@ -57,7 +57,9 @@ balance law, phase actions; the sim runs the same) stepped by
   ran away from the joints (0.5 rad behind), the torques saturated, the speed governor cut
   them and the knees whipped to 35 rad/s (3.5x the limit: encoder jumps isolated boards);
   the moves not on contact within ``hw_bridge.tuck_accel_max`` too (60 rad/s^2: the tuck's
-  end set the knees ringing);
+  end set the knees ringing), the tuck itself (unload, lift) within
+  ``hw_bridge.lift_accel_max`` (5 rad/s^2: from a walked stance the tucked legs rang beyond
+  ``tuck_tolerance`` until the lift's timeout);
 - the kickstand without the IMU or the command (the balance law let go): the wheels do not
   stop hard (at 1.5 m/s that pitched the body onto legs still coming down), their velocity
   loop rolls out from the law's last speed reference at ``hw_bridge.kickstand_roll_decel``
@@ -103,6 +105,7 @@ class BridgeWheel:
         self._roll_decel = (config.kickstand_roll_decel, config.kickstand_decel)
         self._speed_max = config.tuck_speed_max
         self._accel_max = config.tuck_accel_max
+        self._lift_accel = min(config.lift_accel_max, config.tuck_accel_max)
         self._ground = robot.ground_z + robot.foot_radius + TOUCH_HEIGHT
         self._band = robot.ground_z + robot.foot_radius + TOUCH_BAND
         legs = len(self.kinematics)
@@ -262,11 +265,18 @@ class BridgeWheel:
         A move not on contact (unload, lift, the counterweight) also starts and stops within
         ``hw_bridge.tuck_accel_max``: the lift's reference stopping at once set the tucked
         knees ringing at 111 % of their limit; the descents keep the robot's (a slower start
-        caught the body later: 22-30 deg at 1.5 m/s).
+        caught the body later: 22-30 deg at 1.5 m/s).  The tuck itself (unload, lift) starts
+        and stops within ``hw_bridge.lift_accel_max``: from a walked stance the legs move
+        unlike, and at ``tuck_accel_max`` they set the tucked legs and the body on its wheels
+        ringing at about 2.3 Hz beyond ``tuck_tolerance`` (1.6 s hand-stepped, on chariot-hil
+        until ``transition_timeout``); the counterweight keeps ``tuck_accel_max`` (at 5 its
+        lag pitched the body beyond the kickstand's bound accelerating to 1.5 m/s).
         """
         self.goals = [(g[0], g[1], g[2]) for g in goals]
         self.goal_speed = min(float(speed), self._speed_max)
-        self.goal_accel = None if stop_on_contact else self._accel_max
+        tuck = self.driver.phase in (Phase.UNLOAD, Phase.LIFT)
+        self.goal_accel = None if stop_on_contact else (
+            self._lift_accel if tuck else self._accel_max)
         if stop_on_contact and not self.stop_on_contact:
             self.landed = [False] * len(self.landed)
         self.stop_on_contact = stop_on_contact

@@ -255,6 +255,11 @@
     # their acceleration bound when not landing on contact (unload, lift, counterweight): the
     # tuck's reference stopping at once set the knees ringing beyond their speed limit
     tuck_accel_max: 60.0         # [rad/s^2]
+    # and that of the tuck itself (unload, lift; at most tuck_accel_max): from a walked stance
+    # (the legs moving unlike) 60 set the tucked legs and the body on its wheels ringing at
+    # 2.3 Hz beyond tuck_tolerance (1.6 s hand-stepped, up to transition_timeout on
+    # chariot-hil); 5 spreads the legs' start and stop over about one period of that ringing
+    lift_accel_max: 5.0          # [rad/s^2]
     damping: [8.0, 8.0, 4.0, 10.0]   # [N m s/rad] damping safe state: tau = -damping * qd
     wheel_kp: 20.0               # [N m s/rad] wheel velocity loop
     target_timeout: 0.2          # [s] foot targets older: latched posture hold (ERROR)

@@ -48,7 +48,7 @@ from chariot_hw.config import load_hw_config
 from chariot_hw.controller import Controller
 from chariot_hw.snapshot import Mode
 from chariot_model.balance import balance_from_params
-from chariot_model.feet import stance
+from chariot_model.feet import FootTarget, stance
 from chariot_model.geometry import load_robot
 from chariot_model.imu import ImuModel, ImuParams, pitch_of
 from chariot_model.kinematics import robot_kinematics
@@ -217,6 +217,38 @@ def test_transitions_and_speed(rig: Rig) -> None:
     assert rig.joint_speed <= 1.0
     assert rig.ctrl.mode is Mode.ACTIVE
     assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is None
+
+
+# the feet (x, y) [m] where chariot-hil's gait node left them after walking 3 s at 0.3 m/s
+# and standing 1.5 s (test_wheel_mode_hil, 2026-12-22: the joints at the bridge's unload):
+# left feet behind, right feet ahead of the home stance, yaws 0.29 / 0.79 / 0.72 / 0.33 rad
+WALKED_FEET = ((0.336, 0.623), (0.890, -0.624), (-0.827, 0.617), (-0.319, -0.618))
+WALKED_LIFT_TIME = 1.0       # [s] of lift from that stance (hip kd 2: 1.65 s, chariot-hil 5 s)
+
+
+def test_to_wheel_from_a_walked_stance(rig: Rig) -> None:
+    """
+    A to_wheel from where walking left the feet: the tucked legs settle in lift.
+
+    From the home stance every leg moves alike and the lift takes 0.5 s; from a walked
+    stance the legs move unlike (the yaws 0.4-0.7 rad to the tuck's) and set the tucked legs
+    and the body on its wheels ringing at about 2.3 Hz: with the hip's ``tuck_kd`` at 2 it
+    rang 1.65 s here (and on chariot-hil up to ``transition_timeout``: the kickstand).
+    """
+    rig.feet = [FootTarget(x, y, rig.robot.ground_z) for x, y in WALKED_FEET]
+    rig.run(1.5)
+    rig.reset_figures()
+    t0 = rig.t
+    assert rig.ctrl.offer_locomotion('wheel')
+    lifting = rig.until(Phase.LIFT, SWITCH_TIME) - t0
+    balancing = rig.until(Phase.BALANCE, SWITCH_TIME) - t0
+    print(f'walked stance -> wheel {balancing:.3f} s (lift {balancing - lifting:.3f} s), max '
+          f'|pitch| {rig.max_tilt:.2f} deg, leg joints at most {100 * rig.joint_speed:.0f} % '
+          f'of their speed limit {rig.fastest_at}')
+    assert balancing - lifting <= WALKED_LIFT_TIME
+    assert rig.max_tilt <= TILT_MAX and not rig.body_contact
+    assert rig.joint_speed <= 1.0
+    assert rig.ctrl.mode is Mode.ACTIVE, rig.ctrl.reason
 
 
 @pytest.mark.parametrize('fault', ['imu', 'silent wheels'])

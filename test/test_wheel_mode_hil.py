@@ -27,10 +27,12 @@ in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait n
 - cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
 - ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
   gait walks on (odom moves forward under cmd_vel);
-- wheel mode again, the IMU silenced (``/sim/inject_fault`` ``imu silent``): the bridge's
-  kickstand, both machines in the hold with the fault latched; the IMU back, the gait node's
-  ``~/clear_fault`` asks the bridge's ``locomotion_clear_fault`` first: accepted, both
-  cleared; ``~/wheel_mode`` false leaves the hold and wheel mode is accepted and reached again;
+- wheel mode again, asked standing after that walk (the lift from a walked stance:
+  docs/wheel-mode.md), within 2 s; the IMU silenced (``/sim/inject_fault`` ``imu silent``):
+  the bridge's kickstand, both machines in the hold with the fault latched; the IMU back,
+  the gait node's ``~/clear_fault`` asks the bridge's ``locomotion_clear_fault`` first:
+  accepted, both cleared; ``~/wheel_mode`` false leaves the hold and wheel mode is accepted
+  and reached again;
 - a leg board silenced (``/sim/inject_fault``): the bridge's safe state, and ``~/wheel_mode``
   true is refused with the bridge's reason, and so is ``~/clear_fault`` (the bridge's answer:
   its safe state latched, ``~/reset`` first).
@@ -193,6 +195,13 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         reports = [report_of(m) for m in got['locomotion_state'][-5:]]
         assert all(r is not None and r.fault is None and r.available for r in reports), (
             reports, chain_figures(probe))
+        # the gait walks on, and a to_wheel asked standing after walking reaches wheel (the
+        # clear-fault part below)
+        x0 = got['odom'][-1].pose.pose.position.x
+        chain.drive_for(3.0, 0.3)
+        walked = got['odom'][-1].pose.pose.position.x - x0
+        print(f'walking again: {walked:.3f} m in 3 s of sim time at 0.3 m/s commanded')
+        assert walked > 0.1
 
         def clear_fault() -> Trigger.Response:
             future = clear.call_async(Trigger.Request())
@@ -206,7 +215,9 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         chain.drive_for(1.5, 0.0)       # standing (the transition's time is from standstill)
         marks['wheel'] = len(got['locomotion_mode'])
         t_ask = request(True)
-        mode_since('wheel', t_ask, SWITCH_TIME)
+        t_walked = mode_since('wheel', t_ask, SWITCH_TIME)
+        print(f'leg_wheel -> wheel after walking: {t_walked - t_ask:.2f} s of sim time')
+        assert t_walked - t_ask <= SWITCH_TIME + 0.1    # (the lift from the walked stance)
         chain.drive_for(1.0, 0.0)
         inject.publish(String(data='imu silent'))
         held = probe.wait_for(lambda: (gait_summary(probe) or {}).get('locomotion_phase') == 'hold'
@@ -237,13 +248,6 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         marks['leg_wheel'] = len(got['locomotion_mode'])
         t_back = request(False)
         mode_since('leg_wheel', t_back, SWITCH_TIME)
-        # walking last (a to_wheel asked after walking on chariot-hil: docs/wheel-mode.md, the
-        # open items: the tucked legs may ring in lift until its timeout)
-        x0 = got['odom'][-1].pose.pose.position.x
-        chain.drive_for(3.0, 0.3)
-        walked = got['odom'][-1].pose.pose.position.x - x0
-        print(f'walking again: {walked:.3f} m in 3 s of sim time at 0.3 m/s commanded')
-        assert walked > 0.1
         chain.drive_for(0.5, 0.0)
         # a board lost: the bridge's safe state, and wheel mode refused with the bridge's note
         inject.publish(String(data='silent fl'))
