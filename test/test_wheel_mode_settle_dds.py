@@ -61,7 +61,12 @@ def swings(probe: Probe) -> list[tuple[float, int]]:
 
 
 def test_robot_unloads_only_after_the_gait_swings_landed(tmp_path: Path) -> None:
+    # half real time, so that the gait node keeps up with sim time on a loaded machine: in one
+    # run of the full suite the robot stayed in settle for the whole 5 s (not reproduced alone;
+    # the suspect: a starved gait node, whose step is capped at 4 periods, swinging slower
+    # than sim time)
     sim = spawn_node(DOMAIN_ID, tmp_path / 'sim.log', '-p', 'use_sim_time:=true',
+                     '-p', 'sim:real_time_factor:=0.5',
                      '-p', 'sim:wheel_mode_physics:=true', module='chariot_ros.sim_node')
     gait = spawn_node(DOMAIN_ID, tmp_path / 'gait.log', '-p', 'use_sim_time:=true')
     probe = Probe(DOMAIN_ID)
