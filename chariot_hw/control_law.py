@@ -51,6 +51,20 @@ from chariot_model.wheels import wheel_rates
 _ZERO = (0.0, 0.0, 0.0)
 
 
+def wheel_loop_torques(config: HwConfig, robot: RobotGeometry, v: float, omega: float,
+                       qd: tuple[float, float]) -> tuple[float, float]:
+    """
+    Return the wheels' velocity loop [N m] (left, right) towards the body velocity (v, omega).
+
+    ``wheel_kp`` times each wheel's rate error (:func:`chariot_model.wheels.wheel_rates`
+    against the measured ``qd``): the active cycle's wheels and the kickstand's roll-out
+    (:attr:`chariot_hw.wheel_cycle.BridgeWheel.torques`).
+    """
+    kp = config.wheel_kp
+    left, right = wheel_rates(robot, v, omega)
+    return kp * (left - qd[0]), kp * (right - qd[1])
+
+
 def _three(values: Sequence[float]) -> tuple[float, float, float]:
     """Return the leg joints' (yaw, hip, knee) entries of a per-joint-kind list."""
     return (values[0], values[1], values[2])
@@ -214,9 +228,9 @@ class ControlLaw:
             self._recovering = False        # on target: the blend is over
         pd_joints(out, self._kp, self._kd, self._tau_legs, ref, ref_rate, q, qd, legs)
         v, omega = (wheels.v, wheels.omega) if wheels is not None else (0.0, 0.0)
-        kp = self.config.wheel_kp
-        for j, rate in zip(self.wheel_joints, wheel_rates(self.robot, v, omega), strict=True):
-            out[j] = kp * (rate - qd[j])
+        left, right = self.wheel_joints
+        out[left], out[right] = wheel_loop_torques(self.config, self.robot, v, omega,
+                                                   (qd[left], qd[right]))
         return out
 
     def joint_space(self, joints: Sequence[Joint], goals: Sequence[Sequence[float]],

@@ -75,6 +75,7 @@ from collections.abc import Sequence
 import math
 
 from chariot_hw.config import HwConfig
+from chariot_hw.control_law import wheel_loop_torques
 from chariot_hw.imu_intake import ImuInput
 from chariot_hw.intake import WheelCommand
 from chariot_model.balance import BalanceParams
@@ -82,7 +83,6 @@ from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import LegKinematics
 from chariot_model.modes import GAIT_PHASES, Mode, ModeParams, Phase
 from chariot_model.wheel_driver import Health, Measurement, WheelDriver
-from chariot_model.wheels import wheel_rates
 
 TOUCH_HEIGHT = 0.01      # [m] a foot sphere this near the ground (kinematics): touching
 TOUCH_BAND = 0.05        # [m] a lowering foot can have landed only this near the ground
@@ -101,7 +101,7 @@ class BridgeWheel:
         self.geometry = robot
         self.kinematics = tuple(kinematics)
         self.touch_error = config.touch_error
-        self._wheel_kp = config.wheel_kp
+        self._config = config
         self._roll_decel = (config.kickstand_roll_decel, config.kickstand_decel)
         self._speed_max = config.tuck_speed_max
         self._accel_max = config.tuck_accel_max
@@ -323,8 +323,7 @@ class BridgeWheel:
         """Return the wheel torques [N m] of this cycle (None: the velocity loop at rest)."""
         if self.rolling is None:
             return self._torques
-        kp, (left, right) = self._wheel_kp, wheel_rates(self.geometry, self.rolling, 0.0)
-        return (kp * (left - self.wheel_qd[0]), kp * (right - self.wheel_qd[1]))
+        return wheel_loop_torques(self._config, self.geometry, self.rolling, 0.0, self.wheel_qd)
 
     # -- the mode --------------------------------------------------------------------------
 

@@ -51,6 +51,7 @@ from rclpy.parameter import Parameter
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from visualization_msgs.msg import MarkerArray
 
+from chariot_model.schema import default_of
 from chariot_ros.params import param_specs
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -369,8 +370,9 @@ def status_values(status: Any) -> dict[str, str]:
 def gait_summary_status(probe: Probe) -> Any:
     """Return the gait node's newest /diagnostics summary (a DiagnosticStatus; None: none yet)."""
     for received in reversed(probe.msgs['/diagnostics']):
-        if received.msg.status and received.msg.status[0].name == 'gait: gait':
-            return received.msg.status[0]
+        for status in received.msg.status:
+            if status.name == 'gait: gait':
+                return status
     return None
 
 
@@ -380,7 +382,7 @@ def gait_summary(probe: Probe) -> dict[str, str] | None:
     return None if status is None else status_values(status)
 
 
-MODE_STATE_TIMEOUT = next(s.default for s in param_specs() if s.name == 'mode_state_timeout')
+MODE_STATE_TIMEOUT = default_of(param_specs(), 'mode_state_timeout')
 
 
 def gait_hears_robot(probe: Probe, timeout: float = MODE_STATE_TIMEOUT) -> bool:

@@ -29,7 +29,7 @@ from pathlib import Path
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
-from ros_helpers import environment, shifted_domain
+from ros_helpers import environment, gait_summary_status, shifted_domain
 from test_gait_node_clock import FROZEN, sim_clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
@@ -37,15 +37,6 @@ DOMAIN_ID = shifted_domain(76)
 SECOND_DOMAIN_ID = shifted_domain(77)
 THIRD_DOMAIN_ID = shifted_domain(78)
 TICK_NS = 10_000_000     # [ns] of sim time per /clock message
-
-
-def gait_status(probe) -> DiagnosticStatus | None:  # noqa: ANN001 (ros_helpers.Probe)
-    """Return the last 'gait: gait' status on /diagnostics."""
-    for rec in reversed(probe.msgs['/diagnostics']):
-        for status in rec.msg.status:
-            if status.name == 'gait: gait':
-                return status
-    return None
 
 
 def test_no_ghost_command_after_a_sim_restart(tmp_path: Path) -> None:
@@ -66,7 +57,7 @@ def test_no_ghost_command_after_a_sim_restart(tmp_path: Path) -> None:
         print(f'after the restart: {len(limited)} cmd_vel_limited, max {max(limited):.3f} m/s')
         assert len(limited) > 20, 'the gait did not run on the new clock'
         assert max(abs(v) for v in limited) == 0.0
-        status = gait_status(probe)
+        status = gait_summary_status(probe)
         assert status is not None
         values = {kv.key: kv.value for kv in status.values}
         assert int(values['time_jumps']) >= 1 and values['command_age'] == 'none'
@@ -80,7 +71,7 @@ def test_stopped_clock_reported_while_commands_arrive(tmp_path: Path) -> None:
         while time.monotonic() < end:        # commands at 20 Hz, the clock stopped
             probe.cmd.publish(probe.twist(0.1, 0.0))
             probe.spin(0.05)
-        status = gait_status(probe)
+        status = gait_summary_status(probe)
         assert status is not None, 'no /diagnostics with the clock stopped'
         assert status.level == DiagnosticStatus.WARN and 'clock stopped' in status.message, \
             status.message
@@ -96,7 +87,7 @@ def test_a_second_gait_source_is_named(tmp_path: Path) -> None:
             rig.t_ns += TICK_NS
             rig.tick()
             probe.spin(0.01)
-        status = gait_status(probe)
+        status = gait_summary_status(probe)
         assert status is not None
         assert status.level == DiagnosticStatus.ERROR
         assert '2 publishers on foot_targets' in status.message, status.message
