@@ -111,9 +111,9 @@ class PyBulletEngine:
         self.renders: dict[str, Any] = {}    # mode -> image of the robot in it (mode runs)
         self._mode_seen, self._mode_since = Mode.LEG_WHEEL.value, 0.0
         self._press = [0.0] * len(config.robot.leg_names)   # [m] settle's, per support foot
-        # accepted requests: the machine's time then -> (slow-down, its floor) [s]
-        self._slow_downs: dict[float, tuple[float, float]] = {}
-        self._tilts: dict[float, float] = {}      # the same -> the body's tilt then [rad]
+        # accepted requests: the machine's time then -> the slow-down and its floor [s], the
+        # body's tilt then [rad]
+        self._requests: dict[float, tuple[float, float, float]] = {}
         # each cycle in a transition or with a request pending: (t, tilt, joint ratio, contact)
         self._transition_steps: list[tuple[float, float, float, bool]] = []
 
@@ -128,8 +128,7 @@ class PyBulletEngine:
         slowing = self._slow_down(driver)
         decision = driver.request(mode)
         if decision.accepted and driver.machine.pending is not None:
-            self._slow_downs[driver.machine.t] = slowing
-            self._tilts[driver.machine.t] = self.sim.base().tilt
+            self._requests[driver.machine.t] = (*slowing, self.sim.base().tilt)
         if not decision.accepted and (not self.refusals or
                                       self.refusals[-1][1:] != (mode, decision.reason)):
             self.refusals.append((self.sim.t, mode, decision.reason))
@@ -154,13 +153,18 @@ class PyBulletEngine:
         place = swing.h_lift / swing.v_down
         return place, place
 
+    def _request(self, record: TransitionRecord) -> tuple[float, float, float]:
+        """Return the slow-down, its floor [s] and the tilt [rad] of ``record``'s request."""
+        none = (0.0, 0.0, math.nan)
+        return none if record.requested_t is None else \
+            self._requests.get(record.requested_t, none)
+
     def transition_timings(self) -> list[TransitionTiming | None]:
         """Time every mode change against its budget (None: it ends no requested transition)."""
         timings = []
         for r in self.transitions:
-            slowing = self._slow_downs.get(r.requested_t, (0.0, 0.0)) \
-                if r.requested_t is not None else (0.0, 0.0)
-            timings.append(TransitionTiming.of(r, *slowing))
+            slow_down, floor, _ = self._request(r)
+            timings.append(TransitionTiming.of(r, slow_down, floor))
         return timings
 
     @property
@@ -306,8 +310,7 @@ class PyBulletEngine:
             return {
                 'phases_s': {name: round(seconds, 6) for name, seconds
                              in phase_times(log, r.requested_t, r.t).items()},
-                'tilt_at_request_deg': _rounded(math.degrees(self._tilts.get(r.requested_t,
-                                                                             math.nan))),
+                'tilt_at_request_deg': _rounded(math.degrees(self._request(r)[2])),
                 'max_tilt_deg': round(math.degrees(max((s[1] for s in steps), default=0.0)), 4),
                 'max_leg_joint_speed_ratio': round(max((s[2] for s in steps), default=0.0), 4),
                 'body_contact': any(s[3] for s in steps),
