@@ -55,6 +55,11 @@ SHIFT_DEADBAND = 1e-4   # [m] counterweight goals closer than this to the last a
 STILL_REFERENCE = 1e-3  # [m/s], [m/s^2] the law's reference speed and acceleration: still
 
 
+def reference_still(v_ref: float, accel_ref: float) -> bool:
+    """Tell whether the balance law's reference is still (both within STILL_REFERENCE)."""
+    return abs(v_ref) < STILL_REFERENCE and abs(accel_ref) < STILL_REFERENCE
+
+
 @dataclass(frozen=True)
 class Measurement:
     """What the balance law is given: IMU pitch and pitch rate, its age and health."""
@@ -251,8 +256,7 @@ class WheelDriver:
         feet = all(robot.feet_landed()) if phase in (Phase.LOWER, Phase.KICKSTAND) else \
             all(robot.feet_touching())
         last = self.last
-        still = last is None or (abs(last.v_ref) < STILL_REFERENCE and
-                                 abs(last.accel_ref) < STILL_REFERENCE)
+        still = last is None or reference_still(last.v_ref, last.accel_ref)
         inputs = ModeInputs(speed=self.speed(), feet_down=feet, still=still,
                             legs_tucked=phase is Phase.LIFT and self.legs_tucked(),
                             fault=found)

@@ -36,7 +36,7 @@ from chariot_model.balance import BalanceInput, BalanceLaw, BalanceParams
 from chariot_model.geometry import RobotGeometry
 from chariot_model.imu import ImuModel, ImuParams, ImuSample
 from chariot_model.modes import ModeParams
-from chariot_model.wheel_driver import Health, Measurement, STILL_REFERENCE, WheelDriver
+from chariot_model.wheel_driver import Health, Measurement, reference_still, WheelDriver
 from chariot_sim.physics import ChariotSim
 
 SLOW_DOWN_MAX = 60.0   # [s] a reference not still after this long: the slow-down is inf
@@ -47,7 +47,8 @@ def slow_down_time(law: BalanceLaw) -> float:
     Return how long [s] the ``slow`` phase commands from the law's state now: to a still reference.
 
     ``slow`` gives the law a zero command; the phase ends when the reference is still (speed
-    and acceleration below :data:`STILL_REFERENCE`) and the measured speed below
+    and acceleration below
+    :data:`chariot_model.wheel_driver.STILL_REFERENCE`) and the measured speed below
     ``stop_speed``.  The reference's path to rest is the law's own (first order with
     ``speed_time_constant`` towards the command, bounded by the acceleration limit and
     ``jerk_max``): a copy of the law is stepped on a body that follows its reference exactly
@@ -57,7 +58,7 @@ def slow_down_time(law: BalanceLaw) -> float:
     dt = law.params.control_period
     radius = law.model.wheel_radius
     t = 0.0
-    while not (abs(probe.v_ref) < STILL_REFERENCE and abs(probe.accel_ref) < STILL_REFERENCE):
+    while not reference_still(probe.v_ref, probe.accel_ref):
         if t >= SLOW_DOWN_MAX:
             return math.inf
         rate = probe.v_ref / radius
