@@ -164,7 +164,7 @@ def robot(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Robot]:
     """Start the sim node (wheel-mode physics) and the gait node (mode_button 3), sim time."""
     logs = tmp_path_factory.mktemp('wheel_mode_dds')
     sim = spawn_node(DOMAIN_ID, logs / 'sim.log', '-p', 'use_sim_time:=true',
-                     '-p', 'sim:real_time_factor:=1.5', '-p', 'sim:wheel_mode_physics:=true',
+                     '-p', 'sim:real_time_factor:=1.0', '-p', 'sim:wheel_mode_physics:=true',
                      module='chariot_ros.sim_node')
     gait = spawn_node(DOMAIN_ID, logs / 'gait.log', '-p', 'use_sim_time:=true',
                       '-p', f'gait:mode_button:={BUTTON}')
@@ -284,9 +284,15 @@ def test_joystick_button_toggles_on_press_only(robot: Robot) -> None:
     refused = int(robot.summary()['mode_requests_refused'])
     t0 = robot.now()
     robot.joy(False, 0.2)
-    robot.joy(True, SWITCH_TIME + 0.5)      # held through the whole transition: one request
+    # held through the whole transition and 0.5 s beyond: one request.  The switch's time is
+    # test_switch_from_standstill's; here the hold lasts until wheel mode came (or a bound).
+    t_press = robot.now()
+    while not [m for t, m in robot.modes if t >= t_press and m == 'wheel'] and \
+            robot.now() < t_press + 2.0 * SWITCH_TIME:
+        robot.joy(True, 0.1)
+    robot.joy(True, 0.5)
     after_hold = [m for t, m in robot.modes if t >= t0]
-    print(f'button held {SWITCH_TIME + 0.5} s: {after_hold}')
+    print(f'button held {robot.now() - t_press:.2f} s: {after_hold}')
     assert after_hold == ['to_wheel', 'wheel']
     robot.joy(False, 0.3)                   # released: nothing
     assert [m for t, m in robot.modes if t >= t0] == ['to_wheel', 'wheel']
