@@ -47,10 +47,11 @@ Topics (all relative, so namespaces and remapping apply):
   runs) for a mode; its mode goes out on ``locomotion_mode`` (std_msgs/String, reliable,
   transient local, depth 1), which the robot (sim node, bridge) follows.  The machine steps
   with every gait step on what the robot measured (``locomotion_state``, in:
-  diagnostic_msgs/DiagnosticStatus).  In ``settle`` the gait runs at zero command; in the
-  wheel-mode phases the gait stands aside: ``foot_targets`` carry the tucked pose (``unload``,
-  ``lift``, ``balance``, ``slow``) or the stance (``lower``, ``share``, ``kickstand``,
-  ``hold``), ``cmd_vel_limited`` the command within wheel mode's bounds (``balance``; zero
+  diagnostic_msgs/DiagnosticStatus).  In ``settle`` the gait runs at zero command, its
+  swinging feet placed straight down (:meth:`FreeGait.land_swings`); in the wheel-mode
+  phases the gait stands aside: ``foot_targets`` carry the tucked pose (``unload``, ``lift``,
+  ``balance``, ``slow``) or the stance (``lower``, ``share``, ``kickstand``, ``hold``),
+  ``cmd_vel_limited`` the command within wheel mode's bounds (``balance``; zero
   otherwise); back in ``walk`` the gait restarts from the measured stance.  ``gait_state``,
   ``/diagnostics`` and the markers carry the mode.
 
@@ -362,9 +363,12 @@ class GaitNode(Node):
         phase = self._machine.phase
         if phase in GAIT_PHASES:
             # every foot down before wheel mode; from the request on (the machine steps after
-            # the gait): no leg lifts on the wheel-mode command
+            # the gait): no leg lifts on the wheel-mode command, and a swing is placed straight
+            # down where its foot is, not finished to its landing point (FreeGait.land_swings,
+            # as chariot-scenario's engine does)
             if phase is Phase.SETTLE or self._machine.pending is Mode.WHEEL:
                 v = omega = 0.0
+                self._gait.land_swings()
             try:
                 out = self._gait.step(v, omega, dt)
             except ValueError as exc:

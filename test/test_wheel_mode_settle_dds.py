@@ -14,18 +14,23 @@
 
 
 """
-Settle over DDS: the robot's machine waits for the gait's swings it sees on ``foot_targets``.
+Settle over DDS: the gait places its swinging feet at once, the robot waits for them.
 
 The sim node (``wheel_mode_physics``) and the gait node, sim time, config/chariot3.yaml;
 wheel mode asked while walking at 0.3 m/s, just as a leg lifts off (its whole swing ahead:
-about 1.7 s at the zero command of settle).  The robot's machine (the sim node's) mirrors
-``locomotion_mode`` but not the gait node's machine: it judges the gait's swings from the foot
-targets it follows (:func:`chariot_model.feet.gait_swinging`).  Before, it stepped ``settle``
-as if no leg swung, so ``settle_grace`` (1 s: a foot out of its leg's reach, unload anyway)
-counted from the request and the robot unloaded with the gait still landing its swing.  Now
-the robot's first report past ``settle`` must come after the gait's last swing (its
-``gait_state`` ``swing_count``), the robot balances on its wheels, the body's pitch stays
-within 5 deg.
+about 1.7 s at the zero command of settle, were it finished to its landing point).
+
+- The gait node places a swinging foot straight down where it is
+  (:meth:`FreeGait.land_swings`, as chariot-scenario's engine does): the gait's last swing
+  ends within ``h_lift / v_down`` of the request (and the gait node's reaction), and the
+  robot balances within the transition's budget, 2.0 s plus that placing.
+- The robot's machine (the sim node's) mirrors ``locomotion_mode`` but not the gait node's
+  machine: it judges the gait's swings from the foot targets it follows
+  (:func:`chariot_model.feet.gait_swinging`).  Before, it stepped ``settle`` as if no leg
+  swung, so ``settle_grace`` (1 s: a foot out of its leg's reach, unload anyway) counted from
+  the request and the robot unloaded with the gait still landing its swing.  The robot's
+  first report past ``settle`` must come after the gait's last swing (its ``gait_state``
+  ``swing_count``); the body's pitch stays within 5 deg.
 """
 
 from __future__ import annotations
@@ -35,19 +40,23 @@ from pathlib import Path
 
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
-from ros_helpers import environment, gait_hears_robot, Probe, shifted_domain, spawn_node, \
+from ros_helpers import CONFIG, environment, gait_hears_robot, Probe, shifted_domain, spawn_node, \
     stamp_s, status_values
 from rosgraph_msgs.msg import Clock
 from std_srvs.srv import SetBool
 
+from chariot_gait.config import load_config
 from chariot_model.imu import pitch_of
-from chariot_model.modes import GAIT_PHASES
+from chariot_model.modes import GAIT_PHASES, TRANSITION_TIME
 from chariot_ros.locomotion import report_of
 
 DOMAIN_ID = shifted_domain(87)
 WALK = 0.3               # [m/s] walking when wheel mode is asked
 WITHIN = 5.0             # [s] of sim time from the request to wheel mode, walking
 TILT_MAX = 5.0           # [deg]
+# [s] of sim time from the request until the gait node places its swings (the service call,
+# the gait node's next step; gait_state's stamps are 10 ms apart)
+REACTION = 0.3
 
 
 def swings(probe: Probe) -> list[tuple[float, int]]:
@@ -129,7 +138,11 @@ def test_robot_unloads_only_after_the_gait_swings_landed(tmp_path: Path) -> None
         print(f"wheel asked at {WALK} m/s: the gait's last swing +{t_landed - t_ask:.2f} s, "
               f'the robot left settle +{t_unload - t_ask:.2f} s, balancing '
               f'+{t_wheel - t_ask:.2f} s (sim time); max |pitch| {max(pitches):.2f} deg')
+        swing = load_config(CONFIG).swing
+        place = swing.h_lift / swing.v_down
+        assert t_landed - t_ask <= place + REACTION, (after, reports)
         assert t_unload >= t_landed, (after, reports)
+        assert t_wheel - t_ask <= TRANSITION_TIME + place, (after, reports)
         assert max(pitches) <= TILT_MAX
     finally:
         probe.close()
