@@ -26,6 +26,13 @@ torque):
 - ``hold`` (2): holds the counts it measured at the trip, ``kp x error - kd x rate`` with
   ``hold_kp`` / ``hold_kd`` (the wheels: braked, ``kp`` 0 and ``kd`` = ``wheel_kp``).
 
+In wheel mode, while the wheels carry the pitch (``lift`` to the ``kickstand``:
+:attr:`chariot_model.modes.Phase.balancing`), the wheel board's channels are sent
+``damping`` with ``hw_bridge.wheel_mode_watchdog_damping`` instead (:func:`board_frames`,
+the controller sends them as the phases change): hold's brake (``wheel_kp``, the full wheel
+torque at speed) stopped the wheels of a body balanced at 1.5 m/s within 0.2 s and pitched
+it 19.5 deg forward onto legs still coming down (docs/wheel-mode.md, "silent wheels").
+
 The gains travel in the board's own units (motor torque LSB per encoder count, fixed point:
 ``kp`` in 2^-14, ``kd`` in 2^-20 LSB per count/s) with the channel's torque limit; the host
 sends one frame per channel at every activation and reset (:func:`config_frames`), the
@@ -38,7 +45,7 @@ from __future__ import annotations
 import can
 
 from chariot_hw import codec
-from chariot_hw.config import HwConfig, WATCHDOG_MODES
+from chariot_hw.config import BoardSpec, HwConfig, WATCHDOG_MODES
 from chariot_hw.protocol import BoardConfig, Protocol
 
 KP_SCALE = 2.0 ** 14             # HoldKp units per (torque LSB per count)
@@ -52,12 +59,23 @@ def _raw_gain(gain: float, gear: float, per_rad: float, lsb: float, scale: float
     return max(0, min(GAIN_RAW_MAX, round(gain / gear / per_rad / lsb * scale)))
 
 
-def channel_config(config: HwConfig, kind: int, channel: int) -> BoardConfig:
-    """Return the BOARD_CFG content of one channel of joint kind ``kind``."""
-    mode = WATCHDOG_MODES.index(config.board_watchdog_mode)
+def channel_config(config: HwConfig, kind: int, channel: int,
+                   wheel_mode: bool = False) -> BoardConfig:
+    """
+    Return the BOARD_CFG content of one channel of joint kind ``kind``.
+
+    ``wheel_mode``: the wheels carry the pitch; a wheel channel then damps with
+    ``wheel_mode_watchdog_damping`` (module docstring), a leg channel is as ever.
+    """
     gear, lsb = config.gear_ratio[kind], config.torque_lsb
     per_rad = codec.counts_per_radian(config.encoder_cpr[kind], gear)
     wheel = kind == 3
+    if wheel and wheel_mode:
+        return BoardConfig(mode=DAMPING, channel=channel, kp=0,
+                           kd=_raw_gain(config.wheel_mode_watchdog_damping, gear, per_rad,
+                                        lsb, KD_SCALE),
+                           torque_limit=codec.raw_limit(config.tau_max[kind] / gear, lsb))
+    mode = WATCHDOG_MODES.index(config.board_watchdog_mode)
     kp = 0.0 if mode != HOLD or wheel else config.hold_kp[kind]
     if mode == HOLD:
         kd = config.wheel_kp if wheel else config.hold_kd[kind]
@@ -71,8 +89,15 @@ def channel_config(config: HwConfig, kind: int, channel: int) -> BoardConfig:
 
 def config_frames(protocol: Protocol, config: HwConfig) -> tuple[can.Message, ...]:
     """Return the BOARD_CFG frames of every board's channels (the host sends them as such)."""
-    return tuple(protocol.encode_config(spec.board_id, channel_config(config, kind, c))
-                 for spec in config.boards for c, kind in enumerate(spec.kinds))
+    return tuple(msg for spec in config.boards for msg in board_frames(protocol, config, spec))
+
+
+def board_frames(protocol: Protocol, config: HwConfig, spec: BoardSpec,
+                 wheel_mode: bool = False) -> tuple[can.Message, ...]:
+    """Return the BOARD_CFG frames of one board's channels (``wheel_mode``: as above)."""
+    return tuple(protocol.encode_config(spec.board_id,
+                                        channel_config(config, kind, c, wheel_mode))
+                 for c, kind in enumerate(spec.kinds))
 
 
 def watchdog_torque(cfg: BoardConfig | None, hold: int, count: int, rate: float) -> int:

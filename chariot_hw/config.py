@@ -175,6 +175,12 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
               'down)', 0.0, 100.0, RO),
     ParamSpec('kickstand_decel', 2.0,
               '[m/s^2] and from a landed leg on (the legs carry the pitch)', 0.0, 100.0, RO),
+    ParamSpec('wheel_mode_watchdog_damping', 4.0,
+              '[N m s/rad] wheel mode, while the wheels carry the pitch (lift to the '
+              "kickstand): the wheel board's own watchdog damps the wheels with this instead of "
+              'board_watchdog_mode (hold brakes them with wheel_kp: at 1.5 m/s a silent wheel '
+              'board pitched the body 19.5 deg onto legs still coming down); sent in BOARD_CFG '
+              'frames as the phases change', 0.0, 1e4, RO),
     ParamSpec('touch_error', 0.08, '[rad] wheel mode, legs lowering: a foot has touched when '
               'its hip or knee lags its reference by more than this while (nearly) still (no '
               'foot switches: the estimate of docs/wheel-mode.md)', 0.005, 1.0, RO),
@@ -251,6 +257,7 @@ class HwConfig:
     imu_timeout: float = _default('imu_timeout')
     kickstand_roll_decel: float = _default('kickstand_roll_decel')    # [m/s^2]
     kickstand_decel: float = _default('kickstand_decel')          # [m/s^2]
+    wheel_mode_watchdog_damping: float = _default('wheel_mode_watchdog_damping')
     touch_error: float = _default('touch_error')                  # [rad]
 
     def __post_init__(self) -> None:

@@ -52,7 +52,7 @@ import can
 
 from chariot_hw import codec
 from chariot_hw import safe_state
-from chariot_hw.board_config import config_frames
+from chariot_hw.board_config import board_frames, config_frames
 from chariot_hw.boards import Board, BoardReport
 from chariot_hw.config import HwConfig, WHEEL_BOARD
 from chariot_hw.control_law import ControlLaw
@@ -150,6 +150,12 @@ class Controller:
         self._leg_actions: list[BoardAction] = []
         self._wheel_action = BoardAction.HOLD
         self._config_frames = config_frames(self.protocol, config)
+        # the wheel board's watchdog setting, as ever / while the wheels carry the pitch
+        # (wheel mode's balancing phases: damping, not hold's brake; board_config's docstring)
+        wheels = config.boards[self._wheel_board]
+        self._wheel_watchdog_frames = (board_frames(self.protocol, config, wheels),
+                                       board_frames(self.protocol, config, wheels, True))
+        self._wheel_watchdog = False   # the wheel board was last sent its wheel-mode setting
         self.reset_refusal = ''       # why the last ~/reset was refused ('' taken)
         self._clear_isolated = 0      # cycles of ClearFaults to the isolated boards
         self._changed = False         # the safe state changed this cycle (boards isolated)
@@ -350,7 +356,23 @@ class Controller:
 
     def _send_config(self) -> None:
         """Send every board its watchdog setting (BOARD_CFG, :mod:`chariot_hw.board_config`)."""
-        for msg in self._config_frames:
+        self._send_frames(self._config_frames)
+        self._wheel_watchdog = False
+
+    def _send_wheel_watchdog(self, balancing: bool) -> None:
+        """
+        Send the wheel board its watchdog setting for wheel mode's phase, when that changes.
+
+        ``balancing`` (the wheels carry the pitch, :attr:`Phase.balancing`): damping with
+        ``wheel_mode_watchdog_damping``; else ``board_watchdog_mode``'s, as at activation.
+        """
+        if balancing is not self._wheel_watchdog:
+            self._send_frames(self._wheel_watchdog_frames[balancing])
+            self._wheel_watchdog = balancing
+
+    def _send_frames(self, frames: Sequence[can.Message]) -> None:
+        """Send BOARD_CFG ``frames`` (a failed send counted)."""
+        for msg in frames:
             try:
                 self.bus.send(msg, timeout=SEND_TIMEOUT)
             except can.CanError:
@@ -548,6 +570,7 @@ class Controller:
         else:
             swinging = targets is not None and gait_swinging(targets.legs, self.robot)
             driver.gait_step(swinging, period, feet_down=targets is not None and not swinging)
+        self._send_wheel_watchdog(driver.phase.balancing)
         if not wheel.joint_space:
             return None
         if wheel.goals is None:
@@ -577,6 +600,7 @@ class Controller:
                 if action is not BoardAction.HOLD:
                     wheel.landed[i] = True    # an isolated leg lands nowhere: not waited for
             wheel.driver.tick(0.0, 0.0, fault=self.reason)
+            self._send_wheel_watchdog(wheel.driver.phase.balancing)
             if self.safe_kind is not SafeKind.DAMP:
                 if wheel.goals is None:
                     wheel.hold_legs()

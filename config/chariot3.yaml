@@ -302,6 +302,11 @@
     # then this (a hard stop pitches the body onto legs still coming down)
     kickstand_roll_decel: 1.0    # [m/s^2]
     kickstand_decel: 2.0         # [m/s^2]
+    # wheel mode, while the wheels carry the pitch (lift to the kickstand): what the wheel
+    # board's own watchdog does, damping with this (BOARD_CFG, sent as the phases change)
+    # instead of board_watchdog_mode's brake (hold: wheel_kp, full torque at speed: a silent
+    # wheel board at 1.5 m/s pitched the body 19.5 deg onto legs still coming down)
+    wheel_mode_watchdog_damping: 4.0   # [N m s/rad]
     # Frames (REP 105), as on the sim node: odom -> base_link on /tf with the stamp of odom.
     odom_frame_id: odom
     base_frame_id: base_link

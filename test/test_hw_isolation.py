@@ -32,7 +32,7 @@ import can
 from hw_rig import active_rig, Rig
 import pytest
 
-from chariot_hw.board_config import channel_config, HOLD
+from chariot_hw.board_config import channel_config, DAMPING, HOLD
 from chariot_hw.boards import ERROR
 from chariot_hw.faults import CAN_ERR_BUSOFF
 from chariot_hw.injection import inject, Injection, InjectionError, parse_injection
@@ -294,6 +294,23 @@ def test_watchdog_gains_in_board_units() -> None:
     assert kp == pytest.approx(hw.hold_kp[1], rel=0.01)
     assert kd == pytest.approx(hw.hold_kd[1], rel=0.01)
     assert hip.torque_limit * hw.torque_lsb * hw.gear_ratio[1] <= hw.tau_max[1]
+
+
+def test_wheel_mode_watchdog_damps_the_wheels_only() -> None:
+    """Balancing, the wheel channels damp at wheel_mode_watchdog_damping; the legs as ever."""
+    from chariot_gait.config import load_config
+    from hw_rig import CONFIG
+
+    from chariot_hw.config import load_hw_config
+    hw = load_hw_config(CONFIG, load_config(CONFIG).robot)
+    wheel, braked = channel_config(hw, 3, 0, wheel_mode=True), channel_config(hw, 3, 0)
+    per_rad = hw.encoder_cpr[3] * hw.gear_ratio[3] / (2 * 3.141592653589793)
+    assert wheel.mode == DAMPING and wheel.kp == 0
+    kd = wheel.kd / 2 ** 20 * hw.torque_lsb * hw.gear_ratio[3] * per_rad
+    assert kd == pytest.approx(hw.wheel_mode_watchdog_damping, rel=0.01)
+    assert braked.mode == HOLD and braked.kd > wheel.kd       # hold brakes with wheel_kp
+    assert wheel.torque_limit == braked.torque_limit
+    assert channel_config(hw, 1, 1, wheel_mode=True) == channel_config(hw, 1, 1)
 
 
 # -- the injection commands (/sim/inject_fault) ---------------------------------------------

@@ -44,6 +44,7 @@ import pytest
 from ros_helpers import CONFIG
 
 from chariot_hil.lockstep import Hil
+from chariot_hw.board_config import channel_config
 from chariot_hw.config import load_hw_config
 from chariot_hw.controller import Controller
 from chariot_hw.snapshot import Mode
@@ -163,6 +164,11 @@ class Rig:
         assert self.ctrl.offer_locomotion('wheel')
         return self.until(Phase.BALANCE, SWITCH_TIME) - t0
 
+    def wheel_watchdog(self) -> list[object]:
+        """Return the wheel board's watchdog setting per channel, as the board last took it."""
+        board = self.hil.emulator.boards['wheels']
+        return board.watchdog_config[:len(board.spec.joints)]
+
     def reset_figures(self) -> None:
         """Restart the tilt, contact and joint-speed figures."""
         self.max_tilt, self.body_contact, self.joint_speed = 0.0, False, 0.0
@@ -191,6 +197,9 @@ def test_transitions_and_speed(rig: Rig) -> None:
     assert rig.joint_speed <= 1.0
     assert rig.ctrl.snapshot.locomotion is not None
     assert rig.ctrl.snapshot.locomotion.legs_tucked
+    # balancing, the wheel board's own watchdog damps (hold's full brake tips the body)
+    assert rig.wheel_watchdog() == [channel_config(rig.hw, 3, c, wheel_mode=True)
+                                    for c in range(2)]
     rig.reset_figures()
     rig.run(0.5)                       # the tuck's end: the tucked legs must not ring
     print(f'tucked, balancing: leg joints at most {100 * rig.joint_speed:.0f} % of their '
@@ -217,6 +226,7 @@ def test_transitions_and_speed(rig: Rig) -> None:
     assert rig.joint_speed <= 1.0
     assert rig.ctrl.mode is Mode.ACTIVE
     assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is None
+    assert rig.wheel_watchdog() == [channel_config(rig.hw, 3, c) for c in range(2)]  # as ever
 
 
 # the feet (x, y) [m] where chariot-hil's gait node left them after walking 3 s at 0.3 m/s
@@ -418,10 +428,11 @@ def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
     The balance law lets go (no IMU to trust, no command), the wheels roll out
     (``hw_bridge.kickstand_roll_decel`` / ``kickstand_decel``: a hard stop pitched the body
     onto legs still coming down, 16-30 deg over DDS) while the legs come down at
-    ``tuck_speed_max``, within their joint speed limit.  Without the wheel board nothing
-    brakes the wheels: the body falls forward on its wheels until the front legs catch it,
-    beyond the 15 deg target (the honest outcome asserted: no body contact, every leg down,
-    the legs within their speed limit).
+    ``tuck_speed_max``, within their joint speed limit.  Without the wheel board the bridge
+    drives no wheel: its own watchdog does, after ``board_timeout``, as the bridge last set it
+    while balancing (damping at ``hw_bridge.wheel_mode_watchdog_damping``); with
+    ``board_watchdog_mode``'s hold, which brakes the wheels at full torque, the body pitched
+    19.5 deg forward onto the front legs (the target: 15 deg).
     """
     rig.to_wheel()
     rig.v = 1.5
@@ -458,5 +469,4 @@ def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
     assert abs(rig.sim.base().linear[0]) < 0.1          # stopped
     assert rig.joint_speed <= 1.0
     assert 'encoder jump' not in rig.ctrl.reason       # no board isolated by the impact
-    if fault != 'silent wheels':          # (without wheel torque: 19 deg, the front legs')
-        assert rig.max_tilt <= KICKSTAND_TILT
+    assert rig.max_tilt <= KICKSTAND_TILT
