@@ -41,10 +41,10 @@ s of sim time:
 Measured (sim time, the newest ``/clock`` when a message arrives: ``publish_period``, 10 ms,
 resolution): the detection (the first ``locomotion_state`` with the robot's fault latched),
 from it the ``kickstand`` phase (target <= 0.35 s) and the ``hold`` (every foot down: the
-body caught), the peak tilt from the injection on (``/sim/ground_truth``, the physics' body;
-target <= 15 deg) and the body's ground contacts over the whole run (``body_contacts``:
-physics steps; target none); the fastest leg joint from the injection on over its
-``robot.joint_speed_max`` (``leg_speed_ratio``, from the robot's ``joint_states``: on
+body caught), the peak tilt from the injection on and when (``/sim/ground_truth``, the
+physics' body; target <= 15 deg) and the body's ground contacts over the whole run
+(``body_contacts``: physics steps; target none); the fastest leg joint from the injection
+on over its ``robot.joint_speed_max`` (``leg_speed_ratio``, from the robot's ``joint_states``: on
 chariot-hil the bridge's encoder rates, every 10 ms, so a peak between two is missed;
 reported, not judged).  A case passes with a detection, the kickstand within 0.35 s of
 it, the ``hold`` reached (the legs down) within the ``--after`` s, tilt <= 15 deg, no body
@@ -146,6 +146,7 @@ class Outcome:
     kickstand_after_detect: float | None = None
     hold_after_detect: float | None = None
     peak_tilt_deg: float = 0.0
+    peak_tilt_after_inject: float | None = None   # [s] when that peak came
     leg_speed_ratio: float = 0.0          # fastest leg joint / its limit, from the injection on
     leg_speed_at: str = ''                # that joint, and when (s after the injection)
     body_contacts: int = -1               # physics steps, whole run (-1: never reported)
@@ -169,8 +170,9 @@ def judge(out: Outcome, heard: Heard) -> None:
     if heard.truth:
         out.body_contacts = int(heard.truth[-1][1]['body_contacts'])
         if t0 is not None:
-            out.peak_tilt_deg = max((float(v['tilt_deg']) for t, v in heard.truth if t >= t0),
-                                    default=0.0)
+            tilts = [(float(v['tilt_deg']), t - t0) for t, v in heard.truth if t >= t0]
+            if tilts:
+                out.peak_tilt_deg, out.peak_tilt_after_inject = max(tilts)
     if t0 is not None:
         after = [(ratio, name, t - t0) for t, ratio, name in heard.speeds if t >= t0]
         if after:
@@ -333,7 +335,8 @@ def line(o: Outcome) -> str:
             f'{o.speed_at_inject:+.2f} m/s; detected +{s(o.detect_after_inject)} '
             f'({o.fault or "no fault"}); kickstand +{s(o.kickstand_after_detect)}, hold '
             f'+{s(o.hold_after_detect)} after the detection; peak tilt '
-            f'{o.peak_tilt_deg:.2f} deg; body contacts {o.body_contacts}; leg joints at most '
+            f'{o.peak_tilt_deg:.2f} deg (+{s(o.peak_tilt_after_inject)}); body contacts '
+            f'{o.body_contacts}; leg joints at most '
             f'{100 * o.leg_speed_ratio:.0f} % of their speed limit ({o.leg_speed_at}); final '
             f'{o.final_phase} {o.final_speed:+.3f} m/s' + (f'; {o.note}' if o.note else ''))
 
