@@ -107,6 +107,7 @@ class Summary:
     clock_stalled: float = 0.0  # [s] of wall time the node clock stood while commands came
     time_jumps: int = 0         # backward clock jumps (sim restarts): command and gait reset
     target_publishers: int = 1  # publishers on foot_targets (more: another gait source)
+    robot_publishers: int = 1   # publishers on locomotion_state (more: another robot)
     resyncs: int = 0            # gait restarts because the bridge left its safe state
     mode: str = 'leg_wheel'     # the locomotion mode (chariot_model.modes.Mode)
     phase: str = 'walk'         # the mode machine's phase
@@ -121,6 +122,10 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
     if s.target_publishers > 1:
         level, message = DiagnosticStatus.ERROR, (
             f'{s.target_publishers} publishers on foot_targets: another gait source')
+    elif s.robot_publishers > 1:
+        level, message = DiagnosticStatus.ERROR, (
+            f'{s.robot_publishers} publishers on locomotion_state: another robot (wheel-mode '
+            'requests refused)')
     elif s.clock_stalled > 0.0:
         level, message = DiagnosticStatus.WARN, (
             f'clock stopped for {s.clock_stalled:.1f} s while commands arrive (/clock '
@@ -164,7 +169,8 @@ def summary_status(node_name: str, s: Summary) -> DiagnosticStatus:
                 _kv('mode_fault', s.mode_fault or ''),
                 _kv('mode_requests_refused', str(s.mode_refused)),
                 _kv('robot_state_age', fmt(s.report_age) if math.isfinite(s.report_age)
-                    else 'none')])
+                    else 'none'),
+                _kv('robot_state_publishers', str(s.robot_publishers))])
 
 
 def summary_array(status: DiagnosticStatus, stamp: Time) -> DiagnosticArray:

@@ -195,6 +195,7 @@ class GaitNode(Node):
         self._reported = (0, 0, 0)          # rejected, overruns, errors at the last summary
         self._level: Any = None             # level of the last summary published
         self._target_publishers = 1         # on foot_targets, as of the last summary
+        self._robot_publishers = 1          # on locomotion_state, as of the last count
         self._last_out: GaitOutput | None = None
         self._time_jumps = 0
         self._command_t: Time | None = None     # node time of the last accepted command
@@ -239,7 +240,8 @@ class GaitNode(Node):
         self.create_subscription(JointState, 'joint_states', self._on_joint_states, 10)
         self._pub_mode = self.create_publisher(String, LOCOMOTION_TOPIC, LOCOMOTION_QOS)
         self._pub_mode.publish(String(data=self._machine.mode.value))
-        self.create_subscription(DiagnosticStatus, STATE_TOPIC, self._on_robot_state, 10)
+        self._sub_state = self.create_subscription(DiagnosticStatus, STATE_TOPIC,
+                                                   self._on_robot_state, 10)
         self.create_service(SetBool, '~/wheel_mode', self._on_wheel_mode)
         # ~/clear_fault awaits the robot's answer in a callback group of its own (the gait
         # steps on meanwhile); the answer and its timeout in another (they come while it waits)
@@ -490,9 +492,19 @@ class GaitNode(Node):
             self.get_logger().error(f'kickstand: {self._machine.fault}')
 
     def request_mode(self, mode: str, source: str) -> Decision:
-        """Ask the machine for ``mode``; log and return its decision (the reason completed)."""
+        """
+        Ask the machine for ``mode``; log and return its decision (the reason completed).
+
+        Refused while more than one node publishes ``locomotion_state``: the machine follows
+        what the robot measured, and two robots' reports mixed would drive it from either.
+        """
         now = self.get_clock().now()
-        decision = self._machine.request(mode, self._mode_inputs(now, False))
+        robots = self._count_robots()
+        if robots > 1:
+            decision = Decision(False, f'{robots} publishers on {STATE_TOPIC}: another robot '
+                                'on this ROS domain (one robot per gait node)')
+        else:
+            decision = self._machine.request(mode, self._mode_inputs(now, False))
         reason = decision.reason
         log = self.get_logger()
         if decision.accepted:
@@ -670,12 +682,23 @@ class GaitNode(Node):
     def _on_diagnostics(self) -> None:
         """Publish the summary (every ``diagnostics_period``); refresh the publisher count."""
         self._target_publishers = self.count_publishers(self._pub_targets.topic_name)
+        self._count_robots()
         if self._target_publishers > 1:
             self.get_logger().warn(
                 f'{self._target_publishers} publishers on foot_targets: another gait node? '
                 '(the bridge follows one source and holds on a second)',
                 throttle_duration_sec=WARN_THROTTLE)
         self._publish_summary(self.get_clock().now())
+
+    def _count_robots(self) -> int:
+        """Count (and keep) the publishers on ``locomotion_state``; warn of a second."""
+        self._robot_publishers = self.count_publishers(self._sub_state.topic_name)
+        if self._robot_publishers > 1:
+            self.get_logger().warn(
+                f'{self._robot_publishers} publishers on {STATE_TOPIC}: another robot on this '
+                'ROS domain? (wheel-mode requests are refused)',
+                throttle_duration_sec=WARN_THROTTLE)
+        return self._robot_publishers
 
     def _check_level(self, now: Time) -> None:
         """Publish the summary at once when its level changed since the last one."""
@@ -706,6 +729,7 @@ class GaitNode(Node):
             gait_type=self._config.gait.name, cycles=self._cycles,
             clock_stalled=self._clock_stalled, time_jumps=self._time_jumps,
             resyncs=self._resyncs, target_publishers=self._target_publishers,
+            robot_publishers=self._robot_publishers,
             mode=self._machine.mode.value, phase=self._machine.phase.value,
             mode_fault=self._machine.fault, mode_refused=self._mode_refused,
             report_age=self._report_age(now))

@@ -24,8 +24,8 @@ processes, a probe in this one.  Every time is sim time (the probe's newest ``/c
   within 5 deg; the robot balances with its legs tucked (``locomotion_state``); then false:
   ``to_leg_wheel`` then ``leg_wheel`` within 2 s, and the gait walks on (odom moves forward
   under cmd_vel, legs swing);
-- refusals, with their reason: the bridge not active (``bridge_mode`` ``safe``), a transition
-  under way;
+- refusals, with their reason: the bridge not active (``bridge_mode`` ``safe``), a second
+  robot (two publishers on ``locomotion_state``), a transition under way;
 - the joystick button (``mode_button``) toggles on its press only: held through the whole
   transition it asks once; released and pressed again it switches back;
 - wheel mode driven at 1 m/s, and asked back while moving (it slows first);
@@ -208,6 +208,22 @@ def test_refused_with_reason(robot: Robot) -> None:
     robot.spin_sim(0.3)
     assert [m for _, m in robot.modes][-1] == 'leg_wheel'
     assert int(robot.summary()['mode_requests_refused']) >= 1
+    # a second robot on the domain (a second publisher on locomotion_state): refused, and the
+    # summary says so; its publisher gone, accepted again (below)
+    second = robot.probe.node.create_publisher(DiagnosticStatus, 'locomotion_state', 10)
+    assert robot.probe.wait_for(lambda: robot.probe.node.count_publishers(
+        'locomotion_state') >= 2, 10.0)
+    t, response = robot.request(True)
+    print(f'a second robot: success={response.success} message={response.message!r}')
+    assert not response.success
+    assert '2 publishers on locomotion_state' in response.message
+    assert robot.probe.wait_for(lambda: (gait_summary(robot.probe) or {}).get(
+        'robot_state_publishers') == '2', 5.0)
+    assert 'another robot' in robot.summary_message()
+    robot.probe.node.destroy_publisher(second)
+    assert robot.probe.wait_for(lambda: robot.probe.node.count_publishers(
+        'locomotion_state') == 1, 10.0)
+    robot.spin_sim(0.5)
     # a transition under way: the second request is refused as busy
     t, response = robot.request(True)
     assert response.success, response.message
