@@ -246,9 +246,12 @@
     kp: [200.0, 300.0, 200.0]    # [N m/rad] leg PD: yaw, hip, knee (same law as the sim)
     kd: [4.0, 4.0, 2.0]          # [N m s/rad] leg PD: yaw, hip, knee
     # wheel mode's legs in joint space (tuck, lowering, kickstand): a tucked leg's small
-    # inertia makes the walking kp oscillate in the 5 ms loop
-    tuck_kp: [100.0, 150.0, 100.0]   # [N m/rad] yaw, hip, knee
-    tuck_kd: [2.0, 2.0, 1.0]     # [N m s/rad] yaw, hip, knee
+    # inertia makes the walking kp oscillate in the 5 ms loop; with the one-cycle-old feedback
+    # a knee kp of 100 made the tucked leg's 13 Hz hip-knee mode unstable (the knees rang up
+    # to 65 % of their speed limit balancing, beyond it braking); the hip's kd damps its
+    # 2.3 Hz mode, a knee kd above 1 destabilises the 13 Hz one (docs/wheel-mode.md)
+    tuck_kp: [100.0, 150.0, 60.0]    # [N m/rad] yaw, hip, knee
+    tuck_kd: [2.0, 4.0, 1.0]     # [N m s/rad] yaw, hip, knee
     # and the fastest joint reference they follow within robot.joint_speed_max (wheel_mode's
     # faster speeds, the kickstand's 8 rad/s, are cut to it: 8 whipped the knees to 35 rad/s)
     tuck_speed_max: 3.5          # [rad/s]
