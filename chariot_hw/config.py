@@ -91,12 +91,12 @@ HW_PARAMETERS: tuple[ParamSpec, ...] = (
     ParamSpec('tuck_kp', [100.0, 150.0, 60.0],
               '[N m/rad] leg PD in joint space (wheel mode: tuck, lowering, kickstand): yaw, '
               'hip, knee (a tucked leg has a fraction of the inertia: kp gives its 5 ms loop '
-              'the margin; the walking kp oscillates there; a knee kp of 100 made the tucked '
-              'leg\'s 13 Hz hip-knee mode unstable with the one-cycle-old feedback)',
+              'the margin; the walking kp oscillates there; a knee kp of 100 made the 13 Hz '
+              'hip-knee mode of a tucked leg unstable with the one-cycle-old feedback)',
               0.0, 1e5, RO),
     ParamSpec('tuck_kd', [2.0, 4.0, 1.0],
-              '[N m s/rad] leg PD in joint space (wheel mode): yaw, hip, knee (the hip\'s '
-              'damps the tucked leg\'s 2.3 Hz mode; a knee kd above 1 destabilises its 13 Hz '
+              '[N m s/rad] leg PD in joint space (wheel mode): yaw, hip, knee (the hip kd '
+              'damps the 2.3 Hz mode of a tucked leg; a knee kd above 1 destabilises its 13 Hz '
               'mode in the 5 ms loop)', 0.0, 1e4, RO),
     ParamSpec('damping', [8.0, 8.0, 4.0, 10.0],
               '[N m s/rad] safe-state damping: yaw, hip, knee, wheel', 0.0, 1e4, RO),

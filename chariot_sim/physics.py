@@ -381,7 +381,8 @@ class ChariotSim:
         ``TORQUE_CONTROL`` (a missing name or a non-finite value: zero torque); the wheel
         velocity motors are released for this step (a later :meth:`step` takes them back).
         No IK, PD, landing, target timeout or torque limit of the sim applies: the caller (the
-        emulated boards of ``chariot-hil``) is the joint controller.
+        emulated boards of ``chariot-hil``) is the joint controller; a :meth:`push` acts as in
+        :meth:`step`.
         """
         p, cid = self._p, self._cid
         taus = [float(torques.get(name, 0.0)) for name in self.joint_names]
@@ -391,6 +392,8 @@ class ChariotSim:
                                     forces=[0.0] * len(wheels), physicsClientId=cid)
         p.setJointMotorControlArray(self.body, self._all_joints, p.TORQUE_CONTROL,
                                     forces=taus, physicsClientId=cid)
+        if self._push is not None:
+            self._apply_push()
         p.stepSimulation(physicsClientId=cid)
         self._contacts = None
         self._tau = taus

@@ -22,7 +22,9 @@ mode on a python-can virtual bus, the emulated boards and the PyBullet robot
 offered to the bridge's IMU intake, stance foot targets and the wheel command offered as the
 gait node would; every physics step checked (body contact, leg joint speeds).  Checked: both
 transitions from standstill within 2 s, tilt within 5 deg, the legs never beyond
-``robot.joint_speed_max``, 1.5 m/s within 10 %; the kickstand on a silent IMU and on a silent
+``robot.joint_speed_max``, 1.5 m/s within 10 %; the transition to leg_wheel asked at 1.5 m/s
+(the braking counterweight legs within 0.8 of their limit); a push at rest, after which the
+tucked legs' ringing dies out; the kickstand on a silent IMU and on a silent
 wheel board (the legs catch the body, which never touches the ground), on NaN samples
 interleaved by a second ``imu/data`` publisher and on ``cmd_vel_limited`` stopping (the gait
 node gone: ``commands stale`` after ``wheel_mode.command_timeout``), each while driving, at
@@ -217,6 +219,72 @@ def test_transitions_and_speed(rig: Rig) -> None:
     assert rig.joint_speed <= 1.0
     assert rig.ctrl.mode is Mode.ACTIVE
     assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is None
+
+
+BRAKING_SPEED = 1.5          # [m/s] a to_leg_wheel asked at this speed (test_wheel_mode_hil)
+BRAKING_JOINT_SPEED = 0.8    # [-] of the leg joint speed limit: the limit with a margin
+SLOW_TIME = 8.0              # [s] a bound on the slowing from BRAKING_SPEED (4.7 s measured)
+
+
+def test_braking_transition_at_speed(rig: Rig) -> None:
+    """
+    The transition to leg_wheel asked at 1.5 m/s: the counterweight legs, the body braking.
+
+    The law brakes at its acceleration bound and the counterweight shifts the legs' centre of
+    mass back (Eq. B-5) while the body decelerates; the legs then come down and land.  With
+    the knee's ``tuck_kp`` at 100 the tucked leg's 13 Hz hip-knee mode was unstable in the
+    5 ms loop: a front knee 0.2 s into ``slow`` reached 0.80-1.01 of its limit here (0.88
+    after these 4 s; 0.71-1.11 over DDS).  Every physics step's joint speeds are checked (not
+    10 ms samples).
+    """
+    rig.to_wheel()
+    rig.v = BRAKING_SPEED
+    rig.run(4.0)
+    assert rig.sim.base().linear[0] == pytest.approx(BRAKING_SPEED, rel=0.1)
+    rig.reset_figures()
+    t0 = rig.t
+    assert rig.ctrl.offer_locomotion('leg_wheel')
+    slowed = rig.until(Phase.LOWER, SLOW_TIME) - t0
+    slowing = rig.joint_speed, rig.fastest_at
+    down = rig.until(Phase.WALK, SWITCH_TIME) - t0
+    rig.run(0.5)
+    print(f'wheel -> leg_wheel asked at {BRAKING_SPEED} m/s: slowing {slowed:.3f} s (leg '
+          f'joints at most {100 * slowing[0]:.0f} % of their speed limit {slowing[1]}), walk '
+          f'{down:.3f} s after the request, max |pitch| {rig.max_tilt:.2f} deg, leg joints at '
+          f'most {100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
+    assert rig.joint_speed <= BRAKING_JOINT_SPEED
+    assert not rig.body_contact
+    assert rig.ctrl.mode is Mode.ACTIVE, rig.ctrl.reason
+    assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is None
+
+
+PUSH = (150.0, 0.1)          # [N], [s]: issue 19's 15 N s push at the body
+RUNG_OUT = 0.1               # [-] of the speed limit: the tucked legs 1 s after the push
+
+
+def test_tucked_legs_after_a_push(rig: Rig) -> None:
+    """
+    A 15 N s push balancing at rest: the tucked legs' ringing dies out, it does not grow.
+
+    With the knee's ``tuck_kp`` at 100 (hip ``tuck_kd`` 2) the tucked legs' 13 Hz mode grew
+    by itself (the knees at 65 % of their speed limit after 2 s balancing at rest) and a push
+    set them at 66-69 % from 1 s after it on; now they are below ``RUNG_OUT`` by then.
+    """
+    rig.to_wheel()
+    rig.run(0.5)
+    rig.reset_figures()
+    rig.sim.push((PUSH[0], 0.0, 0.0), PUSH[1])
+    rig.run(1.0)
+    pushed = rig.joint_speed, rig.fastest_at, rig.max_tilt
+    rig.reset_figures()
+    rig.run(0.5)
+    print(f'push {PUSH[0] * PUSH[1]:g} N s at rest: the first 1 s max |pitch| {pushed[2]:.2f} '
+          f'deg, leg joints at most {100 * pushed[0]:.0f} % of their speed limit {pushed[1]}; '
+          f'1-1.5 s after it {100 * rig.joint_speed:.1f} % {rig.fastest_at}')
+    assert pushed[2] > 1.0               # the push reached the body (it pitched)
+    assert pushed[0] <= 1.0 and not rig.body_contact
+    assert rig.joint_speed <= RUNG_OUT
+    assert rig.phase is Phase.BALANCE
 
 
 # the feet (x, y) [m] where chariot-hil's gait node left them after walking 3 s at 0.3 m/s

@@ -23,7 +23,8 @@ in its 5 ms control cycle (:mod:`chariot_hw.wheel_cycle`) and follows the gait n
 
 - ``~/wheel_mode`` true from standstill: accepted, ``wheel`` within 2 s of the request, body
   pitch within 5 deg, the leg joints within ``robot.joint_speed_max`` (the bridge's
-  ``joint_states``: its encoder rates, every 10 ms), as on the way back;
+  ``joint_states``: its encoder rates, every 10 ms), as on the way back, asked at 1.5 m/s
+  (the counterweight legs under the braking body);
 - cmd_vel 1.5 m/s: the measured speed (ground-truth odom, the last second) within 10 %;
 - ``~/wheel_mode`` false: it slows, the legs come down, ``leg_wheel`` again, no fault, and the
   gait walks on (odom moves forward under cmd_vel);
@@ -61,11 +62,6 @@ DOMAIN_ID = shifted_domain(69)
 SWITCH_TIME = 2.0        # [s] of sim time from a request at standstill to the mode
 TILT_MAX = 5.0           # [deg] body pitch through a transition from standstill
 SPEED = 1.5              # [m/s] commanded in wheel mode
-# [-] the fastest leg joint over its limit through the to_leg_wheel asked at SPEED: the
-# counterweight legs under the braking body (a knee, 0.25 s into slow) reached 0.71-1.11 of
-# their limit in 18 10 ms-sampled runs (2026-12-22): over it, an open item of issue 19
-# (docs/wheel-mode.md)
-BRAKING_JOINT_SPEED = 1.15
 DRIVE_TIME = 4.0         # [s] of sim time at SPEED (the law accelerates at 1 m/s^2)
 
 
@@ -191,7 +187,9 @@ def test_hw_bridge_balances_chariot_hil(tmp_path: Path) -> None:
         print(f'wheel -> leg_wheel asked at {SPEED} m/s: {t_leg - t_back:.2f} s of sim time '
               f'(slowing first), max |pitch| {max(pitches(t_back, t_leg)):.2f} deg, leg '
               f'joints at most {100 * down_speed:.0f} % of their speed limit')
-        assert down_speed <= BRAKING_JOINT_SPEED
+        # the counterweight legs under the braking body: a knee 0.25 s into slow reached
+        # 0.71-1.11 of its limit with the knee's tuck_kp 100 (its 13 Hz mode unstable)
+        assert down_speed <= 1.0
         reports = [report_of(m) for m in got['locomotion_state'][-5:]]
         assert all(r is not None and r.fault is None and r.available for r in reports), (
             reports, chain_figures(probe))
