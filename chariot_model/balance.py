@@ -113,6 +113,11 @@ from chariot_model.wheels import WHEEL_NAMES
 
 GRAVITY = 9.81   # [m/s^2] as the physics (chariot_sim.physics)
 NEUTRAL_MGL = 1e-9   # [N m] |M g l| below this: the centre of mass is on the axle
+# [rad] the counterweight's path stops this far inside each joint's range: clipped at the
+# range itself it held the braking front hips (the accelerating rear ones) on their stop,
+# where a ringing hip struck it (and its knee whipped, the bridge's 5 ms loop); the path's
+# shift at s_max grows with it (0.0427 -> 0.0436 m: beyond the stop the hip's own share shrank)
+LIMIT_MARGIN = 0.1
 
 # Wheel mode's parameters: the shared ``/**`` section's ``wheel_mode:`` block (the sim and
 # the bridge run the same law, the gait node the same mode machine).
@@ -317,12 +322,13 @@ class Counterweight:
     sideways and vertical shifts cancel by symmetry), clipped to the joint ranges.  ``table``
     holds the exact forward shift ``x(s)`` [m] along the clipped path (:func:`pendulum_model`
     at each ``s``), monotonic; the goal of a shift is its inverse, the measured shift reads
-    ``s`` from each leg's leading joint (its largest ``|d|``).
+    ``s`` from each leg's leading joint (its largest ``|d|``).  The ranges it is clipped to are
+    the joints' own less :data:`LIMIT_MARGIN` at either end.
     """
 
     tuck: tuple[tuple[float, float, float], ...]        # [rad] per leg (yaw, hip, knee)
     direction: tuple[tuple[float, float, float], ...]   # d, per leg
-    limits: tuple[tuple[tuple[float, float], ...], ...]   # [rad] per leg, per joint
+    limits: tuple[tuple[tuple[float, float], ...], ...]   # [rad] per leg, per joint (inside)
     table_s: tuple[float, ...]      # [rad] path parameter, increasing
     table_x: tuple[float, ...]      # [m] forward CoM shift at table_s, increasing
 
@@ -357,12 +363,14 @@ def _interpolate(value: float, xs: Sequence[float], ys: Sequence[float]) -> floa
 
 
 def counterweight(robot: RobotGeometry, urdf: str, positions: Mapping[str, float],
-                  s_max: float = 0.9, points: int = 19, probe: float = 0.05) -> Counterweight:
+                  s_max: float = 0.9, points: int = 19, probe: float = 0.05,
+                  margin: float = LIMIT_MARGIN) -> Counterweight:
     """
     Build the :class:`Counterweight` of the tucked pose ``positions`` (every leg joint named).
 
     ``s_max`` [rad]: the path's extent (its leading joints move at most this far);
-    ``points``: the table's size; ``probe`` [rad]: the central difference of the gradient.
+    ``points``: the table's size; ``probe`` [rad]: the central difference of the gradient;
+    ``margin`` [rad]: the path stays this far inside each joint's range.
     """
     kins = robot_kinematics(robot)
 
@@ -380,7 +388,7 @@ def counterweight(robot: RobotGeometry, urdf: str, positions: Mapping[str, float
     require(top > 0.0, 'the tucked legs do not move the centre of mass')
     tuck = tuple(_triple(positions[n] for n in k.joint_names) for k in kins)
     direction = tuple(_triple(grad[n] / top for n in k.joint_names) for k in kins)
-    limits = tuple(tuple(k.limits) for k in kins)
+    limits = tuple(tuple((lo + margin, hi - margin) for lo, hi in k.limits) for k in kins)
     table_s = tuple(s_max * (2.0 * i / (points - 1) - 1.0) for i in range(points))
     table_x = []
     for s in table_s:
