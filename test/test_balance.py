@@ -36,10 +36,11 @@ import numpy as np
 import pytest
 
 from chariot_gait.config import load_config
-from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
-                                   pendulum_model, PendulumModel, reference_bounds,
-                                   tucked_positions)
+from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, counterweight,
+                                   discretise, LIMIT_MARGIN, pendulum_model, PendulumModel,
+                                   reference_bounds, tucked_positions)
 from chariot_model.balance_step import REPLAN_HOLD
+from chariot_model.kinematics import robot_kinematics
 from chariot_model.mass_properties import composite, link_masses
 from chariot_model.urdf import build_urdf, MassModel
 
@@ -351,3 +352,26 @@ def test_the_bounds_need_no_gains_and_no_scipy(config) -> None:  # noqa: ANN001
     limit, modules = out.stdout.split(' ', 1)
     assert float(limit) == pytest.approx(law.accel_limit)
     assert modules.strip() == '[]'
+
+
+def test_the_counterweight_keeps_off_the_joint_stops(config) -> None:  # noqa: ANN001
+    """
+    Every goal of the counterweight's path is LIMIT_MARGIN inside its joint's range.
+
+    Clipped at the ranges themselves the braking front hips (the accelerating rear ones) sat
+    on their stop at -pi/2; inside them the path still gives ``counterweight_max``.
+    """
+    robot = config.robot
+    positions = tucked_positions(robot, config.modes.tuck_hip, config.modes.tuck_knee)
+    weight = counterweight(robot, build_urdf(robot), positions)
+    assert weight.shift_max >= config.balance.counterweight_max
+    kins = robot_kinematics(robot)
+    stopped = 0
+    for shift in np.linspace(-weight.shift_max, weight.shift_max, 41):
+        for kin, goal in zip(kins, weight.goals(float(shift)), strict=True):
+            for q, (lo, hi) in zip(goal, kin.limits, strict=True):
+                assert lo + LIMIT_MARGIN - 1e-12 <= q <= hi - LIMIT_MARGIN + 1e-12
+                stopped += abs(q - (lo + LIMIT_MARGIN)) < 1e-9 or \
+                    abs(q - (hi - LIMIT_MARGIN)) < 1e-9
+    assert stopped > 0            # the hips do reach the margin: it is what clips them
+    assert weight.shift_of(weight.goals(0.03)) == pytest.approx(0.03, abs=1e-3)
