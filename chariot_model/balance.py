@@ -102,7 +102,7 @@ from typing import Any
 import numpy as np
 
 from chariot_model.balance_step import BalanceInput, BalanceOutput, BalanceStep, \
-    ReferenceBounds, StepConstants
+    ReferenceBounds, StepConstants, STOP_LEAK
 from chariot_model.feet import ik_point, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import robot_kinematics
@@ -544,9 +544,9 @@ class BalanceLaw:
         return self.bounds.speed_bounds(v, omega)
 
     def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
-             trim: bool = True) -> BalanceOutput:
+             trim: bool = True, stop: bool = False) -> BalanceOutput:
         """One period (:meth:`chariot_model.balance_step.BalanceStep.step`): the wheel torques."""
-        return self.stepper.step(measured, cmd_v, cmd_omega, trim)
+        return self.stepper.step(measured, cmd_v, cmd_omega, trim, stop)
 
     def _step_constants(self) -> StepConstants:
         """
@@ -562,7 +562,8 @@ class BalanceLaw:
         return StepConstants(
             dt=g.dt, time_constant=max(p.speed_time_constant, g.dt),
             accel_limit=self.accel_limit, yaw_accel_limit=self.yaw_accel_limit,
-            jerk_step=p.jerk_max * g.dt, wheel_radius=model.wheel_radius,
+            jerk_step=p.jerk_max * g.dt, jerk_max=p.jerk_max,
+            stop_keep=max(0.0, 1.0 - g.dt / STOP_LEAK), wheel_radius=model.wheel_radius,
             tread_twice_half=2.0 * (0.5 * model.tread), position_error_max=p.position_error_max,
             pitch_k=(k[0], k[1], k[2], k[3]), trim_learns=p.trim_gain > 0.0 and k[0] != 0.0,
             trim_gain=p.trim_gain, trim_max=math.radians(p.trim_max_deg),

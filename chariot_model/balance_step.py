@@ -35,6 +35,7 @@ from typing import Final
 STEADY_ACCEL: Final = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
 REPLAN_HOLD: Final = 2.0     # [s] a push restarts the reference only after this long tracked
 PUSH_RISE: Final = 0.5       # [s] and only when the speed error rose beyond its bound within this
+STOP_LEAK: Final = 0.25      # [s] stopping, the position and heading integrals fade with this
 
 
 @dataclass(frozen=True)
@@ -101,6 +102,8 @@ class StepConstants:
     accel_limit: float
     yaw_accel_limit: float
     jerk_step: float
+    jerk_max: float
+    stop_keep: float
     replan_speed_error: float
     wheel_radius: float
     tread_twice_half: float
@@ -163,11 +166,14 @@ class BalanceStep:
         self._off_for = 0.0
 
     def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
-             trim: bool = True) -> BalanceOutput:
+             trim: bool = True, stop: bool = False) -> BalanceOutput:
         """
         One period: references, LQR, feed-forward, trim; the two wheel torques.
 
-        ``trim`` false holds the trim (the feet still carry weight: nothing to learn).  Run
+        ``trim`` false holds the trim (the feet still carry weight: nothing to learn).
+        ``stop`` true brings the reference to rest in finite time whatever the command
+        (:meth:`_brake`: ``to_leg_wheel``'s ``slow``); false, the reference follows the
+        command (first order) and the step is what it always was, bit for bit.  Run
         once per control cycle: its constants are :attr:`constants` (Python floats), the
         state stays in locals until it is stored, and each ``min(max(x, lo), hi)`` is
         written out as comparisons (the same value, NaN and signed zeros included, without
@@ -202,23 +208,33 @@ class BalanceStep:
             v_ref, accel_ref = v, 0.0
             self.replans += 1
             self._tracked = 0.0
-        # reference speed: first order towards the command, bounded acceleration and jerk
-        want = (cmd_v - v_ref) / time_constant
-        want = -accel_limit if want < -accel_limit else accel_limit if want > accel_limit else \
-            want
-        jerk = c.jerk_step
-        change = want - accel_ref
-        accel_ref += -jerk if change < -jerk else jerk if change > jerk else change
-        v_ref += accel_ref * dt
-        yaw_want = (cmd_omega - omega_ref) / time_constant
+        if stop:
+            v_ref, accel_ref = self._brake(v_ref, accel_ref)
+            yaw_want = -omega_ref / dt          # at rest within one period if the bound allows
+        else:
+            # reference speed: first order towards the command, bounded acceleration and jerk
+            want = (cmd_v - v_ref) / time_constant
+            want = -accel_limit if want < -accel_limit else accel_limit if \
+                want > accel_limit else want
+            jerk = c.jerk_step
+            change = want - accel_ref
+            accel_ref += -jerk if change < -jerk else jerk if change > jerk else change
+            v_ref += accel_ref * dt
+            yaw_want = (cmd_omega - omega_ref) / time_constant
         yaw_accel = -yaw_accel_limit if yaw_want < -yaw_accel_limit else yaw_accel_limit if \
             yaw_want > yaw_accel_limit else yaw_want
         omega_ref += yaw_accel * dt
         bound = c.position_error_max
-        position_error = self.position_error + (v - v_ref) * dt
+        position_error, heading_error = self.position_error, self.heading_error
+        if stop:
+            # stopping, the reference's position no longer matters: the integrals leak (a
+            # position lagged while turning would otherwise be driven back to at rest)
+            keep = c.stop_keep
+            position_error, heading_error = position_error * keep, heading_error * keep
+        position_error = position_error + (v - v_ref) * dt
         position_error = -bound if position_error < -bound else bound if position_error > bound \
             else position_error
-        heading_error = self.heading_error + (omega - omega_ref) * dt
+        heading_error = heading_error + (omega - omega_ref) * dt
         heading_error = -bound if heading_error < -bound else bound if heading_error > bound \
             else heading_error
         k0, k1, k2, k3 = c.pitch_k
@@ -257,3 +273,34 @@ class BalanceStep:
                              omega=omega, v_ref=v_ref, omega_ref=omega_ref,
                              accel_ref=accel_ref, pitch_ref=pitch_ref, trim=trim_value,
                              com_shift_ref=shift_ref)
+
+    def _brake(self, v_ref: float, accel_ref: float) -> tuple[float, float]:
+        """
+        Return the reference (speed, acceleration) one period on along its braking path.
+
+        The time-optimal path to rest within the reference's own bounds (``accel_limit``,
+        ``jerk_max``): the acceleration moves by at most one jerk step towards the largest
+        braking that still lets a release at ``jerk_max`` end at zero speed.  Released from
+        ``a`` at the jerk step ``j = jerk_max dt`` over whole periods the speed changes by
+        ``-a^2 / (2 jerk_max) + |a| dt / 2``; so at speed ``v`` the braking may reach
+        ``m = sqrt((j/2)^2 + 2 jerk_max |v|) - j/2`` (the root of
+        ``|v| = m dt + m^2 / (2 jerk_max) - m dt / 2``: this period's travel and the
+        release's).  The
+        last period stops exactly: once ``|v| <= j dt`` and ``-v / dt`` is within one jerk
+        step, the acceleration is ``-v / dt`` and the speed 0 (then the acceleration returns
+        to 0 by one step).  From ``v`` at rest after about ``v / accel_limit +
+        accel_limit / jerk_max`` (``2 sqrt(v / jerk_max)`` below ``accel_limit^2 / jerk_max``),
+        never asymptotically.
+        """
+        c = self.constants
+        dt, jerk = c.dt, c.jerk_step
+        if -jerk * dt <= v_ref <= jerk * dt and -jerk <= accel_ref + v_ref / dt <= jerk:
+            return 0.0, -v_ref / dt
+        half = 0.5 * jerk
+        reach = math.sqrt(half * half + 2.0 * c.jerk_max * abs(v_ref)) - half
+        limit = c.accel_limit
+        want = -reach if v_ref > 0.0 else reach
+        want = -limit if want < -limit else limit if want > limit else want
+        change = want - accel_ref
+        accel_ref += -jerk if change < -jerk else jerk if change > jerk else change
+        return v_ref + accel_ref * dt, accel_ref

@@ -239,7 +239,8 @@ class WheelDriver:
                 BalanceInput(measured.pitch, measured.pitch_rate, (rates[0], rates[1]),
                              self.com_shift() if weighing else 0.0),
                 cmd_v if moving else 0.0, cmd_omega if moving else 0.0,
-                trim=airborne or phase in (Phase.BALANCE, Phase.SLOW))
+                trim=airborne or phase in (Phase.BALANCE, Phase.SLOW),
+                stop=phase is Phase.SLOW)
             robot.set_wheel_torques(*out.torques)
             if weighing:
                 self._move_counterweight(out.com_shift_ref)

@@ -46,13 +46,13 @@ def slow_down_time(law: BalanceLaw) -> float:
     """
     Return how long [s] the ``slow`` phase commands from the law's state now: to a still reference.
 
-    ``slow`` gives the law a zero command; the phase ends when the reference is still (speed
-    and acceleration below
+    ``slow`` asks the law for a stop (``BalanceStep.step(stop=True)``: the time-optimal
+    braking path within the acceleration limit and ``jerk_max``, at rest in finite time); the
+    phase ends when the reference is still (speed and acceleration below
     :data:`chariot_model.wheel_driver.STILL_REFERENCE`) and the measured speed below
-    ``stop_speed``.  The reference's path to rest is the law's own (first order with
-    ``speed_time_constant`` towards the command, bounded by the acceleration limit and
-    ``jerk_max``): a copy of the law is stepped on a body that follows its reference exactly
-    (no lag, no push), so the time is the commanded slowing and nothing else.
+    ``stop_speed``.  A copy of the law is stepped on that path on a body that follows its
+    reference exactly (no lag, no push), so the time is the commanded slowing and nothing
+    else.
     """
     probe = law.stepper.copy()      # the law's own state, stepped apart from it
     dt = law.params.control_period
@@ -62,7 +62,7 @@ def slow_down_time(law: BalanceLaw) -> float:
         if t >= SLOW_DOWN_MAX:
             return math.inf
         rate = probe.v_ref / radius
-        probe.step(BalanceInput(0.0, 0.0, (rate, rate), 0.0), 0.0, 0.0, False)
+        probe.step(BalanceInput(0.0, 0.0, (rate, rate), 0.0), 0.0, 0.0, False, True)
         t += dt
     return t
 

@@ -20,7 +20,9 @@ Kept as the oracle of test_balance_step.py: the cheaper step (issue 19, bench_hw
 cost) must return the very same BalanceOutput (every float bit) and leave the same state for
 any input, not only on recorded runs.  The body is the old method's, ``self`` read as ``law``,
 with the push's reference restart (``replan_speed_error``) as it was written before the cut,
-and the state read from where it lives now (``law.stepper``).
+and the state read from where it lives now (``law.stepper``).  The stop (``stop`` true:
+to_leg_wheel's ``slow``, issue 19's reference at rest in finite time) is written here as plainly,
+from docs/wheel-mode.md ("Each transition's time"), as the oracle of the compiled step's.
 """
 
 from __future__ import annotations
@@ -28,11 +30,11 @@ from __future__ import annotations
 import math
 
 from chariot_model.balance import BalanceInput, BalanceLaw, BalanceOutput
-from chariot_model.balance_step import PUSH_RISE, REPLAN_HOLD, STEADY_ACCEL
+from chariot_model.balance_step import PUSH_RISE, REPLAN_HOLD, STEADY_ACCEL, STOP_LEAK
 
 
 def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_omega: float,
-                   trim: bool = True) -> BalanceOutput:
+                   trim: bool = True, stop: bool = False) -> BalanceOutput:
     """One period of ``law`` as the old ``BalanceLaw.step`` (its state ``law.stepper`` updated)."""
     p, g, model = law.params, law.gains, law.model
     state = law.stepper
@@ -60,15 +62,33 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
         state.v_ref, state.accel_ref = v, 0.0
         state.replans += 1
         state._tracked = 0.0
-    # reference speed: first order towards the command, bounded acceleration and jerk
-    want = (cmd_v - state.v_ref) / max(p.speed_time_constant, dt)
-    want = min(max(want, -law.accel_limit), law.accel_limit)
     step = p.jerk_max * dt
-    state.accel_ref += min(max(want - state.accel_ref, -step), step)
-    state.v_ref += state.accel_ref * dt
-    yaw_want = (cmd_omega - state.omega_ref) / max(p.speed_time_constant, dt)
+    if stop:
+        # the time-optimal brake: at most one jerk step towards the largest braking whose
+        # release at jerk_max still ends at zero speed; the last period stops exactly
+        if abs(state.v_ref) <= step * dt and abs(state.accel_ref + state.v_ref / dt) <= step:
+            state.v_ref, state.accel_ref = 0.0, -state.v_ref / dt
+        else:
+            half = 0.5 * step
+            reach = math.sqrt(half * half + 2.0 * p.jerk_max * abs(state.v_ref)) - half
+            want = min(max(-reach if state.v_ref > 0.0 else reach, -law.accel_limit),
+                       law.accel_limit)
+            state.accel_ref += min(max(want - state.accel_ref, -step), step)
+            state.v_ref += state.accel_ref * dt
+        yaw_want = -state.omega_ref / dt
+    else:
+        # reference speed: first order towards the command, bounded acceleration and jerk
+        want = (cmd_v - state.v_ref) / max(p.speed_time_constant, dt)
+        want = min(max(want, -law.accel_limit), law.accel_limit)
+        state.accel_ref += min(max(want - state.accel_ref, -step), step)
+        state.v_ref += state.accel_ref * dt
+        yaw_want = (cmd_omega - state.omega_ref) / max(p.speed_time_constant, dt)
     yaw_accel = min(max(yaw_want, -law.yaw_accel_limit), law.yaw_accel_limit)
     state.omega_ref += yaw_accel * dt
+    if stop:      # the integrals leak: the reference's position no longer matters
+        keep = max(0.0, 1.0 - dt / STOP_LEAK)
+        state.position_error *= keep
+        state.heading_error *= keep
     bound = p.position_error_max
     state.position_error = min(max(state.position_error + (v - state.v_ref) * dt, -bound), bound)
     state.heading_error = min(max(state.heading_error + (omega - state.omega_ref) * dt,

@@ -19,7 +19,7 @@ BalanceLaw.step's numbers are those of the law before its cost was cut (issue 19
 Two laws of one model, one stepped by :meth:`chariot_model.balance.BalanceLaw.step`, the other
 by the old step kept in test/reference_balance.py, fed the same random measurements and
 commands (NaN and infinite ones among them, resets, with and without the counterweight and
-the trim): every output and every state variable the same float, bit for bit (signed zeros
+the trim, stretches of stopping): every output and every state variable the same float, bit for bit (signed zeros
 and NaN included).
 """
 
@@ -60,7 +60,7 @@ def test_step_gives_the_numbers_of_the_old_step(changes: dict) -> None:
     params = replace(cfg.balance, **changes)
     law, old = BalanceLaw(robot, model, params), BalanceLaw(robot, model, params)
     rng = random.Random(19)
-    saturated = 0
+    saturated = rest = 0
     for k in range(6000):
         measured = BalanceInput(rng.gauss(0.0, 0.1), rng.gauss(0.0, 0.5),
                                 (rng.gauss(0.0, 5.0), rng.gauss(0.0, 5.0)), rng.gauss(0.0, 0.02))
@@ -69,16 +69,19 @@ def test_step_gives_the_numbers_of_the_old_step(changes: dict) -> None:
         cmd_v = math.inf if k % 700 == 3 else rng.uniform(-3.0, 3.0)
         cmd_omega = rng.choice((0.0, -0.0, rng.uniform(-3.0, 3.0)))
         trim = rng.random() < 0.8
+        stop = k % 1000 >= 700      # a stretch of stopping (to_leg_wheel's slow) in each 1000
         if k % 1500 == 0:
             law.reset()
             old.reset()
-        got = law.step(measured, cmd_v, cmd_omega, trim)
-        want = reference_step(old, measured, cmd_v, cmd_omega, trim)
+        got = law.step(measured, cmd_v, cmd_omega, trim, stop)
+        want = reference_step(old, measured, cmd_v, cmd_omega, trim, stop)
         assert bits(astuple(got)) == bits(astuple(want)), (k, got, want)
         assert bits(tuple(getattr(law.stepper, n) for n in STATE)) == \
             bits(tuple(getattr(old.stepper, n) for n in STATE)), k
         saturated += got.saturated
+        rest += stop and got.v_ref == 0.0 and got.accel_ref == 0.0
     assert saturated > 0        # the torque limit was met too
+    assert rest > 0             # and a stop ended at rest
 
 
 def test_copy_steps_apart_from_the_law() -> None:
