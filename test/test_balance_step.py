@@ -19,8 +19,8 @@ BalanceLaw.step's numbers are those of the law before its cost was cut (issue 19
 Two laws of one model, one stepped by :meth:`chariot_model.balance.BalanceLaw.step`, the other
 by the old step kept in test/reference_balance.py, fed the same random measurements and
 commands (NaN and infinite ones among them, resets, with and without the counterweight and
-the trim, stretches of stopping): every output and every state variable the same float, bit for bit (signed zeros
-and NaN included).
+the trim, stretches of stopping): every output and every state variable the same float, bit
+for bit (signed zeros and NaN included).
 """
 
 from __future__ import annotations
