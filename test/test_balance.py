@@ -39,7 +39,7 @@ from chariot_gait.config import load_config
 from chariot_model.balance import (BalanceInput, BalanceLaw, BalanceParams, discretise,
                                    pendulum_model, PendulumModel, reference_bounds,
                                    tucked_positions)
-from chariot_model.balance_step import REPLAN_HOLD
+from chariot_model.balance_step import BalanceStep, REPLAN_HOLD
 from chariot_model.mass_properties import composite, link_masses
 from chariot_model.urdf import build_urdf, MassModel
 
@@ -351,3 +351,105 @@ def test_the_bounds_need_no_gains_and_no_scipy(config) -> None:  # noqa: ANN001
     limit, modules = out.stdout.split(' ', 1)
     assert float(limit) == pytest.approx(law.accel_limit)
     assert modules.strip() == '[]'
+
+
+def _ideal_stop(law: BalanceLaw, seconds: float) -> list:
+    """Step ``law`` with ``stop`` on a body that follows its reference exactly: the outputs."""
+    r = law.model.wheel_radius
+    half = 0.5 * law.model.tread
+    outs = []
+    for _ in range(round(seconds / law.params.control_period)):
+        s = law.stepper
+        left, right = (s.v_ref - half * s.omega_ref) / r, (s.v_ref + half * s.omega_ref) / r
+        outs.append(law.step(BalanceInput(0.0, 0.0, (left, right)), 0.0, 0.0, False, True))
+    return outs
+
+
+@pytest.mark.parametrize('v0, a0, omega0', [(0.1, 0.0, 0.0), (0.45, -0.3, 1.3), (1.5, 0.0, 0.0),
+                                            (2.0, 0.8, -2.0), (-0.7, 0.0, 0.5), (0.02, 0.9, 0.0)])
+def test_a_stop_comes_to_rest_in_finite_time_within_the_bounds(config, v0: float,  # noqa: ANN001
+                                                               a0: float, omega0: float) -> None:
+    """
+    ``stop``: the reference at rest (exactly 0) in about the time-optimal time, never beyond.
+
+    The time-optimal stop within ``accel_limit`` A and ``jerk_max`` J from (v, a = 0) takes
+    ``|v| / A + A / J`` (``2 sqrt(|v| / J)`` below ``A^2 / J``); the brake takes at most
+    two periods more, with its acceleration and jerk within the law's bounds, the speed
+    crossing zero by no more than rounding, and the yaw rate at rest within its own bound.
+    """
+    law = BalanceLaw(config.robot, model_at(config, config.modes.tuck_hip,
+                                            config.modes.tuck_knee), config.balance)
+    law.reset(v0, omega0)
+    law.stepper.accel_ref = a0
+    big_a, jerk, dt = law.accel_limit, config.balance.jerk_max, config.balance.control_period
+    outs = _ideal_stop(law, 6.0)
+    rest = next(k for k, o in enumerate(outs) if o.v_ref == 0.0 and o.accel_ref == 0.0)
+    assert all(o.v_ref == 0.0 and o.accel_ref == 0.0 for o in outs[rest:])   # and stays
+    # the release of a0 first (its own speed change), then the stop from that speed
+    v = v0 + a0 * abs(a0) / (2.0 * jerk)
+    optimal = abs(a0) / jerk + (abs(v) / big_a + big_a / jerk if abs(v) > big_a ** 2 / jerk
+                                else 2.0 * math.sqrt(abs(v) / jerk))
+    assert (rest + 1) * dt <= optimal + 2.5 * dt + abs(a0) / jerk
+    accels = [a0] + [o.accel_ref for o in outs]
+    assert max(abs(a) for a in accels) <= max(big_a, abs(a0)) + 1e-12
+    jerks = [abs(b - a) for a, b in zip(accels, accels[1:], strict=False)]
+    assert max(jerks) <= jerk * dt * (1 + 1e-9)
+    side = math.copysign(1.0, v)
+    assert min(side * o.v_ref for o in outs) > -1e-4      # no reversal
+    turned = next(k for k, o in enumerate(outs) if o.omega_ref == 0.0)
+    assert (turned + 1) * dt <= abs(omega0) / law.yaw_accel_limit + dt + 1e-9
+    assert all(o.omega_ref == 0.0 for o in outs[turned:])
+
+
+def test_without_stop_the_reference_has_a_first_order_tail(config) -> None:  # noqa: ANN001
+    """The zero command's path (what slow gave before): from 0.1 m/s not still within 2 s."""
+    law = BalanceLaw(config.robot, model_at(config, config.modes.tuck_hip,
+                                            config.modes.tuck_knee), config.balance)
+    law.reset(0.1)
+    r = law.model.wheel_radius
+    for _ in range(round(2.0 / config.balance.control_period)):
+        rate = law.stepper.v_ref / r
+        law.step(BalanceInput(0.0, 0.0, (rate, rate)), 0.0, 0.0, False)
+    assert law.stepper.v_ref > 1e-3          # exp(-t / 0.5 s): still after 3.1 s only
+    law.reset(0.1)
+    outs = _ideal_stop(law, 2.0)
+    assert outs[-1].v_ref == 0.0
+
+
+@pytest.mark.parametrize('keep', [None, 1.0])
+def test_a_stop_does_not_creep_back_to_a_lagged_position(config, keep: float | None  # noqa: ANN001
+                                                         ) -> None:
+    """
+    Run 114's creep: stopping with the position error at its bound, the body comes to rest.
+
+    Asked to stop with the robot 0.5 m behind its reference (a position lagged while turning,
+    the integral at ``position_error_max``), the LQR's position mode drives it back at
+    ``|p| k_p / k_v`` (0.08 m/s, over ``stop_speed``) with a time constant ``k_v / k_p`` of
+    about 6 s.  Stopping, the integrals leak (``balance_step.STOP_LEAK``): 1 s after the
+    reference is at rest the body is below ``stop_speed`` for good and has gone < 0.2 m.
+    ``keep`` 1.0 is the law without the leak: it creeps (the test's own check that the case
+    shows it).
+    Exact discrete plant, the legs not moved (``counterweight_max`` 0: the lean alone).
+    """
+    m = model_at(config, config.modes.tuck_hip, config.modes.tuck_knee)
+    params = replace(config.balance, counterweight_max=0.0)
+    law = BalanceLaw(config.robot, m, params)
+    if keep is not None:     # the same law without the leak
+        law.stepper = BalanceStep(replace(law.stepper.constants, stop_keep=keep), law.bounds)
+    dt = params.control_period
+    step = plant(m, dt)
+    law.reset(0.1)
+    law.stepper.position_error = -params.position_error_max
+    x = np.array([0.0, 0.0, 0.0, 0.1])
+    speeds, rest = [], None
+    for k in range(int(8.0 / dt)):
+        rel = x[3] / m.wheel_radius - x[1]
+        out = law.step(BalanceInput(float(x[0]), float(x[1]), (rel, rel)), 0.0, 0.0, True, True)
+        x = step(x, out.torques[0] + out.torques[1])
+        speeds.append(out.v)
+        if rest is None and out.v_ref == 0.0 and out.accel_ref == 0.0:
+            rest = k
+    assert rest is not None and rest * dt < 1.0
+    after = max(abs(v) for v in speeds[rest + round(1.0 / dt):])
+    creeps = bool(after >= config.modes.stop_speed or x[2] >= 0.2)
+    assert creeps is (keep is not None), (after, x[2])
