@@ -135,6 +135,9 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'acceleration', 0.01, 100.0, True),
     ParamSpec('wheel_mode.jerk_max', 2.0, '[m/s^3] the reference acceleration changes no '
               'faster (the lean feed-forward follows it)', 0.01, 1000.0, True),
+    ParamSpec('wheel_mode.stop_jerk', 1.0, '[m/s^3] jerk bound of the stop to rest (the '
+              "time-optimal brake of to_leg_wheel's slow, within accel_max and this; at most "
+              'jerk_max)', 0.01, 1000.0, True),
     ParamSpec('wheel_mode.speed_time_constant', 0.5, '[s] the reference speed approaches the '
               'command with this time constant (within the acceleration bound)',
               0.01, 10.0, True),
@@ -181,6 +184,7 @@ class BalanceParams:
     accel_max: float = _default('wheel_mode.accel_max')                    # [m/s^2]
     yaw_accel_max: float = _default('wheel_mode.yaw_accel_max')            # [rad/s^2]
     jerk_max: float = _default('wheel_mode.jerk_max')                      # [m/s^3]
+    stop_jerk: float = _default('wheel_mode.stop_jerk')                    # [m/s^3]
     speed_time_constant: float = _default('wheel_mode.speed_time_constant')   # [s]
     lean_max_deg: float = _default('wheel_mode.lean_max_deg')              # [deg]
     speed_max: float = _default('wheel_mode.speed_max')                    # [m/s]
@@ -202,11 +206,15 @@ class BalanceParams:
         require(len(self.q_yaw) == 2 and all(math.isfinite(q) and q >= 0.0 for q in self.q_yaw),
                 f'wheel_mode.q_yaw must be two weights >= 0, got {self.q_yaw!r}')
         for key in ('control_period', 'r_balance', 'r_yaw', 'accel_max', 'yaw_accel_max',
-                    'jerk_max', 'speed_time_constant', 'lean_max_deg', 'torque_headroom',
-                    'speed_headroom', 'position_error_max', 'counterweight_speed'):
+                    'jerk_max', 'stop_jerk', 'speed_time_constant', 'lean_max_deg',
+                    'torque_headroom', 'speed_headroom', 'position_error_max',
+                    'counterweight_speed'):
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0.0,
                     f'wheel_mode.{key} must be > 0, got {value!r}')
+        require(self.stop_jerk <= self.jerk_max,
+                f'wheel_mode.stop_jerk {self.stop_jerk!r} must be at most jerk_max '
+                f'{self.jerk_max!r} (the bounds the reference keeps)')
         for key in ('counterweight_max', 'replan_speed_error'):
             value = getattr(self, key)
             require(math.isfinite(value) and value >= 0.0,
@@ -562,7 +570,8 @@ class BalanceLaw:
         return StepConstants(
             dt=g.dt, time_constant=max(p.speed_time_constant, g.dt),
             accel_limit=self.accel_limit, yaw_accel_limit=self.yaw_accel_limit,
-            jerk_step=p.jerk_max * g.dt, jerk_max=p.jerk_max,
+            jerk_step=p.jerk_max * g.dt, stop_jerk=p.stop_jerk,
+            stop_jerk_step=p.stop_jerk * g.dt,
             stop_keep=max(0.0, 1.0 - g.dt / STOP_LEAK), wheel_radius=model.wheel_radius,
             tread_twice_half=2.0 * (0.5 * model.tread), position_error_max=p.position_error_max,
             pitch_k=(k[0], k[1], k[2], k[3]), trim_learns=p.trim_gain > 0.0 and k[0] != 0.0,

@@ -102,7 +102,8 @@ class StepConstants:
     accel_limit: float
     yaw_accel_limit: float
     jerk_step: float
-    jerk_max: float
+    stop_jerk: float
+    stop_jerk_step: float
     stop_keep: float
     replan_speed_error: float
     wheel_radius: float
@@ -193,7 +194,8 @@ class BalanceStep:
         v_ref, accel_ref, omega_ref = self.v_ref, self.accel_ref, self.omega_ref
         # a push: the reference restarts from the measured speed (the position need not
         # return), and slows to the command at the mode's bounded acceleration, where the
-        # counterweight brakes with the lean (Eq. B-5) instead of the lean alone
+        # counterweight brakes with the lean (Eq. B-5) instead of the lean alone; not while
+        # stopping (the brake's own start lags the body: no push)
         replan = c.replan_speed_error
         error = abs(v - v_ref)
         steady = abs(accel_ref) <= STEADY_ACCEL
@@ -203,7 +205,7 @@ class BalanceStep:
         else:
             self._tracked_for = 0.0
             self._off_for += dt
-        if replan > 0.0 and steady and math.isfinite(v) and error > replan and \
+        if replan > 0.0 and steady and not stop and math.isfinite(v) and error > replan and \
                 self._tracked >= REPLAN_HOLD and self._off_for <= PUSH_RISE:
             v_ref, accel_ref = v, 0.0
             self.replans += 1
@@ -278,26 +280,25 @@ class BalanceStep:
         """
         Return the reference (speed, acceleration) one period on along its braking path.
 
-        The time-optimal path to rest within the reference's own bounds (``accel_limit``,
-        ``jerk_max``): the acceleration moves by at most one jerk step towards the largest
-        braking that still lets a release at ``jerk_max`` end at zero speed.  Released from
-        ``a`` at the jerk step ``j = jerk_max dt`` over whole periods the speed changes by
-        ``-a^2 / (2 jerk_max) + |a| dt / 2``; so at speed ``v`` the braking may reach
-        ``m = sqrt((j/2)^2 + 2 jerk_max |v|) - j/2`` (the root of
-        ``|v| = m dt + m^2 / (2 jerk_max) - m dt / 2``: this period's travel and the
-        release's).  The
-        last period stops exactly: once ``|v| <= j dt`` and ``-v / dt`` is within one jerk
-        step, the acceleration is ``-v / dt`` and the speed 0 (then the acceleration returns
-        to 0 by one step).  From ``v`` at rest after about ``v / accel_limit +
-        accel_limit / jerk_max`` (``2 sqrt(v / jerk_max)`` below ``accel_limit^2 / jerk_max``),
-        never asymptotically.
+        The time-optimal path to rest within ``accel_limit`` and ``stop_jerk`` S (at most
+        ``jerk_max``: the bounds the reference always keeps): the acceleration moves by at
+        most one jerk step ``j = S dt`` towards the largest braking that still lets a
+        release at ``S`` end at zero speed.  Released from ``a`` over whole periods the
+        speed changes by ``-a^2 / (2 S) + |a| dt / 2``; so at speed ``v`` the braking may
+        reach ``m = sqrt((j/2)^2 + 2 S |v|) - j/2`` (the root of
+        ``|v| = m dt + m^2 / (2 S) - m dt / 2``: this period's travel and the release's).
+        The last period stops exactly: once ``|v| <= j dt`` and ``-v / dt`` is within one
+        jerk step, the acceleration is ``-v / dt`` and the speed 0 (then the acceleration
+        returns to 0 by one step).  From ``v`` (at ``a = 0``) at rest after about
+        ``v / accel_limit + accel_limit / S`` (``2 sqrt(v / S)`` below
+        ``accel_limit^2 / S``), never asymptotically.
         """
         c = self.constants
-        dt, jerk = c.dt, c.jerk_step
+        dt, jerk = c.dt, c.stop_jerk_step
         if -jerk * dt <= v_ref <= jerk * dt and -jerk <= accel_ref + v_ref / dt <= jerk:
             return 0.0, -v_ref / dt
         half = 0.5 * jerk
-        reach = math.sqrt(half * half + 2.0 * c.jerk_max * abs(v_ref)) - half
+        reach = math.sqrt(half * half + 2.0 * c.stop_jerk * abs(v_ref)) - half
         limit = c.accel_limit
         want = -reach if v_ref > 0.0 else reach
         want = -limit if want < -limit else limit if want > limit else want

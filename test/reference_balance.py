@@ -56,7 +56,7 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
     else:
         state._tracked_for = 0.0
         state._off_for += dt
-    if p.replan_speed_error > 0.0 and steady and math.isfinite(v) and \
+    if p.replan_speed_error > 0.0 and steady and not stop and math.isfinite(v) and \
             error > p.replan_speed_error and state._tracked >= REPLAN_HOLD and \
             state._off_for <= PUSH_RISE:
         state.v_ref, state.accel_ref = v, 0.0
@@ -64,16 +64,18 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
         state._tracked = 0.0
     step = p.jerk_max * dt
     if stop:
-        # the time-optimal brake: at most one jerk step towards the largest braking whose
-        # release at jerk_max still ends at zero speed; the last period stops exactly
-        if abs(state.v_ref) <= step * dt and abs(state.accel_ref + state.v_ref / dt) <= step:
+        # the time-optimal brake: at most one jerk step (stop_jerk) towards the largest
+        # braking whose release at stop_jerk still ends at zero speed; the last period stops
+        # exactly
+        brake = p.stop_jerk * dt
+        if abs(state.v_ref) <= brake * dt and abs(state.accel_ref + state.v_ref / dt) <= brake:
             state.v_ref, state.accel_ref = 0.0, -state.v_ref / dt
         else:
-            half = 0.5 * step
-            reach = math.sqrt(half * half + 2.0 * p.jerk_max * abs(state.v_ref)) - half
+            half = 0.5 * brake
+            reach = math.sqrt(half * half + 2.0 * p.stop_jerk * abs(state.v_ref)) - half
             want = min(max(-reach if state.v_ref > 0.0 else reach, -law.accel_limit),
                        law.accel_limit)
-            state.accel_ref += min(max(want - state.accel_ref, -step), step)
+            state.accel_ref += min(max(want - state.accel_ref, -brake), brake)
             state.v_ref += state.accel_ref * dt
         yaw_want = -state.omega_ref / dt
     else:

@@ -221,6 +221,8 @@ def test_parameters_are_checked() -> None:
         BalanceParams(q_balance=(1.0, 2.0))
     with pytest.raises(Exception, match='control_period'):
         BalanceParams(control_period=0.0)
+    with pytest.raises(Exception, match='stop_jerk'):
+        BalanceParams(jerk_max=2.0, stop_jerk=2.5)       # the stop keeps the law's bounds
 
 
 def test_the_counterweight_shift_replaces_the_lean(config) -> None:  # noqa: ANN001
@@ -372,7 +374,7 @@ def test_a_stop_comes_to_rest_in_finite_time_within_the_bounds(config, v0: float
     """
     ``stop``: the reference at rest (exactly 0) in about the time-optimal time, never beyond.
 
-    The time-optimal stop within ``accel_limit`` A and ``jerk_max`` J from (v, a = 0) takes
+    The time-optimal stop within ``accel_limit`` A and ``stop_jerk`` J from (v, a = 0) takes
     ``|v| / A + A / J`` (``2 sqrt(|v| / J)`` below ``A^2 / J``); the brake takes at most
     two periods more, with its acceleration and jerk within the law's bounds, the speed
     crossing zero by no more than rounding, and the yaw rate at rest within its own bound.
@@ -381,7 +383,8 @@ def test_a_stop_comes_to_rest_in_finite_time_within_the_bounds(config, v0: float
                                             config.modes.tuck_knee), config.balance)
     law.reset(v0, omega0)
     law.stepper.accel_ref = a0
-    big_a, jerk, dt = law.accel_limit, config.balance.jerk_max, config.balance.control_period
+    big_a, jerk, dt = law.accel_limit, config.balance.stop_jerk, config.balance.control_period
+    assert jerk <= config.balance.jerk_max
     outs = _ideal_stop(law, 6.0)
     rest = next(k for k, o in enumerate(outs) if o.v_ref == 0.0 and o.accel_ref == 0.0)
     assert all(o.v_ref == 0.0 and o.accel_ref == 0.0 for o in outs[rest:])   # and stays

@@ -51,7 +51,7 @@ def bits(values: tuple) -> list[str]:
 
 
 @pytest.mark.parametrize('changes', [{}, {'counterweight_max': 0.0, 'trim_gain': 0.0},
-                                     {'accel_max': 5.0, 'jerk_max': 100.0}])
+                                     {'accel_max': 5.0, 'jerk_max': 100.0, 'stop_jerk': 60.0}])
 def test_step_gives_the_numbers_of_the_old_step(changes: dict) -> None:
     cfg = load_config(CONFIG)
     robot, modes = cfg.robot, cfg.modes

@@ -315,3 +315,43 @@ def test_a_modes_sweep_row_times_each_requested_transition() -> None:
     assert row['max_to_wheel_since_request_s'] == max(
         entry['since_request_s'] for entry in row['transition_times']
         if entry['kind'] == 'to_wheel')
+
+
+@pytest.mark.parametrize('speed, within', [(0.1, 1.5), (1.5, 2.0 + 1.5)])
+def test_the_slow_phase_has_no_tail(speed: float, within: float) -> None:
+    """
+    leg_wheel asked at 0.1 and 1.5 m/s: ``slow`` brakes to rest in finite time, then lowers.
+
+    Before the stop (``BalanceStep.step(stop=True)``) slow's reference decayed first order and
+    the transition took 2.69 s of slowing from 0.1 m/s (4.69 s from 1.5 m/s) plus lower and
+    share (0.6 s).  Now the whole transition is within ``within``: from 0.1 m/s the brake's
+    ``2 sqrt(v / stop_jerk)`` = 0.63 s, the body's settling below ``stop_speed`` and the
+    0.6 s of a transition from standstill; from 1.5 m/s 2.0 s plus the least any slowing
+    takes (speed / acceleration limit).  Body tilt within wheel mode's bound for braking at
+    its limit (5 deg), no body contact, every leg joint within its speed limit.
+    """
+    e = PyBulletEngine(load_config(CONFIG), 'free', wheel_mode=True)
+    try:
+        assert e.request_mode('wheel').accepted
+        drive(e, 2.0)
+        assert e.mode == 'wheel' and e.driver is not None
+        drive(e, speed / e.driver.law.accel_limit + 3.0, speed)
+        assert e.driver.law.stepper.v_ref == pytest.approx(speed, abs=0.01)
+        assert e.request_mode('leg_wheel').accepted
+        steps = drive(e, within + 1.0, speed)       # the command is the gait's again after
+        assert e.mode == 'leg_wheel'
+        legs = [c for c in e.mode_report()['transitions'] if c['from'] == 'to_leg_wheel']
+        assert len(legs) == 1
+        change = legs[0]
+        print(f'to_leg_wheel from {speed} m/s: {change["since_request_s"]:.3f} s '
+              f'(phases {change["phases_s"]}), budget {change["budget_s"]:.3f} s, tilt '
+              f'{change["max_tilt_deg"]:.2f} deg, leg joint '
+              f'{change["max_leg_joint_speed_ratio"]:.2f} of its limit')
+        assert change['since_request_s'] < within
+        assert change['phases_s']['slow'] < change['slow_down_s'] + 0.6
+        assert change['within_budget']
+        assert change['max_tilt_deg'] <= 5.0
+        assert change['body_contact'] is False and not any(s.body_contact for s in steps)
+        assert 0.0 < change['max_leg_joint_speed_ratio'] <= 1.0
+    finally:
+        e.close()
