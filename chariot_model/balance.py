@@ -135,7 +135,7 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'acceleration', 0.01, 100.0, True),
     ParamSpec('wheel_mode.jerk_max', 2.0, '[m/s^3] the reference acceleration changes no '
               'faster (the lean feed-forward follows it)', 0.01, 1000.0, True),
-    ParamSpec('wheel_mode.stop_jerk', 1.0, '[m/s^3] jerk bound of the stop to rest (the '
+    ParamSpec('wheel_mode.stop_jerk', 1.5, '[m/s^3] jerk bound of the stop to rest (the '
               "time-optimal brake of to_leg_wheel's slow, within accel_max and this; at most "
               'jerk_max)', 0.01, 1000.0, True),
     ParamSpec('wheel_mode.speed_time_constant', 0.5, '[s] the reference speed approaches the '

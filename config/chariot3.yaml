@@ -54,7 +54,7 @@
       accel_max: 1.0             # [m/s^2] reference acceleration bound (lean, torque may lower it)
       yaw_accel_max: 4.0         # [rad/s^2] reference yaw acceleration bound
       jerk_max: 2.0              # [m/s^3] reference acceleration rate bound
-      stop_jerk: 1.0             # [m/s^3] jerk bound of the stop to rest (slow; <= jerk_max)
+      stop_jerk: 1.5             # [m/s^3] jerk bound of the stop to rest (slow; <= jerk_max)
       speed_time_constant: 0.5   # [s] the reference speed approaches the command
       lean_max_deg: 4.0          # [deg] largest steady lean of the acceleration feed-forward
       speed_max: 2.5             # [m/s] largest reference speed

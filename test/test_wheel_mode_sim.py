@@ -325,7 +325,7 @@ def test_the_slow_phase_has_no_tail(speed: float, within: float) -> None:
     Before the stop (``BalanceStep.step(stop=True)``) slow's reference decayed first order and
     the transition took 2.69 s of slowing from 0.1 m/s (4.69 s from 1.5 m/s) plus lower and
     share (0.6 s).  Now the whole transition is within ``within``: from 0.1 m/s the brake's
-    ``2 sqrt(v / stop_jerk)`` = 0.63 s, the body's settling below ``stop_speed`` and the
+    ``2 sqrt(v / stop_jerk)`` = 0.52 s, the body's settling below ``stop_speed`` and the
     0.6 s of a transition from standstill; from 1.5 m/s 2.0 s plus the least any slowing
     takes (speed / acceleration limit).  Body tilt within wheel mode's bound for braking at
     its limit (5 deg), no body contact, every leg joint within its speed limit.
