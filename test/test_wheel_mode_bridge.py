@@ -460,3 +460,35 @@ def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
     assert 'encoder jump' not in rig.ctrl.reason       # no board isolated by the impact
     if fault != 'silent wheels':          # (without wheel torque: 19 deg, the front legs')
         assert rig.max_tilt <= KICKSTAND_TILT
+
+
+@pytest.mark.parametrize('speed', [1.0, 1.5])
+def test_to_leg_wheel_asked_at_speed_brakes_to_rest(rig: Rig, speed: float) -> None:
+    """
+    ``leg_wheel`` asked driving: the bridge's ``slow`` brakes to rest in finite time.
+
+    The stop (``BalanceStep.step(stop=True)``, docs/wheel-mode.md "The stop to rest"): back
+    in the gait's walk within 2.0 s plus the least slowing (speed / acceleration limit) and
+    the stop's jerk ramps, the body's tilt within wheel mode's 5 deg bound for braking at its
+    limit, the counterweight legs within their speed limit (at ``stop_jerk`` 1.0 m/s^3 a knee
+    rang up to an encoder jump and the kickstand), no fault, no body contact.  Before the
+    stop the first-order reference took 4.2-4.7 s of slowing alone.
+    """
+    assert rig.to_wheel() <= SWITCH_TIME
+    rig.v = speed
+    rig.run(speed + 3.0)
+    assert rig.ctrl.wheel is not None
+    driver = rig.ctrl.wheel.driver
+    law = driver.law
+    rig.reset_figures()
+    t0 = rig.t
+    assert rig.ctrl.offer_locomotion('leg_wheel')
+    down = rig.until(Phase.WALK, 6.0) - t0
+    within = SWITCH_TIME + speed / law.accel_limit + law.accel_limit / law.params.stop_jerk
+    print(f'wheel -> leg_wheel asked at {speed} m/s: {down:.3f} s (within {within:.2f} s), '
+          f'max |pitch| {rig.max_tilt:.2f} deg, leg joints at most '
+          f'{100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
+    assert down <= within
+    assert rig.max_tilt <= TILT_MAX and not rig.body_contact
+    assert rig.joint_speed <= 1.0
+    assert driver.machine.fault is None and rig.ctrl.mode is Mode.ACTIVE
