@@ -44,7 +44,10 @@ cycle) and their gains come from ``scipy.linalg.solve_discrete_are`` once at sta
 
 The reference: the commanded ``(v, omega)`` is clamped to the mode's speeds and to the wheel
 speed headroom (``speed_headroom`` x the wheel speed limit, the yaw share included), then
-followed at a bounded acceleration.  Holding an acceleration ``a`` needs a steady lean and
+followed at a bounded acceleration; asked for a stop (``to_leg_wheel``'s ``slow``) the
+reference instead brakes to rest in finite time on the time-optimal path within the
+acceleration limit and ``stop_jerk`` (:meth:`chariot_model.balance_step.BalanceStep.step`).
+Holding an acceleration ``a`` needs a steady lean and
 torque (B-1, B-2 with ``theta'' = 0``)::
 
     u_a = r (M + 2 m_w + 2 I_w / r^2) a,   theta_a = (M l + u_a / a) a / (M g l)   (B-4)

@@ -79,7 +79,7 @@ class Phase(str, enum.Enum):
     UNLOAD = 'unload'          # to_wheel: wheels hold still, the feet rise slowly (unload)
     LIFT = 'lift'              # to_wheel: the balance law takes the pitch, legs to the tuck
     BALANCE = 'balance'        # wheel: balancing, following (v, omega)
-    SLOW = 'slow'              # to_leg_wheel: balancing, reference speed to zero
+    SLOW = 'slow'              # to_leg_wheel: balancing, the law's stop brakes to rest
     LOWER = 'lower'            # to_leg_wheel: legs to the stance until every foot touches
     SHARE = 'share'            # to_leg_wheel: feet hold, wheels back to their velocity loop
     KICKSTAND = 'kickstand'    # to_leg_wheel after a fault: legs down at once
