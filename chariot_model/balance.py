@@ -44,7 +44,10 @@ cycle) and their gains come from ``scipy.linalg.solve_discrete_are`` once at sta
 
 The reference: the commanded ``(v, omega)`` is clamped to the mode's speeds and to the wheel
 speed headroom (``speed_headroom`` x the wheel speed limit, the yaw share included), then
-followed at a bounded acceleration.  Holding an acceleration ``a`` needs a steady lean and
+followed at a bounded acceleration; asked for a stop (``to_leg_wheel``'s ``slow``) the
+reference instead brakes to rest in finite time on the time-optimal path within the
+acceleration limit and ``stop_jerk`` (:meth:`chariot_model.balance_step.BalanceStep.step`).
+Holding an acceleration ``a`` needs a steady lean and
 torque (B-1, B-2 with ``theta'' = 0``)::
 
     u_a = r (M + 2 m_w + 2 I_w / r^2) a,   theta_a = (M l + u_a / a) a / (M g l)   (B-4)
@@ -102,7 +105,7 @@ from typing import Any
 import numpy as np
 
 from chariot_model.balance_step import BalanceInput, BalanceOutput, BalanceStep, \
-    ReferenceBounds, StepConstants
+    ReferenceBounds, StepConstants, STOP_LEAK
 from chariot_model.feet import ik_point, stance
 from chariot_model.geometry import RobotGeometry
 from chariot_model.kinematics import robot_kinematics
@@ -140,6 +143,9 @@ WHEEL_MODE_PARAMETERS: tuple[ParamSpec, ...] = (
               'acceleration', 0.01, 100.0, True),
     ParamSpec('wheel_mode.jerk_max', 2.0, '[m/s^3] the reference acceleration changes no '
               'faster (the lean feed-forward follows it)', 0.01, 1000.0, True),
+    ParamSpec('wheel_mode.stop_jerk', 1.5, '[m/s^3] jerk bound of the stop to rest (the '
+              "time-optimal brake of to_leg_wheel's slow, within accel_max and this; at most "
+              'jerk_max)', 0.01, 1000.0, True),
     ParamSpec('wheel_mode.speed_time_constant', 0.5, '[s] the reference speed approaches the '
               'command with this time constant (within the acceleration bound)',
               0.01, 10.0, True),
@@ -186,6 +192,7 @@ class BalanceParams:
     accel_max: float = _default('wheel_mode.accel_max')                    # [m/s^2]
     yaw_accel_max: float = _default('wheel_mode.yaw_accel_max')            # [rad/s^2]
     jerk_max: float = _default('wheel_mode.jerk_max')                      # [m/s^3]
+    stop_jerk: float = _default('wheel_mode.stop_jerk')                    # [m/s^3]
     speed_time_constant: float = _default('wheel_mode.speed_time_constant')   # [s]
     lean_max_deg: float = _default('wheel_mode.lean_max_deg')              # [deg]
     speed_max: float = _default('wheel_mode.speed_max')                    # [m/s]
@@ -207,11 +214,15 @@ class BalanceParams:
         require(len(self.q_yaw) == 2 and all(math.isfinite(q) and q >= 0.0 for q in self.q_yaw),
                 f'wheel_mode.q_yaw must be two weights >= 0, got {self.q_yaw!r}')
         for key in ('control_period', 'r_balance', 'r_yaw', 'accel_max', 'yaw_accel_max',
-                    'jerk_max', 'speed_time_constant', 'lean_max_deg', 'torque_headroom',
-                    'speed_headroom', 'position_error_max', 'counterweight_speed'):
+                    'jerk_max', 'stop_jerk', 'speed_time_constant', 'lean_max_deg',
+                    'torque_headroom', 'speed_headroom', 'position_error_max',
+                    'counterweight_speed'):
             value = getattr(self, key)
             require(math.isfinite(value) and value > 0.0,
                     f'wheel_mode.{key} must be > 0, got {value!r}')
+        require(self.stop_jerk <= self.jerk_max,
+                f'wheel_mode.stop_jerk {self.stop_jerk!r} must be at most jerk_max '
+                f'{self.jerk_max!r} (the bounds the reference keeps)')
         for key in ('counterweight_max', 'replan_speed_error'):
             value = getattr(self, key)
             require(math.isfinite(value) and value >= 0.0,
@@ -552,9 +563,9 @@ class BalanceLaw:
         return self.bounds.speed_bounds(v, omega)
 
     def step(self, measured: BalanceInput, cmd_v: float, cmd_omega: float,
-             trim: bool = True) -> BalanceOutput:
+             trim: bool = True, stop: bool = False) -> BalanceOutput:
         """One period (:meth:`chariot_model.balance_step.BalanceStep.step`): the wheel torques."""
-        return self.stepper.step(measured, cmd_v, cmd_omega, trim)
+        return self.stepper.step(measured, cmd_v, cmd_omega, trim, stop)
 
     def _step_constants(self) -> StepConstants:
         """
@@ -570,7 +581,9 @@ class BalanceLaw:
         return StepConstants(
             dt=g.dt, time_constant=max(p.speed_time_constant, g.dt),
             accel_limit=self.accel_limit, yaw_accel_limit=self.yaw_accel_limit,
-            jerk_step=p.jerk_max * g.dt, wheel_radius=model.wheel_radius,
+            jerk_step=p.jerk_max * g.dt, stop_jerk=p.stop_jerk,
+            stop_jerk_step=p.stop_jerk * g.dt,
+            stop_keep=max(0.0, 1.0 - g.dt / STOP_LEAK), wheel_radius=model.wheel_radius,
             tread_twice_half=2.0 * (0.5 * model.tread), position_error_max=p.position_error_max,
             pitch_k=(k[0], k[1], k[2], k[3]), trim_learns=p.trim_gain > 0.0 and k[0] != 0.0,
             trim_gain=p.trim_gain, trim_max=math.radians(p.trim_max_deg),
