@@ -245,7 +245,8 @@ def test_braking_transition_at_speed(rig: Rig) -> None:
     the knee's ``tuck_kp`` at 100 the tucked leg's 13 Hz hip-knee mode was unstable in the
     5 ms loop: a front knee 0.2 s into ``slow`` reached 0.80-1.01 of its limit here (0.88
     after these 4 s; 0.71-1.11 over DDS).  Every physics step's joint speeds are checked (not
-    10 ms samples).
+    10 ms samples): from the request to ``walk`` within BRAKING_JOINT_SPEED, the body within
+    TILT_MAX (wheel mode's bound braking at its limit); then walking within the limit.
     """
     rig.to_wheel()
     rig.v = BRAKING_SPEED
@@ -257,12 +258,19 @@ def test_braking_transition_at_speed(rig: Rig) -> None:
     slowed = rig.until(Phase.LOWER, SLOW_TIME) - t0
     slowing = rig.joint_speed, rig.fastest_at
     down = rig.until(Phase.WALK, SWITCH_TIME) - t0
+    braking = rig.joint_speed, rig.fastest_at, rig.max_tilt      # the request to walk
     rig.run(0.5)
     print(f'wheel -> leg_wheel asked at {BRAKING_SPEED} m/s: slowing {slowed:.3f} s (leg '
           f'joints at most {100 * slowing[0]:.0f} % of their speed limit {slowing[1]}), walk '
-          f'{down:.3f} s after the request, max |pitch| {rig.max_tilt:.2f} deg, leg joints at '
-          f'most {100 * rig.joint_speed:.0f} % of their speed limit {rig.fastest_at}')
-    assert rig.joint_speed <= BRAKING_JOINT_SPEED
+          f'{down:.3f} s after the request (leg joints at most {100 * braking[0]:.0f} % '
+          f'{braking[1]}, max |pitch| {braking[2]:.2f} deg); with 0.5 s of walk: max |pitch| '
+          f'{rig.max_tilt:.2f} deg, leg joints at most {100 * rig.joint_speed:.0f} % of their '
+          f'speed limit {rig.fastest_at}')
+    assert braking[0] <= BRAKING_JOINT_SPEED
+    assert braking[2] <= TILT_MAX
+    # walking on (the rig's fixed stance targets, not a gait restarted from the measured
+    # stance): within the limit itself
+    assert rig.joint_speed <= 1.0
     assert not rig.body_contact
     assert rig.ctrl.mode is Mode.ACTIVE, rig.ctrl.reason
     assert rig.ctrl.wheel is not None and rig.ctrl.wheel.driver.machine.fault is None
