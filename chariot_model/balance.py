@@ -73,7 +73,9 @@ reference ``delta`` off the true balance pitch is held by the position and speed
 (at rest ``K_theta delta + K_p p + K_v e_v = 0``); ``trim' = trim_gain x (-(K_p p + K_v e_v)
 / K_theta)`` moves the reference onto the balance pitch (bounded by ``trim_max_deg``; the
 speed term keeps it moving when the position error is at its anti-windup bound); it learns
-only at a steady reference (``|a_ref| <= STEADY_ACCEL``).
+only at a steady reference (``|a_ref| <= STEADY_ACCEL``) and out of turns (``|omega_ref| <=
+STEADY_YAW``: turning at 1.8 m/s and 1.4 rad/s the law holds a pitch 3 deg off, which a trim
+learnt there turned into a creep at 0.1 m/s once stopping, sweep run 143).
 
 A push (the measured speed more than ``replan_speed_error`` off a steady reference it had
 tracked within half that for ``REPLAN_HOLD``, the error risen within ``PUSH_RISE``): the

@@ -33,6 +33,7 @@ import math
 from typing import Final
 
 STEADY_ACCEL: Final = 0.05   # [m/s^2] |reference acceleration| at most this: the trim learns
+STEADY_YAW: Final = 0.2      # [rad/s] and |reference yaw rate| at most this (not in a turn)
 REPLAN_HOLD: Final = 2.0     # [s] a push restarts the reference only after this long tracked
 PUSH_RISE: Final = 0.5       # [s] and only when the speed error rose beyond its bound within this
 STOP_LEAK: Final = 0.25      # [s] stopping, the position and heading integrals fade with this
@@ -241,8 +242,9 @@ class BalanceStep:
             else heading_error
         k0, k1, k2, k3 = c.pitch_k
         # the trim learns at a steady reference only (accelerating, the feed-forward's own
-        # error would be learnt as a balance pitch and unlearnt at speed)
-        steady = abs(accel_ref) <= STEADY_ACCEL
+        # error would be learnt as a balance pitch and unlearnt at speed; turning, the turn's
+        # own pitch disturbance, and the robot crept on it once straight or stopping)
+        steady = abs(accel_ref) <= STEADY_ACCEL and abs(omega_ref) <= STEADY_YAW
         trim_value = self.trim
         if trim and steady and c.trim_learns:
             trim_max = c.trim_max

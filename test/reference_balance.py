@@ -30,7 +30,8 @@ from __future__ import annotations
 import math
 
 from chariot_model.balance import BalanceInput, BalanceLaw, BalanceOutput
-from chariot_model.balance_step import PUSH_RISE, REPLAN_HOLD, STEADY_ACCEL, STOP_LEAK
+from chariot_model.balance_step import PUSH_RISE, REPLAN_HOLD, STEADY_ACCEL, STEADY_YAW, \
+    STOP_LEAK
 
 
 def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_omega: float,
@@ -98,7 +99,7 @@ def reference_step(law: BalanceLaw, measured: BalanceInput, cmd_v: float, cmd_om
     k = g.pitch_k
     # the trim learns at a steady reference only (accelerating, the feed-forward's own
     # error would be learnt as a balance pitch and unlearnt at speed)
-    steady = abs(state.accel_ref) <= STEADY_ACCEL
+    steady = abs(state.accel_ref) <= STEADY_ACCEL and abs(state.omega_ref) <= STEADY_YAW
     if trim and steady and p.trim_gain > 0.0 and k[0] != 0.0:
         trim_max = math.radians(p.trim_max_deg)
         # the pitch offset the position and speed terms stand for (module docstring)
