@@ -145,12 +145,23 @@ def mirror_inputs(report: RobotReport | None, own: Phase, swinging: bool, active
     a foot out of its leg's reach, never unloads a robot that is not there or not settling);
     a robot further along the path (:func:`robot_past`) has met the condition of the gait
     node's phase: feet down, legs tucked, stopped.
+
+    ``settle`` is the robot's to end: the gait node leaves it only once the robot did.  Past
+    settle the gait node's ``foot_targets`` carry the tucked pose, and a robot still settling
+    follows them: ended on the robot's reported feet (which flicker as the feet land) ahead of
+    the robot's own settle, the robot had its legs drawn to the tuck by the targets, took
+    them for a swing and timed out in settle while the gait node, hearing those legs tucked,
+    went on to ``wheel``.
     """
     if report is None:         # (swinging: settle's grace is for a foot out of reach only)
         return ModeInputs(speed=speed, feet_down=False, swinging=True, legs_tucked=False,
                           active=False, fault=silent if own.balancing else None)
     follows = report.mode is own.mode or report.mode is AHEAD.get(own.mode)
     past = robot_past(report.phase, own)
+    if own is Phase.SETTLE and not past:      # the robot settles first (or does not follow)
+        return ModeInputs(speed=report.speed, feet_down=False, swinging=True,
+                          legs_tucked=False, still=report.still,
+                          active=active and report.available, fault=report.fault)
     return ModeInputs(speed=0.0 if past else report.speed,
                       feet_down=(report.feet_down and follows) or past,
                       swinging=swinging or not (follows or past),

@@ -106,6 +106,27 @@ def test_gait_node_machine_follows_the_robot() -> None:
     assert all('timed out' not in r.cause for r in machine.history), machine.history
 
 
+def test_the_gait_node_leaves_settle_only_after_the_robot() -> None:
+    # the robot settling, its feet reported down (then flickering as they land): the gait
+    # node's machine stays in settle (its targets would draw the settling robot's legs to the
+    # tuck); once the robot unloads it follows
+    params = ModeParams()
+    machine = ModeMachine(params)
+    assert machine.request('wheel', mirror_inputs(RobotReport(phase=Phase.WALK), machine.phase,
+                                                  False, True, 0.0, None)).accepted
+    machine.step(mirror_inputs(RobotReport(phase=Phase.WALK, feet_down=True), machine.phase,
+                               False, True, 0.0, None), DT)
+    assert machine.phase is Phase.SETTLE
+    for k in range(int((params.settle_time + params.settle_grace + 0.5) / DT)):
+        settling = RobotReport(phase=Phase.SETTLE, feet_down=k % 5 != 4)
+        machine.step(mirror_inputs(settling, machine.phase, False, True, 0.0, None), DT)
+        assert machine.phase is Phase.SETTLE, (k, machine.history)
+    unloading = RobotReport(phase=Phase.UNLOAD, feet_down=False)
+    for _ in range(int(params.settle_time / DT) + 2):
+        machine.step(mirror_inputs(unloading, machine.phase, False, True, 0.0, None), DT)
+    assert machine.phase in (Phase.UNLOAD, Phase.LIFT)
+
+
 def test_a_robot_that_does_not_follow_measures_nothing() -> None:
     params = ModeParams()
     machine = ModeMachine(params)

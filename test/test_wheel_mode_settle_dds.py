@@ -48,7 +48,7 @@ from std_srvs.srv import SetBool
 from chariot_gait.config import load_config
 from chariot_model.imu import pitch_of
 from chariot_model.modes import GAIT_PHASES, TRANSITION_TIME
-from chariot_ros.locomotion import report_of
+from chariot_ros.locomotion import report_of, RobotReport
 
 DOMAIN_ID = shifted_domain(87)
 WALK = 0.3               # [m/s] walking when wheel mode is asked
@@ -81,6 +81,7 @@ def test_robot_unloads_only_after_the_gait_swings_landed(tmp_path: Path) -> None
     probe = Probe(DOMAIN_ID)
     clock = [0.0]
     reports: list[tuple[float, str]] = []       # (sim time heard, the robot's phase)
+    heard: list[tuple[float, RobotReport]] = []     # every report, for a failure's message
     odom: list[Odometry] = []
 
     def alive() -> bool:
@@ -93,6 +94,18 @@ def test_robot_unloads_only_after_the_gait_swings_landed(tmp_path: Path) -> None
         report = report_of(msg)
         if report is not None:
             reports.append((clock[0], report.phase.value))
+            heard.append((clock[0], report))
+
+    def changes(since: float) -> str:
+        """Return the robot's reports from ``since`` on where what they say changed."""
+        lines, last = [], None
+        for t, r in heard:
+            said = (r.phase.value, r.feet_down, r.legs_tucked, r.still, r.fault)
+            if t >= since and said != last:
+                lines.append(f'{t:.2f} s: phase {said[0]} feet_down {said[1]} legs_tucked '
+                             f'{said[2]} still {said[3]} fault {said[4]}')
+                last = said
+        return '\n'.join(lines[:40])
     try:
         with environment({'ROS_DOMAIN_ID': str(DOMAIN_ID)}):
             node = probe.node
@@ -116,7 +129,10 @@ def test_robot_unloads_only_after_the_gait_swings_landed(tmp_path: Path) -> None
         future = client.call_async(SetBool.Request(data=True))
         while not any(p == 'balance' for t, p in reports if t >= t_ask):
             probe.drive(WALK, 0.0, 0.05)        # the operator still pushing the stick
-            assert alive() and clock[0] < t_ask + WITHIN, (reports[-5:], output())
+            assert alive() and clock[0] < t_ask + WITHIN, (
+                f'asked at {t_ask:.2f} s; the robot said:\n{changes(t_ask - 0.5)}\n'
+                f'publishers on locomotion_state: '
+                f'{probe.node.count_publishers("locomotion_state")}\n{output()}')
         assert future.done() and future.result().success, future.result()
         t_unload = next(t for t, p in reports
                         if t >= t_ask and p not in [ph.value for ph in GAIT_PHASES])
