@@ -120,7 +120,9 @@ class Board:
     rate: float = 0.0
     fault: str = ''
     sent_counters: tuple[int, int] = (-1, -1)   # counters of its last two commands sent
+    sent_times: tuple[float, float] = (-math.inf, -math.inf)   # [s] when they were sent
     answered: int = -1           # the counter echoed by the last feedback taken
+    answered_t: float = -math.inf   # [s] when the command it answers was sent
 
     def answers(self, echo: int) -> bool:
         """
@@ -131,12 +133,18 @@ class Board:
         spoofed frame, a second answer) is not the board's answer and must not move the
         joints: the 16-bit counts are unwrapped frame by frame, so a few foreign frames
         between two answers could shift a joint by whole revolutions of counts.
+
+        ``answered_t`` becomes the send time of the command answered: the board reads its
+        encoders as the command arrives, so that is when the counts were sampled, however
+        late the host reads the frame.
         """
         before, last = self.sent_counters
         answered = self.answered
-        if (echo == last and answered != last) or (echo == before and answered != before
-                                                   and answered != last):
-            self.answered = echo
+        if echo == last and answered != last:
+            self.answered, self.answered_t = echo, self.sent_times[1]
+            return True
+        if echo == before and answered != before and answered != last:
+            self.answered, self.answered_t = echo, self.sent_times[0]
             return True
         return False
     trusted: bool = True         # its feedback is still trusted with its fault

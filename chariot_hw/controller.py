@@ -691,8 +691,15 @@ class Controller:
         self.counters.malformed_frames += 1
 
     def _feedback(self, board: Board, joints: Sequence[Joint], raw: tuple[int, ...]) -> None:
-        """Take a feedback frame's raw signals (``FB_SIGNALS`` order: the counts first)."""
-        now = self.clock()
+        """
+        Take a feedback frame's raw signals (``FB_SIGNALS`` order: the counts first).
+
+        The counts were sampled when the command it answers was sent (``board.answered_t``),
+        not when this cycle reads them: a frame read late after a host stall, then the next
+        one a cycle later, are the stall apart, and timing them by the reads would make the
+        wheels' motion over the stall an encoder jump and a rate spike.
+        """
+        now = board.answered_t
         board.feedback_frames += 1
         board.fresh = True
         board.frames_cycle += 1
@@ -729,6 +736,7 @@ class Controller:
             self.bus.send
         counter, clear_bit = self._counter, 1 if clear else 0
         clear_isolated = self._clear_isolated > 0
+        sent_t = self.clock()      # the boards sample their encoders on receipt (answered_t)
         raws = [0, 0, 0]
         for board, channels in self._outputs:
             enable = not off and (active or not (board.lost or board.off))
@@ -756,6 +764,7 @@ class Controller:
             self.health.send_failures = 0
             board.expect = True
             board.sent_counters = (board.sent_counters[1], counter)
+            board.sent_times = (board.sent_times[1], sent_t)
 
     # -- outputs ---------------------------------------------------------------------------
 

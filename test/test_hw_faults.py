@@ -226,6 +226,33 @@ def test_encoder_jump_is_a_fault(rig: Rig) -> None:
     assert all(math.isfinite(v) and abs(v) < 1e3 for v in snap.effort)
 
 
+@pytest.mark.parametrize('rig', [{'board_timeout': 0.5}], indirect=True)
+def test_a_late_read_answer_is_not_a_jump(rig: Rig) -> None:
+    """
+    A feedback frame read late after a host stall is timed by its command, not its read.
+
+    The host stalls after its commands went out: the boards answer at once and the wheels
+    roll on; the bridge reads that answer late, then the fresh one a cycle after.  The two
+    samples lie the stall apart (their commands' send times), not one cycle: no encoder
+    jump, and the wheel rate is the wheel's, not the stall's motion over one cycle.  (Over
+    DDS, test_hw_node saw 'encoder jump of 3972 counts on wheel_left' from a GIL stall; the
+    boards' watchdog is lengthened here so that only the bridge stalls.)
+    """
+    rig.feed(400, v=1.0)
+    assert rig.plant.qd['wheel_left'] > 2.5
+    stall = 0.15            # 0.15 s at > 2.5 rad/s: > 0.37 rad, over 1.5 * 20 rad/s * 5 ms
+    for _ in range(int(stall / 0.001)):
+        rig.clock.t += 0.001
+        rig.emu.step()
+    moved = rig.plant.q['wheel_left']
+    snap = rig.feed(3, v=1.0)
+    assert rig.ctrl.counters.encoder_jumps == 0, snap.reason
+    assert snap.mode is Mode.ACTIVE and snap.level == OK, snap.reason
+    left = snap.names.index('wheel_left')
+    assert snap.velocity[left] == pytest.approx(rig.plant.qd['wheel_left'], rel=0.2)
+    assert snap.position[left] == pytest.approx(moved, abs=0.1)
+
+
 def test_counter_wrap_around_is_not_a_jump(rig: Rig) -> None:
     wheels = rig.hw.board('wheels')
     rig.emu.boards['wheels'].count_offset[:] = [65000, 65000, 0]   # near the top: wraps soon
