@@ -135,8 +135,15 @@ def travel(trace: Trace, samples: list[int]) -> float:
 Row = tuple[str, str, str, bool]   # figure, value, target, ok
 
 
-def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
-    """Measure the sustained straight speed and the pitch at speed and accelerating."""
+def straight(speed: float = 2.0, hold: float = 5.0, least: float | None = None) -> list[Row]:
+    """
+    Measure the sustained straight speed and the pitch at speed and accelerating.
+
+    ``least``: the mean speed (the physics' body over ``hold``) the run must sustain; by
+    default 0.98 of the command (1.972 m/s at a 2.0 m/s command on 2026-12-22).
+    ``top_speed`` commands 2.5 m/s and asks the issue's 2.0 m/s of it.
+    """
+    least = 0.98 * speed if least is None else least
     run = Run()
     run.switch('wheel')
     law = run.engine.driver.law
@@ -161,7 +168,7 @@ def straight(speed: float = 2.0, hold: float = 5.0) -> list[Row]:
     run.close()
     return [
         (f'straight {speed:g} m/s: mean speed over {hold:g} s steady', f'{mean_v:.3f} m/s',
-         f'>= {0.98 * speed:.2f} m/s', mean_v >= 0.98 * speed and not falls),
+         f'>= {least:.2f} m/s', mean_v >= least and not falls),
         ('  |pitch| at steady speed (max)', f'{steady_abs:.3f} deg', '<= 1 deg',
          steady_abs <= 1.0),
         ('  pitch swing at steady speed', f'{steady_pitch:.3f} deg', '-', True),
@@ -398,6 +405,7 @@ def main(argv: list[str] | None = None) -> int:
     full = args.full
     figures: dict[str, Callable[[], list[Row]]] = {
         'straight': straight,
+        'top_speed': lambda: straight(2.5, least=2.0),     # the issue's >= 2.0 m/s sustained
         'turning': turning,
         'standing': lambda: standing(60.0 if full else 10.0),
         'transitions': transitions,
