@@ -776,7 +776,12 @@ class Controller:
     def _snapshot(self, now: float) -> Snapshot:
         joints = self._joints
         left, right = self._wheels
-        if left.raw is not None and right.raw is not None:
+        board = self._boards[self._wheel_board]
+        if board.lost or not board.trusted:       # no counts to trust: the twist unknown
+            if self._odometry_input is not None or self.odometry.state.known:
+                self.odometry.lose()
+                self._odometry_input = None
+        elif left.raw is not None and right.raw is not None:
             wheels = (left.q, right.q, left.qd, right.qd)
             if wheels != self._odometry_input:     # the same input again: the same odometry
                 self.odometry.update(*wheels)

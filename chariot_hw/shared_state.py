@@ -196,7 +196,7 @@ class Shape:
         board = 'qqddqq?q' + _text(BOARD_FAULT_BYTES) + '?' + 'q' * len(FB_SIGNALS)
         return struct.Struct(
             '<dBb?' + _text(REASON_BYTES) + _text(BUS_STATE_BYTES) + 'd' * (3 * joints)
-            + 'ddddd' + '?' + board * len(self.board_names) + 'q' * len(COUNTER_NAMES)
+            + 'ddddd??' + board * len(self.board_names) + 'q' * len(COUNTER_NAMES)
             + 'qqdd?' + 'b' + _text(MODE_TEXT_BYTES) + 'd???d?' + _text(MODE_TEXT_BYTES))
 
     @staticmethod
@@ -336,7 +336,8 @@ class Exchange:
                              *encode_text(snap.bus_state, BUS_STATE_BYTES),
                              *snap.position, *snap.velocity, *snap.effort]
         odom = snap.odom
-        values += [odom.x, odom.y, odom.yaw, odom.v, odom.omega, bool(snap.board_states)]
+        values += [odom.x, odom.y, odom.yaw, odom.v, odom.omega, odom.known,
+                   bool(snap.board_states)]
         states = snap.board_states or ((0, 0, 0.0, 0.0, 0, 0, False, 0, '', None),) * len(
             self.shape.board_names)
         for state in states:
@@ -371,9 +372,9 @@ class Exchange:
         k = 8
         position, velocity, effort = v[k:k + n], v[k + n:k + 2 * n], v[k + 2 * n:k + 3 * n]
         k += 3 * n
-        odom = WheelOdometryState(*v[k:k + 5])
-        has_boards = v[k + 5]
-        k += 6
+        odom = WheelOdometryState(*v[k:k + 6])
+        has_boards = v[k + 6]
+        k += 7
         states: list[BoardState] = []
         width = 11 + len(FB_SIGNALS)
         for _ in shape.board_names:

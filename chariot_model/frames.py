@@ -65,6 +65,9 @@ ODOM_COVARIANCE_PARAMETERS: tuple[ParamSpec, ...] = (
 )
 
 
+UNKNOWN_VARIANCE = 1e10      # [m^2, rad^2, ...] a variance that says "not measured"
+
+
 def covariance_6x6(diagonal: Any, name: str) -> tuple[float, ...]:
     """Return the row-major 6x6 covariance (36 values) with ``diagonal`` (6 values >= 0)."""
     values = list(diagonal)
@@ -75,6 +78,11 @@ def covariance_6x6(diagonal: Any, name: str) -> tuple[float, ...]:
     for i, v in enumerate(values):
         matrix[7 * i] = float(v)
     return tuple(matrix)
+
+
+# odom's covariances while the wheel encoders are lost: a large finite variance, as ROS drivers
+# mark what they do not measure (robot_localization and RViz take it; NaN they do not)
+UNKNOWN_COVARIANCE = covariance_6x6([UNKNOWN_VARIANCE] * 6, 'UNKNOWN_COVARIANCE')
 
 
 @dataclass(frozen=True)

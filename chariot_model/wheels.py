@@ -50,6 +50,7 @@ class WheelOdometryState:
     yaw: float = 0.0
     v: float = 0.0
     omega: float = 0.0
+    known: bool = True           # False: the encoders are lost (:meth:`WheelOdometry.lose`)
 
 
 class WheelOdometry:
@@ -61,6 +62,23 @@ class WheelOdometry:
         self.state = WheelOdometryState()
         self._pose = (0.0, 0.0, 0.0)     # x, y, yaw (unwrapped) of odom
         self._angles: tuple[float, float] | None = None
+
+    def lose(self) -> WheelOdometryState:
+        """
+        Take the wheel encoders as lost (their board silent or its counts untrusted).
+
+        The pose stays where the last reading put it; the twist is not measured any more, so
+        it reads zero with ``known`` False (the bridge's odom then carries
+        :data:`chariot_model.frames.UNKNOWN_VARIANCE`), not the last rates held on: after a
+        lost wheel board at 1.5 m/s the kickstand's hold went on reporting +1.5 m/s while the
+        robot stood on its legs.  The next reading starts the integration anew (the counts
+        may have moved or been re-homed meanwhile).
+        """
+        state = self.state
+        if state.known:
+            self.state = WheelOdometryState(state.x, state.y, state.yaw, 0.0, 0.0, known=False)
+        self._angles = None
+        return self.state
 
     def update(self, left: float, right: float, left_rate: float,
                right_rate: float) -> WheelOdometryState:

@@ -512,7 +512,8 @@ class BridgeNode(LifecycleNode):
                                                  snap.velocity, snap.effort))
         wheels = snap.odom
         odom = odometry_msg(stamp, (wheels.x, wheels.y, 0.0), _quaternion(wheels.yaw),
-                            (wheels.v, 0.0, 0.0), (0.0, 0.0, wheels.omega), self.frames)
+                            (wheels.v, 0.0, 0.0), (0.0, 0.0, wheels.omega), self.frames,
+                            known=wheels.known)
         self._pub_odom.publish(odom)
         if self._tf is not None:
             self._tf.publish(odom)

@@ -29,7 +29,7 @@ from builtin_interfaces.msg import Time as TimeMsg
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
-from chariot_model.frames import Frames
+from chariot_model.frames import Frames, UNKNOWN_COVARIANCE
 from chariot_model.imu import covariance, ImuSample
 
 
@@ -53,8 +53,13 @@ def joint_state_msg(stamp: TimeMsg, names: Sequence[str], position: Sequence[flo
 
 def odometry_msg(stamp: TimeMsg, position: Sequence[float], orientation: Sequence[float],
                  linear: Sequence[float], angular: Sequence[float],
-                 frames: Frames) -> Odometry:
-    """Return nav_msgs/Odometry ``frames.odom`` -> ``frames.base``: pose in odom, twist in base."""
+                 frames: Frames, known: bool = True) -> Odometry:
+    """
+    Return nav_msgs/Odometry ``frames.odom`` -> ``frames.base``: pose in odom, twist in base.
+
+    ``known`` False (the wheel encoders lost): both covariances are
+    :data:`chariot_model.frames.UNKNOWN_COVARIANCE`, the pose held and the twist not measured.
+    """
     msg = Odometry()
     msg.header.stamp = stamp
     msg.header.frame_id = frames.odom
@@ -66,8 +71,8 @@ def odometry_msg(stamp: TimeMsg, position: Sequence[float], orientation: Sequenc
     twist = msg.twist.twist
     twist.linear.x, twist.linear.y, twist.linear.z = (float(v) for v in linear)
     twist.angular.x, twist.angular.y, twist.angular.z = (float(v) for v in angular)
-    msg.pose.covariance = frames.pose_covariance
-    msg.twist.covariance = frames.twist_covariance
+    msg.pose.covariance = frames.pose_covariance if known else UNKNOWN_COVARIANCE
+    msg.twist.covariance = frames.twist_covariance if known else UNKNOWN_COVARIANCE
     return msg
 
 

@@ -31,7 +31,8 @@ from nav_msgs.msg import Odometry
 import pytest
 
 from chariot_hw.config import HW_PARAMETERS
-from chariot_model.frames import Frames, frames_from_params, ODOM_FRAME_PARAMETERS
+from chariot_model.frames import (Frames, frames_from_params, ODOM_FRAME_PARAMETERS,
+                                  UNKNOWN_COVARIANCE, UNKNOWN_VARIANCE)
 from chariot_model.validation import ConfigError
 from chariot_ros import odom_tf
 from chariot_ros.messages import odometry_msg, stamp_msg
@@ -84,6 +85,19 @@ def test_transform_equals_the_odometry() -> None:
     t, r = tf.transform.translation, tf.transform.rotation
     assert (t.x, t.y, t.z) == (1.5, -1.5, 0.31)
     assert (r.x, r.y, r.z, r.w) == (0.0, 0.0, math.sin(0.35), math.cos(0.35))
+
+
+def test_odometry_unknown_carries_the_unknown_covariance() -> None:
+    """The odom of lost wheel encoders: both covariances say 'not measured'."""
+    frames = Frames()
+    args = (stamp_msg(3.0), (0.4, 0.1, 0.0), (0.0, 0.0, 0.0, 1.0), (0.0, 0.0, 0.0),
+            (0.0, 0.0, 0.0), frames)
+    known, lost = odometry_msg(*args), odometry_msg(*args, known=False)
+    assert tuple(known.pose.covariance) == frames.pose_covariance
+    assert tuple(known.twist.covariance) == frames.twist_covariance
+    for cov in (lost.pose.covariance, lost.twist.covariance):
+        assert tuple(cov) == UNKNOWN_COVARIANCE
+        assert [cov[7 * i] for i in range(6)] == [UNKNOWN_VARIANCE] * 6
 
 
 def test_transform_of_wheel_odometry() -> None:

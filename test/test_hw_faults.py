@@ -253,6 +253,35 @@ def test_a_late_read_answer_is_not_a_jump(rig: Rig) -> None:
     assert snap.position[left] == pytest.approx(moved, abs=0.1)
 
 
+def test_lost_wheel_board_leaves_the_twist_unknown(rig: Rig) -> None:
+    """
+    A silent wheel board: odom's pose stays where it was, its twist reads 0 and unknown.
+
+    Before, the odometry held the last rates: the kickstand's hold after a lost wheel board at
+    1.5 m/s went on reporting +1.5 m/s on odom and locomotion_state while the robot stood.
+    Its frames back, the twist stays unknown while the board is not trusted (until ~/reset
+    takes it back); then the integration starts anew from the fresh counts: no jump.
+    """
+    moving = rig.feed(200, v=0.5).odom
+    assert moving.known and moving.v > 0.3
+    rig.emu.boards['wheels'].silent = True
+    snap = rig.feed(rig.hw.feedback_timeout_cycles + 3, v=0.5)
+    assert 'wheels' in snap.reason, snap.reason
+    odom = snap.odom
+    assert not odom.known and odom.v == 0.0 and odom.omega == 0.0
+    assert math.hypot(odom.x - moving.x, odom.y - moving.y) < 0.5 * 0.03   # 6 cycles at most
+    rig.emu.boards['wheels'].silent = False
+    assert not rig.feed(rig.hw.rejoin_cycles + 5, v=0.5).odom.known
+    assert rig.ctrl.request_reset()
+    left = rig.plant.q['wheel_left']
+    back = rig.feed(20, v=0.5)
+    assert back.mode is Mode.ACTIVE, back.reason
+    back = back.odom
+    assert back.known
+    rolled = (rig.plant.q['wheel_left'] - left) * rig.robot.wheel_radius
+    assert back.x - odom.x == pytest.approx(rolled, abs=0.02)
+
+
 def test_counter_wrap_around_is_not_a_jump(rig: Rig) -> None:
     wheels = rig.hw.board('wheels')
     rig.emu.boards['wheels'].count_offset[:] = [65000, 65000, 0]   # near the top: wraps soon

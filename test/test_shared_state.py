@@ -120,6 +120,10 @@ def test_snapshot_round_trip(exchange: Exchange) -> None:
     exchange.write_snapshot(wheel, stats)
     again = exchange.read_snapshot()
     assert again is not None and again[1] == wheel and again[1].locomotion == report
+    lost = replace(snap, odom=replace(snap.odom, v=0.0, omega=0.0, known=False))
+    exchange.write_snapshot(lost, stats)
+    unknown = exchange.read_snapshot()
+    assert unknown is not None and unknown[1] == lost and unknown[1].odom.known is False
 
 
 def test_text_cut_on_a_character() -> None:

@@ -546,6 +546,12 @@ def test_kickstand_at_speed(rig: Rig, fault: str) -> None:
     assert rig.joint_speed <= 1.0
     assert 'encoder jump' not in rig.ctrl.reason       # no board isolated by the impact
     assert rig.max_tilt <= KICKSTAND_TILT
+    report = rig.ctrl.snapshot.locomotion
+    assert report is not None
+    if fault == 'silent wheels':     # no wheel counts: the speed unknown, not the last one held
+        assert not rig.ctrl.snapshot.odom.known and report.speed == 0.0
+    else:
+        assert rig.ctrl.snapshot.odom.known and abs(report.speed) < 0.1
 
 
 @pytest.mark.parametrize('speed', [1.0, 1.5])
