@@ -21,12 +21,19 @@ Answers every cmd_vel (Twist) at once with the same velocity on cmd_vel_limited
 
 from geometry_msgs.msg import Twist, TwistStamped
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from chariot_ros.process import ros_process, spin_and_destroy
 
 
 def main() -> None:
     """Echo cmd_vel until interrupted."""
-    rclpy.init()
+    with ros_process('echo'):
+        spin_and_destroy(echo_node())
+
+
+def echo_node() -> Node:
+    """Return the node: cmd_vel back as cmd_vel_limited, the last one again every 30 ms."""
     node = rclpy.create_node('echo')
     pub = node.create_publisher(TwistStamped, 'cmd_vel_limited', 10)
     last = TwistStamped()
@@ -37,13 +44,7 @@ def main() -> None:
 
     node.create_subscription(Twist, 'cmd_vel', answer, 10)
     node.create_timer(0.03, lambda: pub.publish(last))
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    return node
 
 
 if __name__ == '__main__':

@@ -25,8 +25,10 @@ import argparse
 import math
 
 import rclpy
-from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
 from sensor_msgs.msg import Imu
+
+from chariot_ros.process import ros_process, spin_and_destroy
 
 
 def main() -> None:
@@ -34,7 +36,12 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split('\n')[1])
     parser.add_argument('--rate', type=float, default=400.0, help='[Hz]')
     args, ros_args = parser.parse_known_args()
-    rclpy.init(args=ros_args)
+    with ros_process('nan_imu', ros_args):
+        spin_and_destroy(nan_imu_node(args.rate))
+
+
+def nan_imu_node(rate: float) -> Node:
+    """Return the node publishing the NaN samples at ``rate`` [Hz]."""
     node = rclpy.create_node('nan_imu')
     pub = node.create_publisher(Imu, 'imu/data', 50)
     msg = Imu()
@@ -46,14 +53,8 @@ def main() -> None:
         msg.header.stamp = node.get_clock().now().to_msg()
         pub.publish(msg)
 
-    node.create_timer(1.0 / args.rate, publish)
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
+    node.create_timer(1.0 / rate, publish)
+    return node
 
 
 if __name__ == '__main__':

@@ -69,7 +69,6 @@ from builtin_interfaces.msg import Duration
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from geometry_msgs.msg import Quaternion, Transform, Twist, TwistStamped, Vector3
 from rcl_interfaces.msg import SetParametersResult
-import rclpy
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup
 from rclpy.clock import Clock, ClockType, JumpThreshold, TimeJump
 from rclpy.duration import Duration as RclDuration
@@ -98,7 +97,7 @@ from chariot_ros.locomotion import (answer_trigger, CLEAR_FAULT_SERVICE, clear_r
                                     TUCKED_PHASES, wheel_mode_feet)
 from chariot_ros.markers import MarkerBuilder
 from chariot_ros.params import build_config, declare_all, NodeConfig, NodeSettings, to_python
-from chariot_ros.process import ros_process
+from chariot_ros.process import ros_process, spin_and_destroy
 
 NODE_NAME = 'gait'
 # A step never covers more than this many periods (a late timer, a sim-time jump).
@@ -739,13 +738,7 @@ class GaitNode(Node):
 def main(args: list[str] | None = None) -> int:
     """Run the gait node until shut down; exit code 1 for invalid parameters."""
     with ros_process(NODE_NAME, args) as status:
-        node = None
-        try:
-            node = GaitNode()
-            rclpy.spin(node)
-        finally:
-            if node is not None:
-                node.destroy_node()
+        spin_and_destroy(GaitNode())
     return status.code
 
 

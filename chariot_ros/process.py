@@ -25,6 +25,7 @@ import rclpy
 from rclpy._rclpy_pybind11 import RCLError
 from rclpy.exceptions import ParameterException
 from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
 
 from chariot_model.params_file import read_parameter_file
 from chariot_model.validation import ConfigError
@@ -50,6 +51,14 @@ def rcl_message(exc: Exception) -> str:
     """Return an rcl error without its C source locations (``, at file.c:line``)."""
     text = str(exc).removeprefix('failed to initialize rcl: ')
     return text.split(', at /')[0].split(', at ')[0]
+
+
+def spin_and_destroy(node: Node) -> None:
+    """Spin ``node`` until the context shuts down, then destroy it (in :func:`ros_process`)."""
+    try:
+        rclpy.spin(node)
+    finally:
+        node.destroy_node()
 
 
 @contextmanager
