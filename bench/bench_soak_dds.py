@@ -43,6 +43,7 @@ import time
 from typing import Any
 
 from bench_gait_node import memory_kib
+from bench_isolation_dds import stop_stack
 from bench_soak import JoystickCommand
 from diagnostic_msgs.msg import DiagnosticStatus
 
@@ -243,13 +244,7 @@ def main() -> int:
         executor.shutdown()
         node.destroy_node()
         rclpy.try_shutdown()
-        for p in procs.values():
-            if p.poll() is None:
-                p.send_signal(2)
-                try:
-                    p.wait(10.0)
-                except subprocess.TimeoutExpired:
-                    p.kill()
+        stop_stack(list(procs.values()))
 
 
 if __name__ == '__main__':
