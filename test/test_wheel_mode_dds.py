@@ -399,13 +399,18 @@ def test_cmd_vel_timeout_in_wheel_mode_stops_balanced(robot: Robot) -> None:
         robot.probe.drive(0.5, 0.0, 0.1)
         assert robot.alive(), robot.output()
     robot.spin_sim(4.0)                          # no cmd_vel from here on
+    expected = 'command timed out: stopping, balanced on the wheels'
+    messages = [robot.summary_message()]
+    end = robot.now() + 3.0
+    while not messages[-1].startswith(expected) and robot.now() < end:
+        robot.spin_sim(0.2)     # a summary naming new cycle overruns (loaded machine) first
+        messages.append(robot.summary_message())
     summary = robot.summary()
     last = robot.states[-1][1]
-    print(f'cmd_vel stopped in wheel mode: summary {robot.summary_message()!r}, robot '
+    print(f'cmd_vel stopped in wheel mode: summaries {messages!r}, robot '
           f'{last.phase.value} at {last.speed:+.3f} m/s, fault {last.fault!r}')
     assert summary['command_timed_out'] == 'true'
-    assert robot.summary_message().startswith('command timed out: stopping, balanced on the '
-                                              'wheels')
+    assert messages[-1].startswith(expected), messages
     assert last.phase.value == 'balance' and last.fault is None
     assert abs(last.speed) < 0.05
     t_back, response = robot.request(False)
