@@ -81,7 +81,8 @@ def covariance_6x6(diagonal: Any, name: str) -> tuple[float, ...]:
 
 
 # odom's covariances while the wheel encoders are lost: a large finite variance, as ROS drivers
-# mark what they do not measure (robot_localization and RViz take it; NaN they do not)
+# mark what they do not measure (kobuki's 1e10, lowered from 1e308 for robot_localization and
+# RViz); a NaN would propagate into whatever fuses or draws odom
 UNKNOWN_COVARIANCE = covariance_6x6([UNKNOWN_VARIANCE] * 6, 'UNKNOWN_COVARIANCE')
 
 
