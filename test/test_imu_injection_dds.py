@@ -169,6 +169,13 @@ def test_chariot_hil_imu_commands_reach_the_bridge_over_dds(tmp_path: Path) -> N
     try:
         fresh = bridge(0.0, 'imu', lambda v: v == 'fresh')
         assert fresh['imu_rejected_nonfinite'] == '0'
+        # the probe's own /clock, imu/data and inject publisher matched first: a clean-clone
+        # suite sent 'imu silent' before the probe heard /clock (sent at 0.000 s by its clock,
+        # so every sample before it counted as after it)
+        up = probe.wait_for(lambda: (watch.now() > 1.0 and bool(watch.imu)
+                                     and watch.inject.get_subscription_count() > 0)
+                            or not node.alive(), 60.0)
+        assert up and node.alive(), node.output()[-3000:]
         t_silent = watch.send('imu silent', node, 1.5)
         stale = bridge(t_silent + 0.2, 'imu', lambda v: v == 'stale')
         print(f'chariot-hil, imu silent at {t_silent:.3f} s: bridge {stale}')
