@@ -41,6 +41,7 @@ from sensor_msgs.msg import Imu
 from std_msgs.msg import String
 
 DOMAIN_ID = shifted_domain(62)
+DRAIN = 2.0         # [s] of wall time: the most Watch.measured waits for samples on their way
 
 
 class Watch:
@@ -74,7 +75,16 @@ class Watch:
         return t
 
     def measured(self, t0: float, t1: float) -> list[Imu]:
-        """Return the imu/data messages stamped from ``t0`` to ``t1`` [s]."""
+        """
+        Return the imu/data messages stamped from ``t0`` to ``t1`` [s].
+
+        The probe first takes what is still on its way: until a message stamped after ``t1``
+        came, for at most ``DRAIN`` s of wall time (all of it while the IMU is silent).  Its
+        executor takes /clock and imu/data in no set order, so /clock may reach ``t1`` while
+        samples stamped before it wait (a clean-clone suite measured 0 samples in the 0.4 s
+        after 'clear imu' that the sim node had applied).
+        """
+        self.probe.wait_for(lambda: bool(self.imu) and stamp_s(self.imu[-1]) > t1, DRAIN)
         return [m for m in self.imu if t0 <= stamp_s(m) <= t1]
 
 
@@ -110,9 +120,10 @@ def test_sim_node_imu_commands(tmp_path: Path) -> None:
         assert "unknown IMU fault 'loud'" in node.output()
         assert 'the sim node has no boards' in node.output()
         t_silent = watch.send('imu silent', node, 1.0)
-        quiet = watch.measured(t_silent + 0.05, watch.now())
+        t_end = watch.now()
+        quiet = watch.measured(t_silent + 0.05, t_end)
         print(f'sim node, imu silent at {t_silent:.3f} s: {len(quiet)} imu/data measured in '
-              f'the {watch.now() - t_silent - 0.05:.2f} s after')
+              f'the {t_end - t_silent - 0.05:.2f} s after')
         assert quiet == []
         t_nan = watch.send('imu nan', node)
         corrupt = watch.measured(t_nan + 0.05, watch.now() - 0.05)
