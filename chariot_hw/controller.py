@@ -778,7 +778,7 @@ class Controller:
         left, right = self._wheels
         board = self._boards[self._wheel_board]
         if board.lost or not board.trusted:       # no counts to trust: the twist unknown
-            if self._odometry_input is not None or self.odometry.state.known:
+            if self.odometry.state.known:         # (a reading since makes it known again)
                 self.odometry.lose()
                 self._odometry_input = None
         elif left.raw is not None and right.raw is not None:

@@ -66,6 +66,13 @@ class Watch:
         """Return the newest sim time [s]."""
         return self.clock[0]
 
+    def ready(self, node: NodeProcess) -> bool:
+        """Wait until the probe heard 1 s of /clock and imu/data and ``inject`` matched."""
+        up = self.probe.wait_for(lambda: (self.now() > 1.0 and bool(self.imu)
+                                          and self.inject.get_subscription_count() > 0)
+                                 or not node.alive(), 60.0)
+        return up and node.alive()
+
     def send(self, text: str, node: NodeProcess, seconds: float = 0.5) -> float:
         """Publish a command; spin ``seconds`` of sim time; return the sim time it was sent."""
         t = self.now()
@@ -109,10 +116,7 @@ def test_sim_node_imu_commands(tmp_path: Path) -> None:
     probe = Probe(DOMAIN_ID)
     watch = Watch(probe)
     try:
-        up = probe.wait_for(lambda: (watch.now() > 1.0 and bool(watch.imu)
-                                     and watch.inject.get_subscription_count() > 0)
-                            or not node.alive(), 60.0)
-        assert up and node.alive(), node.output()
+        assert watch.ready(node), node.output()
         t = watch.send('imu loud', node)
         watch.send('silent fl', node)
         flowing = watch.measured(t, watch.now() - 0.05)
@@ -183,10 +187,7 @@ def test_chariot_hil_imu_commands_reach_the_bridge_over_dds(tmp_path: Path) -> N
         # the probe's own /clock, imu/data and inject publisher matched first: a clean-clone
         # suite sent 'imu silent' before the probe heard /clock (sent at 0.000 s by its clock,
         # so every sample before it counted as after it)
-        up = probe.wait_for(lambda: (watch.now() > 1.0 and bool(watch.imu)
-                                     and watch.inject.get_subscription_count() > 0)
-                            or not node.alive(), 60.0)
-        assert up and node.alive(), node.output()[-3000:]
+        assert watch.ready(node), node.output()[-3000:]
         t_silent = watch.send('imu silent', node, 1.5)
         stale = bridge(t_silent + 0.2, 'imu', lambda v: v == 'stale')
         print(f'chariot-hil, imu silent at {t_silent:.3f} s: bridge {stale}')
